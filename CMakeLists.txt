@@ -1,0 +1,63 @@
+cmake_minimum_required(VERSION 3.25)
+project(drivepop VERSION 0.1.0 LANGUAGES C CXX
+        DESCRIPTION "Monte Carlo engine for populations of drivers (Carson 1975 strategy model)")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(DRIVEPOP_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(DRIVEPOP_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(DRIVEPOP_WERROR "Treat compiler warnings as errors" OFF)
+option(DRIVEPOP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+# All dependencies come from Debian 12's packages (scripts/install-deps.sh).
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(TBB REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(Boost 1.74 REQUIRED COMPONENTS random)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+
+add_library(drivepop_warnings INTERFACE)
+target_compile_options(drivepop_warnings INTERFACE
+  -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion -Wnon-virtual-dtor
+  -Wno-restrict  # GCC 12 false positive in std::string concatenation (GCC bug 105329)
+  $<$<BOOL:${DRIVEPOP_WERROR}>:-Werror>)
+if(DRIVEPOP_SANITIZE)
+  target_compile_options(drivepop_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer)
+  target_link_options(drivepop_warnings INTERFACE -fsanitize=address,undefined)
+endif()
+install(TARGETS drivepop_warnings EXPORT drivepopTargets)
+
+add_subdirectory(engine)
+add_subdirectory(population)
+add_subdirectory(analysis)
+add_subdirectory(app)
+
+if(DRIVEPOP_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(DRIVEPOP_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+
+# Installed, exported CMake package: find_package(drivepop) in another project.
+install(EXPORT drivepopTargets NAMESPACE drivepop:: FILE drivepopTargets.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/drivepop)
+configure_package_config_file(cmake/drivepopConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/drivepopConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/drivepop)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/drivepopConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/drivepopConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/drivepopConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/drivepop)

@@ -1,0 +1,377 @@
+#include "drivepop/analysis/config.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <iomanip>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+
+#include <toml++/toml.h>
+
+namespace drivepop::analysis {
+namespace {
+
+struct NumericKey {
+  std::string_view key;
+  std::string_view units;
+  std::function<double&(Config&)> ref;
+};
+
+const std::vector<NumericKey>& registry() {
+  static const std::vector<NumericKey> keys = {
+      {"simulation.dt_s", "s", [](Config& c) -> double& { return c.simulation.dt_s; }},
+      {"simulation.warmup_s", "s", [](Config& c) -> double& { return c.simulation.warmup_s; }},
+      {"simulation.duration_s", "s", [](Config& c) -> double& { return c.simulation.duration_s; }},
+      {"simulation.divergence_bound_ft", "ft",
+       [](Config& c) -> double& { return c.simulation.divergence_bound_ft; }},
+      {"vehicle.speed_ft_per_s", "ft/s",
+       [](Config& c) -> double& { return c.vehicle.speed_ft_per_s; }},
+      {"vehicle.gain_scale", "1", [](Config& c) -> double& { return c.vehicle.carson.gain_scale; }},
+      {"vehicle.a", "1/s", [](Config& c) -> double& { return c.vehicle.carson.a; }},
+      {"vehicle.b", "1/s", [](Config& c) -> double& { return c.vehicle.carson.b; }},
+      {"vehicle.c", "1/s^2", [](Config& c) -> double& { return c.vehicle.carson.c; }},
+      {"vehicle.k1", "deg/(ft/s)", [](Config& c) -> double& { return c.vehicle.carson.k1; }},
+      {"vehicle.k_ft_per_s2_per_deg", "ft/s^2/deg",
+       [](Config& c) -> double& { return c.vehicle.double_integrator.k_ft_per_s2_per_deg; }},
+      {"vehicle.mass_kg", "kg", [](Config& c) -> double& { return c.vehicle.bicycle.mass_kg; }},
+      {"vehicle.yaw_inertia_kg_m2", "kg m^2",
+       [](Config& c) -> double& { return c.vehicle.bicycle.yaw_inertia_kg_m2; }},
+      {"vehicle.front_axle_m", "m",
+       [](Config& c) -> double& { return c.vehicle.bicycle.front_axle_m; }},
+      {"vehicle.rear_axle_m", "m",
+       [](Config& c) -> double& { return c.vehicle.bicycle.rear_axle_m; }},
+      {"vehicle.cornering_front_n_per_rad", "N/rad",
+       [](Config& c) -> double& { return c.vehicle.bicycle.cornering_front_n_per_rad; }},
+      {"vehicle.cornering_rear_n_per_rad", "N/rad",
+       [](Config& c) -> double& { return c.vehicle.bicycle.cornering_rear_n_per_rad; }},
+      {"vehicle.steering_ratio", "1",
+       [](Config& c) -> double& { return c.vehicle.bicycle.steering_ratio; }},
+      {"gust.ms_deg2", "deg^2", [](Config& c) -> double& { return c.environment.gust.ms_deg2; }},
+      {"gust.corner_rad_per_s", "rad/s",
+       [](Config& c) -> double& { return c.environment.gust.corner_rad_per_s; }},
+      {"gust.step_deg", "deg", [](Config& c) -> double& { return c.environment.gust.step_deg; }},
+      {"gust.step_time_s", "s",
+       [](Config& c) -> double& { return c.environment.gust.step_time_s; }},
+      {"gust.sine_amplitude_deg", "deg",
+       [](Config& c) -> double& { return c.environment.gust.sine_amplitude_deg; }},
+      {"gust.sine_freq_rad_per_s", "rad/s",
+       [](Config& c) -> double& { return c.environment.gust.sine_freq_rad_per_s; }},
+      {"make_work.low_rad_per_s", "rad/s",
+       [](Config& c) -> double& { return c.environment.make_work.low_rad_per_s; }},
+      {"make_work.high_rad_per_s", "rad/s",
+       [](Config& c) -> double& { return c.environment.make_work.high_rad_per_s; }},
+      {"reference_drift.corner_rad_per_s", "rad/s",
+       [](Config& c) -> double& { return c.environment.drift.corner_rad_per_s; }},
+      {"lane.margin_ft", "ft", [](Config& c) -> double& { return c.simulation.lane_margin_ft; }},
+      {"measures.reversal_gap_deg", "deg",
+       [](Config& c) -> double& { return c.simulation.reversal_gap_deg; }},
+  };
+  return keys;
+}
+
+const NumericKey* find_numeric(std::string_view key) {
+  for (const auto& k : registry())
+    if (k.key == key) return &k;
+  return nullptr;
+}
+
+// Keys that are not plain numbers.
+const std::vector<std::string_view> kOtherKeys = {
+    "seed",         "simulation.replicates", "vehicle.model",
+    "gust.kind",    "population.source",     "population.file",
+    "population.n", "population.method",     "population.adaptation",
+    "sweep.combine"};
+
+std::string fmt(double v) {
+  std::ostringstream os;
+  os << std::setprecision(17) << v;
+  return os.str();
+}
+
+class Parser {
+ public:
+  explicit Parser(std::string_view source) : source_(source) {}
+
+  [[noreturn]] void fail(const toml::node& n, const std::string& why) const {
+    std::ostringstream os;
+    os << source_;
+    if (n.source().begin.line) os << ":" << n.source().begin.line;
+    os << ": " << why;
+    throw std::invalid_argument(os.str());
+  }
+
+  std::string describe(const toml::node& n) const {
+    std::ostringstream os;
+    if (n.is_string())
+      os << '"' << n.as_string()->get() << '"';
+    else if (n.is_table())
+      os << "(table)";
+    else if (n.is_array())
+      os << "(array)";
+    else
+      n.visit([&](auto&& v) { os << v; });
+    return os.str();
+  }
+
+  double number(const toml::node& n, const std::string& key) const {
+    if (auto i = n.as_integer()) return static_cast<double>(i->get());
+    if (auto f = n.as_floating_point()) return f->get();
+    fail(n, key + " = " + describe(n) + " violates type number");
+  }
+
+  std::int64_t integer(const toml::node& n, const std::string& key, std::int64_t min) const {
+    auto i = n.as_integer();
+    if (!i) fail(n, key + " = " + describe(n) + " violates type integer");
+    if (i->get() < min)
+      fail(n, key + " = " + describe(n) + " violates " + key + " >= " + std::to_string(min));
+    return i->get();
+  }
+
+  std::string string(const toml::node& n, const std::string& key) const {
+    auto s = n.as_string();
+    if (!s) fail(n, key + " = " + describe(n) + " violates type string");
+    return s->get();
+  }
+
+  std::string choice(const toml::node& n, const std::string& key,
+                     std::initializer_list<std::string_view> allowed) const {
+    const std::string s = string(n, key);
+    for (auto a : allowed)
+      if (s == a) return s;
+    std::string rule = "one of";
+    for (auto a : allowed) rule += " \"" + std::string(a) + "\"";
+    fail(n, key + " = \"" + s + "\" violates " + rule);
+  }
+
+  void leaf(Config& c, const std::string& key, const toml::node& n) const {
+    if (const NumericKey* k = find_numeric(key)) {
+      const double v = number(n, key);
+      if (!std::isfinite(v)) fail(n, key + " = " + describe(n) + " violates finite value");
+      k->ref(c) = v;
+    } else if (key == "seed") {
+      c.seed = static_cast<std::uint64_t>(integer(n, key, 0));
+    } else if (key == "simulation.replicates") {
+      c.replicates = integer(n, key, 1);
+    } else if (key == "vehicle.model") {
+      const std::string m = choice(n, key, {"carson", "bicycle", "double_integrator"});
+      c.vehicle.model = m == "carson"    ? VehicleModel::kCarson
+                        : m == "bicycle" ? VehicleModel::kBicycle
+                                         : VehicleModel::kDoubleIntegrator;
+    } else if (key == "gust.kind") {
+      c.environment.gust.kind =
+          engine::parse_gust_kind(choice(n, key, {"noise", "step", "sine", "none"}));
+    } else if (key == "population.source") {
+      c.population.source = choice(n, key, {"fit", "file"});
+    } else if (key == "population.file") {
+      c.population.file = string(n, key);
+    } else if (key == "population.n") {
+      c.population.n = integer(n, key, 1);
+    } else if (key == "population.method") {
+      c.population.method = choice(n, key, {"mc", "lhs", "sobol"});
+    } else if (key == "population.adaptation") {
+      c.population.adaptation = string(n, key);
+    } else if (key == "sweep.combine") {
+      c.sweep_combine = choice(n, key, {"factorial", "zip"});
+    } else {
+      fail(n, "unknown key '" + key + "'");
+    }
+  }
+
+  void axis(Config& c, const toml::table& t) const {
+    SweepAxis a;
+    bool have_values = false, have_range = false;
+    double start = 0, stop = 0;
+    std::int64_t count = 0;
+    for (const auto& [k, v] : t) {
+      const std::string key = "sweep.axis." + std::string(k.str());
+      if (k == "parameter") {
+        a.parameter = string(v, key);
+        if (!find_numeric(a.parameter))
+          fail(v, key + " = \"" + a.parameter + "\" violates: not a numeric configuration key");
+      } else if (k == "values") {
+        auto arr = v.as_array();
+        if (!arr || arr->empty()) fail(v, key + " = " + describe(v) + " violates non-empty array");
+        for (const auto& e : *arr) a.values.push_back(number(e, key));
+        have_values = true;
+      } else if (k == "start") {
+        start = number(v, key), have_range = true;
+      } else if (k == "stop") {
+        stop = number(v, key), have_range = true;
+      } else if (k == "count") {
+        count = integer(v, key, 1), have_range = true;
+      } else {
+        fail(v, "unknown key '" + key + "'");
+      }
+    }
+    if (a.parameter.empty()) fail(t, "sweep.axis violates: each axis needs 'parameter'");
+    if (have_values == have_range)
+      fail(t,
+           "sweep.axis '" + a.parameter + "' violates: give either 'values' or start/stop/count");
+    if (have_range) {
+      if (count < 1) fail(t, "sweep.axis.count violates count >= 1");
+      for (std::int64_t i = 0; i < count; ++i)
+        a.values.push_back(count == 1 ? start
+                                      : start + (stop - start) * static_cast<double>(i) /
+                                                    static_cast<double>(count - 1));
+    }
+    c.sweep_axes.push_back(std::move(a));
+  }
+
+  void table(Config& c, const toml::table& t, const std::string& prefix) const {
+    for (const auto& [k, v] : t) {
+      const std::string key =
+          prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
+      if (key == "sweep.axis") {
+        auto arr = v.as_array();
+        if (!arr || !arr->is_array_of_tables())
+          fail(v, "sweep.axis violates: use [[sweep.axis]] tables");
+        for (const auto& e : *arr) axis(c, *e.as_table());
+      } else if (auto sub = v.as_table()) {
+        const bool known_section =
+            prefix.empty() && (key == "simulation" || key == "vehicle" || key == "gust" ||
+                               key == "make_work" || key == "reference_drift" || key == "lane" ||
+                               key == "population" || key == "sweep" || key == "measures");
+        if (!known_section) fail(v, "unknown key '" + key + "'");
+        table(c, *sub, key);
+      } else {
+        leaf(c, key, v);
+      }
+    }
+  }
+
+ private:
+  std::string source_;
+};
+
+}  // namespace
+
+Config parse_config(std::string_view text, std::string_view source) {
+  toml::table t;
+  try {
+    t = toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream os;
+    os << source << ":" << e.source().begin.line << ":" << e.source().begin.column << ": "
+       << e.description();
+    throw std::invalid_argument(os.str());
+  }
+  Config c;
+  Parser(source).table(c, t, "");
+  try {
+    validate(c);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string(source) + ": " + e.what());
+  }
+  return c;
+}
+
+Config load_config(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::invalid_argument(path + ": cannot open configuration file");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return parse_config(ss.str(), path);
+}
+
+std::vector<std::string> numeric_keys() {
+  std::vector<std::string> out;
+  for (const auto& k : registry()) out.emplace_back(k.key);
+  return out;
+}
+
+void set_numeric(Config& c, std::string_view key, double value) {
+  const NumericKey* k = find_numeric(key);
+  if (!k) throw std::invalid_argument("unknown numeric key '" + std::string(key) + "'");
+  k->ref(c) = value;
+}
+
+double get_numeric(const Config& c, std::string_view key) {
+  const NumericKey* k = find_numeric(key);
+  if (!k) throw std::invalid_argument("unknown numeric key '" + std::string(key) + "'");
+  return k->ref(const_cast<Config&>(c));
+}
+
+std::string_view numeric_key_units(std::string_view key) {
+  const NumericKey* k = find_numeric(key);
+  if (!k) throw std::invalid_argument("unknown numeric key '" + std::string(key) + "'");
+  return k->units;
+}
+
+std::string_view to_string(VehicleModel m) {
+  switch (m) {
+    case VehicleModel::kCarson:
+      return "carson";
+    case VehicleModel::kBicycle:
+      return "bicycle";
+    case VehicleModel::kDoubleIntegrator:
+      return "double_integrator";
+  }
+  return "?";
+}
+
+engine::Vehicle make_vehicle(const VehicleConfig& v) {
+  switch (v.model) {
+    case VehicleModel::kCarson: {
+      engine::CarsonParams p = v.carson;
+      p.speed_ft_per_s = v.speed_ft_per_s;
+      return engine::Vehicle::carson(p);
+    }
+    case VehicleModel::kBicycle: {
+      engine::BicycleParams p = v.bicycle;
+      p.speed_ft_per_s = v.speed_ft_per_s;
+      return engine::Vehicle::bicycle(p);
+    }
+    case VehicleModel::kDoubleIntegrator:
+      return engine::Vehicle::double_integrator(v.double_integrator);
+  }
+  throw std::logic_error("make_vehicle: unknown model");
+}
+
+void validate(const Config& c) {
+  engine::validate(c.simulation);
+  engine::validate(c.environment);
+  (void)make_vehicle(c.vehicle);  // the vehicle constructors check their parameters
+  if (c.population.source == "file" && c.population.file.empty())
+    throw std::invalid_argument("population.file = \"\" violates: required when source = \"file\"");
+  if (c.sweep_combine == "zip" && !c.sweep_axes.empty())
+    for (const auto& a : c.sweep_axes)
+      if (a.values.size() != c.sweep_axes.front().values.size())
+        throw std::invalid_argument("sweep.axis '" + a.parameter +
+                                    "' violates: zipped axes need equal lengths");
+}
+
+std::string to_toml(const Config& c) {
+  std::map<std::string, std::vector<std::pair<std::string, std::string>>> sections;
+  auto put = [&](std::string_view key, std::string value) {
+    const auto dot = key.find('.');
+    sections[std::string(key.substr(0, dot))].emplace_back(std::string(key.substr(dot + 1)),
+                                                           std::move(value));
+  };
+  for (const auto& k : registry()) put(k.key, fmt(k.ref(const_cast<Config&>(c))));
+  put("simulation.replicates", std::to_string(c.replicates));
+  put("vehicle.model", "\"" + std::string(to_string(c.vehicle.model)) + "\"");
+  put("gust.kind", "\"" + std::string(engine::to_string(c.environment.gust.kind)) + "\"");
+  put("population.source", "\"" + c.population.source + "\"");
+  put("population.file", "\"" + c.population.file + "\"");
+  put("population.n", std::to_string(c.population.n));
+  put("population.method", "\"" + c.population.method + "\"");
+  put("population.adaptation", "\"" + c.population.adaptation + "\"");
+  put("sweep.combine", "\"" + c.sweep_combine + "\"");
+  std::ostringstream os;
+  os << "# drivepop configuration (every key, defaults included)\n";
+  os << "seed = " << c.seed << "\n";
+  for (const auto& [name, kv] : sections) {
+    os << "\n[" << name << "]\n";
+    for (const auto& [k, v] : kv) os << k << " = " << v << "\n";
+  }
+  for (const auto& a : c.sweep_axes) {
+    os << "\n[[sweep.axis]]\nparameter = \"" << a.parameter << "\"\nvalues = [";
+    for (std::size_t i = 0; i < a.values.size(); ++i) os << (i ? ", " : "") << fmt(a.values[i]);
+    os << "]\n";
+  }
+  return os.str();
+}
+
+}  // namespace drivepop::analysis

@@ -1,0 +1,63 @@
+// drivepop bench: closed-loop driver-steps per second of the engine (all threads).
+#include <chrono>
+#include <cstdio>
+#include <vector>
+
+#include <tbb/global_control.h>
+
+#include "commands.hpp"
+#include "drivepop/engine/stepper.hpp"
+#include "drivepop/population/tables.hpp"
+
+namespace drivepop::app {
+
+void add_bench(CLI::App& root) {
+  auto* sub = root.add_subcommand(
+      "bench",
+      "Throughput of the closed-loop engine in driver-steps/s (Table 4 drivers, "
+      "thesis vehicle, noise gust)");
+  struct Opts {
+    int runs = 200;
+    double duration_s = 100.0;
+    int threads = 0;
+  };
+  auto o = std::make_shared<Opts>();
+  sub->add_option("--runs", o->runs, "Runs (drivers x replicates)")->check(CLI::PositiveNumber);
+  sub->add_option("--duration", o->duration_s, "Simulated seconds per run (incl. 10 s warm-up)")
+      ->check(CLI::PositiveNumber);
+  sub->add_option("--threads", o->threads, "Worker threads (0: all cores)")
+      ->check(CLI::NonNegativeNumber);
+  sub->callback([o] {
+    std::unique_ptr<tbb::global_control> gc;
+    if (o->threads > 0)
+      gc = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                                 static_cast<std::size_t>(o->threads));
+    const auto drivers = population::carson1975_phase2_drivers();
+    engine::SimulationOptions so;
+    so.warmup_s = 10.0;
+    so.duration_s = o->duration_s - so.warmup_s;
+    if (so.duration_s <= 0) so.duration_s = o->duration_s, so.warmup_s = 0.0;
+    std::vector<engine::ClosedLoop> loops;
+    for (const auto& d : drivers)
+      loops.emplace_back(engine::thesis_vehicle(), d, engine::Environment{}, so);
+    const engine::ScalarKernel kernel;
+    const auto t0 = std::chrono::steady_clock::now();
+    std::int64_t steps = 0;
+    const std::size_t per = (static_cast<std::size_t>(o->runs) + loops.size() - 1) / loops.size();
+    for (std::size_t j = 0; j < loops.size(); ++j) {
+      std::vector<engine::RunKey> keys;
+      for (std::size_t rep = 0; rep < per; ++rep) keys.push_back({1, 0, j, rep});
+      std::vector<engine::RunMeasures> out(keys.size());
+      kernel.run(loops[j], keys, out);
+      steps += static_cast<std::int64_t>(keys.size()) * engine::steps_per_run(so);
+    }
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::printf(
+        "drivepop bench: %lld driver-steps in %.3f s = %.3e driver-steps/s (scalar kernel, %s "
+        "threads)\n",
+        static_cast<long long>(steps), s, static_cast<double>(steps) / s,
+        o->threads > 0 ? std::to_string(o->threads).c_str() : "all");
+  });
+}
+
+}  // namespace drivepop::app

@@ -1,0 +1,14 @@
+#pragma once
+// One function per subcommand; each adds itself to the root CLI11 app and sets its callback.
+// Callbacks throw on error; main() alone turns exceptions into one stderr line and exit code.
+
+#include <CLI/CLI.hpp>
+
+namespace drivepop::app {
+
+void add_simulate(CLI::App& root);
+void add_fit(CLI::App& root);
+void add_sample(CLI::App& root);
+void add_bench(CLI::App& root);
+
+}  // namespace drivepop::app

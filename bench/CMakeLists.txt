@@ -1,0 +1,3 @@
+find_package(benchmark REQUIRED)
+add_executable(drivepop_bench bench_engine.cpp)
+target_link_libraries(drivepop_bench PRIVATE drivepop_engine benchmark::benchmark drivepop_warnings)

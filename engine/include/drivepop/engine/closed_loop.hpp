@@ -1,0 +1,136 @@
+#pragma once
+// The closed driver-vehicle loop as one augmented linear system with two held inputs, the
+// driver's un-lagged correction delta_L0 (gated, computed at every sample) and a deterministic
+// gust. Random processes are white noise through filters inside the same system, so the whole
+// linear part is discretised exactly (zero-order hold; noise covariance by Van Loan).
+//
+// State layout: [ vehicle (nv) | delta_L | make-work (2) | y_m | gust | steering low-pass ].
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+
+#include <Eigen/Dense>
+
+#include "drivepop/engine/driver.hpp"
+#include "drivepop/engine/vehicle.hpp"
+
+namespace drivepop::engine {
+
+enum class GustKind { kNone, kNoise, kStep, kSine };
+GustKind parse_gust_kind(const std::string& s);  // "none" | "noise" | "step" | "sine"
+const char* to_string(GustKind k);
+
+// Lateral gust n (steering-equivalent, deg), added to the driver's steering at the vehicle input.
+struct GustSpec {
+  GustKind kind = GustKind::kNoise;
+  double ms_deg2 = 0.165;          // noise: mean square of n (provisional, see docs/model.md)
+  double corner_rad_per_s = 1.86;  // noise: first-order low-pass corner w_g
+  double step_deg = 0.0;           // step: amplitude
+  double step_time_s = 0.0;        // step: onset time
+  double sine_amplitude_deg = 0.0;
+  double sine_freq_rad_per_s = 1.0;
+};
+
+// Make-work delta_H: band-pass beta s / (s^2 + beta s + w0^2), w0 = sqrt(low high),
+// beta = high - low; scaled to the driver's ms_delta_h.
+struct MakeWorkSpec {
+  double low_rad_per_s = 1.0;
+  double high_rad_per_s = 2.5;
+};
+
+// Reference drift y_m: first-order low-pass, scaled to the driver's ms_y_m.
+struct DriftSpec {
+  double corner_rad_per_s = 0.1;
+};
+
+struct Environment {
+  GustSpec gust;
+  MakeWorkSpec make_work;
+  DriftSpec drift;
+};
+
+struct SimulationOptions {
+  double dt_s = 0.01;
+  double warmup_s = 50.0;
+  double duration_s = 250.0;           // measurement window T
+  double divergence_bound_ft = 100.0;  // |y| beyond this flags the run as diverged
+  double lane_margin_ft = 3.0;         // |y| > margin counts as out of lane
+  double reversal_gap_deg = 0.5;       // steering reversal gap (SRR)
+};
+
+void validate(const Environment& env);        // throws std::invalid_argument naming the key
+void validate(const SimulationOptions& opt);  // throws std::invalid_argument naming the key
+
+// Stationary mean squares of the threshold-free (linear) loop under the random processes.
+struct StationaryMoments {
+  double ms_steer, ms_steer_lp, ms_steer_hp, ms_delta_l, ms_delta_h, ms_lat, ms_yaw;
+};
+
+class ClosedLoop {
+ public:
+  static constexpr Eigen::Index kMaxStates = 12;
+
+  ClosedLoop(const Vehicle& vehicle, const Driver& driver, const Environment& env,
+             const SimulationOptions& opt);
+
+  const Driver& driver() const { return driver_; }
+  const Environment& environment() const { return env_; }
+  const SimulationOptions& options() const { return opt_; }
+  Eigen::Index states() const { return n_; }
+
+  // Indices into the state.
+  Eigen::Index vehicle_states() const { return nv_; }
+  Eigen::Index i_delta_l() const { return nv_; }
+  Eigen::Index i_make_work() const { return nv_ + 1; }  // two states
+  Eigen::Index i_y_m() const { return nv_ + 3; }
+  Eigen::Index i_gust() const { return nv_ + 4; }
+  Eigen::Index i_low_pass() const { return nv_ + 5; }
+
+  // Continuous system x' = A x + Bu [delta_L0; n_det] + noise of spectral density Q.
+  const Eigen::MatrixXd& A() const { return A_; }
+  const Eigen::MatrixXd& Bu() const { return Bu_; }
+  const Eigen::MatrixXd& Q() const { return Q_; }
+  // Exact discretisation over dt: x+ = Ad x + Bd u + L xi, xi ~ N(0, I_r).
+  const Eigen::MatrixXd& Ad() const { return Ad_; }
+  const Eigen::MatrixXd& Bd() const { return Bd_; }
+  const Eigen::MatrixXd& Qd() const { return Qd_; }
+  const Eigen::MatrixXd& L() const { return L_; }
+  // Factor of the stationary covariance of the noise-filter states (initial draw), n x r0.
+  const Eigen::MatrixXd& L0() const { return L0_; }
+
+  // Output rows over the full state.
+  const Eigen::RowVectorXd& c_lat() const { return c_lat_; }
+  const Eigen::RowVectorXd& c_yaw() const { return c_yaw_; }
+  const Eigen::RowVectorXd& c_error() const { return c_err_; }  // e = y - y_m
+  const Eigen::RowVectorXd& c_delta_h() const { return c_dh_; }
+  const Eigen::RowVectorXd& c_delta_l() const { return c_dl_; }
+  const Eigen::RowVectorXd& c_steer() const { return c_steer_; }  // delta = delta_H + delta_L
+  const Eigen::RowVectorXd& c_steer_lp() const { return c_lp_; }
+  const Eigen::RowVectorXd& c_gust() const { return c_gust_; }
+
+  // Deterministic gust at time t (deg).
+  double deterministic_gust(double t) const;
+
+  // delta_L0 = K x for the threshold-free driver (y0 = psi0 = 0).
+  Eigen::RowVectorXd linear_feedback() const;
+  // Threshold-free closed loop: continuous A + Bu_0 K, sampled Ad + Bd_0 K.
+  Eigen::MatrixXd linear_closed_loop_continuous() const;
+  Eigen::MatrixXd linear_closed_loop_discrete() const;
+  // Stationary mean squares of the threshold-free loop (random processes only): from the
+  // continuous Lyapunov equation, or the discrete one of the sampled loop (exact reference for
+  // the stepper). Throw std::domain_error if the loop is not stable.
+  StationaryMoments stationary_continuous() const;
+  StationaryMoments stationary_discrete() const;
+  StationaryMoments moments_from_covariance(const Eigen::MatrixXd& P) const;
+
+ private:
+  Driver driver_;
+  Environment env_;
+  SimulationOptions opt_;
+  Eigen::Index nv_ = 0, n_ = 0;
+  Eigen::MatrixXd A_, Bu_, Q_, Ad_, Bd_, Qd_, L_, L0_;
+  Eigen::RowVectorXd c_lat_, c_yaw_, c_err_, c_dh_, c_dl_, c_steer_, c_lp_, c_gust_;
+};
+
+}  // namespace drivepop::engine

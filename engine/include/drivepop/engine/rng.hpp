@@ -1,0 +1,49 @@
+#pragma once
+// Random streams as a pure function of (seed, variant, driver, replicate, named stream), so any
+// run can be replayed alone and results never depend on thread count, batch size or ranks.
+
+#include <cstdint>
+
+#include <boost/random/mersenne_twister.hpp>
+
+namespace drivepop::engine {
+
+// Named streams. New uses of randomness get a new name; an existing name never changes meaning.
+enum class Stream : std::uint64_t {
+  kInitialState = 1,  // stationary draw of the noise-filter states at t = 0
+  kProcess = 2,       // discrete process noise of the closed loop, one vector per step
+  kPopulation = 16,   // synthetic-driver sampling (population/), keyed by driver index
+  kBootstrap = 17,    // bootstrap resampling in population fitting
+};
+
+struct RunKey {
+  std::uint64_t seed = 1;
+  std::uint64_t variant = 0;
+  std::uint64_t driver = 0;
+  std::uint64_t replicate = 0;
+};
+
+using RandomEngine = boost::random::mt19937_64;
+
+// SplitMix64 finaliser: a bijective 64-bit mix.
+constexpr std::uint64_t mix64(std::uint64_t z) {
+  z += 0x9E3779B97F4A7C15ULL;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  return z ^ (z >> 31);
+}
+
+// 64-bit seed of one named stream of one run: a hash chain over all five coordinates.
+constexpr std::uint64_t stream_seed(const RunKey& k, Stream s) {
+  std::uint64_t h = mix64(k.seed);
+  h = mix64(h ^ k.variant);
+  h = mix64(h ^ k.driver);
+  h = mix64(h ^ k.replicate);
+  return mix64(h ^ static_cast<std::uint64_t>(s));
+}
+
+inline RandomEngine make_engine(const RunKey& k, Stream s) {
+  return RandomEngine(stream_seed(k, s));
+}
+
+}  // namespace drivepop::engine

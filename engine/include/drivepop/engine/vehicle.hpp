@@ -1,0 +1,69 @@
+#pragma once
+// Vehicle models as continuous single-input state-space systems.
+// Input: total steering D = delta + n (steering-wheel deg; n is the gust's equivalent steering).
+// Outputs: lateral position y (ft), yaw psi (deg), lateral acceleration a_y (ft/s^2).
+
+#include <string>
+
+#include <Eigen/Dense>
+
+namespace drivepop::engine {
+
+// Thesis eq. 27: Y/D = K (s + a) / (s^2 (s^2 + b s + c)), Psi = k1 s Y, K = 3.92 u gain_scale.
+// (1.96 u (2 s + 21) = 3.92 u (s + 10.5).) gain_scale is the calibrated analog scaling.
+struct CarsonParams {
+  double speed_ft_per_s = 80.67;  // 55 mph
+  double gain_scale = 1e-3;       // provisional until the Table 3 calibration lands
+  double a = 10.5;                // 1/s
+  double b = 1.6;                 // 1/s
+  double c = 7.0;                 // 1/s^2
+  double k1 = 1.17;               // deg per ft/s (Psi = k1 s Y)
+};
+
+// Linear single-track ("bicycle") model, SI parameters; small angles, lane-fixed y.
+struct BicycleParams {
+  double speed_ft_per_s = 80.67;
+  double mass_kg = 1500.0;
+  double yaw_inertia_kg_m2 = 2500.0;
+  double front_axle_m = 1.2;                   // CG to front axle
+  double rear_axle_m = 1.6;                    // CG to rear axle
+  double cornering_front_n_per_rad = 80000.0;  // front axle (both tyres)
+  double cornering_rear_n_per_rad = 100000.0;  // rear axle (both tyres)
+  double steering_ratio = 16.0;                // steering-wheel angle / road-wheel angle
+};
+
+// Simplified plant of eqs. 7-8: Y/D = k / s^2, Psi/D = k k1 / s.
+struct DoubleIntegratorParams {
+  double k_ft_per_s2_per_deg = 0.5;
+  double k1 = 1.17;  // deg per ft/s
+};
+
+class Vehicle {
+ public:
+  static Vehicle carson(const CarsonParams& p);
+  static Vehicle bicycle(const BicycleParams& p);
+  static Vehicle double_integrator(const DoubleIntegratorParams& p);
+
+  const Eigen::MatrixXd& A() const { return A_; }
+  const Eigen::VectorXd& B() const { return B_; }
+  const Eigen::RowVectorXd& c_lat() const { return c_lat_; }  // y, ft
+  const Eigen::RowVectorXd& c_yaw() const { return c_yaw_; }  // psi, deg
+  const Eigen::RowVectorXd& c_acc() const { return c_acc_; }  // a_y = y'' (from state)
+  double d_acc() const { return d_acc_; }                     // a_y feed-through from D
+  Eigen::Index states() const { return A_.rows(); }
+  const std::string& name() const { return name_; }
+
+ private:
+  Vehicle() = default;
+  static void check(const char* name, double v, bool ok, const char* rule);
+  Eigen::MatrixXd A_;
+  Eigen::VectorXd B_;
+  Eigen::RowVectorXd c_lat_, c_yaw_, c_acc_;
+  double d_acc_ = 0.0;
+  std::string name_;
+};
+
+// The thesis vehicle (eq. 27 at 55 mph) with the engine's default gain_scale.
+Vehicle thesis_vehicle();
+
+}  // namespace drivepop::engine

@@ -1,0 +1,94 @@
+#include "drivepop/engine/linear.hpp"
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include <unsupported/Eigen/MatrixFunctions>
+
+namespace drivepop::engine {
+
+Discretized discretize_zoh(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, double dt) {
+  const Eigen::Index n = A.rows(), m = B.cols();
+  Eigen::MatrixXd M = Eigen::MatrixXd::Zero(n + m, n + m);
+  M.topLeftCorner(n, n) = A * dt;
+  M.topRightCorner(n, m) = B * dt;
+  const Eigen::MatrixXd E = M.exp();
+  return {E.topLeftCorner(n, n), E.topRightCorner(n, m)};
+}
+
+Eigen::MatrixXd van_loan_covariance(const Eigen::MatrixXd& A, const Eigen::MatrixXd& Q, double dt) {
+  const Eigen::Index n = A.rows();
+  Eigen::MatrixXd M = Eigen::MatrixXd::Zero(2 * n, 2 * n);
+  M.topLeftCorner(n, n) = -A * dt;
+  M.topRightCorner(n, n) = Q * dt;
+  M.bottomRightCorner(n, n) = A.transpose() * dt;
+  const Eigen::MatrixXd E = M.exp();
+  const Eigen::MatrixXd F = E.bottomRightCorner(n, n).transpose();  // exp(A dt)
+  const Eigen::MatrixXd Qd = F * E.topRightCorner(n, n);
+  return 0.5 * (Qd + Qd.transpose());
+}
+
+double max_real_eigenvalue(const Eigen::MatrixXd& A) {
+  return Eigen::EigenSolver<Eigen::MatrixXd>(A, false).eigenvalues().real().maxCoeff();
+}
+
+namespace {
+// vec(P) column-major; Kronecker products formed explicitly (n <= ~12 here, so n^2 <= 144).
+Eigen::MatrixXd kron(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y) {
+  Eigen::MatrixXd K(X.rows() * Y.rows(), X.cols() * Y.cols());
+  for (Eigen::Index i = 0; i < X.rows(); ++i)
+    for (Eigen::Index j = 0; j < X.cols(); ++j)
+      K.block(i * Y.rows(), j * Y.cols(), Y.rows(), Y.cols()) = X(i, j) * Y;
+  return K;
+}
+
+Eigen::MatrixXd solve_vec(const Eigen::MatrixXd& K, const Eigen::MatrixXd& Q) {
+  const Eigen::Index n = Q.rows();
+  const Eigen::VectorXd q = Eigen::Map<const Eigen::VectorXd>(Q.data(), n * n);
+  const Eigen::VectorXd p = K.partialPivLu().solve(q);
+  Eigen::MatrixXd P = Eigen::Map<const Eigen::MatrixXd>(p.data(), n, n);
+  return 0.5 * (P + P.transpose());
+}
+}  // namespace
+
+Eigen::MatrixXd lyapunov_continuous(const Eigen::MatrixXd& A, const Eigen::MatrixXd& Q) {
+  const double mr = max_real_eigenvalue(A);
+  if (!(mr < 0.0)) {
+    std::ostringstream os;
+    os << "lyapunov_continuous: max Re(eig(A)) = " << mr << " violates < 0 (no stationary state)";
+    throw std::domain_error(os.str());
+  }
+  const Eigen::Index n = A.rows();
+  const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(n, n);
+  return solve_vec(-(kron(I, A) + kron(A, I)), Q);
+}
+
+Eigen::MatrixXd lyapunov_discrete(const Eigen::MatrixXd& F, const Eigen::MatrixXd& Q) {
+  const double rho =
+      Eigen::EigenSolver<Eigen::MatrixXd>(F, false).eigenvalues().cwiseAbs().maxCoeff();
+  if (!(rho < 1.0)) {
+    std::ostringstream os;
+    os << "lyapunov_discrete: spectral radius " << rho << " violates < 1 (no stationary state)";
+    throw std::domain_error(os.str());
+  }
+  const Eigen::Index n = F.rows();
+  return solve_vec(Eigen::MatrixXd::Identity(n * n, n * n) - kron(F, F), Q);
+}
+
+Eigen::MatrixXd psd_factor(const Eigen::MatrixXd& Q, double rel_tol) {
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(0.5 * (Q + Q.transpose()));
+  const Eigen::VectorXd& w = es.eigenvalues();  // ascending
+  const double wmax = w.size() ? w.maxCoeff() : 0.0;
+  Eigen::Index keep = 0;
+  for (Eigen::Index i = 0; i < w.size(); ++i)
+    if (w(i) > rel_tol * wmax && w(i) > 0.0) ++keep;
+  Eigen::MatrixXd L(Q.rows(), keep);
+  Eigen::Index c = 0;
+  for (Eigen::Index i = w.size() - 1; i >= 0; --i)  // largest first
+    if (w(i) > rel_tol * wmax && w(i) > 0.0)
+      L.col(c++) = es.eigenvectors().col(i) * std::sqrt(w(i));
+  return L;
+}
+
+}  // namespace drivepop::engine

@@ -1,0 +1,203 @@
+#include "drivepop/engine/stepper.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+#include <tbb/parallel_for.h>
+#include <boost/random/normal_distribution.hpp>
+
+namespace drivepop::engine {
+
+void HistoryBuffer::reserve(std::size_t n) {
+  for (auto* v : {&t, &y, &psi, &delta, &delta_l, &delta_h, &y_m, &gust}) v->reserve(n);
+}
+
+void HistoryBuffer::record(const HistorySample& s) {
+  t.push_back(s.t);
+  y.push_back(s.y);
+  psi.push_back(s.psi);
+  delta.push_back(s.delta);
+  delta_l.push_back(s.delta_l);
+  delta_h.push_back(s.delta_h);
+  y_m.push_back(s.y_m);
+  gust.push_back(s.gust);
+}
+
+std::int64_t steps_per_run(const SimulationOptions& opt) {
+  return std::llround((opt.warmup_s + opt.duration_s) / opt.dt_s);
+}
+
+namespace {
+
+// Streaming steering-reversal counter: a reversal is a change of direction of at least `gap`
+// from the running extreme (Ostlund et al. 2005 style, without their pre-filter).
+class ReversalCounter {
+ public:
+  explicit ReversalCounter(double gap) : gap_(gap) {}
+  void add(double s) {
+    if (first_) {
+      first_ = false;
+      lo_ = hi_ = s;
+      return;
+    }
+    if (dir_ == 0) {
+      lo_ = std::min(lo_, s);
+      hi_ = std::max(hi_, s);
+      if (s - lo_ >= gap_) {
+        dir_ = 1;
+        ext_ = s;
+      } else if (hi_ - s >= gap_) {
+        dir_ = -1;
+        ext_ = s;
+      }
+    } else if (dir_ > 0) {
+      if (s > ext_) {
+        ext_ = s;
+      } else if (ext_ - s >= gap_) {
+        ++count_;
+        dir_ = -1;
+        ext_ = s;
+      }
+    } else {
+      if (s < ext_) {
+        ext_ = s;
+      } else if (s - ext_ >= gap_) {
+        ++count_;
+        dir_ = 1;
+        ext_ = s;
+      }
+    }
+  }
+  std::int64_t count() const { return count_; }
+
+ private:
+  double gap_, lo_ = 0, hi_ = 0, ext_ = 0;
+  int dir_ = 0;
+  bool first_ = true;
+  std::int64_t count_ = 0;
+};
+
+using Vec = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, ClosedLoop::kMaxStates, 1>;
+using Mat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, ClosedLoop::kMaxStates,
+                          ClosedLoop::kMaxStates>;
+using MatU = Eigen::Matrix<double, Eigen::Dynamic, 2, 0, ClosedLoop::kMaxStates, 2>;
+
+}  // namespace
+
+RunMeasures simulate_run(const ClosedLoop& loop, const RunKey& key, const RunOptions& ro) {
+  const SimulationOptions& so = loop.options();
+  const Driver& d = loop.driver();
+  const Eigen::Index n = loop.states();
+  const Mat Ad = loop.Ad();
+  const MatU Bd = loop.Bd();
+  const Mat L = loop.L();
+  const Eigen::Index r = L.cols();
+  const auto c_lat = loop.c_lat(), c_yaw = loop.c_yaw();
+  const Eigen::Index iym = loop.i_y_m(), idl = loop.i_delta_l(), ilp = loop.i_low_pass(),
+                     ig = loop.i_gust();
+  const double beta_dh = loop.c_delta_h()(loop.i_make_work() + 1);
+  const Eigen::Index idh = loop.i_make_work() + 1;
+  const bool det_gust = loop.environment().gust.kind == GustKind::kStep ||
+                        loop.environment().gust.kind == GustKind::kSine;
+
+  Vec x = Vec::Zero(n);
+  if (ro.initial_state) {
+    if (ro.initial_state->size() != n)
+      throw std::invalid_argument("simulate_run: initial_state has wrong size");
+    x = *ro.initial_state;
+  } else if (ro.noise) {
+    RandomEngine eng0 = make_engine(key, Stream::kInitialState);
+    boost::random::normal_distribution<double> g0;
+    Eigen::VectorXd z(loop.L0().cols());
+    for (Eigen::Index i = 0; i < z.size(); ++i) z(i) = g0(eng0);
+    x = loop.L0() * z;
+  }
+
+  RandomEngine eng = make_engine(key, Stream::kProcess);
+  boost::random::normal_distribution<double> gauss;
+  Vec xi = Vec::Zero(r);
+  Vec xn(n);
+
+  const std::int64_t total = steps_per_run(so);
+  const std::int64_t k_window = std::llround(so.warmup_s / so.dt_s);
+  if (ro.history) ro.history->reserve(static_cast<std::size_t>(total));
+
+  double s_steer = 0, s_lp = 0, s_hp = 0, s_dl = 0, s_dh = 0, s_y2 = 0, s_psi = 0, s_y = 0;
+  double max_abs_y = 0;
+  std::int64_t out_of_lane = 0, samples = 0;
+  ReversalCounter reversals(so.reversal_gap_deg);
+  RunMeasures m;
+
+  for (std::int64_t k = 0; k < total; ++k) {
+    const double t = static_cast<double>(k) * so.dt_s;
+    double y = 0, psi = 0;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      y += c_lat(i) * x(i);
+      psi += c_yaw(i) * x(i);
+    }
+    if (!std::isfinite(y) || !std::isfinite(psi) || std::abs(y) > so.divergence_bound_ft) {
+      m.diverged = true;
+      m.diverged_at_s = t;
+      return m;
+    }
+    const double e = y - x(iym);
+    const double u0 = gated_correction(d, e, psi);
+    const double ndet = det_gust ? loop.deterministic_gust(t) : 0.0;
+    const double dl = x(idl), dh = beta_dh * x(idh), steer = dl + dh;
+    if (ro.history) ro.history->record({t, y, psi, steer, dl, dh, x(iym), x(ig) + ndet});
+    if (k >= k_window) {
+      const double lp = x(ilp), hp = steer - lp;
+      s_steer += steer * steer;
+      s_lp += lp * lp;
+      s_hp += hp * hp;
+      s_dl += dl * dl;
+      s_dh += dh * dh;
+      s_y2 += y * y;
+      s_psi += psi * psi;
+      s_y += y;
+      max_abs_y = std::max(max_abs_y, std::abs(y));
+      out_of_lane += std::abs(y) > so.lane_margin_ft;
+      reversals.add(steer);
+      ++samples;
+    }
+    xn.noalias() = Ad * x;
+    xn.noalias() += Bd.col(0) * u0;
+    if (det_gust) xn.noalias() += Bd.col(1) * ndet;
+    if (ro.noise) {
+      for (Eigen::Index i = 0; i < r; ++i) xi(i) = gauss(eng);
+      xn.noalias() += L * xi;
+    }
+    x.swap(xn);
+  }
+
+  const double N = static_cast<double>(samples);
+  m.samples = samples;
+  if (samples > 0) {
+    m.ms_steer = s_steer / N;
+    m.ms_steer_lp = s_lp / N;
+    m.ms_steer_hp = s_hp / N;
+    m.ms_delta_l = s_dl / N;
+    m.ms_delta_h = s_dh / N;
+    m.ms_lat = s_y2 / N;
+    m.ms_yaw = s_psi / N;
+    m.mean_lat = s_y / N;
+    m.sdlp = std::sqrt(std::max(0.0, m.ms_lat - m.mean_lat * m.mean_lat));
+    m.max_abs_lat = max_abs_y;
+    m.lane_exceed_frac = static_cast<double>(out_of_lane) / N;
+    m.srr = static_cast<double>(reversals.count()) / (N * so.dt_s / 60.0);
+  }
+  return m;
+}
+
+void ScalarKernel::run(const ClosedLoop& loop, std::span<const RunKey> keys,
+                       std::span<RunMeasures> out) const {
+  if (keys.size() != out.size())
+    throw std::invalid_argument("ScalarKernel::run: keys and out differ in size");
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, keys.size(), 1),
+                    [&](const tbb::blocked_range<std::size_t>& rg) {
+                      for (std::size_t i = rg.begin(); i != rg.end(); ++i)
+                        out[i] = simulate_run(loop, keys[i]);
+                    });
+}
+
+}  // namespace drivepop::engine

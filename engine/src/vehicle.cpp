@@ -1,0 +1,108 @@
+#include "drivepop/engine/vehicle.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+
+namespace drivepop::engine {
+
+void Vehicle::check(const char* name, double v, bool ok, const char* rule) {
+  if (std::isfinite(v) && ok) return;
+  std::ostringstream os;
+  os << "vehicle." << name << " = " << v << " violates " << (std::isfinite(v) ? rule : "finite");
+  throw std::invalid_argument(os.str());
+}
+
+Vehicle Vehicle::carson(const CarsonParams& p) {
+  check("speed_ft_per_s", p.speed_ft_per_s, p.speed_ft_per_s > 0, "speed_ft_per_s > 0");
+  check("gain_scale", p.gain_scale, p.gain_scale > 0, "gain_scale > 0");
+  check("a", p.a, true, "finite");
+  check("b", p.b, true, "finite");
+  check("c", p.c, true, "finite");
+  check("k1", p.k1, true, "finite");
+  // Controllable canonical form of 1/(s^4 + b s^3 + c s^2): w'''' = -b w''' - c w'' + D,
+  // state (w, w', w'', w'''). Y = K (a w + w'), Psi = k1 s Y = k1 K (a w' + w'').
+  const double K = 3.92 * p.speed_ft_per_s * p.gain_scale;
+  Vehicle v;
+  v.name_ = "carson";
+  v.A_ = Eigen::MatrixXd::Zero(4, 4);
+  v.A_(0, 1) = 1.0;
+  v.A_(1, 2) = 1.0;
+  v.A_(2, 3) = 1.0;
+  v.A_(3, 2) = -p.c;
+  v.A_(3, 3) = -p.b;
+  v.B_ = Eigen::VectorXd::Zero(4);
+  v.B_(3) = 1.0;
+  v.c_lat_ = Eigen::RowVectorXd::Zero(4);
+  v.c_lat_ << K * p.a, K, 0.0, 0.0;
+  v.c_yaw_ = Eigen::RowVectorXd::Zero(4);
+  v.c_yaw_ << 0.0, p.k1 * K * p.a, p.k1 * K, 0.0;
+  v.c_acc_ = Eigen::RowVectorXd::Zero(4);
+  v.c_acc_ << 0.0, 0.0, K * p.a, K;  // y'' = K (a w'' + w''')
+  return v;
+}
+
+Vehicle Vehicle::bicycle(const BicycleParams& p) {
+  check("speed_ft_per_s", p.speed_ft_per_s, p.speed_ft_per_s > 0, "speed_ft_per_s > 0");
+  check("mass_kg", p.mass_kg, p.mass_kg > 0, "mass_kg > 0");
+  check("yaw_inertia_kg_m2", p.yaw_inertia_kg_m2, p.yaw_inertia_kg_m2 > 0, "yaw_inertia_kg_m2 > 0");
+  check("front_axle_m", p.front_axle_m, p.front_axle_m > 0, "front_axle_m > 0");
+  check("rear_axle_m", p.rear_axle_m, p.rear_axle_m > 0, "rear_axle_m > 0");
+  check("cornering_front_n_per_rad", p.cornering_front_n_per_rad, p.cornering_front_n_per_rad > 0,
+        "cornering_front_n_per_rad > 0");
+  check("cornering_rear_n_per_rad", p.cornering_rear_n_per_rad, p.cornering_rear_n_per_rad > 0,
+        "cornering_rear_n_per_rad > 0");
+  check("steering_ratio", p.steering_ratio, p.steering_ratio > 0, "steering_ratio > 0");
+  constexpr double kFt = 0.3048;                     // m per ft
+  constexpr double kDeg = std::numbers::pi / 180.0;  // rad per deg
+  const double u = p.speed_ft_per_s * kFt, m = p.mass_kg, I = p.yaw_inertia_kg_m2;
+  const double a = p.front_axle_m, b = p.rear_axle_m;
+  const double Cf = p.cornering_front_n_per_rad, Cr = p.cornering_rear_n_per_rad;
+  const double g = kDeg / p.steering_ratio;  // road-wheel rad per steering-wheel deg
+  // SI state (v lateral velocity m/s, r yaw rate rad/s, psi rad, y m), lane-fixed y' = v + u psi.
+  Vehicle v;
+  v.name_ = "bicycle";
+  v.A_ = Eigen::MatrixXd::Zero(4, 4);
+  v.A_(0, 0) = -(Cf + Cr) / (m * u);
+  v.A_(0, 1) = -(a * Cf - b * Cr) / (m * u) - u;
+  v.A_(1, 0) = -(a * Cf - b * Cr) / (I * u);
+  v.A_(1, 1) = -(a * a * Cf + b * b * Cr) / (I * u);
+  v.A_(2, 1) = 1.0;
+  v.A_(3, 0) = 1.0;
+  v.A_(3, 2) = u;
+  v.B_ = Eigen::VectorXd::Zero(4);
+  v.B_(0) = Cf / m * g;
+  v.B_(1) = a * Cf / I * g;
+  v.c_lat_ = Eigen::RowVectorXd::Zero(4);
+  v.c_lat_(3) = 1.0 / kFt;
+  v.c_yaw_ = Eigen::RowVectorXd::Zero(4);
+  v.c_yaw_(2) = 1.0 / kDeg;
+  // y'' = v' + u psi' = v' + u r.
+  v.c_acc_ = (v.A_.row(0) + u * Eigen::RowVectorXd::Unit(4, 1)) / kFt;
+  v.d_acc_ = v.B_(0) / kFt;
+  return v;
+}
+
+Vehicle Vehicle::double_integrator(const DoubleIntegratorParams& p) {
+  check("k_ft_per_s2_per_deg", p.k_ft_per_s2_per_deg, p.k_ft_per_s2_per_deg > 0,
+        "k_ft_per_s2_per_deg > 0");
+  check("k1", p.k1, true, "finite");
+  Vehicle v;
+  v.name_ = "double_integrator";
+  v.A_ = Eigen::MatrixXd::Zero(2, 2);
+  v.A_(0, 1) = 1.0;
+  v.B_ = Eigen::VectorXd::Zero(2);
+  v.B_(1) = p.k_ft_per_s2_per_deg;
+  v.c_lat_ = Eigen::RowVectorXd::Unit(2, 0);
+  v.c_yaw_ = p.k1 * Eigen::RowVectorXd::Unit(2, 1);  // psi = k1 y'
+  v.c_acc_ = Eigen::RowVectorXd::Zero(2);
+  v.d_acc_ = p.k_ft_per_s2_per_deg;
+  return v;
+}
+
+Vehicle thesis_vehicle() {
+  return Vehicle::carson(CarsonParams{});
+}
+
+}  // namespace drivepop::engine

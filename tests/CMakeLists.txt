@@ -1,0 +1,30 @@
+# Tests mirror the source folders: tests/<lib>/<file>_test.cpp tests <lib>/src/<file>.cpp.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+function(drivepop_test_folder folder)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*_test.cpp)
+  if(NOT sources)
+    return()
+  endif()
+  set(target drivepop_${folder}_tests)
+  add_executable(${target} ${sources})
+  target_link_libraries(${target} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main drivepop_warnings)
+  target_compile_definitions(${target} PRIVATE
+    DRIVEPOP_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/${folder}"
+    DRIVEPOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    DRIVEPOP_BINARY="$<TARGET_FILE:drivepop>")
+  gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${folder})
+endfunction()
+
+drivepop_test_folder(engine drivepop_engine)
+drivepop_test_folder(population drivepop_population)
+drivepop_test_folder(analysis drivepop_analysis)
+drivepop_test_folder(app drivepop_analysis)
+
+# A separate project consumes the installed package through find_package(drivepop).
+add_test(NAME package.find_package_consumer
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBUILD_DIR=${PROJECT_BINARY_DIR}
+          -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/package_consumer
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/package/run_consumer.cmake)
+set_tests_properties(package.find_package_consumer PROPERTIES LABELS package TIMEOUT 600)
