@@ -6,6 +6,7 @@
 #include <tbb/global_control.h>
 
 #include "commands.hpp"
+#include "common.hpp"
 #include "drivepop/engine/stepper.hpp"
 #include "drivepop/population/tables.hpp"
 
@@ -28,10 +29,7 @@ void add_bench(CLI::App& root) {
   sub->add_option("--threads", o->threads, "Worker threads (0: all cores)")
       ->check(CLI::NonNegativeNumber);
   sub->callback([o] {
-    std::unique_ptr<tbb::global_control> gc;
-    if (o->threads > 0)
-      gc = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
-                                                 static_cast<std::size_t>(o->threads));
+    const auto gc = thread_limit(o->threads);
     const auto drivers = population::carson1975_phase2_drivers();
     engine::SimulationOptions so;
     so.warmup_s = 10.0;

@@ -9,6 +9,8 @@ namespace drivepop::app {
 void add_simulate(CLI::App& root);
 void add_fit(CLI::App& root);
 void add_sample(CLI::App& root);
+void add_reproduce(CLI::App& root);
+void add_sweep(CLI::App& root);
 void add_bench(CLI::App& root);
 
 }  // namespace drivepop::app

@@ -15,6 +15,8 @@ int main(int argc, char** argv) {
   drivepop::app::add_simulate(root);
   drivepop::app::add_fit(root);
   drivepop::app::add_sample(root);
+  drivepop::app::add_reproduce(root);
+  drivepop::app::add_sweep(root);
   drivepop::app::add_bench(root);
   try {
     root.parse(argc, argv);

@@ -14,6 +14,9 @@ function(drivepop_test_folder folder)
     DRIVEPOP_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/${folder}"
     DRIVEPOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     DRIVEPOP_BINARY="$<TARGET_FILE:drivepop>")
+  if(TARGET drivepop)
+    add_dependencies(${target} drivepop)  # tests that run the binary
+  endif()
   gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${folder})
 endfunction()
 

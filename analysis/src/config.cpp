@@ -299,6 +299,30 @@ std::string_view numeric_key_units(std::string_view key) {
   return k->units;
 }
 
+std::vector<std::string> vehicle_keys(VehicleModel m) {
+  switch (m) {
+    case VehicleModel::kCarson:
+      return {"vehicle.speed_ft_per_s",
+              "vehicle.gain_scale",
+              "vehicle.a",
+              "vehicle.b",
+              "vehicle.c",
+              "vehicle.k1"};
+    case VehicleModel::kBicycle:
+      return {"vehicle.speed_ft_per_s",
+              "vehicle.mass_kg",
+              "vehicle.yaw_inertia_kg_m2",
+              "vehicle.front_axle_m",
+              "vehicle.rear_axle_m",
+              "vehicle.cornering_front_n_per_rad",
+              "vehicle.cornering_rear_n_per_rad",
+              "vehicle.steering_ratio"};
+    case VehicleModel::kDoubleIntegrator:
+      return {"vehicle.k_ft_per_s2_per_deg", "vehicle.k1"};
+  }
+  return {};
+}
+
 std::string_view to_string(VehicleModel m) {
   switch (m) {
     case VehicleModel::kCarson:
@@ -323,8 +347,11 @@ engine::Vehicle make_vehicle(const VehicleConfig& v) {
       p.speed_ft_per_s = v.speed_ft_per_s;
       return engine::Vehicle::bicycle(p);
     }
-    case VehicleModel::kDoubleIntegrator:
-      return engine::Vehicle::double_integrator(v.double_integrator);
+    case VehicleModel::kDoubleIntegrator: {
+      engine::DoubleIntegratorParams p = v.double_integrator;
+      p.k1 = v.carson.k1;  // vehicle.k1 is shared by the carson and double_integrator models
+      return engine::Vehicle::double_integrator(p);
+    }
   }
   throw std::logic_error("make_vehicle: unknown model");
 }

@@ -65,6 +65,8 @@ std::string_view numeric_key_units(std::string_view key);
 void validate(const Config& c);
 
 engine::Vehicle make_vehicle(const VehicleConfig& v);
+// The numeric keys that parameterise the given vehicle model.
+std::vector<std::string> vehicle_keys(VehicleModel m);
 std::string_view to_string(VehicleModel m);
 
 }  // namespace drivepop::analysis

@@ -1,0 +1,70 @@
+#include "drivepop/analysis/simulate.hpp"
+
+#include <tbb/parallel_for.h>
+
+#include "drivepop/analysis/results.hpp"
+
+namespace drivepop::analysis {
+
+SimulationOutput simulate_drivers(const Config& cfg, const std::vector<engine::Driver>& drivers,
+                                  bool keep_history, std::uint64_t variant) {
+  validate(cfg);
+  const engine::Vehicle vehicle = make_vehicle(cfg.vehicle);
+  SimulationOutput out;
+  out.drivers = drivers.size();
+  out.replicates = static_cast<std::size_t>(cfg.replicates);
+  out.runs.resize(out.drivers * out.replicates);
+  out.linear.resize(out.drivers);
+  if (keep_history) out.histories.resize(out.drivers);
+  // One immutable loop per driver; runs share it read-only.
+  std::vector<std::optional<engine::ClosedLoop>> loops(out.drivers);
+  tbb::parallel_for(std::size_t{0}, out.drivers, [&](std::size_t i) {
+    loops[i].emplace(vehicle, drivers[i], cfg.environment, cfg.simulation);
+    out.linear[i] = engine::linear_stability(vehicle, drivers[i]);
+  });
+  tbb::parallel_for(std::size_t{0}, out.runs.size(), [&](std::size_t j) {
+    const std::size_t i = j / out.replicates, r = j % out.replicates;
+    engine::RunOptions ro;
+    if (keep_history && r == 0) ro.history = &out.histories[i];
+    out.runs[j] = engine::simulate_run(*loops[i], engine::RunKey{cfg.seed, variant, i, r}, ro);
+  });
+  return out;
+}
+
+void write_simulation(const std::string& path, const Config& cfg,
+                      const std::vector<engine::Driver>& drivers, const SimulationOutput& out,
+                      const std::string& command) {
+  ResultsWriter w(path, ResultsHeader{cfg.seed, to_toml(cfg), command},
+                  ResultsWriter::Mode::atomic);
+  w.write_drivers(drivers);
+  Variants v;
+  v.labels.push_back(std::string(to_string(cfg.vehicle.model)));
+  for (const auto& key : vehicle_keys(cfg.vehicle.model))
+    v.parameters.push_back({key, {get_numeric(cfg, key)}, std::string(numeric_key_units(key))});
+  w.write_variants(v);
+  w.create_runs(1, out.drivers, out.replicates);
+  std::vector<LinearStabilityRow> lin;
+  for (const auto& s : out.linear) lin.push_back({s.max_real, s.damping, s.freq_rad_per_s});
+  w.write_runs(RunBlock{0, 0, out.drivers, 0, out.replicates}, out.runs, lin);
+  if (!out.histories.empty()) {
+    h5::Group hist = w.file().root().create_group("history");
+    hist.set_attribute("description",
+                       "time histories of replicate 0 of each driver row, every step from t = 0 "
+                       "(warm-up included)");
+    for (std::size_t i = 0; i < out.histories.size(); ++i) {
+      const engine::HistoryBuffer& h = out.histories[i];
+      h5::Group g = hist.create_group(std::to_string(i));
+      g.write("t", std::span<const double>(h.t), {}, "s");
+      g.write("y", std::span<const double>(h.y), {}, "ft");
+      g.write("psi", std::span<const double>(h.psi), {}, "deg");
+      g.write("delta", std::span<const double>(h.delta), {}, "deg");
+      g.write("delta_l", std::span<const double>(h.delta_l), {}, "deg");
+      g.write("delta_h", std::span<const double>(h.delta_h), {}, "deg");
+      g.write("y_m", std::span<const double>(h.y_m), {}, "ft");
+      g.write("gust", std::span<const double>(h.gust), {}, "deg");
+    }
+  }
+  w.finish();
+}
+
+}  // namespace drivepop::analysis

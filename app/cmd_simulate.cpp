@@ -1,0 +1,112 @@
+// drivepop simulate: one or a few drivers on one configured vehicle, measures (and time
+// histories) to HDF5. Without --drivers it runs the ten Phase-2 drivers of Table 4 and prints
+// their mean squares beside the thesis's Table 5.
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include <tbb/global_control.h>
+
+#include "commands.hpp"
+#include "common.hpp"
+#include "drivepop/analysis/simulate.hpp"
+#include "drivepop/population/tables.hpp"
+
+namespace drivepop::app {
+
+namespace {
+
+struct SimulateOptions {
+  std::string drivers_csv;
+  std::string config_toml;
+  std::optional<std::uint64_t> seed;
+  bool history = false;
+  std::string out = "drivepop_simulate.h5";
+  int threads = 0;
+};
+
+std::string fmt_ms(double v) {
+  char buf[32];
+  if (std::isnan(v)) return "     -";
+  std::snprintf(buf, sizeof buf, "%.4f", v);
+  return buf;
+}
+
+void print_table(const std::vector<engine::Driver>& drivers, const analysis::SimulationOutput& out,
+                 bool thesis) {
+  std::optional<population::Table> t5;
+  if (thesis) t5 = population::embedded_table("carson1975_table5_phase2_models");
+  std::printf(
+      "Mean squares over the window (replicate 0); steering deg^2, lateral ft^2, yaw deg^2\n");
+  if (thesis)
+    std::printf("%-3s | %-24s | %-24s | %-24s | %-24s | %s\n", "#", "MS steer  (Table 5)",
+                "MS delta_L (Table 5)", "MS y      (Table 5)", "MS psi    (Table 5)", "lin max Re");
+  else
+    std::printf("%-3s | %-8s | %-8s | %-8s | %-8s | %-6s | %s\n", "#", "MS steer", "MS dL", "MS y",
+                "MS psi", "SDLP", "lin max Re");
+  for (std::size_t i = 0; i < drivers.size(); ++i) {
+    const engine::RunMeasures& m = out.at(i);
+    const std::string div = m.diverged ? "  DIVERGED" : "";
+    if (thesis) {
+      const auto& row = t5->rows.at(i);
+      auto cell = [&](double v, const char* col) {
+        return fmt_ms(v) + "  (" + fmt_ms(row[t5->column(col)]) + ")      ";
+      };
+      std::printf("%-3zu | %s | %s | %s | %s | %+.3f%s\n", i + 1,
+                  cell(m.ms_steer, "ms_steer_total").c_str(),
+                  cell(m.ms_delta_l, "ms_steer_lowpass").c_str(), cell(m.ms_lat, "ms_lat").c_str(),
+                  cell(m.ms_yaw, "ms_yaw").c_str(), out.linear[i].max_real, div.c_str());
+    } else {
+      std::printf("%-3zu | %-8s | %-8s | %-8s | %-8s | %-6s | %+.3f%s\n", i + 1,
+                  fmt_ms(m.ms_steer).c_str(), fmt_ms(m.ms_delta_l).c_str(),
+                  fmt_ms(m.ms_lat).c_str(), fmt_ms(m.ms_yaw).c_str(), fmt_ms(m.sdlp).c_str(),
+                  out.linear[i].max_real, div.c_str());
+    }
+  }
+}
+
+}  // namespace
+
+void add_simulate(CLI::App& root) {
+  auto o = std::make_shared<SimulateOptions>();
+  auto* sub = root.add_subcommand(
+      "simulate",
+      "Simulate drivers on one configured vehicle; measures (and time histories) to HDF5.\n"
+      "Without --drivers: the ten Phase-2 drivers of Table 4, printed beside Table 5.");
+  sub->add_option(
+      "--drivers", o->drivers_csv,
+      "Driver CSV with header k_y,k_psi,y0,psi0,tau,ms_delta_h,ms_y_m (one driver a row)");
+  sub->add_option("--config", o->config_toml, "Configuration TOML (see README)");
+  sub->add_option("--seed", o->seed, "Master seed (overrides the configuration's seed)");
+  sub->add_flag("--history", o->history, "Also write /history/<row>/{t,y,psi,delta,...}");
+  sub->add_option("--out", o->out, "Output HDF5 file")->capture_default_str();
+  sub->add_option("--threads", o->threads, "Worker threads (0: all cores)")
+      ->check(CLI::NonNegativeNumber);
+  sub->callback([o, sub] {
+    const auto gc = thread_limit(o->threads);
+    analysis::Config cfg;
+    if (!o->config_toml.empty()) cfg = analysis::load_config(o->config_toml);
+    if (o->seed) cfg.seed = *o->seed;
+    const bool thesis = o->drivers_csv.empty();
+    const std::vector<engine::Driver> drivers = thesis
+                                                    ? population::carson1975_phase2_drivers()
+                                                    : population::read_driver_csv(o->drivers_csv);
+    check_output_path("--out", o->out);
+    const analysis::SimulationOutput out = analysis::simulate_drivers(cfg, drivers, o->history);
+    analysis::write_simulation(o->out, cfg, drivers, out, command_line(sub));
+    if (thesis)
+      std::printf(
+          "Table 4 drivers on the thesis vehicle (gain_scale = %g, gust MS %g deg^2 at %g rad/s)\n",
+          cfg.vehicle.carson.gain_scale, cfg.environment.gust.ms_deg2,
+          cfg.environment.gust.corner_rad_per_s);
+    print_table(drivers, out, thesis);
+    std::size_t diverged = 0;
+    for (const auto& m : out.runs) diverged += m.diverged;
+    std::printf("%zu runs, %zu diverged; wrote %s\n", out.runs.size(), diverged, o->out.c_str());
+  });
+}
+
+}  // namespace drivepop::app

@@ -1,0 +1,21 @@
+#pragma once
+// Small helpers shared by the subcommands.
+
+#include <memory>
+#include <string>
+
+#include <tbb/global_control.h>
+#include <CLI/CLI.hpp>
+
+namespace drivepop::app {
+
+// Limits oneTBB to n threads while the returned object lives (n = 0: no limit).
+std::unique_ptr<tbb::global_control> thread_limit(int n);
+
+// Throws std::invalid_argument "<option>: ..." when the output's directory does not exist.
+void check_output_path(const std::string& option, const std::string& path);
+
+// "drivepop <subcommand> <args>" as given, for the results file's `command` attribute.
+std::string command_line(const CLI::App* sub);
+
+}  // namespace drivepop::app

@@ -1,0 +1,80 @@
+// Configuration: defaults, round trip through to_toml, key access, refusals by key name.
+#include "drivepop/analysis/config.hpp"
+
+#include <gtest/gtest.h>
+
+using namespace drivepop::analysis;
+
+TEST(Config, DefaultsAreTheDesignDefaults) {
+  const Config c = parse_config("", "empty.toml");
+  EXPECT_EQ(c.seed, 1u);
+  EXPECT_DOUBLE_EQ(c.simulation.dt_s, 0.01);
+  EXPECT_DOUBLE_EQ(c.simulation.warmup_s, 50.0);
+  EXPECT_DOUBLE_EQ(c.simulation.duration_s, 250.0);
+  EXPECT_DOUBLE_EQ(c.vehicle.speed_ft_per_s, 80.67);
+  EXPECT_DOUBLE_EQ(c.environment.make_work.low_rad_per_s, 1.0);
+  EXPECT_DOUBLE_EQ(c.environment.make_work.high_rad_per_s, 2.5);
+  EXPECT_DOUBLE_EQ(c.environment.drift.corner_rad_per_s, 0.1);
+  EXPECT_DOUBLE_EQ(c.simulation.lane_margin_ft, 3.0);
+  EXPECT_EQ(c.population.n, 1000);
+}
+
+TEST(Config, RoundTripsThroughToml) {
+  const Config a = parse_config(R"(seed = 77
+[simulation]
+dt_s = 0.02
+replicates = 3
+[vehicle]
+model = "bicycle"
+cornering_rear_n_per_rad = 123456.5
+[gust]
+kind = "sine"
+sine_amplitude_deg = 0.25
+[[sweep.axis]]
+parameter = "vehicle.speed_ft_per_s"
+start = 60.0
+stop = 100.0
+count = 5
+)",
+                                "a.toml");
+  ASSERT_EQ(a.sweep_axes.size(), 1u);
+  EXPECT_EQ(a.sweep_axes[0].values, (std::vector<double>{60, 70, 80, 90, 100}));
+  const Config b = parse_config(to_toml(a), "b.toml");
+  EXPECT_EQ(to_toml(a), to_toml(b));
+  EXPECT_EQ(b.seed, 77u);
+  EXPECT_EQ(b.replicates, 3);
+  EXPECT_EQ(b.vehicle.model, VehicleModel::kBicycle);
+  EXPECT_DOUBLE_EQ(b.vehicle.bicycle.cornering_rear_n_per_rad, 123456.5);
+  EXPECT_EQ(b.environment.gust.kind, drivepop::engine::GustKind::kSine);
+  for (const auto& k : numeric_keys()) EXPECT_EQ(get_numeric(a, k), get_numeric(b, k)) << k;
+}
+
+TEST(Config, NumericKeysAreSettableByName) {
+  Config c;
+  set_numeric(c, "vehicle.speed_ft_per_s", 100.0);
+  set_numeric(c, "gust.ms_deg2", 0.5);
+  EXPECT_DOUBLE_EQ(c.vehicle.speed_ft_per_s, 100.0);
+  EXPECT_DOUBLE_EQ(c.environment.gust.ms_deg2, 0.5);
+  EXPECT_EQ(numeric_key_units("vehicle.speed_ft_per_s"), "ft/s");
+  EXPECT_THROW(set_numeric(c, "vehicle.speed", 1.0), std::invalid_argument);
+}
+
+TEST(Config, RefusesByKeyName) {
+  auto msg = [](const char* text) {
+    try {
+      parse_config(text, "x.toml");
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(msg("[lane]\nmargin = 3\n"), "x.toml:2: unknown key 'lane.margin'");
+  EXPECT_EQ(msg("[weather]\nrain = 1\n"), "x.toml:1: unknown key 'weather'");
+  EXPECT_EQ(msg("seed = -1\n"), "x.toml:1: seed = -1 violates seed >= 0");
+  EXPECT_EQ(msg("[simulation]\nreplicates = 1.5\n"),
+            "x.toml:2: simulation.replicates = 1.5 violates type integer");
+  EXPECT_EQ(msg("[[sweep.axis]]\nparameter = \"vehicle.colour\"\nvalues = [1]\n"),
+            "x.toml:2: sweep.axis.parameter = \"vehicle.colour\" violates: not a numeric "
+            "configuration key");
+  EXPECT_EQ(msg("[simulation]\ntau = 0.5\n"), "x.toml:2: unknown key 'simulation.tau'");
+}

@@ -1,0 +1,77 @@
+// Vehicle state-space models against their transfer functions and textbook steady states.
+#include "drivepop/engine/vehicle.hpp"
+
+#include <gtest/gtest.h>
+
+#include <complex>
+
+using namespace drivepop::engine;
+using cd = std::complex<double>;
+
+namespace {
+cd response(const Vehicle& v, const Eigen::RowVectorXd& c, cd s) {
+  const Eigen::Index n = v.states();
+  const Eigen::MatrixXcd M = s * Eigen::MatrixXcd::Identity(n, n) - v.A().cast<cd>();
+  const Eigen::VectorXcd x = M.partialPivLu().solve(v.B().cast<cd>());
+  return (c.cast<cd>() * x)(0);
+}
+}  // namespace
+
+TEST(Vehicle, CarsonMatchesEq27TransferFunction) {
+  CarsonParams p;
+  p.gain_scale = 2e-3;
+  const Vehicle v = Vehicle::carson(p);
+  // Eq. 27: Y/D = 1.96 u (2 s + 21) / (s^2 (s^2 + 1.6 s + 7)), scaled; Psi = 1.17 s Y.
+  for (cd s : {cd(0, 0.3), cd(0, 1.0), cd(0.2, 2.5), cd(0, 10.0)}) {
+    const cd Y = p.gain_scale * 1.96 * p.speed_ft_per_s * (2.0 * s + 21.0) /
+                 (s * s * (s * s + 1.6 * s + 7.0));
+    EXPECT_LT(std::abs(response(v, v.c_lat(), s) - Y), 1e-12 * std::abs(Y));
+    EXPECT_LT(std::abs(response(v, v.c_yaw(), s) - 1.17 * s * Y), 1e-12 * std::abs(s * Y));
+    EXPECT_LT(std::abs(response(v, v.c_acc(), s) + v.d_acc() - s * s * Y),
+              1e-10 * std::abs(s * s * Y));
+  }
+}
+
+TEST(Vehicle, DoubleIntegratorMatchesEqs7And8) {
+  const Vehicle v = Vehicle::double_integrator({0.8, 1.17});
+  for (cd s : {cd(0, 0.5), cd(0.1, 2.0)}) {
+    EXPECT_LT(std::abs(response(v, v.c_lat(), s) - 0.8 / (s * s)), 1e-12);
+    EXPECT_LT(std::abs(response(v, v.c_yaw(), s) - 0.8 * 1.17 / s), 1e-12);
+  }
+}
+
+TEST(Vehicle, BicycleSteadyStateYawRateMatchesUndersteerFormula) {
+  BicycleParams p;
+  const Vehicle v = Vehicle::bicycle(p);
+  // Steady turning: r / delta_f = u / (L + K u^2), K = m (b Cr - a Cf) / (L Cf Cr) (s^2/m).
+  const double u = p.speed_ft_per_s * 0.3048, L = p.front_axle_m + p.rear_axle_m;
+  const double K =
+      p.mass_kg *
+      (p.rear_axle_m * p.cornering_rear_n_per_rad - p.front_axle_m * p.cornering_front_n_per_rad) /
+      (L * p.cornering_front_n_per_rad * p.cornering_rear_n_per_rad);
+  const double delta_f = (3.14159265358979323846 / 180.0) / p.steering_ratio;  // 1 deg at the wheel
+  const Eigen::Matrix2d A2 = v.A().topLeftCorner(2, 2);
+  const Eigen::Vector2d vr = A2.partialPivLu().solve(-v.B().head(2));
+  EXPECT_NEAR(vr(1), u / (L + K * u * u) * delta_f, 1e-12);
+  // Lateral position is two integrations of the lateral/yaw system: Y/D ~ 1/s^2 at low s.
+  const cd s(0, 1e-3);
+  const cd Y = response(v, v.c_lat(), s);
+  EXPECT_NEAR(std::arg(Y * s * s), 0.0, 2e-2);
+  EXPECT_GT((Y * s * s).real(), 0.0);
+  // Lateral acceleration of a steady turn = u r (y'' with v' = 0).
+  EXPECT_NEAR((v.c_acc().head(2) * vr)(0) + v.d_acc(), u * vr(1) / 0.3048, 1e-9);
+}
+
+TEST(Vehicle, RejectsNonPhysicalParameters) {
+  BicycleParams p;
+  p.mass_kg = -1;
+  try {
+    Vehicle::bicycle(p);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "vehicle.mass_kg = -1 violates mass_kg > 0");
+  }
+  CarsonParams c;
+  c.gain_scale = 0;
+  EXPECT_THROW(Vehicle::carson(c), std::invalid_argument);
+}
