@@ -1,0 +1,227 @@
+#pragma once
+// The drivepop results file (DESIGN.md section 3; docs/hdf5_layout.md): format
+// "drivepop.results", format_version 1, and the drivers-only file "drivepop.drivers",
+// format_version 1. Written and read through the one thin HDF5 layer (h5.hpp).
+//
+// Two ways of writing, both leaving nothing misleading under the output name:
+// * one-shot commands (simulate, sample, stability) write atomically: the file is written as
+//   "<path>.part" and renamed to <path> by finish() only; if anything throws before, the .part
+//   file is removed (ResultsWriter::Mode::atomic, write_atomically(), write_drivers_file()).
+// * the long sweep writes in place (Mode::in_place): the root attribute `complete` is 0 while
+//   the file is written and becomes 1 in finish(); an interrupted sweep leaves a readable file
+//   with complete = 0, its unwritten run cells at their fill values (NaN, samples = -1).
+
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <span>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "drivepop/analysis/h5.hpp"
+#include "drivepop/engine/driver.hpp"
+#include "drivepop/engine/measures.hpp"
+
+namespace drivepop::analysis {
+
+inline constexpr std::string_view kResultsFormat = "drivepop.results";
+inline constexpr std::int64_t kResultsFormatVersion = 1;
+inline constexpr std::string_view kDriversFormat = "drivepop.drivers";
+inline constexpr std::int64_t kDriversFormatVersion = 1;
+
+// The software version written to `software_version` (DRIVEPOP_VERSION of the build).
+std::string_view software_version() noexcept;
+
+// What a run of drivepop puts at the root of its file besides format and version.
+struct ResultsHeader {
+  std::uint64_t seed = 0;
+  std::string config_text;  // the full configuration (TOML) the run used
+  std::string command;      // the command line, e.g. "drivepop sweep study.toml"
+};
+
+// The root attributes of a drivepop file, as read back.
+struct FileInfo {
+  std::string format;
+  std::int64_t format_version = 0;
+  std::string software_version;
+  std::uint64_t seed = 0;
+  std::string config_text;
+  std::string command;
+  std::string created_utc;  // ISO 8601, "2024-05-01T12:34:56Z"
+  bool complete = false;
+};
+
+// A file that is not the drivepop file expected: wrong or missing `format`, unsupported
+// `format_version`, missing or inconsistent datasets. The message names the file.
+class FormatError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Linear stability of one (variant, driver) pair; the fields of engine::LinearStability.
+struct LinearStabilityRow {
+  double max_real = engine::RunMeasures::kNaN;        // max Re(lambda), 1/s (< 0: stable)
+  double damping = engine::RunMeasures::kNaN;         // damping ratio of least damped mode
+  double freq_rad_per_s = engine::RunMeasures::kNaN;  // its natural frequency, rad/s
+};
+
+// One vehicle or condition parameter of the variants: /variants/<name>, shape (V).
+struct VariantParameter {
+  std::string name;  // e.g. "vehicle.speed_ft_per_s" (no '/', not "label")
+  std::vector<double> values;
+  std::string units;  // e.g. "ft/s"; "" for none
+};
+
+struct Variants {
+  std::vector<VariantParameter> parameters;
+  std::vector<std::string> labels;  // /variants/label, one per variant
+};
+
+// A block of /runs cells: one variant, drivers [driver_begin, driver_end), replicates
+// [replicate_begin, replicate_end). Its measures are ordered driver-major, replicate fastest
+// (the row-major order of the (V, N, R) datasets).
+struct RunBlock {
+  std::size_t variant = 0;
+  std::size_t driver_begin = 0;
+  std::size_t driver_end = 0;
+  std::size_t replicate_begin = 0;
+  std::size_t replicate_end = 1;
+};
+
+// One /summary statistic, shape (V); ci_low/ci_high are optional (empty: not written).
+struct SummaryColumn {
+  std::vector<double> value;
+  std::vector<double> ci_low;
+  std::vector<double> ci_high;
+};
+
+struct Summary {
+  SummaryColumn stable_fraction;    // fraction of drivers with lin_max_real < 0, "1"
+  SummaryColumn diverged_fraction;  // fraction of runs that diverged, "1"
+  SummaryColumn sdlp_p50;           // median SDLP over the non-diverged runs, ft
+  SummaryColumn sdlp_p95;           // 95th percentile of SDLP, ft
+  SummaryColumn lane_exceed_prob;   // fraction of runs that ever left the lane, "1"
+};
+
+// Everything of /runs read back; cells in row-major (V, N, R) order.
+struct RunsData {
+  std::size_t variants = 0;
+  std::size_t drivers = 0;
+  std::size_t replicates = 1;
+  std::vector<engine::RunMeasures> measures;
+  std::vector<LinearStabilityRow> linear;  // same shape as measures
+  std::size_t index(std::size_t v, std::size_t n, std::size_t r = 0) const {
+    return (v * drivers + n) * replicates + r;
+  }
+  const engine::RunMeasures& at(std::size_t v, std::size_t n, std::size_t r = 0) const {
+    return measures.at(index(v, n, r));
+  }
+};
+
+// The name of the temporary file of an atomic write: path + ".part".
+std::string part_path(const std::string& path);
+
+// Calls write(part_path(path)), which must write and close the file, then renames the .part
+// file to path (replacing an existing one). If write throws, the .part file is removed and the
+// exception propagates: nothing half-written is left under either name.
+void write_atomically(const std::string& path,
+                      const std::function<void(const std::string& part)>& write);
+
+class ResultsWriter {
+ public:
+  enum class Mode { in_place, atomic };
+
+  // Creates the file (in_place: path; atomic: path + ".part"), truncating an existing one, and
+  // writes the root attributes with complete = 0.
+  ResultsWriter(const std::string& path, const ResultsHeader& header, Mode mode = Mode::in_place);
+  // Unfinished: in_place closes the file as it is (complete = 0); atomic removes the .part.
+  ~ResultsWriter();
+  ResultsWriter(const ResultsWriter&) = delete;
+  ResultsWriter& operator=(const ResultsWriter&) = delete;
+
+  // /drivers/{k_y,...,ms_y_m}, shape (N), with units (engine::kDriverColumns/kDriverUnits).
+  void write_drivers(const std::vector<engine::Driver>& drivers);
+  // /variants/<parameter> (V) with units and /variants/label (V).
+  void write_variants(const Variants& variants);
+  // Creates every /runs dataset, shape (V, N) if replicates == 1 else (V, N, R), chunked and
+  // filled with NaN (diverged 0, samples -1) so that unwritten cells are recognisable.
+  void create_runs(std::size_t variants, std::size_t drivers, std::size_t replicates = 1);
+  // Writes one block of cells (see RunBlock). linear has one row per driver of the block (it
+  // does not depend on the replicate and is written to every replicate of the block) or is
+  // empty (lin_* stay NaN). Throws std::invalid_argument on sizes or ranges out of /runs.
+  void write_runs(const RunBlock& block, std::span<const engine::RunMeasures> measures,
+                  std::span<const LinearStabilityRow> linear = {});
+  // /summary/{stable_fraction,...} shape (V), plus <name>_ci_low/_ci_high when given.
+  void write_summary(const Summary& summary);
+
+  void flush();
+  // Sets complete = 1, flushes and closes the file; atomic: renames path.part to path.
+  void finish();
+  bool finished() const noexcept { return finished_; }
+
+  const std::string& path() const noexcept { return path_; }                // the final name
+  const std::string& writing_path() const noexcept { return write_path_; }  // being written
+  // The open file, to add groups beyond the contract (e.g. /history). Throws after finish().
+  h5::File& file();
+
+ private:
+  void close_datasets() noexcept;
+  std::string path_;
+  std::string write_path_;
+  Mode mode_;
+  bool finished_ = false;
+  std::optional<h5::File> file_;
+  std::vector<h5::Dataset> run_sets_;  // open /runs datasets, see results.cpp kRunFields order
+  std::optional<std::size_t> n_variants_, n_drivers_;
+  std::size_t n_replicates_ = 1;
+  bool runs_created_ = false;
+};
+
+// A drivers-only file: /drivers plus the root attributes (format "drivepop.drivers", version
+// 1, complete = 1), written atomically.
+void write_drivers_file(const std::string& path, const std::vector<engine::Driver>& drivers,
+                        std::uint64_t seed, const std::string& config_text);
+
+// Reads the root attributes of any drivepop file (missing `format` throws FormatError).
+FileInfo read_file_info(const h5::File& file);
+
+// Throws FormatError unless info.format == format and info.format_version == version.
+void require_format(const FileInfo& info, std::string_view format, std::int64_t version,
+                    const std::string& path);
+
+struct DriversFile {
+  FileInfo info;
+  std::vector<engine::Driver> drivers;
+};
+// Reads /drivers of a drivers file (or of a results file, whose /drivers has the same layout).
+DriversFile read_drivers_file(const std::string& path);
+
+// Reads a results file; the constructor refuses any format but drivepop.results version 1.
+// A file with complete = 0 is read as it is (check info().complete).
+class ResultsReader {
+ public:
+  explicit ResultsReader(const std::string& path);
+  const FileInfo& info() const noexcept { return info_; }
+  const std::string& path() const noexcept { return path_; }
+
+  bool has_drivers() const;
+  bool has_variants() const;
+  bool has_runs() const;
+  bool has_summary() const;
+
+  std::vector<engine::Driver> drivers() const;
+  Variants variants() const;
+  RunsData runs() const;
+  Summary summary() const;
+  const h5::File& file() const noexcept { return file_; }
+
+ private:
+  std::string path_;
+  h5::File file_;
+  FileInfo info_;
+};
+
+}  // namespace drivepop::analysis
