@@ -1,0 +1,103 @@
+// drivepop fit: the population model (hurdle marginals chosen by AICc, a shrunk Gaussian copula,
+// bootstrap intervals) from subject parameters; prints every candidate and writes model.toml.
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "commands.hpp"
+#include "common.hpp"
+#include "drivepop/population/model.hpp"
+#include "drivepop/population/model_file.hpp"
+
+namespace drivepop::app {
+
+namespace {
+struct FitCommand {
+  std::string subjects;
+  std::string out;
+  std::uint64_t seed = 1;
+  std::size_t bootstrap = 1000;
+  double ci_level = 0.95;
+  std::string copula = "gaussian";
+  std::string shrinkage = "schafer_strimmer";
+  double intensity = -1.0;
+  std::vector<std::string> families;
+  std::vector<std::string> force;
+  int threads = 0;
+};
+}  // namespace
+
+void add_fit(CLI::App& root) {
+  auto o = std::make_shared<FitCommand>();
+  auto* sub = root.add_subcommand(
+      "fit",
+      "Fit the driver population model (marginals by AICc with a hurdle at zero, Gaussian "
+      "copula shrunk towards independence, bootstrap intervals) and write it as TOML");
+  sub->add_option("--subjects", o->subjects,
+                  "Subject CSV with columns k_y,k_psi,y0,psi0,ms_delta_h,ms_y_m (optional "
+                  "model|subject|id and tau); default: the thesis's Table 4");
+  sub->add_option("--out", o->out, "Model file to write (TOML)")->required();
+  sub->add_option("--seed", o->seed, "Bootstrap seed")->capture_default_str();
+  sub->add_option("--bootstrap", o->bootstrap, "Bootstrap resamples (0: none)")
+      ->capture_default_str();
+  sub->add_option("--ci-level", o->ci_level, "Level of the percentile intervals")
+      ->capture_default_str();
+  sub->add_option("--copula", o->copula, "gaussian | independence")->capture_default_str();
+  sub->add_option("--shrinkage", o->shrinkage,
+                  "Shrinkage intensity method: schafer_strimmer | loo_cv | fixed")
+      ->capture_default_str();
+  sub->add_option("--shrinkage-intensity", o->intensity,
+                  "Fixed intensity in [0, 1] (implies --shrinkage fixed)");
+  sub->add_option("--families", o->families,
+                  "Candidate families (default all: lognormal gamma weibull truncated_normal "
+                  "lognormal3)");
+  sub->add_option("--force", o->force,
+                  "PARAM=FAMILY: use this family for PARAM instead of the AICc choice");
+  sub->add_option("--threads", o->threads, "Worker threads (0: all cores)")->capture_default_str();
+  sub->callback([o, sub] {
+    const auto gc = thread_limit(o->threads);
+    check_output_path("--out", o->out);
+    population::FitOptions f;
+    f.seed = o->seed;
+    f.bootstrap_resamples = o->bootstrap;
+    f.ci_level = o->ci_level;
+    f.copula.kind = population::copula_kind_from_name(o->copula);
+    f.copula.shrinkage = population::shrinkage_method_from_name(o->shrinkage);
+    if (sub->count("--shrinkage-intensity") > 0) {
+      f.copula.shrinkage = population::ShrinkageMethod::kFixed;
+      f.copula.fixed_intensity = o->intensity;
+    }
+    if (!o->families.empty()) {
+      f.marginal.candidates.clear();
+      for (const auto& s : o->families)
+        f.marginal.candidates.push_back(population::family_from_name(s));
+    }
+    for (const auto& s : o->force) {
+      const auto eq = s.find('=');
+      if (eq == std::string::npos)
+        throw std::invalid_argument("--force: '" + s + "' violates the form PARAM=FAMILY");
+      const std::string name = s.substr(0, eq);
+      std::size_t j = 0;
+      while (j < population::kNumFree && population::kFreeParameters[j] != name) ++j;
+      if (j == population::kNumFree)
+        throw std::invalid_argument("--force: unknown parameter '" + name +
+                                    "' (known: k_y, k_psi, y0, psi0, ms_delta_h, ms_y_m)");
+      f.force[j] = true;
+      f.forced[j] = population::family_from_name(s.substr(eq + 1));
+    }
+    if (o->seed > static_cast<std::uint64_t>(INT64_MAX))
+      throw std::invalid_argument("--seed: " + std::to_string(o->seed) + " violates seed < 2^63");
+    const population::Subjects subjects = o->subjects.empty()
+                                              ? population::carson1975_subjects()
+                                              : population::read_subjects_csv(o->subjects);
+    population::PopulationModel m = population::fit_population(subjects, f);
+    m.software_version = DRIVEPOP_VERSION;
+    std::cout << population::format_fit_report(m);
+    population::write_model_file(o->out, m);
+    std::cout << "\nwrote " << o->out << "\n";
+  });
+}
+
+}  // namespace drivepop::app

@@ -1,0 +1,135 @@
+// drivepop sample: synthetic drivers from a population model file (plain Monte Carlo, Latin
+// hypercube or scrambled Sobol), optionally with parameter uncertainty (a population of
+// populations) and a linear-stability filter on the reference vehicle; CSV or HDF5 /drivers.
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <sstream>
+#include <string>
+
+#include "commands.hpp"
+#include "common.hpp"
+#include "drivepop/analysis/results.hpp"
+#include "drivepop/engine/stability.hpp"
+#include "drivepop/engine/vehicle.hpp"
+#include "drivepop/population/model_file.hpp"
+#include "drivepop/population/sampler.hpp"
+#include "drivepop/population/tables.hpp"
+
+namespace drivepop::app {
+
+namespace {
+struct SampleCommand {
+  std::string model;
+  std::string out;
+  std::size_t n = 1000;
+  std::uint64_t seed = 1;
+  std::string method = "mc";
+  std::size_t populations = 0;
+  bool reject_unstable = false;
+  std::uint32_t max_attempts = 100;
+  int threads = 0;
+};
+
+bool ends_with(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() &&
+         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+}  // namespace
+
+void add_sample(CLI::App& root) {
+  auto o = std::make_shared<SampleCommand>();
+  auto* sub = root.add_subcommand(
+      "sample", "Draw synthetic drivers from a population model file (drivepop fit --out)");
+  sub->add_option("--model", o->model, "Population model file (TOML)")->required();
+  sub->add_option("--out", o->out, "Driver file to write: .csv or .h5")->required();
+  sub->add_option("--n", o->n, "Number of drivers (per population with --populations)")
+      ->capture_default_str();
+  sub->add_option("--seed", o->seed, "Sampling seed")->capture_default_str();
+  sub->add_option("--method", o->method, "mc | lhs | sobol")->capture_default_str();
+  sub->add_option("--populations", o->populations,
+                  "P > 0: P populations of N drivers, each from the model refitted to a "
+                  "bootstrap resample of the subjects (parameter uncertainty)")
+      ->capture_default_str();
+  sub->add_flag("--reject-unstable", o->reject_unstable,
+                "Redraw drivers whose linear loop (y0 = psi0 = 0) on the reference vehicle "
+                "(engine::thesis_vehicle) has max Re(lambda) >= 0");
+  sub->add_option("--max-attempts", o->max_attempts,
+                  "Draws per driver before it is flagged unresolved (an error)")
+      ->capture_default_str();
+  sub->add_option("--threads", o->threads, "Worker threads (0: all cores)")->capture_default_str();
+  sub->callback([o] {
+    const auto gc = thread_limit(o->threads);
+    const bool h5 = ends_with(o->out, ".h5");
+    if (!h5 && !ends_with(o->out, ".csv"))
+      throw std::invalid_argument("--out: '" + o->out + "' must end in .csv or .h5");
+    check_output_path("--out", o->out);
+    const population::PopulationModel model = population::read_model_file(o->model);
+    population::SampleOptions s;
+    s.n = o->n;
+    s.seed = o->seed;
+    s.method = population::sample_method_from_name(o->method);
+    s.populations = o->populations;
+    s.max_attempts = o->max_attempts;
+    if (o->reject_unstable) {
+      const engine::Vehicle vehicle = engine::thesis_vehicle();
+      s.acceptable = [vehicle](const engine::Driver& d) {
+        return engine::linear_stability(vehicle, d).max_real < 0.0;
+      };
+    }
+    const population::SampleResult r = population::sample_population(model, s);
+    const auto& rep = r.report;
+    std::printf(
+        "sampled %zu drivers (method %s, seed %llu%s) from %s\n", rep.drivers, o->method.c_str(),
+        static_cast<unsigned long long>(o->seed),
+        o->populations ? (", " + std::to_string(o->populations) + " populations").c_str() : "",
+        o->model.c_str());
+    std::printf(
+        "rejection rule: redraw (plain MC, own sub-stream) up to %u draws per driver; "
+        "invalid draws %zu, %s %zu, redrawn drivers %zu, unresolved %zu\n",
+        o->max_attempts, rep.invalid_draws,
+        o->reject_unstable ? "linearly unstable draws" : "filtered draws", rep.rejected_draws,
+        rep.redrawn_drivers, rep.unresolved);
+    if (rep.unresolved > 0)
+      throw std::runtime_error(std::to_string(rep.unresolved) + " of " +
+                               std::to_string(rep.drivers) + " drivers had no acceptable draw in " +
+                               std::to_string(o->max_attempts) + " attempts (first: driver " +
+                               std::to_string(rep.unresolved_indices.front()) +
+                               "); nothing written");
+    std::ostringstream provenance;
+    provenance << "# drivepop sample\nmodel = \"" << o->model << "\"\nn = " << o->n
+               << "\nseed = " << o->seed << "\nmethod = \"" << o->method
+               << "\"\npopulations = " << o->populations
+               << "\nreject_unstable = " << (o->reject_unstable ? "true" : "false")
+               << "\nmax_attempts = " << o->max_attempts << "\n";
+    if (h5) {
+      analysis::write_drivers_file(o->out, r.drivers, o->seed,
+                                   provenance.str() + "\n# model file:\n" + read_text(o->model));
+    } else {
+      std::vector<std::string> comments = {
+          "drivepop " + std::string(DRIVEPOP_VERSION) + " sample --model " + o->model + " --n " +
+              std::to_string(o->n) + " --seed " + std::to_string(o->seed) + " --method " +
+              o->method + " --populations " + std::to_string(o->populations) +
+              (o->reject_unstable ? " --reject-unstable" : "") + " --max-attempts " +
+              std::to_string(o->max_attempts),
+          "invalid draws " + std::to_string(rep.invalid_draws) + ", rejected draws " +
+              std::to_string(rep.rejected_draws) + ", redrawn drivers " +
+              std::to_string(rep.redrawn_drivers)};
+      if (o->populations > 0)
+        comments.push_back("rows are population-major: population p has rows p*" +
+                           std::to_string(o->n) + " .. (p+1)*" + std::to_string(o->n) + "-1");
+      population::write_driver_csv(o->out, r.drivers, comments);
+    }
+    std::printf("wrote %s\n", o->out.c_str());
+  });
+}
+
+}  // namespace drivepop::app

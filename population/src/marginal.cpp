@@ -1,0 +1,583 @@
+#include "drivepop/population/marginal.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <numeric>
+#include <sstream>
+#include <stdexcept>
+
+#include <boost/math/special_functions/digamma.hpp>
+#include <boost/math/special_functions/erf.hpp>
+#include <boost/math/special_functions/gamma.hpp>
+#include <boost/math/special_functions/trigamma.hpp>
+
+namespace drivepop::population {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kSqrt2 = 1.4142135623730950488;
+constexpr double kLog2Pi = 1.8378770664093454836;
+
+// Standard normal helpers through erfc, accurate in both tails.
+double norm_cdf(double z) {
+  return 0.5 * boost::math::erfc(-z / kSqrt2);
+}
+double norm_sf(double z) {
+  return 0.5 * boost::math::erfc(z / kSqrt2);
+}
+double norm_quantile(double p) {
+  return -kSqrt2 * boost::math::erfc_inv(2.0 * p);
+}
+double norm_log_cdf(double z) {
+  if (z > -30.0) return std::log(norm_cdf(z));
+  // Mills-ratio asymptotics far in the lower tail.
+  return -0.5 * z * z - std::log(-z) - 0.5 * kLog2Pi;
+}
+
+std::string fmt(double v) {
+  std::ostringstream os;
+  os.precision(6);
+  os << v;
+  return os.str();
+}
+
+std::size_t n_params(Family f) {
+  return f == Family::kLognormal3 ? 3 : 2;
+}
+
+// Nelder-Mead minimiser (small dimension, deterministic). Returns the best point.
+std::vector<double> nelder_mead(const std::function<double(const std::vector<double>&)>& f,
+                                std::vector<double> x0, const std::vector<double>& step,
+                                int max_evals) {
+  const std::size_t n = x0.size();
+  for (int restart = 0; restart < 3; ++restart) {
+    std::vector<std::vector<double>> s(n + 1, x0);
+    for (std::size_t i = 0; i < n; ++i) s[i + 1][i] += step[i];
+    std::vector<double> fs(n + 1);
+    for (std::size_t i = 0; i <= n; ++i) fs[i] = f(s[i]);
+    int evals = static_cast<int>(n + 1);
+    while (evals < max_evals) {
+      std::vector<std::size_t> ord(n + 1);
+      std::iota(ord.begin(), ord.end(), 0);
+      std::sort(ord.begin(), ord.end(),
+                [&](std::size_t a, std::size_t b) { return fs[a] < fs[b]; });
+      std::vector<std::vector<double>> s2;
+      std::vector<double> f2;
+      for (auto i : ord) {
+        s2.push_back(s[i]);
+        f2.push_back(fs[i]);
+      }
+      s = std::move(s2);
+      fs = std::move(f2);
+      double spread = 0.0;
+      for (std::size_t i = 1; i <= n; ++i)
+        for (std::size_t j = 0; j < n; ++j) spread = std::max(spread, std::abs(s[i][j] - s[0][j]));
+      if (std::abs(fs[n] - fs[0]) <= 1e-13 * (1.0 + std::abs(fs[0])) && spread < 1e-10) break;
+      std::vector<double> c(n, 0.0);
+      for (std::size_t i = 0; i < n; ++i)
+        for (std::size_t j = 0; j < n; ++j) c[j] += s[i][j] / static_cast<double>(n);
+      auto along = [&](double t) {
+        std::vector<double> p(n);
+        for (std::size_t j = 0; j < n; ++j) p[j] = c[j] + t * (s[n][j] - c[j]);
+        return p;
+      };
+      const auto xr = along(-1.0);
+      const double fr = f(xr);
+      ++evals;
+      if (fr < fs[0]) {
+        const auto xe = along(-2.0);
+        const double fe = f(xe);
+        ++evals;
+        if (fe < fr) {
+          s[n] = xe;
+          fs[n] = fe;
+        } else {
+          s[n] = xr;
+          fs[n] = fr;
+        }
+      } else if (fr < fs[n - 1]) {
+        s[n] = xr;
+        fs[n] = fr;
+      } else {
+        const auto xc = fr < fs[n] ? along(-0.5) : along(0.5);
+        const double fc = f(xc);
+        ++evals;
+        if (fc < std::min(fr, fs[n])) {
+          s[n] = xc;
+          fs[n] = fc;
+        } else {
+          for (std::size_t i = 1; i <= n; ++i) {
+            for (std::size_t j = 0; j < n; ++j) s[i][j] = s[0][j] + 0.5 * (s[i][j] - s[0][j]);
+            fs[i] = f(s[i]);
+            ++evals;
+          }
+        }
+      }
+    }
+    std::size_t best = 0;
+    for (std::size_t i = 1; i <= n; ++i)
+      if (fs[i] < fs[best]) best = i;
+    x0 = s[best];
+  }
+  return x0;
+}
+
+FamilyFit refuse(FamilyFit r, std::string why) {
+  r.ok = false;
+  r.reason = std::move(why);
+  r.params.clear();
+  return r;
+}
+
+}  // namespace
+
+std::string_view family_name(Family f) {
+  switch (f) {
+    case Family::kLognormal:
+      return "lognormal";
+    case Family::kGamma:
+      return "gamma";
+    case Family::kWeibull:
+      return "weibull";
+    case Family::kTruncatedNormal:
+      return "truncated_normal";
+    case Family::kLognormal3:
+      return "lognormal3";
+  }
+  return "?";
+}
+
+Family family_from_name(std::string_view name) {
+  for (Family f : kAllFamilies)
+    if (family_name(f) == name) return f;
+  throw std::invalid_argument("unknown distribution family '" + std::string(name) +
+                              "' (known: lognormal, gamma, weibull, truncated_normal, lognormal3)");
+}
+
+std::vector<std::string_view> family_parameter_names(Family f) {
+  switch (f) {
+    case Family::kLognormal:
+      return {"mu", "sigma"};
+    case Family::kGamma:
+      return {"shape", "scale"};
+    case Family::kWeibull:
+      return {"shape", "scale"};
+    case Family::kTruncatedNormal:
+      return {"mu", "sigma"};
+    case Family::kLognormal3:
+      return {"mu", "sigma", "location"};
+  }
+  return {};
+}
+
+void validate(const Continuous& c) {
+  const auto names = family_parameter_names(c.family);
+  if (c.params.size() != names.size())
+    throw std::invalid_argument(std::string(family_name(c.family)) + " needs " +
+                                std::to_string(names.size()) + " parameters, got " +
+                                std::to_string(c.params.size()));
+  for (std::size_t i = 0; i < names.size(); ++i)
+    if (!std::isfinite(c.params[i]))
+      throw std::invalid_argument(std::string(family_name(c.family)) + " " + std::string(names[i]) +
+                                  " = " + fmt(c.params[i]) + " violates finite value");
+  auto positive = [&](std::size_t i) {
+    if (!(c.params[i] > 0.0))
+      throw std::invalid_argument(std::string(family_name(c.family)) + " " + std::string(names[i]) +
+                                  " = " + fmt(c.params[i]) + " violates " + std::string(names[i]) +
+                                  " > 0");
+  };
+  switch (c.family) {
+    case Family::kLognormal:
+    case Family::kTruncatedNormal:
+      positive(1);
+      break;
+    case Family::kGamma:
+    case Family::kWeibull:
+      positive(0);
+      positive(1);
+      break;
+    case Family::kLognormal3:
+      positive(1);
+      if (!(c.params[2] >= 0.0))
+        throw std::invalid_argument("lognormal3 location = " + fmt(c.params[2]) +
+                                    " violates location >= 0");
+      break;
+  }
+}
+
+double Continuous::cdf(double x) const {
+  const auto& p = params;
+  switch (family) {
+    case Family::kLognormal:
+      return x <= 0.0 ? 0.0 : norm_cdf((std::log(x) - p[0]) / p[1]);
+    case Family::kGamma:
+      return x <= 0.0 ? 0.0 : boost::math::gamma_p(p[0], x / p[1]);
+    case Family::kWeibull:
+      return x <= 0.0 ? 0.0 : -std::expm1(-std::pow(x / p[1], p[0]));
+    case Family::kTruncatedNormal: {
+      if (x <= 0.0) return 0.0;
+      const double a = -p[0] / p[1], z = (x - p[0]) / p[1];
+      return a < 0.0 ? (norm_cdf(z) - norm_cdf(a)) / norm_sf(a) : 1.0 - norm_sf(z) / norm_sf(a);
+    }
+    case Family::kLognormal3:
+      return x <= p[2] ? 0.0 : norm_cdf((std::log(x - p[2]) - p[0]) / p[1]);
+  }
+  return 0.0;
+}
+
+double Continuous::quantile(double q) const {
+  if (!(q > 0.0 && q < 1.0))
+    throw std::invalid_argument("quantile: probability " + fmt(q) + " violates 0 < p < 1");
+  const auto& p = params;
+  switch (family) {
+    case Family::kLognormal:
+      return std::exp(p[0] + p[1] * norm_quantile(q));
+    case Family::kGamma:
+      return p[1] * boost::math::gamma_p_inv(p[0], q);
+    case Family::kWeibull:
+      return p[1] * std::pow(-std::log1p(-q), 1.0 / p[0]);
+    case Family::kTruncatedNormal: {
+      const double a = -p[0] / p[1];
+      const double z = a < 0.0 ? norm_quantile(norm_cdf(a) + q * norm_sf(a))
+                               : -norm_quantile((1.0 - q) * norm_sf(a));
+      return std::max(p[0] + p[1] * z, std::numeric_limits<double>::min());
+    }
+    case Family::kLognormal3:
+      return p[2] + std::exp(p[0] + p[1] * norm_quantile(q));
+  }
+  return 0.0;
+}
+
+double Continuous::log_pdf(double x) const {
+  const auto& p = params;
+  switch (family) {
+    case Family::kLognormal: {
+      if (x <= 0.0) return -kInf;
+      const double z = (std::log(x) - p[0]) / p[1];
+      return -0.5 * z * z - std::log(x) - std::log(p[1]) - 0.5 * kLog2Pi;
+    }
+    case Family::kGamma:
+      if (x <= 0.0) return -kInf;
+      return (p[0] - 1.0) * std::log(x) - x / p[1] - std::lgamma(p[0]) - p[0] * std::log(p[1]);
+    case Family::kWeibull: {
+      if (x <= 0.0) return -kInf;
+      const double r = x / p[1];
+      return std::log(p[0] / p[1]) + (p[0] - 1.0) * std::log(r) - std::pow(r, p[0]);
+    }
+    case Family::kTruncatedNormal: {
+      if (x <= 0.0) return -kInf;
+      const double z = (x - p[0]) / p[1];
+      return -0.5 * z * z - std::log(p[1]) - 0.5 * kLog2Pi - norm_log_cdf(p[0] / p[1]);
+    }
+    case Family::kLognormal3: {
+      if (x <= p[2]) return -kInf;
+      const double w = std::log(x - p[2]), z = (w - p[0]) / p[1];
+      return -0.5 * z * z - w - std::log(p[1]) - 0.5 * kLog2Pi;
+    }
+  }
+  return -kInf;
+}
+
+double ks_statistic(std::span<const double> sorted, const Continuous& c) {
+  const double n = static_cast<double>(sorted.size());
+  double d = 0.0;
+  for (std::size_t i = 0; i < sorted.size(); ++i) {
+    const double f = c.cdf(sorted[i]);
+    d = std::max({d, static_cast<double>(i + 1) / n - f, f - static_cast<double>(i) / n});
+  }
+  return d;
+}
+
+double ks_p_value(double d, std::size_t n) {
+  const double sn = std::sqrt(static_cast<double>(n));
+  const double lambda = (sn + 0.12 + 0.11 / sn) * d;
+  if (lambda < 0.3) return 1.0;
+  double p = 0.0;
+  for (int k = 1; k <= 100; ++k) {
+    const double term = std::exp(-2.0 * k * k * lambda * lambda);
+    p += (k % 2 ? 2.0 : -2.0) * term;
+    if (term < 1e-16) break;
+  }
+  return std::clamp(p, 0.0, 1.0);
+}
+
+double anderson_darling_statistic(std::span<const double> sorted, const Continuous& c) {
+  const std::size_t n = sorted.size();
+  double s = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double lo = std::clamp(c.cdf(sorted[i]), 1e-300, 1.0 - 1e-16);
+    const double hi = std::clamp(c.cdf(sorted[n - 1 - i]), 1e-300, 1.0 - 1e-16);
+    s += static_cast<double>(2 * i + 1) * (std::log(lo) + std::log1p(-hi));
+  }
+  return -static_cast<double>(n) - s / static_cast<double>(n);
+}
+
+FamilyFit fit_family(Family f, std::span<const double> positive) {
+  FamilyFit r;
+  r.family = f;
+  for (double x : positive)
+    if (!(std::isfinite(x) && x > 0.0))
+      throw std::invalid_argument("fit_family: value " + fmt(x) + " violates finite and > 0");
+  const std::size_t n = positive.size();
+  const std::size_t k = n_params(f);
+  if (n < k + 2)
+    return refuse(r, std::to_string(n) + " positive values are too few for a " + std::to_string(k) +
+                         "-parameter family (AICc needs n > k + 1)");
+  std::vector<double> x(positive.begin(), positive.end());
+  std::sort(x.begin(), x.end());
+  const double dn = static_cast<double>(n);
+  double mean = 0.0, mean_log = 0.0;
+  for (double v : x) {
+    mean += v / dn;
+    mean_log += std::log(v) / dn;
+  }
+  double var = 0.0, var_log = 0.0;
+  for (double v : x) {
+    var += (v - mean) * (v - mean) / dn;
+    var_log += (std::log(v) - mean_log) * (std::log(v) - mean_log) / dn;
+  }
+  if (!(x.back() > x.front() * (1.0 + 1e-12)))
+    return refuse(r, "all " + std::to_string(n) + " positive values are equal (" + fmt(x[0]) +
+                         "): no spread to fit");
+
+  switch (f) {
+    case Family::kLognormal:
+      r.params = {mean_log, std::sqrt(var_log)};
+      break;
+    case Family::kGamma: {
+      const double s = std::log(mean) - mean_log;
+      if (!(s > 1e-12)) return refuse(r, "log(mean) - mean(log) = " + fmt(s) + " <= 0");
+      double shape = (3.0 - s + std::sqrt((s - 3.0) * (s - 3.0) + 24.0 * s)) / (12.0 * s);
+      for (int it = 0; it < 100; ++it) {
+        const double g = std::log(shape) - boost::math::digamma(shape) - s;
+        const double dg = 1.0 / shape - boost::math::trigamma(shape);
+        double next = shape - g / dg;
+        if (!(next > 0.0)) next = 0.5 * shape;
+        const bool done = std::abs(next - shape) <= 1e-15 * shape;
+        shape = next;
+        if (done) break;
+      }
+      if (!(shape < 1e6))
+        return refuse(r, "shape " + fmt(shape) + " at its bound 1e6 (values nearly equal)");
+      r.params = {shape, mean / shape};
+      break;
+    }
+    case Family::kWeibull: {
+      const double xmax = x.back();
+      auto g = [&](double shape) {
+        double s0 = 0.0, s1 = 0.0, ml = 0.0;
+        for (double v : x) {
+          const double y = v / xmax, ly = std::log(y), yk = std::pow(y, shape);
+          s0 += yk;
+          s1 += yk * ly;
+          ml += ly / dn;
+        }
+        return s1 / s0 - 1.0 / shape - ml;
+      };
+      double lo = std::log(1e-2), hi = std::log(1e3);
+      if (g(std::exp(hi)) < 0.0)
+        return refuse(r, "shape at its upper bound 1000 (values nearly equal)");
+      if (g(std::exp(lo)) > 0.0) return refuse(r, "shape at its lower bound 0.01");
+      for (int it = 0; it < 200 && hi - lo > 1e-15; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        (g(std::exp(mid)) < 0.0 ? lo : hi) = mid;
+      }
+      const double shape = std::exp(0.5 * (lo + hi));
+      double m = 0.0;
+      for (double v : x) m += std::pow(v / xmax, shape) / dn;
+      r.params = {shape, xmax * std::pow(m, 1.0 / shape)};
+      break;
+    }
+    case Family::kTruncatedNormal: {
+      const double sd = std::sqrt(var);
+      auto nll = [&](const std::vector<double>& q) {
+        const double mu = q[0] * sd, sigma = std::exp(q[1]) * sd;
+        if (mu / sigma < -30.0 || !std::isfinite(sigma)) return kInf;
+        double l = 0.0;
+        for (double v : x) {
+          const double z = (v - mu) / sigma;
+          l += 0.5 * z * z;
+        }
+        return l + dn * (std::log(sigma) + norm_log_cdf(mu / sigma));
+      };
+      const auto q = nelder_mead(nll, {mean / sd, 0.0}, {0.5, 0.3}, 4000);
+      const double mu = q[0] * sd, sigma = std::exp(q[1]) * sd;
+      if (mu / sigma < -6.0)
+        return refuse(r, "mu/sigma = " + fmt(mu / sigma) +
+                             " runs away below 0: no interior maximum (the data are as skewed "
+                             "as an exponential)");
+      r.params = {mu, sigma};
+      break;
+    }
+    case Family::kLognormal3: {
+      const double xmin = x.front();
+      // Profile likelihood over the location theta = xmin (1 - s), s in (0, 1], theta >= 0.
+      auto profile = [&](double t) {
+        const double theta = xmin * (1.0 - std::exp(t));
+        double m = 0.0, v = 0.0, sw = 0.0;
+        for (double xi : x) m += std::log(xi - theta) / dn;
+        for (double xi : x) {
+          const double w = std::log(xi - theta);
+          v += (w - m) * (w - m) / dn;
+          sw += w;
+        }
+        return -sw - 0.5 * dn * std::log(v);
+      };
+      const int grid = 400;
+      const double t_lo = std::log(1e-10);
+      std::vector<double> t(grid + 1), l(grid + 1);
+      for (int i = 0; i <= grid; ++i) {
+        t[i] = t_lo * (1.0 - static_cast<double>(i) / grid);
+        l[i] = profile(t[i]);
+      }
+      int best = -1;
+      for (int i = 1; i < grid; ++i)
+        if (l[i] >= l[i - 1] && l[i] >= l[i + 1] && (best < 0 || l[i] > l[best])) best = i;
+      if (best < 0 || l[best] <= l[grid] + 1e-9) {
+        if (l[0] > l[grid])
+          return refuse(r,
+                        "no interior maximum: the likelihood grows without bound as the location "
+                        "runs into the smallest value " +
+                            fmt(xmin));
+        return refuse(r, "location at its bound 0 (reduces to the 2-parameter lognormal)");
+      }
+      double a = t[best - 1], b = t[best + 1];
+      const double gr = 0.6180339887498949;
+      double c1 = b - gr * (b - a), c2 = a + gr * (b - a);
+      double f1 = profile(c1), f2 = profile(c2);
+      for (int it = 0; it < 200 && b - a > 1e-13; ++it) {
+        if (f1 > f2) {
+          b = c2;
+          c2 = c1;
+          f2 = f1;
+          c1 = b - gr * (b - a);
+          f1 = profile(c1);
+        } else {
+          a = c1;
+          c1 = c2;
+          f1 = f2;
+          c2 = a + gr * (b - a);
+          f2 = profile(c2);
+        }
+      }
+      const double ts = 0.5 * (a + b);
+      const double theta = xmin * (1.0 - std::exp(ts));
+      if (xmin - theta < 1e-6 * xmin)
+        return refuse(r, "location " + fmt(theta) + " runs into the smallest value " + fmt(xmin));
+      double m = 0.0, v = 0.0;
+      for (double xi : x) m += std::log(xi - theta) / dn;
+      for (double xi : x) v += (std::log(xi - theta) - m) * (std::log(xi - theta) - m) / dn;
+      r.params = {m, std::sqrt(v), theta};
+      break;
+    }
+  }
+  Continuous c{f, r.params};
+  try {
+    validate(c);
+  } catch (const std::invalid_argument& e) {
+    return refuse(r, std::string("degenerate optimum: ") + e.what());
+  }
+  double ll = 0.0;
+  for (double v : x) ll += c.log_pdf(v);
+  if (!std::isfinite(ll)) return refuse(r, "log-likelihood is not finite at the optimum");
+  const double dk = static_cast<double>(k);
+  r.ok = true;
+  r.log_likelihood = ll;
+  r.aicc = 2.0 * dk - 2.0 * ll + 2.0 * dk * (dk + 1.0) / (dn - dk - 1.0);
+  r.bic = dk * std::log(dn) - 2.0 * ll;
+  r.ks = ks_statistic(x, c);
+  r.ks_p = ks_p_value(r.ks, n);
+  r.ad = anderson_darling_statistic(x, c);
+  return r;
+}
+
+double Marginal::cdf(double x) const {
+  if (x < 0.0) return 0.0;
+  return p_zero + (1.0 - p_zero) * continuous.cdf(x);
+}
+
+double Marginal::quantile(double u) const {
+  if (!(u > 0.0 && u < 1.0))
+    throw std::invalid_argument(name + ": quantile probability " + fmt(u) + " violates 0 < u < 1");
+  if (u <= p_zero) return 0.0;
+  const double q = (u - p_zero) / (1.0 - p_zero);
+  if (!(q > 0.0)) return 0.0;
+  return continuous.quantile(std::min(q, 1.0 - 0x1p-53));
+}
+
+namespace {
+void split_values(std::string_view name, std::span<const double> values, std::size_t& n_zero,
+                  std::vector<double>& positive) {
+  n_zero = 0;
+  positive.clear();
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    const double v = values[i];
+    if (!std::isfinite(v) || v < 0.0)
+      throw std::invalid_argument(std::string(name) + ": value " + fmt(v) + " (row " +
+                                  std::to_string(i + 1) + ") violates finite and >= 0");
+    if (v == 0.0)
+      ++n_zero;
+    else
+      positive.push_back(v);
+  }
+}
+}  // namespace
+
+Marginal fit_marginal(std::string_view name, std::span<const double> values,
+                      const MarginalOptions& options) {
+  Marginal m;
+  m.name = std::string(name);
+  std::vector<double> positive;
+  split_values(name, values, m.n_zero, positive);
+  if (values.empty()) throw std::invalid_argument(m.name + ": no values to fit");
+  m.n_positive = positive.size();
+  m.p_zero = static_cast<double>(m.n_zero) / static_cast<double>(values.size());
+  std::vector<Family> fams = options.candidates;
+  if (options.force && std::find(fams.begin(), fams.end(), options.forced) == fams.end())
+    fams.push_back(options.forced);
+  if (fams.empty()) throw std::invalid_argument(m.name + ": no candidate families");
+  int chosen = -1;
+  for (Family f : fams) {
+    m.candidates.push_back(fit_family(f, positive));
+    const auto& c = m.candidates.back();
+    const int idx = static_cast<int>(m.candidates.size()) - 1;
+    if (!c.ok) continue;
+    if (options.force) {
+      if (f == options.forced) chosen = idx;
+    } else if (chosen < 0 || c.aicc < m.candidates[chosen].aicc) {
+      chosen = idx;
+    }
+  }
+  if (chosen < 0) {
+    std::string why = m.name + ": no candidate family fits the " + std::to_string(m.n_positive) +
+                      " positive values:";
+    for (const auto& c : m.candidates)
+      if (!options.force || c.family == options.forced)
+        why += " " + std::string(family_name(c.family)) + ": " + c.reason + ";";
+    throw std::invalid_argument(why);
+  }
+  m.continuous = Continuous{m.candidates[chosen].family, m.candidates[chosen].params};
+  return m;
+}
+
+RefitResult refit_marginal(const Marginal& like, std::span<const double> values) {
+  RefitResult r;
+  r.marginal.name = like.name;
+  std::vector<double> positive;
+  split_values(like.name, values, r.marginal.n_zero, positive);
+  r.marginal.n_positive = positive.size();
+  r.marginal.p_zero = static_cast<double>(r.marginal.n_zero) / static_cast<double>(values.size());
+  FamilyFit f = fit_family(like.continuous.family, positive);
+  if (!f.ok) {
+    r.reason = like.name + ": " + std::string(family_name(f.family)) + ": " + f.reason;
+    return r;
+  }
+  r.ok = true;
+  r.marginal.continuous = Continuous{f.family, f.params};
+  r.marginal.candidates.push_back(std::move(f));
+  return r;
+}
+
+}  // namespace drivepop::population

@@ -1,0 +1,363 @@
+#include "drivepop/population/model.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+#include <stdexcept>
+
+#include <tbb/parallel_for.h>
+
+#include "drivepop/engine/rng.hpp"
+
+namespace drivepop::population {
+namespace {
+
+std::string num(double v) {  // shortest form that reads back to v: as written in the file
+  char buf[40];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
+[[noreturn]] void bad_option(const std::string& name, const std::string& value,
+                             const std::string& rule) {
+  throw std::invalid_argument("Invalid fit option: " + name + " = " + value + " violates " + rule);
+}
+
+// Percentile (linear interpolation between order statistics, "type 7").
+double percentile(std::vector<double>& v, double q) {
+  std::sort(v.begin(), v.end());
+  const double h = (static_cast<double>(v.size()) - 1.0) * q;
+  const auto lo = static_cast<std::size_t>(std::floor(h));
+  const std::size_t hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (h - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+
+Interval interval(std::vector<double> v, double level) {
+  if (v.empty()) return {std::nan(""), std::nan("")};
+  const double a = 0.5 * (1.0 - level);
+  return {percentile(v, a), percentile(v, 1.0 - a)};
+}
+
+}  // namespace
+
+Subjects subjects_from_table(const Table& t) {
+  const std::array<std::string_view, 3> id_names = {"model", "subject", "id"};
+  std::array<std::size_t, kNumFree> idx{};
+  for (std::size_t j = 0; j < kNumFree; ++j) idx[j] = t.column(kFreeParameters[j]);
+  long id_col = -1, tau_col = -1;
+  for (std::size_t c = 0; c < t.columns.size(); ++c) {
+    const std::string& name = t.columns[c];
+    for (std::size_t d = 0; d < c; ++d)
+      if (t.columns[d] == name)
+        throw std::invalid_argument(t.source + ": column '" + name + "' appears twice");
+    bool known =
+        std::find(kFreeParameters.begin(), kFreeParameters.end(), name) != kFreeParameters.end();
+    if (std::find(id_names.begin(), id_names.end(), name) != id_names.end()) {
+      if (id_col >= 0)
+        throw std::invalid_argument(t.source + ": more than one id column ('" +
+                                    t.columns[static_cast<std::size_t>(id_col)] + "', '" + name +
+                                    "')");
+      id_col = static_cast<long>(c);
+      known = true;
+    }
+    if (name == "tau") {
+      tau_col = static_cast<long>(c);
+      known = true;
+    }
+    if (!known)
+      throw std::invalid_argument(t.source + ": unknown column '" + name +
+                                  "' (a subject file has k_y,k_psi,y0,psi0,ms_delta_h,ms_y_m, "
+                                  "optionally one of model|subject|id, and tau)");
+  }
+  Subjects s;
+  s.source = t.source;
+  s.values.resize(static_cast<Eigen::Index>(t.rows.size()), kNumFree);
+  auto where = [&](std::size_t r) {
+    return t.source + ":" + std::to_string(r < t.lines.size() ? t.lines[r] : r + 1) + ": ";
+  };
+  for (std::size_t r = 0; r < t.rows.size(); ++r) {
+    for (std::size_t j = 0; j < kNumFree; ++j) {
+      const double v = t.rows[r][idx[j]];
+      if (!(std::isfinite(v) && v >= 0.0))
+        throw std::invalid_argument(where(r) + "column '" + std::string(kFreeParameters[j]) +
+                                    "' value " + num(v) + " violates " +
+                                    std::string(kFreeParameters[j]) + " >= 0");
+      s.values(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(j)) = v;
+    }
+    if (tau_col >= 0) {
+      const double tau = t.rows[r][static_cast<std::size_t>(tau_col)];
+      if (!(tau > 0.0))
+        throw std::invalid_argument(where(r) + "column 'tau' value " + num(tau) +
+                                    " violates tau > 0");
+      if (r == 0) s.tau = tau;
+      if (tau != s.tau)
+        throw std::invalid_argument(where(r) + "column 'tau' value " + num(tau) +
+                                    " violates tau equal for every subject (first row: " +
+                                    num(s.tau) + " s; the population model keeps tau fixed)");
+    }
+    if (id_col >= 0) {
+      std::ostringstream os;
+      os << t.rows[r][static_cast<std::size_t>(id_col)];
+      s.ids.push_back(os.str());
+    } else {
+      s.ids.push_back(std::to_string(r + 1));
+    }
+  }
+  if (t.rows.size() < kMinSubjects)
+    throw std::invalid_argument(t.source + ": " + std::to_string(t.rows.size()) +
+                                " subject rows violate n >= " + std::to_string(kMinSubjects));
+  return s;
+}
+
+Subjects read_subjects_csv(const std::string& path) {
+  return subjects_from_table(read_csv_file(path));
+}
+
+Subjects carson1975_subjects() {
+  return subjects_from_table(embedded_table(kCarsonTable4));
+}
+
+void validate(const FitOptions& o) {
+  if (!(o.ci_level > 0.0 && o.ci_level < 1.0))
+    bad_option("ci_level", num(o.ci_level), "0 < ci_level < 1");
+  if (o.bootstrap_resamples > 10'000'000)
+    bad_option("bootstrap_resamples", std::to_string(o.bootstrap_resamples),
+               "bootstrap_resamples <= 10000000");
+  if (o.marginal.candidates.empty()) bad_option("candidates", "[]", "at least one family");
+  if (!(o.copula.min_eigenvalue > 0.0 && o.copula.min_eigenvalue < 1.0))
+    bad_option("min_eigenvalue", num(o.copula.min_eigenvalue), "0 < min_eigenvalue < 1");
+  if (o.copula.shrinkage == ShrinkageMethod::kFixed &&
+      !(o.copula.fixed_intensity >= 0.0 && o.copula.fixed_intensity <= 1.0))
+    bad_option("shrinkage_intensity", num(o.copula.fixed_intensity),
+               "0 <= shrinkage_intensity <= 1");
+}
+
+std::vector<std::size_t> bootstrap_rows(std::size_t n, std::uint64_t seed, std::uint64_t variant,
+                                        std::uint64_t index, std::uint64_t replicate) {
+  auto eng = engine::make_engine(engine::RunKey{seed, variant, index, replicate},
+                                 engine::Stream::kBootstrap);
+  // Unbiased bounded integers by rejection (independent of any library's distribution code).
+  const std::uint64_t un = n;
+  const std::uint64_t limit = ~std::uint64_t{0} - (~std::uint64_t{0} % un);
+  std::vector<std::size_t> rows(n);
+  for (auto& r : rows) {
+    std::uint64_t x;
+    do x = eng();
+    while (x >= limit);
+    r = static_cast<std::size_t>(x % un);
+  }
+  return rows;
+}
+
+bool refit_population(const PopulationModel& like, const Eigen::MatrixXd& values,
+                      PopulationModel& out, std::string& reason) {
+  out.software_version = like.software_version;
+  out.options = like.options;
+  out.options.bootstrap_resamples = 0;
+  out.subjects.source = like.subjects.source + " (resampled)";
+  out.subjects.tau = like.subjects.tau;
+  out.subjects.values = values;
+  out.bootstrap = Bootstrap{};
+  for (std::size_t j = 0; j < kNumFree; ++j) {
+    const auto col = values.col(static_cast<Eigen::Index>(j));
+    std::vector<double> v(col.data(), col.data() + col.size());
+    RefitResult r = refit_marginal(like.marginals[j], v);
+    if (!r.ok) {
+      reason = r.reason;
+      return false;
+    }
+    out.marginals[j] = std::move(r.marginal);
+  }
+  try {
+    out.copula = fit_copula(values, like.options.copula);
+  } catch (const std::invalid_argument& e) {
+    reason = std::string("copula: ") + e.what();
+    return false;
+  }
+  return true;
+}
+
+PopulationModel fit_population(const Subjects& subjects, const FitOptions& options) {
+  validate(options);
+  if (subjects.values.cols() != static_cast<Eigen::Index>(kNumFree) ||
+      subjects.values.rows() < static_cast<Eigen::Index>(kMinSubjects))
+    throw std::invalid_argument(subjects.source + ": need at least " +
+                                std::to_string(kMinSubjects) + " subjects x 6 parameters");
+  PopulationModel m;
+  m.subjects = subjects;
+  m.options = options;
+  for (std::size_t j = 0; j < kNumFree; ++j) {
+    const auto col = subjects.values.col(static_cast<Eigen::Index>(j));
+    std::vector<double> v(col.data(), col.data() + col.size());
+    MarginalOptions mo = options.marginal;
+    mo.force = options.force[j];
+    mo.forced = options.forced[j];
+    try {
+      m.marginals[j] = fit_marginal(kFreeParameters[j], v, mo);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(subjects.source + ": " + e.what());
+    }
+  }
+  m.copula = fit_copula(subjects.values, options.copula);
+
+  Bootstrap& bs = m.bootstrap;
+  bs.resamples = options.bootstrap_resamples;
+  bs.level = options.ci_level;
+  const std::size_t B = options.bootstrap_resamples;
+  if (B == 0) return m;
+  const std::size_t n = static_cast<std::size_t>(subjects.values.rows());
+  std::vector<PopulationModel> fits(B);
+  std::vector<std::string> reasons(B);
+  std::vector<char> ok(B, 0);
+  tbb::parallel_for(std::size_t{0}, B, [&](std::size_t b) {
+    const auto rows = bootstrap_rows(n, options.seed, 0, b, 0);
+    Eigen::MatrixXd v(static_cast<Eigen::Index>(n), kNumFree);
+    for (std::size_t i = 0; i < n; ++i)
+      v.row(static_cast<Eigen::Index>(i)) = subjects.values.row(static_cast<Eigen::Index>(rows[i]));
+    ok[b] = refit_population(m, v, fits[b], reasons[b]) ? 1 : 0;
+  });
+  for (std::size_t b = 0; b < B; ++b)
+    if (!ok[b]) {
+      if (bs.failed == 0) bs.first_failure = "resample " + std::to_string(b) + ": " + reasons[b];
+      ++bs.failed;
+    }
+  for (std::size_t j = 0; j < kNumFree; ++j) {
+    const std::size_t k = m.marginals[j].continuous.params.size();
+    bs.params[j].clear();
+    for (std::size_t q = 0; q < k; ++q) {
+      std::vector<double> v;
+      for (std::size_t b = 0; b < B; ++b)
+        if (ok[b]) v.push_back(fits[b].marginals[j].continuous.params[q]);
+      bs.params[j].push_back(interval(std::move(v), bs.level));
+    }
+    std::vector<double> pz;
+    for (std::size_t b = 0; b < B; ++b)
+      if (ok[b]) pz.push_back(fits[b].marginals[j].p_zero);
+    bs.p_zero[j] = interval(std::move(pz), bs.level);
+  }
+  const Eigen::Index p = kNumFree;
+  bs.correlation_lower = Eigen::MatrixXd::Identity(p, p);
+  bs.correlation_upper = Eigen::MatrixXd::Identity(p, p);
+  for (Eigen::Index i = 0; i < p; ++i)
+    for (Eigen::Index j = 0; j < p; ++j) {
+      if (i == j) continue;
+      std::vector<double> v;
+      for (std::size_t b = 0; b < B; ++b)
+        if (ok[b]) v.push_back(fits[b].copula.correlation(i, j));
+      const Interval iv = interval(std::move(v), bs.level);
+      bs.correlation_lower(i, j) = iv.lower;
+      bs.correlation_upper(i, j) = iv.upper;
+    }
+  return m;
+}
+
+std::string format_fit_report(const PopulationModel& m) {
+  std::ostringstream os;
+  char buf[512];
+  const auto n = m.subjects.values.rows();
+  os << "Population model fitted to " << n << " subjects from " << m.subjects.source
+     << " (tau = " << m.subjects.tau << " s fixed)\n\n";
+  os << "Marginals: hurdle P(X = 0) plus a continuous family on the positive values, chosen by "
+        "AICc.\n";
+  os << "KS p is the asymptotic Kolmogorov value (conservative with estimated parameters).\n";
+  for (std::size_t j = 0; j < kNumFree; ++j) {
+    const Marginal& mg = m.marginals[j];
+    std::snprintf(buf, sizeof buf, "\n%s [%s]: %zu zeros (p_zero = %.3f), %zu positive values\n",
+                  mg.name.c_str(), std::string(engine::kDriverUnits[kFreeDriverColumn[j]]).c_str(),
+                  mg.n_zero, mg.p_zero, mg.n_positive);
+    os << buf;
+    std::snprintf(buf, sizeof buf, "  %-17s %9s %9s %9s %7s %6s %7s  %s\n", "family", "logL",
+                  "AICc", "BIC", "KS D", "KS p", "AD A2", "parameters / reason");
+    os << buf;
+    for (const FamilyFit& c : mg.candidates) {
+      const bool chosen = c.ok && c.family == mg.continuous.family;
+      if (!c.ok) {
+        std::snprintf(buf, sizeof buf, "  %-17s %9s %9s %9s %7s %6s %7s  refused: %s\n",
+                      std::string(family_name(c.family)).c_str(), "-", "-", "-", "-", "-", "-",
+                      c.reason.c_str());
+        os << buf;
+        continue;
+      }
+      std::string params;
+      const auto names = family_parameter_names(c.family);
+      for (std::size_t q = 0; q < c.params.size(); ++q) {
+        char pb[64];
+        std::snprintf(pb, sizeof pb, "%s%s = %.4g", q ? ", " : "", std::string(names[q]).c_str(),
+                      c.params[q]);
+        params += pb;
+      }
+      std::snprintf(buf, sizeof buf, "  %-17s %9.3f %9.3f %9.3f %7.4f %6.3f %7.4f  %s%s\n",
+                    (std::string(family_name(c.family)) + (chosen ? " *" : "")).c_str(),
+                    c.log_likelihood, c.aicc, c.bic, c.ks, c.ks_p, c.ad, params.c_str(),
+                    chosen ? "   <- chosen" : "");
+      os << buf;
+    }
+    if (m.bootstrap.resamples > 0 && !m.bootstrap.params[j].empty()) {
+      const auto names = family_parameter_names(mg.continuous.family);
+      os << "  bootstrap " << 100.0 * m.bootstrap.level << "% CI:";
+      for (std::size_t q = 0; q < m.bootstrap.params[j].size(); ++q) {
+        std::snprintf(buf, sizeof buf, " %s [%.4g, %.4g]", std::string(names[q]).c_str(),
+                      m.bootstrap.params[j][q].lower, m.bootstrap.params[j][q].upper);
+        os << buf;
+      }
+      std::snprintf(buf, sizeof buf, "; p_zero [%.3f, %.3f]\n", m.bootstrap.p_zero[j].lower,
+                    m.bootstrap.p_zero[j].upper);
+      os << buf;
+    }
+  }
+  const CopulaFit& c = m.copula;
+  os << "\nCopula: " << copula_kind_name(c.kind) << " on normal scores (mid-ranks for ties).\n";
+  std::snprintf(buf, sizeof buf,
+                "Shrinkage towards independence: method %s, intensity %.4f%s "
+                "(Schafer-Strimmer %.4f, leave-one-out CV %.4f); smallest eigenvalue %.4f\n",
+                std::string(shrinkage_method_name(c.method)).c_str(), c.intensity,
+                c.raised_for_definiteness ? " (raised for positive definiteness)" : "",
+                c.intensity_schafer_strimmer, c.intensity_loo_cv, c.min_eigenvalue);
+  os << buf;
+  const Eigen::MatrixXd fitted = spearman_of_gaussian(c.correlation);
+  auto matrix = [&](const char* title, const Eigen::MatrixXd& a) {
+    os << "\n" << title << "\n";
+    std::snprintf(buf, sizeof buf, "  %-11s", "");
+    os << buf;
+    for (auto name : kFreeParameters) {
+      std::snprintf(buf, sizeof buf, " %10s", std::string(name).c_str());
+      os << buf;
+    }
+    os << "\n";
+    for (Eigen::Index i = 0; i < a.rows(); ++i) {
+      std::snprintf(buf, sizeof buf, "  %-11s", std::string(kFreeParameters[i]).c_str());
+      os << buf;
+      for (Eigen::Index k = 0; k < a.cols(); ++k) {
+        std::snprintf(buf, sizeof buf, " %10.3f", a(i, k));
+        os << buf;
+      }
+      os << "\n";
+    }
+  };
+  matrix("Sample Spearman rank correlation (mid-ranks):", c.sample_spearman);
+  matrix("Fitted Spearman rank correlation of the copula, (6/pi) asin(r/2):", fitted);
+  matrix("Copula correlation (shrunk normal-score correlation):", c.correlation);
+  if (m.bootstrap.resamples > 0) {
+    os << "\nPairs, sample vs fitted Spearman, copula r with its bootstrap "
+       << 100.0 * m.bootstrap.level << "% CI:\n";
+    for (Eigen::Index i = 0; i < c.correlation.rows(); ++i)
+      for (Eigen::Index k = i + 1; k < c.correlation.cols(); ++k) {
+        std::snprintf(
+            buf, sizeof buf, "  %-10s %-10s  rs %6.3f  fitted %6.3f  r %6.3f [%6.3f, %6.3f]\n",
+            std::string(kFreeParameters[i]).c_str(), std::string(kFreeParameters[k]).c_str(),
+            c.sample_spearman(i, k), fitted(i, k), c.correlation(i, k),
+            m.bootstrap.correlation_lower(i, k), m.bootstrap.correlation_upper(i, k));
+        os << buf;
+      }
+    std::snprintf(buf, sizeof buf, "\nBootstrap: %zu resamples (seed %llu), %zu failed%s%s\n",
+                  m.bootstrap.resamples, static_cast<unsigned long long>(m.options.seed),
+                  m.bootstrap.failed, m.bootstrap.failed ? "; first: " : "",
+                  m.bootstrap.first_failure.c_str());
+    os << buf;
+  }
+  return os.str();
+}
+
+}  // namespace drivepop::population
