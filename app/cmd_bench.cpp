@@ -3,7 +3,7 @@
 #include <cstdio>
 #include <vector>
 
-#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
 
 #include "commands.hpp"
 #include "common.hpp"
@@ -24,7 +24,7 @@ void add_bench(CLI::App& root) {
   };
   auto o = std::make_shared<Opts>();
   sub->add_option("--runs", o->runs, "Runs (drivers x replicates)")->check(CLI::PositiveNumber);
-  sub->add_option("--duration", o->duration_s, "Simulated seconds per run (incl. 10 s warm-up)")
+  sub->add_option("--duration", o->duration_s, "Simulated seconds per run (10 s of it warm-up)")
       ->check(CLI::PositiveNumber);
   sub->add_option("--threads", o->threads, "Worker threads (0: all cores)")
       ->check(CLI::NonNegativeNumber);
@@ -38,17 +38,15 @@ void add_bench(CLI::App& root) {
     std::vector<engine::ClosedLoop> loops;
     for (const auto& d : drivers)
       loops.emplace_back(engine::thesis_vehicle(), d, engine::Environment{}, so);
-    const engine::ScalarKernel kernel;
+    // All (driver, replicate) runs in one parallel loop, as a sweep would run them.
+    const std::size_t runs = static_cast<std::size_t>(o->runs);
+    std::vector<engine::RunMeasures> out(runs);
     const auto t0 = std::chrono::steady_clock::now();
-    std::int64_t steps = 0;
-    const std::size_t per = (static_cast<std::size_t>(o->runs) + loops.size() - 1) / loops.size();
-    for (std::size_t j = 0; j < loops.size(); ++j) {
-      std::vector<engine::RunKey> keys;
-      for (std::size_t rep = 0; rep < per; ++rep) keys.push_back({1, 0, j, rep});
-      std::vector<engine::RunMeasures> out(keys.size());
-      kernel.run(loops[j], keys, out);
-      steps += static_cast<std::int64_t>(keys.size()) * engine::steps_per_run(so);
-    }
+    tbb::parallel_for(std::size_t{0}, runs, [&](std::size_t j) {
+      const std::size_t d = j % loops.size();
+      out[j] = engine::simulate_run(loops[d], engine::RunKey{1, 0, d, j / loops.size()});
+    });
+    const std::int64_t steps = static_cast<std::int64_t>(runs) * engine::steps_per_run(so);
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::printf(
         "drivepop bench: %lld driver-steps in %.3f s = %.3e driver-steps/s (scalar kernel, %s "

@@ -77,20 +77,24 @@ class ReversalCounter {
   std::int64_t count_ = 0;
 };
 
-using Vec = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, ClosedLoop::kMaxStates, 1>;
-using Mat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, ClosedLoop::kMaxStates,
-                          ClosedLoop::kMaxStates>;
-using MatU = Eigen::Matrix<double, Eigen::Dynamic, 2, 0, ClosedLoop::kMaxStates, 2>;
+constexpr int kMax = static_cast<int>(ClosedLoop::kMaxStates);
 
-}  // namespace
-
-RunMeasures simulate_run(const ClosedLoop& loop, const RunKey& key, const RunOptions& ro) {
+// The stepper for a state of N entries (N = Eigen::Dynamic: any size up to kMax). Fixed sizes
+// let Eigen unroll and vectorise the matrix-vector products of the common loops.
+template <int N>
+RunMeasures run_impl(const ClosedLoop& loop, const RunKey& key, const RunOptions& ro) {
+  constexpr int M = N == Eigen::Dynamic ? kMax : N;
+  using Vec = Eigen::Matrix<double, N, 1, 0, M, 1>;
+  using Mat = Eigen::Matrix<double, N, N, 0, M, M>;
+  using MatU = Eigen::Matrix<double, N, 2, 0, M, 2>;
+  using MatL = Eigen::Matrix<double, N, Eigen::Dynamic, 0, M, M>;
+  using VecR = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMax, 1>;
   const SimulationOptions& so = loop.options();
   const Driver& d = loop.driver();
   const Eigen::Index n = loop.states();
   const Mat Ad = loop.Ad();
   const MatU Bd = loop.Bd();
-  const Mat L = loop.L();
+  const MatL L = loop.L();
   const Eigen::Index r = L.cols();
   const auto c_lat = loop.c_lat(), c_yaw = loop.c_yaw();
   const Eigen::Index iym = loop.i_y_m(), idl = loop.i_delta_l(), ilp = loop.i_low_pass(),
@@ -115,7 +119,7 @@ RunMeasures simulate_run(const ClosedLoop& loop, const RunKey& key, const RunOpt
 
   RandomEngine eng = make_engine(key, Stream::kProcess);
   boost::random::normal_distribution<double> gauss;
-  Vec xi = Vec::Zero(r);
+  VecR xi = VecR::Zero(r);
   Vec xn(n);
 
   const std::int64_t total = steps_per_run(so);
@@ -170,23 +174,33 @@ RunMeasures simulate_run(const ClosedLoop& loop, const RunKey& key, const RunOpt
     x.swap(xn);
   }
 
-  const double N = static_cast<double>(samples);
+  const double count = static_cast<double>(samples);
   m.samples = samples;
   if (samples > 0) {
-    m.ms_steer = s_steer / N;
-    m.ms_steer_lp = s_lp / N;
-    m.ms_steer_hp = s_hp / N;
-    m.ms_delta_l = s_dl / N;
-    m.ms_delta_h = s_dh / N;
-    m.ms_lat = s_y2 / N;
-    m.ms_yaw = s_psi / N;
-    m.mean_lat = s_y / N;
+    m.ms_steer = s_steer / count;
+    m.ms_steer_lp = s_lp / count;
+    m.ms_steer_hp = s_hp / count;
+    m.ms_delta_l = s_dl / count;
+    m.ms_delta_h = s_dh / count;
+    m.ms_lat = s_y2 / count;
+    m.ms_yaw = s_psi / count;
+    m.mean_lat = s_y / count;
     m.sdlp = std::sqrt(std::max(0.0, m.ms_lat - m.mean_lat * m.mean_lat));
     m.max_abs_lat = max_abs_y;
-    m.lane_exceed_frac = static_cast<double>(out_of_lane) / N;
-    m.srr = static_cast<double>(reversals.count()) / (N * so.dt_s / 60.0);
+    m.lane_exceed_frac = static_cast<double>(out_of_lane) / count;
+    m.srr = static_cast<double>(reversals.count()) / (count * so.dt_s / 60.0);
   }
   return m;
+}
+
+}  // namespace
+
+RunMeasures simulate_run(const ClosedLoop& loop, const RunKey& key, const RunOptions& ro) {
+  switch (loop.states()) {
+    case 8: return run_impl<8>(loop, key, ro);    // double integrator
+    case 10: return run_impl<10>(loop, key, ro);  // carson, bicycle
+    default: return run_impl<Eigen::Dynamic>(loop, key, ro);
+  }
 }
 
 void ScalarKernel::run(const ClosedLoop& loop, std::span<const RunKey> keys,

@@ -29,6 +29,6 @@ double max_real_eigenvalue(const Eigen::MatrixXd& A);
 
 // A factor L (n x r) with L L' = Q for a symmetric positive semi-definite Q, dropping
 // eigen-directions below rel_tol * max eigenvalue (r = numerical rank).
-Eigen::MatrixXd psd_factor(const Eigen::MatrixXd& Q, double rel_tol = 1e-13);
+Eigen::MatrixXd psd_factor(const Eigen::MatrixXd& Q, double rel_tol = 1e-10);
 
 }  // namespace drivepop::engine
