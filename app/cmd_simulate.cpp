@@ -53,9 +53,9 @@ void print_table(const std::vector<engine::Driver>& drivers, const analysis::Sim
     if (thesis) {
       const auto& row = t5->rows.at(i);
       auto cell = [&](double v, const char* col) {
-        return fmt_ms(v) + "  (" + fmt_ms(row[t5->column(col)]) + ")      ";
+        return fmt_ms(v) + "  (" + fmt_ms(row[t5->column(col)]) + ")";
       };
-      std::printf("%-3zu | %s | %s | %s | %s | %+.3f%s\n", i + 1,
+      std::printf("%-3zu | %-24s | %-24s | %-24s | %-24s | %+.3f%s\n", i + 1,
                   cell(m.ms_steer, "ms_steer_total").c_str(),
                   cell(m.ms_delta_l, "ms_steer_lowpass").c_str(), cell(m.ms_lat, "ms_lat").c_str(),
                   cell(m.ms_yaw, "ms_yaw").c_str(), out.linear[i].max_real, div.c_str());

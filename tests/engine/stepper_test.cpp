@@ -253,3 +253,27 @@ TEST(Stepper, SteeringReversalsOfASine) {
   // The loop settles into the 6 s forced oscillation: two reversals per period, 20 per minute.
   EXPECT_NEAR(m.srr, 20.0, 0.6);
 }
+
+TEST(Stepper, StepGustSettlesWhereTheDriverCancelsIt) {
+  // A constant gust n on a plant with integrators: at rest D = delta_L + n = 0 and psi = 0, so
+  // the linear driver holds delta_L = -n = k_y (y - 0): y = n / k_y (here 0.2 / 0.5 = 0.4 ft).
+  Environment env;
+  env.gust.kind = GustKind::kStep;
+  env.gust.step_deg = 0.2;
+  env.gust.step_time_s = 1.0;
+  SimulationOptions so;
+  so.warmup_s = 200.0;
+  so.duration_s = 20.0;
+  const Driver d{0.5, 1.0, 0, 0, 0.5, 0, 0};
+  for (const Vehicle& v : {thesis_vehicle(), Vehicle::bicycle(BicycleParams{}),
+                           Vehicle::double_integrator({0.5, 1.17})}) {
+    ASSERT_LT(linear_stability(v, d).max_real, 0.0) << v.name();
+    const ClosedLoop loop(v, d, env, so);
+    RunOptions ro;
+    ro.noise = false;
+    const RunMeasures m = simulate_run(loop, {}, ro);
+    EXPECT_NEAR(m.mean_lat, 0.4, 1e-6) << v.name();
+    EXPECT_NEAR(m.sdlp, 0.0, 1e-6) << v.name();
+    EXPECT_NEAR(m.ms_delta_l, 0.04, 1e-6) << v.name();
+  }
+}
