@@ -1,11 +1,86 @@
-// Placeholder until this command lands.
+// drivepop reproduce: the thesis's pipeline on its data (gains, calibration, Phase 1, Phase 2,
+// Table 6), printed beside the thesis's tables; optionally the HDF5 file and a Markdown report.
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <optional>
 #include <stdexcept>
+#include <string>
 
 #include "commands.hpp"
+#include "common.hpp"
+#include "drivepop/analysis/thesis.hpp"
 
 namespace drivepop::app {
-void add_reproduce(CLI::App& root) {
-  auto* sub = root.add_subcommand("reproduce", "(not yet available)");
-  sub->callback([] { throw std::runtime_error("drivepop reproduce is not implemented yet"); });
+
+namespace {
+
+struct ReproduceCliOptions {
+  std::string out;
+  std::string report;
+  std::uint64_t seed = 1975;
+  std::string rule = "equal_ratio";
+  bool no_profile = false;
+  bool quiet = false;
+  int threads = 0;
+};
+
+void write_text_atomically(const std::string& path, const std::string& text) {
+  const std::string part = path + ".part";
+  {
+    std::ofstream f(part, std::ios::binary | std::ios::trunc);
+    if (!f) throw std::runtime_error("--report: cannot open '" + part + "' for writing");
+    f << text;
+    f.close();
+    if (!f) {
+      std::error_code ec;
+      std::filesystem::remove(part, ec);
+      throw std::runtime_error("--report: writing '" + part + "' failed");
+    }
+  }
+  std::filesystem::rename(part, path);
 }
+
+}  // namespace
+
+void add_reproduce(CLI::App& root) {
+  auto o = std::make_shared<ReproduceCliOptions>();
+  auto* sub = root.add_subcommand(
+      "reproduce",
+      "Reproduce Carson (1975): Table 2 from Table 1, the calibration of gain_scale and the gust\n"
+      "against Table 3, Phase 2 (thresholds, MS y_m) against Tables 4-5, and Table 6; prints\n"
+      "each thesis table beside drivepop's numbers (Markdown).");
+  sub->add_option("--out", o->out,
+                  "HDF5 file (format drivepop.reproduce, DESIGN.md section 3); none if omitted");
+  sub->add_option("--report", o->report, "Also write the report (Markdown) to this file");
+  sub->add_option("--seed", o->seed, "Master seed of the Monte Carlo parts")->capture_default_str();
+  sub->add_option("--rule", o->rule,
+                  "Phase-2 rule tying psi0 to y0: equal_ratio (psi0/sigma_psi = y0/sigma_y) or "
+                  "thesis_ratio (psi0/y0 of Table 4)")
+      ->check(CLI::IsMember({"equal_ratio", "thesis_ratio"}))
+      ->capture_default_str();
+  sub->add_flag("--no-profile", o->no_profile, "Skip the objective's profile (identification)");
+  sub->add_flag("--quiet", o->quiet, "Do not print the report to stdout");
+  sub->add_option("--threads", o->threads, "Worker threads (0: all cores)")
+      ->check(CLI::NonNegativeNumber);
+  sub->callback([o, sub] {
+    const auto gc = thread_limit(o->threads);
+    if (!o->out.empty()) check_output_path("--out", o->out);
+    if (!o->report.empty()) check_output_path("--report", o->report);
+    analysis::thesis::ReproduceOptions opt;
+    opt.seed = o->seed;
+    opt.phase2.rule = o->rule == "thesis_ratio" ? analysis::thesis::ThresholdRule::thesis_ratio
+                                                : analysis::thesis::ThresholdRule::equal_ratio;
+    if (o->no_profile) opt.calibration.profile_factors.clear();
+    const analysis::thesis::Reproduction r = analysis::thesis::reproduce(opt);
+    const std::string report = analysis::thesis::report_markdown(r);
+    if (!o->out.empty()) analysis::thesis::write_reproduction(o->out, r, command_line(sub));
+    if (!o->report.empty()) write_text_atomically(o->report, report);
+    if (!o->quiet) std::fputs(report.c_str(), stdout);
+    if (!o->out.empty()) std::printf("wrote %s\n", o->out.c_str());
+    if (!o->report.empty()) std::printf("wrote %s\n", o->report.c_str());
+  });
+}
+
 }  // namespace drivepop::app

@@ -1,0 +1,246 @@
+#pragma once
+// The thesis pipeline of Carson (1975), automated (issue 3; DESIGN.md sections 1 and 3):
+//   1. gain estimation (eqs. 12-13) from Table 1 -> Table 2;
+//   2. calibration of what the thesis left unspecified (the vehicle's gain_scale, the gust's
+//      mean square and corner) by least squares on the logarithms of Table 3's 30 Phase-1 values,
+//      with the stationary (Lyapunov) covariance in the inner loop and a Monte Carlo check;
+//   3. Phase 2: thresholds y0, psi0 (gains raised by H(R), eq. 26) so that the model's MS
+//      delta_L matches the subject's low-pass MS, then MS y_m from eq. 30, by Monte Carlo;
+//   4. Table 6: regression slope, correlation and paired t-tests of model vs subject RMS.
+// reproduce() runs all of it; write_reproduction() writes the HDF5 file of DESIGN.md section 3
+// ("drivepop.reproduce", version 1) and report_markdown() the side-by-side report.
+//
+// Units as in the thesis: steering deg^2 (wheel), lateral position ft^2, yaw deg^2, k_y deg/ft,
+// k_psi deg/deg, y0 ft, psi0 deg, gust mean square deg^2 (steering-equivalent), corner rad/s.
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "drivepop/engine/closed_loop.hpp"
+#include "drivepop/engine/driver.hpp"
+#include "drivepop/engine/vehicle.hpp"
+
+namespace drivepop::analysis::thesis {
+
+inline constexpr std::size_t kSubjects = 10;
+inline constexpr std::string_view kReproduceFormat = "drivepop.reproduce";
+inline constexpr std::int64_t kReproduceFormatVersion = 1;
+
+// One row of Tables 1, 3 or 5. For subjects, ms_low/ms_high are the 1/(1+s) low-pass and the
+// high-pass parts of the steering; for models, ms_low is MS(delta_L) and ms_high MS(delta_H).
+// Table 5 has no high-pass column (NaN).
+struct MeanSquareRow {
+  double ms_steer;  // deg^2
+  double ms_low;    // deg^2
+  double ms_high;   // deg^2
+  double ms_lat;    // ft^2
+  double ms_yaw;    // deg^2
+};
+
+struct Gains {
+  double k_y;    // deg/ft
+  double k_psi;  // deg/deg
+};
+
+// The thesis's tables, from the copies compiled into the library (data/carson1975/).
+struct ThesisData {
+  std::vector<MeanSquareRow> table1;  // subjects
+  std::vector<Gains> table2;
+  std::vector<MeanSquareRow> table3;  // Phase-1 models
+  std::vector<engine::Driver> table4;  // Phase-2 models
+  std::vector<MeanSquareRow> table5;  // Phase-2 models (ms_high NaN)
+  std::array<double, 3> table6_b{};   // steer, lat, yaw
+  std::array<double, 3> table6_r{};
+};
+// Throws std::invalid_argument if a table does not have the ten subjects 1..10 in order.
+ThesisData load_thesis_data();
+
+// ---- 1. gains (eqs. 12-13) ----------------------------------------------------------------
+// k_y = sigma_L / sigma_y, k_psi = sigma_L / sigma_psi with sigma_L the subject's low-pass
+// steering (the thesis's Table 2; eqs. 17-18 with the total steering do not reproduce it).
+Gains estimate_gains(const MeanSquareRow& subject);
+std::vector<Gains> estimate_gains(const std::vector<MeanSquareRow>& subjects);
+
+// ---- 2. calibration -----------------------------------------------------------------------
+struct CalibrationParams {
+  double gain_scale;             // K = 3.92 u gain_scale (eq. 27), u = 80.67 ft/s
+  double gust_ms_deg2;           // mean square of the gust's equivalent steering n
+  double gust_corner_rad_per_s;  // its first-order low-pass corner
+};
+
+// The thesis vehicle (eq. 27 at 55 mph) with the given gain_scale, and the environment with the
+// given noise gust (make-work and drift at the engine's defaults).
+engine::Vehicle thesis_vehicle(const CalibrationParams& p);
+engine::Environment thesis_environment(const CalibrationParams& p);
+
+// The ten Phase-1 models: the given gains, y0 = psi0 = 0, tau = 0.5 s, ms_delta_h = the
+// high-pass MS of Table 3 (= Table 1's), ms_y_m = 0.
+std::vector<engine::Driver> phase1_drivers(const ThesisData& data, const std::vector<Gains>& gains);
+
+// Sum over the ten models of the squared log errors of MS delta_L, MS y and MS psi against
+// Table 3 (30 terms), from the continuous Lyapunov equation. A loop that is unstable for any
+// driver (or parameters out of range) gives kUnstablePenalty + a term growing with the
+// instability, never an exception. residuals (if given) receives the 30 log errors, model-major
+// (dL, y, psi per model; NaN where unstable).
+inline constexpr double kUnstablePenalty = 1e6;
+double phase1_objective(const CalibrationParams& p, const std::vector<engine::Driver>& drivers,
+                        const std::vector<MeanSquareRow>& table3,
+                        std::vector<double>* residuals = nullptr);
+
+struct CalibrationOptions {
+  // Coarse grid of starting points (log-spaced), the best n_starts refined by Nelder-Mead in
+  // (log gain_scale, log gust_ms, log corner).
+  std::vector<double> grid_gain_scale = {2.5e-4, 5e-4, 1e-3, 2e-3, 4e-3};
+  std::vector<double> grid_gust_ms = {0.01, 0.03, 0.1, 0.3, 1.0, 3.0};
+  std::vector<double> grid_corner = {0.3, 1.0, 3.0, 10.0};
+  std::size_t n_starts = 3;
+  std::size_t max_evaluations = 2000;  // per Nelder-Mead run
+  double tolerance = 1e-10;            // on the spread of objective values over the simplex
+  // Profile of the objective: each log-parameter fixed at optimum + log(f) for these factors,
+  // the other two re-optimised. Empty: no profile.
+  std::vector<double> profile_factors = {0.5, 0.8, 1.25, 2.0};
+};
+
+// Identification of the three log-parameters from the Gauss-Newton curvature of the
+// least-squares problem at the optimum: cov = s^2 (J'J)^-1, s^2 = SSR / (30 - 3).
+struct Identification {
+  std::array<double, 3> se_log{};                 // standard errors of log(parameter)
+  std::array<std::array<double, 3>, 3> corr{};    // their correlation matrix
+  std::array<double, 3> hessian_eigenvalues{};    // eigenvalues of J'J (ascending)
+  std::array<std::array<double, 3>, 3> hessian_eigenvectors{};  // columns, same order
+};
+
+struct ProfilePoint {
+  std::size_t parameter;  // 0 gain_scale, 1 gust_ms, 2 corner
+  double factor;          // parameter = optimum * factor
+  double rms_log_error;   // with the other two re-optimised
+};
+
+struct CalibrationResult {
+  CalibrationParams params{};
+  double objective = 0.0;      // sum of the 30 squared log errors
+  double rms_log_error = 0.0;  // sqrt(objective / 30)
+  std::vector<double> residuals;  // 30 log errors, model-major (dL, y, psi)
+  std::size_t evaluations = 0;
+  Identification identification;
+  std::vector<ProfilePoint> profile;
+};
+
+CalibrationResult calibrate(const ThesisData& data, const std::vector<Gains>& gains,
+                            const CalibrationOptions& opt = {});
+
+// ---- Monte Carlo ----------------------------------------------------------------------------
+struct McOptions {
+  engine::SimulationOptions sim{};  // dt 0.01 s, warm-up 50 s, window 250 s (the thesis's T)
+  std::size_t replicates = 16;
+  std::uint64_t seed = 1975;
+};
+
+// Means over replicates and their standard errors (sd / sqrt(n)). Diverged runs are counted
+// and left out of the means.
+struct McMeans {
+  double ms_steer = 0, ms_steer_lp = 0, ms_delta_l = 0, ms_lat = 0, ms_yaw = 0;
+  double se_steer = 0, se_steer_lp = 0, se_delta_l = 0, se_lat = 0, se_yaw = 0;
+  std::size_t runs = 0, diverged = 0;
+};
+
+// Runs opt.replicates replicates of one closed loop with RunKey{opt.seed, variant, subject, r}
+// (common random numbers: the same keys for every candidate of a search).
+McMeans monte_carlo(const engine::Vehicle& vehicle, const engine::Driver& driver,
+                    const engine::Environment& env, const McOptions& opt, std::uint64_t variant,
+                    std::uint64_t subject);
+
+// ---- 3. Phase 2 -----------------------------------------------------------------------------
+// How the second threshold is tied to the first (two thresholds against one target):
+//  equal_ratio:  R_y = y0 / sigma_y = R_psi = psi0 / sigma_psi (one relative threshold per
+//                driver; uses no output of the thesis's fit, leaves MS psi as a check);
+//  thesis_ratio: psi0 / y0 as in the thesis's Table 4 for that subject (y0 scanned).
+enum class ThresholdRule { equal_ratio, thesis_ratio };
+const char* to_string(ThresholdRule r);
+
+struct Phase2Options {
+  ThresholdRule rule = ThresholdRule::equal_ratio;
+  McOptions search{{}, 8, 1975};   // replicates per candidate threshold
+  McOptions final{{}, 32, 1975};   // the reported models (other replicate indices)
+  // Scan of the search variable (R_y) before the bisection: 0, step, ..., max.
+  double scan_step = 0.2;
+  double scan_max = 2.0;
+  std::size_t bisection_steps = 7;
+};
+
+struct Phase2Subject {
+  engine::Driver driver{};     // final model (gains raised by H(R), thresholds, MS y_m)
+  double sigma_y = 0, sigma_psi = 0;  // of the Phase-1 loop (Lyapunov), ft / deg
+  double r_y = 0, r_psi = 0;          // y0 / sigma_y, psi0 / sigma_psi
+  double h_y = 1, h_psi = 1;          // H(R) factors applied to Table 2's gains
+  double target_ms_delta_l = 0;       // Table 1 low-pass, deg^2
+  double search_ms_delta_l = 0;       // MS delta_L at the chosen thresholds (search replicates)
+  bool matched = false;               // target bracketed by the scan and bisected
+  double ms_lat_without_drift = 0;    // MC MS y before y_m is added, ft^2
+  bool y_m_clipped = false;           // eq. 30 gave a negative MS(y_m): set to 0
+  McMeans final;                      // final model, final replicates
+};
+
+std::vector<Phase2Subject> fit_phase2(const ThesisData& data, const std::vector<Gains>& gains,
+                                      const CalibrationParams& params,
+                                      const Phase2Options& opt = {});
+
+// ---- 4. Table 6 ------------------------------------------------------------------------------
+// x = model RMS, y = subject RMS (square roots of the mean squares): slope b_xy = s_xy / s_x^2
+// (eq. 31; subject regressed on model: the direction that reproduces the thesis's yaw 0.78),
+// the reverse slope s_xy / s_y^2, r (eq. 32), the paired t-test of model - subject (df = n-1,
+// two-sided p) and the test of the slope against 0.
+struct Comparison {
+  double b = 0;          // subject on model (x = model)
+  double b_reverse = 0;  // model on subject (x = subject)
+  double r = 0;
+  double t = 0;  // paired: mean(model - subject) / (sd / sqrt(n))
+  double p = 0;  // two-sided, Student t with n - 1 degrees of freedom
+  double t_slope = 0, p_slope = 0;  // r sqrt(n-2) / sqrt(1-r^2), Student t with n - 2
+};
+Comparison compare_rms(const std::vector<double>& model_ms, const std::vector<double>& subject_ms);
+
+struct Table6 {
+  std::array<Comparison, 3> measures;  // steer (total), lat, yaw
+};
+Table6 table6(const std::vector<MeanSquareRow>& subjects, const std::vector<double>& model_steer,
+              const std::vector<double>& model_lat, const std::vector<double>& model_yaw);
+inline constexpr std::array<std::string_view, 3> kTable6Measures = {"steer", "lat", "yaw"};
+
+// ---- the whole pipeline ---------------------------------------------------------------------
+struct ReproduceOptions {
+  std::uint64_t seed = 1975;
+  CalibrationOptions calibration{};
+  McOptions phase1_mc{{}, 32, 1975};
+  Phase2Options phase2{};
+};
+
+struct Reproduction {
+  ReproduceOptions options;
+  ThesisData data;
+  std::vector<Gains> gains;  // estimated (Table 2 recomputed)
+  CalibrationResult calibration;
+  std::vector<engine::StationaryMoments> phase1;           // continuous Lyapunov
+  std::vector<engine::StationaryMoments> phase1_discrete;  // sampled loop at phase1_mc dt
+  std::vector<McMeans> phase1_mc;
+  std::vector<Phase2Subject> phase2;
+  Table6 table6_thesis;    // Table 5's models against Table 1's subjects
+  Table6 table6_drivepop;  // drivepop's Phase-2 models against Table 1's subjects
+  std::array<double, 4> seconds{};  // calibration, phase-1 MC, phase 2, total
+};
+
+// Sets the seeds of all Monte Carlo parts to opt.seed and runs 1-4.
+Reproduction reproduce(ReproduceOptions opt = {});
+
+// The side-by-side report (Markdown): each thesis table beside drivepop's numbers.
+std::string report_markdown(const Reproduction& r);
+
+// The HDF5 file of DESIGN.md section 3, written atomically (path.part, then renamed).
+void write_reproduction(const std::string& path, const Reproduction& r,
+                        const std::string& command);
+
+}  // namespace drivepop::analysis::thesis

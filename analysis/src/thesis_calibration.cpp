@@ -1,0 +1,234 @@
+// Calibration of the thesis vehicle's gain_scale and of the gust (mean square, corner) by least
+// squares on the logarithms of Table 3's 30 Phase-1 values, with the continuous Lyapunov
+// equation in the inner loop; Nelder-Mead in the log-parameters from the best points of a
+// coarse grid; identification from the Gauss-Newton curvature and a profile of the objective.
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <numeric>
+#include <stdexcept>
+
+#include <Eigen/Dense>
+
+#include "drivepop/analysis/thesis.hpp"
+#include "drivepop/engine/stability.hpp"
+
+namespace drivepop::analysis::thesis {
+
+namespace {
+
+using Objective = std::function<double(const std::vector<double>&)>;
+
+struct Minimum {
+  std::vector<double> x;
+  double f;
+  std::size_t evaluations;
+};
+
+// Nelder-Mead (standard coefficients 1, 2, 0.5, 0.5) from x0 with initial steps `step`.
+Minimum nelder_mead(const Objective& f, const std::vector<double>& x0, double step,
+                    std::size_t max_evaluations, double tolerance) {
+  const std::size_t n = x0.size();
+  std::vector<std::vector<double>> s(n + 1, x0);
+  std::vector<double> fs(n + 1);
+  std::size_t evals = 0;
+  auto eval = [&](const std::vector<double>& x) {
+    ++evals;
+    return f(x);
+  };
+  for (std::size_t i = 0; i < n; ++i) s[i + 1][i] += step;
+  for (std::size_t i = 0; i <= n; ++i) fs[i] = eval(s[i]);
+  std::vector<std::size_t> order(n + 1);
+  while (evals < max_evaluations) {
+    std::iota(order.begin(), order.end(), std::size_t{0});
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return fs[a] < fs[b]; });
+    const std::size_t best = order.front(), worst = order.back(), second = order[n - 1];
+    double size = 0;
+    for (std::size_t i = 0; i <= n; ++i)
+      for (std::size_t k = 0; k < n; ++k) size = std::max(size, std::abs(s[i][k] - s[best][k]));
+    if (fs[worst] - fs[best] <= tolerance * (1 + std::abs(fs[best])) && size < 1e-6) break;
+    std::vector<double> c(n, 0.0);
+    for (std::size_t i = 0; i <= n; ++i)
+      if (i != worst)
+        for (std::size_t k = 0; k < n; ++k) c[k] += s[i][k] / static_cast<double>(n);
+    auto along = [&](double t) {
+      std::vector<double> x(n);
+      for (std::size_t k = 0; k < n; ++k) x[k] = c[k] + t * (s[worst][k] - c[k]);
+      return x;
+    };
+    const std::vector<double> xr = along(-1.0);
+    const double fr = eval(xr);
+    if (fr < fs[best]) {
+      const std::vector<double> xe = along(-2.0);
+      const double fe = eval(xe);
+      if (fe < fr) {
+        s[worst] = xe;
+        fs[worst] = fe;
+      } else {
+        s[worst] = xr;
+        fs[worst] = fr;
+      }
+    } else if (fr < fs[second]) {
+      s[worst] = xr;
+      fs[worst] = fr;
+    } else {
+      const bool outside = fr < fs[worst];
+      const std::vector<double> xc = along(outside ? -0.5 : 0.5);
+      const double fc = eval(xc);
+      if (fc < (outside ? fr : fs[worst])) {
+        s[worst] = xc;
+        fs[worst] = fc;
+      } else {  // shrink towards the best
+        for (std::size_t i = 0; i <= n; ++i) {
+          if (i == best) continue;
+          for (std::size_t k = 0; k < n; ++k) s[i][k] = s[best][k] + 0.5 * (s[i][k] - s[best][k]);
+          fs[i] = eval(s[i]);
+        }
+      }
+    }
+  }
+  const auto it = std::min_element(fs.begin(), fs.end());
+  return {s[static_cast<std::size_t>(it - fs.begin())], *it, evals};
+}
+
+CalibrationParams from_log(const std::vector<double>& x) {
+  return {std::exp(x[0]), std::exp(x[1]), std::exp(x[2])};
+}
+
+std::vector<double> to_log(const CalibrationParams& p) {
+  return {std::log(p.gain_scale), std::log(p.gust_ms_deg2), std::log(p.gust_corner_rad_per_s)};
+}
+
+bool in_range(const CalibrationParams& p) {
+  return p.gain_scale >= 1e-6 && p.gain_scale <= 1.0 && p.gust_ms_deg2 >= 1e-6 &&
+         p.gust_ms_deg2 <= 1e3 && p.gust_corner_rad_per_s >= 1e-3 &&
+         p.gust_corner_rad_per_s <= 1e3;
+}
+
+}  // namespace
+
+double phase1_objective(const CalibrationParams& p, const std::vector<engine::Driver>& drivers,
+                        const std::vector<MeanSquareRow>& table3, std::vector<double>* residuals) {
+  if (drivers.size() != table3.size())
+    throw std::invalid_argument("phase1_objective: " + std::to_string(drivers.size()) +
+                                " drivers for " + std::to_string(table3.size()) + " models");
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  if (residuals) residuals->assign(3 * drivers.size(), nan);
+  if (!(std::isfinite(p.gain_scale) && std::isfinite(p.gust_ms_deg2) &&
+        std::isfinite(p.gust_corner_rad_per_s)) ||
+      !in_range(p))
+    return 2 * kUnstablePenalty;
+  const engine::Vehicle vehicle = thesis_vehicle(p);
+  const engine::Environment env = thesis_environment(p);
+  double sum = 0.0, penalty = 0.0;
+  for (std::size_t i = 0; i < drivers.size(); ++i) {
+    const double max_real = engine::linear_stability(vehicle, drivers[i]).max_real;
+    if (!(max_real < -1e-9)) {
+      penalty += kUnstablePenalty * (1.0 + std::min(max_real, 1e3));
+      continue;
+    }
+    engine::StationaryMoments m{};
+    try {
+      m = engine::ClosedLoop(vehicle, drivers[i], env, engine::SimulationOptions{})
+              .stationary_continuous();
+    } catch (const std::domain_error&) {
+      penalty += kUnstablePenalty;
+      continue;
+    }
+    const std::array<double, 3> e = {std::log(m.ms_delta_l / table3[i].ms_low),
+                                     std::log(m.ms_lat / table3[i].ms_lat),
+                                     std::log(m.ms_yaw / table3[i].ms_yaw)};
+    for (std::size_t k = 0; k < 3; ++k) {
+      sum += e[k] * e[k];
+      if (residuals) (*residuals)[3 * i + k] = e[k];
+    }
+  }
+  return penalty > 0 ? penalty : sum;
+}
+
+CalibrationResult calibrate(const ThesisData& data, const std::vector<Gains>& gains,
+                            const CalibrationOptions& opt) {
+  if (opt.n_starts == 0 || opt.grid_gain_scale.empty() || opt.grid_gust_ms.empty() ||
+      opt.grid_corner.empty())
+    throw std::invalid_argument("calibrate: n_starts and the grids violate non-empty");
+  const std::vector<engine::Driver> drivers = phase1_drivers(data, gains);
+  CalibrationResult res;
+  const Objective f = [&](const std::vector<double>& x) {
+    ++res.evaluations;
+    return phase1_objective(from_log(x), drivers, data.table3);
+  };
+
+  // Coarse grid, then Nelder-Mead from its best points.
+  std::vector<std::pair<double, std::vector<double>>> grid;
+  for (double g : opt.grid_gain_scale)
+    for (double m : opt.grid_gust_ms)
+      for (double c : opt.grid_corner) {
+        const std::vector<double> x = to_log({g, m, c});
+        grid.emplace_back(f(x), x);
+      }
+  std::sort(grid.begin(), grid.end(),
+            [](const auto& a, const auto& b) { return a.first < b.first; });
+  if (grid.front().first >= kUnstablePenalty)
+    throw std::runtime_error("calibrate: every grid point makes some Phase-1 loop unstable");
+  Minimum best{{}, std::numeric_limits<double>::infinity(), 0};
+  for (std::size_t s = 0; s < std::min(opt.n_starts, grid.size()); ++s) {
+    Minimum m = nelder_mead(f, grid[s].second, 0.5, opt.max_evaluations, opt.tolerance);
+    // Restart once from the result (Nelder-Mead can stall on a degenerate simplex).
+    m = nelder_mead(f, m.x, 0.1, opt.max_evaluations, opt.tolerance);
+    if (m.f < best.f) best = m;
+  }
+  res.params = from_log(best.x);
+  res.objective = phase1_objective(res.params, drivers, data.table3, &res.residuals);
+  res.rms_log_error = std::sqrt(res.objective / static_cast<double>(res.residuals.size()));
+
+  // Gauss-Newton curvature: J = d residuals / d log-parameters (central differences).
+  const std::size_t nr = res.residuals.size();
+  Eigen::MatrixXd J(static_cast<Eigen::Index>(nr), 3);
+  const double h = 1e-4;
+  for (std::size_t k = 0; k < 3; ++k) {
+    std::vector<double> xp = best.x, xm = best.x, rp, rm;
+    xp[k] += h;
+    xm[k] -= h;
+    phase1_objective(from_log(xp), drivers, data.table3, &rp);
+    phase1_objective(from_log(xm), drivers, data.table3, &rm);
+    for (std::size_t i = 0; i < nr; ++i)
+      J(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(k)) = (rp[i] - rm[i]) / (2 * h);
+  }
+  const Eigen::Matrix3d JtJ = J.transpose() * J;
+  const double s2 = res.objective / static_cast<double>(nr - 3);
+  const Eigen::Matrix3d cov = s2 * JtJ.inverse();
+  for (Eigen::Index a = 0; a < 3; ++a) {
+    res.identification.se_log[static_cast<std::size_t>(a)] = std::sqrt(cov(a, a));
+    for (Eigen::Index b = 0; b < 3; ++b)
+      res.identification.corr[static_cast<std::size_t>(a)][static_cast<std::size_t>(b)] =
+          cov(a, b) / std::sqrt(cov(a, a) * cov(b, b));
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(JtJ);
+  for (Eigen::Index a = 0; a < 3; ++a) {
+    res.identification.hessian_eigenvalues[static_cast<std::size_t>(a)] = es.eigenvalues()(a);
+    for (Eigen::Index b = 0; b < 3; ++b)
+      res.identification.hessian_eigenvectors[static_cast<std::size_t>(b)]
+                                             [static_cast<std::size_t>(a)] =
+          es.eigenvectors()(b, a);
+  }
+
+  // Profile: one log-parameter fixed, the other two re-optimised from the optimum.
+  for (std::size_t k = 0; k < 3; ++k) {
+    for (double factor : opt.profile_factors) {
+      const double fixed = best.x[k] + std::log(factor);
+      const Objective g = [&](const std::vector<double>& y) {
+        std::vector<double> x(3);
+        for (std::size_t a = 0, j = 0; a < 3; ++a) x[a] = a == k ? fixed : y[j++];
+        return f(x);
+      };
+      std::vector<double> y0;
+      for (std::size_t a = 0; a < 3; ++a)
+        if (a != k) y0.push_back(best.x[a]);
+      const Minimum m = nelder_mead(g, y0, 0.2, opt.max_evaluations, 1e-8);
+      res.profile.push_back({k, factor, std::sqrt(m.f / static_cast<double>(nr))});
+    }
+  }
+  return res;
+}
+
+}  // namespace drivepop::analysis::thesis

@@ -1,0 +1,357 @@
+// The reproduction's side-by-side Markdown report and its HDF5 file ("drivepop.reproduce",
+// version 1; DESIGN.md section 3, docs/calibration.md).
+#include <cmath>
+#include <cstdarg>
+#include <cstdio>
+#include <ctime>
+#include <span>
+#include <sstream>
+
+#include "drivepop/analysis/h5.hpp"
+#include "drivepop/analysis/results.hpp"
+#include "drivepop/analysis/thesis.hpp"
+
+namespace drivepop::analysis::thesis {
+
+namespace {
+
+std::string fmt(const char* f, ...) __attribute__((format(printf, 1, 2)));
+std::string fmt(const char* f, ...) {
+  char buf[512];
+  va_list ap;
+  va_start(ap, f);
+  std::vsnprintf(buf, sizeof buf, f, ap);
+  va_end(ap);
+  return buf;
+}
+
+double log_err(double model, double thesis) { return std::log(model / thesis); }
+
+std::string config_text(const ReproduceOptions& o) {
+  std::ostringstream s;
+  s.precision(17);
+  s << "seed = " << o.seed << "\n[calibration]\nn_starts = " << o.calibration.n_starts
+    << "\nmax_evaluations = " << o.calibration.max_evaluations << "\n";
+  auto list = [&](const char* name, const std::vector<double>& v) {
+    s << name << " = [";
+    for (std::size_t i = 0; i < v.size(); ++i) s << (i ? ", " : "") << v[i];
+    s << "]\n";
+  };
+  list("grid_gain_scale", o.calibration.grid_gain_scale);
+  list("grid_gust_ms_deg2", o.calibration.grid_gust_ms);
+  list("grid_corner_rad_per_s", o.calibration.grid_corner);
+  list("profile_factors", o.calibration.profile_factors);
+  auto mc = [&](const char* name, const McOptions& m) {
+    s << "[" << name << "]\ndt_s = " << m.sim.dt_s << "\nwarmup_s = " << m.sim.warmup_s
+      << "\nduration_s = " << m.sim.duration_s << "\nreplicates = " << m.replicates << "\n";
+  };
+  mc("phase1_mc", o.phase1_mc);
+  s << "[phase2]\nrule = \"" << to_string(o.phase2.rule) << "\"\nscan_step = " << o.phase2.scan_step
+    << "\nscan_max = " << o.phase2.scan_max << "\nbisection_steps = " << o.phase2.bisection_steps
+    << "\n";
+  mc("phase2.search", o.phase2.search);
+  mc("phase2.final", o.phase2.final);
+  return s.str();
+}
+
+std::string utc_now() {
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+constexpr std::array<const char*, 3> kParamNames = {"gain_scale", "gust_ms_deg2",
+                                                    "gust_corner_rad_per_s"};
+
+}  // namespace
+
+std::string report_markdown(const Reproduction& r) {
+  const ThesisData& d = r.data;
+  const CalibrationResult& c = r.calibration;
+  std::string o;
+  o += "# drivepop reproduce: Carson (1975), the ten subjects and Tables 2-6\n\n";
+  o += "Units: steering deg^2 (wheel), lateral position ft^2, yaw deg^2; k_y deg/ft, k_psi "
+       "deg/deg, y0 ft, psi0 deg. `diff` is drivepop - thesis; `log` is ln(drivepop/thesis).\n\n";
+
+  o += "## Table 2: gains from Table 1 (eqs. 12-13, low-pass steering)\n\n";
+  o += "| # | k_y thesis | k_y drivepop | diff | k_psi thesis | k_psi drivepop | diff |\n";
+  o += "|---|---|---|---|---|---|---|\n";
+  for (std::size_t i = 0; i < kSubjects; ++i)
+    o += fmt("| %zu | %.2f | %.4f | %+.4f | %.2f | %.4f | %+.4f |\n", i + 1, d.table2[i].k_y,
+             r.gains[i].k_y, r.gains[i].k_y - d.table2[i].k_y, d.table2[i].k_psi,
+             r.gains[i].k_psi, r.gains[i].k_psi - d.table2[i].k_psi);
+  o += "\n";
+
+  o += "## Calibration (what the thesis left unspecified)\n\n";
+  o += "Least squares on ln of Table 3's MS delta_L, MS y, MS psi (30 values) of the Phase-1 "
+       "models (Table 2 gains, y0 = psi0 = 0, tau = 0.5 s), stationary covariance from the "
+       "continuous Lyapunov equation.\n\n";
+  o += "| parameter | value | s.e. of ln | factor exp(+-s.e.) |\n|---|---|---|---|\n";
+  const std::array<double, 3> pv = {c.params.gain_scale, c.params.gust_ms_deg2,
+                                    c.params.gust_corner_rad_per_s};
+  for (std::size_t k = 0; k < 3; ++k)
+    o += fmt("| %s | %.5g | %.3f | x/ %.2f |\n", kParamNames[k], pv[k], c.identification.se_log[k],
+             std::exp(c.identification.se_log[k]));
+  o += fmt("\nrms log error %.4f (objective %.5f, %zu evaluations).\n\n", c.rms_log_error,
+           c.objective, c.evaluations);
+  o += "Correlation of the ln-parameter estimates:\n\n| | gain_scale | gust_ms | corner |\n"
+       "|---|---|---|---|\n";
+  for (std::size_t a = 0; a < 3; ++a)
+    o += fmt("| %s | %+.3f | %+.3f | %+.3f |\n", kParamNames[a], c.identification.corr[a][0],
+             c.identification.corr[a][1], c.identification.corr[a][2]);
+  o += "\nEigenvalues of J'J (ascending) and their directions in (ln gain_scale, ln gust_ms, "
+       "ln corner):\n\n";
+  for (std::size_t a = 0; a < 3; ++a)
+    o += fmt("- %.4g along (%+.3f, %+.3f, %+.3f)\n", c.identification.hessian_eigenvalues[a],
+             c.identification.hessian_eigenvectors[0][a],
+             c.identification.hessian_eigenvectors[1][a],
+             c.identification.hessian_eigenvectors[2][a]);
+  if (!c.profile.empty()) {
+    o += "\nProfile (one parameter fixed at optimum x factor, the other two re-optimised): rms "
+         "log error\n\n| parameter |";
+    std::vector<double> factors;
+    for (const auto& p : c.profile)
+      if (p.parameter == 0) factors.push_back(p.factor);
+    for (double f : factors) o += fmt(" x%.3g |", f);
+    o += " x1 |\n|---|";
+    for (std::size_t i = 0; i <= factors.size(); ++i) o += "---|";
+    o += "\n";
+    for (std::size_t k = 0; k < 3; ++k) {
+      o += fmt("| %s |", kParamNames[k]);
+      for (const auto& p : c.profile)
+        if (p.parameter == k) o += fmt(" %.4f |", p.rms_log_error);
+      o += fmt(" %.4f |\n", c.rms_log_error);
+    }
+  }
+  o += "\n";
+
+  o += "## Table 3: Phase-1 models (Lyapunov, continuous) beside the thesis\n\n";
+  o += "| # | MS dL thesis | drivepop | log | MS y thesis | drivepop | log | MS psi thesis | "
+       "drivepop | log | MS steer thesis | drivepop |\n|---|---|---|---|---|---|---|---|---|---|---|"
+       "---|\n";
+  for (std::size_t i = 0; i < kSubjects; ++i) {
+    const auto& t = d.table3[i];
+    const auto& m = r.phase1[i];
+    o += fmt("| %zu | %.4f | %.4f | %+.3f | %.4f | %.4f | %+.3f | %.4f | %.4f | %+.3f | %.4f | "
+             "%.4f |\n",
+             i + 1, t.ms_low, m.ms_delta_l, log_err(m.ms_delta_l, t.ms_low), t.ms_lat, m.ms_lat,
+             log_err(m.ms_lat, t.ms_lat), t.ms_yaw, m.ms_yaw, log_err(m.ms_yaw, t.ms_yaw),
+             t.ms_steer, m.ms_steer);
+  }
+  o += fmt("\nMonte Carlo confirmation of the optimum (%zu replicates of %.0f s after %.0f s, dt "
+           "%.3g s), against the sampled loop's discrete Lyapunov values; z = (MC - Lyapunov) / "
+           "s.e.\n\n",
+           r.options.phase1_mc.replicates, r.options.phase1_mc.sim.duration_s,
+           r.options.phase1_mc.sim.warmup_s, r.options.phase1_mc.sim.dt_s);
+  o += "| # | MS dL MC | +- | Lyap. | z | MS y MC | +- | Lyap. | z | MS psi MC | +- | Lyap. | z |\n"
+       "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (std::size_t i = 0; i < kSubjects; ++i) {
+    const auto& mc = r.phase1_mc[i];
+    const auto& ld = r.phase1_discrete[i];
+    o += fmt("| %zu | %.4f | %.4f | %.4f | %+.1f | %.4f | %.4f | %.4f | %+.1f | %.4f | %.4f | %.4f "
+             "| %+.1f |\n",
+             i + 1, mc.ms_delta_l, mc.se_delta_l, ld.ms_delta_l,
+             (mc.ms_delta_l - ld.ms_delta_l) / mc.se_delta_l, mc.ms_lat, mc.se_lat, ld.ms_lat,
+             (mc.ms_lat - ld.ms_lat) / mc.se_lat, mc.ms_yaw, mc.se_yaw, ld.ms_yaw,
+             (mc.ms_yaw - ld.ms_yaw) / mc.se_yaw);
+  }
+  o += "\n";
+
+  o += fmt("## Table 4: Phase-2 parameters (rule %s) beside the thesis\n\n",
+           to_string(r.options.phase2.rule));
+  o += "R = threshold / sigma of the Phase-1 loop; H = eq. 26's gain factor. `matched`: the "
+       "target MS delta_L was bracketed and bisected.\n\n";
+  o += "| # | k_y thesis | drivepop | k_psi thesis | drivepop | y0 thesis | drivepop | psi0 thesis "
+       "| drivepop | R_y | R_psi | MS y_m thesis | drivepop | matched |\n"
+       "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (std::size_t i = 0; i < kSubjects; ++i) {
+    const auto& t = d.table4[i];
+    const auto& p = r.phase2[i];
+    o += fmt("| %zu | %.2f | %.3f | %.2f | %.3f | %.2f | %.3f | %.2f | %.3f | %.2f | %.2f | %.4f | "
+             "%.4f%s | %s |\n",
+             i + 1, t.k_y, p.driver.k_y, t.k_psi, p.driver.k_psi, t.y0, p.driver.y0, t.psi0,
+             p.driver.psi0, p.r_y, p.r_psi, t.ms_y_m, p.driver.ms_y_m,
+             p.y_m_clipped ? " (clipped)" : "", p.matched ? "yes" : "no");
+  }
+  o += "\n## Table 5: Phase-2 models beside the thesis and the subjects (Table 1)\n\n";
+  o += fmt("drivepop: Monte Carlo means of %zu replicates (+- s.e.).\n\n",
+           r.options.phase2.final.replicates);
+  o += "| # | MS steer T1 | T5 | drivepop | MS dL T1 (target) | T5 | drivepop | +- | MS y T1 | T5 | "
+       "drivepop | MS psi T1 | T5 | drivepop | +- |\n"
+       "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (std::size_t i = 0; i < kSubjects; ++i) {
+    const auto& s = d.table1[i];
+    const auto& t = d.table5[i];
+    const auto& m = r.phase2[i].final;
+    o += fmt("| %zu | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f | "
+             "%.4f | %.4f | %.4f |\n",
+             i + 1, s.ms_steer, t.ms_steer, m.ms_steer, s.ms_low, t.ms_low, m.ms_delta_l,
+             m.se_delta_l, s.ms_lat, t.ms_lat, m.ms_lat, s.ms_yaw, t.ms_yaw, m.ms_yaw, m.se_yaw);
+  }
+  o += "\n## Table 6: model RMS against subject RMS\n\n";
+  o += "b = s_xy / s_x^2 with x = model RMS, y = subject RMS (subject regressed on model, the "
+       "direction that gives the thesis's yaw slope); b_rev the other direction; t, p: paired "
+       "t-test of model - subject (df 9, two-sided).\n\n";
+  o += "| measure | b thesis | b from T5 | b drivepop | b_rev T5 | b_rev drivepop | r thesis | r "
+       "from T5 | r drivepop | t T5 | p T5 | t drivepop | p drivepop |\n"
+       "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (std::size_t k = 0; k < 3; ++k) {
+    const auto& a = r.table6_thesis.measures[k];
+    const auto& b = r.table6_drivepop.measures[k];
+    o += fmt("| RMS %s | %.2f | %.3f | %.3f | %.3f | %.3f | %.2f | %.3f | %.3f | %+.2f | %.3f | "
+             "%+.2f | %.3g |\n",
+             kTable6Measures[k].data(), d.table6_b[k], a.b, b.b, a.b_reverse, b.b_reverse,
+             d.table6_r[k], a.r, b.r, a.t, a.p, b.t, b.p);
+  }
+  o += fmt("\nRuntime: calibration %.1f s, Phase-1 Monte Carlo %.1f s, Phase 2 %.1f s, total "
+           "%.1f s.\n",
+           r.seconds[0], r.seconds[1], r.seconds[2], r.seconds[3]);
+  return o;
+}
+
+void write_reproduction(const std::string& path, const Reproduction& r,
+                        const std::string& command) {
+  write_atomically(path, [&](const std::string& part) {
+    h5::File file = h5::File::create(part);
+    h5::Group root = file.root();
+    root.set_attribute("format", kReproduceFormat);
+    root.set_attribute("format_version", kReproduceFormatVersion);
+    root.set_attribute("software_version", software_version());
+    root.set_attribute("seed", r.options.seed);
+    root.set_attribute("config", config_text(r.options));
+    root.set_attribute("command", command);
+    root.set_attribute("created_utc", utc_now());
+    root.set_attribute("complete", std::int64_t{0});
+    auto column = [&](h5::Group& g, const char* name, auto get, const char* units) {
+      std::vector<double> v;
+      for (std::size_t i = 0; i < kSubjects; ++i) v.push_back(get(i));
+      g.write(name, std::span<const double>(v), {}, units);
+    };
+
+    h5::Group t2 = root.create_group("table2");
+    t2.set_attribute("description",
+                     "k_y, k_psi from Table 1 by eqs. 12-13 (drivepop); thesis_* as printed");
+    column(t2, "k_y", [&](std::size_t i) { return r.gains[i].k_y; }, "deg/ft");
+    column(t2, "k_psi", [&](std::size_t i) { return r.gains[i].k_psi; }, "deg/deg");
+    column(t2, "thesis_k_y", [&](std::size_t i) { return r.data.table2[i].k_y; }, "deg/ft");
+    column(t2, "thesis_k_psi", [&](std::size_t i) { return r.data.table2[i].k_psi; }, "deg/deg");
+
+    const CalibrationResult& c = r.calibration;
+    h5::Group cal = root.create_group("calibration");
+    cal.set_attribute("description",
+                      "least squares on ln of Table 3's MS delta_L, MS y, MS psi (continuous "
+                      "Lyapunov); se_log: standard errors of the ln-parameters");
+    cal.write_scalar("gain_scale", c.params.gain_scale, "1");
+    cal.write_scalar("gust_ms", c.params.gust_ms_deg2, "deg^2");
+    cal.write_scalar("gust_corner_rad_per_s", c.params.gust_corner_rad_per_s, "rad/s");
+    cal.write_scalar("rms_log_error", c.rms_log_error, "1");
+    cal.write_scalar("objective", c.objective, "1");
+    const std::vector<double> se(c.identification.se_log.begin(), c.identification.se_log.end());
+    cal.write("se_log", std::span<const double>(se), {}, "1")
+        .set_attribute("order", "gain_scale, gust_ms, gust_corner_rad_per_s");
+    std::vector<double> corr;
+    for (const auto& row : c.identification.corr) corr.insert(corr.end(), row.begin(), row.end());
+    cal.write("corr_log", std::span<const double>(corr), {3, 3}, "1");
+    cal.write("residuals_log", std::span<const double>(c.residuals), {kSubjects, 3}, "1")
+        .set_attribute("columns", "ms_delta_l, ms_lat, ms_yaw");
+    if (!c.profile.empty()) {
+      std::vector<double> pp, pf, pr;
+      for (const auto& p : c.profile) {
+        pp.push_back(static_cast<double>(p.parameter));
+        pf.push_back(p.factor);
+        pr.push_back(p.rms_log_error);
+      }
+      h5::Group prof = cal.create_group("profile");
+      prof.write("parameter", std::span<const double>(pp), {}, "1")
+          .set_attribute("meaning", "0 gain_scale, 1 gust_ms, 2 gust_corner_rad_per_s");
+      prof.write("factor", std::span<const double>(pf), {}, "1");
+      prof.write("rms_log_error", std::span<const double>(pr), {}, "1");
+    }
+
+    auto moments = [&](const char* name, const std::vector<engine::StationaryMoments>& m,
+                       const char* description) {
+      h5::Group g = root.create_group(name);
+      g.set_attribute("description", description);
+      column(g, "ms_steer", [&](std::size_t i) { return m[i].ms_steer; }, "deg^2");
+      column(g, "ms_steer_lp", [&](std::size_t i) { return m[i].ms_steer_lp; }, "deg^2");
+      column(g, "ms_delta_l", [&](std::size_t i) { return m[i].ms_delta_l; }, "deg^2");
+      column(g, "ms_lat", [&](std::size_t i) { return m[i].ms_lat; }, "ft^2");
+      column(g, "ms_yaw", [&](std::size_t i) { return m[i].ms_yaw; }, "deg^2");
+    };
+    moments("phase1", r.phase1, "Phase-1 models, stationary, continuous Lyapunov equation");
+    moments("phase1_discrete", r.phase1_discrete,
+            "Phase-1 models, stationary, discrete Lyapunov equation of the sampled loop");
+    auto mc_group = [&](h5::Group& g, const std::vector<McMeans>& m) {
+      column(g, "ms_steer", [&](std::size_t i) { return m[i].ms_steer; }, "deg^2");
+      column(g, "ms_steer_lp", [&](std::size_t i) { return m[i].ms_steer_lp; }, "deg^2");
+      column(g, "ms_delta_l", [&](std::size_t i) { return m[i].ms_delta_l; }, "deg^2");
+      column(g, "ms_lat", [&](std::size_t i) { return m[i].ms_lat; }, "ft^2");
+      column(g, "ms_yaw", [&](std::size_t i) { return m[i].ms_yaw; }, "deg^2");
+      column(g, "se_steer", [&](std::size_t i) { return m[i].se_steer; }, "deg^2");
+      column(g, "se_delta_l", [&](std::size_t i) { return m[i].se_delta_l; }, "deg^2");
+      column(g, "se_lat", [&](std::size_t i) { return m[i].se_lat; }, "ft^2");
+      column(g, "se_yaw", [&](std::size_t i) { return m[i].se_yaw; }, "deg^2");
+      column(g, "diverged", [&](std::size_t i) { return static_cast<double>(m[i].diverged); },
+             "1");
+    };
+    h5::Group p1mc = root.create_group("phase1_mc");
+    p1mc.set_attribute("description", "Phase-1 models, Monte Carlo means over replicates");
+    p1mc.set_attribute("replicates", static_cast<std::int64_t>(r.options.phase1_mc.replicates));
+    mc_group(p1mc, r.phase1_mc);
+
+    h5::Group p2 = root.create_group("phase2");
+    p2.set_attribute("description",
+                     "Phase-2 models (thresholds, H(R)-raised gains, MS y_m by eq. 30) and their "
+                     "Monte Carlo means over replicates");
+    p2.set_attribute("rule", to_string(r.options.phase2.rule));
+    p2.set_attribute("replicates", static_cast<std::int64_t>(r.options.phase2.final.replicates));
+    const auto& q = r.phase2;
+    column(p2, "k_y", [&](std::size_t i) { return q[i].driver.k_y; }, "deg/ft");
+    column(p2, "k_psi", [&](std::size_t i) { return q[i].driver.k_psi; }, "deg/deg");
+    column(p2, "y0", [&](std::size_t i) { return q[i].driver.y0; }, "ft");
+    column(p2, "psi0", [&](std::size_t i) { return q[i].driver.psi0; }, "deg");
+    column(p2, "tau", [&](std::size_t i) { return q[i].driver.tau; }, "s");
+    column(p2, "ms_delta_h", [&](std::size_t i) { return q[i].driver.ms_delta_h; }, "deg^2");
+    column(p2, "ms_y_m", [&](std::size_t i) { return q[i].driver.ms_y_m; }, "ft^2");
+    column(p2, "r_y", [&](std::size_t i) { return q[i].r_y; }, "1");
+    column(p2, "r_psi", [&](std::size_t i) { return q[i].r_psi; }, "1");
+    column(p2, "sigma_y", [&](std::size_t i) { return q[i].sigma_y; }, "ft");
+    column(p2, "sigma_psi", [&](std::size_t i) { return q[i].sigma_psi; }, "deg");
+    column(p2, "matched", [&](std::size_t i) { return q[i].matched ? 1.0 : 0.0; }, "1");
+    column(p2, "y_m_clipped", [&](std::size_t i) { return q[i].y_m_clipped ? 1.0 : 0.0; }, "1");
+    column(p2, "target_ms_delta_l", [&](std::size_t i) { return q[i].target_ms_delta_l; },
+           "deg^2");
+    std::vector<McMeans> finals;
+    for (const auto& s : q) finals.push_back(s.final);
+    mc_group(p2, finals);
+
+    h5::Group t6 = root.create_group("table6");
+    t6.set_attribute("description",
+                     "model RMS (x) vs subject RMS (y), order steer, lat, yaw: b = s_xy/s_x^2, "
+                     "b_reverse = s_xy/s_y^2, r; t, p: paired t-test of model - subject (df 9)");
+    auto stats = [&](const char* name, const Table6& t) {
+      h5::Group g = t6.create_group(name);
+      auto put = [&](const char* field, auto get) {
+        std::vector<double> v;
+        for (const auto& m : t.measures) v.push_back(get(m));
+        g.write(field, std::span<const double>(v), {}, "1");
+      };
+      put("b", [](const Comparison& m) { return m.b; });
+      put("b_reverse", [](const Comparison& m) { return m.b_reverse; });
+      put("r", [](const Comparison& m) { return m.r; });
+      put("t", [](const Comparison& m) { return m.t; });
+      put("p", [](const Comparison& m) { return m.p; });
+      put("t_slope", [](const Comparison& m) { return m.t_slope; });
+      put("p_slope", [](const Comparison& m) { return m.p_slope; });
+    };
+    stats("thesis", r.table6_thesis);
+    stats("drivepop", r.table6_drivepop);
+    root.set_attribute("complete", std::int64_t{1});
+    file.close();
+  });
+}
+
+}  // namespace drivepop::analysis::thesis

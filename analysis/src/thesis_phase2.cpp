@@ -1,0 +1,124 @@
+// Phase 2 of the thesis, automated: per subject, thresholds y0 and psi0 (with k_y and k_psi
+// raised by H(R), eq. 26) such that the gated model's MS delta_L matches the subject's low-pass
+// MS (Table 1), by Monte Carlo with common random numbers along one search variable; then MS
+// y_m from eq. 30 and a final Monte Carlo run of the fitted model.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "drivepop/analysis/thesis.hpp"
+#include "drivepop/engine/gain_compensation.hpp"
+
+namespace drivepop::analysis::thesis {
+
+const char* to_string(ThresholdRule r) {
+  switch (r) {
+    case ThresholdRule::equal_ratio:
+      return "equal_ratio";
+    case ThresholdRule::thesis_ratio:
+      return "thesis_ratio";
+  }
+  return "?";
+}
+
+namespace {
+
+// Monte Carlo variants (the RunKey's variant field) of the pipeline's parts.
+constexpr std::uint64_t kVariantSearch = 2;
+constexpr std::uint64_t kVariantFinal = 3;
+
+}  // namespace
+
+std::vector<Phase2Subject> fit_phase2(const ThesisData& data, const std::vector<Gains>& gains,
+                                      const CalibrationParams& params, const Phase2Options& opt) {
+  if (!(opt.scan_step > 0 && opt.scan_max >= opt.scan_step))
+    throw std::invalid_argument("fit_phase2: scan_step = " + std::to_string(opt.scan_step) +
+                                ", scan_max = " + std::to_string(opt.scan_max) +
+                                " violate 0 < scan_step <= scan_max");
+  const engine::Vehicle vehicle = thesis_vehicle(params);
+  const engine::Environment env = thesis_environment(params);
+  const std::vector<engine::Driver> phase1 = phase1_drivers(data, gains);
+  std::vector<Phase2Subject> out(phase1.size());
+  for (std::size_t i = 0; i < phase1.size(); ++i) {
+    Phase2Subject& s = out[i];
+    const engine::StationaryMoments m1 =
+        engine::ClosedLoop(vehicle, phase1[i], env, opt.search.sim).stationary_continuous();
+    s.sigma_y = std::sqrt(m1.ms_lat);
+    s.sigma_psi = std::sqrt(m1.ms_yaw);
+    s.target_ms_delta_l = data.table1[i].ms_low;
+    // R_psi as a function of the search variable R_y.
+    double psi_per_y = 1.0;
+    if (opt.rule == ThresholdRule::thesis_ratio && data.table4[i].y0 > 0)
+      psi_per_y = (data.table4[i].psi0 / s.sigma_psi) / (data.table4[i].y0 / s.sigma_y);
+    auto candidate = [&](double r_y) {
+      engine::Driver d = phase1[i];
+      const double r_psi = psi_per_y * r_y;
+      d.k_y *= engine::threshold_gain_factor(r_y);
+      d.k_psi *= engine::threshold_gain_factor(r_psi);
+      d.y0 = r_y * s.sigma_y;
+      d.psi0 = r_psi * s.sigma_psi;
+      d.ms_delta_h = data.table1[i].ms_high;
+      d.ms_y_m = 0.0;
+      return d;
+    };
+    struct Eval {
+      double r, f;
+      McMeans m;
+    };
+    auto evaluate = [&](double r_y) {
+      const McMeans m = monte_carlo(vehicle, candidate(r_y), env, opt.search, kVariantSearch, i);
+      const double f = m.diverged == 0 ? std::log(m.ms_delta_l / s.target_ms_delta_l)
+                                       : std::numeric_limits<double>::infinity();
+      return Eval{r_y, f, m};
+    };
+    // Scan, then bisect the first bracket of log(MS delta_L / target) = 0.
+    Eval best = evaluate(0.0), prev = best;
+    bool bracketed = false;
+    Eval lo = best, hi = best;
+    const auto steps = static_cast<int>(std::floor(opt.scan_max / opt.scan_step + 1e-9));
+    for (int k = 1; k <= steps && !bracketed; ++k) {
+      const Eval e = evaluate(k * opt.scan_step);
+      if (std::abs(e.f) < std::abs(best.f)) best = e;
+      if (std::isfinite(prev.f) && std::isfinite(e.f) && (prev.f <= 0) != (e.f <= 0)) {
+        bracketed = true;
+        lo = prev;
+        hi = e;
+      }
+      prev = e;
+    }
+    if (bracketed) {
+      for (std::size_t k = 0; k < opt.bisection_steps; ++k) {
+        // Regula falsi step, kept inside the middle half of the bracket (robust to MC noise).
+        double r = lo.r - lo.f * (hi.r - lo.r) / (hi.f - lo.f);
+        const double w = hi.r - lo.r;
+        r = std::clamp(r, lo.r + 0.25 * w, hi.r - 0.25 * w);
+        const Eval e = evaluate(r);
+        if (std::abs(e.f) < std::abs(best.f)) best = e;
+        if ((e.f <= 0) == (lo.f <= 0))
+          lo = e;
+        else
+          hi = e;
+      }
+    }
+    s.matched = bracketed;
+    s.driver = candidate(best.r);
+    s.r_y = best.r;
+    s.r_psi = psi_per_y * best.r;
+    s.h_y = engine::threshold_gain_factor(s.r_y);
+    s.h_psi = engine::threshold_gain_factor(s.r_psi);
+    s.search_ms_delta_l = best.m.ms_delta_l;
+
+    // Eq. 30: MS(y_m) = MS_subject(y) - MS_model(y), from the final replicates without drift.
+    const McMeans no_drift = monte_carlo(vehicle, s.driver, env, opt.final, kVariantFinal, i);
+    s.ms_lat_without_drift = no_drift.ms_lat;
+    const double ms_y_m = data.table1[i].ms_lat - no_drift.ms_lat;
+    s.y_m_clipped = !(ms_y_m > 0);
+    s.driver.ms_y_m = s.y_m_clipped ? 0.0 : ms_y_m;
+    s.final = s.y_m_clipped ? no_drift
+                            : monte_carlo(vehicle, s.driver, env, opt.final, kVariantFinal, i);
+  }
+  return out;
+}
+
+}  // namespace drivepop::analysis::thesis
