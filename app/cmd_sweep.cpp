@@ -1,11 +1,143 @@
-// Placeholder until this command lands.
-#include <stdexcept>
+// drivepop sweep: drivers x vehicle variants x replicates into an in-place HDF5 results file
+// (docs/sweeps.md). Without a configuration: the built-in default study. Ctrl-C stops cleanly:
+// the blocks in flight are written, the file keeps complete = 0, the exit status is 130.
+#include <signal.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include <tbb/task_arena.h>
 
 #include "commands.hpp"
+#include "common.hpp"
+#include "drivepop/analysis/adaptation.hpp"
+#include "drivepop/analysis/progress.hpp"
+#include "drivepop/analysis/sweep.hpp"
 
 namespace drivepop::app {
-void add_sweep(CLI::App& root) {
-  auto* sub = root.add_subcommand("sweep", "(not yet available)");
-  sub->callback([] { throw std::runtime_error("drivepop sweep is not implemented yet"); });
+
+namespace {
+
+struct SweepCliOptions {
+  std::string config_toml;
+  std::string out = "results.h5";
+  int threads = 0;
+  bool quiet = false;
+  std::optional<std::uint64_t> seed;
+  std::optional<std::int64_t> n;
+  std::optional<double> duration_s, warmup_s;
+  std::optional<std::int64_t> replicates;
+  std::optional<std::string> adaptation;
+  std::size_t block_drivers = 0;
+};
+
+std::atomic<bool> g_interrupted{false};
+static_assert(std::atomic<bool>::is_always_lock_free);
+
+extern "C" void on_sigint(int) {
+  g_interrupted.store(true);
+  ::signal(SIGINT, SIG_DFL);  // a second Ctrl-C kills at once
 }
+
+}  // namespace
+
+void add_sweep(CLI::App& root) {
+  auto o = std::make_shared<SweepCliOptions>();
+  auto* sub = root.add_subcommand(
+      "sweep",
+      "Drivers x vehicle variants x replicates, in parallel, into an HDF5 results file with\n"
+      "per-run measures, linear stability and per-variant summaries (docs/sweeps.md).\n"
+      "Without CONFIG: the built-in default study (1000 drivers fitted to the ten subjects,\n"
+      "the thesis vehicle over 5 speeds x 5 vehicle gains). Ctrl-C stops cleanly (exit 130,\n"
+      "the file is kept with complete = 0).");
+  sub->add_option("config", o->config_toml, "Study configuration TOML (DESIGN.md section 3)")
+      ->check(CLI::ExistingFile);
+  sub->add_option("--out", o->out, "Output HDF5 results file (written in place)")
+      ->capture_default_str();
+  sub->add_option("--threads", o->threads,
+                  "Worker threads (0: all cores); results do not "
+                  "depend on it")
+      ->check(CLI::NonNegativeNumber);
+  sub->add_flag("--quiet,-q", o->quiet, "No progress on stderr");
+  sub->add_option("--seed", o->seed, "Master seed (overrides the configuration's seed)");
+  sub->add_option("--n", o->n, "Drivers to sample (overrides population.n)")
+      ->check(CLI::PositiveNumber);
+  sub->add_option("--duration", o->duration_s,
+                  "Measurement window, s (overrides simulation.duration_s)");
+  sub->add_option("--warmup", o->warmup_s, "Warm-up, s (overrides simulation.warmup_s)");
+  sub->add_option("--replicates", o->replicates,
+                  "Replicates per (variant, driver) (overrides simulation.replicates)")
+      ->check(CLI::PositiveNumber);
+  sub->add_option("--adaptation", o->adaptation,
+                  "Driver adaptation: fixed | crossover | natural_frequency (overrides "
+                  "population.adaptation)");
+  sub->add_option("--block-drivers", o->block_drivers,
+                  "Drivers per work block (0: automatic); results do not depend on it");
+  sub->callback([o, sub] {
+    const auto gc = thread_limit(o->threads);
+    g_interrupted.store(false);
+    struct sigaction sa {};
+    sa.sa_handler = on_sigint;
+    sigemptyset(&sa.sa_mask);
+    ::sigaction(SIGINT, &sa, nullptr);
+
+    const bool default_study = o->config_toml.empty();
+    analysis::Config cfg =
+        default_study ? analysis::default_study_config() : analysis::load_config(o->config_toml);
+    if (o->seed) cfg.seed = *o->seed;
+    if (o->n) cfg.population.n = *o->n;
+    if (o->duration_s) cfg.simulation.duration_s = *o->duration_s;
+    if (o->warmup_s) cfg.simulation.warmup_s = *o->warmup_s;
+    if (o->replicates) cfg.replicates = *o->replicates;
+    if (o->adaptation) cfg.population.adaptation = *o->adaptation;
+    analysis::validate(cfg);
+    analysis::validate_sweep(cfg);
+    check_output_path("--out", o->out);
+
+    const std::string base_dir =
+        default_study ? "" : std::filesystem::path(o->config_toml).parent_path().string();
+    const std::vector<engine::Driver> drivers = analysis::study_drivers(cfg, base_dir);
+
+    const bool tty = ::isatty(STDERR_FILENO) == 1;
+    const std::size_t variants = analysis::expand_variants(cfg).size();
+    const std::size_t total = variants * drivers.size() * static_cast<std::size_t>(cfg.replicates);
+    if (!o->quiet)
+      std::fprintf(stderr,
+                   "drivepop sweep: %s: %zu variants x %zu drivers x %lld replicates = %zu runs, "
+                   "adaptation %s, %d threads\n",
+                   default_study ? "default study" : o->config_toml.c_str(), variants,
+                   drivers.size(), static_cast<long long>(cfg.replicates), total,
+                   cfg.population.adaptation.c_str(), tbb::this_task_arena::max_concurrency());
+    analysis::ProgressReporter progress(std::cerr, tty, total);
+    analysis::SweepOptions so;
+    so.command = command_line(sub);
+    so.block_drivers = o->block_drivers;
+    so.cancelled = [] { return g_interrupted.load(); };
+    if (!o->quiet) so.progress = [&](std::size_t done, std::size_t) { progress.update(done); };
+
+    const analysis::SweepReport rep = analysis::run_sweep(cfg, drivers, o->out, so);
+    if (!o->quiet) progress.finish(rep.runs_done);
+    if (!rep.complete) {
+      std::fprintf(stderr, "drivepop: interrupted: %zu of %zu runs written to %s (complete = 0)\n",
+                   rep.runs_done, rep.runs_total, o->out.c_str());
+      std::fflush(stdout);
+      std::exit(130);
+    }
+    std::printf("%s", analysis::format_stability_map(rep).c_str());
+    std::printf(
+        "%zu runs (%zu variants x %zu drivers x %zu replicates) in %.1f s: %.0f runs/s, %.3g "
+        "steps/s; %zu unadapted pairs; wrote %s\n",
+        rep.runs_total, rep.variants, rep.drivers, rep.replicates, rep.seconds,
+        static_cast<double>(rep.runs_total) / rep.seconds,
+        static_cast<double>(rep.steps) / rep.seconds, rep.unadapted, o->out.c_str());
+  });
+}
+
 }  // namespace drivepop::app
