@@ -11,6 +11,7 @@
 #include <iostream>
 #include <memory>
 #include <optional>
+#include <stdexcept>
 #include <string>
 
 #include <tbb/task_arena.h>
@@ -97,8 +98,14 @@ void add_sweep(CLI::App& root) {
     if (o->warmup_s) cfg.simulation.warmup_s = *o->warmup_s;
     if (o->replicates) cfg.replicates = *o->replicates;
     if (o->adaptation) cfg.population.adaptation = *o->adaptation;
-    analysis::validate(cfg);
-    analysis::validate_sweep(cfg);
+    // Errors of the sweep part (found after parsing) name the file like parse errors do.
+    try {
+      analysis::validate(cfg);
+      (void)analysis::expand_variants(cfg);
+    } catch (const std::invalid_argument& e) {
+      if (default_study) throw;
+      throw std::invalid_argument(o->config_toml + ": " + e.what());
+    }
     check_output_path("--out", o->out);
 
     const std::string base_dir =

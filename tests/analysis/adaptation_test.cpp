@@ -15,7 +15,9 @@ using analysis::AdaptationRule;
 
 namespace {
 
-engine::Driver subject1() { return {0.54, 1.13, 0.59, 0.28, 0.5, 0.0552, 0.1847}; }
+engine::Driver subject1() {
+  return {0.54, 1.13, 0.59, 0.28, 0.5, 0.0552, 0.1847};
+}
 
 engine::Vehicle carson(double gain_scale, double speed = 80.67) {
   engine::CarsonParams p;

@@ -1,0 +1,273 @@
+// The sweep runner: variants expand as documented, every cell equals a plain simulation of the
+// same driver on the same variant, the stable fraction equals a count over eigenvalues of a
+// loop assembled here from the vehicle's matrices, results do not depend on the thread count or
+// block size, an interrupted sweep leaves a valid incomplete file, bad sweeps are refused by key.
+#include "drivepop/analysis/sweep.hpp"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <atomic>
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <tbb/global_control.h>
+#include <unistd.h>
+
+#include "drivepop/analysis/config.hpp"
+#include "drivepop/analysis/results.hpp"
+#include "drivepop/analysis/simulate.hpp"
+#include "drivepop/engine/measures.hpp"
+
+namespace fs = std::filesystem;
+using namespace drivepop;
+
+namespace {
+
+// Per process: ctest runs the tests of this file in parallel processes.
+std::string temp_path(const std::string& name) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("drivepop_sweep_test_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const fs::path p = dir / name;
+  fs::remove(p);
+  return p.string();
+}
+
+// A short study: 2 speeds x 3 gains, 12 drivers, 2 replicates of 20 s after 5 s.
+analysis::Config small_study() {
+  analysis::Config c;
+  c.seed = 42;
+  c.simulation.warmup_s = 5.0;
+  c.simulation.duration_s = 20.0;
+  c.replicates = 2;
+  c.population.n = 12;
+  const double g = c.vehicle.carson.gain_scale;
+  c.sweep_axes = {{"vehicle.speed_ft_per_s", {60.0, 110.0}},
+                  {"vehicle.gain_scale", {0.8 * g, 1.6 * g, 2.6 * g}}};
+  return c;
+}
+
+// Independent stability check: the threshold-free loop assembled from the vehicle's A, B and
+// output rows, with the lag tau delta' = -(k_y y + k_psi psi) - delta; its eigenvalues by
+// Eigen's general solver.
+bool stable_by_eigenvalues(const engine::Vehicle& v, const engine::Driver& d) {
+  const Eigen::Index n = v.states();
+  Eigen::MatrixXd m = Eigen::MatrixXd::Zero(n + 1, n + 1);
+  m.topLeftCorner(n, n) = v.A();
+  m.topRightCorner(n, 1) = v.B();
+  m.bottomLeftCorner(1, n) = -(d.k_y * v.c_lat() + d.k_psi * v.c_yaw()) / d.tau;
+  m(n, n) = -1.0 / d.tau;
+  const Eigen::VectorXcd ev = Eigen::EigenSolver<Eigen::MatrixXd>(m).eigenvalues();
+  return ev.real().maxCoeff() < 0.0;
+}
+
+}  // namespace
+
+TEST(SweepVariants, FactorialHasTheLastAxisFastestAndZipPairsValues) {
+  analysis::Config c;
+  c.sweep_axes = {{"vehicle.speed_ft_per_s", {60.0, 80.0}}, {"vehicle.k1", {1.0, 2.0, 3.0}}};
+  auto v = analysis::expand_variants(c);
+  ASSERT_EQ(v.size(), 6u);
+  EXPECT_EQ(v[1].values, (std::vector<double>{60.0, 2.0}));
+  EXPECT_EQ(v[3].values, (std::vector<double>{80.0, 1.0}));
+  EXPECT_EQ(v[5].config.vehicle.speed_ft_per_s, 80.0);
+  EXPECT_EQ(analysis::get_numeric(v[5].config, "vehicle.k1"), 3.0);
+  EXPECT_EQ(v[4].label, "speed_ft_per_s=80 k1=2");
+
+  c.sweep_axes = {{"vehicle.speed_ft_per_s", {60.0, 80.0, 100.0}},
+                  {"vehicle.gain_scale", {1e-3, 2e-3, 3e-3}}};
+  c.sweep_combine = "zip";
+  v = analysis::expand_variants(c);
+  ASSERT_EQ(v.size(), 3u);
+  EXPECT_EQ(v[2].values, (std::vector<double>{100.0, 3e-3}));
+  EXPECT_EQ(v[2].config.vehicle.carson.gain_scale, 3e-3);
+
+  c.sweep_axes.clear();
+  v = analysis::expand_variants(c);
+  ASSERT_EQ(v.size(), 1u);
+  EXPECT_EQ(v[0].label, "base");
+}
+
+TEST(SweepVariants, BadSweepsAreRefusedByKeyName) {
+  auto refused = [](analysis::Config c, const std::string& needle) {
+    try {
+      (void)analysis::expand_variants(c);
+      ADD_FAILURE() << "accepted; expected: " << needle;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    }
+  };
+  analysis::Config c;
+  c.sweep_axes = {{"vehicle.wheelbase_m", {1.0}}};
+  refused(c, "sweep.axis 'vehicle.wheelbase_m'");
+  c.sweep_axes = {{"vehicle.mass_kg", {1000.0}}};  // a bicycle key on the carson model
+  refused(c, "not a parameter of vehicle.model = \"carson\"");
+  c.sweep_axes = {{"vehicle.gain_scale", {1e-3}}, {"vehicle.gain_scale", {2e-3}}};
+  refused(c, "swept by two axes");
+  c.sweep_axes = {{"vehicle.speed_ft_per_s", {60.0, 80.0}}, {"vehicle.k1", {1.0}}};
+  c.sweep_combine = "zip";
+  refused(c, "zipped axes need equal lengths");
+  c.sweep_combine = "diagonal";
+  refused(c, "sweep.combine = \"diagonal\"");
+  c.sweep_combine = "factorial";
+  c.sweep_axes = {{"vehicle.speed_ft_per_s", {60.0, -5.0}}};
+  refused(c, "sweep variant 1 (vehicle.speed_ft_per_s = -5)");
+  c.sweep_axes = {{"gust.step_deg", {1.0}}};  // default gust kind is noise
+  refused(c, "acts only with gust.kind = \"step\"");
+  c.sweep_axes.clear();
+  c.population.adaptation = "retune";
+  refused(c, "population.adaptation = \"retune\"");
+}
+
+class Sweep : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    cfg_ = new analysis::Config(small_study());
+    drivers_ = new std::vector<engine::Driver>(analysis::study_drivers(*cfg_));
+    path_ = new std::string(temp_path("reference.h5"));
+    report_ = new analysis::SweepReport(analysis::run_sweep(*cfg_, *drivers_, *path_));
+  }
+  static void TearDownTestSuite() {
+    fs::remove_all(fs::path(*path_).parent_path());
+    delete cfg_;
+    delete drivers_;
+    delete path_;
+    delete report_;
+  }
+  static analysis::Config* cfg_;
+  static std::vector<engine::Driver>* drivers_;
+  static std::string* path_;
+  static analysis::SweepReport* report_;
+};
+analysis::Config* Sweep::cfg_ = nullptr;
+std::vector<engine::Driver>* Sweep::drivers_ = nullptr;
+std::string* Sweep::path_ = nullptr;
+analysis::SweepReport* Sweep::report_ = nullptr;
+
+TEST_F(Sweep, EveryCellEqualsASimulationOfThatDriverOnThatVariant) {
+  ASSERT_TRUE(report_->complete);
+  const analysis::ResultsReader rd(*path_);
+  EXPECT_TRUE(rd.info().complete);
+  const analysis::RunsData runs = rd.runs();
+  ASSERT_EQ(runs.variants, 6u);
+  ASSERT_EQ(runs.drivers, drivers_->size());
+  ASSERT_EQ(runs.replicates, 2u);
+  for (std::size_t v = 0; v < runs.variants; ++v) {
+    const analysis::SimulationOutput s =
+        analysis::simulate_drivers(report_->variant_list[v].config, *drivers_, false, v);
+    for (std::size_t n = 0; n < runs.drivers; ++n) {
+      for (std::size_t r = 0; r < runs.replicates; ++r)
+        EXPECT_TRUE(engine::bitwise_equal(runs.at(v, n, r), s.at(n, r)))
+            << "variant " << v << " driver " << n << " replicate " << r;
+      EXPECT_EQ(runs.linear[runs.index(v, n, 0)].max_real, s.linear[n].max_real);
+    }
+  }
+}
+
+TEST_F(Sweep, StableFractionIsACountOverEigenvalues) {
+  const analysis::ResultsReader rd(*path_);
+  const analysis::Summary sum = rd.summary();
+  std::size_t some_unstable = 0, some_stable = 0;
+  for (std::size_t v = 0; v < report_->variants; ++v) {
+    const engine::Vehicle veh = analysis::make_vehicle(report_->variant_list[v].config.vehicle);
+    std::size_t stable = 0;
+    for (const auto& d : *drivers_) stable += stable_by_eigenvalues(veh, d) ? 1 : 0;
+    EXPECT_EQ(report_->summaries[v].stable, stable) << "variant " << v;
+    EXPECT_DOUBLE_EQ(sum.stable_fraction.value[v],
+                     static_cast<double>(stable) / static_cast<double>(drivers_->size()));
+    some_unstable += stable < drivers_->size();
+    some_stable += stable > 0;
+  }
+  // The grid spans the stability boundary, so the count is not trivially all or nothing.
+  EXPECT_GT(some_unstable, 0u);
+  EXPECT_GT(some_stable, 0u);
+}
+
+TEST_F(Sweep, SummariesAreFiniteAndTheirIntervalsHoldTheEstimate) {
+  const analysis::Summary sum = analysis::ResultsReader(*path_).summary();
+  for (const auto* col : {&sum.stable_fraction, &sum.diverged_fraction, &sum.sdlp_p50,
+                          &sum.sdlp_p95, &sum.lane_exceed_prob})
+    for (std::size_t v = 0; v < col->value.size(); ++v) {
+      EXPECT_TRUE(std::isfinite(col->value[v]));
+      EXPECT_LE(col->ci_low[v], col->value[v]);
+      EXPECT_GE(col->ci_high[v], col->value[v]);
+    }
+}
+
+TEST_F(Sweep, ResultsDoNotDependOnThreadsOrBlockSize) {
+  const analysis::RunsData ref = analysis::ResultsReader(*path_).runs();
+  for (const auto& [threads, block] : {std::pair<int, std::size_t>{1, 5}, {2, 1}, {2, 7}}) {
+    const tbb::global_control gc(tbb::global_control::max_allowed_parallelism,
+                                 static_cast<std::size_t>(threads));
+    const std::string p = temp_path("threads.h5");
+    analysis::SweepOptions o;
+    o.block_drivers = block;
+    const analysis::SweepReport rep = analysis::run_sweep(*cfg_, *drivers_, p, o);
+    EXPECT_EQ(rep.block_drivers, block);
+    const analysis::RunsData runs = analysis::ResultsReader(p).runs();
+    ASSERT_EQ(runs.measures.size(), ref.measures.size());
+    for (std::size_t i = 0; i < ref.measures.size(); ++i)
+      ASSERT_TRUE(engine::bitwise_equal(runs.measures[i], ref.measures[i]))
+          << threads << " threads, blocks of " << block << ", cell " << i;
+    const analysis::Summary a = analysis::ResultsReader(p).summary();
+    const analysis::Summary b = analysis::ResultsReader(*path_).summary();
+    EXPECT_EQ(a.sdlp_p95.value, b.sdlp_p95.value);
+    EXPECT_EQ(a.lane_exceed_prob.ci_high, b.lane_exceed_prob.ci_high);
+    fs::remove(p);
+  }
+}
+
+TEST_F(Sweep, CancelledSweepLeavesAValidIncompleteFile) {
+  const std::string p = temp_path("cancelled.h5");
+  analysis::SweepOptions o;
+  o.block_drivers = 4;
+  std::atomic<int> polls{0};
+  o.cancelled = [&] { return ++polls > 2; };  // two blocks are started, then stop
+  const analysis::SweepReport rep = analysis::run_sweep(*cfg_, *drivers_, p, o);
+  EXPECT_FALSE(rep.complete);
+  EXPECT_EQ(rep.runs_done, 2u * 4u * 2u);
+  EXPECT_LT(rep.runs_done, rep.runs_total);
+  const analysis::ResultsReader rd(p);
+  EXPECT_FALSE(rd.info().complete);
+  EXPECT_FALSE(rd.has_summary());
+  // The blocks written are the first two (driver range 0, variants 0 and 1), equal to the
+  // complete sweep's cells.
+  const analysis::RunsData runs = rd.runs(), ref = analysis::ResultsReader(*path_).runs();
+  for (std::size_t v = 0; v < 2; ++v)
+    for (std::size_t n = 0; n < 4; ++n)
+      EXPECT_TRUE(engine::bitwise_equal(runs.at(v, n, 1), ref.at(v, n, 1)));
+  fs::remove(p);
+}
+
+TEST(SweepAdaptation, CrossoverRuleIsRecordedAndKeepsTheReferenceVariantUntouched) {
+  analysis::Config c = small_study();
+  c.population.n = 6;
+  c.replicates = 1;
+  c.population.adaptation = "crossover";
+  const double g = c.vehicle.carson.gain_scale;
+  c.sweep_axes = {{"vehicle.gain_scale", {g, 2.0 * g}}};
+  const auto drivers = analysis::study_drivers(c);
+  const std::string p = temp_path("adapted.h5");
+  const analysis::SweepReport rep = analysis::run_sweep(c, drivers, p);
+  ASSERT_TRUE(rep.complete);
+  const analysis::ResultsReader rd(p);
+  const analysis::h5::Group root = rd.file().root();
+  EXPECT_EQ(root.string_attribute("adaptation"), "crossover");
+  const std::vector<double> f = root.open_group("adaptation").read<double>("gain_factor").data;
+  ASSERT_EQ(f.size(), 2u * drivers.size());
+  for (std::size_t n = 0; n < drivers.size(); ++n) {
+    EXPECT_EQ(f[n], 1.0);  // variant 0 is the reference vehicle
+    // gain_scale multiplies eq. 27's whole transfer function: keeping the crossover halves
+    // the gains on twice the gain.
+    EXPECT_NEAR(f[drivers.size() + n], 0.5, 1e-9);
+  }
+  // Adapted, the doubled-gain variant is the reference loop: the same stability.
+  const analysis::RunsData runs = rd.runs();
+  for (std::size_t n = 0; n < drivers.size(); ++n)
+    EXPECT_NEAR(runs.linear[runs.index(1, n)].max_real, runs.linear[runs.index(0, n)].max_real,
+                1e-9);
+  fs::remove(p);
+}

@@ -1,0 +1,171 @@
+// `drivepop sweep`: a sweep's cells equal `drivepop simulate` of the same drivers and variant,
+// --threads does not change a bit, Ctrl-C leaves a valid file marked incomplete with exit 130,
+// and bad sweep configurations are refused by key name with one line and no file.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <thread>
+
+#include "drivepop/analysis/results.hpp"
+#include "drivepop/engine/measures.hpp"
+
+namespace fs = std::filesystem;
+using drivepop::analysis::ResultsReader;
+
+namespace {
+
+struct Result {
+  int status;
+  std::string out;  // stdout + stderr
+};
+
+Result run(const std::string& args) {
+  const std::string cmd = std::string(DRIVEPOP_BINARY) + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf{};
+  while (std::size_t n = fread(buf.data(), 1, buf.size(), p)) out.append(buf.data(), n);
+  const int st = pclose(p);
+  return {WEXITSTATUS(st), out};
+}
+
+const char* kDrivers =
+    "k_y,k_psi,y0,psi0,tau,ms_delta_h,ms_y_m\n"
+    "0.54,1.13,0.59,0.28,0.5,0.0552,0.1847\n"
+    "0.56,1.30,0,0,0.5,0.0834,0.2990\n"
+    "0.83,2.01,0.17,0.73,0.5,0.2855,0.2579\n";
+
+class SweepCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("drivepop_sweep_cli_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    std::ofstream(dir_ / "drivers.csv") << kDrivers;
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string file(const std::string& name, const std::string& text) {
+    std::ofstream(dir_ / name) << text;
+    return (dir_ / name).string();
+  }
+  std::string path(const std::string& name) { return (dir_ / name).string(); }
+  void expect_refused(const std::string& toml, const std::string& needle) {
+    const std::string cfg = file("bad.toml", toml);
+    const Result r = run("sweep -q " + cfg + " --out " + path("out.h5"));
+    EXPECT_NE(r.status, 0) << toml;
+    EXPECT_NE(r.out.find(needle), std::string::npos) << "output: " << r.out;
+    EXPECT_NE(r.out.find("bad.toml"), std::string::npos) << "output: " << r.out;
+    EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << "output: " << r.out;
+    EXPECT_FALSE(fs::exists(path("out.h5")));
+  }
+  fs::path dir_;
+};
+
+const char* kShort =
+    "seed = 5\n[simulation]\nwarmup_s = 5.0\nduration_s = 20.0\nreplicates = 2\n"
+    "[population]\nsource = \"file\"\nfile = \"drivers.csv\"\n";
+
+}  // namespace
+
+TEST_F(SweepCli, OneVariantSweepEqualsSimulate) {
+  // Without axes the sweep has one variant (index 0), the configuration itself: every cell must
+  // be the bits `drivepop simulate` writes for the same drivers and configuration.
+  const std::string cfg = file("c.toml", kShort);
+  Result r = run("sweep -q " + cfg + " --out " + path("sweep.h5"));
+  ASSERT_EQ(r.status, 0) << r.out;
+  r = run("simulate --drivers " + path("drivers.csv") + " --config " + cfg + " --out " +
+          path("sim.h5"));
+  ASSERT_EQ(r.status, 0) << r.out;
+  const auto a = ResultsReader(path("sweep.h5")).runs();
+  const auto b = ResultsReader(path("sim.h5")).runs();
+  ASSERT_EQ(a.measures.size(), 6u);
+  ASSERT_EQ(b.measures.size(), a.measures.size());
+  for (std::size_t i = 0; i < a.measures.size(); ++i)
+    EXPECT_TRUE(drivepop::engine::bitwise_equal(a.measures[i], b.measures[i])) << "cell " << i;
+}
+
+TEST_F(SweepCli, ThreadCountDoesNotChangeTheResults) {
+  const std::string cfg = file("c.toml", std::string(kShort) +
+                                             "[[sweep.axis]]\nparameter = \"vehicle.gain_scale\"\n"
+                                             "start = 0.0005\nstop = 0.003\ncount = 4\n");
+  ASSERT_EQ(run("sweep -q " + cfg + " --threads 1 --out " + path("t1.h5")).status, 0);
+  const Result r = run("sweep -q " + cfg + " --threads 2 --block-drivers 1 --out " + path("t2.h5"));
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("stable % [95% CI]"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("Stable fraction"), std::string::npos) << r.out;  // a grid needs 2 axes
+  const ResultsReader ra(path("t1.h5")), rb(path("t2.h5"));
+  const auto a = ra.runs(), b = rb.runs();
+  ASSERT_EQ(a.variants, 4u);
+  ASSERT_EQ(a.measures.size(), b.measures.size());
+  for (std::size_t i = 0; i < a.measures.size(); ++i)
+    EXPECT_TRUE(drivepop::engine::bitwise_equal(a.measures[i], b.measures[i])) << "cell " << i;
+  EXPECT_EQ(ra.summary().sdlp_p95.value, rb.summary().sdlp_p95.value);
+  EXPECT_TRUE(ra.info().complete);
+}
+
+TEST_F(SweepCli, InterruptLeavesAValidIncompleteFileAndExits130) {
+  // 200 drivers x 8 variants of 300 s (about 5e8 steps, far longer than the test waits):
+  // SIGINT once the file exists.
+  file("c.toml",
+       "[population]\nn = 200\n[[sweep.axis]]\nparameter = \"vehicle.speed_ft_per_s\"\n"
+       "start = 40.0\nstop = 120.0\ncount = 8\n");
+  const std::string out = path("int.h5");
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    ::freopen("/dev/null", "w", stderr);
+    ::freopen("/dev/null", "w", stdout);
+    ::execl(DRIVEPOP_BINARY, DRIVEPOP_BINARY, "sweep", path("c.toml").c_str(), "--out", out.c_str(),
+            "--block-drivers", "10", static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  while (!fs::exists(out) && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(30))
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));  // some blocks are written
+  ::kill(pid, SIGINT);
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status)) << "killed by signal " << WTERMSIG(status);
+  EXPECT_EQ(WEXITSTATUS(status), 130);
+  const ResultsReader rd(out);
+  EXPECT_FALSE(rd.info().complete);
+  EXPECT_FALSE(rd.has_summary());
+  const auto runs = rd.runs();
+  EXPECT_EQ(runs.variants, 8u);
+  EXPECT_EQ(runs.drivers, 200u);
+  // Written cells are finished runs; unwritten ones keep the fill value samples = -1.
+  EXPECT_GT(runs.measures.front().samples, 0);
+  EXPECT_EQ(runs.measures.back().samples, -1);
+}
+
+TEST_F(SweepCli, BadSweepConfigurationsAreRefusedByKeyName) {
+  expect_refused("[[sweep.axis]]\nparameter = \"vehicle.speed_fps\"\nvalues = [1.0]\n",
+                 "sweep.axis.parameter = \"vehicle.speed_fps\" violates: not a numeric");
+  expect_refused("[[sweep.axis]]\nparameter = \"vehicle.mass_kg\"\nvalues = [900.0]\n",
+                 "sweep.axis 'vehicle.mass_kg' violates: not a parameter of vehicle.model");
+  expect_refused("[[sweep.axis]]\nparameter = \"vehicle.gain_scale\"\nvalues = []\n",
+                 "sweep.axis.values = (array) violates non-empty array");
+  expect_refused(
+      "[[sweep.axis]]\nparameter = \"vehicle.gain_scale\"\nstart = 1.0\n"
+      "values = [1.0]\n",
+      "give either 'values' or start/stop/count");
+  expect_refused("[[sweep.axis]]\nparameter = \"vehicle.speed_ft_per_s\"\nvalues = [80.0, 0.0]\n",
+                 "sweep variant 1 (vehicle.speed_ft_per_s = 0)");
+  expect_refused("[population]\nadaptation = \"learn\"\n", "population.adaptation = \"learn\"");
+  expect_refused(
+      "[sweep]\ncombine = \"zip\"\n[[sweep.axis]]\nparameter = \"vehicle.k1\"\n"
+      "values = [1.0, 2.0]\n[[sweep.axis]]\nparameter = \"vehicle.gain_scale\"\n"
+      "values = [0.001]\n",
+      "zipped axes need equal lengths");
+}
