@@ -31,3 +31,20 @@ add_test(NAME package.find_package_consumer
           -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/package_consumer
           -P ${CMAKE_CURRENT_SOURCE_DIR}/package/run_consumer.cmake)
 set_tests_properties(package.find_package_consumer PROPERTIES LABELS package TIMEOUT 600)
+
+# Each example study runs at small size and its plotting script renders non-trivial PNG maps.
+# Debian's python3 (python3-h5py, python3-matplotlib), not whatever python3 comes first on PATH.
+find_program(DRIVEPOP_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT DRIVEPOP_PYTHON3)
+  find_program(DRIVEPOP_PYTHON3 python3 REQUIRED)
+endif()
+foreach(example population_stability vehicle_design_whatif)
+  add_test(NAME examples.${example}
+    COMMAND ${CMAKE_COMMAND} -DDRIVEPOP=$<TARGET_FILE:drivepop> -DPYTHON=${DRIVEPOP_PYTHON3}
+            -DEXAMPLE=${PROJECT_SOURCE_DIR}/examples/${example}.toml
+            -DPLOT=${PROJECT_SOURCE_DIR}/examples/plot_stability_maps.py
+            -DCHECK=${CMAKE_CURRENT_SOURCE_DIR}/examples/check_pngs.py
+            -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/examples/${example}
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/examples/run_example.cmake)
+  set_tests_properties(examples.${example} PROPERTIES LABELS examples TIMEOUT 600)
+endforeach()
