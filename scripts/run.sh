@@ -1,9 +1,13 @@
 #!/usr/bin/env bash
-# Installs what is missing, builds Release and runs the main job on its built-in default.
+# Installs what is missing, builds Release and runs the main job on its built-in default: the
+# default population-stability study (docs/sweeps.md) into out/results.h5, and its PNG stability
+# maps into out/maps/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
 cmake --build build -j"$(nproc)"
 mkdir -p out
-./build/app/drivepop simulate --history --out out/simulate.h5
+./build/app/drivepop sweep --out out/results.h5
+# Debian's python3 has python3-h5py and python3-matplotlib (another python3 may come first).
+/usr/bin/python3 examples/plot_stability_maps.py out/results.h5 --outdir out/maps
