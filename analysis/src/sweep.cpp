@@ -423,8 +423,8 @@ std::string format_stability_map(const SweepReport& rep) {
     std::snprintf(stable, sizeof stable, "%5.1f [%5.1f, %5.1f]", 100 * s.stable_fraction,
                   100 * s.stable_ci.low, 100 * s.stable_ci.high);
     std::snprintf(buf, sizeof buf, "%-4zu %-40s %-22s %7.1f%%  %6.3f ft %6.3f ft %6.1f%%%s\n", v,
-                  rep.variant_list[v].label.c_str(), stable, 100 * s.diverged_fraction,
-                  s.sdlp_p50, s.sdlp_p95, 100 * s.lane_exceed_prob,
+                  rep.variant_list[v].label.c_str(), stable, 100 * s.diverged_fraction, s.sdlp_p50,
+                  s.sdlp_p95, 100 * s.lane_exceed_prob,
                   s.sdlp_runs == 0 ? "  (all diverged: SDLP censored)" : "");
     os << buf;
   }

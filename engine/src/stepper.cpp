@@ -197,9 +197,12 @@ RunMeasures run_impl(const ClosedLoop& loop, const RunKey& key, const RunOptions
 
 RunMeasures simulate_run(const ClosedLoop& loop, const RunKey& key, const RunOptions& ro) {
   switch (loop.states()) {
-    case 8: return run_impl<8>(loop, key, ro);    // double integrator
-    case 10: return run_impl<10>(loop, key, ro);  // carson, bicycle
-    default: return run_impl<Eigen::Dynamic>(loop, key, ro);
+    case 8:
+      return run_impl<8>(loop, key, ro);  // double integrator
+    case 10:
+      return run_impl<10>(loop, key, ro);  // carson, bicycle
+    default:
+      return run_impl<Eigen::Dynamic>(loop, key, ro);
   }
 }
 
