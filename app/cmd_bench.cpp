@@ -18,8 +18,8 @@ void add_bench(CLI::App& root) {
       "Throughput of the closed-loop engine in driver-steps/s (Table 4 drivers, "
       "thesis vehicle, noise gust)");
   struct Opts {
-    int runs = 200;
-    double duration_s = 100.0;
+    int runs = 400;
+    double duration_s = 310.0;
     int threads = 0;
   };
   auto o = std::make_shared<Opts>();
@@ -48,11 +48,15 @@ void add_bench(CLI::App& root) {
     });
     const std::int64_t steps = static_cast<std::int64_t>(runs) * engine::steps_per_run(so);
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    // A diverged run stops early: its steps were not all taken, so the rate would be inflated.
+    std::size_t diverged = 0;
+    for (const auto& m : out) diverged += m.diverged ? 1 : 0;
     std::printf(
         "drivepop bench: %lld driver-steps in %.3f s = %.3e driver-steps/s (scalar kernel, %s "
-        "threads)\n",
+        "threads; %zu of %zu runs diverged%s)\n",
         static_cast<long long>(steps), s, static_cast<double>(steps) / s,
-        o->threads > 0 ? std::to_string(o->threads).c_str() : "all");
+        o->threads > 0 ? std::to_string(o->threads).c_str() : "all", diverged, runs,
+        diverged ? ": the rate is overstated" : "");
   });
 }
 

@@ -220,7 +220,6 @@ SweepReport run_sweep(const Config& cfg, const std::vector<engine::Driver>& driv
     vehicles.push_back(make_vehicle(v.config.vehicle));
     const std::int64_t s = engine::steps_per_run(v.config.simulation);
     max_steps = std::max(max_steps, s);
-    rep.steps += static_cast<std::uint64_t>(s) * N * R;
   }
   std::vector<double> characteristic(N, std::numeric_limits<double>::quiet_NaN());
   if (rule != AdaptationRule::kFixed)
@@ -347,6 +346,14 @@ SweepReport run_sweep(const Config& cfg, const std::vector<engine::Driver>& driv
                 std::copy(
                     b->adapted.begin(), b->adapted.end(),
                     all_adapted.begin() + static_cast<std::ptrdiff_t>(v * N + b->driver_begin));
+                // Steps actually taken: a diverged run stops at its divergence time.
+                const engine::SimulationOptions& so = rep.variant_list[v].config.simulation;
+                const auto full = static_cast<std::uint64_t>(engine::steps_per_run(so));
+                for (const auto& m : b->runs)
+                  rep.steps += m.diverged && std::isfinite(m.diverged_at_s)
+                                   ? std::min(full, static_cast<std::uint64_t>(
+                                                        std::ceil(m.diverged_at_s / so.dt_s)))
+                                   : full;
                 done += nd * R;
                 const auto now = std::chrono::steady_clock::now();
                 if (std::chrono::duration<double>(now - last_flush).count() >= kFlushEvery_s) {
