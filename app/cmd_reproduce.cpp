@@ -21,6 +21,7 @@ struct ReproduceCliOptions {
   std::string report;
   std::uint64_t seed = 1975;
   std::string rule = "equal_ratio";
+  double corner_max = 0.0;  // 0: the library's default
   bool no_profile = false;
   bool quiet = false;
   int threads = 0;
@@ -60,6 +61,10 @@ void add_reproduce(CLI::App& root) {
                   "thesis_ratio (psi0/y0 of Table 4)")
       ->check(CLI::IsMember({"equal_ratio", "thesis_ratio"}))
       ->capture_default_str();
+  sub->add_option("--gust-corner-max", o->corner_max,
+                  "Upper bound of the calibrated gust corner, rad/s (default 30; see "
+                  "docs/calibration.md)")
+      ->check(CLI::Range(0.2, 1000.0));
   sub->add_flag("--no-profile", o->no_profile, "Skip the objective's profile (identification)");
   sub->add_flag("--quiet", o->quiet, "Do not print the report to stdout");
   sub->add_option("--threads", o->threads, "Worker threads (0: all cores)")
@@ -72,7 +77,11 @@ void add_reproduce(CLI::App& root) {
     opt.seed = o->seed;
     opt.phase2.rule = o->rule == "thesis_ratio" ? analysis::thesis::ThresholdRule::thesis_ratio
                                                 : analysis::thesis::ThresholdRule::equal_ratio;
-    if (o->no_profile) opt.calibration.profile_factors.clear();
+    if (o->corner_max > 0) opt.calibration.corner_max_rad_per_s = o->corner_max;
+    if (o->no_profile) {
+      opt.calibration.profile_factors.clear();
+      opt.calibration.profile_corners.clear();
+    }
     const analysis::thesis::Reproduction r = analysis::thesis::reproduce(opt);
     const std::string report = analysis::thesis::report_markdown(r);
     if (!o->out.empty()) analysis::thesis::write_reproduction(o->out, r, command_line(sub));

@@ -41,7 +41,8 @@ Minimum nelder_mead(const Objective& f, const std::vector<double>& x0, double st
   std::vector<std::size_t> order(n + 1);
   while (evals < max_evaluations) {
     std::iota(order.begin(), order.end(), std::size_t{0});
-    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return fs[a] < fs[b]; });
+    std::sort(order.begin(), order.end(),
+              [&](std::size_t a, std::size_t b) { return fs[a] < fs[b]; });
     const std::size_t best = order.front(), worst = order.back(), second = order[n - 1];
     double size = 0;
     for (std::size_t i = 0; i <= n; ++i)
@@ -91,18 +92,14 @@ Minimum nelder_mead(const Objective& f, const std::vector<double>& x0, double st
   return {s[static_cast<std::size_t>(it - fs.begin())], *it, evals};
 }
 
+// theta = (ln gain_scale, ln intensity, ln corner); gust_ms = intensity * corner.
 CalibrationParams from_log(const std::vector<double>& x) {
-  return {std::exp(x[0]), std::exp(x[1]), std::exp(x[2])};
-}
-
-std::vector<double> to_log(const CalibrationParams& p) {
-  return {std::log(p.gain_scale), std::log(p.gust_ms_deg2), std::log(p.gust_corner_rad_per_s)};
+  return {std::exp(x[0]), std::exp(x[1] + x[2]), std::exp(x[2])};
 }
 
 bool in_range(const CalibrationParams& p) {
   return p.gain_scale >= 1e-6 && p.gain_scale <= 1.0 && p.gust_ms_deg2 >= 1e-6 &&
-         p.gust_ms_deg2 <= 1e3 && p.gust_corner_rad_per_s >= 1e-3 &&
-         p.gust_corner_rad_per_s <= 1e3;
+         p.gust_ms_deg2 <= 1e4 && p.gust_corner_rad_per_s >= 1e-3 && p.gust_corner_rad_per_s <= 1e3;
 }
 
 }  // namespace
@@ -148,24 +145,38 @@ double phase1_objective(const CalibrationParams& p, const std::vector<engine::Dr
 
 CalibrationResult calibrate(const ThesisData& data, const std::vector<Gains>& gains,
                             const CalibrationOptions& opt) {
-  if (opt.n_starts == 0 || opt.grid_gain_scale.empty() || opt.grid_gust_ms.empty() ||
+  if (opt.n_starts == 0 || opt.grid_gain_scale.empty() || opt.grid_gust_intensity.empty() ||
       opt.grid_corner.empty())
     throw std::invalid_argument("calibrate: n_starts and the grids violate non-empty");
+  if (!(opt.corner_max_rad_per_s > 0.1 && opt.corner_max_rad_per_s <= 1e3))
+    throw std::invalid_argument(
+        "calibrate: corner_max_rad_per_s = " + std::to_string(opt.corner_max_rad_per_s) +
+        " violates 0.1 < corner_max_rad_per_s <= 1000");
   const std::vector<engine::Driver> drivers = phase1_drivers(data, gains);
+  const double log_cap = std::log(opt.corner_max_rad_per_s);
   CalibrationResult res;
+  // The corner is bounded above; beyond the bound the objective continues at its value on the
+  // bound plus a steep quadratic wall, so that Nelder-Mead can settle on the bound.
   const Objective f = [&](const std::vector<double>& x) {
     ++res.evaluations;
-    return phase1_objective(from_log(x), drivers, data.table3);
+    if (x[2] <= log_cap) return phase1_objective(from_log(x), drivers, data.table3);
+    std::vector<double> y = x;
+    y[2] = log_cap;
+    return phase1_objective(from_log(y), drivers, data.table3) +
+           1e3 * (x[2] - log_cap) * (x[2] - log_cap);
   };
 
   // Coarse grid, then Nelder-Mead from its best points.
   std::vector<std::pair<double, std::vector<double>>> grid;
   for (double g : opt.grid_gain_scale)
-    for (double m : opt.grid_gust_ms)
+    for (double q : opt.grid_gust_intensity)
       for (double c : opt.grid_corner) {
-        const std::vector<double> x = to_log({g, m, c});
+        if (c > opt.corner_max_rad_per_s) continue;
+        const std::vector<double> x = {std::log(g), std::log(q), std::log(c)};
         grid.emplace_back(f(x), x);
       }
+  if (grid.empty())
+    throw std::invalid_argument("calibrate: no grid corner is <= corner_max_rad_per_s");
   std::sort(grid.begin(), grid.end(),
             [](const auto& a, const auto& b) { return a.first < b.first; });
   if (grid.front().first >= kUnstablePenalty)
@@ -177,56 +188,107 @@ CalibrationResult calibrate(const ThesisData& data, const std::vector<Gains>& ga
     m = nelder_mead(f, m.x, 0.1, opt.max_evaluations, opt.tolerance);
     if (m.f < best.f) best = m;
   }
+  best.x[2] = std::min(best.x[2], log_cap);
+  // At the bound (within 0.1 %): fix the corner there and refine the other two.
+  res.corner_at_bound = best.x[2] > log_cap - 1e-3;
+  if (res.corner_at_bound) {
+    const Objective g = [&](const std::vector<double>& y) { return f({y[0], y[1], log_cap}); };
+    const Minimum m =
+        nelder_mead(g, {best.x[0], best.x[1]}, 0.05, opt.max_evaluations, opt.tolerance);
+    best.x = {m.x[0], m.x[1], log_cap};
+    best.f = m.f;
+  }
   res.params = from_log(best.x);
   res.objective = phase1_objective(res.params, drivers, data.table3, &res.residuals);
-  res.rms_log_error = std::sqrt(res.objective / static_cast<double>(res.residuals.size()));
-
-  // Gauss-Newton curvature: J = d residuals / d log-parameters (central differences).
   const std::size_t nr = res.residuals.size();
-  Eigen::MatrixXd J(static_cast<Eigen::Index>(nr), 3);
+  res.rms_log_error = std::sqrt(res.objective / static_cast<double>(nr));
+
+  // Gauss-Newton curvature over the free parameters: J = d residuals / d theta (central
+  // differences; one-sided inwards for none: a parameter at its bound is not free).
+  Identification& id = res.identification;
+  id.free = {true, true, !res.corner_at_bound};
+  std::vector<std::size_t> free;
+  for (std::size_t k = 0; k < 3; ++k)
+    if (id.free[k]) free.push_back(k);
+  id.n_free = free.size();
+  const auto nf = static_cast<Eigen::Index>(free.size());
+  Eigen::MatrixXd J(static_cast<Eigen::Index>(nr), nf);
   const double h = 1e-4;
-  for (std::size_t k = 0; k < 3; ++k) {
+  for (Eigen::Index j = 0; j < nf; ++j) {
+    const std::size_t k = free[static_cast<std::size_t>(j)];
     std::vector<double> xp = best.x, xm = best.x, rp, rm;
     xp[k] += h;
     xm[k] -= h;
     phase1_objective(from_log(xp), drivers, data.table3, &rp);
     phase1_objective(from_log(xm), drivers, data.table3, &rm);
     for (std::size_t i = 0; i < nr; ++i)
-      J(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(k)) = (rp[i] - rm[i]) / (2 * h);
+      J(static_cast<Eigen::Index>(i), j) = (rp[i] - rm[i]) / (2 * h);
   }
-  const Eigen::Matrix3d JtJ = J.transpose() * J;
-  const double s2 = res.objective / static_cast<double>(nr - 3);
-  const Eigen::Matrix3d cov = s2 * JtJ.inverse();
-  for (Eigen::Index a = 0; a < 3; ++a) {
-    res.identification.se_log[static_cast<std::size_t>(a)] = std::sqrt(cov(a, a));
-    for (Eigen::Index b = 0; b < 3; ++b)
-      res.identification.corr[static_cast<std::size_t>(a)][static_cast<std::size_t>(b)] =
-          cov(a, b) / std::sqrt(cov(a, a) * cov(b, b));
+  if (!J.allFinite())
+    throw std::runtime_error(
+        "calibrate: the Jacobian at the optimum is not finite (a Phase-1 "
+        "loop is unstable next to it)");
+  const Eigen::MatrixXd JtJ = J.transpose() * J;
+  const double s2 = res.objective / static_cast<double>(nr - free.size());
+  const Eigen::MatrixXd cov = s2 * JtJ.inverse();
+  for (std::size_t a = 0; a < 3; ++a) {
+    id.se_log[a] = 0.0;
+    for (std::size_t b = 0; b < 3; ++b) id.corr[a][b] = a == b ? 1.0 : 0.0;
   }
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(JtJ);
-  for (Eigen::Index a = 0; a < 3; ++a) {
-    res.identification.hessian_eigenvalues[static_cast<std::size_t>(a)] = es.eigenvalues()(a);
-    for (Eigen::Index b = 0; b < 3; ++b)
-      res.identification.hessian_eigenvectors[static_cast<std::size_t>(b)]
-                                             [static_cast<std::size_t>(a)] =
+  for (Eigen::Index a = 0; a < nf; ++a) {
+    const std::size_t ka = free[static_cast<std::size_t>(a)];
+    id.se_log[ka] = std::sqrt(cov(a, a));
+    for (Eigen::Index b = 0; b < nf; ++b)
+      id.corr[ka][free[static_cast<std::size_t>(b)]] = cov(a, b) / std::sqrt(cov(a, a) * cov(b, b));
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(JtJ);
+  id.hessian_eigenvalues = {};
+  id.hessian_eigenvectors = {};
+  for (Eigen::Index a = 0; a < nf; ++a) {
+    id.hessian_eigenvalues[static_cast<std::size_t>(a)] = es.eigenvalues()(a);
+    for (Eigen::Index b = 0; b < nf; ++b)
+      id.hessian_eigenvectors[free[static_cast<std::size_t>(b)]][static_cast<std::size_t>(a)] =
           es.eigenvectors()(b, a);
   }
 
-  // Profile: one log-parameter fixed, the other two re-optimised from the optimum.
-  for (std::size_t k = 0; k < 3; ++k) {
+  // Profile: one parameter fixed, the other two re-optimised from the optimum.
+  auto profile_at = [&](std::size_t k, double fixed) {
+    const Objective g = [&](const std::vector<double>& y) {
+      std::vector<double> x(3);
+      for (std::size_t a = 0, j = 0; a < 3; ++a) x[a] = a == k ? fixed : y[j++];
+      return f(x);
+    };
+    std::vector<double> y0;
+    for (std::size_t a = 0; a < 3; ++a)
+      if (a != k) y0.push_back(best.x[a]);
+    Minimum m = nelder_mead(g, y0, 0.2, opt.max_evaluations, 1e-8);
+    m = nelder_mead(g, m.x, 0.05, opt.max_evaluations, 1e-8);
+    return m.f;
+  };
+  const double nn = static_cast<double>(nr);
+  for (std::size_t k = 0; k < 2; ++k)
     for (double factor : opt.profile_factors) {
-      const double fixed = best.x[k] + std::log(factor);
-      const Objective g = [&](const std::vector<double>& y) {
-        std::vector<double> x(3);
-        for (std::size_t a = 0, j = 0; a < 3; ++a) x[a] = a == k ? fixed : y[j++];
-        return f(x);
-      };
-      std::vector<double> y0;
-      for (std::size_t a = 0; a < 3; ++a)
-        if (a != k) y0.push_back(best.x[a]);
-      const Minimum m = nelder_mead(g, y0, 0.2, opt.max_evaluations, 1e-8);
-      res.profile.push_back({k, factor, std::sqrt(m.f / static_cast<double>(nr))});
+      const double ssr = profile_at(k, best.x[k] + std::log(factor));
+      res.profile.push_back({k, std::exp(best.x[k]) * factor, std::sqrt(ssr / nn)});
     }
+  for (double corner : opt.profile_corners) {
+    if (!(corner > 0 && corner < opt.corner_max_rad_per_s)) continue;
+    const double ssr = profile_at(2, std::log(corner));
+    res.profile.push_back({2, corner, std::sqrt(ssr / nn)});
+  }
+  // The corner's 95 % lower bound: bisection in ln(corner) on n ln(SSR/SSR_min) = 3.84.
+  const auto excess = [&](double log_corner) {
+    return nn * std::log(profile_at(2, log_corner) / res.objective) - 3.84;
+  };
+  double lo = std::log(0.1), hi = best.x[2];
+  if (excess(lo) <= 0) {
+    res.corner_lower_bound_rad_per_s = 0.1;
+  } else {
+    for (int it = 0; it < 8; ++it) {  // ln-bracket of 5.7 / 2^8: 2 % in the corner
+      const double mid = 0.5 * (lo + hi);
+      (excess(mid) > 0 ? lo : hi) = mid;
+    }
+    res.corner_lower_bound_rad_per_s = std::exp(hi);
   }
   return res;
 }

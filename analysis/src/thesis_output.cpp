@@ -25,7 +25,9 @@ std::string fmt(const char* f, ...) {
   return buf;
 }
 
-double log_err(double model, double thesis) { return std::log(model / thesis); }
+double log_err(double model, double thesis) {
+  return std::log(model / thesis);
+}
 
 std::string config_text(const ReproduceOptions& o) {
   std::ostringstream s;
@@ -38,9 +40,11 @@ std::string config_text(const ReproduceOptions& o) {
     s << "]\n";
   };
   list("grid_gain_scale", o.calibration.grid_gain_scale);
-  list("grid_gust_ms_deg2", o.calibration.grid_gust_ms);
+  list("grid_gust_intensity_deg2_s_per_rad", o.calibration.grid_gust_intensity);
   list("grid_corner_rad_per_s", o.calibration.grid_corner);
+  s << "corner_max_rad_per_s = " << o.calibration.corner_max_rad_per_s << "\n";
   list("profile_factors", o.calibration.profile_factors);
+  list("profile_corners_rad_per_s", o.calibration.profile_corners);
   auto mc = [&](const char* name, const McOptions& m) {
     s << "[" << name << "]\ndt_s = " << m.sim.dt_s << "\nwarmup_s = " << m.sim.warmup_s
       << "\nduration_s = " << m.sim.duration_s << "\nreplicates = " << m.replicates << "\n";
@@ -63,8 +67,7 @@ std::string utc_now() {
   return buf;
 }
 
-constexpr std::array<const char*, 3> kParamNames = {"gain_scale", "gust_ms_deg2",
-                                                    "gust_corner_rad_per_s"};
+constexpr std::array<const char*, 3> kParamNames = {"gain_scale", "gust intensity", "gust corner"};
 
 }  // namespace
 
@@ -81,115 +84,168 @@ std::string report_markdown(const Reproduction& r) {
   o += "|---|---|---|---|---|---|---|\n";
   for (std::size_t i = 0; i < kSubjects; ++i)
     o += fmt("| %zu | %.2f | %.4f | %+.4f | %.2f | %.4f | %+.4f |\n", i + 1, d.table2[i].k_y,
-             r.gains[i].k_y, r.gains[i].k_y - d.table2[i].k_y, d.table2[i].k_psi,
-             r.gains[i].k_psi, r.gains[i].k_psi - d.table2[i].k_psi);
+             r.gains[i].k_y, r.gains[i].k_y - d.table2[i].k_y, d.table2[i].k_psi, r.gains[i].k_psi,
+             r.gains[i].k_psi - d.table2[i].k_psi);
   o += "\n";
 
   o += "## Calibration (what the thesis left unspecified)\n\n";
   o += "Least squares on ln of Table 3's MS delta_L, MS y, MS psi (30 values) of the Phase-1 "
        "models (Table 2 gains, y0 = psi0 = 0, tau = 0.5 s), stationary covariance from the "
        "continuous Lyapunov equation.\n\n";
+  const Identification& id = c.identification;
+  o += "Parameters: theta = (ln gain_scale, ln gust intensity, ln corner), the intensity being "
+       "gust_ms / corner (deg^2 s/rad; the gust's one-sided PSD at low frequency is 2/pi times "
+       "it). Standard errors from the Gauss-Newton curvature, s^2 (J'J)^-1 with s^2 = SSR / (30 - "
+       "free parameters).\n\n";
   o += "| parameter | value | s.e. of ln | factor exp(+-s.e.) |\n|---|---|---|---|\n";
-  const std::array<double, 3> pv = {c.params.gain_scale, c.params.gust_ms_deg2,
+  const std::array<double, 3> pv = {c.params.gain_scale, c.params.gust_intensity(),
                                     c.params.gust_corner_rad_per_s};
-  for (std::size_t k = 0; k < 3; ++k)
-    o += fmt("| %s | %.5g | %.3f | x/ %.2f |\n", kParamNames[k], pv[k], c.identification.se_log[k],
-             std::exp(c.identification.se_log[k]));
+  const std::array<const char*, 3> units = {"", " deg^2 s/rad", " rad/s"};
+  for (std::size_t k = 0; k < 3; ++k) {
+    if (id.free[k])
+      o += fmt("| %s | %.5g%s | %.3f | x/ %.3f |\n", kParamNames[k], pv[k], units[k], id.se_log[k],
+               std::exp(id.se_log[k]));
+    else
+      o +=
+          fmt("| %s | %.5g%s | not identified: at the upper bound %.4g rad/s; bounded below "
+              "only, >= %.3g rad/s (95 %% profile likelihood) | - |\n",
+              kParamNames[k], pv[k], units[k], r.options.calibration.corner_max_rad_per_s,
+              c.corner_lower_bound_rad_per_s);
+  }
+  o += fmt("| gust_ms (= intensity x corner) | %.5g deg^2 | %s | - |\n", c.params.gust_ms_deg2,
+           id.free[2] ? "from the two above" : "as the intensity's, the corner being fixed");
   o += fmt("\nrms log error %.4f (objective %.5f, %zu evaluations).\n\n", c.rms_log_error,
            c.objective, c.evaluations);
-  o += "Correlation of the ln-parameter estimates:\n\n| | gain_scale | gust_ms | corner |\n"
-       "|---|---|---|---|\n";
+  if (!id.free[2])
+    o +=
+        fmt("The corner runs to its upper bound: Table 3 prefers a gust that is white relative "
+            "to the loop. Below %.3g rad/s the fit is worse at the 95 %% level; above it, only "
+            "the intensity matters. The engine's default gust uses the bound.\n\n",
+            c.corner_lower_bound_rad_per_s);
+  o += "Correlation of the ln-parameter estimates (free parameters):\n\n|";
   for (std::size_t a = 0; a < 3; ++a)
-    o += fmt("| %s | %+.3f | %+.3f | %+.3f |\n", kParamNames[a], c.identification.corr[a][0],
-             c.identification.corr[a][1], c.identification.corr[a][2]);
-  o += "\nEigenvalues of J'J (ascending) and their directions in (ln gain_scale, ln gust_ms, "
-       "ln corner):\n\n";
-  for (std::size_t a = 0; a < 3; ++a)
-    o += fmt("- %.4g along (%+.3f, %+.3f, %+.3f)\n", c.identification.hessian_eigenvalues[a],
-             c.identification.hessian_eigenvectors[0][a],
-             c.identification.hessian_eigenvectors[1][a],
-             c.identification.hessian_eigenvectors[2][a]);
-  if (!c.profile.empty()) {
-    o += "\nProfile (one parameter fixed at optimum x factor, the other two re-optimised): rms "
-         "log error\n\n| parameter |";
-    std::vector<double> factors;
-    for (const auto& p : c.profile)
-      if (p.parameter == 0) factors.push_back(p.factor);
-    for (double f : factors) o += fmt(" x%.3g |", f);
-    o += " x1 |\n|---|";
-    for (std::size_t i = 0; i <= factors.size(); ++i) o += "---|";
+    if (id.free[a]) o += fmt(" | %s", kParamNames[a]);
+  o += " |\n|---|";
+  for (std::size_t a = 0; a < id.n_free; ++a) o += "---|";
+  o += "\n";
+  for (std::size_t a = 0; a < 3; ++a) {
+    if (!id.free[a]) continue;
+    o += fmt("| %s |", kParamNames[a]);
+    for (std::size_t b = 0; b < 3; ++b)
+      if (id.free[b]) o += fmt(" %+.3f |", id.corr[a][b]);
     o += "\n";
-    for (std::size_t k = 0; k < 3; ++k) {
-      o += fmt("| %s |", kParamNames[k]);
-      for (const auto& p : c.profile)
-        if (p.parameter == k) o += fmt(" %.4f |", p.rms_log_error);
-      o += fmt(" %.4f |\n", c.rms_log_error);
-    }
+  }
+  o += "\nEigenvalues of J'J (ascending) and their directions in (ln gain_scale, ln intensity, "
+       "ln corner):\n\n";
+  for (std::size_t a = 0; a < id.n_free; ++a)
+    o += fmt("- %.4g along (%+.3f, %+.3f, %+.3f)\n", id.hessian_eigenvalues[a],
+             id.hessian_eigenvectors[0][a], id.hessian_eigenvectors[1][a],
+             id.hessian_eigenvectors[2][a]);
+  if (!c.profile.empty()) {
+    o += "\nProfile: one parameter fixed at the value shown, the other two re-optimised; rms log "
+         "error (optimum: " +
+         fmt("%.4f", c.rms_log_error) +
+         ").\n\n| parameter | value | rms log error |\n|---|---|---|\n";
+    for (const auto& p : c.profile)
+      o += fmt("| %s | %.5g%s | %.4f |\n", kParamNames[p.parameter], p.value, units[p.parameter],
+               p.rms_log_error);
   }
   o += "\n";
 
   o += "## Table 3: Phase-1 models (Lyapunov, continuous) beside the thesis\n\n";
-  o += "| # | MS dL thesis | drivepop | log | MS y thesis | drivepop | log | MS psi thesis | "
-       "drivepop | log | MS steer thesis | drivepop |\n|---|---|---|---|---|---|---|---|---|---|---|"
-       "---|\n";
+  o +=
+      "| # | MS dL thesis | drivepop | log | MS y thesis | drivepop | log | MS psi thesis | "
+      "drivepop | log | MS steer thesis | drivepop |\n|---|---|---|---|---|---|---|---|---|---|---|"
+      "---|\n";
   for (std::size_t i = 0; i < kSubjects; ++i) {
     const auto& t = d.table3[i];
     const auto& m = r.phase1[i];
-    o += fmt("| %zu | %.4f | %.4f | %+.3f | %.4f | %.4f | %+.3f | %.4f | %.4f | %+.3f | %.4f | "
-             "%.4f |\n",
-             i + 1, t.ms_low, m.ms_delta_l, log_err(m.ms_delta_l, t.ms_low), t.ms_lat, m.ms_lat,
-             log_err(m.ms_lat, t.ms_lat), t.ms_yaw, m.ms_yaw, log_err(m.ms_yaw, t.ms_yaw),
-             t.ms_steer, m.ms_steer);
+    o +=
+        fmt("| %zu | %.4f | %.4f | %+.3f | %.4f | %.4f | %+.3f | %.4f | %.4f | %+.3f | %.4f | "
+            "%.4f |\n",
+            i + 1, t.ms_low, m.ms_delta_l, log_err(m.ms_delta_l, t.ms_low), t.ms_lat, m.ms_lat,
+            log_err(m.ms_lat, t.ms_lat), t.ms_yaw, m.ms_yaw, log_err(m.ms_yaw, t.ms_yaw),
+            t.ms_steer, m.ms_steer);
   }
-  o += fmt("\nMonte Carlo confirmation of the optimum (%zu replicates of %.0f s after %.0f s, dt "
-           "%.3g s), against the sampled loop's discrete Lyapunov values; z = (MC - Lyapunov) / "
-           "s.e.\n\n",
-           r.options.phase1_mc.replicates, r.options.phase1_mc.sim.duration_s,
-           r.options.phase1_mc.sim.warmup_s, r.options.phase1_mc.sim.dt_s);
+  o += "\nResidual pattern and its structural cause. ratio = MS delta_L / (k_y^2 MS y + k_psi^2 "
+       "MS psi). In eqs. 1-5 with Psi = 1.17 s Y (eq. 27) and the gust at the steering input "
+       "(eq. 9), y and psi = 1.17 dy/dt are uncorrelated in a stationary loop, so the ratio is "
+       "the lag's attenuation 1/(1 + (tau w)^2) averaged over the spectrum of delta_L0; 0.5 needs "
+       "that power centred at 1/tau = 2 rad/s or above. drivepop's calibrated loops give about "
+       "0.8, the thesis's Table 3 about 0.5 (as if its y and psi were anti-correlated, or its "
+       "yaw faster). The fit cannot reconcile the two, hence drivepop's MS delta_L high and MS "
+       "y, MS psi low. This is a disagreement with the thesis, not tuned away "
+       "(docs/calibration.md).\n\n| # | ratio thesis (T3) | ratio drivepop |\n|---|---|---|\n";
+  for (std::size_t i = 0; i < kSubjects; ++i) {
+    const auto& t = d.table3[i];
+    const auto& m = r.phase1[i];
+    const auto& g = d.table2[i];
+    const auto ratio = [&](double dl, double y, double psi) {
+      return dl / (g.k_y * g.k_y * y + g.k_psi * g.k_psi * psi);
+    };
+    o += fmt("| %zu | %.3f | %.3f |\n", i + 1, ratio(t.ms_low, t.ms_lat, t.ms_yaw),
+             ratio(m.ms_delta_l, m.ms_lat, m.ms_yaw));
+  }
+  o +=
+      fmt("\nMonte Carlo confirmation of the optimum (%zu replicates of %.0f s after %.0f s, dt "
+          "%.3g s), against the sampled loop's discrete Lyapunov values; z = (MC - Lyapunov) / "
+          "s.e.\n\n",
+          r.options.phase1_mc.replicates, r.options.phase1_mc.sim.duration_s,
+          r.options.phase1_mc.sim.warmup_s, r.options.phase1_mc.sim.dt_s);
   o += "| # | MS dL MC | +- | Lyap. | z | MS y MC | +- | Lyap. | z | MS psi MC | +- | Lyap. | z |\n"
        "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (std::size_t i = 0; i < kSubjects; ++i) {
     const auto& mc = r.phase1_mc[i];
     const auto& ld = r.phase1_discrete[i];
-    o += fmt("| %zu | %.4f | %.4f | %.4f | %+.1f | %.4f | %.4f | %.4f | %+.1f | %.4f | %.4f | %.4f "
-             "| %+.1f |\n",
-             i + 1, mc.ms_delta_l, mc.se_delta_l, ld.ms_delta_l,
-             (mc.ms_delta_l - ld.ms_delta_l) / mc.se_delta_l, mc.ms_lat, mc.se_lat, ld.ms_lat,
-             (mc.ms_lat - ld.ms_lat) / mc.se_lat, mc.ms_yaw, mc.se_yaw, ld.ms_yaw,
-             (mc.ms_yaw - ld.ms_yaw) / mc.se_yaw);
+    o +=
+        fmt("| %zu | %.4f | %.4f | %.4f | %+.1f | %.4f | %.4f | %.4f | %+.1f | %.4f | %.4f | %.4f "
+            "| %+.1f |\n",
+            i + 1, mc.ms_delta_l, mc.se_delta_l, ld.ms_delta_l,
+            (mc.ms_delta_l - ld.ms_delta_l) / mc.se_delta_l, mc.ms_lat, mc.se_lat, ld.ms_lat,
+            (mc.ms_lat - ld.ms_lat) / mc.se_lat, mc.ms_yaw, mc.se_yaw, ld.ms_yaw,
+            (mc.ms_yaw - ld.ms_yaw) / mc.se_yaw);
   }
   o += "\n";
 
   o += fmt("## Table 4: Phase-2 parameters (rule %s) beside the thesis\n\n",
            to_string(r.options.phase2.rule));
   o += "R = threshold / sigma of the Phase-1 loop; H = eq. 26's gain factor. `matched`: the "
-       "target MS delta_L was bracketed and bisected.\n\n";
-  o += "| # | k_y thesis | drivepop | k_psi thesis | drivepop | y0 thesis | drivepop | psi0 thesis "
-       "| drivepop | R_y | R_psi | MS y_m thesis | drivepop | matched |\n"
-       "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+       "target MS delta_L (Table 1's low-pass MS) was bracketed by the scan of R_y and bisected; "
+       "otherwise (`no`) the R_y of the scan closest to it in ln is kept, and `min MS dL` shows "
+       "that no threshold brings the model's MS delta_L down to the target.\n\n";
+  o +=
+      "| # | k_y thesis | drivepop | k_psi thesis | drivepop | y0 thesis | drivepop | psi0 thesis "
+      "| drivepop | R_y | R_psi | MS y_m thesis | drivepop | target MS dL | min MS dL | matched |\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (std::size_t i = 0; i < kSubjects; ++i) {
     const auto& t = d.table4[i];
     const auto& p = r.phase2[i];
-    o += fmt("| %zu | %.2f | %.3f | %.2f | %.3f | %.2f | %.3f | %.2f | %.3f | %.2f | %.2f | %.4f | "
-             "%.4f%s | %s |\n",
-             i + 1, t.k_y, p.driver.k_y, t.k_psi, p.driver.k_psi, t.y0, p.driver.y0, t.psi0,
-             p.driver.psi0, p.r_y, p.r_psi, t.ms_y_m, p.driver.ms_y_m,
-             p.y_m_clipped ? " (clipped)" : "", p.matched ? "yes" : "no");
+    o +=
+        fmt("| %zu | %.2f | %.3f | %.2f | %.3f | %.2f | %.3f | %.2f | %.3f | %.2f | %.2f | %.4f | "
+            "%.4f%s | %.4f | %s | %s |\n",
+            i + 1, t.k_y, p.driver.k_y, t.k_psi, p.driver.k_psi, t.y0, p.driver.y0, t.psi0,
+            p.driver.psi0, p.r_y, p.r_psi, t.ms_y_m, p.driver.ms_y_m,
+            p.y_m_clipped ? " (clipped)" : "", p.target_ms_delta_l,
+            std::isfinite(p.min_ms_delta_l) ? fmt("%.4f", p.min_ms_delta_l).c_str()
+                                            : "every candidate diverged",
+            p.matched ? "yes" : "no");
   }
   o += "\n## Table 5: Phase-2 models beside the thesis and the subjects (Table 1)\n\n";
   o += fmt("drivepop: Monte Carlo means of %zu replicates (+- s.e.).\n\n",
            r.options.phase2.final.replicates);
-  o += "| # | MS steer T1 | T5 | drivepop | MS dL T1 (target) | T5 | drivepop | +- | MS y T1 | T5 | "
-       "drivepop | MS psi T1 | T5 | drivepop | +- |\n"
-       "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  o +=
+      "| # | MS steer T1 | T5 | drivepop | MS dL T1 (target) | T5 | drivepop | +- | MS y T1 | T5 | "
+      "drivepop | MS psi T1 | T5 | drivepop | +- |\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (std::size_t i = 0; i < kSubjects; ++i) {
     const auto& s = d.table1[i];
     const auto& t = d.table5[i];
     const auto& m = r.phase2[i].final;
-    o += fmt("| %zu | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f | "
-             "%.4f | %.4f | %.4f |\n",
-             i + 1, s.ms_steer, t.ms_steer, m.ms_steer, s.ms_low, t.ms_low, m.ms_delta_l,
-             m.se_delta_l, s.ms_lat, t.ms_lat, m.ms_lat, s.ms_yaw, t.ms_yaw, m.ms_yaw, m.se_yaw);
+    o +=
+        fmt("| %zu | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f | "
+            "%.4f | %.4f | %.4f |\n",
+            i + 1, s.ms_steer, t.ms_steer, m.ms_steer, s.ms_low, t.ms_low, m.ms_delta_l,
+            m.se_delta_l, s.ms_lat, t.ms_lat, m.ms_lat, s.ms_yaw, t.ms_yaw, m.ms_yaw, m.se_yaw);
   }
   o += "\n## Table 6: model RMS against subject RMS\n\n";
   o += "b = s_xy / s_x^2 with x = model RMS, y = subject RMS (subject regressed on model, the "
@@ -201,14 +257,16 @@ std::string report_markdown(const Reproduction& r) {
   for (std::size_t k = 0; k < 3; ++k) {
     const auto& a = r.table6_thesis.measures[k];
     const auto& b = r.table6_drivepop.measures[k];
-    o += fmt("| RMS %s | %.2f | %.3f | %.3f | %.3f | %.3f | %.2f | %.3f | %.3f | %+.2f | %.3f | "
-             "%+.2f | %.3g |\n",
-             kTable6Measures[k].data(), d.table6_b[k], a.b, b.b, a.b_reverse, b.b_reverse,
-             d.table6_r[k], a.r, b.r, a.t, a.p, b.t, b.p);
+    o +=
+        fmt("| RMS %s | %.2f | %.3f | %.3f | %.3f | %.3f | %.2f | %.3f | %.3f | %+.2f | %.3g | "
+            "%+.2f | %.3g |\n",
+            kTable6Measures[k].data(), d.table6_b[k], a.b, b.b, a.b_reverse, b.b_reverse,
+            d.table6_r[k], a.r, b.r, a.t, a.p, b.t, b.p);
   }
-  o += fmt("\nRuntime: calibration %.1f s, Phase-1 Monte Carlo %.1f s, Phase 2 %.1f s, total "
-           "%.1f s.\n",
-           r.seconds[0], r.seconds[1], r.seconds[2], r.seconds[3]);
+  o +=
+      fmt("\nRuntime: calibration %.1f s, Phase-1 Monte Carlo %.1f s, Phase 2 %.1f s, total "
+          "%.1f s.\n",
+          r.seconds[0], r.seconds[1], r.seconds[2], r.seconds[3]);
   return o;
 }
 
@@ -234,10 +292,14 @@ void write_reproduction(const std::string& path, const Reproduction& r,
     h5::Group t2 = root.create_group("table2");
     t2.set_attribute("description",
                      "k_y, k_psi from Table 1 by eqs. 12-13 (drivepop); thesis_* as printed");
-    column(t2, "k_y", [&](std::size_t i) { return r.gains[i].k_y; }, "deg/ft");
-    column(t2, "k_psi", [&](std::size_t i) { return r.gains[i].k_psi; }, "deg/deg");
-    column(t2, "thesis_k_y", [&](std::size_t i) { return r.data.table2[i].k_y; }, "deg/ft");
-    column(t2, "thesis_k_psi", [&](std::size_t i) { return r.data.table2[i].k_psi; }, "deg/deg");
+    column(
+        t2, "k_y", [&](std::size_t i) { return r.gains[i].k_y; }, "deg/ft");
+    column(
+        t2, "k_psi", [&](std::size_t i) { return r.gains[i].k_psi; }, "deg/deg");
+    column(
+        t2, "thesis_k_y", [&](std::size_t i) { return r.data.table2[i].k_y; }, "deg/ft");
+    column(
+        t2, "thesis_k_psi", [&](std::size_t i) { return r.data.table2[i].k_psi; }, "deg/deg");
 
     const CalibrationResult& c = r.calibration;
     h5::Group cal = root.create_group("calibration");
@@ -247,27 +309,43 @@ void write_reproduction(const std::string& path, const Reproduction& r,
     cal.write_scalar("gain_scale", c.params.gain_scale, "1");
     cal.write_scalar("gust_ms", c.params.gust_ms_deg2, "deg^2");
     cal.write_scalar("gust_corner_rad_per_s", c.params.gust_corner_rad_per_s, "rad/s");
+    cal.write_scalar("gust_intensity", c.params.gust_intensity(), "deg^2 s/rad");
     cal.write_scalar("rms_log_error", c.rms_log_error, "1");
     cal.write_scalar("objective", c.objective, "1");
-    const std::vector<double> se(c.identification.se_log.begin(), c.identification.se_log.end());
-    cal.write("se_log", std::span<const double>(se), {}, "1")
-        .set_attribute("order", "gain_scale, gust_ms, gust_corner_rad_per_s");
-    std::vector<double> corr;
-    for (const auto& row : c.identification.corr) corr.insert(corr.end(), row.begin(), row.end());
-    cal.write("corr_log", std::span<const double>(corr), {3, 3}, "1");
+    cal.write_scalar("corner_max_rad_per_s", r.options.calibration.corner_max_rad_per_s, "rad/s");
+    cal.write_scalar("corner_at_bound", c.corner_at_bound ? 1.0 : 0.0, "1");
+    cal.write_scalar("corner_lower_bound_rad_per_s", c.corner_lower_bound_rad_per_s, "rad/s");
+    // Identification over the free parameters only (a parameter at its bound has none).
+    const Identification& id = c.identification;
+    std::vector<double> se, corr, eig;
+    std::string order;
+    for (std::size_t a = 0; a < 3; ++a) {
+      if (!id.free[a]) continue;
+      se.push_back(id.se_log[a]);
+      order += (order.empty() ? "" : ", ") + std::string(kCalibrationParameters[a]);
+      for (std::size_t b = 0; b < 3; ++b)
+        if (id.free[b]) corr.push_back(id.corr[a][b]);
+    }
+    for (std::size_t a = 0; a < id.n_free; ++a) eig.push_back(id.hessian_eigenvalues[a]);
+    cal.write("se_log", std::span<const double>(se), {}, "1").set_attribute("order", order);
+    cal.write("corr_log", std::span<const double>(corr), {id.n_free, id.n_free}, "1")
+        .set_attribute("order", order);
+    cal.write("jtj_eigenvalues", std::span<const double>(eig), {}, "1");
     cal.write("residuals_log", std::span<const double>(c.residuals), {kSubjects, 3}, "1")
         .set_attribute("columns", "ms_delta_l, ms_lat, ms_yaw");
     if (!c.profile.empty()) {
-      std::vector<double> pp, pf, pr;
+      std::vector<double> pp, pv, pr;
       for (const auto& p : c.profile) {
         pp.push_back(static_cast<double>(p.parameter));
-        pf.push_back(p.factor);
+        pv.push_back(p.value);
         pr.push_back(p.rms_log_error);
       }
       h5::Group prof = cal.create_group("profile");
       prof.write("parameter", std::span<const double>(pp), {}, "1")
-          .set_attribute("meaning", "0 gain_scale, 1 gust_ms, 2 gust_corner_rad_per_s");
-      prof.write("factor", std::span<const double>(pf), {}, "1");
+          .set_attribute("meaning",
+                         "0 gain_scale, 1 gust_intensity (deg^2 s/rad), 2 "
+                         "gust_corner_rad_per_s (rad/s)");
+      prof.write("value", std::span<const double>(pv), {}, "see parameter");
       prof.write("rms_log_error", std::span<const double>(pr), {}, "1");
     }
 
@@ -275,27 +353,41 @@ void write_reproduction(const std::string& path, const Reproduction& r,
                        const char* description) {
       h5::Group g = root.create_group(name);
       g.set_attribute("description", description);
-      column(g, "ms_steer", [&](std::size_t i) { return m[i].ms_steer; }, "deg^2");
-      column(g, "ms_steer_lp", [&](std::size_t i) { return m[i].ms_steer_lp; }, "deg^2");
-      column(g, "ms_delta_l", [&](std::size_t i) { return m[i].ms_delta_l; }, "deg^2");
-      column(g, "ms_lat", [&](std::size_t i) { return m[i].ms_lat; }, "ft^2");
-      column(g, "ms_yaw", [&](std::size_t i) { return m[i].ms_yaw; }, "deg^2");
+      column(
+          g, "ms_steer", [&](std::size_t i) { return m[i].ms_steer; }, "deg^2");
+      column(
+          g, "ms_steer_lp", [&](std::size_t i) { return m[i].ms_steer_lp; }, "deg^2");
+      column(
+          g, "ms_delta_l", [&](std::size_t i) { return m[i].ms_delta_l; }, "deg^2");
+      column(
+          g, "ms_lat", [&](std::size_t i) { return m[i].ms_lat; }, "ft^2");
+      column(
+          g, "ms_yaw", [&](std::size_t i) { return m[i].ms_yaw; }, "deg^2");
     };
     moments("phase1", r.phase1, "Phase-1 models, stationary, continuous Lyapunov equation");
     moments("phase1_discrete", r.phase1_discrete,
             "Phase-1 models, stationary, discrete Lyapunov equation of the sampled loop");
     auto mc_group = [&](h5::Group& g, const std::vector<McMeans>& m) {
-      column(g, "ms_steer", [&](std::size_t i) { return m[i].ms_steer; }, "deg^2");
-      column(g, "ms_steer_lp", [&](std::size_t i) { return m[i].ms_steer_lp; }, "deg^2");
-      column(g, "ms_delta_l", [&](std::size_t i) { return m[i].ms_delta_l; }, "deg^2");
-      column(g, "ms_lat", [&](std::size_t i) { return m[i].ms_lat; }, "ft^2");
-      column(g, "ms_yaw", [&](std::size_t i) { return m[i].ms_yaw; }, "deg^2");
-      column(g, "se_steer", [&](std::size_t i) { return m[i].se_steer; }, "deg^2");
-      column(g, "se_delta_l", [&](std::size_t i) { return m[i].se_delta_l; }, "deg^2");
-      column(g, "se_lat", [&](std::size_t i) { return m[i].se_lat; }, "ft^2");
-      column(g, "se_yaw", [&](std::size_t i) { return m[i].se_yaw; }, "deg^2");
-      column(g, "diverged", [&](std::size_t i) { return static_cast<double>(m[i].diverged); },
-             "1");
+      column(
+          g, "ms_steer", [&](std::size_t i) { return m[i].ms_steer; }, "deg^2");
+      column(
+          g, "ms_steer_lp", [&](std::size_t i) { return m[i].ms_steer_lp; }, "deg^2");
+      column(
+          g, "ms_delta_l", [&](std::size_t i) { return m[i].ms_delta_l; }, "deg^2");
+      column(
+          g, "ms_lat", [&](std::size_t i) { return m[i].ms_lat; }, "ft^2");
+      column(
+          g, "ms_yaw", [&](std::size_t i) { return m[i].ms_yaw; }, "deg^2");
+      column(
+          g, "se_steer", [&](std::size_t i) { return m[i].se_steer; }, "deg^2");
+      column(
+          g, "se_delta_l", [&](std::size_t i) { return m[i].se_delta_l; }, "deg^2");
+      column(
+          g, "se_lat", [&](std::size_t i) { return m[i].se_lat; }, "ft^2");
+      column(
+          g, "se_yaw", [&](std::size_t i) { return m[i].se_yaw; }, "deg^2");
+      column(
+          g, "diverged", [&](std::size_t i) { return static_cast<double>(m[i].diverged); }, "1");
     };
     h5::Group p1mc = root.create_group("phase1_mc");
     p1mc.set_attribute("description", "Phase-1 models, Monte Carlo means over replicates");
@@ -309,21 +401,36 @@ void write_reproduction(const std::string& path, const Reproduction& r,
     p2.set_attribute("rule", to_string(r.options.phase2.rule));
     p2.set_attribute("replicates", static_cast<std::int64_t>(r.options.phase2.final.replicates));
     const auto& q = r.phase2;
-    column(p2, "k_y", [&](std::size_t i) { return q[i].driver.k_y; }, "deg/ft");
-    column(p2, "k_psi", [&](std::size_t i) { return q[i].driver.k_psi; }, "deg/deg");
-    column(p2, "y0", [&](std::size_t i) { return q[i].driver.y0; }, "ft");
-    column(p2, "psi0", [&](std::size_t i) { return q[i].driver.psi0; }, "deg");
-    column(p2, "tau", [&](std::size_t i) { return q[i].driver.tau; }, "s");
-    column(p2, "ms_delta_h", [&](std::size_t i) { return q[i].driver.ms_delta_h; }, "deg^2");
-    column(p2, "ms_y_m", [&](std::size_t i) { return q[i].driver.ms_y_m; }, "ft^2");
-    column(p2, "r_y", [&](std::size_t i) { return q[i].r_y; }, "1");
-    column(p2, "r_psi", [&](std::size_t i) { return q[i].r_psi; }, "1");
-    column(p2, "sigma_y", [&](std::size_t i) { return q[i].sigma_y; }, "ft");
-    column(p2, "sigma_psi", [&](std::size_t i) { return q[i].sigma_psi; }, "deg");
-    column(p2, "matched", [&](std::size_t i) { return q[i].matched ? 1.0 : 0.0; }, "1");
-    column(p2, "y_m_clipped", [&](std::size_t i) { return q[i].y_m_clipped ? 1.0 : 0.0; }, "1");
-    column(p2, "target_ms_delta_l", [&](std::size_t i) { return q[i].target_ms_delta_l; },
-           "deg^2");
+    column(
+        p2, "k_y", [&](std::size_t i) { return q[i].driver.k_y; }, "deg/ft");
+    column(
+        p2, "k_psi", [&](std::size_t i) { return q[i].driver.k_psi; }, "deg/deg");
+    column(
+        p2, "y0", [&](std::size_t i) { return q[i].driver.y0; }, "ft");
+    column(
+        p2, "psi0", [&](std::size_t i) { return q[i].driver.psi0; }, "deg");
+    column(
+        p2, "tau", [&](std::size_t i) { return q[i].driver.tau; }, "s");
+    column(
+        p2, "ms_delta_h", [&](std::size_t i) { return q[i].driver.ms_delta_h; }, "deg^2");
+    column(
+        p2, "ms_y_m", [&](std::size_t i) { return q[i].driver.ms_y_m; }, "ft^2");
+    column(
+        p2, "r_y", [&](std::size_t i) { return q[i].r_y; }, "1");
+    column(
+        p2, "r_psi", [&](std::size_t i) { return q[i].r_psi; }, "1");
+    column(
+        p2, "sigma_y", [&](std::size_t i) { return q[i].sigma_y; }, "ft");
+    column(
+        p2, "sigma_psi", [&](std::size_t i) { return q[i].sigma_psi; }, "deg");
+    column(
+        p2, "matched", [&](std::size_t i) { return q[i].matched ? 1.0 : 0.0; }, "1");
+    column(
+        p2, "y_m_clipped", [&](std::size_t i) { return q[i].y_m_clipped ? 1.0 : 0.0; }, "1");
+    column(
+        p2, "target_ms_delta_l", [&](std::size_t i) { return q[i].target_ms_delta_l; }, "deg^2");
+    column(
+        p2, "min_ms_delta_l", [&](std::size_t i) { return q[i].min_ms_delta_l; }, "deg^2");
     std::vector<McMeans> finals;
     for (const auto& s : q) finals.push_back(s.final);
     mc_group(p2, finals);

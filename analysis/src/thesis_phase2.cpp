@@ -68,6 +68,7 @@ std::vector<Phase2Subject> fit_phase2(const ThesisData& data, const std::vector<
     };
     auto evaluate = [&](double r_y) {
       const McMeans m = monte_carlo(vehicle, candidate(r_y), env, opt.search, kVariantSearch, i);
+      s.scan.push_back({r_y, m.ms_delta_l});
       const double f = m.diverged == 0 ? std::log(m.ms_delta_l / s.target_ms_delta_l)
                                        : std::numeric_limits<double>::infinity();
       return Eval{r_y, f, m};
@@ -108,6 +109,9 @@ std::vector<Phase2Subject> fit_phase2(const ThesisData& data, const std::vector<
     s.h_y = engine::threshold_gain_factor(s.r_y);
     s.h_psi = engine::threshold_gain_factor(s.r_psi);
     s.search_ms_delta_l = best.m.ms_delta_l;
+    s.min_ms_delta_l = std::numeric_limits<double>::infinity();
+    for (const auto& c : s.scan)
+      if (std::isfinite(c[1])) s.min_ms_delta_l = std::min(s.min_ms_delta_l, c[1]);
 
     // Eq. 30: MS(y_m) = MS_subject(y) - MS_model(y), from the final replicates without drift.
     const McMeans no_drift = monte_carlo(vehicle, s.driver, env, opt.final, kVariantFinal, i);
@@ -115,8 +119,8 @@ std::vector<Phase2Subject> fit_phase2(const ThesisData& data, const std::vector<
     const double ms_y_m = data.table1[i].ms_lat - no_drift.ms_lat;
     s.y_m_clipped = !(ms_y_m > 0);
     s.driver.ms_y_m = s.y_m_clipped ? 0.0 : ms_y_m;
-    s.final = s.y_m_clipped ? no_drift
-                            : monte_carlo(vehicle, s.driver, env, opt.final, kVariantFinal, i);
+    s.final =
+        s.y_m_clipped ? no_drift : monte_carlo(vehicle, s.driver, env, opt.final, kVariantFinal, i);
   }
   return out;
 }

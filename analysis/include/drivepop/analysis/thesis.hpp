@@ -50,10 +50,10 @@ struct Gains {
 struct ThesisData {
   std::vector<MeanSquareRow> table1;  // subjects
   std::vector<Gains> table2;
-  std::vector<MeanSquareRow> table3;  // Phase-1 models
+  std::vector<MeanSquareRow> table3;   // Phase-1 models
   std::vector<engine::Driver> table4;  // Phase-2 models
-  std::vector<MeanSquareRow> table5;  // Phase-2 models (ms_high NaN)
-  std::array<double, 3> table6_b{};   // steer, lat, yaw
+  std::vector<MeanSquareRow> table5;   // Phase-2 models (ms_high NaN)
+  std::array<double, 3> table6_b{};    // steer, lat, yaw
   std::array<double, 3> table6_r{};
 };
 // Throws std::invalid_argument if a table does not have the ten subjects 1..10 in order.
@@ -70,6 +70,9 @@ struct CalibrationParams {
   double gain_scale;             // K = 3.92 u gain_scale (eq. 27), u = 80.67 ft/s
   double gust_ms_deg2;           // mean square of the gust's equivalent steering n
   double gust_corner_rad_per_s;  // its first-order low-pass corner
+  // The gust's intensity gust_ms / corner, deg^2 s/rad: its one-sided PSD at low frequency is
+  // (2/pi) times this. What Table 3 identifies when the corner is far above the loop's bandwidth.
+  double gust_intensity() const { return gust_ms_deg2 / gust_corner_rad_per_s; }
 };
 
 // The thesis vehicle (eq. 27 at 55 mph) with the given gain_scale, and the environment with the
@@ -81,51 +84,72 @@ engine::Environment thesis_environment(const CalibrationParams& p);
 // high-pass MS of Table 3 (= Table 1's), ms_y_m = 0.
 std::vector<engine::Driver> phase1_drivers(const ThesisData& data, const std::vector<Gains>& gains);
 
-// Sum over the ten models of the squared log errors of MS delta_L, MS y and MS psi against
-// Table 3 (30 terms), from the continuous Lyapunov equation. A loop that is unstable for any
+// Sum over the models of the squared log errors of MS delta_L, MS y and MS psi against Table 3
+// (30 terms for the ten), from the continuous Lyapunov equation. A loop that is unstable for any
 // driver (or parameters out of range) gives kUnstablePenalty + a term growing with the
-// instability, never an exception. residuals (if given) receives the 30 log errors, model-major
+// instability, never an exception. residuals (if given) receives the log errors, model-major
 // (dL, y, psi per model; NaN where unstable).
 inline constexpr double kUnstablePenalty = 1e6;
 double phase1_objective(const CalibrationParams& p, const std::vector<engine::Driver>& drivers,
                         const std::vector<MeanSquareRow>& table3,
                         std::vector<double>* residuals = nullptr);
 
+// The fit is parameterised by theta = (ln gain_scale, ln gust intensity, ln corner): Table 3
+// constrains the gust's low-frequency PSD level far better than its mean square.
+inline constexpr std::array<std::string_view, 3> kCalibrationParameters = {
+    "gain_scale", "gust_intensity_deg2_s_per_rad", "gust_corner_rad_per_s"};
+
 struct CalibrationOptions {
   // Coarse grid of starting points (log-spaced), the best n_starts refined by Nelder-Mead in
-  // (log gain_scale, log gust_ms, log corner).
+  // theta.
   std::vector<double> grid_gain_scale = {2.5e-4, 5e-4, 1e-3, 2e-3, 4e-3};
-  std::vector<double> grid_gust_ms = {0.01, 0.03, 0.1, 0.3, 1.0, 3.0};
-  std::vector<double> grid_corner = {0.3, 1.0, 3.0, 10.0};
+  std::vector<double> grid_gust_intensity = {0.003, 0.01, 0.03, 0.1, 0.3, 1.0};  // deg^2 s/rad
+  std::vector<double> grid_corner = {0.3, 1.0, 3.0, 10.0, 30.0};                 // rad/s
+  // Upper bound of the corner. The fit wants a gust that is white relative to the loop (the
+  // objective keeps falling, ever more slowly, as the corner rises: rms log error 0.2146 at
+  // 10 rad/s, 0.2142 at 30, 0.2141 at 1000). 30 rad/s is more than ten times every time scale
+  // of the loop (the vehicle's resonance sqrt(c) = 2.65 rad/s, the driver's lag 1/tau = 2 rad/s,
+  // the make-work band 1-2.5 rad/s) and a tenth of the Nyquist frequency at dt = 0.01 s
+  // (314 rad/s). See docs/calibration.md.
+  double corner_max_rad_per_s = 30.0;
   std::size_t n_starts = 3;
   std::size_t max_evaluations = 2000;  // per Nelder-Mead run
   double tolerance = 1e-10;            // on the spread of objective values over the simplex
-  // Profile of the objective: each log-parameter fixed at optimum + log(f) for these factors,
-  // the other two re-optimised. Empty: no profile.
+  // Profile of the objective: gain_scale and the intensity fixed at optimum x these factors, the
+  // corner at these values (rad/s), the other parameters re-optimised. Empty: no profile.
   std::vector<double> profile_factors = {0.5, 0.8, 1.25, 2.0};
+  std::vector<double> profile_corners = {0.3, 1.0, 3.0, 10.0};
 };
 
-// Identification of the three log-parameters from the Gauss-Newton curvature of the
-// least-squares problem at the optimum: cov = s^2 (J'J)^-1, s^2 = SSR / (30 - 3).
+// Identification from the Gauss-Newton curvature of the least-squares problem at the optimum,
+// over the free parameters (those not at a bound): cov = s^2 (J'J)^-1, s^2 = SSR / (m - k) with
+// m residuals and k free parameters. A parameter at its bound is not identified (free false,
+// se_log 0, its corr row and column 0 but for 1 on the diagonal).
 struct Identification {
-  std::array<double, 3> se_log{};                 // standard errors of log(parameter)
-  std::array<std::array<double, 3>, 3> corr{};    // their correlation matrix
-  std::array<double, 3> hessian_eigenvalues{};    // eigenvalues of J'J (ascending)
-  std::array<std::array<double, 3>, 3> hessian_eigenvectors{};  // columns, same order
+  std::array<bool, 3> free{true, true, true};
+  std::array<double, 3> se_log{};               // standard errors of ln(parameter)
+  std::array<std::array<double, 3>, 3> corr{};  // their correlation matrix
+  std::size_t n_free = 3;
+  std::array<double, 3> hessian_eigenvalues{};  // eigenvalues of J'J (ascending), n_free used
+  std::array<std::array<double, 3>, 3> hessian_eigenvectors{};  // columns, full theta order
 };
 
 struct ProfilePoint {
-  std::size_t parameter;  // 0 gain_scale, 1 gust_ms, 2 corner
-  double factor;          // parameter = optimum * factor
+  std::size_t parameter;  // 0 gain_scale, 1 gust intensity, 2 corner
+  double value;           // the fixed value of the parameter
   double rms_log_error;   // with the other two re-optimised
 };
 
 struct CalibrationResult {
   CalibrationParams params{};
-  double objective = 0.0;      // sum of the 30 squared log errors
-  double rms_log_error = 0.0;  // sqrt(objective / 30)
-  std::vector<double> residuals;  // 30 log errors, model-major (dL, y, psi)
+  double objective = 0.0;         // sum of the squared log errors
+  double rms_log_error = 0.0;     // sqrt(objective / number of residuals)
+  std::vector<double> residuals;  // log errors, model-major (dL, y, psi)
   std::size_t evaluations = 0;
+  bool corner_at_bound = false;  // the optimum's corner is at corner_max_rad_per_s
+  // The corner's lower bound: the smallest corner (searched between 0.1 rad/s and the optimum)
+  // whose profile stays within the 95 % likelihood-ratio limit, n ln(SSR / SSR_min) <= 3.84.
+  double corner_lower_bound_rad_per_s = 0.0;
   Identification identification;
   std::vector<ProfilePoint> profile;
 };
@@ -164,8 +188,8 @@ const char* to_string(ThresholdRule r);
 
 struct Phase2Options {
   ThresholdRule rule = ThresholdRule::equal_ratio;
-  McOptions search{{}, 8, 1975};   // replicates per candidate threshold
-  McOptions final{{}, 32, 1975};   // the reported models (other replicate indices)
+  McOptions search{{}, 8, 1975};  // replicates per candidate threshold
+  McOptions final{{}, 32, 1975};  // the reported models (other replicate indices)
   // Scan of the search variable (R_y) before the bisection: 0, step, ..., max.
   double scan_step = 0.2;
   double scan_max = 2.0;
@@ -173,16 +197,20 @@ struct Phase2Options {
 };
 
 struct Phase2Subject {
-  engine::Driver driver{};     // final model (gains raised by H(R), thresholds, MS y_m)
+  engine::Driver driver{};            // final model (gains raised by H(R), thresholds, MS y_m)
   double sigma_y = 0, sigma_psi = 0;  // of the Phase-1 loop (Lyapunov), ft / deg
   double r_y = 0, r_psi = 0;          // y0 / sigma_y, psi0 / sigma_psi
   double h_y = 1, h_psi = 1;          // H(R) factors applied to Table 2's gains
   double target_ms_delta_l = 0;       // Table 1 low-pass, deg^2
   double search_ms_delta_l = 0;       // MS delta_L at the chosen thresholds (search replicates)
   bool matched = false;               // target bracketed by the scan and bisected
-  double ms_lat_without_drift = 0;    // MC MS y before y_m is added, ft^2
-  bool y_m_clipped = false;           // eq. 30 gave a negative MS(y_m): set to 0
-  McMeans final;                      // final model, final replicates
+  // Every candidate evaluated (scan, then bisection): R_y and its MS delta_L (search replicates).
+  // Without a bracket the chosen R_y is the one minimising |ln(MS delta_L / target)|.
+  std::vector<std::array<double, 2>> scan;
+  double min_ms_delta_l = 0;        // smallest MS delta_L over the candidates, deg^2
+  double ms_lat_without_drift = 0;  // MC MS y before y_m is added, ft^2
+  bool y_m_clipped = false;         // eq. 30 gave a negative MS(y_m): set to 0
+  McMeans final;                    // final model, final replicates
 };
 
 std::vector<Phase2Subject> fit_phase2(const ThesisData& data, const std::vector<Gains>& gains,
@@ -198,8 +226,8 @@ struct Comparison {
   double b = 0;          // subject on model (x = model)
   double b_reverse = 0;  // model on subject (x = subject)
   double r = 0;
-  double t = 0;  // paired: mean(model - subject) / (sd / sqrt(n))
-  double p = 0;  // two-sided, Student t with n - 1 degrees of freedom
+  double t = 0;                     // paired: mean(model - subject) / (sd / sqrt(n))
+  double p = 0;                     // two-sided, Student t with n - 1 degrees of freedom
   double t_slope = 0, p_slope = 0;  // r sqrt(n-2) / sqrt(1-r^2), Student t with n - 2
 };
 Comparison compare_rms(const std::vector<double>& model_ms, const std::vector<double>& subject_ms);
@@ -228,8 +256,8 @@ struct Reproduction {
   std::vector<engine::StationaryMoments> phase1_discrete;  // sampled loop at phase1_mc dt
   std::vector<McMeans> phase1_mc;
   std::vector<Phase2Subject> phase2;
-  Table6 table6_thesis;    // Table 5's models against Table 1's subjects
-  Table6 table6_drivepop;  // drivepop's Phase-2 models against Table 1's subjects
+  Table6 table6_thesis;             // Table 5's models against Table 1's subjects
+  Table6 table6_drivepop;           // drivepop's Phase-2 models against Table 1's subjects
   std::array<double, 4> seconds{};  // calibration, phase-1 MC, phase 2, total
 };
 
@@ -240,7 +268,6 @@ Reproduction reproduce(ReproduceOptions opt = {});
 std::string report_markdown(const Reproduction& r);
 
 // The HDF5 file of DESIGN.md section 3, written atomically (path.part, then renamed).
-void write_reproduction(const std::string& path, const Reproduction& r,
-                        const std::string& command);
+void write_reproduction(const std::string& path, const Reproduction& r, const std::string& command);
 
 }  // namespace drivepop::analysis::thesis
