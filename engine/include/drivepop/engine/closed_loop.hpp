@@ -24,8 +24,8 @@ const char* to_string(GustKind k);
 // Lateral gust n (steering-equivalent, deg), added to the driver's steering at the vehicle input.
 struct GustSpec {
   GustKind kind = GustKind::kNoise;
-  double ms_deg2 = 0.165;          // noise: mean square of n (provisional, see docs/model.md)
-  double corner_rad_per_s = 1.86;  // noise: first-order low-pass corner w_g
+  double ms_deg2 = 2.59;           // noise: mean square of n (calibrated, docs/calibration.md)
+  double corner_rad_per_s = 30.0;  // noise: first-order corner w_g (the calibration's bound)
   double step_deg = 0.0;           // step: amplitude
   double step_time_s = 0.0;        // step: onset time
   double sine_amplitude_deg = 0.0;
