@@ -21,7 +21,7 @@ struct ReproduceCliOptions {
   std::string report;
   std::uint64_t seed = 1975;
   std::string rule = "equal_ratio";
-  double corner_max = 0.0;  // 0: the library's default
+  double corner_max = 30.0;
   bool no_profile = false;
   bool quiet = false;
   int threads = 0;
@@ -63,8 +63,7 @@ void add_reproduce(CLI::App& root) {
       ->capture_default_str();
   sub->add_option("--gust-corner-max", o->corner_max,
                   "Upper bound of the calibrated gust corner, rad/s (default 30; see "
-                  "docs/calibration.md)")
-      ->check(CLI::Range(0.2, 1000.0));
+                  "docs/calibration.md)");
   sub->add_flag("--no-profile", o->no_profile, "Skip the objective's profile (identification)");
   sub->add_flag("--quiet", o->quiet, "Do not print the report to stdout");
   sub->add_option("--threads", o->threads, "Worker threads (0: all cores)")
@@ -77,7 +76,12 @@ void add_reproduce(CLI::App& root) {
     opt.seed = o->seed;
     opt.phase2.rule = o->rule == "thesis_ratio" ? analysis::thesis::ThresholdRule::thesis_ratio
                                                 : analysis::thesis::ThresholdRule::equal_ratio;
-    if (o->corner_max > 0) opt.calibration.corner_max_rad_per_s = o->corner_max;
+    if (sub->get_option("--gust-corner-max")->count() > 0) {
+      if (!(o->corner_max >= 0.2 && o->corner_max <= 1000.0))
+        throw std::invalid_argument("--gust-corner-max = " + std::to_string(o->corner_max) +
+                                    " violates 0.2 <= corner <= 1000 rad/s");
+      opt.calibration.corner_max_rad_per_s = o->corner_max;
+    }
     if (o->no_profile) {
       opt.calibration.profile_factors.clear();
       opt.calibration.profile_corners.clear();

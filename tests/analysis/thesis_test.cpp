@@ -1,0 +1,356 @@
+// The thesis pipeline (analysis/src/thesis*.cpp): Table 2 from Table 1, Table 6's statistics
+// against hand-computable values and the thesis's own tables, the calibration's objective
+// against independent Lyapunov solutions (SciPy's and a Kronecker solve here), the calibration's
+// optimum and the engine's defaults, the Monte Carlo check, and Phase 2.
+#include "drivepop/analysis/thesis.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <numbers>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <Eigen/Dense>
+
+#include "drivepop/engine/closed_loop.hpp"
+#include "drivepop/engine/vehicle.hpp"
+
+using namespace drivepop;
+namespace th = drivepop::analysis::thesis;
+
+namespace {
+
+const th::ThesisData& data() {
+  static const th::ThesisData d = th::load_thesis_data();
+  return d;
+}
+
+// The calibrated thesis vehicle and gust as the engine's defaults carry them.
+th::CalibrationParams engine_defaults() {
+  const engine::GustSpec g;
+  return {engine::CarsonParams{}.gain_scale, g.ms_deg2, g.corner_rad_per_s};
+}
+
+double round2(double x) {
+  return std::round(x * 100.0) / 100.0;
+}
+
+}  // namespace
+
+TEST(Thesis, TablesLoadWithTheirTenSubjects) {
+  const auto& d = data();
+  ASSERT_EQ(d.table1.size(), th::kSubjects);
+  ASSERT_EQ(d.table5.size(), th::kSubjects);
+  EXPECT_DOUBLE_EQ(d.table1[3].ms_low, 0.5006);  // subject 4, low-pass (thesis p. Table 1)
+  EXPECT_DOUBLE_EQ(d.table4[7].psi0, 0.0);       // model 8
+  EXPECT_DOUBLE_EQ(d.table6_b[2], 0.78);
+  // Table 1 and Table 3 print Total = Low-Pass + High-Pass to the last digit.
+  for (std::size_t i = 0; i < th::kSubjects; ++i) {
+    EXPECT_NEAR(d.table1[i].ms_steer, d.table1[i].ms_low + d.table1[i].ms_high, 1.5e-4) << i;
+    EXPECT_NEAR(d.table3[i].ms_steer, d.table3[i].ms_low + d.table3[i].ms_high, 1.5e-4) << i;
+  }
+}
+
+// Eqs. 12-13 with the low-pass steering: Table 2 to its two decimals. 19 of the 20 entries round
+// to the printed value; subject 1's k_psi = sqrt(0.0799 / 0.0787) = 1.0076 is printed 1.00, one
+// unit in the last place below (the thesis's hand computation; no rounding rule gives both
+// 1.00 there and 0.56 for subject 3's 0.5598). Eqs. 17-18 with the total steering do not
+// reproduce the table at all.
+TEST(Thesis, Table2ReproducedToTwoDecimals) {
+  const auto& d = data();
+  const auto g = th::estimate_gains(d.table1);
+  int exact = 0, one_unit = 0;
+  for (std::size_t i = 0; i < th::kSubjects; ++i) {
+    for (const auto& [est, printed] :
+         {std::pair{g[i].k_y, d.table2[i].k_y}, std::pair{g[i].k_psi, d.table2[i].k_psi}}) {
+      const double diff = std::abs(round2(est) - printed);
+      EXPECT_LE(diff, 0.01 + 1e-9) << "subject " << i + 1;
+      if (diff < 1e-9)
+        ++exact;
+      else
+        ++one_unit;
+    }
+  }
+  EXPECT_EQ(exact, 19);
+  EXPECT_EQ(one_unit, 1);
+  EXPECT_NEAR(g[0].k_psi, 1.0076, 1e-4);
+  int far = 0;
+  for (std::size_t i = 0; i < th::kSubjects; ++i)
+    if (std::abs(std::sqrt(d.table1[i].ms_steer / d.table1[i].ms_lat) - d.table2[i].k_y) > 0.05)
+      ++far;
+  EXPECT_EQ(far, 10);
+  EXPECT_THROW(th::estimate_gains(th::MeanSquareRow{1, 0, 1, 1, 1}), std::invalid_argument);
+}
+
+// A dataset small enough to do by hand: model RMS x = (1, 2, 3), subject RMS y = (1, 3, 4).
+// s_xy = 3, s_xx = 2, s_yy = 42/9: b = 1.5, b_reverse = 9/14, r = sqrt(81/84). Paired
+// differences (0, -1, -1): t = -2 with 2 degrees of freedom, whose two-sided p has the closed
+// form 1 - |t| / sqrt(2 + t^2). Slope test t = r sqrt(1) / sqrt(1 - r^2) = sqrt(27) with one
+// degree of freedom (Cauchy): p = 1 - (2/pi) atan|t|.
+TEST(Thesis, CompareRmsMatchesAHandComputation) {
+  const th::Comparison c = th::compare_rms({1, 4, 9}, {1, 9, 16});
+  EXPECT_NEAR(c.b, 1.5, 1e-12);
+  EXPECT_NEAR(c.b_reverse, 9.0 / 14.0, 1e-12);
+  EXPECT_NEAR(c.r, std::sqrt(81.0 / 84.0), 1e-12);
+  EXPECT_NEAR(c.t, -2.0, 1e-12);
+  EXPECT_NEAR(c.p, 1.0 - 2.0 / std::sqrt(6.0), 1e-10);
+  EXPECT_NEAR(c.t_slope, std::sqrt(27.0), 1e-10);
+  EXPECT_NEAR(c.p_slope, 1.0 - 2.0 / std::numbers::pi * std::atan(std::sqrt(27.0)), 1e-10);
+  // Differences of +-0.1 alternating: mean 0, t = 0, p = 1.
+  std::vector<double> m(10), s(10);
+  for (std::size_t i = 0; i < 10; ++i) {
+    s[i] = 4.0 + static_cast<double>(i);
+    m[i] = std::pow(std::sqrt(s[i]) + (i % 2 == 0 ? 0.1 : -0.1), 2);
+  }
+  const th::Comparison z = th::compare_rms(m, s);
+  EXPECT_NEAR(z.t, 0.0, 1e-12);
+  EXPECT_NEAR(z.p, 1.0, 1e-12);
+  EXPECT_THROW(th::compare_rms({1, 2}, {1, 2}), std::invalid_argument);
+  EXPECT_THROW(th::compare_rms({1, -2, 3}, {1, 2, 3}), std::invalid_argument);
+}
+
+TEST(Thesis, PairedTestPValueAtTheTabulatedQuantile) {
+  // Differences d_i with mean 2.262157 * sd / sqrt(10): t = 2.262157, two-sided p = 0.05 (df 9).
+  const std::vector<double> e = {-1, 1, -1, 1, -1, 1, -1, 1, -1, 1};  // mean 0, sd sqrt(10/9)
+  const double sd = std::sqrt(10.0 / 9.0), shift = 2.262157 * sd / std::sqrt(10.0);
+  std::vector<double> m, s;
+  for (std::size_t i = 0; i < 10; ++i) {
+    s.push_back(std::pow(5.0 + static_cast<double>(i), 2));
+    m.push_back(std::pow(5.0 + static_cast<double>(i) + shift + e[i], 2));
+  }
+  const th::Comparison c = th::compare_rms(m, s);
+  EXPECT_NEAR(c.t, 2.262157, 1e-6);
+  EXPECT_NEAR(c.p, 0.05, 1e-6);
+}
+
+// Table 6 recomputed from the thesis's own Table 5 (models) against Table 1 (subjects). Yaw, the
+// one measure whose two regression directions differ markedly, fixes the direction: subject on
+// model (x = model RMS) gives b = 0.7854 against the printed 0.78 (one unit in the last place,
+// as Table 2's one outlier; RMS values rounded to 2-4 digits first give 0.786-0.804, so it is
+// not an intermediate rounding), the other direction 1.14, far from it. r = 0.945 matches the
+// printed 0.95 to its rounding. Lateral position: printed b = r = 1.00 holds only with model
+// 6's MS y matched like the other nine (Table 5 prints 0.5602 against the subject's 0.6507; the
+// thesis's footnote says all were matched): as printed, r = 0.983. Steering: b = 1.021 and
+// r = 0.996 against the printed 0.99 and 0.99, a disagreement neither direction removes.
+// The paired t-tests agree with the text for lateral position (p > .20) and yaw (p < .01); for
+// steering p = 0.14, which the thesis reports as not significant at .20.
+TEST(Thesis, Table6FromTheThesisTablesAndTheRegressionDirection) {
+  const auto& d = data();
+  std::vector<double> steer, lat, yaw;
+  for (const auto& r : d.table5) {
+    steer.push_back(r.ms_steer);
+    lat.push_back(r.ms_lat);
+    yaw.push_back(r.ms_yaw);
+  }
+  const th::Table6 t = th::table6(d.table1, steer, lat, yaw);
+  const auto& y = t.measures[2];
+  EXPECT_LE(std::abs(y.b - d.table6_b[2]), 0.01);
+  EXPECT_NEAR(y.b, 0.7854, 5e-4);
+  EXPECT_LE(std::abs(y.r - d.table6_r[2]), 0.005 + 1e-9);
+  EXPECT_GT(std::abs(y.b_reverse - d.table6_b[2]), 0.3);
+  EXPECT_LT(y.p, 0.01);
+  EXPECT_GT(y.t, 0.0);  // the models' yaw is larger (thesis: significant bias)
+
+  const auto& l = t.measures[1];
+  EXPECT_NEAR(l.r, 0.983, 5e-4);
+  EXPECT_GT(l.p, 0.20);
+  std::vector<double> lat_matched = lat;
+  lat_matched[5] = d.table1[5].ms_lat;
+  const th::Comparison lt = th::table6(d.table1, steer, lat_matched, yaw).measures[1];
+  EXPECT_LE(std::abs(lt.b - d.table6_b[1]), 0.005);
+  EXPECT_LE(std::abs(lt.r - d.table6_r[1]), 0.005);
+
+  const auto& s = t.measures[0];
+  EXPECT_NEAR(s.b, 1.021, 5e-4);
+  EXPECT_NEAR(s.r, 0.996, 5e-4);
+  EXPECT_NEAR(s.p, 0.139, 5e-4);
+}
+
+// phase1_objective's model values against SciPy's stationary mean squares (reference loop 1 of
+// tests/engine/reference_linear_loop.csv: subject 1's Table 2 gains, the old provisional vehicle
+// and gust) and, for the calibrated loop, against a Kronecker-product Lyapunov solve here.
+TEST(Thesis, Phase1ObjectiveEqualsIndependentLyapunov) {
+  std::ifstream f(std::string(DRIVEPOP_SOURCE_DIR) + "/tests/engine/reference_linear_loop.csv");
+  ASSERT_TRUE(f);
+  std::string line;
+  std::vector<double> v;
+  while (std::getline(f, line)) {
+    if (line.empty() || line[0] == '#' || line[0] == 'k') continue;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) v.push_back(std::stod(cell));
+    break;  // the first row
+  }
+  ASSERT_EQ(v.size(), 18u);
+  ASSERT_EQ(v[3], 80.67);  // thesis speed
+  ASSERT_EQ(v[12], 0.0);   // ms_y_m
+  engine::Driver drv{v[0], v[1], 0.0, 0.0, v[2], v[9], 0.0};
+  const th::CalibrationParams p{v[4], v[10], v[11]};
+  // Table "3" row = SciPy's values: zero log errors to its six significant digits.
+  const th::MeanSquareRow ref{0, v[16], 0, v[14], v[15]};
+  std::vector<double> res;
+  EXPECT_LT(th::phase1_objective(p, {drv}, {ref}, &res), 1e-9);
+  ASSERT_EQ(res.size(), 3u);
+  for (double e : res) EXPECT_LT(std::abs(e), 2e-5);
+  // Scaled by e: every log error is exactly -1.
+  const th::MeanSquareRow big{0, std::exp(1) * v[16], 0, std::exp(1) * v[14], std::exp(1) * v[15]};
+  EXPECT_NEAR(th::phase1_objective(p, {drv}, {big}, &res), 3.0, 1e-4);
+
+  // Calibrated loop, subject 4: P from (I (x) A + A (x) I) vec P = -vec Q.
+  const auto& d = data();
+  const th::CalibrationParams c = engine_defaults();
+  const auto drivers = th::phase1_drivers(d, d.table2);
+  const engine::ClosedLoop loop(th::thesis_vehicle(c), drivers[3], th::thesis_environment(c),
+                                engine::SimulationOptions{});
+  const Eigen::MatrixXd A = loop.linear_closed_loop_continuous();
+  const Eigen::Index n = A.rows();
+  const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(n, n);
+  // With column-major vec: vec(A P) = (I (x) A) vec P, vec(P A') = (A (x) I) vec P.
+  Eigen::MatrixXd KA = Eigen::MatrixXd::Zero(n * n, n * n);
+  for (Eigen::Index j = 0; j < n; ++j) KA.block(j * n, j * n, n, n) += A;  // I (x) A
+  for (Eigen::Index i = 0; i < n; ++i)
+    for (Eigen::Index j = 0; j < n; ++j) KA.block(i * n, j * n, n, n) += A(i, j) * I;  // A (x) I
+  const Eigen::VectorXd q = Eigen::Map<const Eigen::VectorXd>(loop.Q().data(), n * n);
+  const Eigen::VectorXd vp = KA.fullPivLu().solve(-q);
+  const Eigen::MatrixXd P = Eigen::Map<const Eigen::MatrixXd>(vp.data(), n, n);
+  const double ms_lat = loop.c_lat() * P * loop.c_lat().transpose();
+  const double ms_yaw = loop.c_yaw() * P * loop.c_yaw().transpose();
+  const double ms_dl = loop.c_delta_l() * P * loop.c_delta_l().transpose();
+  const double cross = loop.c_lat() * P * loop.c_yaw().transpose();
+  std::vector<engine::Driver> one = {drivers[3]};
+  const th::MeanSquareRow unit{0, 1, 0, 1, 1};
+  th::phase1_objective(c, one, {unit}, &res);
+  EXPECT_NEAR(std::exp(res[0]), ms_dl, 1e-9 * ms_dl);
+  EXPECT_NEAR(std::exp(res[1]), ms_lat, 1e-9 * ms_lat);
+  EXPECT_NEAR(std::exp(res[2]), ms_yaw, 1e-9 * ms_yaw);
+  // psi = k1 dy/dt: y and psi are uncorrelated in the stationary loop (the structural reason
+  // for the Table 3 residual pattern, docs/calibration.md).
+  EXPECT_LT(std::abs(cross), 1e-9 * std::sqrt(ms_lat * ms_yaw));
+
+  // An unstable loop (the literal eq. 27, gain_scale 1) is penalised, never thrown.
+  EXPECT_GE(th::phase1_objective({1.0, 0.1, 1.0}, drivers, d.table3), th::kUnstablePenalty);
+}
+
+// The calibration's optimum (golden values) and the engine's defaults. The Nelder-Mead runs stop
+// when the simplex spans < 1e-6 in theta and the objective spread < 1e-10 relative; with the
+// smallest curvature of the objective (2 J'J, eigenvalue ~10) that leaves the optimum uncertain
+// by ~1e-5 in ln: tolerances of 2e-3 (ln) on the parameters and 1e-4 on the rms log error are
+// two orders wider than the optimizer's error and far tighter than the identification (se ~5 %
+// and ~9 %). The profile is skipped here (report only).
+TEST(Thesis, CalibrationGoldenValuesAndEngineDefaults) {
+  const auto& d = data();
+  th::CalibrationOptions opt;
+  opt.profile_factors.clear();
+  opt.profile_corners.clear();
+  const th::CalibrationResult c = th::calibrate(d, d.table2, opt);
+  EXPECT_NEAR(std::log(c.params.gain_scale / 8.9965e-4), 0.0, 2e-3);
+  EXPECT_NEAR(std::log(c.params.gust_intensity() / 0.086275), 0.0, 2e-3);
+  EXPECT_NEAR(c.rms_log_error, 0.2142, 1e-4);
+  EXPECT_GE(c.rms_log_error, 0.2);
+  EXPECT_LE(c.rms_log_error, 0.25);
+  EXPECT_TRUE(c.corner_at_bound);
+  EXPECT_DOUBLE_EQ(c.params.gust_corner_rad_per_s, opt.corner_max_rad_per_s);
+  // 95 % profile-likelihood lower bound of the corner, bisected to 2 %.
+  EXPECT_GT(c.corner_lower_bound_rad_per_s, 1.0);
+  EXPECT_LT(c.corner_lower_bound_rad_per_s, 1.3);
+  // Identification of the two free parameters: finite, positive, a proper correlation.
+  const auto& id = c.identification;
+  EXPECT_EQ(id.n_free, 2u);
+  EXPECT_FALSE(id.free[2]);
+  EXPECT_GT(id.se_log[0], 0.02);
+  EXPECT_LT(id.se_log[0], 0.1);
+  EXPECT_GT(id.se_log[1], 0.04);
+  EXPECT_LT(id.se_log[1], 0.2);
+  EXPECT_GT(id.corr[0][1], -1.0);
+  EXPECT_LT(id.corr[0][1], 0.0);  // a stiffer vehicle trades against a weaker gust
+  EXPECT_DOUBLE_EQ(id.corr[0][1], id.corr[1][0]);
+  // The residual pattern (disagreement with Table 3, reported): MS delta_L high, y and psi low.
+  double dl = 0, lat = 0, yaw = 0;
+  for (std::size_t i = 0; i < th::kSubjects; ++i) {
+    dl += c.residuals[3 * i] / 10;
+    lat += c.residuals[3 * i + 1] / 10;
+    yaw += c.residuals[3 * i + 2] / 10;
+  }
+  EXPECT_GT(dl, 0.15);
+  EXPECT_LT(lat, -0.05);
+  EXPECT_LT(yaw, -0.05);
+  // The engine's default thesis vehicle and gust are this calibration (rounded to 3 digits).
+  const th::CalibrationParams e = engine_defaults();
+  EXPECT_NEAR(std::log(e.gain_scale / c.params.gain_scale), 0.0, 0.005);
+  EXPECT_NEAR(std::log(e.gust_ms_deg2 / c.params.gust_ms_deg2), 0.0, 0.005);
+  EXPECT_DOUBLE_EQ(e.gust_corner_rad_per_s, c.params.gust_corner_rad_per_s);
+  EXPECT_THROW(th::calibrate(d, d.table2,
+                             [] {
+                               th::CalibrationOptions o;
+                               o.corner_max_rad_per_s = 0.0;
+                               return o;
+                             }()),
+               std::invalid_argument);
+}
+
+// Monte Carlo at the calibrated defaults against the sampled loop's discrete Lyapunov values:
+// 16 replicates of 250 s. z = (MC - Lyapunov) / se is Student-t-like with 15 df; each |z| < 4.5
+// (two-sided probability 4e-4 each, about 1 % for all 30) and sum z^2 within 30 + 4 sqrt(60).
+TEST(Thesis, MonteCarloConfirmsTheStationaryValues) {
+  const auto& d = data();
+  const th::CalibrationParams c = engine_defaults();
+  const auto drivers = th::phase1_drivers(d, d.table2);
+  th::McOptions mc;
+  mc.replicates = 16;
+  double sum_z2 = 0;
+  for (std::size_t i = 0; i < th::kSubjects; ++i) {
+    const engine::ClosedLoop loop(th::thesis_vehicle(c), drivers[i], th::thesis_environment(c),
+                                  mc.sim);
+    const engine::StationaryMoments ld = loop.stationary_discrete();
+    const th::McMeans m =
+        th::monte_carlo(th::thesis_vehicle(c), drivers[i], th::thesis_environment(c), mc, 1, i);
+    EXPECT_EQ(m.diverged, 0u);
+    for (const auto& [x, se, ref] :
+         {std::tuple{m.ms_delta_l, m.se_delta_l, ld.ms_delta_l},
+          std::tuple{m.ms_lat, m.se_lat, ld.ms_lat}, std::tuple{m.ms_yaw, m.se_yaw, ld.ms_yaw}}) {
+      const double z = (x - ref) / se;
+      EXPECT_LT(std::abs(z), 4.5) << "model " << i + 1;
+      sum_z2 += z * z;
+    }
+    // The sampled loop sits within 1 % of the continuous one at dt = 0.01 s (DESIGN.md).
+    const engine::StationaryMoments lc = loop.stationary_continuous();
+    EXPECT_NEAR(ld.ms_lat / lc.ms_lat, 1.0, 0.01);
+  }
+  EXPECT_LT(sum_z2, 30.0 + 4.0 * std::sqrt(60.0));
+}
+
+// Phase 2 at the calibrated defaults with the default rule (equal_ratio) and options (8 search
+// and 32 final replicates, as `drivepop reproduce` runs). Only subjects 4 and 6, whose Phase-1
+// MS delta_L lies below their Table 1 target, can be matched: for the other eight even the
+// smallest MS delta_L over the scan stays above the target by >= 7 %, while the search's
+// standard error is about 3 %. Matched searches end within 5 % of the target (bisection on
+// common random numbers). Eq. 30 then brings MS y within 10 % of the subject's (the driver
+// follows y_m partly, so the mean squares do not add exactly; final s.e. about 2.5 %).
+TEST(Thesis, Phase2GoldenResults) {
+  const auto& d = data();
+  const auto p2 = th::fit_phase2(d, d.table2, engine_defaults());
+  ASSERT_EQ(p2.size(), th::kSubjects);
+  for (std::size_t i = 0; i < th::kSubjects; ++i) {
+    const auto& s = p2[i];
+    const bool expect_match = i == 3 || i == 5;
+    EXPECT_EQ(s.matched, expect_match) << "subject " << i + 1;
+    if (s.matched) {
+      EXPECT_NEAR(std::log(s.search_ms_delta_l / s.target_ms_delta_l), 0.0, 0.05) << i + 1;
+      EXPECT_LE(s.min_ms_delta_l, s.target_ms_delta_l);
+    } else {
+      EXPECT_GT(s.min_ms_delta_l, 1.05 * s.target_ms_delta_l) << "subject " << i + 1;
+    }
+    EXPECT_FALSE(s.y_m_clipped) << i + 1;
+    EXPECT_EQ(s.final.diverged, 0u);
+    EXPECT_NEAR(std::log(s.final.ms_lat / d.table1[i].ms_lat), 0.0, 0.1) << i + 1;
+    // Gains raised by H(R) of eq. 26 exactly.
+    EXPECT_NEAR(s.driver.k_y, d.table2[i].k_y * s.h_y, 1e-12);
+    EXPECT_NEAR(s.driver.y0, s.r_y * s.sigma_y, 1e-12);
+    EXPECT_DOUBLE_EQ(s.r_psi, s.r_y);  // equal_ratio
+  }
+  EXPECT_NEAR(p2[3].r_y, 0.81, 0.1);
+  EXPECT_NEAR(p2[5].r_y, 0.80, 0.1);
+}
