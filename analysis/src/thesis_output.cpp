@@ -231,22 +231,35 @@ std::string report_markdown(const Reproduction& r) {
             p.matched ? "yes" : "no");
   }
   o += "\n## Table 5: Phase-2 models beside the thesis and the subjects (Table 1)\n\n";
-  o += fmt("drivepop: Monte Carlo means of %zu replicates (+- s.e.).\n\n",
-           r.options.phase2.final.replicates);
   o +=
-      "| # | MS steer T1 | T5 | drivepop | MS dL T1 (target) | T5 | drivepop | +- | MS y T1 | T5 | "
-      "drivepop | MS psi T1 | T5 | drivepop | +- |\n"
-      "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+      fmt("drivepop: Monte Carlo means of %zu replicates. `ln` = ln(drivepop / subject), the "
+          "error both models aim to make 0; `ln T5` = ln(thesis model / subject).\n\n",
+          r.options.phase2.final.replicates);
+  o += "| # | MS steer T1 | T5 | ln T5 | drivepop | ln | MS dL T1 (target) | T5 | ln T5 | drivepop "
+       "| ln | MS y T1 | T5 | ln T5 | drivepop | ln | MS psi T1 | T5 | ln T5 | drivepop | ln |\n"
+       "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  std::array<double, 4> sum_t5{}, sum_dp{};
   for (std::size_t i = 0; i < kSubjects; ++i) {
     const auto& s = d.table1[i];
     const auto& t = d.table5[i];
     const auto& m = r.phase2[i].final;
-    o +=
-        fmt("| %zu | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f | "
-            "%.4f | %.4f | %.4f |\n",
-            i + 1, s.ms_steer, t.ms_steer, m.ms_steer, s.ms_low, t.ms_low, m.ms_delta_l,
-            m.se_delta_l, s.ms_lat, t.ms_lat, m.ms_lat, s.ms_yaw, t.ms_yaw, m.ms_yaw, m.se_yaw);
+    const std::array<std::array<double, 3>, 4> v = {{{s.ms_steer, t.ms_steer, m.ms_steer},
+                                                     {s.ms_low, t.ms_low, m.ms_delta_l},
+                                                     {s.ms_lat, t.ms_lat, m.ms_lat},
+                                                     {s.ms_yaw, t.ms_yaw, m.ms_yaw}}};
+    o += fmt("| %zu |", i + 1);
+    for (std::size_t k = 0; k < 4; ++k) {
+      const double lt = log_err(v[k][1], v[k][0]), ld = log_err(v[k][2], v[k][0]);
+      sum_t5[k] += lt * lt / kSubjects;
+      sum_dp[k] += ld * ld / kSubjects;
+      o += fmt(" %.4f | %.4f | %+.3f | %.4f | %+.3f |", v[k][0], v[k][1], lt, v[k][2], ld);
+    }
+    o += "\n";
   }
+  o += "| rms ln |";
+  for (std::size_t k = 0; k < 4; ++k)
+    o += fmt(" | | %.3f | | %.3f |", std::sqrt(sum_t5[k]), std::sqrt(sum_dp[k]));
+  o += "\n";
   o += "\n## Table 6: model RMS against subject RMS\n\n";
   o += "b = s_xy / s_x^2 with x = model RMS, y = subject RMS (subject regressed on model, the "
        "direction that gives the thesis's yaw slope); b_rev the other direction; t, p: paired "
