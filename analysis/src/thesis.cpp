@@ -126,8 +126,8 @@ engine::Environment thesis_environment(const CalibrationParams& p) {
 std::vector<engine::Driver> phase1_drivers(const ThesisData& data,
                                            const std::vector<Gains>& gains) {
   if (gains.size() != data.table3.size())
-    throw std::invalid_argument("phase1_drivers: " + std::to_string(gains.size()) +
-                                " gains for " + std::to_string(data.table3.size()) + " models");
+    throw std::invalid_argument("phase1_drivers: " + std::to_string(gains.size()) + " gains for " +
+                                std::to_string(data.table3.size()) + " models");
   std::vector<engine::Driver> d(gains.size());
   for (std::size_t i = 0; i < gains.size(); ++i) {
     d[i].k_y = gains[i].k_y;
@@ -175,8 +175,8 @@ McMeans monte_carlo(const engine::Vehicle& vehicle, const engine::Driver& driver
     }
     const double nn = static_cast<double>(n);
     mean[k] = sum[k] / nn;
-    se[k] = n > 1 ? std::sqrt(std::max(0.0, (sum2[k] - nn * mean[k] * mean[k]) / (nn - 1)) / nn)
-                  : kNaN;
+    se[k] =
+        n > 1 ? std::sqrt(std::max(0.0, (sum2[k] - nn * mean[k] * mean[k]) / (nn - 1)) / nn) : kNaN;
   }
   m.ms_steer = mean[0];
   m.ms_steer_lp = mean[1];
@@ -279,6 +279,7 @@ Reproduction reproduce(ReproduceOptions opt) {
     r.phase1.push_back(loop.stationary_continuous());
     r.phase1_discrete.push_back(loop.stationary_discrete());
     r.phase1_mc.push_back(monte_carlo(vehicle, drivers[i], env, opt.phase1_mc, 1, i));
+    r.table4_models.push_back(monte_carlo(vehicle, r.data.table4[i], env, opt.phase1_mc, 4, i));
   }
   const auto t2 = clock::now();
 

@@ -260,6 +260,33 @@ std::string report_markdown(const Reproduction& r) {
   for (std::size_t k = 0; k < 4; ++k)
     o += fmt(" | | %.3f | | %.3f |", std::sqrt(sum_t5[k]), std::sqrt(sum_dp[k]));
   o += "\n";
+  o +=
+      fmt("\n### The thesis's own Phase-2 models (Table 4) run in drivepop\n\nTable 4's parameters "
+          "(tau = 0.5 s) on the calibrated vehicle and gust, %zu replicates; `ln` = "
+          "ln(drivepop / Table 5). Where these differ from Table 5, the difference is the "
+          "vehicle-and-gust disagreement of the calibration, independent of drivepop's Phase-2 "
+          "search.\n\n",
+          r.options.phase1_mc.replicates);
+  o += "| # | MS steer T5 | drivepop | ln | MS dL T5 | drivepop | ln | MS y T5 | drivepop | ln | "
+       "MS psi T5 | drivepop | ln | diverged |\n"
+       "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (std::size_t i = 0; i < kSubjects; ++i) {
+    const auto& t = d.table5[i];
+    const auto& m = r.table4_models[i];
+    if (m.diverged == m.runs) {
+      o += fmt(
+          "| %zu | %.4f | every run diverged | - | %.4f | - | - | %.4f | - | - | %.4f | - | - | "
+          "%zu |\n",
+          i + 1, t.ms_steer, t.ms_low, t.ms_lat, t.ms_yaw, m.diverged);
+      continue;
+    }
+    o +=
+        fmt("| %zu | %.4f | %.4f | %+.3f | %.4f | %.4f | %+.3f | %.4f | %.4f | %+.3f | %.4f | %.4f "
+            "| %+.3f | %zu |\n",
+            i + 1, t.ms_steer, m.ms_steer, log_err(m.ms_steer, t.ms_steer), t.ms_low, m.ms_delta_l,
+            log_err(m.ms_delta_l, t.ms_low), t.ms_lat, m.ms_lat, log_err(m.ms_lat, t.ms_lat),
+            t.ms_yaw, m.ms_yaw, log_err(m.ms_yaw, t.ms_yaw), m.diverged);
+  }
   o += "\n## Table 6: model RMS against subject RMS\n\n";
   o += "b = s_xy / s_x^2 with x = model RMS, y = subject RMS (subject regressed on model, the "
        "direction that gives the thesis's yaw slope); b_rev the other direction; t, p: paired "
@@ -406,6 +433,13 @@ void write_reproduction(const std::string& path, const Reproduction& r,
     p1mc.set_attribute("description", "Phase-1 models, Monte Carlo means over replicates");
     p1mc.set_attribute("replicates", static_cast<std::int64_t>(r.options.phase1_mc.replicates));
     mc_group(p1mc, r.phase1_mc);
+
+    h5::Group t4 = root.create_group("table4_models");
+    t4.set_attribute("description",
+                     "the thesis's Table 4 models (tau 0.5 s) on the calibrated vehicle and gust, "
+                     "Monte Carlo means over replicates (compare with Table 5)");
+    t4.set_attribute("replicates", static_cast<std::int64_t>(r.options.phase1_mc.replicates));
+    mc_group(t4, r.table4_models);
 
     h5::Group p2 = root.create_group("phase2");
     p2.set_attribute("description",

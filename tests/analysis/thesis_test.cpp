@@ -322,6 +322,23 @@ TEST(Thesis, MonteCarloConfirmsTheStationaryValues) {
   EXPECT_LT(sum_z2, 30.0 + 4.0 * std::sqrt(60.0));
 }
 
+// The thesis's own Phase-2 models (Table 4) on the calibrated vehicle and gust steer more than
+// Table 5 says: ln(MS delta_L / Table 5) is +0.16 to +0.87 (report, 32 replicates); with 8
+// replicates (s.e. of the ln about 0.04) every one stays above +0.05. This pins the disagreement
+// of docs/calibration.md independently of drivepop's Phase-2 search.
+TEST(Thesis, ThesisPhase2ModelsSteerMoreThanTable5InDrivepop) {
+  const auto& d = data();
+  const th::CalibrationParams c = engine_defaults();
+  th::McOptions mc;
+  mc.replicates = 8;
+  for (std::size_t i = 0; i < th::kSubjects; ++i) {
+    const th::McMeans m =
+        th::monte_carlo(th::thesis_vehicle(c), d.table4[i], th::thesis_environment(c), mc, 4, i);
+    EXPECT_EQ(m.diverged, 0u);
+    EXPECT_GT(std::log(m.ms_delta_l / d.table5[i].ms_low), 0.05) << "model " << i + 1;
+  }
+}
+
 // Phase 2 at the calibrated defaults with the default rule (equal_ratio) and options (8 search
 // and 32 final replicates, as `drivepop reproduce` runs). Only subjects 4 and 6, whose Phase-1
 // MS delta_L lies below their Table 1 target, can be matched: for the other eight even the

@@ -76,7 +76,7 @@ TEST(Reproduce, WritesTheDesignLayoutAndTheReport) {
   expect_shape_units_finite(root, "calibration/rms_log_error", scalar, "1");
   expect_shape_units_finite(root, "calibration/se_log", {2}, "1");
   expect_shape_units_finite(root, "calibration/corr_log", {2, 2}, "1");
-  for (const char* g : {"phase1", "phase1_mc"})
+  for (const char* g : {"phase1", "phase1_mc", "table4_models"})
     for (const auto& [m, u] : {std::pair{"ms_steer", "deg^2"}, std::pair{"ms_delta_l", "deg^2"},
                                std::pair{"ms_lat", "ft^2"}, std::pair{"ms_yaw", "deg^2"}})
       expect_shape_units_finite(root, std::string(g) + "/" + m, ten, u);

@@ -255,6 +255,9 @@ struct Reproduction {
   std::vector<engine::StationaryMoments> phase1;           // continuous Lyapunov
   std::vector<engine::StationaryMoments> phase1_discrete;  // sampled loop at phase1_mc dt
   std::vector<McMeans> phase1_mc;
+  // The thesis's own Phase-2 models (Table 4, tau = 0.5 s) run on the calibrated vehicle and gust
+  // (phase1_mc's Monte Carlo options): how far Table 5 is from what drivepop makes of Table 4.
+  std::vector<McMeans> table4_models;
   std::vector<Phase2Subject> phase2;
   Table6 table6_thesis;             // Table 5's models against Table 1's subjects
   Table6 table6_drivepop;           // drivepop's Phase-2 models against Table 1's subjects
