@@ -2,8 +2,9 @@
 // The thesis pipeline of Carson (1975), automated (issue 3; DESIGN.md sections 1 and 3):
 //   1. gain estimation (eqs. 12-13) from Table 1 -> Table 2;
 //   2. calibration of what the thesis left unspecified (the vehicle's gain_scale, the gust's
-//      mean square and corner) by least squares on the logarithms of Table 3's 30 Phase-1 values,
-//      with the stationary (Lyapunov) covariance in the inner loop and a Monte Carlo check;
+//      intensity and corner, the corner bounded above) by least squares on the logarithms of
+//      Table 3's 30 Phase-1 values, with the stationary (Lyapunov) covariance in the inner loop
+//      and a Monte Carlo check (docs/calibration.md);
 //   3. Phase 2: thresholds y0, psi0 (gains raised by H(R), eq. 26) so that the model's MS
 //      delta_L matches the subject's low-pass MS, then MS y_m from eq. 30, by Monte Carlo;
 //   4. Table 6: regression slope, correlation and paired t-tests of model vs subject RMS.
