@@ -421,7 +421,10 @@ SweepReport run_sweep(const Config& cfg, const std::vector<engine::Driver>& driv
 std::string format_stability_map(const SweepReport& rep) {
   std::ostringstream os;
   char buf[256];
-  std::snprintf(buf, sizeof buf, "%-4s %-40s %-22s %-9s %-9s %-9s %s\n", "#", "variant",
+  int width = 7;  // the label column fits the longest label
+  for (const auto& v : rep.variant_list)
+    width = std::max(width, static_cast<int>(std::min<std::size_t>(v.label.size(), 160)));
+  std::snprintf(buf, sizeof buf, "%-4s %-*s %-22s %-9s %-9s %-9s %s\n", "#", width, "variant",
                 "stable % [95% CI]", "diverged", "SDLP p50", "SDLP p95", "lane exceed");
   os << buf;
   for (std::size_t v = 0; v < rep.summaries.size(); ++v) {
@@ -429,9 +432,9 @@ std::string format_stability_map(const SweepReport& rep) {
     char stable[64];
     std::snprintf(stable, sizeof stable, "%5.1f [%5.1f, %5.1f]", 100 * s.stable_fraction,
                   100 * s.stable_ci.low, 100 * s.stable_ci.high);
-    std::snprintf(buf, sizeof buf, "%-4zu %-40s %-22s %7.1f%%  %6.3f ft %6.3f ft %6.1f%%%s\n", v,
-                  rep.variant_list[v].label.c_str(), stable, 100 * s.diverged_fraction, s.sdlp_p50,
-                  s.sdlp_p95, 100 * s.lane_exceed_prob,
+    std::snprintf(buf, sizeof buf, "%-4zu %-*s %-22s %7.1f%%  %6.3f ft %6.3f ft %6.1f%%%s\n", v,
+                  width, rep.variant_list[v].label.c_str(), stable, 100 * s.diverged_fraction,
+                  s.sdlp_p50, s.sdlp_p95, 100 * s.lane_exceed_prob,
                   s.sdlp_runs == 0 ? "  (all diverged: SDLP censored)" : "");
     os << buf;
   }
