@@ -23,11 +23,10 @@ void add_bench(CLI::App& root) {
     int threads = 0;
   };
   auto o = std::make_shared<Opts>();
-  sub->add_option("--runs", o->runs, "Runs (drivers x replicates)")->check(CLI::PositiveNumber);
+  sub->add_option("--runs", o->runs, "Runs (drivers x replicates)")->check(positive());
   sub->add_option("--duration", o->duration_s, "Simulated seconds per run (10 s of it warm-up)")
-      ->check(CLI::PositiveNumber);
-  sub->add_option("--threads", o->threads, "Worker threads (0: all cores)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(positive());
+  sub->add_option("--threads", o->threads, "Worker threads (0: all cores)")->check(non_negative());
   sub->callback([o] {
     const auto gc = thread_limit(o->threads);
     const auto drivers = population::carson1975_phase2_drivers();

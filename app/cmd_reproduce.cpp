@@ -66,8 +66,7 @@ void add_reproduce(CLI::App& root) {
                   "docs/calibration.md)");
   sub->add_flag("--no-profile", o->no_profile, "Skip the objective's profile (identification)");
   sub->add_flag("--quiet", o->quiet, "Do not print the report to stdout");
-  sub->add_option("--threads", o->threads, "Worker threads (0: all cores)")
-      ->check(CLI::NonNegativeNumber);
+  sub->add_option("--threads", o->threads, "Worker threads (0: all cores)")->check(non_negative());
   sub->callback([o, sub] {
     const auto gc = thread_limit(o->threads);
     if (!o->out.empty()) check_output_path("--out", o->out);

@@ -83,8 +83,7 @@ void add_simulate(CLI::App& root) {
   sub->add_option("--seed", o->seed, "Master seed (overrides the configuration's seed)");
   sub->add_flag("--history", o->history, "Also write /history/<row>/{t,y,psi,delta,...}");
   sub->add_option("--out", o->out, "Output HDF5 file")->capture_default_str();
-  sub->add_option("--threads", o->threads, "Worker threads (0: all cores)")
-      ->check(CLI::NonNegativeNumber);
+  sub->add_option("--threads", o->threads, "Worker threads (0: all cores)")->check(non_negative());
   sub->callback([o, sub] {
     const auto gc = thread_limit(o->threads);
     analysis::Config cfg;

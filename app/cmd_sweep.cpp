@@ -65,17 +65,16 @@ void add_sweep(CLI::App& root) {
   sub->add_option("--threads", o->threads,
                   "Worker threads (0: all cores); results do not "
                   "depend on it")
-      ->check(CLI::NonNegativeNumber);
+      ->check(non_negative());
   sub->add_flag("--quiet,-q", o->quiet, "No progress on stderr");
   sub->add_option("--seed", o->seed, "Master seed (overrides the configuration's seed)");
-  sub->add_option("--n", o->n, "Drivers to sample (overrides population.n)")
-      ->check(CLI::PositiveNumber);
+  sub->add_option("--n", o->n, "Drivers to sample (overrides population.n)")->check(positive());
   sub->add_option("--duration", o->duration_s,
                   "Measurement window, s (overrides simulation.duration_s)");
   sub->add_option("--warmup", o->warmup_s, "Warm-up, s (overrides simulation.warmup_s)");
   sub->add_option("--replicates", o->replicates,
                   "Replicates per (variant, driver) (overrides simulation.replicates)")
-      ->check(CLI::PositiveNumber);
+      ->check(positive());
   sub->add_option("--adaptation", o->adaptation,
                   "Driver adaptation: fixed | crossover | natural_frequency (overrides "
                   "population.adaptation)");

@@ -1,5 +1,6 @@
 #include "common.hpp"
 
+#include <cmath>
 #include <filesystem>
 #include <stdexcept>
 
@@ -32,6 +33,35 @@ std::string command_line(const CLI::App* sub) {
     for (const auto& r : opt->results()) s += " " + r;
   }
   return s;
+}
+
+namespace {
+
+CLI::Validator bound_check(bool strict) {
+  const std::string rule = strict ? "> 0" : ">= 0";
+  return CLI::Validator(
+      [strict, rule](std::string& text) -> std::string {
+        double v = 0.0;
+        std::size_t used = 0;
+        try {
+          v = std::stod(text, &used);
+        } catch (const std::exception&) {
+          return text + " violates: not a number";
+        }
+        if (used != text.size() || !std::isfinite(v)) return text + " violates: not a number";
+        if (strict ? !(v > 0.0) : !(v >= 0.0)) return text + " violates " + rule;
+        return {};
+      },
+      rule, strict ? "POSITIVE" : "NONNEGATIVE");
+}
+
+}  // namespace
+
+CLI::Validator positive() {
+  return bound_check(true);
+}
+CLI::Validator non_negative() {
+  return bound_check(false);
 }
 
 }  // namespace drivepop::app

@@ -18,4 +18,9 @@ void check_output_path(const std::string& option, const std::string& path);
 // "drivepop <subcommand> <args>" as given, for the results file's `command` attribute.
 std::string command_line(const CLI::App* sub);
 
+// Option checks with one-line messages ("--runs: 0 violates > 0"), unlike CLI11's
+// PositiveNumber / NonNegativeNumber, whose messages print the range up to DBL_MAX.
+CLI::Validator positive();
+CLI::Validator non_negative();
+
 }  // namespace drivepop::app

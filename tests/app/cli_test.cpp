@@ -7,6 +7,8 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "drivepop/analysis/results.hpp"
 
@@ -139,4 +141,19 @@ TEST_F(Cli, SimulateRefusesBadOutputPath) {
   const Result r = run("simulate --out " + path("no/such/dir/x.h5"));
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.out.find("does not exist"), std::string::npos) << r.out;
+}
+
+TEST_F(Cli, BadCommandLinesGetOneLineAndANonZeroExit) {
+  for (const auto& [args, needle] : std::vector<std::pair<std::string, std::string>>{
+           {"bench --runs 0", "--runs: 0 violates > 0"},
+           {"sweep --threads -1", "--threads: -1 violates >= 0"},
+           {"sweep --threads x", "--threads: x violates: not a number"},
+           {"reproduce --rule bogus", "--rule: bogus not in"},
+           {"simulate --bogus", "The following argument was not expected: --bogus"},
+           {"", "A subcommand is required"}}) {
+    const Result r = run(args);
+    EXPECT_NE(r.status, 0) << args;
+    EXPECT_NE(r.out.find("drivepop: error: " + needle), std::string::npos) << r.out;
+    EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
+  }
 }
