@@ -114,10 +114,10 @@ TEST_F(SweepCli, ThreadCountDoesNotChangeTheResults) {
 }
 
 TEST_F(SweepCli, InterruptLeavesAValidIncompleteFileAndExits130) {
-  // 200 drivers x 8 variants of 300 s (about 5e8 steps, far longer than the test waits):
-  // SIGINT once the file exists.
+  // 1000 drivers x 8 variants of 300 s (2.4e8 steps, over 10 s on two cores, far longer than
+  // the test waits): SIGINT a second after the file appears.
   file("c.toml",
-       "[population]\nn = 200\n[[sweep.axis]]\nparameter = \"vehicle.speed_ft_per_s\"\n"
+       "[population]\nn = 1000\n[[sweep.axis]]\nparameter = \"vehicle.speed_ft_per_s\"\n"
        "start = 40.0\nstop = 120.0\ncount = 8\n");
   const std::string out = path("int.h5");
   const pid_t pid = fork();
@@ -132,7 +132,7 @@ TEST_F(SweepCli, InterruptLeavesAValidIncompleteFileAndExits130) {
   const auto t0 = std::chrono::steady_clock::now();
   while (!fs::exists(out) && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(30))
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));  // some blocks are written
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));  // some blocks are written
   ::kill(pid, SIGINT);
   int status = 0;
   ASSERT_EQ(::waitpid(pid, &status, 0), pid);
@@ -143,7 +143,7 @@ TEST_F(SweepCli, InterruptLeavesAValidIncompleteFileAndExits130) {
   EXPECT_FALSE(rd.has_summary());
   const auto runs = rd.runs();
   EXPECT_EQ(runs.variants, 8u);
-  EXPECT_EQ(runs.drivers, 200u);
+  EXPECT_EQ(runs.drivers, 1000u);
   // Written cells are finished runs; unwritten ones keep the fill value samples = -1.
   EXPECT_GT(runs.measures.front().samples, 0);
   EXPECT_EQ(runs.measures.back().samples, -1);
