@@ -74,28 +74,6 @@ constexpr std::array<SummaryField, 5> kSummaryFields = {{
     {"lane_exceed_prob", "1", &Summary::lane_exceed_prob},
 }};
 
-std::string utc_now() {
-  const std::time_t now = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&now, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buf;
-}
-
-void write_root_attributes(h5::File& file, std::string_view format, std::int64_t version,
-                           const ResultsHeader& header) {
-  h5::Group root = file.root();
-  root.set_attribute("format", format);
-  root.set_attribute("format_version", version);
-  root.set_attribute("software_version", software_version());
-  root.set_attribute("seed", header.seed);
-  root.set_attribute("config", header.config_text);
-  root.set_attribute("command", header.command);
-  root.set_attribute("created_utc", utc_now());
-  root.set_attribute("complete", std::int64_t{0});
-}
-
 void write_drivers_group(h5::File& file, const std::vector<engine::Driver>& drivers) {
   h5::Group group = file.root().create_group("drivers");
   std::vector<double> column(drivers.size());
@@ -135,6 +113,28 @@ std::string sizes(std::size_t a, std::size_t b) {
 }
 
 }  // namespace
+
+std::string utc_now() {
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+void write_root_attributes(h5::File& file, std::string_view format, std::int64_t version,
+                           const ResultsHeader& header) {
+  h5::Group root = file.root();
+  root.set_attribute("format", format);
+  root.set_attribute("format_version", version);
+  root.set_attribute("software_version", software_version());
+  root.set_attribute("seed", header.seed);
+  root.set_attribute("config", header.config_text);
+  root.set_attribute("command", header.command);
+  root.set_attribute("created_utc", utc_now());
+  root.set_attribute("complete", std::int64_t{0});
+}
 
 std::string_view software_version() noexcept {
   return DRIVEPOP_VERSION;

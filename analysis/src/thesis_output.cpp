@@ -58,15 +58,6 @@ std::string config_text(const ReproduceOptions& o) {
   return s.str();
 }
 
-std::string utc_now() {
-  const std::time_t now = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&now, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buf;
-}
-
 constexpr std::array<const char*, 3> kParamNames = {"gain_scale", "gust intensity", "gust corner"};
 
 }  // namespace
@@ -314,15 +305,9 @@ void write_reproduction(const std::string& path, const Reproduction& r,
                         const std::string& command) {
   write_atomically(path, [&](const std::string& part) {
     h5::File file = h5::File::create(part);
+    write_root_attributes(file, kReproduceFormat, kReproduceFormatVersion,
+                          ResultsHeader{r.options.seed, config_text(r.options), command});
     h5::Group root = file.root();
-    root.set_attribute("format", kReproduceFormat);
-    root.set_attribute("format_version", kReproduceFormatVersion);
-    root.set_attribute("software_version", software_version());
-    root.set_attribute("seed", r.options.seed);
-    root.set_attribute("config", config_text(r.options));
-    root.set_attribute("command", command);
-    root.set_attribute("created_utc", utc_now());
-    root.set_attribute("complete", std::int64_t{0});
     auto column = [&](h5::Group& g, const char* name, auto get, const char* units) {
       std::vector<double> v;
       for (std::size_t i = 0; i < kSubjects; ++i) v.push_back(get(i));

@@ -17,25 +17,14 @@
 #include "drivepop/analysis/results.hpp"
 #include "drivepop/engine/measures.hpp"
 
+#include "run_binary.hpp"
+
 namespace fs = std::filesystem;
 using drivepop::analysis::ResultsReader;
+using drivepop::test::Result;
+using drivepop::test::run;
 
 namespace {
-
-struct Result {
-  int status;
-  std::string out;  // stdout + stderr
-};
-
-Result run(const std::string& args) {
-  const std::string cmd = std::string(DRIVEPOP_BINARY) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf{};
-  while (std::size_t n = fread(buf.data(), 1, buf.size(), p)) out.append(buf.data(), n);
-  const int st = pclose(p);
-  return {WEXITSTATUS(st), out};
-}
 
 const char* kDrivers =
     "k_y,k_psi,y0,psi0,tau,ms_delta_h,ms_y_m\n"

@@ -42,6 +42,14 @@ struct ResultsHeader {
   std::string command;      // the command line, e.g. "drivepop sweep study.toml"
 };
 
+// The current time, ISO 8601 UTC ("2024-05-01T12:34:56Z"), as written to `created_utc`.
+std::string utc_now();
+
+// Writes the root attributes of a drivepop file (format, format_version, software_version,
+// seed, config, command, created_utc, complete = 0): one writer for every file type.
+void write_root_attributes(h5::File& file, std::string_view format, std::int64_t version,
+                           const ResultsHeader& header);
+
 // The root attributes of a drivepop file, as read back.
 struct FileInfo {
   std::string format;
