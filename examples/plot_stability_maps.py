@@ -24,6 +24,7 @@ import sys
 import matplotlib
 
 matplotlib.use("Agg")
+import matplotlib.colors  # noqa: E402
 import h5py  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
@@ -82,8 +83,14 @@ def axis_title(d, k):
     return d["axes"][k] + (f" ({u})" if u and u != "1" else "")
 
 
-def plot_map(d, values, low, high, title, cbar, path, cmap, vmin=None, vmax=None):
+def plot_map(d, values, low, high, title, cbar, path, cmap, vmin=None, vmax=None, log=False):
+    """log: a logarithmic colour scale (SDLP spans decades between stable and unstable cars)."""
     axes = d["axes"]
+    finite = values[np.isfinite(values)]
+    norm = None
+    if log and finite.size and finite.min() > 0 and finite.max() > 3 * finite.min():
+        norm = matplotlib.colors.LogNorm(vmin=finite.min(), vmax=finite.max())
+        vmin = vmax = None
     if len(axes) >= 2 and d["combine"] == "factorial":
         xs = np.unique(d["axis_values"][1])
         ys = np.unique(d["axis_values"][0])
@@ -101,7 +108,8 @@ def plot_map(d, values, low, high, title, cbar, path, cmap, vmin=None, vmax=None
                 yi = np.searchsorted(ys, d["axis_values"][0][i])
                 xi = np.searchsorted(xs, d["axis_values"][1][i])
                 grid[yi, xi] = values[i]
-            im = ax.imshow(grid, origin="lower", aspect="auto", cmap=cmap, vmin=vmin, vmax=vmax)
+            im = ax.imshow(grid, origin="lower", aspect="auto", cmap=cmap, vmin=vmin, vmax=vmax,
+                           norm=norm)
             for yi in range(ys.size):
                 for xi in range(xs.size):
                     if np.isfinite(grid[yi, xi]):
@@ -124,6 +132,8 @@ def plot_map(d, values, low, high, title, cbar, path, cmap, vmin=None, vmax=None
         if low is not None:
             ax.fill_between(x, low, high, alpha=0.25, color="tab:blue", label="95 % interval")
             ax.legend()
+        if norm is not None:
+            ax.set_yscale("log")
         ax.set_xlabel(axis_title(d, 0) if axes else "variant")
         ax.set_ylabel(cbar)
         ax.set_title(title)
@@ -195,7 +205,8 @@ def main():
              path, "RdYlGn", 0.0, 1.0)
     out.append(path)
     path = os.path.join(args.outdir, "sdlp_p95.png")
-    plot_map(d, p95, p_lo, p_hi, "SDLP 95th percentile" + tag, "SDLP p95 (ft)", path, "viridis")
+    plot_map(d, p95, p_lo, p_hi, "SDLP 95th percentile" + tag, "SDLP p95 (ft)", path, "viridis",
+             log=True)
     out.append(path)
     path = os.path.join(args.outdir, "histograms_sdlp.png")
     plot_histograms(d, "sdlp", "SDLP (ft), non-diverged runs", path)
