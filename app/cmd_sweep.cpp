@@ -98,9 +98,9 @@ void add_sweep(CLI::App& root) {
     if (o->replicates) cfg.replicates = *o->replicates;
     if (o->adaptation) cfg.population.adaptation = *o->adaptation;
     // Errors of the sweep part (found after parsing) name the file like parse errors do.
+    std::size_t variants = 0;
     try {
-      analysis::validate(cfg);
-      (void)analysis::expand_variants(cfg);
+      variants = analysis::expand_variants(cfg).size();  // validates the whole configuration
     } catch (const std::invalid_argument& e) {
       if (default_study) throw;
       throw std::invalid_argument(o->config_toml + ": " + e.what());
@@ -112,7 +112,6 @@ void add_sweep(CLI::App& root) {
     const std::vector<engine::Driver> drivers = analysis::study_drivers(cfg, base_dir);
 
     const bool tty = ::isatty(STDERR_FILENO) == 1;
-    const std::size_t variants = analysis::expand_variants(cfg).size();
     const std::size_t total = variants * drivers.size() * static_cast<std::size_t>(cfg.replicates);
     if (!o->quiet)
       std::fprintf(stderr,

@@ -362,11 +362,16 @@ void validate(const Config& c) {
   (void)make_vehicle(c.vehicle);  // the vehicle constructors check their parameters
   if (c.population.source == "file" && c.population.file.empty())
     throw std::invalid_argument("population.file = \"\" violates: required when source = \"file\"");
-  if (c.sweep_combine == "zip" && !c.sweep_axes.empty())
+  if (c.sweep_combine != "zip" && c.sweep_combine != "factorial")
+    throw std::invalid_argument("sweep.combine = \"" + c.sweep_combine +
+                                "\" violates one of \"factorial\" \"zip\"");
+  if (c.sweep_combine == "zip")
     for (const auto& a : c.sweep_axes)
       if (a.values.size() != c.sweep_axes.front().values.size())
-        throw std::invalid_argument("sweep.axis '" + a.parameter +
-                                    "' violates: zipped axes need equal lengths");
+        throw std::invalid_argument(
+            "sweep.axis '" + a.parameter + "' violates: zipped axes need equal lengths (" +
+            std::to_string(a.values.size()) + " values, the first axis has " +
+            std::to_string(c.sweep_axes.front().values.size()) + ")");
 }
 
 std::string to_toml(const Config& c) {

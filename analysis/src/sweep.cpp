@@ -60,6 +60,7 @@ struct Block {
 }  // namespace
 
 void validate_sweep(const Config& base) {
+  validate(base);  // includes sweep.combine and the zipped axes' lengths
   (void)parse_adaptation(base.population.adaptation);
   const std::vector<std::string> vkeys = vehicle_keys(base.vehicle.model);
   const std::vector<std::string> all = numeric_keys();
@@ -88,16 +89,6 @@ void validate_sweep(const Config& base) {
                                   "\" (the configuration has \"" +
                                   engine::to_string(base.environment.gust.kind) + "\")");
   }
-  if (base.sweep_combine == "zip")
-    for (const auto& a : base.sweep_axes)
-      if (a.values.size() != base.sweep_axes.front().values.size())
-        throw std::invalid_argument("sweep.axis '" + a.parameter + "' violates: zipped axes " +
-                                    "need equal lengths (" + std::to_string(a.values.size()) +
-                                    " values, the first axis has " +
-                                    std::to_string(base.sweep_axes.front().values.size()) + ")");
-  if (base.sweep_combine != "zip" && base.sweep_combine != "factorial")
-    throw std::invalid_argument("sweep.combine = \"" + base.sweep_combine +
-                                "\" violates one of \"factorial\" \"zip\"");
 }
 
 std::vector<SweepVariant> expand_variants(const Config& base) {
@@ -196,7 +187,6 @@ Config default_study_config() {
 
 SweepReport run_sweep(const Config& cfg, const std::vector<engine::Driver>& drivers,
                       const std::string& path, const SweepOptions& opt) {
-  validate(cfg);
   SweepReport rep;
   rep.variant_list = expand_variants(cfg);
   const AdaptationRule rule = parse_adaptation(cfg.population.adaptation);

@@ -2,8 +2,6 @@
 // under the output name, and good input writes a complete file.
 #include <gtest/gtest.h>
 
-#include <array>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>

@@ -35,7 +35,8 @@ struct SweepVariant {
   Config config;
 };
 
-// Checks the sweep part of a configuration: population.adaptation names a rule, every axis key
+// Checks a sweep's configuration: validate(base) (which covers sweep.combine and the zipped
+// axes' lengths), then that population.adaptation names a rule, every axis key
 // is a numeric key that acts in this configuration (a vehicle key of the configured model),
 // no key is swept twice, axis values are finite. Throws std::invalid_argument naming the key.
 void validate_sweep(const Config& base);
