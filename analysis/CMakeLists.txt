@@ -1,6 +1,6 @@
 # drivepop::analysis — configuration, the HDF5 layer, simulate/sweep runners, the thesis
 # pipeline and stability maps. Depends on drivepop::engine and drivepop::population.
-file(GLOB DRIVEPOP_ANALYSIS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+file(GLOB DRIVEPOP_ANALYSIS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*/*.cpp)
 add_library(drivepop_analysis ${DRIVEPOP_ANALYSIS_SOURCES})
 add_library(drivepop::analysis ALIAS drivepop_analysis)
 set_target_properties(drivepop_analysis PROPERTIES EXPORT_NAME analysis

@@ -10,7 +10,7 @@
 
 #include "commands.hpp"
 #include "common.hpp"
-#include "drivepop/analysis/thesis.hpp"
+#include "drivepop/analysis/thesis/thesis.hpp"
 
 namespace drivepop::app {
 

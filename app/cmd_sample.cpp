@@ -10,7 +10,7 @@
 
 #include "commands.hpp"
 #include "common.hpp"
-#include "drivepop/analysis/results.hpp"
+#include "drivepop/analysis/io/results.hpp"
 #include "drivepop/engine/stability.hpp"
 #include "drivepop/engine/vehicle.hpp"
 #include "drivepop/population/model_file.hpp"

@@ -12,7 +12,7 @@
 
 #include "commands.hpp"
 #include "common.hpp"
-#include "drivepop/analysis/simulate.hpp"
+#include "drivepop/analysis/sweep/simulate.hpp"
 #include "drivepop/population/tables.hpp"
 
 namespace drivepop::app {

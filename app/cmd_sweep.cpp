@@ -18,9 +18,9 @@
 
 #include "commands.hpp"
 #include "common.hpp"
-#include "drivepop/analysis/adaptation.hpp"
-#include "drivepop/analysis/progress.hpp"
-#include "drivepop/analysis/sweep.hpp"
+#include "drivepop/analysis/sweep/adaptation.hpp"
+#include "drivepop/analysis/sweep/progress.hpp"
+#include "drivepop/analysis/sweep/sweep.hpp"
 
 namespace drivepop::app {
 

@@ -1,9 +1,10 @@
-# Tests mirror the source folders: tests/<lib>/<file>_test.cpp tests <lib>/src/<file>.cpp.
+# Tests mirror the source folders: tests/<lib>/[<concern>/]<file>_test.cpp tests
+# <lib>/src/[<concern>/]<file>.cpp.
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
 function(drivepop_test_folder folder)
-  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*_test.cpp)
+  file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*_test.cpp)
   if(NOT sources)
     return()
   endif()

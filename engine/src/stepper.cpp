@@ -1,6 +1,8 @@
 #include "drivepop/engine/stepper.hpp"
 
 #include <cmath>
+#include <cstring>
+#include <optional>
 #include <stdexcept>
 
 #include <tbb/parallel_for.h>
@@ -215,6 +217,23 @@ void ScalarKernel::run(const ClosedLoop& loop, std::span<const RunKey> keys,
                       for (std::size_t i = rg.begin(); i != rg.end(); ++i)
                         out[i] = simulate_run(loop, keys[i]);
                     });
+}
+
+void ScalarKernel::run(const RunBatch& batch, std::span<RunMeasures> out) const {
+  if (batch.keys.size() != out.size() || batch.drivers.size() != out.size())
+    throw std::invalid_argument("ScalarKernel::run: drivers, keys and out differ in size");
+  tbb::parallel_for(
+      tbb::blocked_range<std::size_t>(0, out.size(), 1),
+      [&](const tbb::blocked_range<std::size_t>& rg) {
+        std::optional<ClosedLoop> loop;
+        for (std::size_t i = rg.begin(); i != rg.end(); ++i) {
+          // Consecutive replicates of one driver share its loop.
+          if (!loop || i == rg.begin() ||
+              std::memcmp(&batch.drivers[i], &batch.drivers[i - 1], sizeof(Driver)) != 0)
+            loop.emplace(batch.vehicle, batch.drivers[i], batch.environment, batch.options);
+          out[i] = simulate_run(*loop, batch.keys[i]);
+        }
+      });
 }
 
 }  // namespace drivepop::engine

@@ -8,7 +8,7 @@
 #include <utility>
 #include <vector>
 
-#include "drivepop/analysis/results.hpp"
+#include "drivepop/analysis/io/results.hpp"
 
 #include "run_binary.hpp"
 

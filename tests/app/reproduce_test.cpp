@@ -10,7 +10,7 @@
 #include <sstream>
 #include <string>
 
-#include "drivepop/analysis/h5.hpp"
+#include "drivepop/analysis/io/h5.hpp"
 
 #include "run_binary.hpp"
 

@@ -13,7 +13,7 @@
 #include <string>
 #include <thread>
 
-#include "drivepop/analysis/results.hpp"
+#include "drivepop/analysis/io/results.hpp"
 #include "drivepop/engine/measures.hpp"
 
 #include "run_binary.hpp"

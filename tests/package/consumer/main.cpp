@@ -2,7 +2,7 @@
 // configuration registry (analysis).
 #include <cstdio>
 
-#include "drivepop/analysis/config.hpp"
+#include "drivepop/analysis/config/config.hpp"
 #include "drivepop/engine/stability.hpp"
 #include "drivepop/population/tables.hpp"
 

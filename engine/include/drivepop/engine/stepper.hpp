@@ -2,8 +2,9 @@
 // Runs closed loops. A run is a pure function of (ClosedLoop, RunKey): its random streams are
 // derived from the key alone, so a run replayed alone equals the same run inside any batch.
 //
-// The Kernel interface is the seam for faster implementations (a batched SIMD kernel): any
-// kernel must give the same measures for the same (loop, key) as ScalarKernel's contract says.
+// The Kernel interface (a RunBatch in, one RunMeasures per run out) is the seam for faster
+// implementations (the batched SIMD kernel): any kernel gives, for the same (loop, key), the
+// measures ScalarKernel gives, to the tolerance the kernel documents.
 
 #include <optional>
 #include <span>
@@ -49,19 +50,35 @@ RunMeasures simulate_run(const ClosedLoop& loop, const RunKey& key, const RunOpt
 // Steps per run for the loop's options (warm-up + window).
 std::int64_t steps_per_run(const SimulationOptions& opt);
 
-// A batch of runs on one loop. Implementations must be deterministic per key.
+// A batch of runs on one vehicle, environment and options: run i is drivers[i] under keys[i]
+// (a driver with R replicates appears R times). This is the unit the sweep hands a kernel and
+// the seam of the batched kernel: drivers that share tau share the loop's Ad and Bd exactly.
+struct RunBatch {
+  const Vehicle& vehicle;
+  const Environment& environment;
+  const SimulationOptions& options;
+  std::span<const Driver> drivers;
+  std::span<const RunKey> keys;
+};
+
+// Runs batches. Implementations must be deterministic per (vehicle, driver, environment,
+// options, key): the measures of a run never depend on the rest of the batch, its order, its
+// size or the thread count.
 class Kernel {
  public:
   virtual ~Kernel() = default;
-  virtual void run(const ClosedLoop& loop, std::span<const RunKey> keys,
-                   std::span<RunMeasures> out) const = 0;
+  virtual const char* name() const = 0;
+  // out.size() == batch.drivers.size() == batch.keys.size(); throws std::invalid_argument.
+  virtual void run(const RunBatch& batch, std::span<RunMeasures> out) const = 0;
 };
 
-// The reference kernel: simulate_run for each key, in parallel over keys with oneTBB.
+// The reference kernel: simulate_run for each run, in parallel over runs with oneTBB.
 class ScalarKernel final : public Kernel {
  public:
-  void run(const ClosedLoop& loop, std::span<const RunKey> keys,
-           std::span<RunMeasures> out) const override;
+  const char* name() const override { return "scalar"; }
+  void run(const RunBatch& batch, std::span<RunMeasures> out) const override;
+  // Replicates of one loop: out[i] = simulate_run(loop, keys[i]).
+  void run(const ClosedLoop& loop, std::span<const RunKey> keys, std::span<RunMeasures> out) const;
 };
 
 }  // namespace drivepop::engine

@@ -1,4 +1,4 @@
-#include "drivepop/analysis/adaptation.hpp"
+#include "drivepop/analysis/sweep/adaptation.hpp"
 
 #include <cmath>
 #include <complex>

@@ -1,6 +1,6 @@
 // Driver adaptation rules: the kept characteristic is met, fixed and the reference vehicle
 // leave the driver untouched, an unadaptable driver is flagged and kept.
-#include "drivepop/analysis/adaptation.hpp"
+#include "drivepop/analysis/sweep/adaptation.hpp"
 
 #include <gtest/gtest.h>
 

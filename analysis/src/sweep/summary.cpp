@@ -1,4 +1,4 @@
-#include "drivepop/analysis/summary.hpp"
+#include "drivepop/analysis/sweep/summary.hpp"
 
 #include <algorithm>
 #include <cmath>

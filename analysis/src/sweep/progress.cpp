@@ -1,4 +1,4 @@
-#include "drivepop/analysis/progress.hpp"
+#include "drivepop/analysis/sweep/progress.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -19,10 +19,10 @@
 #include <string>
 #include <vector>
 
-#include "drivepop/analysis/adaptation.hpp"
-#include "drivepop/analysis/config.hpp"
-#include "drivepop/analysis/results.hpp"
-#include "drivepop/analysis/summary.hpp"
+#include "drivepop/analysis/config/config.hpp"
+#include "drivepop/analysis/io/results.hpp"
+#include "drivepop/analysis/sweep/adaptation.hpp"
+#include "drivepop/analysis/sweep/summary.hpp"
 #include "drivepop/engine/driver.hpp"
 #include "drivepop/engine/stepper.hpp"
 

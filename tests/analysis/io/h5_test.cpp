@@ -1,7 +1,7 @@
 // Tests of the thin HDF5 layer (analysis/src/h5.cpp): the error wrapper, RAII handles,
 // round trips of every element type and shape, attributes, chunking/compression, slabs.
 
-#include "drivepop/analysis/h5.hpp"
+#include "drivepop/analysis/io/h5.hpp"
 
 #include <gtest/gtest.h>
 #include <unistd.h>

@@ -2,7 +2,7 @@
 // same driver on the same variant, the stable fraction equals a count over eigenvalues of a
 // loop assembled here from the vehicle's matrices, results do not depend on the thread count or
 // block size, an interrupted sweep leaves a valid incomplete file, bad sweeps are refused by key.
-#include "drivepop/analysis/sweep.hpp"
+#include "drivepop/analysis/sweep/sweep.hpp"
 
 #include <gtest/gtest.h>
 
@@ -16,9 +16,9 @@
 #include <tbb/global_control.h>
 #include <unistd.h>
 
-#include "drivepop/analysis/config.hpp"
-#include "drivepop/analysis/results.hpp"
-#include "drivepop/analysis/simulate.hpp"
+#include "drivepop/analysis/config/config.hpp"
+#include "drivepop/analysis/io/results.hpp"
+#include "drivepop/analysis/sweep/simulate.hpp"
 #include "drivepop/engine/measures.hpp"
 
 namespace fs = std::filesystem;

@@ -1,4 +1,4 @@
-#include "drivepop/analysis/config.hpp"
+#include "drivepop/analysis/config/config.hpp"
 
 #include <cmath>
 #include <fstream>

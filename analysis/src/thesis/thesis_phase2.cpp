@@ -7,7 +7,7 @@
 #include <limits>
 #include <stdexcept>
 
-#include "drivepop/analysis/thesis.hpp"
+#include "drivepop/analysis/thesis/thesis.hpp"
 #include "drivepop/engine/gain_compensation.hpp"
 
 namespace drivepop::analysis::thesis {

@@ -1,4 +1,4 @@
-#include "drivepop/analysis/h5.hpp"
+#include "drivepop/analysis/io/h5.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,6 +1,6 @@
 // Progress reporting: the rate and ETA are done/elapsed and remaining/rate; a terminal gets one
 // line redrawn in place (at most 10 times a second), a log gets a plain line every 10 % or 10 s.
-#include "drivepop/analysis/progress.hpp"
+#include "drivepop/analysis/sweep/progress.hpp"
 
 #include <gtest/gtest.h>
 

@@ -1,6 +1,6 @@
 // Per-variant aggregates: Wilson intervals, type-7 quantiles (NumPy's default), the
 // order-statistic interval, censoring when every run diverged (never a NaN).
-#include "drivepop/analysis/summary.hpp"
+#include "drivepop/analysis/sweep/summary.hpp"
 
 #include <gtest/gtest.h>
 

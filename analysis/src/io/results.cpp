@@ -1,4 +1,4 @@
-#include "drivepop/analysis/results.hpp"
+#include "drivepop/analysis/io/results.hpp"
 
 #include <array>
 #include <ctime>

@@ -1,4 +1,4 @@
-#include "drivepop/analysis/sweep.hpp"
+#include "drivepop/analysis/sweep/sweep.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -293,31 +293,39 @@ SweepReport run_sweep(const Config& cfg, const std::vector<engine::Driver>& driv
             ++next;
             return b;
           }) &
-          tbb::make_filter<std::shared_ptr<Block>, std::shared_ptr<Block>>(
-              tbb::filter_mode::parallel,
-              [&](std::shared_ptr<Block> b) {
-                const std::size_t v = b->variant, nd = b->driver_end - b->driver_begin;
-                const Config& vc = rep.variant_list[v].config;
-                b->runs.resize(nd * R);
-                b->linear.resize(nd);
-                b->gain_factor.resize(nd);
-                b->adapted.resize(nd);
-                tbb::parallel_for(std::size_t{0}, nd, [&](std::size_t j) {
-                  const std::size_t n = b->driver_begin + j;
-                  const Adapted a =
-                      adapt_driver(rule, reference, vehicles[v], drivers[n], characteristic[n]);
-                  const engine::LinearStability s = engine::linear_stability(vehicles[v], a.driver);
-                  b->linear[j] = {s.max_real, s.damping, s.freq_rad_per_s};
-                  b->gain_factor[j] = a.gain_factor;
-                  b->adapted[j] = a.adapted ? 1 : 0;
-                  const engine::ClosedLoop loop(vehicles[v], a.driver, vc.environment,
-                                                vc.simulation);
-                  std::vector<engine::RunKey> keys(R);
-                  for (std::size_t r = 0; r < R; ++r) keys[r] = {cfg.seed, v, n, r};
-                  kernel.run(loop, keys, std::span<engine::RunMeasures>(b->runs).subspan(j * R, R));
-                });
-                return b;
-              }) &
+          tbb::make_filter<
+              std::shared_ptr<Block>,
+              std::shared_ptr<Block>>(tbb::filter_mode::parallel,
+                                      [&](std::shared_ptr<Block> b) {
+                                        const std::size_t v = b->variant,
+                                                          nd = b->driver_end - b->driver_begin;
+                                        const Config& vc = rep.variant_list[v].config;
+                                        b->runs.resize(nd * R);
+                                        b->linear.resize(nd);
+                                        b->gain_factor.resize(nd);
+                                        b->adapted.resize(nd);
+                                        std::vector<engine::Driver> run_drivers(nd * R);
+                                        std::vector<engine::RunKey> keys(nd * R);
+                                        tbb::parallel_for(std::size_t{0}, nd, [&](std::size_t j) {
+                                          const std::size_t n = b->driver_begin + j;
+                                          const Adapted a =
+                                              adapt_driver(rule, reference, vehicles[v], drivers[n],
+                                                           characteristic[n]);
+                                          const engine::LinearStability s =
+                                              engine::linear_stability(vehicles[v], a.driver);
+                                          b->linear[j] = {s.max_real, s.damping, s.freq_rad_per_s};
+                                          b->gain_factor[j] = a.gain_factor;
+                                          b->adapted[j] = a.adapted ? 1 : 0;
+                                          for (std::size_t r = 0; r < R; ++r) {
+                                            run_drivers[j * R + r] = a.driver;
+                                            keys[j * R + r] = {cfg.seed, v, n, r};
+                                          }
+                                        });
+                                        kernel.run({vehicles[v], vc.environment, vc.simulation,
+                                                    run_drivers, keys},
+                                                   b->runs);
+                                        return b;
+                                      }) &
           tbb::make_filter<std::shared_ptr<Block>, void>(
               tbb::filter_mode::serial_in_order, [&](std::shared_ptr<Block> b) {
                 const std::size_t v = b->variant, nd = b->driver_end - b->driver_begin;

@@ -2,7 +2,7 @@
 // against hand-computable values and the thesis's own tables, the calibration's objective
 // against independent Lyapunov solutions (SciPy's and a Kronecker solve here), the calibration's
 // optimum and the engine's defaults, the Monte Carlo check, and Phase 2.
-#include "drivepop/analysis/thesis.hpp"
+#include "drivepop/analysis/thesis/thesis.hpp"
 
 #include <gtest/gtest.h>
 

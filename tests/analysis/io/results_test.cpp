@@ -2,7 +2,7 @@
 // round trips, units, the complete flag, atomic output, format checks, and that h5py and
 // h5dump read what we write.
 
-#include "drivepop/analysis/results.hpp"
+#include "drivepop/analysis/io/results.hpp"
 
 #include <gtest/gtest.h>
 #include <unistd.h>

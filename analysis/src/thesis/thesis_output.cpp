@@ -7,9 +7,9 @@
 #include <span>
 #include <sstream>
 
-#include "drivepop/analysis/h5.hpp"
-#include "drivepop/analysis/results.hpp"
-#include "drivepop/analysis/thesis.hpp"
+#include "drivepop/analysis/io/h5.hpp"
+#include "drivepop/analysis/io/results.hpp"
+#include "drivepop/analysis/thesis/thesis.hpp"
 
 namespace drivepop::analysis::thesis {
 

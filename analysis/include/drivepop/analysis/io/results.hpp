@@ -21,7 +21,7 @@
 #include <string_view>
 #include <vector>
 
-#include "drivepop/analysis/h5.hpp"
+#include "drivepop/analysis/io/h5.hpp"
 #include "drivepop/engine/driver.hpp"
 #include "drivepop/engine/measures.hpp"
 

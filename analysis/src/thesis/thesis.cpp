@@ -1,6 +1,6 @@
 // The thesis pipeline: data, gain estimation (eqs. 12-13), the calibrated vehicle and gust,
 // Monte Carlo means, Table 6's statistics (eqs. 31-32 and paired t-tests) and reproduce().
-#include "drivepop/analysis/thesis.hpp"
+#include "drivepop/analysis/thesis/thesis.hpp"
 
 #include <chrono>
 #include <cmath>

@@ -1,8 +1,8 @@
-#include "drivepop/analysis/simulate.hpp"
+#include "drivepop/analysis/sweep/simulate.hpp"
 
 #include <tbb/parallel_for.h>
 
-#include "drivepop/analysis/results.hpp"
+#include "drivepop/analysis/io/results.hpp"
 
 namespace drivepop::analysis {
 

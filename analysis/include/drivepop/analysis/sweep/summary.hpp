@@ -10,7 +10,7 @@
 #include <span>
 #include <vector>
 
-#include "drivepop/analysis/results.hpp"
+#include "drivepop/analysis/io/results.hpp"
 #include "drivepop/engine/measures.hpp"
 
 namespace drivepop::analysis {

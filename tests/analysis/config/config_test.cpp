@@ -1,5 +1,5 @@
 // Configuration: defaults, round trip through to_toml, key access, refusals by key name.
-#include "drivepop/analysis/config.hpp"
+#include "drivepop/analysis/config/config.hpp"
 
 #include <gtest/gtest.h>
 

@@ -10,7 +10,7 @@
 
 #include <Eigen/Dense>
 
-#include "drivepop/analysis/thesis.hpp"
+#include "drivepop/analysis/thesis/thesis.hpp"
 #include "drivepop/engine/stability.hpp"
 
 namespace drivepop::analysis::thesis {

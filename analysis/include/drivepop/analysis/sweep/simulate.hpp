@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "drivepop/analysis/config.hpp"
+#include "drivepop/analysis/config/config.hpp"
 #include "drivepop/engine/measures.hpp"
 #include "drivepop/engine/stability.hpp"
 #include "drivepop/engine/stepper.hpp"
