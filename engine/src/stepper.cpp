@@ -236,4 +236,9 @@ void ScalarKernel::run(const RunBatch& batch, std::span<RunMeasures> out) const 
       });
 }
 
+const Kernel& default_kernel() {
+  static const ScalarKernel scalar;
+  return scalar;
+}
+
 }  // namespace drivepop::engine

@@ -266,9 +266,7 @@ SweepReport run_sweep(const Config& cfg, const std::vector<engine::Driver>& driv
   std::vector<engine::RunMeasures> all_runs(V * N * R);
   std::vector<LinearStabilityRow> all_linear(V * N);
   std::vector<std::uint8_t> all_adapted(V * N, 1);
-  const engine::ScalarKernel scalar;
-  const engine::Kernel& kernel =
-      opt.kernel ? *opt.kernel : static_cast<const engine::Kernel&>(scalar);
+  const engine::Kernel& kernel = opt.kernel ? *opt.kernel : engine::default_kernel();
 
   std::size_t next = 0, done = 0;
   auto last_flush = std::chrono::steady_clock::now();

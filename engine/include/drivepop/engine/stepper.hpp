@@ -81,4 +81,8 @@ class ScalarKernel final : public Kernel {
   void run(const ClosedLoop& loop, std::span<const RunKey> keys, std::span<RunMeasures> out) const;
 };
 
+// The fastest kernel this build and CPU support, for the sweep and the benchmark (a process-wide
+// instance; stateless, safe to share between threads).
+const Kernel& default_kernel();
+
 }  // namespace drivepop::engine

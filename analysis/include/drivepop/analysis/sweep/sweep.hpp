@@ -70,7 +70,7 @@ struct SweepOptions {
   std::function<bool()> cancelled;
   // Called from the serial writer stage after each block: runs done, runs total.
   std::function<void(std::size_t, std::size_t)> progress;
-  // The run kernel (the seam of a batched kernel); nullptr: engine::ScalarKernel.
+  // The run kernel (the seam of the batched kernel); nullptr: engine::default_kernel().
   const engine::Kernel* kernel = nullptr;
 };
 
