@@ -1,5 +1,5 @@
 // The reproduction's side-by-side Markdown report and its HDF5 file ("drivepop.reproduce",
-// version 1; DESIGN.md section 3, docs/calibration.md).
+// version 1; docs/hdf5_layout.md, docs/calibration.md).
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
@@ -62,14 +62,12 @@ constexpr std::array<const char*, 3> kParamNames = {"gain_scale", "gust intensit
 
 }  // namespace
 
-std::string report_markdown(const Reproduction& r) {
-  const ThesisData& d = r.data;
-  const CalibrationResult& c = r.calibration;
-  std::string o;
-  o += "# drivepop reproduce: Carson (1975), the ten subjects and Tables 2-6\n\n";
-  o += "Units: steering deg^2 (wheel), lateral position ft^2, yaw deg^2; k_y deg/ft, k_psi "
-       "deg/deg, y0 ft, psi0 deg. `diff` is drivepop - thesis; `log` is ln(drivepop/thesis).\n\n";
+namespace {
 
+// The report, one function per thesis table.
+std::string table2_section(const Reproduction& r) {
+  const ThesisData& d = r.data;
+  std::string o;
   o += "## Table 2: gains from Table 1 (eqs. 12-13, low-pass steering)\n\n";
   o += "| # | k_y thesis | k_y drivepop | diff | k_psi thesis | k_psi drivepop | diff |\n";
   o += "|---|---|---|---|---|---|---|\n";
@@ -79,6 +77,12 @@ std::string report_markdown(const Reproduction& r) {
              r.gains[i].k_psi - d.table2[i].k_psi);
   o += "\n";
 
+  return o;
+}
+
+std::string calibration_section(const Reproduction& r) {
+  const CalibrationResult& c = r.calibration;
+  std::string o;
   o += "## Calibration (what the thesis left unspecified)\n\n";
   o += "Least squares on ln of Table 3's MS delta_L, MS y, MS psi (30 values) of the Phase-1 "
        "models (Table 2 gains, y0 = psi0 = 0, tau = 0.5 s), stationary covariance from the "
@@ -143,6 +147,12 @@ std::string report_markdown(const Reproduction& r) {
   }
   o += "\n";
 
+  return o;
+}
+
+std::string table3_section(const Reproduction& r) {
+  const ThesisData& d = r.data;
+  std::string o;
   o += "## Table 3: Phase-1 models (Lyapunov, continuous) beside the thesis\n\n";
   o +=
       "| # | MS dL thesis | drivepop | log | MS y thesis | drivepop | log | MS psi thesis | "
@@ -198,6 +208,12 @@ std::string report_markdown(const Reproduction& r) {
   }
   o += "\n";
 
+  return o;
+}
+
+std::string table4_section(const Reproduction& r) {
+  const ThesisData& d = r.data;
+  std::string o;
   o += fmt("## Table 4: Phase-2 parameters (rule %s) beside the thesis\n\n",
            to_string(r.options.phase2.rule));
   o += "R = threshold / sigma of the Phase-1 loop; H = eq. 26's gain factor. `matched`: the "
@@ -221,6 +237,12 @@ std::string report_markdown(const Reproduction& r) {
                                             : "every candidate diverged",
             p.matched ? "yes" : "no");
   }
+  return o;
+}
+
+std::string table5_section(const Reproduction& r) {
+  const ThesisData& d = r.data;
+  std::string o;
   o += "\n## Table 5: Phase-2 models beside the thesis and the subjects (Table 1)\n\n";
   o +=
       fmt("drivepop: Monte Carlo means of %zu replicates. `ln` = ln(drivepop / subject), the "
@@ -278,6 +300,12 @@ std::string report_markdown(const Reproduction& r) {
             log_err(m.ms_delta_l, t.ms_low), t.ms_lat, m.ms_lat, log_err(m.ms_lat, t.ms_lat),
             t.ms_yaw, m.ms_yaw, log_err(m.ms_yaw, t.ms_yaw), m.diverged);
   }
+  return o;
+}
+
+std::string table6_section(const Reproduction& r) {
+  const ThesisData& d = r.data;
+  std::string o;
   o += "\n## Table 6: model RMS against subject RMS\n\n";
   o += "b = s_xy / s_x^2 with x = model RMS, y = subject RMS (subject regressed on model, the "
        "direction that gives the thesis's yaw slope); b_rev the other direction; t, p: paired "
@@ -294,12 +322,232 @@ std::string report_markdown(const Reproduction& r) {
             kTable6Measures[k].data(), d.table6_b[k], a.b, b.b, a.b_reverse, b.b_reverse,
             d.table6_r[k], a.r, b.r, a.t, a.p, b.t, b.p);
   }
+  return o;
+}
+
+std::string runtime_line(const Reproduction& r) {
+  std::string o;
   o +=
       fmt("\nRuntime: calibration %.1f s, Phase-1 Monte Carlo %.1f s, Phase 2 %.1f s, total "
           "%.1f s.\n",
           r.seconds[0], r.seconds[1], r.seconds[2], r.seconds[3]);
   return o;
 }
+
+}  // namespace
+
+std::string report_markdown(const Reproduction& r) {
+  std::string o;
+  o += "# drivepop reproduce: Carson (1975), the ten subjects and Tables 2-6\n\n";
+  o += "Units: steering deg^2 (wheel), lateral position ft^2, yaw deg^2; k_y deg/ft, k_psi "
+       "deg/deg, y0 ft, psi0 deg. `diff` is drivepop - thesis; `log` is ln(drivepop/thesis).\n\n";
+  using Section = std::string (*)(const Reproduction&);
+  for (const Section section : {&table2_section, &calibration_section, &table3_section,
+                                &table4_section, &table5_section, &table6_section, &runtime_line})
+    o += section(r);
+  return o;
+}
+
+namespace {
+
+// The reproduce file, one function per group.
+// One value per subject, from get(i).
+template <class Get>
+void column(h5::Group& g, const char* name, Get get, const char* units) {
+  std::vector<double> v;
+  for (std::size_t i = 0; i < kSubjects; ++i) v.push_back(get(i));
+  g.write(name, std::span<const double>(v), {}, units);
+}
+
+void write_moments(h5::Group& root, const char* name,
+                   const std::vector<engine::StationaryMoments>& m, const char* description) {
+  h5::Group g = root.create_group(name);
+  g.set_attribute("description", description);
+  column(
+      g, "ms_steer", [&](std::size_t i) { return m[i].ms_steer; }, "deg^2");
+  column(
+      g, "ms_steer_lp", [&](std::size_t i) { return m[i].ms_steer_lp; }, "deg^2");
+  column(
+      g, "ms_delta_l", [&](std::size_t i) { return m[i].ms_delta_l; }, "deg^2");
+  column(
+      g, "ms_lat", [&](std::size_t i) { return m[i].ms_lat; }, "ft^2");
+  column(
+      g, "ms_yaw", [&](std::size_t i) { return m[i].ms_yaw; }, "deg^2");
+}
+
+void write_mc_means(h5::Group& g, const std::vector<McMeans>& m) {
+  column(
+      g, "ms_steer", [&](std::size_t i) { return m[i].ms_steer; }, "deg^2");
+  column(
+      g, "ms_steer_lp", [&](std::size_t i) { return m[i].ms_steer_lp; }, "deg^2");
+  column(
+      g, "ms_delta_l", [&](std::size_t i) { return m[i].ms_delta_l; }, "deg^2");
+  column(
+      g, "ms_lat", [&](std::size_t i) { return m[i].ms_lat; }, "ft^2");
+  column(
+      g, "ms_yaw", [&](std::size_t i) { return m[i].ms_yaw; }, "deg^2");
+  column(
+      g, "se_steer", [&](std::size_t i) { return m[i].se_steer; }, "deg^2");
+  column(
+      g, "se_delta_l", [&](std::size_t i) { return m[i].se_delta_l; }, "deg^2");
+  column(
+      g, "se_lat", [&](std::size_t i) { return m[i].se_lat; }, "ft^2");
+  column(
+      g, "se_yaw", [&](std::size_t i) { return m[i].se_yaw; }, "deg^2");
+  column(
+      g, "diverged", [&](std::size_t i) { return static_cast<double>(m[i].diverged); }, "1");
+}
+
+void write_table2(h5::Group& root, const Reproduction& r) {
+  h5::Group t2 = root.create_group("table2");
+  t2.set_attribute("description",
+                   "k_y, k_psi from Table 1 by eqs. 12-13 (drivepop); thesis_* as printed");
+  column(
+      t2, "k_y", [&](std::size_t i) { return r.gains[i].k_y; }, "deg/ft");
+  column(
+      t2, "k_psi", [&](std::size_t i) { return r.gains[i].k_psi; }, "deg/deg");
+  column(
+      t2, "thesis_k_y", [&](std::size_t i) { return r.data.table2[i].k_y; }, "deg/ft");
+  column(
+      t2, "thesis_k_psi", [&](std::size_t i) { return r.data.table2[i].k_psi; }, "deg/deg");
+}
+
+void write_calibration(h5::Group& root, const Reproduction& r) {
+  const CalibrationResult& c = r.calibration;
+  h5::Group cal = root.create_group("calibration");
+  cal.set_attribute("description",
+                    "least squares on ln of Table 3's MS delta_L, MS y, MS psi (continuous "
+                    "Lyapunov); se_log: standard errors of the ln-parameters");
+  cal.write_scalar("gain_scale", c.params.gain_scale, "1");
+  cal.write_scalar("gust_ms", c.params.gust_ms_deg2, "deg^2");
+  cal.write_scalar("gust_corner_rad_per_s", c.params.gust_corner_rad_per_s, "rad/s");
+  cal.write_scalar("gust_intensity", c.params.gust_intensity(), "deg^2 s/rad");
+  cal.write_scalar("rms_log_error", c.rms_log_error, "1");
+  cal.write_scalar("objective", c.objective, "1");
+  cal.write_scalar("corner_max_rad_per_s", r.options.calibration.corner_max_rad_per_s, "rad/s");
+  cal.write_scalar("corner_at_bound", c.corner_at_bound ? 1.0 : 0.0, "1");
+  cal.write_scalar("corner_lower_bound_rad_per_s", c.corner_lower_bound_rad_per_s, "rad/s");
+  // Identification over the free parameters only (a parameter at its bound has none).
+  const Identification& id = c.identification;
+  std::vector<double> se, corr, eig;
+  std::string order;
+  for (std::size_t a = 0; a < 3; ++a) {
+    if (!id.free[a]) continue;
+    se.push_back(id.se_log[a]);
+    order += (order.empty() ? "" : ", ") + std::string(kCalibrationParameters[a]);
+    for (std::size_t b = 0; b < 3; ++b)
+      if (id.free[b]) corr.push_back(id.corr[a][b]);
+  }
+  for (std::size_t a = 0; a < id.n_free; ++a) eig.push_back(id.hessian_eigenvalues[a]);
+  cal.write("se_log", std::span<const double>(se), {}, "1").set_attribute("order", order);
+  cal.write("corr_log", std::span<const double>(corr), {id.n_free, id.n_free}, "1")
+      .set_attribute("order", order);
+  cal.write("jtj_eigenvalues", std::span<const double>(eig), {}, "1");
+  cal.write("residuals_log", std::span<const double>(c.residuals), {kSubjects, 3}, "1")
+      .set_attribute("columns", "ms_delta_l, ms_lat, ms_yaw");
+  if (!c.profile.empty()) {
+    std::vector<double> pp, pv, pr;
+    for (const auto& p : c.profile) {
+      pp.push_back(static_cast<double>(p.parameter));
+      pv.push_back(p.value);
+      pr.push_back(p.rms_log_error);
+    }
+    h5::Group prof = cal.create_group("profile");
+    prof.write("parameter", std::span<const double>(pp), {}, "1")
+        .set_attribute("meaning",
+                       "0 gain_scale, 1 gust_intensity (deg^2 s/rad), 2 "
+                       "gust_corner_rad_per_s (rad/s)");
+    prof.write("value", std::span<const double>(pv), {}, "see parameter");
+    prof.write("rms_log_error", std::span<const double>(pr), {}, "1");
+  }
+}
+
+void write_phase1(h5::Group& root, const Reproduction& r) {
+  write_moments(root, "phase1", r.phase1,
+                "Phase-1 models, stationary, continuous Lyapunov equation");
+  write_moments(root, "phase1_discrete", r.phase1_discrete,
+                "Phase-1 models, stationary, discrete Lyapunov equation of the sampled loop");
+  h5::Group p1mc = root.create_group("phase1_mc");
+  p1mc.set_attribute("description", "Phase-1 models, Monte Carlo means over replicates");
+  p1mc.set_attribute("replicates", static_cast<std::int64_t>(r.options.phase1_mc.replicates));
+  write_mc_means(p1mc, r.phase1_mc);
+
+  h5::Group t4 = root.create_group("table4_models");
+  t4.set_attribute("description",
+                   "the thesis's Table 4 models (tau 0.5 s) on the calibrated vehicle and gust, "
+                   "Monte Carlo means over replicates (compare with Table 5)");
+  t4.set_attribute("replicates", static_cast<std::int64_t>(r.options.phase1_mc.replicates));
+  write_mc_means(t4, r.table4_models);
+}
+
+void write_phase2(h5::Group& root, const Reproduction& r) {
+  h5::Group p2 = root.create_group("phase2");
+  p2.set_attribute("description",
+                   "Phase-2 models (thresholds, H(R)-raised gains, MS y_m by eq. 30) and their "
+                   "Monte Carlo means over replicates");
+  p2.set_attribute("rule", to_string(r.options.phase2.rule));
+  p2.set_attribute("replicates", static_cast<std::int64_t>(r.options.phase2.final.replicates));
+  const auto& q = r.phase2;
+  column(
+      p2, "k_y", [&](std::size_t i) { return q[i].driver.k_y; }, "deg/ft");
+  column(
+      p2, "k_psi", [&](std::size_t i) { return q[i].driver.k_psi; }, "deg/deg");
+  column(
+      p2, "y0", [&](std::size_t i) { return q[i].driver.y0; }, "ft");
+  column(
+      p2, "psi0", [&](std::size_t i) { return q[i].driver.psi0; }, "deg");
+  column(
+      p2, "tau", [&](std::size_t i) { return q[i].driver.tau; }, "s");
+  column(
+      p2, "ms_delta_h", [&](std::size_t i) { return q[i].driver.ms_delta_h; }, "deg^2");
+  column(
+      p2, "ms_y_m", [&](std::size_t i) { return q[i].driver.ms_y_m; }, "ft^2");
+  column(
+      p2, "r_y", [&](std::size_t i) { return q[i].r_y; }, "1");
+  column(
+      p2, "r_psi", [&](std::size_t i) { return q[i].r_psi; }, "1");
+  column(
+      p2, "sigma_y", [&](std::size_t i) { return q[i].sigma_y; }, "ft");
+  column(
+      p2, "sigma_psi", [&](std::size_t i) { return q[i].sigma_psi; }, "deg");
+  column(
+      p2, "matched", [&](std::size_t i) { return q[i].matched ? 1.0 : 0.0; }, "1");
+  column(
+      p2, "y_m_clipped", [&](std::size_t i) { return q[i].y_m_clipped ? 1.0 : 0.0; }, "1");
+  column(
+      p2, "target_ms_delta_l", [&](std::size_t i) { return q[i].target_ms_delta_l; }, "deg^2");
+  column(
+      p2, "min_ms_delta_l", [&](std::size_t i) { return q[i].min_ms_delta_l; }, "deg^2");
+  std::vector<McMeans> finals;
+  for (const auto& s : q) finals.push_back(s.final);
+  write_mc_means(p2, finals);
+}
+
+void write_table6(h5::Group& root, const Reproduction& r) {
+  h5::Group t6 = root.create_group("table6");
+  t6.set_attribute("description",
+                   "model RMS (x) vs subject RMS (y), order steer, lat, yaw: b = s_xy/s_x^2, "
+                   "b_reverse = s_xy/s_y^2, r; t, p: paired t-test of model - subject (df 9)");
+  auto stats = [&](const char* name, const Table6& t) {
+    h5::Group g = t6.create_group(name);
+    auto put = [&](const char* field, auto get) {
+      std::vector<double> v;
+      for (const auto& m : t.measures) v.push_back(get(m));
+      g.write(field, std::span<const double>(v), {}, "1");
+    };
+    put("b", [](const Comparison& m) { return m.b; });
+    put("b_reverse", [](const Comparison& m) { return m.b_reverse; });
+    put("r", [](const Comparison& m) { return m.r; });
+    put("t", [](const Comparison& m) { return m.t; });
+    put("p", [](const Comparison& m) { return m.p; });
+    put("t_slope", [](const Comparison& m) { return m.t_slope; });
+    put("p_slope", [](const Comparison& m) { return m.p_slope; });
+  };
+  stats("thesis", r.table6_thesis);
+  stats("drivepop", r.table6_drivepop);
+}
+
+}  // namespace
 
 void write_reproduction(const std::string& path, const Reproduction& r,
                         const std::string& command) {
@@ -308,186 +556,11 @@ void write_reproduction(const std::string& path, const Reproduction& r,
     write_root_attributes(file, kReproduceFormat, kReproduceFormatVersion,
                           ResultsHeader{r.options.seed, config_text(r.options), command});
     h5::Group root = file.root();
-    auto column = [&](h5::Group& g, const char* name, auto get, const char* units) {
-      std::vector<double> v;
-      for (std::size_t i = 0; i < kSubjects; ++i) v.push_back(get(i));
-      g.write(name, std::span<const double>(v), {}, units);
-    };
-
-    h5::Group t2 = root.create_group("table2");
-    t2.set_attribute("description",
-                     "k_y, k_psi from Table 1 by eqs. 12-13 (drivepop); thesis_* as printed");
-    column(
-        t2, "k_y", [&](std::size_t i) { return r.gains[i].k_y; }, "deg/ft");
-    column(
-        t2, "k_psi", [&](std::size_t i) { return r.gains[i].k_psi; }, "deg/deg");
-    column(
-        t2, "thesis_k_y", [&](std::size_t i) { return r.data.table2[i].k_y; }, "deg/ft");
-    column(
-        t2, "thesis_k_psi", [&](std::size_t i) { return r.data.table2[i].k_psi; }, "deg/deg");
-
-    const CalibrationResult& c = r.calibration;
-    h5::Group cal = root.create_group("calibration");
-    cal.set_attribute("description",
-                      "least squares on ln of Table 3's MS delta_L, MS y, MS psi (continuous "
-                      "Lyapunov); se_log: standard errors of the ln-parameters");
-    cal.write_scalar("gain_scale", c.params.gain_scale, "1");
-    cal.write_scalar("gust_ms", c.params.gust_ms_deg2, "deg^2");
-    cal.write_scalar("gust_corner_rad_per_s", c.params.gust_corner_rad_per_s, "rad/s");
-    cal.write_scalar("gust_intensity", c.params.gust_intensity(), "deg^2 s/rad");
-    cal.write_scalar("rms_log_error", c.rms_log_error, "1");
-    cal.write_scalar("objective", c.objective, "1");
-    cal.write_scalar("corner_max_rad_per_s", r.options.calibration.corner_max_rad_per_s, "rad/s");
-    cal.write_scalar("corner_at_bound", c.corner_at_bound ? 1.0 : 0.0, "1");
-    cal.write_scalar("corner_lower_bound_rad_per_s", c.corner_lower_bound_rad_per_s, "rad/s");
-    // Identification over the free parameters only (a parameter at its bound has none).
-    const Identification& id = c.identification;
-    std::vector<double> se, corr, eig;
-    std::string order;
-    for (std::size_t a = 0; a < 3; ++a) {
-      if (!id.free[a]) continue;
-      se.push_back(id.se_log[a]);
-      order += (order.empty() ? "" : ", ") + std::string(kCalibrationParameters[a]);
-      for (std::size_t b = 0; b < 3; ++b)
-        if (id.free[b]) corr.push_back(id.corr[a][b]);
-    }
-    for (std::size_t a = 0; a < id.n_free; ++a) eig.push_back(id.hessian_eigenvalues[a]);
-    cal.write("se_log", std::span<const double>(se), {}, "1").set_attribute("order", order);
-    cal.write("corr_log", std::span<const double>(corr), {id.n_free, id.n_free}, "1")
-        .set_attribute("order", order);
-    cal.write("jtj_eigenvalues", std::span<const double>(eig), {}, "1");
-    cal.write("residuals_log", std::span<const double>(c.residuals), {kSubjects, 3}, "1")
-        .set_attribute("columns", "ms_delta_l, ms_lat, ms_yaw");
-    if (!c.profile.empty()) {
-      std::vector<double> pp, pv, pr;
-      for (const auto& p : c.profile) {
-        pp.push_back(static_cast<double>(p.parameter));
-        pv.push_back(p.value);
-        pr.push_back(p.rms_log_error);
-      }
-      h5::Group prof = cal.create_group("profile");
-      prof.write("parameter", std::span<const double>(pp), {}, "1")
-          .set_attribute("meaning",
-                         "0 gain_scale, 1 gust_intensity (deg^2 s/rad), 2 "
-                         "gust_corner_rad_per_s (rad/s)");
-      prof.write("value", std::span<const double>(pv), {}, "see parameter");
-      prof.write("rms_log_error", std::span<const double>(pr), {}, "1");
-    }
-
-    auto moments = [&](const char* name, const std::vector<engine::StationaryMoments>& m,
-                       const char* description) {
-      h5::Group g = root.create_group(name);
-      g.set_attribute("description", description);
-      column(
-          g, "ms_steer", [&](std::size_t i) { return m[i].ms_steer; }, "deg^2");
-      column(
-          g, "ms_steer_lp", [&](std::size_t i) { return m[i].ms_steer_lp; }, "deg^2");
-      column(
-          g, "ms_delta_l", [&](std::size_t i) { return m[i].ms_delta_l; }, "deg^2");
-      column(
-          g, "ms_lat", [&](std::size_t i) { return m[i].ms_lat; }, "ft^2");
-      column(
-          g, "ms_yaw", [&](std::size_t i) { return m[i].ms_yaw; }, "deg^2");
-    };
-    moments("phase1", r.phase1, "Phase-1 models, stationary, continuous Lyapunov equation");
-    moments("phase1_discrete", r.phase1_discrete,
-            "Phase-1 models, stationary, discrete Lyapunov equation of the sampled loop");
-    auto mc_group = [&](h5::Group& g, const std::vector<McMeans>& m) {
-      column(
-          g, "ms_steer", [&](std::size_t i) { return m[i].ms_steer; }, "deg^2");
-      column(
-          g, "ms_steer_lp", [&](std::size_t i) { return m[i].ms_steer_lp; }, "deg^2");
-      column(
-          g, "ms_delta_l", [&](std::size_t i) { return m[i].ms_delta_l; }, "deg^2");
-      column(
-          g, "ms_lat", [&](std::size_t i) { return m[i].ms_lat; }, "ft^2");
-      column(
-          g, "ms_yaw", [&](std::size_t i) { return m[i].ms_yaw; }, "deg^2");
-      column(
-          g, "se_steer", [&](std::size_t i) { return m[i].se_steer; }, "deg^2");
-      column(
-          g, "se_delta_l", [&](std::size_t i) { return m[i].se_delta_l; }, "deg^2");
-      column(
-          g, "se_lat", [&](std::size_t i) { return m[i].se_lat; }, "ft^2");
-      column(
-          g, "se_yaw", [&](std::size_t i) { return m[i].se_yaw; }, "deg^2");
-      column(
-          g, "diverged", [&](std::size_t i) { return static_cast<double>(m[i].diverged); }, "1");
-    };
-    h5::Group p1mc = root.create_group("phase1_mc");
-    p1mc.set_attribute("description", "Phase-1 models, Monte Carlo means over replicates");
-    p1mc.set_attribute("replicates", static_cast<std::int64_t>(r.options.phase1_mc.replicates));
-    mc_group(p1mc, r.phase1_mc);
-
-    h5::Group t4 = root.create_group("table4_models");
-    t4.set_attribute("description",
-                     "the thesis's Table 4 models (tau 0.5 s) on the calibrated vehicle and gust, "
-                     "Monte Carlo means over replicates (compare with Table 5)");
-    t4.set_attribute("replicates", static_cast<std::int64_t>(r.options.phase1_mc.replicates));
-    mc_group(t4, r.table4_models);
-
-    h5::Group p2 = root.create_group("phase2");
-    p2.set_attribute("description",
-                     "Phase-2 models (thresholds, H(R)-raised gains, MS y_m by eq. 30) and their "
-                     "Monte Carlo means over replicates");
-    p2.set_attribute("rule", to_string(r.options.phase2.rule));
-    p2.set_attribute("replicates", static_cast<std::int64_t>(r.options.phase2.final.replicates));
-    const auto& q = r.phase2;
-    column(
-        p2, "k_y", [&](std::size_t i) { return q[i].driver.k_y; }, "deg/ft");
-    column(
-        p2, "k_psi", [&](std::size_t i) { return q[i].driver.k_psi; }, "deg/deg");
-    column(
-        p2, "y0", [&](std::size_t i) { return q[i].driver.y0; }, "ft");
-    column(
-        p2, "psi0", [&](std::size_t i) { return q[i].driver.psi0; }, "deg");
-    column(
-        p2, "tau", [&](std::size_t i) { return q[i].driver.tau; }, "s");
-    column(
-        p2, "ms_delta_h", [&](std::size_t i) { return q[i].driver.ms_delta_h; }, "deg^2");
-    column(
-        p2, "ms_y_m", [&](std::size_t i) { return q[i].driver.ms_y_m; }, "ft^2");
-    column(
-        p2, "r_y", [&](std::size_t i) { return q[i].r_y; }, "1");
-    column(
-        p2, "r_psi", [&](std::size_t i) { return q[i].r_psi; }, "1");
-    column(
-        p2, "sigma_y", [&](std::size_t i) { return q[i].sigma_y; }, "ft");
-    column(
-        p2, "sigma_psi", [&](std::size_t i) { return q[i].sigma_psi; }, "deg");
-    column(
-        p2, "matched", [&](std::size_t i) { return q[i].matched ? 1.0 : 0.0; }, "1");
-    column(
-        p2, "y_m_clipped", [&](std::size_t i) { return q[i].y_m_clipped ? 1.0 : 0.0; }, "1");
-    column(
-        p2, "target_ms_delta_l", [&](std::size_t i) { return q[i].target_ms_delta_l; }, "deg^2");
-    column(
-        p2, "min_ms_delta_l", [&](std::size_t i) { return q[i].min_ms_delta_l; }, "deg^2");
-    std::vector<McMeans> finals;
-    for (const auto& s : q) finals.push_back(s.final);
-    mc_group(p2, finals);
-
-    h5::Group t6 = root.create_group("table6");
-    t6.set_attribute("description",
-                     "model RMS (x) vs subject RMS (y), order steer, lat, yaw: b = s_xy/s_x^2, "
-                     "b_reverse = s_xy/s_y^2, r; t, p: paired t-test of model - subject (df 9)");
-    auto stats = [&](const char* name, const Table6& t) {
-      h5::Group g = t6.create_group(name);
-      auto put = [&](const char* field, auto get) {
-        std::vector<double> v;
-        for (const auto& m : t.measures) v.push_back(get(m));
-        g.write(field, std::span<const double>(v), {}, "1");
-      };
-      put("b", [](const Comparison& m) { return m.b; });
-      put("b_reverse", [](const Comparison& m) { return m.b_reverse; });
-      put("r", [](const Comparison& m) { return m.r; });
-      put("t", [](const Comparison& m) { return m.t; });
-      put("p", [](const Comparison& m) { return m.p; });
-      put("t_slope", [](const Comparison& m) { return m.t_slope; });
-      put("p_slope", [](const Comparison& m) { return m.p_slope; });
-    };
-    stats("thesis", r.table6_thesis);
-    stats("drivepop", r.table6_drivepop);
+    write_table2(root, r);
+    write_calibration(root, r);
+    write_phase1(root, r);
+    write_phase2(root, r);
+    write_table6(root, r);
     root.set_attribute("complete", std::int64_t{1});
     file.close();
   });
