@@ -132,17 +132,36 @@ ClosedLoop::ClosedLoop(const Vehicle& vehicle, const Driver& driver, const Envir
   const Discretized dz = discretize_zoh(A_, Bu_, opt.dt_s);
   Ad_ = dz.Ad;
   Bd_ = dz.Bd;
-  Qd_ = van_loan_covariance(A_, Q_, opt.dt_s);
-  L_ = psd_factor(Qd_);
+  Qd_full_ = van_loan_covariance(A_, Q_, opt.dt_s);
+
+  // Per-source unit densities (mean square 1) and their truncated factors.
+  ms_gust_ = ms_gust;
+  auto unit = [&](Eigen::Index i, double density, Eigen::Index keep) {
+    Eigen::MatrixXd Qu = Eigen::MatrixXd::Zero(n_, n_);
+    Qu(i, i) = density;
+    return dominant_factor(van_loan_covariance(A_, Qu, opt.dt_s), keep);
+  };
+  unit_.make_work = unit(imw + 1, 2.0 / beta, 2);
+  unit_.drift = unit(iym, 2.0 * wd, 1);
+  unit_.gust = unit(ig, 2.0 * wg, 2);
+  const double s_dh = std::sqrt(driver.ms_delta_h), s_ym = std::sqrt(driver.ms_y_m),
+               s_g = std::sqrt(ms_gust);
+  L_.resize(n_, kNoiseNormals);
+  L_ << s_dh * unit_.make_work, s_ym * unit_.drift, s_g * unit_.gust;
+  Qd_ = L_ * L_.transpose();
 
   // Initial state: noise filters drawn from their stationary law; vehicle, lag, low-pass at rest.
-  const Eigen::Index nf = 4;
-  const Eigen::MatrixXd Af = A_.block(imw, imw, nf, nf);
-  const Eigen::MatrixXd Qf = Q_.block(imw, imw, nf, nf);
-  const Eigen::MatrixXd Pf = lyapunov_continuous(Af, Qf);
-  const Eigen::MatrixXd Lf = psd_factor(Pf);
-  L0_ = Eigen::MatrixXd::Zero(n_, Lf.cols());
-  L0_.block(imw, 0, nf, Lf.cols()) = Lf;
+  // Make-work's unit stationary covariance (x1' = x2, x2' = -w0^2 x1 - beta x2 + w, W = 2/beta)
+  // and the unit-variance drift and gust (the three filters are uncoupled).
+  const Eigen::Matrix2d Amw = A_.block(imw, imw, 2, 2);
+  Eigen::Matrix2d Qmw = Eigen::Matrix2d::Zero();
+  Qmw(1, 1) = 2.0 / beta;
+  const Eigen::MatrixXd Pmw = lyapunov_continuous(Amw, Qmw);
+  unit_.initial_make_work = Eigen::LLT<Eigen::Matrix2d>(Eigen::Matrix2d(Pmw)).matrixL();
+  L0_ = Eigen::MatrixXd::Zero(n_, 4);
+  L0_.block(imw, 0, 2, 2) = s_dh * unit_.initial_make_work;
+  L0_(iym, 2) = s_ym;
+  L0_(ig, 3) = s_g;
 }
 
 double ClosedLoop::deterministic_gust(double t) const {

@@ -1,5 +1,6 @@
 #include "drivepop/engine/linear.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -89,6 +90,19 @@ Eigen::MatrixXd psd_factor(const Eigen::MatrixXd& Q, double rel_tol) {
     if (w(i) > rel_tol * wmax && w(i) > 0.0)
       L.col(c++) = es.eigenvectors().col(i) * std::sqrt(w(i));
   return L;
+}
+
+Eigen::MatrixXd dominant_factor(const Eigen::MatrixXd& Q, Eigen::Index keep) {
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(0.5 * (Q + Q.transpose()));
+  const Eigen::Index n = Q.rows();
+  Eigen::MatrixXd F(n, keep);
+  for (Eigen::Index c = 0; c < keep; ++c) {
+    const Eigen::Index i = n - 1 - c;  // eigenvalues ascending: largest first
+    F.col(c) = es.eigenvectors().col(i) * std::sqrt(std::max(0.0, es.eigenvalues()(i)));
+  }
+  for (Eigen::Index r = 0; r < n; ++r)
+    if (Q(r, r) == 0.0) F.row(r).setZero();
+  return F;
 }
 
 }  // namespace drivepop::engine

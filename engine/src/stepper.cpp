@@ -6,7 +6,6 @@
 #include <stdexcept>
 
 #include <tbb/parallel_for.h>
-#include <boost/random/normal_distribution.hpp>
 
 namespace drivepop::engine {
 
@@ -112,15 +111,13 @@ RunMeasures run_impl(const ClosedLoop& loop, const RunKey& key, const RunOptions
       throw std::invalid_argument("simulate_run: initial_state has wrong size");
     x = *ro.initial_state;
   } else if (ro.noise) {
-    RandomEngine eng0 = make_engine(key, Stream::kInitialState);
-    boost::random::normal_distribution<double> g0;
+    NormalStream g0(key, Stream::kInitialState);
     Eigen::VectorXd z(loop.L0().cols());
-    for (Eigen::Index i = 0; i < z.size(); ++i) z(i) = g0(eng0);
+    for (Eigen::Index i = 0; i < z.size(); ++i) z(i) = g0();
     x = loop.L0() * z;
   }
 
-  RandomEngine eng = make_engine(key, Stream::kProcess);
-  boost::random::normal_distribution<double> gauss;
+  NormalStream gauss(key, Stream::kProcess);
   VecR xi = VecR::Zero(r);
   Vec xn(n);
 
@@ -170,7 +167,7 @@ RunMeasures run_impl(const ClosedLoop& loop, const RunKey& key, const RunOptions
     xn.noalias() += Bd.col(0) * u0;
     if (det_gust) xn.noalias() += Bd.col(1) * ndet;
     if (ro.noise) {
-      for (Eigen::Index i = 0; i < r; ++i) xi(i) = gauss(eng);
+      for (Eigen::Index i = 0; i < r; ++i) xi(i) = gauss();
       xn.noalias() += L * xi;
     }
     x.swap(xn);
@@ -237,8 +234,8 @@ void ScalarKernel::run(const RunBatch& batch, std::span<RunMeasures> out) const 
 }
 
 const Kernel& default_kernel() {
-  static const ScalarKernel scalar;
-  return scalar;
+  static const BatchedKernel batched;
+  return batched;
 }
 
 }  // namespace drivepop::engine

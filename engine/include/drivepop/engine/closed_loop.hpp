@@ -91,12 +91,29 @@ class ClosedLoop {
   const Eigen::MatrixXd& A() const { return A_; }
   const Eigen::MatrixXd& Bu() const { return Bu_; }
   const Eigen::MatrixXd& Q() const { return Q_; }
-  // Exact discretisation over dt: x+ = Ad x + Bd u + L xi, xi ~ N(0, I_r).
+  // Exact discretisation over dt: x+ = Ad x + Bd u + L xi, xi ~ N(0, I_5).
   const Eigen::MatrixXd& Ad() const { return Ad_; }
   const Eigen::MatrixXd& Bd() const { return Bd_; }
+  // Discrete noise covariance over dt: exact (Van Loan), and the one the steppers realise,
+  // Qd = L L^T with L truncated per source (below). The truncated Qd is the exact reference
+  // of the simulated loop; docs/performance.md gives what the truncation costs.
+  const Eigen::MatrixXd& Qd_full() const { return Qd_full_; }
   const Eigen::MatrixXd& Qd() const { return Qd_; }
+  // The noise is a sum over sources with unit mean square, Qd_full = ms_delta_h Qd_mw +
+  // ms_y_m Qd_drift + ms_gust Qd_gust; each unit covariance is factored by its dominant
+  // eigenvectors (make-work 2 columns, drift 1: exactly rank 1, gust 2). They depend on the
+  // driver only through tau, so drivers sharing tau share them (the batched kernel's batch).
+  struct NoiseFactors {
+    Eigen::MatrixXd make_work, drift, gust;  // n x 2, n x 1, n x 2, unit mean square
+    Eigen::Matrix2d initial_make_work;       // lower factor of the unit stationary covariance
+  };
+  static constexpr Eigen::Index kNoiseNormals = 5;
+  const NoiseFactors& unit_noise() const { return unit_; }
+  double ms_gust() const { return ms_gust_; }  // 0 unless the gust is noise
+  // L = [sqrt(ms_delta_h) F_mw | sqrt(ms_y_m) F_drift | sqrt(ms_gust) F_gust], n x 5.
   const Eigen::MatrixXd& L() const { return L_; }
-  // Factor of the stationary covariance of the noise-filter states (initial draw), n x r0.
+  // Factor of the stationary covariance of the noise-filter states (initial draw), n x 4:
+  // columns make-work (2), drift, gust, each source scaled by the square root of its mean square.
   const Eigen::MatrixXd& L0() const { return L0_; }
 
   // Output rows over the full state.
@@ -129,7 +146,9 @@ class ClosedLoop {
   Environment env_;
   SimulationOptions opt_;
   Eigen::Index nv_ = 0, n_ = 0;
-  Eigen::MatrixXd A_, Bu_, Q_, Ad_, Bd_, Qd_, L_, L0_;
+  double ms_gust_ = 0.0;
+  NoiseFactors unit_;
+  Eigen::MatrixXd A_, Bu_, Q_, Ad_, Bd_, Qd_full_, Qd_, L_, L0_;
   Eigen::RowVectorXd c_lat_, c_yaw_, c_err_, c_dh_, c_dl_, c_steer_, c_lp_, c_gust_;
 };
 

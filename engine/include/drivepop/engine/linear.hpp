@@ -31,4 +31,9 @@ double max_real_eigenvalue(const Eigen::MatrixXd& A);
 // eigen-directions below rel_tol * max eigenvalue (r = numerical rank).
 Eigen::MatrixXd psd_factor(const Eigen::MatrixXd& Q, double rel_tol = 1e-10);
 
+// F (n x keep) from the keep largest eigenpairs of the symmetric psd Q, F F^T ~ Q: the best
+// rank-keep approximation. Rows where Q has a zero diagonal (states the noise does not reach)
+// are exactly zero, so a stepper can skip them.
+Eigen::MatrixXd dominant_factor(const Eigen::MatrixXd& Q, Eigen::Index keep);
+
 }  // namespace drivepop::engine

@@ -46,4 +46,22 @@ inline RandomEngine make_engine(const RunKey& k, Stream s) {
   return RandomEngine(stream_seed(k, s));
 }
 
+// Standard normals of the closed-loop streams (kInitialState, kProcess): xoshiro256+ seeded by
+// SplitMix64 from stream_seed(key, stream), Box-Muller with drivepop's own polynomial log and
+// sin/cos. Normal 2j and 2j+1 come from words 2j and 2j+1 of the generator. The batched kernel
+// runs the same arithmetic in SIMD lanes, so a lane reproduces this sequence (to the last bit
+// on the same CPU path; within rounding where FMA contraction differs, docs/performance.md).
+class NormalStream {
+ public:
+  explicit NormalStream(std::uint64_t seed);
+  NormalStream(const RunKey& k, Stream s) : NormalStream(stream_seed(k, s)) {}
+  double operator()();        // the next standard normal
+  std::uint64_t next_word();  // the next raw 64-bit word (tests of the generator)
+
+ private:
+  std::uint64_t s_[4];
+  double spare_ = 0.0;
+  bool has_spare_ = false;
+};
+
 }  // namespace drivepop::engine

@@ -81,6 +81,29 @@ class ScalarKernel final : public Kernel {
   void run(const ClosedLoop& loop, std::span<const RunKey> keys, std::span<RunMeasures> out) const;
 };
 
+// Instruction-set path of the batched kernel: kAuto picks AVX2 + FMA when this build has it and
+// the CPU reports both (runtime dispatch; the build stays generic x86-64), else kGeneric.
+enum class KernelPath { kAuto, kGeneric, kAvx2 };
+
+// The batched kernel: runs sharing tau share the loop's Ad and Bd, so they advance together in
+// SIMD lanes (structure of arrays, sparse Ad, branch-free gates and measures, per-source noise
+// factors, xoshiro256+ normals vectorised across lanes), in parallel over lane groups with
+// oneTBB. Same streams as ScalarKernel: every run agrees with it to rounding (FMA and the order
+// of sums differ); bits are the same for a given build and CPU path whatever the batch, its
+// order or the thread count.
+class BatchedKernel final : public Kernel {
+ public:
+  // Throws std::invalid_argument if kAvx2 is asked for and this build or CPU lacks it.
+  explicit BatchedKernel(KernelPath path = KernelPath::kAuto);
+  const char* name() const override;  // "batched-avx2" or "batched-generic"
+  KernelPath path() const { return path_; }
+  void run(const RunBatch& batch, std::span<RunMeasures> out) const override;
+  static bool avx2_available();  // compiled in and supported by this CPU
+
+ private:
+  KernelPath path_;
+};
+
 // The fastest kernel this build and CPU support, for the sweep and the benchmark (a process-wide
 // instance; stateless, safe to share between threads).
 const Kernel& default_kernel();

@@ -1,0 +1,3 @@
+// The batched kernel's step loop for baseline x86-64 (SSE2) or any other target.
+#define DRIVEPOP_RUN_LANES run_lanes_generic
+#include "batched_body.inc"

@@ -1,0 +1,225 @@
+// The batched kernel's set-up: groups a batch by tau, turns each group's loop into a Plan of
+// plain arrays, fills lane groups (padding a partial group with copies of its last run, whose
+// results are dropped) and calls the wide step loop of the dispatched instruction set.
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <map>
+#include <stdexcept>
+#include <vector>
+
+#include <tbb/parallel_for.h>
+
+#include "batched_plan.hpp"
+#include "drivepop/engine/stepper.hpp"
+#include "normal_math.hpp"
+
+namespace drivepop::engine {
+
+namespace {
+
+using batched::kLanes;
+using batched::kMaxN;
+using batched::kNormals;
+
+static_assert(kMaxN == ClosedLoop::kMaxStates && kNormals == ClosedLoop::kNoiseNormals);
+
+struct Group {
+  ClosedLoop loop;
+  batched::Plan plan;
+  std::vector<std::size_t> runs;  // indices into the batch
+};
+
+void fill_plan(const ClosedLoop& loop, const double* n_det, batched::Plan& p) {
+  std::memset(&p, 0, sizeof p);
+  const Eigen::Index n = loop.states();
+  p.n = static_cast<int>(n);
+  const Eigen::MatrixXd& Ad = loop.Ad();
+  const ClosedLoop::NoiseFactors& u = loop.unit_noise();
+  Eigen::MatrixXd Fu(n, kNormals);
+  Fu << u.make_work, u.drift, u.gust;
+  const bool gust_noise = loop.ms_gust() > 0.0;
+  int na = 0, nf = 0;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    p.a_start[i] = na;
+    p.f_start[i] = nf;
+    for (Eigen::Index j = 0; j < n; ++j)
+      if (Ad(i, j) != 0.0) {
+        p.a_col[na] = static_cast<int>(j);
+        p.a_val[na++] = Ad(i, j);
+      }
+    for (Eigen::Index j = 0; j < kNormals; ++j)
+      if (Fu(i, j) != 0.0 && (j < 3 || gust_noise)) {
+        p.f_col[nf] = static_cast<int>(j);
+        p.f_val[nf++] = Fu(i, j);
+      }
+    p.bd0[i] = loop.Bd()(i, 0);
+    p.bd1[i] = loop.Bd()(i, 1);
+  }
+  p.a_start[n] = na;
+  p.f_start[n] = nf;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    if (loop.c_lat()(i) != 0.0) {
+      p.lat_i[p.lat_n] = static_cast<int>(i);
+      p.lat_v[p.lat_n++] = loop.c_lat()(i);
+    }
+    if (loop.c_yaw()(i) != 0.0) {
+      p.yaw_i[p.yaw_n] = static_cast<int>(i);
+      p.yaw_v[p.yaw_n++] = loop.c_yaw()(i);
+    }
+  }
+  p.i_y_m = static_cast<int>(loop.i_y_m());
+  p.i_delta_l = static_cast<int>(loop.i_delta_l());
+  p.i_low_pass = static_cast<int>(loop.i_low_pass());
+  p.i_delta_h = static_cast<int>(loop.i_make_work() + 1);
+  p.beta_dh = loop.c_delta_h()(loop.i_make_work() + 1);
+  p.s_gust = std::sqrt(loop.ms_gust());
+  p.n_det = n_det;
+  const SimulationOptions& so = loop.options();
+  p.total = steps_per_run(so);
+  p.k_window = std::llround(so.warmup_s / so.dt_s);
+  p.dt = so.dt_s;
+  p.bound = so.divergence_bound_ft;
+  p.margin = so.lane_margin_ft;
+  p.gap = so.reversal_gap_deg;
+}
+
+// Lane l of `in` runs driver d under key k: gains, noise scales, the stationary initial draw of
+// its noise filters (as simulate_run draws it) and its process stream's generator state.
+void fill_lane(const ClosedLoop& loop, const Driver& d, const RunKey& key, int l,
+               batched::Lanes& in) {
+  in.k_y[l] = d.k_y;
+  in.k_psi[l] = d.k_psi;
+  in.y0[l] = d.y0;
+  in.psi0[l] = d.psi0;
+  const double s_dh = std::sqrt(d.ms_delta_h), s_ym = std::sqrt(d.ms_y_m);
+  in.s_dh[l] = s_dh;
+  in.s_ym[l] = s_ym;
+  const Eigen::Index n = loop.states(), imw = loop.i_make_work();
+  Eigen::MatrixXd L0 = Eigen::MatrixXd::Zero(n, 4);
+  L0.block(imw, 0, 2, 2) = s_dh * loop.unit_noise().initial_make_work;
+  L0(loop.i_y_m(), 2) = s_ym;
+  L0(loop.i_gust(), 3) = std::sqrt(loop.ms_gust());
+  NormalStream g0(key, Stream::kInitialState);
+  Eigen::VectorXd z(4);
+  for (Eigen::Index i = 0; i < 4; ++i) z(i) = g0();
+  const Eigen::VectorXd x0 = L0 * z;
+  for (Eigen::Index i = 0; i < kMaxN; ++i) in.x0[i][l] = i < n ? x0(i) : 0.0;
+  std::uint64_t s[4];
+  xoshiro_seed(stream_seed(key, Stream::kProcess), s);
+  for (int w = 0; w < 4; ++w) in.rng[w][l] = s[w];
+}
+
+RunMeasures finish(const batched::Sums& s, int l, double dt) {
+  RunMeasures m;
+  if (!std::isnan(s.diverged_at[l])) {
+    m.diverged = true;
+    m.diverged_at_s = s.diverged_at[l];
+    return m;
+  }
+  m.samples = s.samples;
+  if (s.samples > 0) {
+    const double count = static_cast<double>(s.samples);
+    m.ms_steer = s.steer[l] / count;
+    m.ms_steer_lp = s.lp[l] / count;
+    m.ms_steer_hp = s.hp[l] / count;
+    m.ms_delta_l = s.dl[l] / count;
+    m.ms_delta_h = s.dh[l] / count;
+    m.ms_lat = s.y2[l] / count;
+    m.ms_yaw = s.psi2[l] / count;
+    m.mean_lat = s.y[l] / count;
+    m.sdlp = std::sqrt(std::max(0.0, m.ms_lat - m.mean_lat * m.mean_lat));
+    m.max_abs_lat = s.max_abs_y[l];
+    m.lane_exceed_frac = s.out_of_lane[l] / count;
+    m.srr = s.reversals[l] / (count * dt / 60.0);
+  }
+  return m;
+}
+
+}  // namespace
+
+bool BatchedKernel::avx2_available() {
+#if defined(DRIVEPOP_HAVE_AVX2_PATH)
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+#else
+  return false;
+#endif
+}
+
+BatchedKernel::BatchedKernel(KernelPath path) : path_(path) {
+  if (path_ == KernelPath::kAuto)
+    path_ = avx2_available() ? KernelPath::kAvx2 : KernelPath::kGeneric;
+  if (path_ == KernelPath::kAvx2 && !avx2_available())
+    throw std::invalid_argument(
+        "kernel path avx2: not available (this build or CPU lacks AVX2 + FMA)");
+}
+
+const char* BatchedKernel::name() const {
+  return path_ == KernelPath::kAvx2 ? "batched-avx2" : "batched-generic";
+}
+
+void BatchedKernel::run(const RunBatch& batch, std::span<RunMeasures> out) const {
+  if (batch.keys.size() != out.size() || batch.drivers.size() != out.size())
+    throw std::invalid_argument("BatchedKernel::run: drivers, keys and out differ in size");
+  if (out.empty()) return;
+  batched::RunLanes fn = batched::run_lanes_generic;
+#if defined(DRIVEPOP_HAVE_AVX2_PATH)
+  if (path_ == KernelPath::kAvx2) fn = batched::run_lanes_avx2;
+#endif
+  for (const Driver& d : batch.drivers) validate(d);
+
+  // The deterministic gust, the same for every run of the batch.
+  std::vector<double> n_det;
+  if (batch.environment.gust.kind == GustKind::kStep ||
+      batch.environment.gust.kind == GustKind::kSine) {
+    const ClosedLoop probe(batch.vehicle, batch.drivers[0], batch.environment, batch.options);
+    n_det.resize(static_cast<std::size_t>(steps_per_run(batch.options)));
+    for (std::size_t k = 0; k < n_det.size(); ++k)
+      n_det[k] = probe.deterministic_gust(static_cast<double>(k) * batch.options.dt_s);
+  }
+
+  // Groups of runs sharing tau (by value, bit for bit).
+  std::map<std::uint64_t, std::size_t> by_tau;
+  std::vector<std::vector<std::size_t>> members;
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    std::uint64_t bits;
+    std::memcpy(&bits, &batch.drivers[i].tau, sizeof bits);
+    auto [it, fresh] = by_tau.try_emplace(bits, members.size());
+    if (fresh) members.emplace_back();
+    members[it->second].push_back(i);
+  }
+  std::vector<Group> groups;
+  groups.reserve(members.size());
+  for (auto& m : members) {
+    groups.push_back(
+        Group{ClosedLoop(batch.vehicle, batch.drivers[m[0]], batch.environment, batch.options),
+              {},
+              std::move(m)});
+    fill_plan(groups.back().loop, n_det.empty() ? nullptr : n_det.data(), groups.back().plan);
+  }
+  struct Task {
+    std::size_t group, first;
+  };
+  std::vector<Task> tasks;
+  for (std::size_t g = 0; g < groups.size(); ++g)
+    for (std::size_t f = 0; f < groups[g].runs.size(); f += kLanes) tasks.push_back({g, f});
+
+  tbb::parallel_for(std::size_t{0}, tasks.size(), [&](std::size_t t) {
+    const Group& g = groups[tasks[t].group];
+    const std::size_t first = tasks[t].first;
+    const std::size_t real = std::min<std::size_t>(kLanes, g.runs.size() - first);
+    batched::Lanes in;
+    for (int l = 0; l < kLanes; ++l) {
+      const std::size_t i =
+          g.runs[first + std::min<std::size_t>(static_cast<std::size_t>(l), real - 1)];
+      fill_lane(g.loop, batch.drivers[i], batch.keys[i], l, in);
+    }
+    batched::Sums sums;
+    fn(g.plan, in, sums);
+    for (std::size_t l = 0; l < real; ++l)
+      out[g.runs[first + l]] = finish(sums, static_cast<int>(l), batch.options.dt_s);
+  });
+}
+
+}  // namespace drivepop::engine

@@ -1,0 +1,62 @@
+#pragma once
+// Plain-array interface between the batched kernel's set-up (batched_kernel.cpp: Eigen, oneTBB)
+// and its wide step loop (batched_body.inc, compiled once per instruction set). Plain structs
+// only: the wide translation units must not instantiate any template the generic ones also
+// instantiate (one definition rule; an AVX2 copy could be picked for a generic caller).
+
+#include <cstdint>
+
+namespace drivepop::engine::batched {
+
+inline constexpr int kLanes = 8;    // runs per lane group (two AVX2 vectors of doubles)
+inline constexpr int kMaxN = 12;    // ClosedLoop::kMaxStates
+inline constexpr int kNormals = 5;  // ClosedLoop::kNoiseNormals
+inline constexpr int kBlock = 32;   // steps of normals generated ahead of the step loop
+
+// What all lanes share: one (vehicle, environment, options, tau).
+struct Plan {
+  int n;
+  // Ad in compressed rows (exact zeros dropped); noise factor F (n x 5, unit mean square per
+  // source) likewise, its column j scaled per lane by the source's root mean square.
+  int a_start[kMaxN + 1];
+  int a_col[kMaxN * kMaxN];
+  double a_val[kMaxN * kMaxN];
+  int f_start[kMaxN + 1];
+  int f_col[kMaxN * kNormals];
+  double f_val[kMaxN * kNormals];
+  double bd0[kMaxN], bd1[kMaxN];  // held inputs: delta_L0 and the deterministic gust
+  int lat_n, yaw_n;               // output rows y = c_lat x, psi = c_yaw x (non-zeros)
+  int lat_i[kMaxN], yaw_i[kMaxN];
+  double lat_v[kMaxN], yaw_v[kMaxN];
+  int i_y_m, i_delta_l, i_low_pass, i_delta_h;
+  double beta_dh;       // delta_H = beta_dh * x[i_delta_h]
+  double s_gust;        // root mean square of the noise gust (0 if none)
+  const double* n_det;  // deterministic gust per step, or nullptr
+  std::int64_t total, k_window;
+  double dt, bound, margin, gap;
+  bool noise;
+};
+
+// Per-lane inputs.
+struct Lanes {
+  double k_y[kLanes], k_psi[kLanes], y0[kLanes], psi0[kLanes];
+  double s_dh[kLanes], s_ym[kLanes];  // root mean squares of make-work and drift
+  double x0[kMaxN][kLanes];
+  std::uint64_t rng[4][kLanes];  // xoshiro256+ state of each lane's process stream
+};
+
+// Per-lane raw results over the window (diverged_at is NaN unless the lane diverged).
+struct Sums {
+  double steer[kLanes], lp[kLanes], hp[kLanes], dl[kLanes], dh[kLanes], y2[kLanes], psi2[kLanes],
+      y[kLanes], max_abs_y[kLanes], out_of_lane[kLanes], reversals[kLanes];
+  double diverged_at[kLanes];
+  std::int64_t samples;
+};
+
+using RunLanes = void (*)(const Plan&, const Lanes&, Sums&);
+void run_lanes_generic(const Plan& p, const Lanes& in, Sums& out);
+#if defined(DRIVEPOP_HAVE_AVX2_PATH)
+void run_lanes_avx2(const Plan& p, const Lanes& in, Sums& out);
+#endif
+
+}  // namespace drivepop::engine::batched

@@ -1,0 +1,180 @@
+#pragma once
+// The random-number arithmetic shared by the scalar reference kernel and the batched kernel:
+// xoshiro256+ and a Box-Muller transform with our own polynomial log and sin/cos, written once
+// as templates over a "real" type F (double, or a GCC vector of doubles) so that a lane of the
+// batched kernel executes the same operations as the scalar stream.
+//
+// Internal header (engine/src only). Everything here has internal linkage (anonymous
+// namespace): a translation unit compiled with -mavx2 -mfma includes it too, and its
+// instantiations must never be merged with the generic ones by the linker.
+//
+// Before including, a TU may define DRIVEPOP_LANES (lanes per vector) to get the vector types
+// VD (doubles) and VU (uint64) and their traits.
+//
+// Accuracy (tests/engine/rng_test.cpp checks it against libm): the log is the atanh series
+// log(m) = 2 (s + s^3/3 + ... + s^21/21), s = (m-1)/(m+1), m in [sqrt(1/2), sqrt(2)]
+// (truncation < 1e-18 relative), and sin/cos are Taylor polynomials to degree 17/18 on
+// [-pi/4, pi/4] (truncation < 1e-17): a few ulp in all, far below anything a Monte Carlo
+// estimate can see.
+
+#include <cstdint>
+#include <cstring>
+
+namespace drivepop::engine {
+namespace {
+
+template <class F>
+struct RealTraits;
+
+template <>
+struct RealTraits<double> {
+  using U = std::uint64_t;
+  static U bits(double x) {
+    U u;
+    std::memcpy(&u, &x, sizeof u);
+    return u;
+  }
+  static double from(U u) {
+    double x;
+    std::memcpy(&x, &u, sizeof x);
+    return x;
+  }
+  static double sqrt(double x) { return __builtin_sqrt(x); }
+  static double splat(double c) { return c; }
+};
+
+#ifdef DRIVEPOP_LANES
+typedef double VD __attribute__((vector_size(8 * DRIVEPOP_LANES)));
+typedef std::uint64_t VU __attribute__((vector_size(8 * DRIVEPOP_LANES)));
+typedef std::int64_t VI __attribute__((vector_size(8 * DRIVEPOP_LANES)));
+
+template <>
+struct RealTraits<VD> {
+  using U = VU;
+  static U bits(VD x) { return (U)x; }
+  static VD from(U u) { return (VD)u; }
+  static VD sqrt(VD x) {
+    VD r;
+    for (int i = 0; i < DRIVEPOP_LANES; ++i) r[i] = __builtin_sqrt(x[i]);
+    return r;
+  }
+  static VD splat(double c) { return VD{} + c; }
+};
+#endif
+
+// xoshiro256+ (Blackman and Vigna 2018): 256 bits of state, period 2^256 - 1; its top 53 bits
+// pass BigCrush and are what we use. U is std::uint64_t or a vector of them.
+template <class U>
+struct Xoshiro256Plus {
+  U s0, s1, s2, s3;
+  U next() {
+    const U r = s0 + s3;
+    const U t = s1 << 17;
+    s2 ^= s0;
+    s3 ^= s1;
+    s1 ^= s2;
+    s0 ^= s3;
+    s2 ^= t;
+    s3 = (s3 << 45) | (s3 >> 19);
+    return r;
+  }
+};
+
+// The four state words of a stream seeded with s: SplitMix64 outputs from s (Vigna's
+// recommended seeding); an all-zero state cannot follow from a bijective mix of distinct
+// inputs in all four words.
+inline void xoshiro_seed(std::uint64_t s, std::uint64_t out[4]) {
+  for (std::uint64_t i = 0; i < 4; ++i) {
+    std::uint64_t z = s + (i + 1) * 0x9E3779B97F4A7C15ULL;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+    out[i] = z ^ (z >> 31);
+  }
+}
+
+// Natural log of x in [2^-52, 1] (a normal, positive number).
+template <class F>
+inline F poly_log(F x) {
+  using T = RealTraits<F>;
+  using U = typename T::U;
+  const U b = T::bits(x);
+  const U ex = b >> 52;  // biased exponent (sign bit is 0)
+  F m = T::from((b & (U{} + 0x000FFFFFFFFFFFFFULL)) | (U{} + 0x3FF0000000000000ULL));  // [1, 2)
+  // exponent as a double, exactly: 2^52 + ex has ex in its low mantissa bits.
+  F e = T::from(ex | (U{} + 0x4330000000000000ULL)) - T::splat(4503599627370496.0);
+  const auto big = m > T::splat(1.4142135623730951);
+  m = big ? m * T::splat(0.5) : m;
+  e = big ? e + T::splat(1.0) : e;
+  e = e - T::splat(1023.0);
+  const F f = m - T::splat(1.0);  // exact (Sterbenz)
+  const F s = f / (f + T::splat(2.0));
+  const F z = s * s;
+  F p = T::splat(1.0 / 21.0);
+  p = p * z + T::splat(1.0 / 19.0);
+  p = p * z + T::splat(1.0 / 17.0);
+  p = p * z + T::splat(1.0 / 15.0);
+  p = p * z + T::splat(1.0 / 13.0);
+  p = p * z + T::splat(1.0 / 11.0);
+  p = p * z + T::splat(1.0 / 9.0);
+  p = p * z + T::splat(1.0 / 7.0);
+  p = p * z + T::splat(1.0 / 5.0);
+  p = p * z + T::splat(1.0 / 3.0);
+  const F r = (s + s) * (z * p);  // log(m) - 2 s
+  const F ln2_hi = T::splat(6.93147180369123816490e-01),
+          ln2_lo = T::splat(1.90821492927058770002e-10);
+  return e * ln2_hi + ((e * ln2_lo + r) + (s + s));
+}
+
+// cos and sin of 2 pi f for f in [0, 1).
+template <class F>
+inline void poly_sincos_2pi(F f, F& c, F& s) {
+  using T = RealTraits<F>;
+  const F t = f * T::splat(4.0);                       // exact
+  const F magic = T::splat(6755399441055744.0);        // 1.5 * 2^52: rounds to the nearest integer
+  const F q = (t + magic) - magic;                     // 0..4
+  const F a = (t - q) * T::splat(1.5707963267948966);  // [-pi/4, pi/4]
+  const F a2 = a * a;
+  F ps = T::splat(1.0 / 355687428096000.0);  // 1/17!
+  ps = ps * a2 - T::splat(1.0 / 1307674368000.0);
+  ps = ps * a2 + T::splat(1.0 / 6227020800.0);
+  ps = ps * a2 - T::splat(1.0 / 39916800.0);
+  ps = ps * a2 + T::splat(1.0 / 362880.0);
+  ps = ps * a2 - T::splat(1.0 / 5040.0);
+  ps = ps * a2 + T::splat(1.0 / 120.0);
+  ps = ps * a2 - T::splat(1.0 / 6.0);
+  const F sa = a + a * (a2 * ps);
+  F pc = T::splat(1.0 / 6402373705728000.0);  // 1/18!
+  pc = pc * a2 - T::splat(1.0 / 20922789888000.0);
+  pc = pc * a2 + T::splat(1.0 / 87178291200.0);
+  pc = pc * a2 - T::splat(1.0 / 479001600.0);
+  pc = pc * a2 + T::splat(1.0 / 3628800.0);
+  pc = pc * a2 - T::splat(1.0 / 40320.0);
+  pc = pc * a2 + T::splat(1.0 / 720.0);
+  pc = pc * a2 - T::splat(1.0 / 24.0);
+  pc = pc * a2 + T::splat(0.5);
+  const F ca = T::splat(1.0) - a2 * pc;
+  // Quadrant q: (cos, sin) of q pi/2 + a.
+  const auto q1 = q == T::splat(1.0), q2 = q == T::splat(2.0), q3 = q == T::splat(3.0);
+  const auto swap = q1 | q3;
+  const F c0 = swap ? sa : ca, s0 = swap ? ca : sa;
+  c = (q1 | q2) ? -c0 : c0;
+  s = (q2 | q3) ? -s0 : s0;
+}
+
+// Two independent standard normals from two 64-bit words (Box-Muller on their top 52 bits).
+template <class F>
+inline void normal_pair(typename RealTraits<F>::U a, typename RealTraits<F>::U b, F& z0, F& z1) {
+  using T = RealTraits<F>;
+  using U = typename T::U;
+  const U one = U{} + 0x3FF0000000000000ULL;
+  const F u1 = T::splat(2.0) - T::from((a >> 12) | one);  // (0, 1]
+  const F u2 = T::from((b >> 12) | one) - T::splat(1.0);  // [0, 1)
+  const F r = T::sqrt(T::splat(-2.0) * poly_log(u1));
+  F c, s;
+  poly_sincos_2pi(u2, c, s);
+  z0 = r * c;
+  z1 = r * s;
+}
+
+}  // namespace
+}  // namespace drivepop::engine
