@@ -1,9 +1,8 @@
 // drivepop bench: closed-loop driver-steps per second of the engine (all threads).
 #include <chrono>
 #include <cstdio>
+#include <string>
 #include <vector>
-
-#include <tbb/parallel_for.h>
 
 #include "commands.hpp"
 #include "common.hpp"
@@ -21,12 +20,23 @@ void add_bench(CLI::App& root) {
     int runs = 400;
     double duration_s = 310.0;
     int threads = 0;
+    std::string kernel = "batched";
+    std::string path = "auto";
+    std::string precision = "double";
   };
   auto o = std::make_shared<Opts>();
   sub->add_option("--runs", o->runs, "Runs (drivers x replicates)")->check(positive());
   sub->add_option("--duration", o->duration_s, "Simulated seconds per run (10 s of it warm-up)")
       ->check(positive());
   sub->add_option("--threads", o->threads, "Worker threads (0: all cores)")->check(non_negative());
+  sub->add_option("--kernel", o->kernel, "Kernel: batched (the default kernel) or scalar")
+      ->check(CLI::IsMember({"batched", "scalar"}));
+  sub->add_option("--path", o->path,
+                  "Instruction set of the batched kernel: auto (AVX2+FMA if the CPU has it), "
+                  "avx2 or generic")
+      ->check(CLI::IsMember({"auto", "avx2", "generic"}));
+  sub->add_option("--precision", o->precision, "State precision (double only, for now)")
+      ->check(CLI::IsMember({"double"}));
   sub->callback([o] {
     const auto gc = thread_limit(o->threads);
     const auto drivers = population::carson1975_phase2_drivers();
@@ -34,28 +44,36 @@ void add_bench(CLI::App& root) {
     so.warmup_s = 10.0;
     so.duration_s = o->duration_s - so.warmup_s;
     if (so.duration_s <= 0) so.duration_s = o->duration_s, so.warmup_s = 0.0;
-    std::vector<engine::ClosedLoop> loops;
-    for (const auto& d : drivers)
-      loops.emplace_back(engine::thesis_vehicle(), d, engine::Environment{}, so);
-    // All (driver, replicate) runs in one parallel loop, as a sweep would run them.
+    // All (driver, replicate) runs in one batch, as the sweep hands them to its kernel.
     const std::size_t runs = static_cast<std::size_t>(o->runs);
+    std::vector<engine::Driver> run_drivers(runs);
+    std::vector<engine::RunKey> keys(runs);
+    for (std::size_t j = 0; j < runs; ++j) {
+      run_drivers[j] = drivers[j % drivers.size()];
+      keys[j] = engine::RunKey{1, 0, j % drivers.size(), j / drivers.size()};
+    }
+    const engine::ScalarKernel scalar;
+    const engine::BatchedKernel batched(o->path == "avx2"      ? engine::KernelPath::kAvx2
+                                        : o->path == "generic" ? engine::KernelPath::kGeneric
+                                                               : engine::KernelPath::kAuto);
+    const engine::Kernel& kernel =
+        o->kernel == "scalar" ? static_cast<const engine::Kernel&>(scalar) : batched;
+    const engine::Vehicle vehicle = engine::thesis_vehicle();
+    const engine::Environment env;
     std::vector<engine::RunMeasures> out(runs);
     const auto t0 = std::chrono::steady_clock::now();
-    tbb::parallel_for(std::size_t{0}, runs, [&](std::size_t j) {
-      const std::size_t d = j % loops.size();
-      out[j] = engine::simulate_run(loops[d], engine::RunKey{1, 0, d, j / loops.size()});
-    });
+    kernel.run({vehicle, env, so, run_drivers, keys}, out);
     const std::int64_t steps = static_cast<std::int64_t>(runs) * engine::steps_per_run(so);
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     // A diverged run stops early: its steps were not all taken, so the rate would be inflated.
     std::size_t diverged = 0;
     for (const auto& m : out) diverged += m.diverged ? 1 : 0;
     std::printf(
-        "drivepop bench: %lld driver-steps in %.3f s = %.3e driver-steps/s (scalar kernel, %s "
+        "drivepop bench: %lld driver-steps in %.3f s = %.3e driver-steps/s (%s kernel, %s, %s "
         "threads; %zu of %zu runs diverged%s)\n",
-        static_cast<long long>(steps), s, static_cast<double>(steps) / s,
-        o->threads > 0 ? std::to_string(o->threads).c_str() : "all", diverged, runs,
-        diverged ? ": the rate is overstated" : "");
+        static_cast<long long>(steps), s, static_cast<double>(steps) / s, kernel.name(),
+        o->precision.c_str(), o->threads > 0 ? std::to_string(o->threads).c_str() : "all", diverged,
+        runs, diverged ? ": the rate is overstated" : "");
   });
 }
 

@@ -6,20 +6,17 @@
 //
 // No Eigen, no standard-library templates: see batched_plan.hpp.
 
-#define DRIVEPOP_LANES 8
 #include "batched_plan.hpp"
 #include "normal_math.hpp"
-
-static_assert(DRIVEPOP_LANES == drivepop::engine::batched::kLanes);
 
 namespace drivepop::engine::batched {
 namespace {
 
 using F = VD;
+constexpr int kLanes = DRIVEPOP_LANES;
+static_assert(kLanes <= kMaxLanes);
 
-inline F splat(double c) {
-  return F{} + c;
-}
+inline F splat(double c) { return RealTraits<F>::splat(c); }
 inline F load(const double* p) {
   F v;
   std::memcpy(&v, p, sizeof v);
@@ -36,11 +33,11 @@ inline VU load_u(const std::uint64_t* p) {
 inline F vabs(F v) {
   return (F)((VU)v & (VU{} + 0x7FFFFFFFFFFFFFFFULL));
 }
-inline bool any(VI m) {
-  std::int64_t r = 0;
-  for (int l = 0; l < kLanes; ++l) r |= m[l];
-  return r != 0;
-}
+#if DRIVEPOP_LANES == 4
+inline bool any(VI m) { return _mm256_movemask_pd((__m256d)m) != 0; }
+#else
+inline bool any(VI m) { return _mm_movemask_pd((__m128d)m) != 0; }
+#endif
 
 // The streaming reversal counter of stepper.cpp, one per lane, without branches.
 struct Reversals {

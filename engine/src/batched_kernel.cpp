@@ -18,7 +18,6 @@ namespace drivepop::engine {
 
 namespace {
 
-using batched::kLanes;
 using batched::kMaxN;
 using batched::kNormals;
 
@@ -164,8 +163,12 @@ void BatchedKernel::run(const RunBatch& batch, std::span<RunMeasures> out) const
     throw std::invalid_argument("BatchedKernel::run: drivers, keys and out differ in size");
   if (out.empty()) return;
   batched::RunLanes fn = batched::run_lanes_generic;
+  std::size_t lanes = batched::kLanesGeneric;
 #if defined(DRIVEPOP_HAVE_AVX2_PATH)
-  if (path_ == KernelPath::kAvx2) fn = batched::run_lanes_avx2;
+  if (path_ == KernelPath::kAvx2) {
+    fn = batched::run_lanes_avx2;
+    lanes = batched::kLanesAvx2;
+  }
 #endif
   for (const Driver& d : batch.drivers) validate(d);
 
@@ -203,14 +206,14 @@ void BatchedKernel::run(const RunBatch& batch, std::span<RunMeasures> out) const
   };
   std::vector<Task> tasks;
   for (std::size_t g = 0; g < groups.size(); ++g)
-    for (std::size_t f = 0; f < groups[g].runs.size(); f += kLanes) tasks.push_back({g, f});
+    for (std::size_t f = 0; f < groups[g].runs.size(); f += lanes) tasks.push_back({g, f});
 
   tbb::parallel_for(std::size_t{0}, tasks.size(), [&](std::size_t t) {
     const Group& g = groups[tasks[t].group];
     const std::size_t first = tasks[t].first;
-    const std::size_t real = std::min<std::size_t>(kLanes, g.runs.size() - first);
+    const std::size_t real = std::min(lanes, g.runs.size() - first);
     batched::Lanes in;
-    for (int l = 0; l < kLanes; ++l) {
+    for (int l = 0; l < static_cast<int>(lanes); ++l) {
       const std::size_t i =
           g.runs[first + std::min<std::size_t>(static_cast<std::size_t>(l), real - 1)];
       fill_lane(g.loop, batch.drivers[i], batch.keys[i], l, in);

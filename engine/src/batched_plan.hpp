@@ -8,10 +8,12 @@
 
 namespace drivepop::engine::batched {
 
-inline constexpr int kLanes = 8;    // runs per lane group (two AVX2 vectors of doubles)
-inline constexpr int kMaxN = 12;    // ClosedLoop::kMaxStates
-inline constexpr int kNormals = 5;  // ClosedLoop::kNoiseNormals
-inline constexpr int kBlock = 32;   // steps of normals generated ahead of the step loop
+inline constexpr int kMaxLanes = 8;      // capacity of the per-lane arrays
+inline constexpr int kLanesGeneric = 2;  // runs per lane group: one SSE2 vector of doubles
+inline constexpr int kLanesAvx2 = 4;     // one AVX2 vector
+inline constexpr int kMaxN = 12;         // ClosedLoop::kMaxStates
+inline constexpr int kNormals = 5;       // ClosedLoop::kNoiseNormals
+inline constexpr int kBlock = 32;        // steps of normals generated ahead of the step loop
 
 // What all lanes share: one (vehicle, environment, options, tau).
 struct Plan {
@@ -39,17 +41,18 @@ struct Plan {
 
 // Per-lane inputs.
 struct Lanes {
-  double k_y[kLanes], k_psi[kLanes], y0[kLanes], psi0[kLanes];
-  double s_dh[kLanes], s_ym[kLanes];  // root mean squares of make-work and drift
-  double x0[kMaxN][kLanes];
-  std::uint64_t rng[4][kLanes];  // xoshiro256+ state of each lane's process stream
+  double k_y[kMaxLanes], k_psi[kMaxLanes], y0[kMaxLanes], psi0[kMaxLanes];
+  double s_dh[kMaxLanes], s_ym[kMaxLanes];  // root mean squares of make-work and drift
+  double x0[kMaxN][kMaxLanes];
+  std::uint64_t rng[4][kMaxLanes];  // xoshiro256+ state of each lane's process stream
 };
 
 // Per-lane raw results over the window (diverged_at is NaN unless the lane diverged).
 struct Sums {
-  double steer[kLanes], lp[kLanes], hp[kLanes], dl[kLanes], dh[kLanes], y2[kLanes], psi2[kLanes],
-      y[kLanes], max_abs_y[kLanes], out_of_lane[kLanes], reversals[kLanes];
-  double diverged_at[kLanes];
+  double steer[kMaxLanes], lp[kMaxLanes], hp[kMaxLanes], dl[kMaxLanes], dh[kMaxLanes],
+      y2[kMaxLanes], psi2[kMaxLanes], y[kMaxLanes], max_abs_y[kMaxLanes], out_of_lane[kMaxLanes],
+      reversals[kMaxLanes];
+  double diverged_at[kMaxLanes];
   std::int64_t samples;
 };
 

@@ -8,8 +8,8 @@
 // namespace): a translation unit compiled with -mavx2 -mfma includes it too, and its
 // instantiations must never be merged with the generic ones by the linker.
 //
-// Before including, a TU may define DRIVEPOP_LANES (lanes per vector) to get the vector types
-// VD (doubles) and VU (uint64) and their traits.
+// Before including, a TU may define DRIVEPOP_LANES (lanes per native vector: 2 for SSE2, 4 for
+// AVX2) to get the vector types VD (doubles), VU (uint64), VI (int64) and their traits.
 //
 // Accuracy (tests/engine/rng_test.cpp checks it against libm): the log is the atanh series
 // log(m) = 2 (s + s^3/3 + ... + s^21/21), s = (m-1)/(m+1), m in [sqrt(1/2), sqrt(2)]
@@ -19,6 +19,9 @@
 
 #include <cstdint>
 #include <cstring>
+#ifdef DRIVEPOP_LANES
+#include <immintrin.h>
+#endif
 
 namespace drivepop::engine {
 namespace {
@@ -53,12 +56,23 @@ struct RealTraits<VD> {
   using U = VU;
   static U bits(VD x) { return (U)x; }
   static VD from(U u) { return (VD)u; }
+#if DRIVEPOP_LANES == 4
   static VD sqrt(VD x) {
-    VD r;
-    for (int i = 0; i < DRIVEPOP_LANES; ++i) r[i] = __builtin_sqrt(x[i]);
-    return r;
+    return (VD)_mm256_sqrt_pd((__m256d)x);
   }
-  static VD splat(double c) { return VD{} + c; }
+  static VD splat(double c) {
+    return VD{c, c, c, c};
+  }
+#elif DRIVEPOP_LANES == 2
+  static VD sqrt(VD x) {
+    return (VD)_mm_sqrt_pd((__m128d)x);
+  }
+  static VD splat(double c) {
+    return VD{c, c};
+  }
+#else
+#error "DRIVEPOP_LANES must be 2 (SSE2) or 4 (AVX2)"
+#endif
 };
 #endif
 
