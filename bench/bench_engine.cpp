@@ -1,20 +1,83 @@
-// Closed-loop driver-steps per second of the reference (scalar) kernel.
+// Closed-loop driver-steps per second of the scalar reference kernel and the batched kernel
+// (both instruction-set paths), and (driver, variant) pairs per second of linear stability.
 #include <benchmark/benchmark.h>
 
+#include <vector>
+
+#include <tbb/global_control.h>
+
+#include "drivepop/engine/stability.hpp"
 #include "drivepop/engine/stepper.hpp"
 
 using namespace drivepop::engine;
 
-static void BM_SimulateRun(benchmark::State& state) {
-  Driver d{0.54, 1.13, 0.59, 0.28, 0.5, 0.0552, 0.1847};  // Table 4, subject 1
+namespace {
+
+const Driver kSubject1{0.54, 1.13, 0.59, 0.28, 0.5, 0.0552, 0.1847};  // Table 4, subject 1
+
+SimulationOptions short_run() {
   SimulationOptions so;
   so.warmup_s = 10.0;
   so.duration_s = 90.0;
-  const ClosedLoop loop(thesis_vehicle(), d, Environment{}, so);
+  return so;
+}
+
+}  // namespace
+
+// One run of the scalar kernel (10,000 steps), one thread.
+static void BM_ScalarRun(benchmark::State& state) {
+  const SimulationOptions so = short_run();
+  const ClosedLoop loop(thesis_vehicle(), kSubject1, Environment{}, so);
   std::uint64_t rep = 0;
   for (auto _ : state) benchmark::DoNotOptimize(simulate_run(loop, RunKey{1, 0, 0, rep++}));
   state.SetItemsProcessed(state.iterations() * steps_per_run(so));
 }
-BENCHMARK(BM_SimulateRun)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ScalarRun)->Unit(benchmark::kMillisecond);
+
+// A batch of runs through a kernel on one thread: arg 0 = runs, arg 1 = steps per run
+// (1: the step kernel's set-up cost dominates; 10,000: a whole run).
+template <class K>
+static void BM_KernelBatch(benchmark::State& state, K make) {
+  tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 1);
+  const auto kernel = make();
+  SimulationOptions so;
+  so.warmup_s = 0.0;
+  so.duration_s = static_cast<double>(state.range(1)) * so.dt_s;
+  const std::size_t runs = static_cast<std::size_t>(state.range(0));
+  std::vector<Driver> drivers(runs, kSubject1);
+  std::vector<RunKey> keys(runs);
+  for (std::size_t i = 0; i < runs; ++i) keys[i] = {1, 0, i, 0};
+  std::vector<RunMeasures> out(runs);
+  const Vehicle v = thesis_vehicle();
+  const Environment env;
+  for (auto _ : state) {
+    kernel.run({v, env, so, drivers, keys}, out);
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(runs) * steps_per_run(so));
+}
+BENCHMARK_CAPTURE(BM_KernelBatch, scalar, [] { return ScalarKernel(); })
+    ->Args({16, 10000})
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_KernelBatch, batched_generic,
+                  [] { return BatchedKernel(KernelPath::kGeneric); })
+    ->Args({16, 10000})
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_KernelBatch, batched_auto, [] { return BatchedKernel(); })
+    ->Args({16, 10000})
+    ->Args({64, 100})
+    ->Unit(benchmark::kMillisecond);
+
+// Linear stability of one (driver, variant) pair, as the sweep computes it per pair.
+static void BM_LinearStability(benchmark::State& state) {
+  const Vehicle v = thesis_vehicle();
+  Driver d = kSubject1;
+  for (auto _ : state) {
+    d.k_y += 1e-9;
+    benchmark::DoNotOptimize(linear_stability(v, d));
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_LinearStability);
 
 BENCHMARK_MAIN();

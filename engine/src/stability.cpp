@@ -19,8 +19,31 @@ Eigen::MatrixXd linear_loop_matrix(const Vehicle& v, double k_y, double k_psi, d
   return A;
 }
 
+namespace {
+
+// Eigenvalues only; fixed sizes for the common loops (vehicle of 4 states + lag, 2 + lag) let
+// Eigen avoid heap allocation and unroll (the sweep solves one per (driver, variant) pair).
+template <int N>
+Eigen::VectorXcd eigenvalues_fixed(const Eigen::MatrixXd& m) {
+  const Eigen::Matrix<double, N, N> f = m;
+  return Eigen::EigenSolver<Eigen::Matrix<double, N, N>>(f, false).eigenvalues();
+}
+
+Eigen::VectorXcd eigenvalues(const Eigen::MatrixXd& m) {
+  switch (m.rows()) {
+    case 3:
+      return eigenvalues_fixed<3>(m);
+    case 5:
+      return eigenvalues_fixed<5>(m);
+    default:
+      return Eigen::EigenSolver<Eigen::MatrixXd>(m, false).eigenvalues();
+  }
+}
+
+}  // namespace
+
 LinearStability stability_of(const Eigen::MatrixXd& loop) {
-  const Eigen::VectorXcd ev = Eigen::EigenSolver<Eigen::MatrixXd>(loop, false).eigenvalues();
+  const Eigen::VectorXcd ev = eigenvalues(loop);
   LinearStability s{-std::numeric_limits<double>::infinity(),
                     std::numeric_limits<double>::infinity(), 0.0};
   for (Eigen::Index i = 0; i < ev.size(); ++i) {

@@ -102,10 +102,11 @@ TEST_F(SweepCli, ThreadCountDoesNotChangeTheResults) {
 }
 
 TEST_F(SweepCli, InterruptLeavesAValidIncompleteFileAndExits130) {
-  // 1000 drivers x 8 variants of 300 s (2.4e8 steps, over 10 s on two cores, far longer than
-  // the test waits): SIGINT a second after the file appears.
+  // 10000 drivers x 8 variants of 300 s (2.4e9 steps: over 10 s on two cores even for the
+  // batched kernel's 1.5e8 steps/s, far longer than the test waits): SIGINT a second after the
+  // file appears.
   file("c.toml",
-       "[population]\nn = 1000\n[[sweep.axis]]\nparameter = \"vehicle.speed_ft_per_s\"\n"
+       "[population]\nn = 10000\n[[sweep.axis]]\nparameter = \"vehicle.speed_ft_per_s\"\n"
        "start = 40.0\nstop = 120.0\ncount = 8\n");
   const std::string out = path("int.h5");
   const pid_t pid = fork();
@@ -131,7 +132,7 @@ TEST_F(SweepCli, InterruptLeavesAValidIncompleteFileAndExits130) {
   EXPECT_FALSE(rd.has_summary());
   const auto runs = rd.runs();
   EXPECT_EQ(runs.variants, 8u);
-  EXPECT_EQ(runs.drivers, 1000u);
+  EXPECT_EQ(runs.drivers, 10000u);
   // Written cells are finished runs; unwritten ones keep the fill value samples = -1.
   EXPECT_GT(runs.measures.front().samples, 0);
   EXPECT_EQ(runs.measures.back().samples, -1);

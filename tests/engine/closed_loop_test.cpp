@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -127,4 +129,65 @@ TEST(ClosedLoop, ValidationNamesTheKey) {
   EXPECT_THROW(
       ClosedLoop(thesis_vehicle(), Driver{0.5, 1, 0, 0, 0.5, 0, 0}, env, SimulationOptions{}),
       std::invalid_argument);
+}
+
+// The process noise factorises exactly per source (Van Loan is linear in Q for a fixed A), the
+// drift's factor is exactly rank 1, and truncating make-work and gust to two eigenvectors each
+// (five normals a step) moves the stationary mean squares of the sampled loop by less than
+// 5e-5 relative (measured: at most 2.9e-6, on the bicycle; docs/performance.md). The steppers
+// realise the truncated Qd, so stationary_discrete() (the MC tests' exact reference) uses it.
+TEST(ClosedLoop, PerSourceNoiseFactorsAndTheirTruncation) {
+  struct C {
+    Vehicle v;
+    Driver d;
+    Environment e;
+  };
+  Environment slow_gust;
+  slow_gust.gust.ms_deg2 = 0.3;
+  slow_gust.gust.corner_rad_per_s = 1.0;
+  const std::vector<C> cs = {
+      {thesis_vehicle(), Driver{0.54, 1.13, 0.0, 0.0, 0.5, 0.0552, 0.1847}, Environment{}},
+      {thesis_vehicle(), Driver{0.9, 1.4, 0.0, 0.0, 0.35, 0.1, 0.4}, slow_gust},
+      {Vehicle::bicycle(BicycleParams{}), Driver{0.3, 0.9, 0, 0, 0.4, 0.08, 0.1}, Environment{}},
+      {Vehicle::double_integrator({0.5, 1.17}), Driver{0.5, 0.8, 0, 0, 0.5, 0.03, 0.02},
+       slow_gust}};
+  for (const auto& c : cs) {
+    const ClosedLoop loop(c.v, c.d, c.e, SimulationOptions{});
+    const auto& u = loop.unit_noise();
+    ASSERT_EQ(loop.L().cols(), ClosedLoop::kNoiseNormals);
+    // Exact per-source decomposition of the full covariance, from independent unit solves.
+    const Eigen::Index n = loop.states();
+    auto unit_qd = [&](Eigen::Index i, double density) {
+      Eigen::MatrixXd Q = Eigen::MatrixXd::Zero(n, n);
+      Q(i, i) = density;
+      return van_loan_covariance(loop.A(), Q, loop.options().dt_s);
+    };
+    const double beta = c.e.make_work.high_rad_per_s - c.e.make_work.low_rad_per_s;
+    const Eigen::MatrixXd Qmw = unit_qd(loop.i_make_work() + 1, 2.0 / beta),
+                          Qdr = unit_qd(loop.i_y_m(), 2.0 * c.e.drift.corner_rad_per_s),
+                          Qg = unit_qd(loop.i_gust(), 2.0 * c.e.gust.corner_rad_per_s);
+    const Eigen::MatrixXd sum = c.d.ms_delta_h * Qmw + c.d.ms_y_m * Qdr + loop.ms_gust() * Qg;
+    EXPECT_LT((sum - loop.Qd_full()).norm(), 1e-12 * loop.Qd_full().norm());
+    EXPECT_LT((u.drift * u.drift.transpose() - Qdr).norm(), 1e-14 * Qdr.norm());
+    // Each two-column factor keeps the best rank-2 part: what it drops is small.
+    EXPECT_LT((u.make_work * u.make_work.transpose() - Qmw).norm(), 1e-3 * Qmw.norm());
+    EXPECT_LT((u.gust * u.gust.transpose() - Qg).norm(), 1e-2 * Qg.norm());
+    EXPECT_LT((loop.L() * loop.L().transpose() - loop.Qd()).norm(), 1e-15 * loop.Qd().norm());
+    // Stationary mean squares with the truncated against the full Qd.
+    const Eigen::MatrixXd Ac = loop.linear_closed_loop_discrete();
+    const StationaryMoments full =
+        loop.moments_from_covariance(lyapunov_discrete(Ac, loop.Qd_full()));
+    const StationaryMoments trunc = loop.stationary_discrete();
+    const double pairs[][2] = {
+        {full.ms_lat, trunc.ms_lat},           {full.ms_yaw, trunc.ms_yaw},
+        {full.ms_delta_l, trunc.ms_delta_l},   {full.ms_steer, trunc.ms_steer},
+        {full.ms_steer_lp, trunc.ms_steer_lp}, {full.ms_steer_hp, trunc.ms_steer_hp},
+        {full.ms_delta_h, trunc.ms_delta_h}};
+    double worst = 0;
+    for (const auto& p : pairs) {
+      EXPECT_LT(std::abs(p[1] / p[0] - 1.0), 5e-5) << p[0] << " vs " << p[1];
+      worst = std::max(worst, std::abs(p[1] / p[0] - 1.0));
+    }
+    std::printf("truncation: worst relative change of a stationary mean square %.2e\n", worst);
+  }
 }

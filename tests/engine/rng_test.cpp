@@ -1,0 +1,137 @@
+// The closed-loop normal streams (xoshiro256+ and drivepop's polynomial Box-Muller): accuracy
+// against libm, distribution, serial and cross-stream correlation, purity in the key.
+#include "drivepop/engine/rng.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+using namespace drivepop::engine;
+
+namespace {
+
+constexpr std::size_t kN = 1 << 20;
+
+std::vector<double> draw(const RunKey& k, Stream s, std::size_t n) {
+  NormalStream g(k, s);
+  std::vector<double> z(n);
+  for (auto& v : z) v = g();
+  return z;
+}
+
+double correlation(const std::vector<double>& a, const std::vector<double>& b, std::size_t lag) {
+  const std::size_t n = std::min(a.size(), b.size()) - lag;
+  double sa = 0, sb = 0, sab = 0, saa = 0, sbb = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    sa += a[i];
+    sb += b[i + lag];
+  }
+  const double ma = sa / static_cast<double>(n), mb = sb / static_cast<double>(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double x = a[i] - ma, y = b[i + lag] - mb;
+    sab += x * y;
+    saa += x * x;
+    sbb += y * y;
+  }
+  return sab / std::sqrt(saa * sbb);
+}
+
+double normal_tail(double x) {
+  return std::erfc(x / std::numbers::sqrt2);
+}  // P(|z| > x)
+
+}  // namespace
+
+// The polynomial log and sin/cos agree with libm's Box-Muller on the same words to a few ulp
+// (1e-13 absolute over 2^20 normals bounds it well above rounding and far below any bias).
+TEST(NormalStream, MatchesLibmBoxMullerOnTheSameWords) {
+  NormalStream words(12345), normals(12345);
+  double worst = 0;
+  for (std::size_t i = 0; i < kN / 2; ++i) {
+    const std::uint64_t a = words.next_word(), b = words.next_word();
+    const double u1 = 1.0 - static_cast<double>(a >> 12) * 0x1p-52;  // (0, 1]
+    const double u2 = static_cast<double>(b >> 12) * 0x1p-52;        // [0, 1)
+    const double r = std::sqrt(-2.0 * std::log(u1)), th = 2.0 * std::numbers::pi * u2;
+    worst = std::max(worst, std::abs(normals() - r * std::cos(th)));
+    worst = std::max(worst, std::abs(normals() - r * std::sin(th)));
+  }
+  EXPECT_LT(worst, 1e-13);
+}
+
+TEST(NormalStream, IsAPureFunctionOfKeyAndStream) {
+  const RunKey k{3, 1, 4, 1};
+  EXPECT_EQ(draw(k, Stream::kProcess, 1000), draw(k, Stream::kProcess, 1000));
+  EXPECT_NE(draw(k, Stream::kProcess, 10), draw(k, Stream::kInitialState, 10));
+  EXPECT_NE(draw(k, Stream::kProcess, 10), draw({3, 1, 4, 2}, Stream::kProcess, 10));
+}
+
+// Moments of 2^20 normals within 5 standard errors of N(0, 1)'s: mean (se 1/sqrt(n)),
+// variance (se sqrt(2/n)), skewness (sqrt(6/n)), excess kurtosis (sqrt(24/n)).
+TEST(NormalStream, MomentsAndTails) {
+  const auto z = draw({1, 0, 0, 0}, Stream::kProcess, kN);
+  const double n = static_cast<double>(kN);
+  double m1 = 0, m2 = 0, m3 = 0, m4 = 0;
+  for (double v : z) {
+    m1 += v;
+    m2 += v * v;
+    m3 += v * v * v;
+    m4 += v * v * v * v;
+  }
+  m1 /= n, m2 /= n, m3 /= n, m4 /= n;
+  EXPECT_LT(std::abs(m1), 5.0 / std::sqrt(n));
+  EXPECT_LT(std::abs(m2 - 1.0), 5.0 * std::sqrt(2.0 / n));
+  EXPECT_LT(std::abs(m3), 5.0 * std::sqrt(6.0 / n));
+  EXPECT_LT(std::abs(m4 - 3.0), 5.0 * std::sqrt(24.0 / n));
+  // Tail frequencies P(|z| > x) within 5 binomial standard errors, out to 4.5 sigma.
+  for (double x : {1.0, 2.0, 3.0, 4.0, 4.5}) {
+    const double p = normal_tail(x);
+    const double f = static_cast<double>(std::count_if(z.begin(), z.end(),
+                                                       [&](double v) { return std::abs(v) > x; })) /
+                     n;
+    EXPECT_LT(std::abs(f - p), 5.0 * std::sqrt(p * (1 - p) / n) + 1.0 / n) << "x = " << x;
+  }
+  // Kolmogorov-Smirnov: sqrt(n) D < 1.95 (p = 0.001).
+  std::vector<double> s(z.begin(), z.end());
+  std::sort(s.begin(), s.end());
+  double d = 0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const double cdf = 0.5 * std::erfc(-s[i] / std::numbers::sqrt2);
+    d = std::max({d, std::abs(cdf - static_cast<double>(i) / n),
+                  std::abs(cdf - static_cast<double>(i + 1) / n)});
+  }
+  EXPECT_LT(std::sqrt(n) * d, 1.95);
+}
+
+// Serial correlation at lags 1..12 (a Box-Muller pair is lag 1; the kernel's five normals per
+// step make lag 5 matter), of z and of z^2 (pairs share their radius), within 5/sqrt(n).
+TEST(NormalStream, NoSerialCorrelation) {
+  const auto z = draw({2, 0, 0, 0}, Stream::kProcess, kN);
+  std::vector<double> z2(z.size());
+  for (std::size_t i = 0; i < z.size(); ++i) z2[i] = z[i] * z[i];
+  const double bound = 5.0 / std::sqrt(static_cast<double>(kN));
+  for (std::size_t lag = 1; lag <= 12; ++lag) {
+    EXPECT_LT(std::abs(correlation(z, z, lag)), bound) << "lag " << lag;
+    EXPECT_LT(std::abs(correlation(z2, z2, lag)), bound) << "lag " << lag << " of z^2";
+  }
+}
+
+// Streams of neighbouring keys (driver, replicate, variant, seed, named stream) are
+// uncorrelated, at lag 0 and a few lags either way.
+TEST(NormalStream, IndependentAcrossKeysAndStreams) {
+  const RunKey base{5, 2, 7, 3};
+  const std::size_t n = kN / 4;
+  const auto a = draw(base, Stream::kProcess, n);
+  const std::vector<std::vector<double>> others = {
+      draw({5, 2, 8, 3}, Stream::kProcess, n), draw({5, 2, 7, 4}, Stream::kProcess, n),
+      draw({5, 3, 7, 3}, Stream::kProcess, n), draw({6, 2, 7, 3}, Stream::kProcess, n),
+      draw(base, Stream::kInitialState, n)};
+  const double bound = 5.0 / std::sqrt(static_cast<double>(n));
+  for (std::size_t o = 0; o < others.size(); ++o)
+    for (std::size_t lag = 0; lag <= 3; ++lag) {
+      EXPECT_LT(std::abs(correlation(a, others[o], lag)), bound) << "other " << o << " lag " << lag;
+      EXPECT_LT(std::abs(correlation(others[o], a, lag)), bound) << "other " << o << " lag " << lag;
+    }
+}
