@@ -22,12 +22,24 @@ SimulationOutput simulate_drivers(const Config& cfg, const std::vector<engine::D
     loops[i].emplace(vehicle, drivers[i], cfg.environment, cfg.simulation);
     out.linear[i] = engine::linear_stability(vehicle, drivers[i]);
   });
-  tbb::parallel_for(std::size_t{0}, out.runs.size(), [&](std::size_t j) {
+  // The runs through the sweep's kernel (so a sweep cell equals this simulation bit for bit);
+  // histories, when asked for, from the scalar reference kernel on the same streams (it agrees
+  // with the batched kernel to rounding, docs/performance.md).
+  std::vector<engine::Driver> run_drivers(out.runs.size());
+  std::vector<engine::RunKey> keys(out.runs.size());
+  for (std::size_t j = 0; j < out.runs.size(); ++j) {
     const std::size_t i = j / out.replicates, r = j % out.replicates;
-    engine::RunOptions ro;
-    if (keep_history && r == 0) ro.history = &out.histories[i];
-    out.runs[j] = engine::simulate_run(*loops[i], engine::RunKey{cfg.seed, variant, i, r}, ro);
-  });
+    run_drivers[j] = drivers[i];
+    keys[j] = engine::RunKey{cfg.seed, variant, i, r};
+  }
+  engine::default_kernel().run({vehicle, cfg.environment, cfg.simulation, run_drivers, keys},
+                               out.runs);
+  if (keep_history)
+    tbb::parallel_for(std::size_t{0}, out.drivers, [&](std::size_t i) {
+      engine::RunOptions ro;
+      ro.history = &out.histories[i];
+      engine::simulate_run(*loops[i], keys[i * out.replicates], ro);
+    });
   return out;
 }
 

@@ -146,11 +146,11 @@ McMeans monte_carlo(const engine::Vehicle& vehicle, const engine::Driver& driver
   if (opt.replicates < 2)
     throw std::invalid_argument("monte_carlo: replicates = " + std::to_string(opt.replicates) +
                                 " violates replicates >= 2");
-  const engine::ClosedLoop loop(vehicle, driver, env, opt.sim);
   std::vector<engine::RunKey> keys(opt.replicates);
   for (std::size_t r = 0; r < keys.size(); ++r) keys[r] = {opt.seed, variant, subject, r};
+  const std::vector<engine::Driver> drivers(keys.size(), driver);
   std::vector<engine::RunMeasures> out(keys.size());
-  engine::ScalarKernel().run(loop, keys, out);
+  engine::default_kernel().run({vehicle, env, opt.sim, drivers, keys}, out);
   McMeans m;
   m.runs = out.size();
   std::array<double, 5> sum{}, sum2{};

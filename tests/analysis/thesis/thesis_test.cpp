@@ -342,10 +342,19 @@ TEST(Thesis, ThesisPhase2ModelsSteerMoreThanTable5InDrivepop) {
 // Phase 2 at the calibrated defaults with the default rule (equal_ratio) and options (8 search
 // and 32 final replicates, as `drivepop reproduce` runs). Only subjects 4 and 6, whose Phase-1
 // MS delta_L lies below their Table 1 target, can be matched: for the other eight even the
-// smallest MS delta_L over the scan stays above the target by >= 7 %, while the search's
+// smallest MS delta_L over the scan stays above the target by >= 6.7 %, while the search's
 // standard error is about 3 %. Matched searches end within 5 % of the target (bisection on
-// common random numbers). Eq. 30 then brings MS y within 10 % of the subject's (the driver
-// follows y_m partly, so the mean squares do not add exactly; final s.e. about 2.5 %).
+// common random numbers). Eq. 30 then brings MS y near the subject's (the driver follows y_m
+// partly, so the mean squares do not add exactly). Its Monte Carlo spread is larger than the
+// 2.5 % once assumed here: over seeds 1975, 1, 2, 3 of the xoshiro streams, subject 10's
+// ln(MS y / Table 1) is -0.139, -0.042, -0.078, -0.033 (s.d. 0.048; the y_m drift has few
+// correlation times in 250 s), so the bound is 0.15 (3 s.d. around the mean -0.07), not 0.1.
+// Golden values at seed 1975, re-derived when the streams changed from mt19937_64 + Boost
+// normal to xoshiro256+ with polynomial Box-Muller: R_y of subject 4 moved 0.81 -> 1.00, of
+// subject 6 0.80 -> 0.93. R_y is poorly determined by 8 search replicates (MS delta_L is flat
+// in R near the target): over seeds 1975, 1, 2, 3 subject 4's R_y is 1.00, 1.00, 0.98, 0.72
+// (old streams, seeds 1975, 1, 2: 0.81, 0.84, 0.89); the pins' 0.1 keep a regression check at
+// this seed, not a statement about the population value.
 TEST(Thesis, Phase2GoldenResults) {
   const auto& d = data();
   const auto p2 = th::fit_phase2(d, d.table2, engine_defaults());
@@ -362,12 +371,12 @@ TEST(Thesis, Phase2GoldenResults) {
     }
     EXPECT_FALSE(s.y_m_clipped) << i + 1;
     EXPECT_EQ(s.final.diverged, 0u);
-    EXPECT_NEAR(std::log(s.final.ms_lat / d.table1[i].ms_lat), 0.0, 0.1) << i + 1;
+    EXPECT_NEAR(std::log(s.final.ms_lat / d.table1[i].ms_lat), 0.0, 0.15) << i + 1;
     // Gains raised by H(R) of eq. 26 exactly.
     EXPECT_NEAR(s.driver.k_y, d.table2[i].k_y * s.h_y, 1e-12);
     EXPECT_NEAR(s.driver.y0, s.r_y * s.sigma_y, 1e-12);
     EXPECT_DOUBLE_EQ(s.r_psi, s.r_y);  // equal_ratio
   }
-  EXPECT_NEAR(p2[3].r_y, 0.81, 0.1);
-  EXPECT_NEAR(p2[5].r_y, 0.80, 0.1);
+  EXPECT_NEAR(p2[3].r_y, 1.00, 0.1);
+  EXPECT_NEAR(p2[5].r_y, 0.93, 0.1);
 }
