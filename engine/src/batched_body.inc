@@ -35,8 +35,10 @@ inline F vabs(F v) {
 }
 #if DRIVEPOP_LANES == 4
 inline bool any(VI m) { return _mm256_movemask_pd((__m256d)m) != 0; }
-#else
+#elif defined(__SSE2__)
 inline bool any(VI m) { return _mm_movemask_pd((__m128d)m) != 0; }
+#else
+inline bool any(VI m) { return (m[0] | m[1]) != 0; }
 #endif
 
 // The streaming reversal counter of stepper.cpp, one per lane, without branches.

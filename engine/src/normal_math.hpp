@@ -19,7 +19,7 @@
 
 #include <cstdint>
 #include <cstring>
-#ifdef DRIVEPOP_LANES
+#if defined(DRIVEPOP_LANES) && defined(__SSE2__)
 #include <immintrin.h>
 #endif
 
@@ -63,15 +63,22 @@ struct RealTraits<VD> {
   static VD splat(double c) {
     return VD{c, c, c, c};
   }
-#elif DRIVEPOP_LANES == 2
+#elif DRIVEPOP_LANES == 2 && defined(__SSE2__)
   static VD sqrt(VD x) {
     return (VD)_mm_sqrt_pd((__m128d)x);
   }
   static VD splat(double c) {
     return VD{c, c};
   }
+#elif DRIVEPOP_LANES == 2  // not x86: the compiler lowers the vector type itself
+  static VD sqrt(VD x) {
+    return VD{__builtin_sqrt(x[0]), __builtin_sqrt(x[1])};
+  }
+  static VD splat(double c) {
+    return VD{c, c};
+  }
 #else
-#error "DRIVEPOP_LANES must be 2 (SSE2) or 4 (AVX2)"
+#error "DRIVEPOP_LANES must be 2 (generic) or 4 (AVX2)"
 #endif
 };
 #endif
