@@ -14,6 +14,7 @@ option(DRIVEPOP_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(DRIVEPOP_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(DRIVEPOP_WERROR "Treat compiler warnings as errors" OFF)
 option(DRIVEPOP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(DRIVEPOP_MPI "Distributed sweeps: OpenMPI and parallel HDF5 (docs/distributed.md)" OFF)
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
@@ -21,7 +22,24 @@ include(CMakePackageConfigHelpers)
 # All dependencies come from Debian 12's packages (scripts/install-deps.sh).
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(TBB REQUIRED)
+# The serial build takes Debian's serial HDF5 (h5cc) even when libhdf5-openmpi-dev is
+# installed too; DRIVEPOP_MPI takes the parallel one (h5pcc, .../hdf5/openmpi) and OpenMPI.
+if(DRIVEPOP_MPI)
+  find_package(MPI REQUIRED COMPONENTS C)
+  set(HDF5_PREFER_PARALLEL TRUE)
+else()
+  set(HDF5_PREFER_PARALLEL FALSE)
+endif()
 find_package(HDF5 REQUIRED COMPONENTS C)
+if(DRIVEPOP_MPI AND NOT HDF5_IS_PARALLEL)
+  message(FATAL_ERROR "DRIVEPOP_MPI=ON needs a parallel HDF5 (Debian: libhdf5-openmpi-dev, "
+                      "scripts/install-deps.sh --mpi); found ${HDF5_C_LIBRARIES}")
+endif()
+if(NOT DRIVEPOP_MPI AND HDF5_IS_PARALLEL)
+  message(FATAL_ERROR "the serial build found a parallel HDF5 (${HDF5_C_LIBRARIES}); "
+                      "configure with -DDRIVEPOP_MPI=ON or point HDF5_ROOT at the serial one")
+endif()
+message(STATUS "drivepop: HDF5 ${HDF5_VERSION} ${HDF5_C_LIBRARIES} (parallel: ${HDF5_IS_PARALLEL})")
 find_package(Boost 1.74 REQUIRED COMPONENTS random)
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)

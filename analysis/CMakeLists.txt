@@ -10,5 +10,9 @@ target_include_directories(drivepop_analysis PUBLIC
 target_compile_definitions(drivepop_analysis PRIVATE DRIVEPOP_VERSION="${PROJECT_VERSION}")
 target_link_libraries(drivepop_analysis PUBLIC drivepop_engine drivepop_population HDF5::HDF5 TBB::tbb
                       tomlplusplus::tomlplusplus PRIVATE $<BUILD_INTERFACE:drivepop_warnings>)
+if(DRIVEPOP_MPI)
+  target_compile_definitions(drivepop_analysis PUBLIC DRIVEPOP_MPI=1)
+  target_link_libraries(drivepop_analysis PUBLIC MPI::MPI_C)
+endif()
 install(TARGETS drivepop_analysis EXPORT drivepopTargets)
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -1,6 +1,8 @@
-// drivepop sweep: drivers x vehicle variants x replicates into an in-place HDF5 results file
-// (docs/sweeps.md). Without a configuration: the built-in default study. Ctrl-C stops cleanly:
-// the blocks in flight are written, the file keeps complete = 0, the exit status is 130.
+// drivepop sweep: drivers x vehicle variants x replicates into an HDF5 results file
+// (docs/sweeps.md), written as OUT.part with checkpoints and renamed to OUT when complete.
+// Without a configuration: the built-in default study. Ctrl-C or SIGTERM stops cleanly: the
+// blocks in flight are written and checkpointed, OUT.part keeps complete = 0 (--resume
+// continues it), the exit status is 130 (SIGINT) or 143 (SIGTERM).
 #include <signal.h>
 #include <unistd.h>
 
@@ -18,9 +20,11 @@
 
 #include "commands.hpp"
 #include "common.hpp"
+#include "drivepop/analysis/distributed/mpi_comm.hpp"
 #include "drivepop/analysis/sweep/adaptation.hpp"
 #include "drivepop/analysis/sweep/progress.hpp"
 #include "drivepop/analysis/sweep/sweep.hpp"
+#include "drivepop/analysis/sweep/writer.hpp"
 
 namespace drivepop::app {
 
@@ -37,14 +41,29 @@ struct SweepCliOptions {
   std::optional<std::int64_t> replicates;
   std::optional<std::string> adaptation;
   std::size_t block_drivers = 0;
+  bool resume = false, force = false;
 };
 
-std::atomic<bool> g_interrupted{false};
-static_assert(std::atomic<bool>::is_always_lock_free);
+std::atomic<int> g_interrupted{0};  // the signal that asked to stop, 0: none
+static_assert(std::atomic<int>::is_always_lock_free);
 
-extern "C" void on_sigint(int) {
-  g_interrupted.store(true);
-  ::signal(SIGINT, SIG_DFL);  // a second Ctrl-C kills at once
+extern "C" void on_stop_signal(int sig) {
+  g_interrupted.store(sig);
+  ::signal(sig, SIG_DFL);  // a second Ctrl-C (or SIGTERM) kills at once
+}
+
+// Under mpirun or srun (a launcher's rank variables are set) a DRIVEPOP_MPI build joins
+// MPI_COMM_WORLD; otherwise, and always in the default build, the sweep is one process.
+#ifdef DRIVEPOP_MPI
+constexpr bool kWithMpi = true;
+#else
+constexpr bool kWithMpi = false;
+#endif
+
+bool launched_by_mpi() {
+  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK", "SLURM_STEP_NUM_TASKS"})
+    if (std::getenv(v) != nullptr) return true;
+  return false;
 }
 
 }  // namespace
@@ -56,11 +75,12 @@ void add_sweep(CLI::App& root) {
       "Drivers x vehicle variants x replicates, in parallel, into an HDF5 results file with\n"
       "per-run measures, linear stability and per-variant summaries (docs/sweeps.md).\n"
       "Without CONFIG: the built-in default study (1000 drivers fitted to the ten subjects,\n"
-      "the thesis vehicle over 5 speeds x 5 vehicle gains). Ctrl-C stops cleanly (exit 130,\n"
-      "the file is kept with complete = 0).");
+      "the thesis vehicle over 5 speeds x 5 vehicle gains). Ctrl-C or SIGTERM stops cleanly\n"
+      "(exit 130 or 143): OUT.part is kept with complete = 0 and --resume continues it.");
   sub->add_option("config", o->config_toml, "Study configuration TOML (DESIGN.md section 3)")
       ->check(CLI::ExistingFile);
-  sub->add_option("--out", o->out, "Output HDF5 results file (written in place)")
+  sub->add_option("--out", o->out,
+                  "Output HDF5 results file (written as OUT.part, renamed when complete)")
       ->capture_default_str();
   sub->add_option("--threads", o->threads,
                   "Worker threads (0: all cores); results do not "
@@ -79,14 +99,29 @@ void add_sweep(CLI::App& root) {
                   "Driver adaptation: fixed | crossover | natural_frequency (overrides "
                   "population.adaptation)");
   sub->add_option("--block-drivers", o->block_drivers,
-                  "Drivers per work block (0: automatic); results do not depend on it");
+                  "Drivers per work block (0: automatic; a resume keeps the file's); results do "
+                  "not depend on it");
+  sub->add_flag("--resume", o->resume,
+                "Continue the interrupted sweep of OUT.part (same configuration, seed, drivers "
+                "and drivepop version; refused naming what differs)");
+  sub->add_flag("--force", o->force,
+                "Replace an existing OUT (once this sweep completes) or discard OUT.part");
   sub->callback([o, sub] {
     const auto gc = thread_limit(o->threads);
-    g_interrupted.store(false);
+    std::unique_ptr<analysis::MpiSession> mpi;
+    if (kWithMpi && launched_by_mpi())
+      mpi = std::make_unique<analysis::MpiSession>(nullptr, nullptr);
+    analysis::Comm* comm = mpi && mpi->world().size() > 1 ? &mpi->world() : nullptr;
+    const bool lead = comm == nullptr || comm->rank() == 0;  // prints; the others are quiet
+    if (!lead) o->quiet = true;
+    g_interrupted.store(0);
     struct sigaction sa {};
-    sa.sa_handler = on_sigint;
+    sa.sa_handler = on_stop_signal;
     sigemptyset(&sa.sa_mask);
     ::sigaction(SIGINT, &sa, nullptr);
+    ::sigaction(SIGTERM, &sa, nullptr);
+    if (o->resume && o->force)
+      throw std::invalid_argument("--resume and --force exclude each other");
 
     const bool default_study = o->config_toml.empty();
     analysis::Config cfg =
@@ -106,6 +141,9 @@ void add_sweep(CLI::App& root) {
       throw std::invalid_argument(o->config_toml + ": " + e.what());
     }
     check_output_path("--out", o->out);
+    if (!o->force && !comm)  // before the drivers are sampled; run_sweep checks again
+      analysis::check_output(
+          o->out, o->resume ? analysis::StartMode::resume : analysis::StartMode::fresh, false);
 
     const std::string base_dir =
         default_study ? "" : std::filesystem::path(o->config_toml).parent_path().string();
@@ -113,27 +151,44 @@ void add_sweep(CLI::App& root) {
 
     const bool tty = ::isatty(STDERR_FILENO) == 1;
     const std::size_t total = variants * drivers.size() * static_cast<std::size_t>(cfg.replicates);
+    analysis::ProgressReporter progress(std::cerr, tty, total);
+    analysis::SweepOptions so;
+    so.comm = comm;
+    so.command = command_line(sub);
+    so.block_drivers = o->block_drivers;
+    so.cancelled = [] { return g_interrupted.load() != 0; };
+    so.resume = o->resume;
+    so.force = o->force;
     if (!o->quiet)
       std::fprintf(stderr,
                    "drivepop sweep: %s: %zu variants x %zu drivers x %lld replicates = %zu runs, "
-                   "adaptation %s, %d threads\n",
+                   "adaptation %s, %d threads x %d ranks%s\n",
                    default_study ? "default study" : o->config_toml.c_str(), variants,
                    drivers.size(), static_cast<long long>(cfg.replicates), total,
-                   cfg.population.adaptation.c_str(), tbb::this_task_arena::max_concurrency());
-    analysis::ProgressReporter progress(std::cerr, tty, total);
-    analysis::SweepOptions so;
-    so.command = command_line(sub);
-    so.block_drivers = o->block_drivers;
-    so.cancelled = [] { return g_interrupted.load(); };
+                   cfg.population.adaptation.c_str(), tbb::this_task_arena::max_concurrency(),
+                   comm ? comm->size() : 1, o->resume ? ", resuming" : "");
     if (!o->quiet) so.progress = [&](std::size_t done, std::size_t) { progress.update(done); };
 
-    const analysis::SweepReport rep = analysis::run_sweep(cfg, drivers, o->out, so);
+    analysis::SweepReport rep;
+    try {
+      rep = analysis::run_sweep(cfg, drivers, o->out, so);
+    } catch (const std::exception& e) {
+      if (!comm) throw;
+      // A rank that fails alone would leave the others waiting in a collective call.
+      std::fprintf(stderr, "drivepop: rank %d: %s\n", comm->rank(), e.what());
+      std::fflush(stderr);
+      analysis::mpi_abort(1);
+    }
     if (!o->quiet) progress.finish(rep.runs_done);
+    mpi.reset();  // MPI_Finalize before any exit
+    if (!lead) return;
     if (!rep.complete) {
-      std::fprintf(stderr, "drivepop: interrupted: %zu of %zu runs written to %s (complete = 0)\n",
+      std::fprintf(stderr,
+                   "drivepop: interrupted: %zu of %zu runs written to %s.part (complete = 0; "
+                   "--resume continues it)\n",
                    rep.runs_done, rep.runs_total, o->out.c_str());
       std::fflush(stdout);
-      std::exit(130);
+      std::exit(g_interrupted.load() == SIGTERM ? 143 : 130);
     }
     std::printf("%s", analysis::format_stability_map(rep).c_str());
     std::printf(

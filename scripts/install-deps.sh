@@ -1,7 +1,18 @@
 #!/usr/bin/env bash
 # Installs drivepop's build, test and plotting dependencies from Debian 12's packages.
 # Idempotent: installs only what is missing; safe to run again. Needs root (or sudo).
+#   scripts/install-deps.sh          the serial build (the default, MPI-free)
+#   scripts/install-deps.sh --mpi    also OpenMPI and Debian's parallel HDF5 for
+#                                    -DDRIVEPOP_MPI=ON (docs/distributed.md)
 set -euo pipefail
+
+with_mpi=0
+for arg in "$@"; do
+  case "$arg" in
+    --mpi) with_mpi=1 ;;
+    *) echo "install-deps: unknown option '$arg' (only --mpi)" >&2; exit 2 ;;
+  esac
+done
 
 packages=(
   build-essential cmake pkg-config git
@@ -11,6 +22,9 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-h5py python3-numpy python3-matplotlib
 )
+if [ "$with_mpi" -eq 1 ]; then
+  packages+=(openmpi-bin libopenmpi-dev libhdf5-openmpi-dev)
+fi
 
 missing=()
 for p in "${packages[@]}"; do

@@ -1,17 +1,21 @@
 // `drivepop sweep`: a sweep's cells equal `drivepop simulate` of the same drivers and variant,
-// --threads does not change a bit, Ctrl-C leaves a valid file marked incomplete with exit 130,
+// --threads does not change a bit, Ctrl-C leaves a valid OUT.part marked incomplete with exit
+// 130, a sweep SIGKILLed at several points and resumed equals an uninterrupted one, a resume of
+// another sweep and a replacement of a complete file without --force are refused,
 // and bad sweep configurations are refused by key name with one line and no file.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "drivepop/analysis/io/results.hpp"
 #include "drivepop/engine/measures.hpp"
@@ -101,13 +105,13 @@ TEST_F(SweepCli, ThreadCountDoesNotChangeTheResults) {
   EXPECT_TRUE(ra.info().complete);
 }
 
-TEST_F(SweepCli, InterruptLeavesAValidIncompleteFileAndExits130) {
+TEST_F(SweepCli, InterruptLeavesAValidIncompletePartFileAndExits130) {
   // 1000 drivers x 8 variants of 300 s (2.4e8 steps, over 10 s on two cores, far longer than
   // the test waits): SIGINT a second after the file appears.
   file("c.toml",
        "[population]\nn = 1000\n[[sweep.axis]]\nparameter = \"vehicle.speed_ft_per_s\"\n"
        "start = 40.0\nstop = 120.0\ncount = 8\n");
-  const std::string out = path("int.h5");
+  const std::string out = path("int.h5"), part = out + ".part";
   const pid_t pid = fork();
   ASSERT_GE(pid, 0);
   if (pid == 0) {
@@ -118,7 +122,7 @@ TEST_F(SweepCli, InterruptLeavesAValidIncompleteFileAndExits130) {
     ::_exit(127);
   }
   const auto t0 = std::chrono::steady_clock::now();
-  while (!fs::exists(out) && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(30))
+  while (!fs::exists(part) && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(30))
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   std::this_thread::sleep_for(std::chrono::milliseconds(1000));  // some blocks are written
   ::kill(pid, SIGINT);
@@ -126,7 +130,8 @@ TEST_F(SweepCli, InterruptLeavesAValidIncompleteFileAndExits130) {
   ASSERT_EQ(::waitpid(pid, &status, 0), pid);
   ASSERT_TRUE(WIFEXITED(status)) << "killed by signal " << WTERMSIG(status);
   EXPECT_EQ(WEXITSTATUS(status), 130);
-  const ResultsReader rd(out);
+  EXPECT_FALSE(fs::exists(out));  // nothing complete-looking under the output name
+  const ResultsReader rd(part);
   EXPECT_FALSE(rd.info().complete);
   EXPECT_FALSE(rd.has_summary());
   const auto runs = rd.runs();
@@ -135,6 +140,83 @@ TEST_F(SweepCli, InterruptLeavesAValidIncompleteFileAndExits130) {
   // Written cells are finished runs; unwritten ones keep the fill value samples = -1.
   EXPECT_GT(runs.measures.front().samples, 0);
   EXPECT_EQ(runs.measures.back().samples, -1);
+}
+
+namespace {
+
+pid_t spawn_sweep(const std::vector<std::string>& args) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    ::freopen("/dev/null", "w", stderr);
+    ::freopen("/dev/null", "w", stdout);
+    std::vector<char*> argv = {const_cast<char*>(DRIVEPOP_BINARY), const_cast<char*>("sweep")};
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    ::execv(DRIVEPOP_BINARY, argv.data());
+    ::_exit(127);
+  }
+  return pid;
+}
+
+// Waits for `file`, lets the sweep run `after`, sends sig; returns the wait status.
+int interrupt(pid_t pid, const std::string& file, std::chrono::milliseconds after, int sig) {
+  const auto t0 = std::chrono::steady_clock::now();
+  while (!fs::exists(file) && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(30))
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  std::this_thread::sleep_for(after);
+  ::kill(pid, sig);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  return status;
+}
+
+}  // namespace
+
+TEST_F(SweepCli, SweepKilledAtSeveralPointsAndResumedEqualsTheUninterruptedOne) {
+  // 300 drivers x 6 variants x 120 s (2.2e7 steps, blocks of 10 drivers): seconds on two cores.
+  const std::string cfg =
+      file("k.toml",
+           "seed = 3\n[simulation]\nwarmup_s = 5.0\nduration_s = 115.0\n[population]\nn = 300\n"
+           "[[sweep.axis]]\nparameter = \"vehicle.speed_ft_per_s\"\nstart = 40.0\nstop = 120.0\n"
+           "count = 6\n");
+  const std::string ref = path("ref.h5"), out = path("k.h5"), part = out + ".part";
+  ASSERT_EQ(run("sweep -q " + cfg + " --out " + ref).status, 0);
+  const std::vector<std::string> args = {cfg, "-q", "--out", out, "--block-drivers", "10"};
+  std::vector<std::string> resume = args;
+  resume.push_back("--resume");
+  // SIGKILL early (during the first blocks), SIGKILL later, SIGTERM (clean stop, exit 143).
+  int st = interrupt(spawn_sweep(args), part, std::chrono::milliseconds(150), SIGKILL);
+  ASSERT_TRUE(WIFSIGNALED(st));
+  // A different seed or a fresh start are refused with one line; the .part stays.
+  Result r = run("sweep -q " + cfg + " --out " + out + " --seed 4 --resume");
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.out.find("seed: the file has 3, this sweep 4"), std::string::npos) << r.out;
+  EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
+  r = run("sweep -q " + cfg + " --out " + out);
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.out.find("--resume continues it"), std::string::npos) << r.out;
+  st = interrupt(spawn_sweep(resume), part, std::chrono::milliseconds(1300), SIGKILL);
+  ASSERT_TRUE(WIFSIGNALED(st));
+  st = interrupt(spawn_sweep(resume), part, std::chrono::milliseconds(700), SIGTERM);
+  ASSERT_TRUE(WIFEXITED(st));
+  EXPECT_EQ(WEXITSTATUS(st), 143);
+  EXPECT_FALSE(fs::exists(out));
+  r = run("sweep -q " + cfg + " --out " + out + " --resume");
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_FALSE(fs::exists(part));
+  const ResultsReader a(out), b(ref);
+  EXPECT_TRUE(a.info().complete);
+  const auto x = a.runs(), y = b.runs();
+  ASSERT_EQ(x.measures.size(), y.measures.size());
+  for (std::size_t i = 0; i < x.measures.size(); ++i)
+    ASSERT_TRUE(drivepop::engine::bitwise_equal(x.measures[i], y.measures[i])) << "cell " << i;
+  EXPECT_EQ(a.summary().sdlp_p95.value, b.summary().sdlp_p95.value);
+  EXPECT_EQ(a.summary().sdlp_p50.ci_low, b.summary().sdlp_p50.ci_low);
+  EXPECT_EQ(a.summary().stable_fraction.value, b.summary().stable_fraction.value);
+  // A complete file is not replaced without --force.
+  r = run("sweep -q " + cfg + " --out " + out);
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.out.find("--force replaces it"), std::string::npos) << r.out;
 }
 
 TEST_F(SweepCli, BadSweepConfigurationsAreRefusedByKeyName) {

@@ -1,6 +1,7 @@
 #include "drivepop/analysis/io/h5.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -415,6 +416,30 @@ std::vector<std::string> Dataset::read_strings() const {
   });
 }
 
+namespace {
+
+std::atomic<bool> g_collective{false};
+
+// The transfer property list of this layer's writes: default, or collective MPI-IO.
+PropListHandle transfer_plist(const std::string& what) {
+  PropListHandle dxpl(call("H5Pcreate", what, H5Pcreate, H5P_DATASET_XFER));
+#ifdef DRIVEPOP_MPI
+  if (g_collective.load())
+    call("H5Pset_dxpl_mpio", what, H5Pset_dxpl_mpio, dxpl.get(), H5FD_MPIO_COLLECTIVE);
+#endif
+  return dxpl;
+}
+
+}  // namespace
+
+void set_collective_writes(bool on) noexcept {
+  g_collective.store(on);
+}
+
+bool collective_writes() noexcept {
+  return g_collective.load();
+}
+
 template <Element T>
 void Dataset::write_slab_impl(std::span<const T> data, const std::vector<hsize_t>& offset,
                               const std::vector<hsize_t>& count) {
@@ -422,10 +447,49 @@ void Dataset::write_slab_impl(std::span<const T> data, const std::vector<hsize_t
     throw std::invalid_argument("h5: slab of " + where() + ": " + std::to_string(data.size()) +
                                 " values for count " + dims_text(count));
   DataspaceHandle file_space = select_slab(*this, offset, count);
-  if (data.empty()) return;
+  if (data.empty()) {
+    write_nothing();
+    return;
+  }
   Dataspace mem = Dataspace::simple(count);
-  call("H5Dwrite", where(), H5Dwrite, id(), mem_type<T>(), mem.id(), file_space.get(), H5P_DEFAULT,
+  PropListHandle dxpl = transfer_plist(where());
+  call("H5Dwrite", where(), H5Dwrite, id(), mem_type<T>(), mem.id(), file_space.get(), dxpl.get(),
        static_cast<const void*>(data.data()));
+}
+
+void Dataset::write_nothing() {
+  if (!g_collective.load()) return;
+  DataspaceHandle file_space(call("H5Dget_space", where(), H5Dget_space, id()));
+  call("H5Sselect_none", where(), H5Sselect_none, file_space.get());
+  const hsize_t one = 1;
+  DataspaceHandle mem(call("H5Screate_simple", where(), H5Screate_simple, 1, &one, nullptr));
+  call("H5Sselect_none", where(), H5Sselect_none, mem.get());
+  DatatypeHandle type(call("H5Dget_type", where(), H5Dget_type, id()));
+  PropListHandle dxpl = transfer_plist(where());
+  const double dummy = 0.0;
+  call("H5Dwrite", where(), H5Dwrite, id(), type.get(), mem.get(), file_space.get(), dxpl.get(),
+       static_cast<const void*>(&dummy));
+}
+
+void Dataset::write_elements(std::span<const std::uint8_t> values, std::span<const hsize_t> index) {
+  if (values.size() != index.size())
+    throw std::invalid_argument("h5: write_elements of " + where() + ": " +
+                                std::to_string(values.size()) + " values for " +
+                                std::to_string(index.size()) + " positions");
+  if (dims().size() != 1)
+    throw std::invalid_argument("h5: write_elements of " + where() + ": needs a 1-D dataset");
+  if (values.empty()) {
+    write_nothing();
+    return;
+  }
+  DataspaceHandle file_space(call("H5Dget_space", where(), H5Dget_space, id()));
+  call("H5Sselect_elements", where(), H5Sselect_elements, file_space.get(), H5S_SELECT_SET,
+       index.size(), index.data());
+  const hsize_t n = values.size();
+  DataspaceHandle mem(call("H5Screate_simple", where(), H5Screate_simple, 1, &n, nullptr));
+  PropListHandle dxpl = transfer_plist(where());
+  call("H5Dwrite", where(), H5Dwrite, id(), mem_type<std::uint8_t>(), mem.get(), file_space.get(),
+       dxpl.get(), static_cast<const void*>(values.data()));
 }
 
 void Dataset::write_slab(std::span<const double> data, const std::vector<hsize_t>& offset,
@@ -666,6 +730,20 @@ File File::open(const std::string& path, Access access) {
   const unsigned flags = access == Access::read_only ? H5F_ACC_RDONLY : H5F_ACC_RDWR;
   FileHandle f(call("H5Fopen", path, H5Fopen, path.c_str(), flags, H5P_DEFAULT));
   return File(std::move(f), path);
+}
+
+File File::open_parallel(const std::string& path, const void* mpi_comm) {
+#ifdef DRIVEPOP_MPI
+  PropListHandle fapl(call("H5Pcreate", path, H5Pcreate, H5P_FILE_ACCESS));
+  call("H5Pset_fapl_mpio", path, H5Pset_fapl_mpio, fapl.get(),
+       *static_cast<const MPI_Comm*>(mpi_comm), MPI_INFO_NULL);
+  FileHandle f(call("H5Fopen", path, H5Fopen, path.c_str(), H5F_ACC_RDWR, fapl.get()));
+  return File(std::move(f), path);
+#else
+  (void)mpi_comm;
+  throw std::logic_error("h5::File::open_parallel('" + path +
+                         "'): this drivepop is built without MPI (-DDRIVEPOP_MPI=ON)");
+#endif
 }
 
 Group File::root() const {

@@ -162,19 +162,47 @@ void write_atomically(const std::string& path,
 // ---- ResultsWriter ------------------------------------------------------------------------
 
 ResultsWriter::ResultsWriter(const std::string& path, const ResultsHeader& header, Mode mode)
-    : path_(path), write_path_(mode == Mode::atomic ? part_path(path) : path), mode_(mode) {
+    : path_(path), write_path_(mode == Mode::in_place ? path : part_path(path)), mode_(mode) {
   try {
     file_.emplace(h5::File::create(write_path_));
     write_root_attributes(*file_, kResultsFormat, kResultsFormatVersion, header);
     file_->flush();
   } catch (...) {
     file_.reset();
-    if (mode_ == Mode::atomic) {
+    if (mode_ != Mode::in_place) {
       std::error_code ec;
       std::filesystem::remove(write_path_, ec);
     }
     throw;
   }
+}
+
+ResultsWriter::ResultsWriter(const std::string& path, ResumeTag, const void* mpi_comm)
+    : path_(path), write_path_(part_path(path)), mode_(Mode::checkpointed) {
+  file_.emplace(mpi_comm ? h5::File::open_parallel(write_path_, mpi_comm)
+                         : h5::File::open(write_path_, h5::Access::read_write));
+  const FileInfo info = read_file_info(*file_);
+  require_format(info, kResultsFormat, kResultsFormatVersion, write_path_);
+  open_runs();
+}
+
+void ResultsWriter::open_runs() {
+  h5::Group root = file_->root();
+  if (!root.is_group("runs") || !root.is_group("drivers"))
+    throw FormatError("'" + write_path_ + "' has no /runs or /drivers to resume");
+  h5::Group group = root.open_group("runs");
+  run_sets_.clear();
+  for (const auto& f : kRunFields) run_sets_.push_back(group.open_dataset(f.name));
+  run_sets_.push_back(group.open_dataset("diverged"));
+  run_sets_.push_back(group.open_dataset("samples"));
+  for (const auto& f : kLinFields) run_sets_.push_back(group.open_dataset(f.name));
+  const std::vector<hsize_t> dims = run_sets_.front().dims();
+  if (dims.size() != 2 && dims.size() != 3)
+    throw FormatError("'" + write_path_ + "': /runs/ms_steer must have shape (V, N) or (V, N, R)");
+  n_variants_ = dims[0];
+  n_drivers_ = dims[1];
+  n_replicates_ = dims.size() == 3 ? dims[2] : 1;
+  runs_created_ = true;
 }
 
 void ResultsWriter::close_datasets() noexcept {
@@ -184,7 +212,7 @@ void ResultsWriter::close_datasets() noexcept {
 ResultsWriter::~ResultsWriter() {
   if (finished_) return;
   close_datasets();
-  if (mode_ == Mode::in_place && file_) {
+  if (mode_ != Mode::atomic && file_) {
     try {
       file_->flush();
     } catch (...) {  // a destructor cannot report: the file keeps complete = 0
@@ -317,6 +345,11 @@ void ResultsWriter::write_runs(const RunBlock& b, std::span<const engine::RunMea
   }
 }
 
+void ResultsWriter::write_no_runs() {
+  if (!runs_created_) throw std::logic_error("ResultsWriter::write_no_runs before create_runs");
+  for (auto& ds : run_sets_) ds.write_nothing();
+}
+
 void ResultsWriter::write_summary(const Summary& summary) {
   const std::size_t v = summary.stable_fraction.value.size();
   if (n_variants_ && *n_variants_ != v)
@@ -361,7 +394,8 @@ void ResultsWriter::finish() {
   f.flush();
   f.close();
   file_.reset();
-  if (mode_ == Mode::atomic) std::filesystem::rename(write_path_, path_);  // on throw: ~ removes
+  if (mode_ != Mode::in_place)
+    std::filesystem::rename(write_path_, path_);  // on throw: ~ removes (atomic) or keeps
   finished_ = true;
 }
 

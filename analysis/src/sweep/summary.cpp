@@ -34,24 +34,32 @@ Bounds wilson_interval(std::size_t k, std::size_t n, double level) {
   return b;
 }
 
-double quantile_sorted(std::span<const double> sorted, double p) {
-  if (sorted.empty()) throw std::invalid_argument("quantile_sorted: no values");
+QuantileRanks quantile_ranks(std::size_t n, double p) {
+  if (n == 0) throw std::invalid_argument("quantile_ranks: no values");
   if (!(p >= 0.0 && p <= 1.0))
-    throw std::invalid_argument("quantile_sorted: p = " + std::to_string(p) +
+    throw std::invalid_argument("quantile_ranks: p = " + std::to_string(p) +
                                 " violates 0 <= p <= 1");
-  const double h = p * static_cast<double>(sorted.size() - 1);
+  const double h = p * static_cast<double>(n - 1);
   const auto lo = static_cast<std::size_t>(std::floor(h));
-  const std::size_t hi = std::min(lo + 1, sorted.size() - 1);
-  return sorted[lo] + (h - static_cast<double>(lo)) * (sorted[hi] - sorted[lo]);
+  return {lo, std::min(lo + 1, n - 1), h - static_cast<double>(lo)};
 }
 
-Bounds quantile_interval_sorted(std::span<const double> sorted, double p, double level) {
-  check_level(level, "quantile_interval_sorted");
-  if (sorted.empty()) throw std::invalid_argument("quantile_interval_sorted: no values");
+double quantile_sorted(std::span<const double> sorted, double p) {
+  if (sorted.empty()) throw std::invalid_argument("quantile_sorted: no values");
+  const QuantileRanks q = quantile_ranks(sorted.size(), p);
+  return sorted[q.lo] + q.frac * (sorted[q.hi] - sorted[q.lo]);
+}
+
+double quantile_from(const QuantileRanks& q, double at_lo, double at_hi) {
+  return at_lo + q.frac * (at_hi - at_lo);
+}
+
+IntervalRanks quantile_interval_ranks(std::size_t n, double p, double level) {
+  check_level(level, "quantile_interval_ranks");
+  if (n == 0) throw std::invalid_argument("quantile_interval_ranks: no values");
   if (!(p > 0.0 && p < 1.0))
-    throw std::invalid_argument("quantile_interval_sorted: p = " + std::to_string(p) +
+    throw std::invalid_argument("quantile_interval_ranks: p = " + std::to_string(p) +
                                 " violates 0 < p < 1");
-  const std::size_t n = sorted.size();
   const boost::math::binomial_distribution<double> bin(static_cast<double>(n), p);
   const double alpha = 0.5 * (1.0 - level);
   // Ranks are 1-based: P(X_(l) <= q) = P(B >= l), P(X_(u) >= q) = P(B <= u - 1). Both
@@ -73,7 +81,13 @@ Bounds quantile_interval_sorted(std::span<const double> sorted, double p, double
   std::size_t u = first([&](std::size_t r) { return cdf(r - 1) >= 1.0 - alpha; });
   l = std::clamp<std::size_t>(l, 1, n);
   u = std::clamp<std::size_t>(u, 1, n);
-  return {sorted[l - 1], sorted[u - 1]};
+  return {l - 1, u - 1};
+}
+
+Bounds quantile_interval_sorted(std::span<const double> sorted, double p, double level) {
+  if (sorted.empty()) throw std::invalid_argument("quantile_interval_sorted: no values");
+  const IntervalRanks r = quantile_interval_ranks(sorted.size(), p, level);
+  return {sorted[r.low], sorted[r.high]};
 }
 
 VariantSummary summarize_variant(const VariantCells& c) {

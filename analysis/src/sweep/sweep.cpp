@@ -15,6 +15,11 @@
 #include <tbb/parallel_pipeline.h>
 #include <tbb/task_arena.h>
 
+#include "drivepop/analysis/distributed/comm.hpp"
+#include "drivepop/analysis/io/checkpoint.hpp"
+#include "drivepop/analysis/sweep/block.hpp"
+#include "drivepop/analysis/sweep/plan.hpp"
+#include "drivepop/analysis/sweep/writer.hpp"
 #include "drivepop/engine/closed_loop.hpp"
 #include "drivepop/engine/stability.hpp"
 #include "drivepop/population/model.hpp"
@@ -24,8 +29,7 @@
 namespace drivepop::analysis {
 namespace {
 
-constexpr double kTargetBlockSteps = 4e6;  // steps per block when block_drivers = 0
-constexpr double kFlushEvery_s = 1.0;      // at most one H5Fflush a second
+constexpr double kFlushEvery_s = 1.0;  // at most one H5Fflush a second
 
 std::string num(double v) {
   char buf[32];
@@ -48,14 +52,6 @@ std::string_view gust_kind_of(const std::string& key) {
   if (starts_with(key, "gust.sine_")) return "sine";
   return "";
 }
-
-struct Block {
-  std::size_t variant = 0, driver_begin = 0, driver_end = 0;
-  std::vector<engine::RunMeasures> runs;  // drivers x replicates
-  std::vector<LinearStabilityRow> linear;
-  std::vector<double> gain_factor;
-  std::vector<std::uint8_t> adapted;
-};
 
 }  // namespace
 
@@ -185,11 +181,9 @@ Config default_study_config() {
   return c;
 }
 
-SweepReport run_sweep(const Config& cfg, const std::vector<engine::Driver>& drivers,
-                      const std::string& path, const SweepOptions& opt) {
-  SweepReport rep;
-  rep.variant_list = expand_variants(cfg);
-  const AdaptationRule rule = parse_adaptation(cfg.population.adaptation);
+namespace {
+
+void validate_drivers(const std::vector<engine::Driver>& drivers) {
   if (drivers.empty()) throw std::invalid_argument("sweep: no drivers");
   for (std::size_t i = 0; i < drivers.size(); ++i) {
     try {
@@ -198,218 +192,222 @@ SweepReport run_sweep(const Config& cfg, const std::vector<engine::Driver>& driv
       throw std::invalid_argument("sweep: driver " + std::to_string(i) + ": " + e.what());
     }
   }
-  const std::size_t V = rep.variant_list.size(), N = drivers.size();
-  const std::size_t R = static_cast<std::size_t>(cfg.replicates);
-  rep.variants = V, rep.drivers = N, rep.replicates = R, rep.runs_total = V * N * R;
+}
 
-  // Per variant: the vehicle; per driver: the characteristic the rule keeps (reference vehicle).
-  const engine::Vehicle reference = make_vehicle(cfg.vehicle);
-  std::vector<engine::Vehicle> vehicles;
+SweepPlan plan_of(const Config& cfg, const std::vector<SweepVariant>& variants, std::size_t N,
+                  std::size_t block_drivers) {
   std::int64_t max_steps = 1;
-  for (const auto& v : rep.variant_list) {
-    vehicles.push_back(make_vehicle(v.config.vehicle));
-    const std::int64_t s = engine::steps_per_run(v.config.simulation);
-    max_steps = std::max(max_steps, s);
-  }
-  std::vector<double> characteristic(N, std::numeric_limits<double>::quiet_NaN());
-  if (rule != AdaptationRule::kFixed)
-    tbb::parallel_for(std::size_t{0}, N, [&](std::size_t i) {
-      characteristic[i] = adaptation_characteristic(rule, reference, drivers[i]);
-    });
+  for (const auto& v : variants)
+    max_steps = std::max(max_steps, engine::steps_per_run(v.config.simulation));
+  return plan_sweep(variants.size(), N, static_cast<std::size_t>(cfg.replicates), block_drivers,
+                    max_steps);
+}
 
-  std::size_t B = opt.block_drivers;
-  if (B == 0)
-    B = static_cast<std::size_t>(
-        std::ceil(kTargetBlockSteps / (static_cast<double>(max_steps) * static_cast<double>(R))));
-  B = std::clamp<std::size_t>(B, 1, N);
-  const std::size_t ranges = (N + B - 1) / B;
-  rep.block_drivers = B;
-  rep.blocks = ranges * V;
+// The blocks this rank computes in this session, in index order: those not done it owns.
+std::vector<std::size_t> blocks_to_run(const std::vector<std::uint8_t>& done, int rank, int ranks) {
+  std::vector<std::size_t> out;
+  for (std::size_t b = 0; b < done.size(); ++b)
+    if (!done[b] && block_owner(b, ranks) == rank) out.push_back(b);
+  return out;
+}
 
-  ResultsWriter w(path, ResultsHeader{cfg.seed, to_toml(cfg), opt.command},
-                  ResultsWriter::Mode::in_place);
-  h5::Group root = w.file().root();
-  root.set_attribute("adaptation", to_string(rule));
-  root.set_attribute("sweep_combine", cfg.sweep_combine);
-  w.write_drivers(drivers);
-  w.write_variants(variants_table(cfg, rep.variant_list));
-  {
-    h5::Group vg = root.open_group("variants");
-    vg.set_attribute("adaptation", to_string(rule));
-    vg.set_attribute("combine", cfg.sweep_combine);
-    std::string axes;
-    for (const auto& a : cfg.sweep_axes) axes += (axes.empty() ? "" : ",") + a.parameter;
-    vg.set_attribute("axes", axes);
-    vg.set_attribute("description",
-                     "one dataset per sweep axis (the configuration key), value per variant; "
-                     "variant v is the RunKey variant index of its runs");
-  }
-  w.create_runs(V, N, R);
-  std::optional<h5::Dataset> factor_set, adapted_set;
-  if (rule != AdaptationRule::kFixed) {
-    h5::Group ag = root.create_group("adaptation");
-    ag.set_attribute("rule", to_string(rule));
-    ag.set_attribute("description",
-                     "k_y and k_psi of driver n on variant v are the sampled gains times "
-                     "gain_factor[v, n], chosen to keep reference_characteristic[n] of the "
-                     "reference (un-swept) vehicle; adapted = 0: the rule could not be met and "
-                     "the sampled gains were used (docs/sweeps.md)");
-    ag.write("reference_characteristic", std::span<const double>(characteristic), {}, "rad/s")
-        .set_attribute("description", rule == AdaptationRule::kCrossover
-                                          ? "gain crossover frequency of the driver's loop"
-                                          : "natural frequency of the least damped mode");
-    factor_set = ag.create_dataset<double>("gain_factor", {V, N}, "1");
-    adapted_set = ag.create_dataset<std::uint8_t>("adapted", {V, N}, {}, std::uint8_t{0});
-  }
-  w.flush();
+std::size_t runs_of(const SweepPlan& plan, const std::vector<std::uint8_t>& done) {
+  std::size_t runs = 0;
+  for (std::size_t b = 0; b < done.size(); ++b)
+    if (done[b]) runs += plan.block(b).drivers() * plan.replicates;
+  return runs;
+}
 
-  std::vector<engine::RunMeasures> all_runs(V * N * R);
-  std::vector<LinearStabilityRow> all_linear(V * N);
-  std::vector<std::uint8_t> all_adapted(V * N, 1);
-  const engine::Kernel& kernel = opt.kernel ? *opt.kernel : engine::default_kernel();
+// A round of the writer: this rank's block, or none (a rank with fewer blocks still takes
+// part in every collective write of a distributed sweep).
+struct Round {
+  std::optional<BlockSpan> span;
+  std::optional<BlockResult> result;
+};
 
-  std::size_t next = 0, done = 0;
+// Computes this rank's blocks in parallel and writes them in order from one serial stage (one
+// HDF5 call at a time), in `rounds` rounds (every rank the same number), checkpointing at most
+// about once a second. A stop (cancelled) is agreed by all ranks at a round, after which
+// nothing more is written. Returns the runs this rank wrote.
+std::size_t run_blocks(const SweepContext& ctx, const SweepPlan& plan,
+                       const std::vector<std::size_t>& mine, std::size_t rounds, SweepWriter& out,
+                       const SweepOptions& opt, Comm& comm, std::size_t runs_before,
+                       SweepReport& rep) {
+  const bool distributed = comm.distributed();
+  std::size_t next = 0, written = 0;
+  std::atomic<bool> stopping{false};
   auto last_flush = std::chrono::steady_clock::now();
-  const auto t0 = std::chrono::steady_clock::now();
   const std::size_t tokens =
       2 * static_cast<std::size_t>(std::max(1, tbb::this_task_arena::max_concurrency()));
-
+  auto cancelled = [&] { return opt.cancelled && opt.cancelled(); };
   tbb::parallel_pipeline(
-      tokens,
-      tbb::make_filter<void, std::shared_ptr<Block>>(
-          tbb::filter_mode::serial_in_order,
-          [&](tbb::flow_control& fc) -> std::shared_ptr<Block> {
-            if (next >= rep.blocks || (opt.cancelled && opt.cancelled())) {
-              fc.stop();
-              return nullptr;
-            }
-            auto b = std::make_shared<Block>();
-            const std::size_t range = next / V;
-            b->variant = next % V;
-            b->driver_begin = range * B;
-            b->driver_end = std::min(N, b->driver_begin + B);
-            ++next;
-            return b;
-          }) &
-          tbb::make_filter<
-              std::shared_ptr<Block>,
-              std::shared_ptr<Block>>(tbb::filter_mode::parallel,
-                                      [&](std::shared_ptr<Block> b) {
-                                        const std::size_t v = b->variant,
-                                                          nd = b->driver_end - b->driver_begin;
-                                        const Config& vc = rep.variant_list[v].config;
-                                        b->runs.resize(nd * R);
-                                        b->linear.resize(nd);
-                                        b->gain_factor.resize(nd);
-                                        b->adapted.resize(nd);
-                                        std::vector<engine::Driver> run_drivers(nd * R);
-                                        std::vector<engine::RunKey> keys(nd * R);
-                                        tbb::parallel_for(std::size_t{0}, nd, [&](std::size_t j) {
-                                          const std::size_t n = b->driver_begin + j;
-                                          const Adapted a =
-                                              adapt_driver(rule, reference, vehicles[v], drivers[n],
-                                                           characteristic[n]);
-                                          const engine::LinearStability s =
-                                              engine::linear_stability(vehicles[v], a.driver);
-                                          b->linear[j] = {s.max_real, s.damping, s.freq_rad_per_s};
-                                          b->gain_factor[j] = a.gain_factor;
-                                          b->adapted[j] = a.adapted ? 1 : 0;
-                                          for (std::size_t r = 0; r < R; ++r) {
-                                            run_drivers[j * R + r] = a.driver;
-                                            keys[j * R + r] = {cfg.seed, v, n, r};
-                                          }
-                                        });
-                                        kernel.run({vehicles[v], vc.environment, vc.simulation,
-                                                    run_drivers, keys},
-                                                   b->runs);
-                                        return b;
-                                      }) &
-          tbb::make_filter<std::shared_ptr<Block>, void>(
-              tbb::filter_mode::serial_in_order, [&](std::shared_ptr<Block> b) {
-                const std::size_t v = b->variant, nd = b->driver_end - b->driver_begin;
-                w.write_runs(RunBlock{v, b->driver_begin, b->driver_end, 0, R}, b->runs, b->linear);
-                if (factor_set) {
-                  const std::vector<hsize_t> off = {v, b->driver_begin}, cnt = {1, nd};
-                  factor_set->write_slab(std::span<const double>(b->gain_factor), off, cnt);
-                  adapted_set->write_slab(std::span<const std::uint8_t>(b->adapted), off, cnt);
-                }
-                std::copy(
-                    b->runs.begin(), b->runs.end(),
-                    all_runs.begin() + static_cast<std::ptrdiff_t>((v * N + b->driver_begin) * R));
-                std::copy(
-                    b->linear.begin(), b->linear.end(),
-                    all_linear.begin() + static_cast<std::ptrdiff_t>(v * N + b->driver_begin));
-                std::copy(
-                    b->adapted.begin(), b->adapted.end(),
-                    all_adapted.begin() + static_cast<std::ptrdiff_t>(v * N + b->driver_begin));
-                // Steps actually taken: a diverged run stops at its divergence time.
-                const engine::SimulationOptions& so = rep.variant_list[v].config.simulation;
-                const auto full = static_cast<std::uint64_t>(engine::steps_per_run(so));
-                for (const auto& m : b->runs)
-                  rep.steps += m.diverged && std::isfinite(m.diverged_at_s)
-                                   ? std::min(full, static_cast<std::uint64_t>(
-                                                        std::ceil(m.diverged_at_s / so.dt_s)))
-                                   : full;
-                done += nd * R;
-                const auto now = std::chrono::steady_clock::now();
-                if (std::chrono::duration<double>(now - last_flush).count() >= kFlushEvery_s) {
-                  w.flush();
-                  last_flush = now;
-                }
-                if (opt.progress) opt.progress(done, rep.runs_total);
-              }));
+      tokens, tbb::make_filter<void, std::shared_ptr<Round>>(
+                  tbb::filter_mode::serial_in_order,
+                  [&](tbb::flow_control& fc) -> std::shared_ptr<Round> {
+                    // Serial: stop starting blocks at once; distributed: only once all ranks
+                    // agreed.
+                    if (next >= rounds || stopping.load() || (!distributed && cancelled())) {
+                      fc.stop();
+                      return nullptr;
+                    }
+                    auto r = std::make_shared<Round>();
+                    if (next < mine.size()) r->span = plan.block(mine[next]);
+                    ++next;
+                    return r;
+                  }) &
+                  tbb::make_filter<std::shared_ptr<Round>, std::shared_ptr<Round>>(
+                      tbb::filter_mode::parallel,
+                      [&](std::shared_ptr<Round> r) {
+                        if (r->span && !stopping.load())
+                          r->result.emplace(run_block(ctx, *r->span, plan.replicates));
+                        return r;
+                      }) &
+                  tbb::make_filter<std::shared_ptr<Round>, void>(
+                      tbb::filter_mode::serial_in_order, [&](std::shared_ptr<Round> r) {
+                        if (stopping.load()) return;  // agreed stop: later rounds are dropped
+                        if (r->result) {
+                          out.write(*r->result);
+                          rep.steps += r->result->steps;
+                          rep.unadapted += r->result->counts.unadapted;
+                          written += r->result->runs.size();
+                        } else {
+                          out.write_nothing();
+                        }
+                        const auto now = std::chrono::steady_clock::now();
+                        bool flush = std::chrono::duration<double>(now - last_flush).count() >=
+                                     kFlushEvery_s;
+                        if (distributed) {  // every round, all ranks agree on stop and flush
+                          const bool stop = comm.any(cancelled());
+                          flush = comm.any(flush);
+                          if (stop) {
+                            out.checkpoint();
+                            stopping.store(true);
+                            return;
+                          }
+                        }
+                        if (flush) {
+                          out.checkpoint();
+                          last_flush = now;
+                        }
+                        if (opt.progress)
+                          opt.progress(std::min(plan.runs(), runs_before + written * comm.size()),
+                                       plan.runs());
+                      }));
+  return written;
+}
 
+std::size_t runs_of_blocks(const SweepPlan& plan, const std::vector<std::size_t>& blocks) {
+  std::size_t runs = 0;
+  for (std::size_t b : blocks) runs += plan.block(b).drivers() * plan.replicates;
+  return runs;
+}
+
+// Rank 0 prepares the file (checks the output, creates <path>.part or checks the resumed
+// one's identity) and learns which blocks are done; every rank gets the outcome.
+struct Prepared {
+  SweepPlan plan;
+  CheckpointIdentity id;
+  std::vector<std::uint8_t> done;
+};
+
+Prepared prepare(const Config& cfg, const std::vector<engine::Driver>& drivers,
+                 const std::string& path, const SweepOptions& opt, const SweepReport& rep,
+                 const SweepContext& ctx, Comm& comm) {
+  Prepared p;
+  p.plan = plan_of(cfg, rep.variant_list, drivers.size(), opt.block_drivers);
+  p.id = {cfg.seed,        std::string(software_version()),
+          to_toml(cfg),    drivers_hash(drivers),
+          p.plan.blocks(), p.plan.block_drivers};
+  const StartMode mode = opt.resume ? StartMode::resume : StartMode::fresh;
+  std::string error;
+  std::uint64_t block_drivers = p.plan.block_drivers;
+  if (comm.rank() == 0) {
+    try {
+      check_output(path, mode, opt.force);
+      if (mode == StartMode::resume) {  // the file's block size (results do not depend on it)
+        std::uint64_t stored = 0;
+        try {
+          stored = Checkpoint::open(h5::File::open(part_path(path))).identity().block_drivers;
+        } catch (const std::exception&) {  // the resume below says what is wrong
+        }
+        if (opt.block_drivers == 0 && stored > 0) {
+          p.plan = plan_of(cfg, rep.variant_list, drivers.size(), stored);
+          p.id.blocks = p.plan.blocks();
+          p.id.block_drivers = p.plan.block_drivers;
+        }
+        p.done = SweepWriter(path, p.plan, p.id).done_on_open();
+      } else {
+        p.done = SweepWriter(path, ResultsHeader{cfg.seed, to_toml(cfg), opt.command}, cfg,
+                             rep.variant_list, ctx, p.plan, p.id)
+                     .done_on_open();
+      }
+      block_drivers = p.plan.block_drivers;
+    } catch (const std::exception& e) {
+      error = e.what();
+      if (!comm.distributed()) throw;
+    }
+  }
+  if (!comm.distributed()) return p;
+  error = comm.broadcast_string(error, 0);
+  if (!error.empty()) throw SweepFileError(error);
+  std::vector<unsigned char> bytes(p.done.begin(), p.done.end());
+  comm.broadcast(bytes, 0);
+  block_drivers = comm.max(comm.rank() == 0 ? block_drivers : 0);
+  p.plan = plan_of(cfg, rep.variant_list, drivers.size(), block_drivers);
+  p.id.blocks = p.plan.blocks();
+  p.id.block_drivers = p.plan.block_drivers;
+  p.done.assign(bytes.begin(), bytes.end());
+  return p;
+}
+
+}  // namespace
+
+SweepReport run_sweep(const Config& cfg, const std::vector<engine::Driver>& drivers,
+                      const std::string& path, const SweepOptions& opt) {
+  SweepReport rep;
+  rep.variant_list = expand_variants(cfg);
+  validate_drivers(drivers);
+  Comm& comm = opt.comm ? *opt.comm : serial_comm();
+  rep.rank = comm.rank();
+  rep.ranks = comm.size();
+  const SweepContext ctx = make_context(cfg, rep.variant_list, drivers, opt.kernel);
+  const Prepared p = prepare(cfg, drivers, path, opt, rep, ctx, comm);
+  const SweepPlan& plan = p.plan;
+  rep.variants = plan.variants, rep.drivers = plan.drivers, rep.replicates = plan.replicates;
+  rep.runs_total = plan.runs();
+  rep.block_drivers = plan.block_drivers;
+  rep.blocks = plan.blocks();
+
+  // Every rank opens the file (serial: reopens the one rank 0 prepared) and writes its blocks.
+  std::optional<SweepWriter> out;
+  out.emplace(path, plan, p.id, comm.distributed() ? comm.native() : nullptr);
+  h5::set_collective_writes(comm.distributed());
+  const std::vector<std::size_t> mine = blocks_to_run(p.done, comm.rank(), comm.size());
+  const std::size_t rounds = comm.max(mine.size());
+  const std::size_t runs_before = runs_of(plan, p.done);
+  const auto t0 = std::chrono::steady_clock::now();
+  std::size_t written = 0;
+  try {
+    written = run_blocks(ctx, plan, mine, rounds, *out, opt, comm, runs_before, rep);
+    out->checkpoint();
+    out->checkpoint();  // the last blocks' done flags reach the disk too
+  } catch (...) {
+    h5::set_collective_writes(false);
+    throw;
+  }
+  out.reset();  // collective close
+  h5::set_collective_writes(false);
   rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  rep.runs_done = done;
-  for (std::uint8_t a : all_adapted) rep.unadapted += a == 0;
-  if (done < rep.runs_total) {  // cancelled: leave a valid file with complete = 0
-    w.flush();
-    return rep;
+  const bool all_written = !comm.any(written < runs_of_blocks(plan, mine));
+  rep.runs_done = runs_before + (all_written ? plan.runs() - runs_before : written);
+  if (!all_written) return rep;  // cancelled: <path>.part keeps complete = 0
+  if (comm.rank() == 0) {        // the reduction streams /runs: one process, the serial driver
+    SweepWriter fin(path, plan, p.id);
+    rep.summaries = fin.finish(rep.variant_list);
+    rep.unadapted = 0;
+    for (const auto& c : fin.final_counts()) rep.unadapted += c.unadapted;
   }
-
-  std::vector<std::int64_t> runs_n, stable_n, diverged_n, sdlp_n, lane_n, unadapted_n;
-  for (std::size_t v = 0; v < V; ++v) {
-    VariantCells cells;
-    cells.runs = std::span<const engine::RunMeasures>(all_runs).subspan(v * N * R, N * R);
-    cells.linear = std::span<const LinearStabilityRow>(all_linear).subspan(v * N, N);
-    cells.censored_sdlp_ft = rep.variant_list[v].config.simulation.divergence_bound_ft;
-    const VariantSummary s = summarize_variant(cells);
-    rep.summaries.push_back(s);
-    runs_n.push_back(static_cast<std::int64_t>(s.runs));
-    stable_n.push_back(static_cast<std::int64_t>(s.stable));
-    diverged_n.push_back(static_cast<std::int64_t>(s.diverged));
-    sdlp_n.push_back(static_cast<std::int64_t>(s.sdlp_runs));
-    lane_n.push_back(static_cast<std::int64_t>(s.lane_exceed));
-    unadapted_n.push_back(static_cast<std::int64_t>(
-        std::count(all_adapted.begin() + static_cast<std::ptrdiff_t>(v * N),
-                   all_adapted.begin() + static_cast<std::ptrdiff_t>((v + 1) * N), 0)));
-  }
-  w.write_summary(to_summary(rep.summaries));
-  {
-    h5::Group sg = root.open_group("summary");
-    sg.set_attribute("ci_level", kConfidenceLevel);
-    sg.set_attribute("ci_method",
-                     "fractions: Wilson score interval; sdlp_p50/p95: distribution-free "
-                     "order-statistic interval (binomial ranks); see docs/sweeps.md");
-    sg.set_attribute("sdlp_censoring",
-                     "a variant with sdlp_runs = 0 (every run diverged) has sdlp_p50, sdlp_p95 "
-                     "and their bounds set to simulation.divergence_bound_ft");
-    sg.write("runs", std::span<const std::int64_t>(runs_n))
-        .set_attribute("description", "runs of the variant (drivers x replicates)");
-    sg.write("stable_count", std::span<const std::int64_t>(stable_n))
-        .set_attribute("description", "drivers whose linear loop is stable (lin_max_real < 0)");
-    sg.write("diverged_count", std::span<const std::int64_t>(diverged_n))
-        .set_attribute("description", "runs that diverged");
-    sg.write("sdlp_runs", std::span<const std::int64_t>(sdlp_n))
-        .set_attribute("description", "non-diverged runs the SDLP percentiles are over");
-    sg.write("lane_exceed_count", std::span<const std::int64_t>(lane_n))
-        .set_attribute("description", "runs that left the lane (or diverged)");
-    sg.write("unadapted_count", std::span<const std::int64_t>(unadapted_n))
-        .set_attribute("description",
-                       "drivers the adaptation rule could not adapt (kept as "
-                       "sampled); 0 with adaptation = fixed");
-  }
-  w.finish();
+  comm.barrier();
   rep.complete = true;
   return rep;
 }

@@ -7,7 +7,9 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <atomic>
+#include <cstring>
 #include <filesystem>
 #include <stdexcept>
 #include <string>
@@ -17,8 +19,10 @@
 #include <unistd.h>
 
 #include "drivepop/analysis/config/config.hpp"
+#include "drivepop/analysis/io/checkpoint.hpp"
 #include "drivepop/analysis/io/results.hpp"
 #include "drivepop/analysis/sweep/simulate.hpp"
+#include "drivepop/analysis/sweep/writer.hpp"
 #include "drivepop/engine/measures.hpp"
 
 namespace fs = std::filesystem;
@@ -220,7 +224,7 @@ TEST_F(Sweep, ResultsDoNotDependOnThreadsOrBlockSize) {
   }
 }
 
-TEST_F(Sweep, CancelledSweepLeavesAValidIncompleteFile) {
+TEST_F(Sweep, CancelledSweepLeavesAValidIncompletePartFile) {
   const std::string p = temp_path("cancelled.h5");
   analysis::SweepOptions o;
   o.block_drivers = 4;
@@ -230,15 +234,120 @@ TEST_F(Sweep, CancelledSweepLeavesAValidIncompleteFile) {
   EXPECT_FALSE(rep.complete);
   EXPECT_EQ(rep.runs_done, 2u * 4u * 2u);
   EXPECT_LT(rep.runs_done, rep.runs_total);
-  const analysis::ResultsReader rd(p);
+  EXPECT_FALSE(fs::exists(p));  // nothing looks complete under the output name
+  const analysis::ResultsReader rd(analysis::part_path(p));
   EXPECT_FALSE(rd.info().complete);
   EXPECT_FALSE(rd.has_summary());
   // The blocks written are the first two (driver range 0, variants 0 and 1), equal to the
-  // complete sweep's cells.
+  // complete sweep's cells, and they are marked done.
   const analysis::RunsData runs = rd.runs(), ref = analysis::ResultsReader(*path_).runs();
   for (std::size_t v = 0; v < 2; ++v)
     for (std::size_t n = 0; n < 4; ++n)
       EXPECT_TRUE(engine::bitwise_equal(runs.at(v, n, 1), ref.at(v, n, 1)));
+  const auto done = analysis::Checkpoint::open(rd.file()).read_done();
+  ASSERT_EQ(done.size(), rep.blocks);
+  EXPECT_EQ(done[0] + done[1], 2);
+  EXPECT_EQ(std::count(done.begin(), done.end(), 1), 2);
+  fs::remove(analysis::part_path(p));
+}
+
+namespace {
+
+void expect_same_file(const std::string& a, const std::string& b) {
+  const analysis::ResultsReader ra(a), rb(b);
+  EXPECT_TRUE(ra.info().complete);
+  const analysis::RunsData x = ra.runs(), y = rb.runs();
+  ASSERT_EQ(x.measures.size(), y.measures.size());
+  for (std::size_t i = 0; i < x.measures.size(); ++i) {
+    ASSERT_TRUE(engine::bitwise_equal(x.measures[i], y.measures[i])) << "cell " << i;
+    ASSERT_EQ(std::memcmp(&x.linear[i], &y.linear[i], sizeof x.linear[i]), 0) << "cell " << i;
+  }
+  const analysis::Summary s = ra.summary(), t = rb.summary();
+  for (auto m : {&analysis::Summary::stable_fraction, &analysis::Summary::diverged_fraction,
+                 &analysis::Summary::sdlp_p50, &analysis::Summary::sdlp_p95,
+                 &analysis::Summary::lane_exceed_prob}) {
+    EXPECT_EQ((s.*m).value, (t.*m).value);
+    EXPECT_EQ((s.*m).ci_low, (t.*m).ci_low);
+    EXPECT_EQ((s.*m).ci_high, (t.*m).ci_high);
+  }
+}
+
+}  // namespace
+
+TEST_F(Sweep, ResumedSweepEqualsTheUninterruptedOne) {
+  const std::string p = temp_path("resumed.h5");
+  analysis::SweepOptions o;
+  o.block_drivers = 5;
+  std::atomic<int> polls{0};
+  o.cancelled = [&] { return ++polls > 4; };
+  ASSERT_FALSE(analysis::run_sweep(*cfg_, *drivers_, p, o).complete);
+  polls = 0;  // a second interruption, later
+  o.resume = true;
+  o.cancelled = [&] { return ++polls > 3; };
+  const analysis::SweepReport second = analysis::run_sweep(*cfg_, *drivers_, p, o);
+  ASSERT_FALSE(second.complete);
+  EXPECT_EQ(second.runs_done, 7u * 5u * 2u);  // the first 7 blocks hold 5 drivers each
+  o.cancelled = nullptr;
+  o.block_drivers = 0;  // the file's block size is kept
+  const analysis::SweepReport rep = analysis::run_sweep(*cfg_, *drivers_, p, o);
+  ASSERT_TRUE(rep.complete);
+  EXPECT_EQ(rep.block_drivers, 5u);
+  EXPECT_FALSE(fs::exists(analysis::part_path(p)));
+  expect_same_file(p, *path_);
+  for (std::size_t v = 0; v < rep.summaries.size(); ++v)
+    EXPECT_EQ(rep.summaries[v].stable, report_->summaries[v].stable);
+  fs::remove(p);
+}
+
+TEST_F(Sweep, ResumeOfAnotherSweepIsRefusedNamingTheDifference) {
+  const std::string p = temp_path("other.h5");
+  analysis::SweepOptions o;
+  o.block_drivers = 4;
+  o.cancelled = [] { return true; };
+  ASSERT_FALSE(analysis::run_sweep(*cfg_, *drivers_, p, o).complete);
+  o.resume = true;
+  auto refused = [&](const analysis::Config& c, const std::vector<engine::Driver>& d,
+                     const std::string& needle) {
+    try {
+      (void)analysis::run_sweep(c, d, p, o);
+      ADD_FAILURE() << "resume accepted; expected: " << needle;
+    } catch (const analysis::SweepFileError& e) {
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    }
+  };
+  analysis::Config c = *cfg_;
+  c.seed = 43;
+  refused(c, *drivers_, "seed: the file has 42, this sweep 43");
+  c = *cfg_;
+  c.simulation.duration_s = 21.0;
+  refused(c, *drivers_, "configuration line");
+  std::vector<engine::Driver> d = *drivers_;
+  d[3].k_y *= 1.01;
+  refused(*cfg_, d, "drivers");
+  // Fresh starts are refused while the .part exists; --force starts again.
+  o.resume = false;
+  EXPECT_THROW((void)analysis::run_sweep(*cfg_, *drivers_, p, o), analysis::SweepFileError);
+  o.force = true;
+  o.cancelled = nullptr;
+  EXPECT_TRUE(analysis::run_sweep(*cfg_, *drivers_, p, o).complete);
+  fs::remove(p);
+}
+
+TEST_F(Sweep, ACompleteFileIsReplacedOnlyWithForceAndOnlyOnCompletion) {
+  const std::string p = temp_path("keep.h5");
+  fs::copy_file(*path_, p);
+  analysis::SweepOptions o;
+  EXPECT_THROW((void)analysis::run_sweep(*cfg_, *drivers_, p, o), analysis::SweepFileError);
+  analysis::Config other = *cfg_;
+  other.seed = 7;
+  o.force = true;
+  o.cancelled = [] { return true; };  // interrupted: the old file stays as it was
+  ASSERT_FALSE(analysis::run_sweep(other, *drivers_, p, o).complete);
+  EXPECT_EQ(analysis::ResultsReader(p).info().seed, 42u);
+  expect_same_file(p, *path_);
+  o.cancelled = nullptr;
+  ASSERT_TRUE(analysis::run_sweep(other, *drivers_, p, o).complete);
+  EXPECT_EQ(analysis::ResultsReader(p).info().seed, 7u);
   fs::remove(p);
 }
 

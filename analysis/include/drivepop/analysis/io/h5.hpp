@@ -142,6 +142,13 @@ using AttributeHandle = Handle<H5Aclose>;
 using PropListHandle = Handle<H5Pclose>;
 using DatatypeHandle = Handle<H5Tclose>;
 
+// Parallel HDF5 1.10 refuses independent writes through filters: while collective writes are
+// on (set by the one thread that does a rank's I/O), every H5Dwrite of this layer uses
+// H5FD_MPIO_COLLECTIVE, and every rank must make the same write calls in the same order
+// (Dataset::write_nothing() for a rank without data). Off by default.
+void set_collective_writes(bool on) noexcept;
+bool collective_writes() noexcept;
+
 // ---- element types ------------------------------------------------------------------------
 
 // Numeric element types of datasets. Stored little-endian: double as IEEE F64LE, integers as
@@ -264,6 +271,12 @@ class Dataset final : public Object {
   void write_slab(std::span<const std::uint64_t> data, const std::vector<hsize_t>& offset,
                   const std::vector<hsize_t>& count);
 
+  // Writes values[i] at the 1-D positions index[i] (one call, e.g. a set of flags).
+  void write_elements(std::span<const std::uint8_t> values, std::span<const hsize_t> index);
+  // Takes part in a collective write with nothing of its own (parallel HDF5: a rank with no
+  // slab for this call); a no-op without collective writes.
+  void write_nothing();
+
   void close() { handle_.close(where()); }
 
  private:
@@ -341,6 +354,10 @@ class File {
   static File create(const std::string& path);
   // Opens an existing HDF5 file; a missing or non-HDF5 file throws h5::Error.
   static File open(const std::string& path, Access access = Access::read_only);
+  // Parallel HDF5 (a build with DRIVEPOP_MPI and HDF5's MPI-IO driver): opens an existing
+  // file read-write on every rank of *mpi_comm (a pointer to an MPI_Comm); collective. Throws
+  // std::logic_error in a build without it.
+  static File open_parallel(const std::string& path, const void* mpi_comm);
 
   hid_t id() const noexcept { return handle_.get(); }
   const std::string& path() const noexcept { return path_; }

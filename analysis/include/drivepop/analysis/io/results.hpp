@@ -7,9 +7,14 @@
 // * one-shot commands (simulate, sample, stability) write atomically: the file is written as
 //   "<path>.part" and renamed to <path> by finish() only; if anything throws before, the .part
 //   file is removed (ResultsWriter::Mode::atomic, write_atomically(), write_drivers_file()).
-// * the long sweep writes in place (Mode::in_place): the root attribute `complete` is 0 while
-//   the file is written and becomes 1 in finish(); an interrupted sweep leaves a readable file
+// * Mode::in_place writes under the output name: the root attribute `complete` is 0 while the
+//   file is written and becomes 1 in finish(); an interrupted write leaves a readable file
 //   with complete = 0, its unwritten run cells at their fill values (NaN, samples = -1).
+// * the long sweep writes with checkpoints (Mode::checkpointed, docs/distributed.md): like
+//   atomic it writes "<path>.part" and renames it in finish(), but an unfinished .part is kept
+//   (complete = 0, /checkpoint says which blocks are done) so that `--resume` can reopen it
+//   (the ResumeTag constructor). An earlier complete file under <path> stays untouched until
+//   the rename.
 
 #include <cstddef>
 #include <cstdint>
@@ -140,12 +145,20 @@ void write_atomically(const std::string& path,
 
 class ResultsWriter {
  public:
-  enum class Mode { in_place, atomic };
+  enum class Mode { in_place, atomic, checkpointed };
+  struct ResumeTag {};
 
   // Creates the file (in_place: path; atomic: path + ".part"), truncating an existing one, and
   // writes the root attributes with complete = 0.
   ResultsWriter(const std::string& path, const ResultsHeader& header, Mode mode = Mode::in_place);
-  // Unfinished: in_place closes the file as it is (complete = 0); atomic removes the .part.
+  // Reopens the kept "<path>.part" of an unfinished checkpointed write, read-write, with its
+  // /runs datasets (Mode::checkpointed). Throws h5::Error if HDF5 cannot open it, FormatError
+  // if it is not a results file with /runs.
+  // With mpi_comm (a pointer to an MPI_Comm): opened on every rank with parallel HDF5, for
+  // collective slab writes (h5::File::open_parallel).
+  ResultsWriter(const std::string& path, ResumeTag, const void* mpi_comm = nullptr);
+  // Unfinished: in_place and checkpointed close the file as it is (complete = 0); atomic
+  // removes the .part.
   ~ResultsWriter();
   ResultsWriter(const ResultsWriter&) = delete;
   ResultsWriter& operator=(const ResultsWriter&) = delete;
@@ -162,6 +175,9 @@ class ResultsWriter {
   // empty (lin_* stay NaN). Throws std::invalid_argument on sizes or ranges out of /runs.
   void write_runs(const RunBlock& block, std::span<const engine::RunMeasures> measures,
                   std::span<const LinearStabilityRow> linear = {});
+  // Takes part in the collective writes of a write_runs() with nothing of its own (parallel
+  // HDF5: the same calls as a block with linear rows).
+  void write_no_runs();
   // /summary/{stable_fraction,...} shape (V), plus <name>_ci_low/_ci_high when given.
   void write_summary(const Summary& summary);
 
@@ -177,6 +193,7 @@ class ResultsWriter {
 
  private:
   void close_datasets() noexcept;
+  void open_runs();
   std::string path_;
   std::string write_path_;
   Mode mode_;

@@ -25,6 +25,20 @@ struct Bounds {
 // Wilson score interval of a binomial proportion k / n at the given two-sided level; n > 0.
 Bounds wilson_interval(std::size_t k, std::size_t n, double level = kConfidenceLevel);
 
+// The 0-based ranks type-7 interpolates between: quantile = x_(lo) + frac (x_(hi) - x_(lo)).
+struct QuantileRanks {
+  std::size_t lo = 0, hi = 0;
+  double frac = 0.0;
+};
+QuantileRanks quantile_ranks(std::size_t n, double p);
+double quantile_from(const QuantileRanks& q, double at_lo, double at_hi);
+
+// The 0-based ranks of the order statistics bounding quantile_interval_sorted() below.
+struct IntervalRanks {
+  std::size_t low = 0, high = 0;
+};
+IntervalRanks quantile_interval_ranks(std::size_t n, double p, double level = kConfidenceLevel);
+
 // The p-quantile of sorted (ascending, non-empty) values, linear interpolation between order
 // statistics (Hyndman-Fan type 7, NumPy's default percentile).
 double quantile_sorted(std::span<const double> sorted, double p);

@@ -6,12 +6,13 @@
 // Reproducibility: run (v, n, r) is engine::simulate_run(ClosedLoop(variant v's vehicle, driver
 // n adapted to it, variant v's environment and options), RunKey{seed, v, n, r}): the same bits
 // as `drivepop simulate` of that driver on that variant with variant index v, whatever the
-// thread count or block size. The summary is a fixed-order reduction over the stored cells.
+// thread count, block size or resume. The summary is a reduction of integer per-block partials
+// and exact order statistics (reduce.hpp): the same bits whatever the order of the blocks.
 //
-// Work split: blocks of (variant, driver range) with all replicates, ordered driver range
-// outer, variant inner (an interrupted file holds every variant for its first drivers). Blocks
-// are computed in parallel and written in order by a serial stage of a tbb::parallel_pipeline:
-// one HDF5 call at a time, outside the compute stage.
+// Parts: planning the blocks (plan.hpp), running one (block.hpp), reducing (reduce.hpp),
+// writing and checkpointing (writer.hpp). Blocks are computed in parallel and written in
+// order by a serial stage of a tbb::parallel_pipeline: one HDF5 call at a time, outside the
+// compute stage.
 
 #include <cstddef>
 #include <cstdint>
@@ -20,6 +21,7 @@
 #include <vector>
 
 #include "drivepop/analysis/config/config.hpp"
+#include "drivepop/analysis/distributed/comm.hpp"
 #include "drivepop/analysis/io/results.hpp"
 #include "drivepop/analysis/sweep/adaptation.hpp"
 #include "drivepop/analysis/sweep/summary.hpp"
@@ -72,10 +74,19 @@ struct SweepOptions {
   std::function<void(std::size_t, std::size_t)> progress;
   // The run kernel (the seam of the batched kernel); nullptr: engine::default_kernel().
   const engine::Kernel* kernel = nullptr;
+  // Continue the interrupted sweep of "<path>.part" (same configuration, seed, drivers and
+  // software version, else refused naming what differs): only blocks not done are computed.
+  bool resume = false;
+  // Replace a complete <path> (when this sweep completes) or discard "<path>.part".
+  bool force = false;
+  // The ranks sharing the sweep (docs/distributed.md); nullptr: this process alone. Every
+  // rank calls run_sweep with the same arguments; blocks go to ranks by block_owner().
+  Comm* comm = nullptr;
 };
 
 struct SweepReport {
   bool complete = false;
+  int rank = 0, ranks = 1;  // summaries are filled on rank 0 only
   std::size_t variants = 0, drivers = 0, replicates = 1;
   std::size_t runs_total = 0, runs_done = 0;
   std::size_t blocks = 0, block_drivers = 0;
@@ -86,8 +97,10 @@ struct SweepReport {
   std::vector<VariantSummary> summaries;  // per variant, only when complete
 };
 
-// Runs the sweep of cfg over drivers, writing `path` in place (docs/hdf5_layout.md and
-// docs/sweeps.md). Throws on bad configuration (before the file is created) and on I/O errors.
+// Runs the sweep of cfg over drivers into `path` (docs/hdf5_layout.md and docs/sweeps.md):
+// written as "<path>.part" with checkpoints, renamed to `path` when complete (writer.hpp).
+// Throws on bad configuration (before the file is created), SweepFileError when the output
+// cannot be written as asked (exists, nothing to resume, another sweep), and on I/O errors.
 SweepReport run_sweep(const Config& cfg, const std::vector<engine::Driver>& drivers,
                       const std::string& path, const SweepOptions& options = {});
 

@@ -1,0 +1,79 @@
+#include "drivepop/analysis/sweep/block.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <tbb/parallel_for.h>
+
+#include "drivepop/analysis/sweep/sweep.hpp"
+#include "drivepop/engine/closed_loop.hpp"
+#include "drivepop/engine/stability.hpp"
+
+namespace drivepop::analysis {
+
+SweepContext make_context(const Config& cfg, const std::vector<SweepVariant>& variants,
+                          const std::vector<engine::Driver>& drivers,
+                          const engine::Kernel* kernel) {
+  SweepContext c;
+  c.seed = cfg.seed;
+  c.rule = parse_adaptation(cfg.population.adaptation);
+  c.variants = &variants;
+  c.drivers = &drivers;
+  c.reference.emplace(make_vehicle(cfg.vehicle));
+  for (const auto& v : variants) c.vehicles.push_back(make_vehicle(v.config.vehicle));
+  c.characteristic.assign(drivers.size(), std::numeric_limits<double>::quiet_NaN());
+  if (c.rule != AdaptationRule::kFixed)
+    tbb::parallel_for(std::size_t{0}, drivers.size(), [&](std::size_t i) {
+      c.characteristic[i] = adaptation_characteristic(c.rule, *c.reference, drivers[i]);
+    });
+  c.kernel = kernel ? kernel : &engine::default_kernel();
+  return c;
+}
+
+namespace {
+
+std::uint64_t steps_taken(const std::vector<engine::RunMeasures>& runs,
+                          const engine::SimulationOptions& so) {
+  const auto full = static_cast<std::uint64_t>(engine::steps_per_run(so));
+  std::uint64_t steps = 0;
+  for (const auto& m : runs)
+    steps += m.diverged && std::isfinite(m.diverged_at_s)
+                 ? std::min(full, static_cast<std::uint64_t>(std::ceil(m.diverged_at_s / so.dt_s)))
+                 : full;
+  return steps;
+}
+
+}  // namespace
+
+BlockResult run_block(const SweepContext& ctx, const BlockSpan& span, std::size_t R) {
+  BlockResult b;
+  b.span = span;
+  const std::size_t v = span.variant, nd = span.drivers();
+  const Config& vc = (*ctx.variants)[v].config;
+  b.runs.resize(nd * R);
+  b.linear.resize(nd);
+  b.gain_factor.resize(nd);
+  b.adapted.resize(nd);
+  std::vector<engine::Driver> run_drivers(nd * R);
+  std::vector<engine::RunKey> keys(nd * R);
+  tbb::parallel_for(std::size_t{0}, nd, [&](std::size_t j) {
+    const std::size_t n = span.driver_begin + j;
+    const Adapted a = adapt_driver(ctx.rule, *ctx.reference, ctx.vehicles[v], (*ctx.drivers)[n],
+                                   ctx.characteristic[n]);
+    const engine::LinearStability s = engine::linear_stability(ctx.vehicles[v], a.driver);
+    b.linear[j] = {s.max_real, s.damping, s.freq_rad_per_s};
+    b.gain_factor[j] = a.gain_factor;
+    b.adapted[j] = a.adapted ? 1 : 0;
+    for (std::size_t r = 0; r < R; ++r) {
+      run_drivers[j * R + r] = a.driver;
+      keys[j * R + r] = {ctx.seed, v, n, r};
+    }
+  });
+  ctx.kernel->run({ctx.vehicles[v], vc.environment, vc.simulation, run_drivers, keys}, b.runs);
+  b.counts = count_cells(b.runs, b.linear, b.adapted);
+  b.steps = steps_taken(b.runs, vc.simulation);
+  return b;
+}
+
+}  // namespace drivepop::analysis

@@ -1,0 +1,245 @@
+#include "drivepop/analysis/sweep/writer.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+
+#include "drivepop/analysis/sweep/sweep.hpp"
+
+namespace drivepop::analysis {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr std::size_t kCountRowsPerRead = 1 << 14;  // block_counts rows per read
+constexpr std::size_t kSdlpCellsPerRead = 1 << 16;  // /runs cells per read of a pass
+
+void write_adaptation_group(h5::Group& root, AdaptationRule rule,
+                            const std::vector<double>& characteristic, std::size_t V,
+                            std::size_t N) {
+  h5::Group ag = root.create_group("adaptation");
+  ag.set_attribute("rule", to_string(rule));
+  ag.set_attribute("description",
+                   "k_y and k_psi of driver n on variant v are the sampled gains times "
+                   "gain_factor[v, n], chosen to keep reference_characteristic[n] of the "
+                   "reference (un-swept) vehicle; adapted = 0: the rule could not be met and "
+                   "the sampled gains were used (docs/sweeps.md)");
+  ag.write("reference_characteristic", std::span<const double>(characteristic), {}, "rad/s")
+      .set_attribute("description", rule == AdaptationRule::kCrossover
+                                        ? "gain crossover frequency of the driver's loop"
+                                        : "natural frequency of the least damped mode");
+  (void)ag.create_dataset<double>("gain_factor", {V, N}, "1");
+  (void)ag.create_dataset<std::uint8_t>("adapted", {V, N}, {}, std::uint8_t{0});
+}
+
+void write_variants_attributes(h5::Group& root, const Config& cfg, AdaptationRule rule) {
+  root.set_attribute("adaptation", to_string(rule));
+  root.set_attribute("sweep_combine", cfg.sweep_combine);
+  h5::Group vg = root.open_group("variants");
+  vg.set_attribute("adaptation", to_string(rule));
+  vg.set_attribute("combine", cfg.sweep_combine);
+  std::string axes;
+  for (const auto& a : cfg.sweep_axes) axes += (axes.empty() ? "" : ",") + a.parameter;
+  vg.set_attribute("axes", axes);
+  vg.set_attribute("description",
+                   "one dataset per sweep axis (the configuration key), value per variant; "
+                   "variant v is the RunKey variant index of its runs");
+}
+
+void write_summary_counts(h5::Group& root, const std::vector<VariantSummary>& sums,
+                          const std::vector<VariantCounts>& counts) {
+  std::vector<std::int64_t> runs_n, stable_n, diverged_n, sdlp_n, lane_n, unadapted_n;
+  for (std::size_t v = 0; v < sums.size(); ++v) {
+    runs_n.push_back(static_cast<std::int64_t>(sums[v].runs));
+    stable_n.push_back(static_cast<std::int64_t>(sums[v].stable));
+    diverged_n.push_back(static_cast<std::int64_t>(sums[v].diverged));
+    sdlp_n.push_back(static_cast<std::int64_t>(sums[v].sdlp_runs));
+    lane_n.push_back(static_cast<std::int64_t>(sums[v].lane_exceed));
+    unadapted_n.push_back(static_cast<std::int64_t>(counts[v].unadapted));
+  }
+  h5::Group sg = root.open_group("summary");
+  sg.set_attribute("ci_level", kConfidenceLevel);
+  sg.set_attribute("ci_method",
+                   "fractions: Wilson score interval; sdlp_p50/p95: distribution-free "
+                   "order-statistic interval (binomial ranks); see docs/sweeps.md");
+  sg.set_attribute("sdlp_censoring",
+                   "a variant with sdlp_runs = 0 (every run diverged) has sdlp_p50, sdlp_p95 "
+                   "and their bounds set to simulation.divergence_bound_ft");
+  sg.write("runs", std::span<const std::int64_t>(runs_n))
+      .set_attribute("description", "runs of the variant (drivers x replicates)");
+  sg.write("stable_count", std::span<const std::int64_t>(stable_n))
+      .set_attribute("description", "drivers whose linear loop is stable (lin_max_real < 0)");
+  sg.write("diverged_count", std::span<const std::int64_t>(diverged_n))
+      .set_attribute("description", "runs that diverged");
+  sg.write("sdlp_runs", std::span<const std::int64_t>(sdlp_n))
+      .set_attribute("description", "non-diverged runs the SDLP percentiles are over");
+  sg.write("lane_exceed_count", std::span<const std::int64_t>(lane_n))
+      .set_attribute("description", "runs that left the lane (or diverged)");
+  sg.write("unadapted_count", std::span<const std::int64_t>(unadapted_n))
+      .set_attribute("description",
+                     "drivers the adaptation rule could not adapt (kept as "
+                     "sampled); 0 with adaptation = fixed");
+}
+
+// The per-variant counts: the sum of every block's row of /checkpoint/block_counts.
+std::vector<VariantCounts> reduce_counts(const Checkpoint& cp, const SweepPlan& plan) {
+  std::vector<VariantCounts> out(plan.variants);
+  const std::size_t F = cp.fields();
+  for (std::size_t b0 = 0; b0 < plan.blocks(); b0 += kCountRowsPerRead) {
+    const std::size_t b1 = std::min(plan.blocks(), b0 + kCountRowsPerRead);
+    const std::vector<std::int64_t> rows = cp.read_counts(b0, b1);
+    for (std::size_t b = b0; b < b1; ++b)
+      out[plan.block(b).variant] +=
+          VariantCounts::from_array(std::span<const std::int64_t>(rows).subspan((b - b0) * F, F));
+  }
+  return out;
+}
+
+// The SDLP values of variant v that enter its percentiles, read from /runs in slabs.
+SdlpSource sdlp_from_file(const h5::Group& runs, const SweepPlan& plan, std::size_t v) {
+  return [&runs, &plan, v](const std::function<void(std::span<const double>)>& sink) {
+    const h5::Dataset sdlp = runs.open_dataset("sdlp"), div = runs.open_dataset("diverged");
+    const std::size_t R = plan.replicates, step = std::max<std::size_t>(1, kSdlpCellsPerRead / R);
+    std::vector<double> keep;
+    for (std::size_t n0 = 0; n0 < plan.drivers; n0 += step) {
+      const std::size_t nd = std::min(plan.drivers - n0, step);
+      std::vector<hsize_t> off = {v, n0}, cnt = {1, nd};
+      if (sdlp.dims().size() == 3) off.push_back(0), cnt.push_back(R);
+      const std::vector<double> s = sdlp.read_slab<double>(off, cnt);
+      const std::vector<std::uint8_t> d = div.read_slab<std::uint8_t>(off, cnt);
+      keep.clear();
+      for (std::size_t i = 0; i < s.size(); ++i)
+        if (d[i] == 0 && std::isfinite(s[i])) keep.push_back(s[i]);
+      sink(keep);
+    }
+  };
+}
+
+}  // namespace
+
+void check_output(const std::string& path, StartMode mode, bool force) {
+  const std::string part = part_path(path);
+  if (mode == StartMode::resume) {
+    if (fs::exists(part)) return;
+    if (fs::exists(path))
+      throw SweepFileError("nothing to resume: '" + path + "' exists and there is no '" + part +
+                           "' of an interrupted sweep");
+    throw SweepFileError("nothing to resume: no '" + part + "' of an interrupted sweep");
+  }
+  if (!force && fs::exists(path))
+    throw SweepFileError("'" + path +
+                         "' exists: --force replaces it (when the new sweep completes)");
+  if (fs::exists(part)) {
+    if (!force)
+      throw SweepFileError("'" + part +
+                           "' holds an interrupted sweep: --resume continues it, --force "
+                           "starts again");
+    fs::remove(part);
+  }
+}
+
+SweepWriter::SweepWriter(const std::string& path, const ResultsHeader& header, const Config& cfg,
+                         const std::vector<SweepVariant>& variants, const SweepContext& ctx,
+                         const SweepPlan& plan, const CheckpointIdentity& id)
+    : w_(path, header, ResultsWriter::Mode::checkpointed), plan_(plan) {
+  h5::Group root = w_.file().root();
+  w_.write_drivers(*ctx.drivers);
+  w_.write_variants(variants_table(cfg, variants));
+  write_variants_attributes(root, cfg, ctx.rule);
+  w_.create_runs(plan.variants, plan.drivers, plan.replicates);
+  if (ctx.rule != AdaptationRule::kFixed)
+    write_adaptation_group(root, ctx.rule, ctx.characteristic, plan.variants, plan.drivers);
+  cp_.emplace(Checkpoint::create(w_.file(), id, VariantCounts::kFields));
+  if (ctx.rule != AdaptationRule::kFixed) {
+    factor_set_ = root.open_dataset("adaptation/gain_factor");
+    adapted_set_ = root.open_dataset("adaptation/adapted");
+  }
+  done_on_open_.assign(plan.blocks(), 0);
+  w_.flush();
+}
+
+namespace {
+ResultsWriter reopen(const std::string& path, const void* mpi_comm) try {
+  return ResultsWriter(path, ResultsWriter::ResumeTag{}, mpi_comm);
+} catch (const h5::Error& e) {
+  throw SweepFileError("cannot resume: '" + part_path(path) +
+                       "' cannot be opened (damaged by the interruption?): " + e.what() +
+                       "; --force starts again");
+}
+}  // namespace
+
+SweepWriter::SweepWriter(const std::string& path, const SweepPlan& plan,
+                         const CheckpointIdentity& id, const void* mpi_comm)
+    : w_(reopen(path, mpi_comm)), plan_(plan) {
+  const std::string part = part_path(path);
+  try {
+    cp_.emplace(Checkpoint::open(w_.file()));
+    const std::string diff = identity_difference(cp_->identity(), id);
+    if (!diff.empty())
+      throw SweepFileError("cannot resume '" + part + "': it is another sweep (" + diff +
+                           "); --force starts again");
+    h5::Group root = w_.file().root();
+    if (root.is_group("adaptation")) {
+      factor_set_ = root.open_dataset("adaptation/gain_factor");
+      adapted_set_ = root.open_dataset("adaptation/adapted");
+    }
+    done_on_open_ = cp_->read_done();
+  } catch (const SweepFileError&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw SweepFileError("cannot resume '" + part + "': " + e.what() + "; --force starts again");
+  }
+}
+
+void SweepWriter::write(const BlockResult& b) {
+  const BlockSpan& s = b.span;
+  w_.write_runs(RunBlock{s.variant, s.driver_begin, s.driver_end, 0, plan_.replicates}, b.runs,
+                b.linear);
+  if (factor_set_) {
+    const std::vector<hsize_t> off = {s.variant, s.driver_begin}, cnt = {1, s.drivers()};
+    factor_set_->write_slab(std::span<const double>(b.gain_factor), off, cnt);
+    adapted_set_->write_slab(std::span<const std::uint8_t>(b.adapted), off, cnt);
+  }
+  const auto row = b.counts.to_array();
+  cp_->write_counts(s.index, row);
+  pending_.push_back(s.index);
+}
+
+void SweepWriter::write_nothing() {
+  w_.write_no_runs();
+  if (factor_set_) {
+    factor_set_->write_nothing();
+    adapted_set_->write_nothing();
+  }
+  cp_->write_no_counts();
+}
+
+void SweepWriter::checkpoint() {
+  w_.flush();  // the pending blocks' cells and counts are on disk
+  cp_->mark_done(pending_);
+  pending_.clear();
+}
+
+std::vector<VariantSummary> SweepWriter::finish(const std::vector<SweepVariant>& variants) {
+  checkpoint();
+  w_.flush();
+  const std::vector<std::uint8_t> done = cp_->read_done();
+  const auto missing = std::count(done.begin(), done.end(), std::uint8_t{0});
+  if (missing > 0)
+    throw std::logic_error("SweepWriter::finish: " + std::to_string(missing) +
+                           " blocks are not done");
+  counts_ = reduce_counts(*cp_, plan_);
+  const std::vector<VariantCounts>& counts = counts_;
+  h5::Group root = w_.file().root();
+  const h5::Group runs = root.open_group("runs");
+  std::vector<VariantSummary> sums;
+  for (std::size_t v = 0; v < plan_.variants; ++v)
+    sums.push_back(summarize_variant(counts[v], sdlp_from_file(runs, plan_, v),
+                                     variants[v].config.simulation.divergence_bound_ft));
+  w_.write_summary(to_summary(sums));
+  write_summary_counts(root, sums, counts);
+  w_.finish();
+  return sums;
+}
+
+}  // namespace drivepop::analysis

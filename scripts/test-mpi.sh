@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# The distributed sweep's tests (docs/distributed.md): configures a separate build directory
+# with -DDRIVEPOP_MPI=ON (OpenMPI + Debian's parallel HDF5, scripts/install-deps.sh --mpi),
+# builds drivepop and the command-line tests, and runs the sweep tests that compare
+# `mpirun -np 2|3 --oversubscribe` with the serial sweep bit for bit, plus the serial resume
+# and kill tests in that build.
+#   scripts/test-mpi.sh [BUILD_DIR]     (default: build-mpi)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+build=${1:-build-mpi}
+export CCACHE_DIR=${CCACHE_DIR:-/work/.ccache}
+# OpenMPI refuses to run as root (CI containers) unless told; loopback and shared memory only.
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_btl=self,vader
+launcher=()
+command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DDRIVEPOP_MPI=ON -DDRIVEPOP_WERROR=ON \
+  -DDRIVEPOP_BUILD_BENCH=OFF "${launcher[@]}"
+grep -q 'HDF5_IS_PARALLEL:INTERNAL=TRUE\|HDF5_IS_PARALLEL:BOOL=TRUE' "$build/CMakeCache.txt" ||
+  { echo "test-mpi: $build did not find a parallel HDF5" >&2; exit 1; }
+nice cmake --build "$build" -j2 --target drivepop drivepop_app_tests drivepop_analysis_tests
+ctest --test-dir "$build" -R 'SweepMpi|SweepCli|Sweep\.|Reduce|Plan' --output-on-failure

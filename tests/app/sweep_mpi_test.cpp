@@ -1,0 +1,143 @@
+// `mpirun -np R drivepop sweep` (a -DDRIVEPOP_MPI=ON build, scripts/test-mpi.sh): every rank
+// writes its blocks' hyperslabs of the one file collectively; /runs, /summary and the
+// per-block counts are bit for bit those of the serial sweep for 2 and 3 ranks and any thread
+// count; a distributed sweep killed mid-way resumes (with other rank counts too) to the same
+// bits. In the default (serial) build these tests are skipped: there is no MPI to test.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <thread>
+
+#include "drivepop/analysis/io/results.hpp"
+#include "drivepop/engine/measures.hpp"
+
+#include "run_binary.hpp"
+
+namespace fs = std::filesystem;
+using drivepop::analysis::ResultsReader;
+using drivepop::test::Result;
+using drivepop::test::run;
+
+namespace {
+
+#ifdef DRIVEPOP_MPI
+constexpr bool kMpiBuild = true;
+#else
+constexpr bool kMpiBuild = false;
+#endif
+
+// OpenMPI refuses to run as root unless told; --oversubscribe: more ranks than cores here.
+std::string mpirun(int ranks) {
+  return "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_btl=self,vader "
+         "mpirun --oversubscribe -np " +
+         std::to_string(ranks) + " ";
+}
+
+Result run_mpi(int ranks, const std::string& args) {
+  const std::string cmd = mpirun(ranks) + DRIVEPOP_BINARY + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  std::string out;
+  char buf[4096];
+  while (std::size_t n = fread(buf, 1, sizeof buf, p)) out.append(buf, n);
+  const int st = pclose(p);
+  return {WEXITSTATUS(st), out};
+}
+
+void expect_same_bits(const std::string& a, const std::string& b) {
+  const ResultsReader ra(a), rb(b);
+  ASSERT_TRUE(ra.info().complete) << a;
+  ASSERT_TRUE(rb.info().complete) << b;
+  const auto x = ra.runs(), y = rb.runs();
+  ASSERT_EQ(x.measures.size(), y.measures.size());
+  for (std::size_t i = 0; i < x.measures.size(); ++i) {
+    ASSERT_TRUE(drivepop::engine::bitwise_equal(x.measures[i], y.measures[i])) << "cell " << i;
+    ASSERT_EQ(std::memcmp(&x.linear[i], &y.linear[i], sizeof x.linear[i]), 0) << "cell " << i;
+  }
+  const auto s = ra.summary(), t = rb.summary();
+  EXPECT_EQ(s.sdlp_p50.value, t.sdlp_p50.value);
+  EXPECT_EQ(s.sdlp_p95.value, t.sdlp_p95.value);
+  EXPECT_EQ(s.sdlp_p95.ci_low, t.sdlp_p95.ci_low);
+  EXPECT_EQ(s.stable_fraction.value, t.stable_fraction.value);
+  EXPECT_EQ(s.lane_exceed_prob.ci_high, t.lane_exceed_prob.ci_high);
+  const auto ca = ra.file().root().read<std::int64_t>("checkpoint/block_counts");
+  const auto cb = rb.file().root().read<std::int64_t>("checkpoint/block_counts");
+  EXPECT_EQ(ca.data, cb.data);
+}
+
+class SweepMpi : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (!kMpiBuild) GTEST_SKIP() << "a build without -DDRIVEPOP_MPI=ON";
+    dir_ = fs::temp_directory_path() /
+           ("drivepop_sweep_mpi_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    // 120 drivers x 4 variants x 2 replicates of 20 s, blocks of 7 drivers (72 blocks: the
+    // ranks get unequal numbers of blocks); adaptation on, so /adaptation is written too.
+    std::ofstream(dir_ / "c.toml")
+        << "seed = 11\n[simulation]\nwarmup_s = 2.0\nduration_s = 20.0\nreplicates = 2\n"
+           "[population]\nn = 120\nadaptation = \"crossover\"\n[[sweep.axis]]\n"
+           "parameter = \"vehicle.speed_ft_per_s\"\nvalues = [50.0, 80.0, 110.0, 140.0]\n";
+  }
+  void TearDown() override {
+    if (!dir_.empty()) fs::remove_all(dir_);
+  }
+  std::string path(const std::string& n) { return (dir_ / n).string(); }
+  std::string args(const std::string& out, const std::string& extra = "") {
+    return "sweep -q " + path("c.toml") + " --block-drivers 7 --out " + path(out) + " " + extra;
+  }
+  fs::path dir_;
+};
+
+}  // namespace
+
+TEST_F(SweepMpi, RanksWriteTheSameBitsAsTheSerialSweep) {
+  Result r = run(args("serial.h5", "--threads 2"));
+  ASSERT_EQ(r.status, 0) << r.out;
+  for (const auto& [ranks, threads] : {std::pair{2, 1}, {2, 2}, {3, 1}}) {
+    const std::string out = "np" + std::to_string(ranks) + "t" + std::to_string(threads) + ".h5";
+    r = run_mpi(ranks, args(out, "--threads " + std::to_string(threads)));
+    ASSERT_EQ(r.status, 0) << r.out;
+    EXPECT_NE(r.out.find("stable % [95% CI]"), std::string::npos) << r.out;  // rank 0 prints
+    expect_same_bits(path(out), path("serial.h5"));
+  }
+}
+
+TEST_F(SweepMpi, KilledDistributedSweepResumesToTheSameBits) {
+  // 200 s runs (1.9e7 steps): seconds, long enough to be killed mid-way.
+  ASSERT_EQ(run(args("serial.h5", "--duration 200")).status, 0);
+  const std::string out = path("k.h5"), part = out + ".part";
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    ::setpgid(0, 0);  // mpirun and its ranks in their own group, killed together
+    ::freopen("/dev/null", "w", stdout);
+    ::freopen("/dev/null", "w", stderr);
+    const std::string cmd =
+        "exec " + mpirun(2) + DRIVEPOP_BINARY + " " + args("k.h5", "--duration 200");
+    ::execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  while (!fs::exists(part) && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(60))
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  ::kill(-pid, SIGKILL);
+  int st = 0;
+  ::waitpid(pid, &st, 0);
+  ASSERT_TRUE(fs::exists(part)) << "the sweep finished before it was killed";
+  ASSERT_FALSE(fs::exists(out));
+  // Resume with 3 ranks: the blocks not done are split anew.
+  const Result r = run_mpi(3, args("k.h5", "--duration 200 --resume"));
+  ASSERT_EQ(r.status, 0) << r.out;
+  expect_same_bits(out, path("serial.h5"));
+}
