@@ -57,9 +57,9 @@ inline bool sdlp_counts(const engine::RunMeasures& m) {
 //   os.value(rank)
 // Each pass either collects the values of the histogram bin that holds a wanted rank (once at
 // most `cap` values are left in it) or refines that bin's histogram by the next 16 bits of the
-// values' order-preserving bit pattern; at most 4 refinements, typically 1 or 2 passes.
-// Memory: a 2^16-bin histogram per wanted rank plus `cap` values. The histograms are sums of
-// counts, mergeable across ranks; here the passes run where the file is (one process).
+// values' order-preserving bit pattern; at most 4 passes (after 64 bits the value is known), 1 when
+// n <= cap. Memory: a 2^16-bin histogram per wanted rank plus `cap` values. The histograms are sums
+// of counts, mergeable across ranks; here the passes run where the file is (one process).
 class OrderStatistics {
  public:
   static constexpr std::size_t kDefaultCap = std::size_t{1} << 18;
