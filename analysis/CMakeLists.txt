@@ -11,7 +11,8 @@ target_compile_definitions(drivepop_analysis PRIVATE DRIVEPOP_VERSION="${PROJECT
 target_link_libraries(drivepop_analysis PUBLIC drivepop_engine drivepop_population HDF5::HDF5 TBB::tbb
                       tomlplusplus::tomlplusplus PRIVATE $<BUILD_INTERFACE:drivepop_warnings>)
 if(DRIVEPOP_MPI)
-  target_compile_definitions(drivepop_analysis PUBLIC DRIVEPOP_MPI=1)
+  # The C API only: OpenMPI's deprecated C++ bindings (pulled in by mpi.h) are not linked.
+  target_compile_definitions(drivepop_analysis PUBLIC DRIVEPOP_MPI=1 OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
   target_link_libraries(drivepop_analysis PUBLIC MPI::MPI_C)
 endif()
 install(TARGETS drivepop_analysis EXPORT drivepopTargets)

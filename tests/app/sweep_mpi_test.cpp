@@ -35,9 +35,10 @@ constexpr bool kMpiBuild = false;
 #endif
 
 // OpenMPI refuses to run as root unless told; --oversubscribe: more ranks than cores here.
+// A shell command prefix; `exec` makes mpirun the shell's own process.
 std::string mpirun(int ranks) {
   return "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_btl=self,vader "
-         "mpirun --oversubscribe -np " +
+         "exec mpirun --oversubscribe -np " +
          std::to_string(ranks) + " ";
 }
 
@@ -122,8 +123,7 @@ TEST_F(SweepMpi, KilledDistributedSweepResumesToTheSameBits) {
     ::setpgid(0, 0);  // mpirun and its ranks in their own group, killed together
     ::freopen("/dev/null", "w", stdout);
     ::freopen("/dev/null", "w", stderr);
-    const std::string cmd =
-        "exec " + mpirun(2) + DRIVEPOP_BINARY + " " + args("k.h5", "--duration 200");
+    const std::string cmd = mpirun(2) + DRIVEPOP_BINARY + " " + args("k.h5", "--duration 200");
     ::execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
     ::_exit(127);
   }

@@ -145,6 +145,10 @@ PropListHandle chunked_plist(const std::vector<hsize_t>& chunk, bool compress,
   if (compress && deflate_available(object)) {
     call("H5Pset_shuffle", object, H5Pset_shuffle, dcpl.get());
     call("H5Pset_deflate", object, H5Pset_deflate, dcpl.get(), kDeflateLevel);
+  } else {
+    // Small unfiltered datasets: every chunk allocated at creation, so that a later parallel
+    // (MPI-IO) write never has to allocate chunks, which every rank would have to join.
+    call("H5Pset_alloc_time", object, H5Pset_alloc_time, dcpl.get(), H5D_ALLOC_TIME_EARLY);
   }
   return dcpl;
 }
