@@ -21,7 +21,7 @@ include(CMakePackageConfigHelpers)
 # All dependencies come from Debian 12's packages (scripts/install-deps.sh).
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(TBB REQUIRED)
-find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(HDF5 REQUIRED COMPONENTS C HL)
 find_package(Boost 1.74 REQUIRED COMPONENTS random)
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)

@@ -8,7 +8,7 @@ set_target_properties(drivepop_analysis PROPERTIES EXPORT_NAME analysis
 target_include_directories(drivepop_analysis PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_definitions(drivepop_analysis PRIVATE DRIVEPOP_VERSION="${PROJECT_VERSION}")
-target_link_libraries(drivepop_analysis PUBLIC drivepop_engine drivepop_population HDF5::HDF5 TBB::tbb
+target_link_libraries(drivepop_analysis PUBLIC drivepop_engine drivepop_population HDF5::HDF5 hdf5::hdf5_hl TBB::tbb
                       tomlplusplus::tomlplusplus PRIVATE $<BUILD_INTERFACE:drivepop_warnings>)
 install(TARGETS drivepop_analysis EXPORT drivepopTargets)
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -53,7 +53,7 @@ void add_reproduce(CLI::App& root) {
       "against Table 3, Phase 2 (thresholds, MS y_m) against Tables 4-5, and Table 6; prints\n"
       "each thesis table beside drivepop's numbers (Markdown).");
   sub->add_option("--out", o->out,
-                  "HDF5 file (format drivepop.reproduce, DESIGN.md section 3); none if omitted");
+                  "HDF5 file (format drivepop.reproduce, docs/hdf5_layout.md); none if omitted");
   sub->add_option("--report", o->report, "Also write the report (Markdown) to this file");
   sub->add_option("--seed", o->seed, "Master seed of the Monte Carlo parts")->capture_default_str();
   sub->add_option("--rule", o->rule,

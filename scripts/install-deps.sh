@@ -9,7 +9,7 @@ packages=(
   libboost-dev libboost-random-dev
   libcli11-dev libtomlplusplus-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  python3 python3-h5py python3-numpy python3-matplotlib
+  python3 python3-h5py python3-numpy python3-matplotlib python3-xarray python3-h5netcdf
 )
 
 missing=()

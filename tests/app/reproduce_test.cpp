@@ -1,4 +1,4 @@
-// `drivepop reproduce`: the HDF5 file has the layout of DESIGN.md section 3 (shapes, units, no
+// `drivepop reproduce`: the HDF5 file has the layout of docs/hdf5_layout.md (shapes, units, no
 // NaN anywhere), the report prints every thesis table, and a bad output path is refused with
 // one line before any work is done.
 #include <gtest/gtest.h>

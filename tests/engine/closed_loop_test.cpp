@@ -1,5 +1,5 @@
 // The closed loop's stationary covariance against an independent SciPy computation
-// (tests/engine/reference_linear_loop.csv, see DESIGN.md section 1).
+// (tests/engine/reference_linear_loop.csv, see docs/model.md).
 #include "drivepop/engine/closed_loop.hpp"
 
 #include <gtest/gtest.h>
@@ -101,7 +101,7 @@ TEST(ClosedLoop, NoiseFiltersAreScaledToTheirMeanSquares) {
 }
 
 TEST(ClosedLoop, SampledLoopSitsSlightlyAboveContinuous) {
-  // Holding delta_L0 over a step adds about dt/2 of delay (DESIGN.md section 1): at dt = 0.01 s
+  // Holding delta_L0 over a step adds about dt/2 of delay (docs/model.md): at dt = 0.01 s
   // the sampled loop's mean squares are within a few percent above the continuous ones.
   Driver d{0.48, 1.0, 0.0, 0.0, 0.5, 0.0552, 0.0};
   const ClosedLoop loop(thesis_vehicle(), d, Environment{}, SimulationOptions{});

@@ -64,7 +64,7 @@ Stat over_replicates(const std::vector<RunMeasures>& runs, F f) {
 
 }  // namespace
 
-// DESIGN.md section 1: for a linear driver the Monte Carlo mean squares agree with the
+// docs/model.md: for a linear driver the Monte Carlo mean squares agree with the
 // continuous Lyapunov steady state (within 3 standard errors and 5 %), and with the discrete
 // Lyapunov equation of the sampled loop (its exact reference) within 3 standard errors.
 TEST(Stepper, MonteCarloMeanSquaresMatchLyapunov) {

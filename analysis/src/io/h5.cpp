@@ -1,5 +1,7 @@
 #include "drivepop/analysis/io/h5.hpp"
 
+#include <hdf5_hl.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -317,6 +319,29 @@ std::string Object::units() const {
   return has_attribute("units") ? string_attribute("units") : std::string();
 }
 
+void Object::set_attribute(std::string_view name, std::span<const std::int64_t> values) {
+  const std::string n(name);
+  const std::string what = where() + "@" + n;
+  Dataspace space = Dataspace::simple({values.size()});
+  AttributeHandle attr = recreate_attribute(*this, n, file_type<std::int64_t>(), space.id(), what);
+  if (!values.empty())
+    call("H5Awrite", what, H5Awrite, attr.get(), mem_type<std::int64_t>(),
+         static_cast<const void*>(values.data()));
+}
+
+std::vector<std::int64_t> Object::int_array_attribute(std::string_view name) const {
+  const std::string n(name);
+  const std::string what = where() + "@" + n;
+  AttributeHandle attr(call("H5Aopen", what, H5Aopen, id(), n.c_str(), H5P_DEFAULT));
+  DataspaceHandle space(call("H5Aget_space", what, H5Aget_space, attr.get()));
+  std::vector<std::int64_t> values(static_cast<std::size_t>(
+      call("H5Sget_simple_extent_npoints", what, H5Sget_simple_extent_npoints, space.get())));
+  if (!values.empty())
+    call("H5Aread", what, H5Aread, attr.get(), mem_type<std::int64_t>(),
+         static_cast<void*>(values.data()));
+  return values;
+}
+
 template void Object::set_attribute<double>(std::string_view, double);
 template void Object::set_attribute<std::int64_t>(std::string_view, std::int64_t);
 template void Object::set_attribute<std::uint64_t>(std::string_view, std::uint64_t);
@@ -413,6 +438,50 @@ std::vector<std::string> Dataset::read_strings() const {
   return read_string_elements(type.get(), space.get(), n, where(), [&](hid_t mem, void* buf) {
     call("H5Dread", where(), H5Dread, id(), mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf);
   });
+}
+
+void Dataset::make_scale(std::string_view name) {
+  const std::string n(name);
+  if (dims().size() != 1)
+    throw std::invalid_argument("h5: " + where() + " must be 1-D to be the scale of dimension '" +
+                                n + "'");
+  call("H5DSset_scale", where(), H5DSset_scale, id(), n.c_str());
+}
+
+bool Dataset::is_scale() const {
+  return call("H5DSis_scale", where(), H5DSis_scale, id()) > 0;
+}
+
+bool Dataset::is_attached(const Dataset& scale, unsigned axis) const {
+  return call("H5DSis_attached", where(), H5DSis_attached, id(), scale.id(), axis) > 0;
+}
+
+void Dataset::attach_scale(const Dataset& scale, unsigned axis) {
+  const std::vector<hsize_t> d = dims(), s = scale.dims();
+  if (axis >= d.size() || s.size() != 1 || s[0] != d[axis])
+    throw std::invalid_argument("h5: cannot attach scale " + scale.where() + " of shape " +
+                                dims_text(s) + " to axis " + std::to_string(axis) + " of " +
+                                where() + ", shape " + dims_text(d));
+  if (is_attached(scale, axis)) return;
+  call("H5DSattach_scale", where(), H5DSattach_scale, id(), scale.id(), axis);
+}
+
+std::vector<std::string> Dataset::dimension_names() const {
+  const std::size_t rank = dims().size();
+  std::vector<std::string> names(rank);
+  for (unsigned axis = 0; axis < rank; ++axis) {
+    if (call("H5DSget_num_scales", where(), H5DSget_num_scales, id(), axis) <= 0) continue;
+    auto first_name = [](hid_t, unsigned, hid_t scale, void* data) -> herr_t {
+      char buf[256] = {};
+      if (H5DSget_scale_name(scale, buf, sizeof buf) < 0) return -1;
+      *static_cast<std::string*>(data) = buf;
+      return 1;  // the first scale of the axis names it
+    };
+    int index = 0;
+    call("H5DSiterate_scales", where(), H5DSiterate_scales, id(), axis, &index, +first_name,
+         static_cast<void*>(&names[axis]));
+  }
+  return names;
 }
 
 template <Element T>

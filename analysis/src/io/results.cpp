@@ -5,6 +5,8 @@
 #include <filesystem>
 #include <system_error>
 
+#include "labels.hpp"
+
 #ifndef DRIVEPOP_VERSION
 #define DRIVEPOP_VERSION "unknown"
 #endif
@@ -64,15 +66,31 @@ struct SummaryField {
   std::string_view name;
   std::string_view units;
   SummaryColumn Summary::*member;
+  std::string_view description;
 };
 
 constexpr std::array<SummaryField, 5> kSummaryFields = {{
-    {"stable_fraction", "1", &Summary::stable_fraction},
-    {"diverged_fraction", "1", &Summary::diverged_fraction},
-    {"sdlp_p50", "ft", &Summary::sdlp_p50},
-    {"sdlp_p95", "ft", &Summary::sdlp_p95},
-    {"lane_exceed_prob", "1", &Summary::lane_exceed_prob},
+    {"stable_fraction", "1", &Summary::stable_fraction,
+     "fraction of the drivers whose linear loop is stable (lin_max_real < 0)"},
+    {"diverged_fraction", "1", &Summary::diverged_fraction, "fraction of the runs that diverged"},
+    {"sdlp_p50", "ft", &Summary::sdlp_p50, "median SDLP over the runs that did not diverge"},
+    {"sdlp_p95", "ft", &Summary::sdlp_p95,
+     "95th percentile of SDLP over the runs that did not diverge"},
+    {"lane_exceed_prob", "1", &Summary::lane_exceed_prob,
+     "fraction of the runs that left the lane at least once"},
 }};
+
+// The description of each /drivers column, in engine::kDriverColumns order.
+constexpr std::array<std::string_view, 7> kDriverDescriptions = {
+    "gain on lateral-position error e = y - y_m",
+    "gain on yaw angle",
+    "lateral-position threshold: the gate switches at |e| >= y0",
+    "yaw threshold",
+    "time constant of the driver's first-order lag",
+    "mean square of make-work steering delta_H",
+    "mean square of the reference drift y_m",
+};
+static_assert(kDriverDescriptions.size() == engine::kDriverColumns.size());
 
 void write_drivers_group(h5::File& file, const std::vector<engine::Driver>& drivers) {
   h5::Group group = file.root().create_group("drivers");
@@ -80,9 +98,12 @@ void write_drivers_group(h5::File& file, const std::vector<engine::Driver>& driv
   for (std::size_t c = 0; c < engine::kDriverColumns.size(); ++c) {
     for (std::size_t i = 0; i < drivers.size(); ++i)
       column[i] = engine::driver_field(drivers[i], c);
-    group.write(engine::kDriverColumns[c], std::span<const double>(column), {},
-                engine::kDriverUnits[c]);
+    group
+        .write(engine::kDriverColumns[c], std::span<const double>(column), {},
+               engine::kDriverUnits[c])
+        .set_attribute("description", kDriverDescriptions[c]);
   }
+  group.set_attribute("description", "the sampled drivers, one row n per driver");
 }
 
 std::vector<engine::Driver> read_drivers_group(const h5::File& file, const std::string& path) {
@@ -166,6 +187,7 @@ ResultsWriter::ResultsWriter(const std::string& path, const ResultsHeader& heade
   try {
     file_.emplace(h5::File::create(write_path_));
     write_root_attributes(*file_, kResultsFormat, kResultsFormatVersion, header);
+    labels::write_base_parameters(file_->root(), header.config_text);
     file_->flush();
   } catch (...) {
     file_.reset();
@@ -226,8 +248,10 @@ void ResultsWriter::write_variants(const Variants& variants) {
   }
   h5::Group group = file().root().create_group("variants");
   for (const auto& p : variants.parameters)
-    group.write(p.name, std::span<const double>(p.values), {}, p.units);
-  group.write_strings("label", variants.labels);
+    group.write(p.name, std::span<const double>(p.values), {}, p.units)
+        .set_attribute("description", "value of " + p.name + " in each variant");
+  group.write_strings("label", variants.labels)
+      .set_attribute("description", "human-readable label of each variant");
   n_variants_ = v;
 }
 
@@ -241,10 +265,9 @@ void ResultsWriter::create_runs(std::size_t variants, std::size_t drivers, std::
   if (n_drivers_ && *n_drivers_ != drivers)
     throw std::invalid_argument("ResultsWriter::create_runs: N = " + std::to_string(drivers) +
                                 " but /drivers has " + std::to_string(*n_drivers_));
-  std::vector<hsize_t> dims = {variants, drivers};
-  if (replicates > 1) dims.push_back(replicates);
+  const std::vector<hsize_t> dims = {variants, drivers, replicates};
   h5::Group group = file().root().create_group("runs");
-  group.set_attribute("dims", replicates > 1 ? "variant, driver, replicate" : "variant, driver");
+  group.set_attribute("dims", "variant, driver, replicate");
   run_sets_.clear();
   for (const auto& f : kRunFields) {
     run_sets_.push_back(group.create_dataset<double>(f.name, dims, f.units));
@@ -263,6 +286,13 @@ void ResultsWriter::create_runs(std::size_t variants, std::size_t drivers, std::
   n_drivers_ = drivers;
   n_replicates_ = replicates;
   runs_created_ = true;
+  labels::attach_scales(*file_, extents());  // an interrupted sweep's file is labelled too
+}
+
+labels::Extents ResultsWriter::extents() const {
+  labels::Extents e{n_variants_, n_drivers_, std::nullopt};
+  if (runs_created_) e.replicates = n_replicates_;
+  return e;
 }
 
 void ResultsWriter::write_runs(const RunBlock& b, std::span<const engine::RunMeasures> measures,
@@ -290,12 +320,8 @@ void ResultsWriter::write_runs(const RunBlock& b, std::span<const engine::RunMea
                                 " = drivers of the block");
   if (measures.empty()) return;
 
-  std::vector<hsize_t> offset = {b.variant, b.driver_begin};
-  std::vector<hsize_t> count = {1, nd};
-  if (n_replicates_ > 1) {
-    offset.push_back(b.replicate_begin);
-    count.push_back(nr);
-  }
+  const std::vector<hsize_t> offset = {b.variant, b.driver_begin, b.replicate_begin};
+  const std::vector<hsize_t> count = {1, nd, nr};
   std::vector<double> column(measures.size());
   for (std::size_t f = 0; f < kRunFields.size(); ++f) {
     for (std::size_t i = 0; i < measures.size(); ++i) column[i] = measures[i].*kRunFields[f].member;
@@ -339,11 +365,15 @@ void ResultsWriter::write_summary(const Summary& summary) {
   for (const auto& f : kSummaryFields) {
     const SummaryColumn& c = summary.*f.member;
     const std::string name(f.name);
-    group.write(name, std::span<const double>(c.value), {}, f.units);
+    const std::string d(f.description);
+    group.write(name, std::span<const double>(c.value), {}, f.units)
+        .set_attribute("description", d);
     if (!c.ci_low.empty())
-      group.write(name + "_ci_low", std::span<const double>(c.ci_low), {}, f.units);
+      group.write(name + "_ci_low", std::span<const double>(c.ci_low), {}, f.units)
+          .set_attribute("description", "lower confidence bound of " + name + " (" + d + ")");
     if (!c.ci_high.empty())
-      group.write(name + "_ci_high", std::span<const double>(c.ci_high), {}, f.units);
+      group.write(name + "_ci_high", std::span<const double>(c.ci_high), {}, f.units)
+          .set_attribute("description", "upper confidence bound of " + name + " (" + d + ")");
   }
   n_variants_ = v;
 }
@@ -355,6 +385,13 @@ void ResultsWriter::flush() {
 void ResultsWriter::finish() {
   if (finished_) return;
   h5::File& f = file();
+  labels::label_results(f, extents());
+  if (const std::vector<std::string> bad = labels::unlabelled(f); !bad.empty()) {
+    std::string list;
+    for (const std::string& b : bad) list += (list.empty() ? "" : "; ") + b;
+    throw std::logic_error("ResultsWriter::finish: '" + path_ +
+                           "' has datasets that are not labelled: " + list);
+  }
   f.root().set_attribute("complete", std::int64_t{1});
   for (auto& ds : run_sets_) ds.close();
   run_sets_.clear();
@@ -374,6 +411,7 @@ void write_drivers_file(const std::string& path, const std::vector<engine::Drive
     write_root_attributes(file, kDriversFormat, kDriversFormatVersion,
                           ResultsHeader{seed, config_text, ""});
     write_drivers_group(file, drivers);
+    labels::attach_scales(file, labels::Extents{std::nullopt, drivers.size(), std::nullopt});
     file.root().set_attribute("complete", std::int64_t{1});
     file.flush();
     file.close();
@@ -405,6 +443,16 @@ FileInfo read_file_info(const h5::File& file) {
   return info;
 }
 
+void require_results_format(const FileInfo& info, const std::string& path) {
+  if (info.format == kResultsFormat && info.format_version == 1) return;  // still read
+  if (info.format == kResultsFormat && info.format_version != kResultsFormatVersion)
+    throw FormatError("'" + path + "': " + info.format + " format_version " +
+                      std::to_string(info.format_version) + " is not supported (drivepop " +
+                      std::string(software_version()) + " reads versions 1 and " +
+                      std::to_string(kResultsFormatVersion) + ")");
+  require_format(info, kResultsFormat, kResultsFormatVersion, path);
+}
+
 void require_format(const FileInfo& info, std::string_view format, std::int64_t version,
                     const std::string& path) {
   if (info.format != format)
@@ -422,7 +470,7 @@ DriversFile read_drivers_file(const std::string& path) {
   DriversFile out;
   out.info = read_file_info(file);
   if (out.info.format == kResultsFormat)
-    require_format(out.info, kResultsFormat, kResultsFormatVersion, path);
+    require_results_format(out.info, path);
   else
     require_format(out.info, kDriversFormat, kDriversFormatVersion, path);
   out.drivers = read_drivers_group(file, path);
@@ -431,7 +479,7 @@ DriversFile read_drivers_file(const std::string& path) {
 
 ResultsReader::ResultsReader(const std::string& path)
     : path_(path), file_(h5::File::open(path)), info_(read_file_info(file_)) {
-  require_format(info_, kResultsFormat, kResultsFormatVersion, path_);
+  require_results_format(info_, path_);
 }
 
 bool ResultsReader::has_drivers() const {
@@ -456,8 +504,9 @@ Variants ResultsReader::variants() const {
   Variants out;
   out.labels = group.exists("label") ? group.read_strings("label") : std::vector<std::string>{};
   for (const std::string& name : group.children()) {
-    if (name == "label") continue;
+    if (name == "label" || group.is_group(name)) continue;
     const h5::Dataset ds = group.open_dataset(name);
+    if (ds.is_scale()) continue;  // version 2: the `variant` dimension scale
     h5::Array<double> a = ds.read<double>();
     if (a.dims.size() != 1 || (!out.labels.empty() && a.data.size() != out.labels.size()))
       throw FormatError("'" + path_ + "': /variants/" + name +
@@ -470,18 +519,21 @@ Variants ResultsReader::variants() const {
 RunsData ResultsReader::runs() const {
   const h5::Group group = file_.root().open_group("runs");
   RunsData out;
+  // Version 1 dropped the replicate axis when R = 1; version 2 is always (V, N, R).
+  const std::vector<hsize_t> dims = group.open_dataset(kRunFields[0].name).dims();
+  const bool v1 = info_.format_version == 1;
+  if (v1 ? (dims.size() != 2 && dims.size() != 3) : dims.size() != 3)
+    throw FormatError("'" + path_ + "': /runs/ms_steer must have shape " +
+                      (v1 ? "(V, N) or (V, N, R)" : "(V, N, R)"));
   auto read_shaped = [&]<class T>(std::string_view name, std::vector<T>& data) {
     h5::Array<T> a = group.read<T>(name);
     std::vector<hsize_t> expect = {out.variants, out.drivers};
-    if (out.replicates > 1) expect.push_back(out.replicates);
+    if (dims.size() == 3) expect.push_back(out.replicates);
     if (a.dims != expect)
       throw FormatError("'" + path_ + "': /runs/" + std::string(name) +
                         " does not have the shape of /runs/ms_steer");
     data = std::move(a.data);
   };
-  const std::vector<hsize_t> dims = group.open_dataset(kRunFields[0].name).dims();
-  if (dims.size() != 2 && dims.size() != 3)
-    throw FormatError("'" + path_ + "': /runs/ms_steer must have shape (V, N) or (V, N, R)");
   out.variants = dims[0];
   out.drivers = dims[1];
   out.replicates = dims.size() == 3 ? dims[2] : 1;

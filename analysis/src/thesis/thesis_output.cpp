@@ -1,5 +1,5 @@
 // The reproduction's side-by-side Markdown report and its HDF5 file ("drivepop.reproduce",
-// version 1; DESIGN.md section 3, docs/calibration.md).
+// version 1; docs/hdf5_layout.md, docs/calibration.md).
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>

@@ -1,4 +1,4 @@
-// Tests of the results file (analysis/src/results.cpp): layout of DESIGN.md section 3,
+// Tests of the results file (analysis/src/results.cpp): layout of docs/hdf5_layout.md,
 // round trips, units, the complete flag, atomic output, format checks, and that h5py and
 // h5dump read what we write.
 
@@ -160,7 +160,7 @@ TEST_F(ResultsTest, RootAttributesFollowTheContract) {
   const h5::File f = h5::File::open(path);
   const h5::Group root = f.root();
   EXPECT_EQ(root.string_attribute("format"), "drivepop.results");
-  EXPECT_EQ(root.attribute<std::int64_t>("format_version"), 1);
+  EXPECT_EQ(root.attribute<std::int64_t>("format_version"), 2);
   EXPECT_EQ(root.string_attribute("software_version"), software_version());
   EXPECT_NE(software_version(), "unknown") << "DRIVEPOP_VERSION must reach the library";
   EXPECT_EQ(root.attribute<std::uint64_t>("seed"), 42u);
@@ -193,9 +193,9 @@ TEST_F(ResultsTest, EveryDatasetWithUnitsCarriesThem) {
   for (const auto& [name, units] : runs) {
     const h5::Dataset d = root.open_dataset("runs/" + name);
     EXPECT_EQ(d.units(), units) << name;
-    EXPECT_EQ(d.dims(), (std::vector<hsize_t>{3, 4})) << name;
+    EXPECT_EQ(d.dims(), (std::vector<hsize_t>{3, 4, 1})) << name;  // R = 1 keeps its axis
   }
-  EXPECT_EQ(root.open_dataset("runs/diverged").dims(), (std::vector<hsize_t>{3, 4}));
+  EXPECT_EQ(root.open_dataset("runs/diverged").dims(), (std::vector<hsize_t>{3, 4, 1}));
   EXPECT_EQ(root.open_dataset("variants/vehicle.speed_ft_per_s").units(), "ft/s");
   EXPECT_FALSE(root.open_dataset("variants/vehicle.gain_scale").has_attribute("units"));
   EXPECT_EQ(root.open_dataset("summary/sdlp_p95").units(), "ft");
@@ -232,8 +232,7 @@ TEST_F(ResultsTest, ReaderReadsBackDriversVariantsRunsAndSummary) {
     EXPECT_EQ(runs.variants, 3u);
     EXPECT_EQ(runs.drivers, 4u);
     EXPECT_EQ(runs.replicates, R);
-    const std::vector<hsize_t> shape =
-        R == 1 ? std::vector<hsize_t>{3, 4} : std::vector<hsize_t>{3, 4, R};
+    const std::vector<hsize_t> shape = {3, 4, R};
     EXPECT_EQ(reader.file().root().open_dataset("runs/sdlp").dims(), shape);
     EXPECT_EQ(reader.file().root().open_dataset("runs/lin_freq").dims(), shape);
     for (std::size_t vi = 0; vi < 3; ++vi)
@@ -376,18 +375,19 @@ TEST_F(ResultsTest, DriversFileRoundTripsAndIsRefusedAsResults) {
 // ---- format checks ------------------------------------------------------------------------
 
 TEST_F(ResultsTest, ReaderRefusesAnotherVersion) {
-  const std::string path = file("v2.h5");
+  const std::string path = file("v3.h5");
   write_results(path, 1);
   {
     h5::File f = h5::File::open(path, h5::Access::read_write);
-    f.root().set_attribute("format_version", std::int64_t{2});
+    f.root().set_attribute("format_version", std::int64_t{3});
   }
   try {
     ResultsReader reader(path);
-    FAIL() << "version 2 must be refused";
+    FAIL() << "version 3 must be refused";
   } catch (const FormatError& e) {
     const std::string what = e.what();
-    EXPECT_NE(what.find("format_version 2 is not supported"), std::string::npos) << what;
+    EXPECT_NE(what.find("format_version 3 is not supported"), std::string::npos) << what;
+    EXPECT_NE(what.find("reads versions 1 and 2"), std::string::npos) << what;
     EXPECT_NE(what.find(path), std::string::npos) << what;
   }
 }
@@ -453,7 +453,7 @@ f = h5py.File(sys.argv[1], "r")
 a = f.attrs
 assert a["format"] == "drivepop.results", a["format"]
 assert isinstance(a["format"], str) and isinstance(a["config"], str)
-assert int(a["format_version"]) == 1 and int(a["seed"]) == 42 and int(a["complete"]) == 1
+assert int(a["format_version"]) == 2 and int(a["seed"]) == 42 and int(a["complete"]) == 1
 assert a["command"] == "drivepop sweep study.toml"
 assert f["drivers/k_y"].shape == (4,), f["drivers/k_y"].shape
 assert f["drivers/k_y"].attrs["units"] == "deg/ft"
@@ -481,6 +481,6 @@ TEST_F(ResultsTest, H5dumpReadsTheHeader) {
   const std::string text = slurp(out);
   EXPECT_EQ(rc, 0) << text;
   for (const char* needle : {"GROUP \"runs\"", "DATASET \"ms_steer\"", "ATTRIBUTE \"units\"",
-                             "ATTRIBUTE \"format\"", "H5T_IEEE_F64LE", "( 3, 4 )"})
+                             "ATTRIBUTE \"format\"", "H5T_IEEE_F64LE", "( 3, 4, 1 )"})
     EXPECT_NE(text.find(needle), std::string::npos) << needle << "\n" << text;
 }

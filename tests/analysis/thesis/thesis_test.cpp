@@ -315,7 +315,7 @@ TEST(Thesis, MonteCarloConfirmsTheStationaryValues) {
       EXPECT_LT(std::abs(z), 4.5) << "model " << i + 1;
       sum_z2 += z * z;
     }
-    // The sampled loop sits within 1 % of the continuous one at dt = 0.01 s (DESIGN.md).
+    // The sampled loop sits within 1 % of the continuous one at dt = 0.01 s (docs/model.md).
     const engine::StationaryMoments lc = loop.stationary_continuous();
     EXPECT_NEAR(ld.ms_lat / lc.ms_lat, 1.0, 0.01);
   }

@@ -1,5 +1,5 @@
 #pragma once
-// The study configuration (TOML, DESIGN.md section 3): a plain struct with defaults, loaded and
+// The study configuration (TOML, docs/configuration.md): a plain struct with defaults, loaded and
 // saved through one key registry, so every key is documented once, unknown keys are rejected by
 // name, and a sweep can set any numeric key by its dotted name.
 

@@ -20,6 +20,10 @@
 // reads string attributes as str, MATLAB's h5readatt as char, h5read as a cell array of char.
 // Readers accept fixed-length strings as well (as MATLAB and other tools write them).
 //
+// Dimension scales (H5DS of hdf5_hl; netCDF-4's model, read by h5py, h5netcdf and xarray): a
+// 1-D dataset made a scale by Dataset::make_scale() names a dimension and holds its coordinate
+// values; Dataset::attach_scale() ties one axis of another dataset to it.
+//
 // Not thread-safe: use one HDF5 object from one thread at a time (a sweep funnels its rows to
 // one writer). Libraries throw; only app/ turns errors into exit codes.
 
@@ -212,6 +216,9 @@ class Object {
   // Reads a scalar attribute, converting numbers (HDF5 conversion), e.g. an int64 as double.
   template <AttributeValue T>
   T attribute(std::string_view name) const;
+  // A 1-D int64 attribute (e.g. a grid shape) and its reading back.
+  void set_attribute(std::string_view name, std::span<const std::int64_t> values);
+  std::vector<std::int64_t> int_array_attribute(std::string_view name) const;
   std::string string_attribute(std::string_view name) const;
   std::vector<std::string> attribute_names() const;
   // The `units` attribute, or "" when the object has none.
@@ -249,6 +256,17 @@ class Dataset final : public Object {
   std::vector<T> read_slab(const std::vector<hsize_t>& offset,
                            const std::vector<hsize_t>& count) const;
   std::vector<std::string> read_strings() const;
+
+  // ---- dimension scales (H5DS) ----
+  // Makes this 1-D dataset the dimension scale (coordinate variable) of dimension `name`.
+  void make_scale(std::string_view name);
+  bool is_scale() const;
+  // Attaches the dimension scale `scale` to axis `axis` of this dataset; the scale's length
+  // must equal that axis's extent (std::invalid_argument otherwise). Idempotent.
+  void attach_scale(const Dataset& scale, unsigned axis);
+  bool is_attached(const Dataset& scale, unsigned axis) const;
+  // The name of the scale attached to each axis ("" for an axis without one).
+  std::vector<std::string> dimension_names() const;
 
   // Writes data (row-major, size = product of count) into the hyperslab [offset, offset +
   // count) of the dataset. The second step after Group::create_dataset(); each writer (thread

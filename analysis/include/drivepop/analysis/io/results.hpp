@@ -1,7 +1,13 @@
 #pragma once
-// The drivepop results file (DESIGN.md section 3; docs/hdf5_layout.md): format
-// "drivepop.results", format_version 1, and the drivers-only file "drivepop.drivers",
+// The drivepop results file (docs/hdf5_layout.md): format "drivepop.results", format_version 2
+// (version 1 files are still read), and the drivers-only file "drivepop.drivers",
 // format_version 1. Written and read through the one thin HDF5 layer (h5.hpp).
+//
+// Version 2 files are labelled arrays: every dataset of /drivers, /variants, /runs, /summary and
+// /adaptation has a `description` and a dimension scale (variant, driver, replicate) on every
+// axis, so netCDF-4 readers (h5netcdf, xarray) open each group as a labelled dataset. The writer
+// attaches the scales itself to every dataset of those groups whose shape matches, including
+// datasets a caller added through file(); finish() refuses a file where one is left unlabelled.
 //
 // Two ways of writing, both leaving nothing misleading under the output name:
 // * one-shot commands (simulate, sample, stability) write atomically: the file is written as
@@ -27,8 +33,12 @@
 
 namespace drivepop::analysis {
 
+namespace labels {
+struct Extents;
+}
+
 inline constexpr std::string_view kResultsFormat = "drivepop.results";
-inline constexpr std::int64_t kResultsFormatVersion = 1;
+inline constexpr std::int64_t kResultsFormatVersion = 2;
 inline constexpr std::string_view kDriversFormat = "drivepop.drivers";
 inline constexpr std::int64_t kDriversFormatVersion = 1;
 
@@ -143,7 +153,9 @@ class ResultsWriter {
   enum class Mode { in_place, atomic };
 
   // Creates the file (in_place: path; atomic: path + ".part"), truncating an existing one, and
-  // writes the root attributes with complete = 0.
+  // writes the root attributes with complete = 0 and, as numeric root attributes named by
+  // their keys, the un-swept numeric parameters of header.config_text (a non-empty text that
+  // is not a drivepop configuration throws std::invalid_argument).
   ResultsWriter(const std::string& path, const ResultsHeader& header, Mode mode = Mode::in_place);
   // Unfinished: in_place closes the file as it is (complete = 0); atomic removes the .part.
   ~ResultsWriter();
@@ -154,8 +166,9 @@ class ResultsWriter {
   void write_drivers(const std::vector<engine::Driver>& drivers);
   // /variants/<parameter> (V) with units and /variants/label (V).
   void write_variants(const Variants& variants);
-  // Creates every /runs dataset, shape (V, N) if replicates == 1 else (V, N, R), chunked and
-  // filled with NaN (diverged 0, samples -1) so that unwritten cells are recognisable.
+  // Creates every /runs dataset, shape (V, N, R) (R = 1 included), chunked and filled with NaN
+  // (diverged 0, samples -1) so that unwritten cells are recognisable, and the dimension
+  // scales of /drivers, /variants and /runs.
   void create_runs(std::size_t variants, std::size_t drivers, std::size_t replicates = 1);
   // Writes one block of cells (see RunBlock). linear has one row per driver of the block (it
   // does not depend on the replicate and is written to every replicate of the block) or is
@@ -166,7 +179,10 @@ class ResultsWriter {
   void write_summary(const Summary& summary);
 
   void flush();
-  // Sets complete = 1, flushes and closes the file; atomic: renames path.part to path.
+  // Labels the file (dimension scales on every matching dataset of the labelled groups, the
+  // variants' coordinates in /runs and /summary, a factorial grid's grid_axes/grid_shape),
+  // throws std::logic_error if a dataset of those groups still lacks a description or a scale,
+  // then sets complete = 1, flushes and closes the file; atomic: renames path.part to path.
   void finish();
   bool finished() const noexcept { return finished_; }
 
@@ -177,6 +193,7 @@ class ResultsWriter {
 
  private:
   void close_datasets() noexcept;
+  labels::Extents extents() const;
   std::string path_;
   std::string write_path_;
   Mode mode_;
@@ -196,6 +213,9 @@ void write_drivers_file(const std::string& path, const std::vector<engine::Drive
 // Reads the root attributes of any drivepop file (missing `format` throws FormatError).
 FileInfo read_file_info(const h5::File& file);
 
+// Throws FormatError unless the file is drivepop.results of version 1 or 2.
+void require_results_format(const FileInfo& info, const std::string& path);
+
 // Throws FormatError unless info.format == format and info.format_version == version.
 void require_format(const FileInfo& info, std::string_view format, std::int64_t version,
                     const std::string& path);
@@ -207,7 +227,8 @@ struct DriversFile {
 // Reads /drivers of a drivers file (or of a results file, whose /drivers has the same layout).
 DriversFile read_drivers_file(const std::string& path);
 
-// Reads a results file; the constructor refuses any format but drivepop.results version 1.
+// Reads a results file; the constructor refuses any format but drivepop.results version 1 or
+// 2 (a version-1 /runs of shape (V, N) is read as R = 1).
 // A file with complete = 0 is read as it is (check info().complete).
 class ResultsReader {
  public:

@@ -1,5 +1,5 @@
 #pragma once
-// The thesis pipeline of Carson (1975), automated (issue 3; DESIGN.md sections 1 and 3):
+// The thesis pipeline of Carson (1975), automated (issue 3; docs/model.md, docs/calibration.md):
 //   1. gain estimation (eqs. 12-13) from Table 1 -> Table 2;
 //   2. calibration of what the thesis left unspecified (the vehicle's gain_scale, the gust's
 //      intensity and corner, the corner bounded above) by least squares on the logarithms of
@@ -8,7 +8,7 @@
 //   3. Phase 2: thresholds y0, psi0 (gains raised by H(R), eq. 26) so that the model's MS
 //      delta_L matches the subject's low-pass MS, then MS y_m from eq. 30, by Monte Carlo;
 //   4. Table 6: regression slope, correlation and paired t-tests of model vs subject RMS.
-// reproduce() runs all of it; write_reproduction() writes the HDF5 file of DESIGN.md section 3
+// reproduce() runs all of it; write_reproduction() writes the HDF5 file of docs/hdf5_layout.md
 // ("drivepop.reproduce", version 1) and report_markdown() the side-by-side report.
 //
 // Units as in the thesis: steering deg^2 (wheel), lateral position ft^2, yaw deg^2, k_y deg/ft,
@@ -271,7 +271,7 @@ Reproduction reproduce(ReproduceOptions opt = {});
 // The side-by-side report (Markdown): each thesis table beside drivepop's numbers.
 std::string report_markdown(const Reproduction& r);
 
-// The HDF5 file of DESIGN.md section 3, written atomically (path.part, then renamed).
+// The HDF5 file of docs/hdf5_layout.md, written atomically (path.part, then renamed).
 void write_reproduction(const std::string& path, const Reproduction& r, const std::string& command);
 
 }  // namespace drivepop::analysis::thesis
