@@ -130,6 +130,8 @@ def plot_map(d, values, low, high, title, cbar, path, cmap, vmin=None, vmax=None
     def label(i):
         text = cell_label(values[i], None if low is None else low[i],
                           None if high is None else high[i])
+        if runs is not None and runs[i] == 0:
+            return "all diverged\n(censored)"
         return text + (f"\nn={int(runs[i])}" if runs is not None and few[i] else "")
 
     if len(axes) >= 2 and d["combine"] == "factorial":
@@ -248,6 +250,9 @@ def plot_histograms(d, key, xlabel, path, marker=None):
         ax.set_xlim(bins[0], bins[-1])
         if marker is not None and bins[0] <= marker <= bins[-1]:
             ax.axvline(marker, color="red", lw=1)
+        if not cells[v].any():
+            ax.text(0.5, 0.5, "no values" if key != "sdlp" else "no non-diverged run",
+                    transform=ax.transAxes, ha="center", va="center", fontsize=7)
         ndiv = int(d["diverged"][v].sum())
         ax.set_title(d["labels"][v] + (f"\n{ndiv} diverged" if ndiv else ""), fontsize=6)
         ax.tick_params(labelsize=6)

@@ -49,3 +49,24 @@ foreach(example population_stability vehicle_design_whatif)
             -P ${CMAKE_CURRENT_SOURCE_DIR}/examples/run_example.cmake)
   set_tests_properties(examples.${example} PROPERTIES LABELS examples TIMEOUT 600)
 endforeach()
+
+# Results files as labelled arrays (xarray + h5netcdf), the plot script on edge-case files, and
+# the MATLAB snippet checked against a real file by h5dump (Octave has no h5read).
+set(DRIVEPOP_EXAMPLES_WORK ${CMAKE_CURRENT_BINARY_DIR}/examples)
+add_test(NAME examples.xarray_labelled_arrays
+  COMMAND ${DRIVEPOP_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/examples/xarray_labelled_test.py
+          $<TARGET_FILE:drivepop> ${DRIVEPOP_EXAMPLES_WORK}/xarray
+          ${PROJECT_SOURCE_DIR}/examples/xarray_quicklook.py)
+add_test(NAME examples.plot_edge_cases
+  COMMAND ${DRIVEPOP_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/examples/plot_cases_test.py
+          $<TARGET_FILE:drivepop> ${DRIVEPOP_EXAMPLES_WORK}/plot_cases
+          ${PROJECT_SOURCE_DIR}/examples/plot_stability_maps.py)
+add_test(NAME examples.matlab_snippet
+  COMMAND ${DRIVEPOP_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/examples/check_matlab_snippet.py
+          ${PROJECT_SOURCE_DIR}/examples/read_results.m
+          ${DRIVEPOP_EXAMPLES_WORK}/xarray/grid.h5)
+set_tests_properties(examples.xarray_labelled_arrays examples.plot_edge_cases
+  PROPERTIES LABELS examples TIMEOUT 300)
+set_tests_properties(examples.xarray_labelled_arrays PROPERTIES FIXTURES_SETUP factorial_grid_file)
+set_tests_properties(examples.matlab_snippet PROPERTIES LABELS examples TIMEOUT 60
+  FIXTURES_REQUIRED factorial_grid_file)
