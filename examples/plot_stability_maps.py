@@ -10,8 +10,9 @@ Writes into --outdir:
   diverged_fraction.png        the same for the fraction of runs that diverged
   lane_exceed_prob.png         the same for the probability that a run leaves the lane
   sdlp_p95.png                 the same for the 95th percentile of SDLP (ft); cells whose
-                               percentile rests on fewer than MIN_SDLP_RUNS non-diverged runs
-                               are hatched and show their run count n
+                               percentile rests on fewer than half their runs (the others
+                               diverged: survivors only) show that count n, and cells with
+                               n < MIN_SDLP_RUNS are hatched
   histograms_sdlp.png          per-variant population histograms of SDLP (non-diverged runs)
   histograms_lin_max_real.png  per-variant histograms of the loop's max Re(lambda) (1/s)
 
@@ -115,9 +116,10 @@ def cell_label(value, low=None, high=None):
 
 
 def plot_map(d, values, low, high, title, cbar, path, cmap, vmin=None, vmax=None, log=False,
-             runs=None):
+             runs=None, total=None):
     """log: a logarithmic colour scale (SDLP spans decades between stable and unstable cars).
-    runs: the number of runs each value rests on; cells below MIN_SDLP_RUNS are hatched."""
+    runs: the number of runs each value rests on, out of total; cells below MIN_SDLP_RUNS are
+    hatched, and those resting on fewer than half their runs (survivors) show n."""
     axes = d["axes"]
     values = np.asarray(values, dtype=float)
     finite = values[np.isfinite(values)]
@@ -126,13 +128,16 @@ def plot_map(d, values, low, high, title, cbar, path, cmap, vmin=None, vmax=None
         norm = matplotlib.colors.LogNorm(vmin=finite.min(), vmax=finite.max())
         vmin = vmax = None
     few = np.zeros(values.size, bool) if runs is None else np.asarray(runs) < MIN_SDLP_RUNS
+    survivors = few.copy()
+    if runs is not None and total is not None:
+        survivors |= 2 * np.asarray(runs) < np.asarray(total)
 
     def label(i):
         text = cell_label(values[i], None if low is None else low[i],
                           None if high is None else high[i])
         if runs is not None and runs[i] == 0:
             return "all diverged\n(censored)"
-        return text + (f"\nn={int(runs[i])}" if runs is not None and few[i] else "")
+        return text + (f"\nn={int(runs[i])}" if survivors[i] else "")
 
     if len(axes) >= 2 and d["combine"] == "factorial":
         xs = np.unique(d["axis_values"][1])
@@ -163,7 +168,8 @@ def plot_map(d, values, low, high, title, cbar, path, cmap, vmin=None, vmax=None
             ax.set_xlabel(axis_title(d, 1))
             ax.set_ylabel(axis_title(d, 0))
             sub = ", ".join(f"{axes[2 + k]}={c:.4g}" for k, c in enumerate(combo))
-            note = f"\nhatched: < {MIN_SDLP_RUNS} non-diverged runs" if few.any() else ""
+            note = (f"\nn: non-diverged runs where < half; hatched: n < {MIN_SDLP_RUNS}"
+                    if survivors.any() else "")
             ax.set_title(title + (f"\n{sub}" if sub else "") + note, fontsize=9)
             fig.colorbar(im, ax=ax, label=cbar)
         for ax in list(axs.flat)[len(combos):]:
@@ -180,9 +186,10 @@ def plot_map(d, values, low, high, title, cbar, path, cmap, vmin=None, vmax=None
             ax.legend()
         for i in range(values.size):
             ax.annotate(label(i), (x[i], values[i]), textcoords="offset points", xytext=(4, 6),
-                        fontsize=7, color="red" if few[i] else "black")
-        if few.any():
-            ax.set_title(title + f"\nred: < {MIN_SDLP_RUNS} non-diverged runs", fontsize=10)
+                        fontsize=7, color="red" if survivors[i] else "black")
+        if survivors.any():
+            ax.set_title(title + f"\nred: n non-diverged runs < half the runs or < {MIN_SDLP_RUNS}",
+                         fontsize=10)
         else:
             ax.set_title(title)
         if norm is not None:
@@ -284,10 +291,10 @@ def main():
     tag = f" (adaptation: {d['adaptation']})"
     out = []
 
-    def map_of(name, title, cbar, cmap, vmin=None, vmax=None, log=False, runs=None):
+    def map_of(name, title, cbar, cmap, vmin=None, vmax=None, log=False, runs=None, total=None):
         path = os.path.join(args.outdir, name + ".png")
         plot_map(d, s[name], s.get(name + "_ci_low"), s.get(name + "_ci_high"), title + tag,
-                 cbar, path, cmap, vmin, vmax, log=log, runs=runs)
+                 cbar, path, cmap, vmin, vmax, log=log, runs=runs, total=total)
         out.append(path)
 
     map_of("stable_fraction", "Stable fraction of drivers", "stable fraction", "RdYlGn", 0, 1)
@@ -295,8 +302,9 @@ def main():
            0, 1)
     map_of("lane_exceed_prob", "Probability of leaving the lane", "lane exceedance probability",
            "Oranges", 0, 1)
+    total = s["runs"] if "runs" in s else np.full(d["sdlp"].shape[0], d["sdlp"].shape[1])
     map_of("sdlp_p95", "SDLP 95th percentile (non-diverged runs)", "SDLP p95 (ft)", "viridis",
-           log=True, runs=s["sdlp_runs"])
+           log=True, runs=s["sdlp_runs"], total=total)
     ranges = {}
     for key, xlabel, marker in (
             ("sdlp", "SDLP (ft), non-diverged runs", None),

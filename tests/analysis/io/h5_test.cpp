@@ -4,6 +4,7 @@
 #include "drivepop/analysis/io/h5.hpp"
 
 #include <gtest/gtest.h>
+#include <hdf5_hl.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -476,4 +477,39 @@ TEST_F(H5Test, FlushMakesDataVisibleToASecondReader) {
   EXPECT_FALSE(f.is_open());
   h5::File g = h5::File::open(path);
   EXPECT_EQ(g.root().attribute<std::int64_t>("complete"), 0);
+}
+
+TEST_F(H5Test, DimensionScalesNameTheAxesTheyAreAttachedTo) {
+  const std::string path = file("scales.h5");
+  {
+    h5::File f = h5::File::create(path);
+    h5::Group g = f.root().create_group("g");
+    const std::vector<std::int64_t> rows = {0, 1}, cols = {0, 1, 2};
+    h5::Dataset r = g.write("row", std::span<const std::int64_t>(rows));
+    h5::Dataset c = g.write("col", std::span<const std::int64_t>(cols));
+    r.make_scale("row");
+    c.make_scale("col");
+    const std::vector<double> x(6, 1.0);
+    h5::Dataset d = g.write("x", std::span<const double>(x), {2, 3});
+    EXPECT_FALSE(d.is_scale());
+    EXPECT_EQ(d.dimension_names(), (std::vector<std::string>{"", ""}));
+    d.attach_scale(r, 0);
+    d.attach_scale(r, 0);  // idempotent
+    EXPECT_EQ(d.dimension_names(), (std::vector<std::string>{"row", ""}));
+    d.attach_scale(c, 1);
+    EXPECT_THROW(d.attach_scale(c, 0), std::invalid_argument);  // 3 values for an axis of 2
+    EXPECT_THROW(d.attach_scale(r, 2), std::invalid_argument);  // no axis 2
+    EXPECT_THROW(d.make_scale("x"), std::invalid_argument);     // 2-D
+    const std::vector<std::int64_t> shape = {2, 3};
+    g.set_attribute("shape", std::span<const std::int64_t>(shape));
+  }
+  const h5::File f = h5::File::open(path);
+  const h5::Dataset d = f.root().open_dataset("g/x");
+  EXPECT_EQ(d.dimension_names(), (std::vector<std::string>{"row", "col"}));
+  EXPECT_TRUE(d.is_attached(f.root().open_dataset("g/row"), 0));
+  EXPECT_FALSE(d.is_attached(f.root().open_dataset("g/row"), 1));
+  EXPECT_EQ(H5DSget_num_scales(d.id(), 0), 1) << "attached once";
+  EXPECT_TRUE(f.root().open_dataset("g/col").is_scale());
+  EXPECT_EQ(f.root().open_group("g").int_array_attribute("shape"),
+            (std::vector<std::int64_t>{2, 3}));
 }

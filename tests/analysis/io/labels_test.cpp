@@ -103,7 +103,9 @@ TEST_F(LabelsTest, EveryDatasetOfTheLabelledGroupsHasADescriptionAndAScalePerAxi
       const h5::Dataset ds = g.open_dataset(name);
       SCOPED_TRACE(ds.path());
       EXPECT_TRUE(ds.has_attribute("description"));
-      for (const std::string& d : ds.dimension_names()) EXPECT_FALSE(d.empty());
+      if (!ds.is_scale()) {  // a scale is its own dimension
+        for (const std::string& d : ds.dimension_names()) EXPECT_FALSE(d.empty());
+      }
       ++checked;
     }
   }
