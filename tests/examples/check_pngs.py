@@ -12,8 +12,8 @@ import h5py
 import matplotlib.image as mpimg
 import numpy as np
 
-EXPECTED = ["stable_fraction.png", "sdlp_p95.png", "histograms_sdlp.png",
-            "histograms_lin_max_real.png"]
+EXPECTED = ["stable_fraction.png", "diverged_fraction.png", "lane_exceed_prob.png",
+            "sdlp_p95.png", "histograms_sdlp.png", "histograms_lin_max_real.png"]
 
 
 def main():
@@ -22,6 +22,8 @@ def main():
         if int(f.attrs["complete"]) != 1:
             sys.exit(f"{results}: complete != 1")
         for k in f["summary"].keys():
+            if f["summary"][k].dtype.kind not in "fiu":  # e.g. the `label` coordinate
+                continue
             if not np.all(np.isfinite(f["summary"][k][...])):
                 sys.exit(f"{results}: /summary/{k} has a non-finite value")
         variants = f["variants/label"].shape[0]
