@@ -58,7 +58,8 @@ void add_sweep(CLI::App& root) {
       "Without CONFIG: the built-in default study (1000 drivers fitted to the ten subjects,\n"
       "the thesis vehicle over 5 speeds x 5 vehicle gains). Ctrl-C stops cleanly (exit 130,\n"
       "the file is kept with complete = 0).");
-  sub->add_option("config", o->config_toml, "Study configuration TOML (docs/configuration.md, docs/sweeps.md)")
+  sub->add_option("config", o->config_toml,
+                  "Study configuration TOML (docs/configuration.md, docs/sweeps.md)")
       ->check(CLI::ExistingFile);
   sub->add_option("--out", o->out, "Output HDF5 results file (written in place)")
       ->capture_default_str();

@@ -191,6 +191,21 @@ TEST_F(LabelsTest, FinishRefusesADatasetWithoutDescriptionOrScale) {
   EXPECT_EQ(f.root().attribute<std::int64_t>("complete"), 0);
 }
 
+TEST_F(LabelsTest, AnInterruptedSweepsRunsAreLabelledToo) {
+  const std::string path = file("part.h5");
+  {
+    ResultsWriter w(path, ResultsHeader{5, kSweepConfig, "test"});
+    w.write_drivers(drivers(5));
+    w.write_variants(grid_variants());
+    w.create_runs(6, 5, 2);
+  }  // destroyed unfinished: complete = 0
+  const h5::File f = h5::File::open(path);
+  EXPECT_EQ(f.root().attribute<std::int64_t>("complete"), 0);
+  EXPECT_EQ(dims_of(f, "/runs/samples"), (Names{"variant", "driver", "replicate"}));
+  EXPECT_EQ(dims_of(f, "/drivers/tau"), (Names{"driver"}));
+  EXPECT_EQ(dims_of(f, "/variants/label"), (Names{"variant"}));
+}
+
 TEST_F(LabelsTest, BaseParametersAreNumericRootAttributesAndSweptKeysAreNot) {
   const std::string path = file("grid.h5");
   write_grid(path);
