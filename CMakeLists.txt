@@ -30,7 +30,7 @@ if(DRIVEPOP_MPI)
 else()
   set(HDF5_PREFER_PARALLEL FALSE)
 endif()
-find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(HDF5 REQUIRED COMPONENTS C HL)
 if(DRIVEPOP_MPI AND NOT HDF5_IS_PARALLEL)
   message(FATAL_ERROR "DRIVEPOP_MPI=ON needs a parallel HDF5 (Debian: libhdf5-openmpi-dev, "
                       "scripts/install-deps.sh --mpi); found ${HDF5_C_LIBRARIES}")

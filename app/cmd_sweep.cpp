@@ -77,7 +77,8 @@ void add_sweep(CLI::App& root) {
       "Without CONFIG: the built-in default study (1000 drivers fitted to the ten subjects,\n"
       "the thesis vehicle over 5 speeds x 5 vehicle gains). Ctrl-C or SIGTERM stops cleanly\n"
       "(exit 130 or 143): OUT.part is kept with complete = 0 and --resume continues it.");
-  sub->add_option("config", o->config_toml, "Study configuration TOML (DESIGN.md section 3)")
+  sub->add_option("config", o->config_toml,
+                  "Study configuration TOML (docs/configuration.md, docs/sweeps.md)")
       ->check(CLI::ExistingFile);
   sub->add_option("--out", o->out,
                   "Output HDF5 results file (written as OUT.part, renamed when complete)")
