@@ -26,6 +26,12 @@ drivepop_test_folder(population drivepop_population)
 drivepop_test_folder(analysis drivepop_analysis)
 drivepop_test_folder(app drivepop_analysis)
 
+# The batched kernel's AVX2 unit shares no inline or template definition with generic code.
+add_test(NAME engine.avx2_unit_exports_one_symbol
+  COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} "-DOBJECTS=$<JOIN:$<TARGET_OBJECTS:drivepop_engine>,|>"
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/engine/check_avx2_symbols.cmake)
+set_tests_properties(engine.avx2_unit_exports_one_symbol PROPERTIES LABELS engine)
+
 # A separate project consumes the installed package through find_package(drivepop).
 add_test(NAME package.find_package_consumer
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBUILD_DIR=${PROJECT_BINARY_DIR}
