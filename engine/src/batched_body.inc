@@ -16,7 +16,9 @@ using F = VD;
 constexpr int kLanes = DRIVEPOP_LANES;
 static_assert(kLanes <= kMaxLanes);
 
-inline F splat(double c) { return RealTraits<F>::splat(c); }
+inline F splat(double c) {
+  return RealTraits<F>::splat(c);
+}
 inline F load(const double* p) {
   F v;
   std::memcpy(&v, p, sizeof v);
@@ -34,11 +36,17 @@ inline F vabs(F v) {
   return (F)((VU)v & (VU{} + 0x7FFFFFFFFFFFFFFFULL));
 }
 #if DRIVEPOP_LANES == 4
-inline bool any(VI m) { return _mm256_movemask_pd((__m256d)m) != 0; }
+inline bool any(VI m) {
+  return _mm256_movemask_pd((__m256d)m) != 0;
+}
 #elif defined(__SSE2__)
-inline bool any(VI m) { return _mm_movemask_pd((__m128d)m) != 0; }
+inline bool any(VI m) {
+  return _mm_movemask_pd((__m128d)m) != 0;
+}
 #else
-inline bool any(VI m) { return (m[0] | m[1]) != 0; }
+inline bool any(VI m) {
+  return (m[0] | m[1]) != 0;
+}
 #endif
 
 // The streaming reversal counter of stepper.cpp, one per lane, without branches.
