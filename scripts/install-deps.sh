@@ -10,6 +10,8 @@ packages=(
   libcli11-dev libtomlplusplus-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-h5py python3-numpy python3-matplotlib
+  python3-scipy  # bench/numpy_peer.py (exact discretisation by scipy.linalg.expm)
+  linux-perf     # docs/performance.md profiles
 )
 
 missing=()
