@@ -66,7 +66,8 @@ Stat over_replicates(const std::vector<RunMeasures>& runs, F f) {
 
 // DESIGN.md section 1: for a linear driver the Monte Carlo mean squares agree with the
 // continuous Lyapunov steady state (within 3 standard errors and 5 %), and with the discrete
-// Lyapunov equation of the sampled loop (its exact reference) within 3 standard errors.
+// Lyapunov equation of the sampled loop (its exact reference) within 3 standard errors; for the
+// scalar reference kernel and the default (batched) kernel alike.
 TEST(Stepper, MonteCarloMeanSquaresMatchLyapunov) {
   SimulationOptions so;  // dt 0.01 s, warm-up 50 s, window 250 s
   const int R = 96;
@@ -74,8 +75,10 @@ TEST(Stepper, MonteCarloMeanSquaresMatchLyapunov) {
     const ClosedLoop loop(c.vehicle, c.driver, c.env, so);
     std::vector<RunKey> keys;
     for (int r = 0; r < R; ++r) keys.push_back({7, 0, 0, static_cast<std::uint64_t>(r)});
-    std::vector<RunMeasures> runs(keys.size());
-    ScalarKernel().run(loop, keys, runs);
+    std::vector<RunMeasures> scalar_runs(keys.size()), batched_runs(keys.size());
+    ScalarKernel().run(loop, keys, scalar_runs);
+    const std::vector<Driver> drivers(keys.size(), c.driver);
+    default_kernel().run({c.vehicle, c.env, so, drivers, keys}, batched_runs);
     const StationaryMoments cont = loop.stationary_continuous();
     const StationaryMoments disc = loop.stationary_discrete();
     struct Q {
@@ -94,14 +97,18 @@ TEST(Stepper, MonteCarloMeanSquaresMatchLyapunov) {
         {"ms_steer_hp", [](const RunMeasures& m) { return m.ms_steer_hp; }, cont.ms_steer_hp,
          disc.ms_steer_hp},
     };
-    for (const auto& q : qs) {
-      const Stat s = over_replicates(runs, q.get);
-      SCOPED_TRACE(std::string(c.name) + " " + q.what);
-      EXPECT_LT(std::abs(s.mean - q.disc), 3.0 * s.se) << s.mean << " vs discrete " << q.disc;
-      EXPECT_LT(std::abs(s.mean - q.cont), 3.0 * s.se) << s.mean << " vs " << q.cont;
-      EXPECT_LT(std::abs(s.mean / q.cont - 1.0), 0.05) << s.mean << " vs " << q.cont;
-    }
-    for (const auto& r : runs) ASSERT_FALSE(r.diverged);
+    for (const auto* kernel_runs : {&scalar_runs, &batched_runs})
+      for (const auto& q : qs) {
+        const auto& runs = *kernel_runs;
+        const Stat s = over_replicates(runs, q.get);
+        SCOPED_TRACE(std::string(c.name) + " " + q.what +
+                     (kernel_runs == &scalar_runs ? " scalar" : " batched"));
+        EXPECT_LT(std::abs(s.mean - q.disc), 3.0 * s.se) << s.mean << " vs discrete " << q.disc;
+        EXPECT_LT(std::abs(s.mean - q.cont), 3.0 * s.se) << s.mean << " vs " << q.cont;
+        EXPECT_LT(std::abs(s.mean / q.cont - 1.0), 0.05) << s.mean << " vs " << q.cont;
+      }
+    for (const auto& r : scalar_runs) ASSERT_FALSE(r.diverged);
+    for (const auto& r : batched_runs) ASSERT_FALSE(r.diverged);
   }
 }
 
