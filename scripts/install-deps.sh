@@ -21,6 +21,8 @@ packages=(
   libcli11-dev libtomlplusplus-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-h5py python3-numpy python3-matplotlib python3-xarray python3-h5netcdf
+  python3-scipy  # bench/numpy_peer.py (exact discretisation by scipy.linalg.expm)
+  linux-perf     # docs/performance.md profiles
 )
 if [ "$with_mpi" -eq 1 ]; then
   packages+=(openmpi-bin libopenmpi-dev libhdf5-openmpi-dev)
