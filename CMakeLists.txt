@@ -14,6 +14,14 @@ option(DRIVEPOP_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(DRIVEPOP_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(DRIVEPOP_WERROR "Treat compiler warnings as errors" OFF)
 option(DRIVEPOP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(DRIVEPOP_SANITIZE_THREAD "Build with ThreadSanitizer" OFF)
+option(DRIVEPOP_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; implies DRIVEPOP_SANITIZE)" OFF)
+if(DRIVEPOP_FUZZ)
+  set(DRIVEPOP_SANITIZE ON)
+endif()
+if(DRIVEPOP_SANITIZE AND DRIVEPOP_SANITIZE_THREAD)
+  message(FATAL_ERROR "DRIVEPOP_SANITIZE and DRIVEPOP_SANITIZE_THREAD exclude each other")
+endif()
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
@@ -29,11 +37,19 @@ find_package(CLI11 REQUIRED)
 add_library(drivepop_warnings INTERFACE)
 target_compile_options(drivepop_warnings INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion -Wnon-virtual-dtor
-  -Wno-restrict  # GCC 12 false positive in std::string concatenation (GCC bug 105329)
+  # GCC 12 false positive in std::string concatenation (GCC bug 105329); clang has no such flag
+  $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>
   $<$<BOOL:${DRIVEPOP_WERROR}>:-Werror>)
+# Sanitizer findings stop the program (-fno-sanitize-recover): a test cannot pass over one.
 if(DRIVEPOP_SANITIZE)
-  target_compile_options(drivepop_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer)
+  target_compile_options(drivepop_warnings INTERFACE -fsanitize=address,undefined
+                         -fno-sanitize-recover=all -fno-omit-frame-pointer
+                         $<$<BOOL:${DRIVEPOP_FUZZ}>:-fsanitize=fuzzer-no-link>)
   target_link_options(drivepop_warnings INTERFACE -fsanitize=address,undefined)
+endif()
+if(DRIVEPOP_SANITIZE_THREAD)
+  target_compile_options(drivepop_warnings INTERFACE -fsanitize=thread -fno-omit-frame-pointer)
+  target_link_options(drivepop_warnings INTERFACE -fsanitize=thread)
 endif()
 install(TARGETS drivepop_warnings EXPORT drivepopTargets)
 
@@ -48,6 +64,9 @@ if(DRIVEPOP_BUILD_TESTS)
 endif()
 if(DRIVEPOP_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(DRIVEPOP_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 
 # Installed, exported CMake package: find_package(drivepop) in another project.

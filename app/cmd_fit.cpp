@@ -26,6 +26,7 @@ struct FitCommand {
   std::vector<std::string> families;
   std::vector<std::string> force;
   int threads = 0;
+  bool overwrite = false;
 };
 }  // namespace
 
@@ -39,7 +40,9 @@ void add_fit(CLI::App& root) {
                   "Subject CSV with columns k_y,k_psi,y0,psi0,ms_delta_h,ms_y_m (optional "
                   "model|subject|id and tau); default: the thesis's Table 4");
   sub->add_option("--out", o->out, "Model file to write (TOML)")->required();
-  sub->add_option("--seed", o->seed, "Bootstrap seed")->capture_default_str();
+  sub->add_option("--seed", o->seed, "Bootstrap seed")->check(seed_value())->capture_default_str();
+  sub->add_flag("--overwrite", o->overwrite,
+                "Replace --out if it exists (fit's --force chooses families)");
   sub->add_option("--bootstrap", o->bootstrap, "Bootstrap resamples (0: none)")
       ->capture_default_str();
   sub->add_option("--ci-level", o->ci_level, "Level of the percentile intervals")
@@ -58,7 +61,7 @@ void add_fit(CLI::App& root) {
   sub->add_option("--threads", o->threads, "Worker threads (0: all cores)")->capture_default_str();
   sub->callback([o, sub] {
     const auto gc = thread_limit(o->threads);
-    check_output_path("--out", o->out);
+    check_output_path("--out", o->out, {o->subjects}, o->overwrite);
     population::FitOptions f;
     f.seed = o->seed;
     f.bootstrap_resamples = o->bootstrap;
@@ -95,7 +98,8 @@ void add_fit(CLI::App& root) {
     population::PopulationModel m = population::fit_population(subjects, f);
     m.software_version = DRIVEPOP_VERSION;
     std::cout << population::format_fit_report(m);
-    population::write_model_file(o->out, m);
+    write_then_rename(o->out,
+                      [&](const std::string& part) { population::write_model_file(part, m); });
     std::cout << "\nwrote " << o->out << "\n";
   });
 }

@@ -24,6 +24,7 @@ struct ReproduceCliOptions {
   double corner_max = 30.0;
   bool no_profile = false;
   bool quiet = false;
+  bool force = false;
   int threads = 0;
 };
 
@@ -55,7 +56,10 @@ void add_reproduce(CLI::App& root) {
   sub->add_option("--out", o->out,
                   "HDF5 file (format drivepop.reproduce, DESIGN.md section 3); none if omitted");
   sub->add_option("--report", o->report, "Also write the report (Markdown) to this file");
-  sub->add_option("--seed", o->seed, "Master seed of the Monte Carlo parts")->capture_default_str();
+  sub->add_option("--seed", o->seed, "Master seed of the Monte Carlo parts")
+      ->check(seed_value())
+      ->capture_default_str();
+  sub->add_flag("--force", o->force, "Replace --out / --report if they exist");
   sub->add_option("--rule", o->rule,
                   "Phase-2 rule tying psi0 to y0: equal_ratio (psi0/sigma_psi = y0/sigma_y) or "
                   "thesis_ratio (psi0/y0 of Table 4)")
@@ -69,8 +73,9 @@ void add_reproduce(CLI::App& root) {
   sub->add_option("--threads", o->threads, "Worker threads (0: all cores)")->check(non_negative());
   sub->callback([o, sub] {
     const auto gc = thread_limit(o->threads);
-    if (!o->out.empty()) check_output_path("--out", o->out);
-    if (!o->report.empty()) check_output_path("--report", o->report);
+    if (!o->out.empty()) check_output_path("--out", o->out, {}, o->force);
+    if (!o->report.empty()) check_output_path("--report", o->report, {}, o->force);
+    check_distinct_outputs("--out", o->out, "--report", o->report);
     analysis::thesis::ReproduceOptions opt;
     opt.seed = o->seed;
     opt.phase2.rule = o->rule == "thesis_ratio" ? analysis::thesis::ThresholdRule::thesis_ratio
@@ -87,7 +92,10 @@ void add_reproduce(CLI::App& root) {
     }
     const analysis::thesis::Reproduction r = analysis::thesis::reproduce(opt);
     const std::string report = analysis::thesis::report_markdown(r);
-    if (!o->out.empty()) analysis::thesis::write_reproduction(o->out, r, command_line(sub));
+    if (!o->out.empty())
+      write_then_rename(o->out, [&](const std::string& part) {
+        analysis::thesis::write_reproduction(part, r, command_line(sub));
+      });
     if (!o->report.empty()) write_text_atomically(o->report, report);
     if (!o->quiet) std::fputs(report.c_str(), stdout);
     if (!o->out.empty()) std::printf("wrote %s\n", o->out.c_str());

@@ -1,6 +1,7 @@
 // drivepop sample: synthetic drivers from a population model file (plain Monte Carlo, Latin
 // hypercube or scrambled Sobol), optionally with parameter uncertainty (a population of
 // populations) and a linear-stability filter on the reference vehicle; CSV or HDF5 /drivers.
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -30,6 +31,7 @@ struct SampleCommand {
   bool reject_unstable = false;
   std::uint32_t max_attempts = 100;
   int threads = 0;
+  bool force = false;
 };
 
 bool ends_with(const std::string& s, const std::string& suffix) {
@@ -53,7 +55,8 @@ void add_sample(CLI::App& root) {
   sub->add_option("--out", o->out, "Driver file to write: .csv or .h5")->required();
   sub->add_option("--n", o->n, "Number of drivers (per population with --populations)")
       ->capture_default_str();
-  sub->add_option("--seed", o->seed, "Sampling seed")->capture_default_str();
+  sub->add_option("--seed", o->seed, "Sampling seed")->check(seed_value())->capture_default_str();
+  sub->add_flag("--force", o->force, "Replace --out if it exists");
   sub->add_option("--method", o->method, "mc | lhs | sobol")->capture_default_str();
   sub->add_option("--populations", o->populations,
                   "P > 0: P populations of N drivers, each from the model refitted to a "
@@ -70,8 +73,14 @@ void add_sample(CLI::App& root) {
     const auto gc = thread_limit(o->threads);
     const bool h5 = ends_with(o->out, ".h5");
     if (!h5 && !ends_with(o->out, ".csv"))
-      throw std::invalid_argument("--out: '" + o->out + "' must end in .csv or .h5");
-    check_output_path("--out", o->out);
+      throw std::invalid_argument("--out = \"" + o->out + "\" violates: must end in .csv or .h5");
+    check_output_path("--out", o->out, {o->model}, o->force);
+    if (o->n == 0) throw std::invalid_argument("--n = 0 violates n > 0");
+    const double rows =
+        static_cast<double>(o->n) * static_cast<double>(std::max<std::size_t>(1, o->populations));
+    check_size("sample: --n " + std::to_string(o->n) + " x --populations " +
+                   std::to_string(o->populations),
+               rows * 7.0 * sizeof(double) * 3.0, rows * 7.0 * 25.0, o->out);
     const population::PopulationModel model = population::read_model_file(o->model);
     population::SampleOptions s;
     s.n = o->n;
@@ -99,11 +108,11 @@ void add_sample(CLI::App& root) {
         o->reject_unstable ? "linearly unstable draws" : "filtered draws", rep.rejected_draws,
         rep.redrawn_drivers, rep.unresolved);
     if (rep.unresolved > 0)
-      throw std::runtime_error(std::to_string(rep.unresolved) + " of " +
-                               std::to_string(rep.drivers) + " drivers had no acceptable draw in " +
-                               std::to_string(o->max_attempts) + " attempts (first: driver " +
-                               std::to_string(rep.unresolved_indices.front()) +
-                               "); nothing written");
+      throw std::invalid_argument(
+          std::to_string(rep.unresolved) + " of " + std::to_string(rep.drivers) +
+          " drivers had no acceptable draw in " + std::to_string(o->max_attempts) +
+          " attempts (first: driver " + std::to_string(rep.unresolved_indices.front()) +
+          "); nothing written");
     std::ostringstream provenance;
     provenance << "# drivepop sample\nmodel = \"" << o->model << "\"\nn = " << o->n
                << "\nseed = " << o->seed << "\nmethod = \"" << o->method
@@ -111,8 +120,10 @@ void add_sample(CLI::App& root) {
                << "\nreject_unstable = " << (o->reject_unstable ? "true" : "false")
                << "\nmax_attempts = " << o->max_attempts << "\n";
     if (h5) {
-      analysis::write_drivers_file(o->out, r.drivers, o->seed,
-                                   provenance.str() + "\n# model file:\n" + read_text(o->model));
+      write_then_rename(o->out, [&](const std::string& part) {
+        analysis::write_drivers_file(part, r.drivers, o->seed,
+                                     provenance.str() + "\n# model file:\n" + read_text(o->model));
+      });
     } else {
       std::vector<std::string> comments = {
           "drivepop " + std::string(DRIVEPOP_VERSION) + " sample --model " + o->model + " --n " +
@@ -126,7 +137,9 @@ void add_sample(CLI::App& root) {
       if (o->populations > 0)
         comments.push_back("rows are population-major: population p has rows p*" +
                            std::to_string(o->n) + " .. (p+1)*" + std::to_string(o->n) + "-1");
-      population::write_driver_csv(o->out, r.drivers, comments);
+      write_then_rename(o->out, [&](const std::string& part) {
+        population::write_driver_csv(part, r.drivers, comments);
+      });
     }
     std::printf("wrote %s\n", o->out.c_str());
   });

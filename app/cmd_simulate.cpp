@@ -25,6 +25,7 @@ struct SimulateOptions {
   std::optional<std::uint64_t> seed;
   bool history = false;
   std::string out = "drivepop_simulate.h5";
+  bool force = false;
   int threads = 0;
 };
 
@@ -80,22 +81,38 @@ void add_simulate(CLI::App& root) {
       "--drivers", o->drivers_csv,
       "Driver CSV with header k_y,k_psi,y0,psi0,tau,ms_delta_h,ms_y_m (one driver a row)");
   sub->add_option("--config", o->config_toml, "Configuration TOML (see README)");
-  sub->add_option("--seed", o->seed, "Master seed (overrides the configuration's seed)");
+  sub->add_option("--seed", o->seed, "Master seed (overrides the configuration's seed)")
+      ->check(seed_value());
   sub->add_flag("--history", o->history, "Also write /history/<row>/{t,y,psi,delta,...}");
   sub->add_option("--out", o->out, "Output HDF5 file")->capture_default_str();
+  sub->add_flag("--force", o->force, "Replace --out if it exists");
   sub->add_option("--threads", o->threads, "Worker threads (0: all cores)")->check(non_negative());
   sub->callback([o, sub] {
     const auto gc = thread_limit(o->threads);
+    check_output_path("--out", o->out, {o->drivers_csv, o->config_toml}, o->force);
     analysis::Config cfg;
     if (!o->config_toml.empty()) cfg = analysis::load_config(o->config_toml);
-    if (o->seed) cfg.seed = *o->seed;
+    if (o->seed) {
+      cfg.seed = *o->seed;
+      analysis::set_override_origin(cfg, "seed", "--seed");
+    }
+    for (const auto& w : analysis::config_warnings(cfg)) std::fprintf(stderr, "%s\n", w.c_str());
     const bool thesis = o->drivers_csv.empty();
     const std::vector<engine::Driver> drivers = thesis
                                                     ? population::carson1975_phase2_drivers()
                                                     : population::read_driver_csv(o->drivers_csv);
-    check_output_path("--out", o->out);
+    analysis::check_time_step(cfg, drivers);
+    const double steps = (cfg.simulation.warmup_s + cfg.simulation.duration_s) /
+                         cfg.simulation.dt_s * static_cast<double>(cfg.replicates);
+    const double bytes =
+        static_cast<double>(drivers.size()) * (o->history ? steps * 10.0 * sizeof(double) : 512.0);
+    check_size("simulate: " + std::to_string(drivers.size()) + " drivers" +
+                   (o->history ? " with --history" : ""),
+               bytes, bytes, o->out);
     const analysis::SimulationOutput out = analysis::simulate_drivers(cfg, drivers, o->history);
-    analysis::write_simulation(o->out, cfg, drivers, out, command_line(sub));
+    write_then_rename(o->out, [&](const std::string& part) {
+      analysis::write_simulation(part, cfg, drivers, out, command_line(sub));
+    });
     if (thesis)
       std::printf(
           "Table 4 drivers on the thesis vehicle (gain_scale = %g, gust MS %g deg^2 at %g rad/s)\n",

@@ -4,6 +4,7 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cstdio>
 #include <cstdlib>
@@ -47,6 +48,25 @@ extern "C" void on_sigint(int) {
   ::signal(SIGINT, SIG_DFL);  // a second Ctrl-C kills at once
 }
 
+// Command-line overrides, each recorded as its key's origin so errors blame the option.
+void apply_overrides(const SweepCliOptions& o, analysis::Config& cfg) {
+  using analysis::set_override_origin;
+  if (o.seed) cfg.seed = *o.seed, set_override_origin(cfg, "seed", "--seed");
+  if (o.n) cfg.population.n = *o.n, set_override_origin(cfg, "population.n", "--n");
+  if (o.duration_s)
+    cfg.simulation.duration_s = *o.duration_s,
+    set_override_origin(cfg, "simulation.duration_s", "--duration");
+  if (o.warmup_s)
+    cfg.simulation.warmup_s = *o.warmup_s,
+    set_override_origin(cfg, "simulation.warmup_s", "--warmup");
+  if (o.replicates)
+    cfg.replicates = *o.replicates,
+    set_override_origin(cfg, "simulation.replicates", "--replicates");
+  if (o.adaptation)
+    cfg.population.adaptation = *o.adaptation,
+    set_override_origin(cfg, "population.adaptation", "--adaptation");
+}
+
 }  // namespace
 
 void add_sweep(CLI::App& root) {
@@ -67,7 +87,8 @@ void add_sweep(CLI::App& root) {
                   "depend on it")
       ->check(non_negative());
   sub->add_flag("--quiet,-q", o->quiet, "No progress on stderr");
-  sub->add_option("--seed", o->seed, "Master seed (overrides the configuration's seed)");
+  sub->add_option("--seed", o->seed, "Master seed (overrides the configuration's seed)")
+      ->check(seed_value());
   sub->add_option("--n", o->n, "Drivers to sample (overrides population.n)")->check(positive());
   sub->add_option("--duration", o->duration_s,
                   "Measurement window, s (overrides simulation.duration_s)");
@@ -91,25 +112,43 @@ void add_sweep(CLI::App& root) {
     const bool default_study = o->config_toml.empty();
     analysis::Config cfg =
         default_study ? analysis::default_study_config() : analysis::load_config(o->config_toml);
-    if (o->seed) cfg.seed = *o->seed;
-    if (o->n) cfg.population.n = *o->n;
-    if (o->duration_s) cfg.simulation.duration_s = *o->duration_s;
-    if (o->warmup_s) cfg.simulation.warmup_s = *o->warmup_s;
-    if (o->replicates) cfg.replicates = *o->replicates;
-    if (o->adaptation) cfg.population.adaptation = *o->adaptation;
-    // Errors of the sweep part (found after parsing) name the file like parse errors do.
-    std::size_t variants = 0;
+    apply_overrides(*o, cfg);
+    // Every error names its origin (file:line, or the option): analysis::validate, and
+    // analysis::locate for the sweep's own checks.
+    std::vector<analysis::SweepVariant> variant_list;
     try {
-      variants = analysis::expand_variants(cfg).size();  // validates the whole configuration
+      variant_list = analysis::expand_variants(cfg);
     } catch (const std::invalid_argument& e) {
-      if (default_study) throw;
-      throw std::invalid_argument(o->config_toml + ": " + e.what());
+      throw std::invalid_argument(analysis::locate(cfg, e.what()));
     }
-    check_output_path("--out", o->out);
-
+    const std::size_t variants = variant_list.size();
     const std::string base_dir =
         default_study ? "" : std::filesystem::path(o->config_toml).parent_path().string();
+    const std::string population_file =
+        cfg.population.source == "file"
+            ? (std::filesystem::path(base_dir) / cfg.population.file).string()
+            : std::string();
+    check_output_path("--out", o->out, {o->config_toml, population_file});
+    for (const auto& w : analysis::config_warnings(cfg)) std::fprintf(stderr, "%s\n", w.c_str());
+    // Size pre-flight. Per run: the measures and linear stability rows (about 40 doubles) on
+    // disk, a few doubles in memory; the drivers themselves in memory.
+    auto preflight = [&](double n_drivers) {
+      const double runs =
+          static_cast<double>(variants) * n_drivers * static_cast<double>(cfg.replicates);
+      check_size("sweep: " + std::to_string(variants) + " variants x " +
+                     std::to_string(static_cast<long long>(n_drivers)) + " drivers x " +
+                     std::to_string(cfg.replicates) + " replicates",
+                 runs * 64.0 + n_drivers * 7.0 * 8.0, runs * 320.0, o->out);
+    };
+    if (cfg.population.source == "fit") preflight(static_cast<double>(cfg.population.n));
     const std::vector<engine::Driver> drivers = analysis::study_drivers(cfg, base_dir);
+    preflight(static_cast<double>(drivers.size()));
+    // dt against the loop's fastest time constant, every variant; at most ~1e5 loops checked
+    // (drivers strided evenly when variants x drivers is larger).
+    const std::size_t stride = std::max<std::size_t>(1, variants * drivers.size() / 100000);
+    std::vector<engine::Driver> checked;
+    for (std::size_t i = 0; i < drivers.size(); i += stride) checked.push_back(drivers[i]);
+    for (const auto& v : variant_list) analysis::check_time_step(v.config, checked);
 
     const bool tty = ::isatty(STDERR_FILENO) == 1;
     const std::size_t total = variants * drivers.size() * static_cast<std::size_t>(cfg.replicates);

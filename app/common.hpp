@@ -1,19 +1,55 @@
 #pragma once
-// Small helpers shared by the subcommands.
+// Small helpers shared by the subcommands: exit codes, output-path checks, size pre-flight,
+// write-then-rename, option validators.
 
+#include <functional>
 #include <memory>
+#include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <tbb/global_control.h>
 #include <CLI/CLI.hpp>
 
 namespace drivepop::app {
 
+// The exit status of every command (README, "Exit status"). main() alone maps errors to them:
+// an error naming a command-line option ("--seed: ...", or CLI11's parse errors) is a bad
+// command line; any other std::invalid_argument is bad input (a file's content, or the
+// combination of file and options); anything else that stops a run (cannot write, out of
+// memory) is an I/O failure; Ctrl-C is interrupted.
+enum ExitCode : int {
+  kExitSuccess = 0,
+  kExitBadInput = 1,
+  kExitBadCommandLine = 2,
+  kExitIoFailure = 3,
+  kExitInterrupted = 130,
+};
+
 // Limits oneTBB to n threads while the returned object lives (n = 0: no limit).
 std::unique_ptr<tbb::global_control> thread_limit(int n);
 
-// Throws std::invalid_argument "<option>: ..." when the output's directory does not exist.
-void check_output_path(const std::string& option, const std::string& path);
+// Checks an output location before any work, throwing std::invalid_argument "<option> = "<path>"
+// violates: ...": empty name, missing directory, a directory, a directory not writable, the
+// same file as one of `inputs` (empty entries are skipped), or an existing file unless
+// `replace` (the command's --force). Call it before computing anything.
+void check_output_path(const std::string& option, const std::string& path,
+                       const std::vector<std::string>& inputs = {}, bool replace = true);
+// Two outputs of one command must differ.
+void check_distinct_outputs(const std::string& option_a, const std::string& a,
+                            const std::string& option_b, const std::string& b);
+
+// Writes `path` by calling write("<path>.part") and renaming it over `path`, so that no reader
+// ever sees a half-written file under the final name; the part file is removed on failure.
+void write_then_rename(const std::string& path,
+                       const std::function<void(const std::string&)>& write);
+
+// Size pre-flight: refuses (std::invalid_argument naming `what` and the estimates) when the
+// memory estimate exceeds the machine's physical memory or the disk estimate the free space
+// of the output's file system.
+void check_size(const std::string& what, double memory_bytes, double disk_bytes,
+                const std::string& out_path);
+double physical_memory_bytes();
 
 // "drivepop <subcommand> <args>" as given, for the results file's `command` attribute.
 std::string command_line(const CLI::App* sub);
@@ -22,5 +58,8 @@ std::string command_line(const CLI::App* sub);
 // PositiveNumber / NonNegativeNumber, whose messages print the range up to DBL_MAX.
 CLI::Validator positive();
 CLI::Validator non_negative();
+// A seed: decimal digits only, 0 <= seed < 2^63 (what a TOML integer can store), so that "-3"
+// is refused instead of wrapping to 18446744073709551613.
+CLI::Validator seed_value();
 
 }  // namespace drivepop::app

@@ -1,33 +1,59 @@
-// drivepop: the command line. Only this folder turns errors into exit codes.
+// drivepop: the command line. Only this folder turns errors into exit codes (common.hpp,
+// README "Exit status").
 #include <exception>
+#include <filesystem>
 #include <iostream>
+#include <new>
+#include <string>
 
 #include <CLI/CLI.hpp>
 
 #include "commands.hpp"
+#include "common.hpp"
+
+namespace {
+
+std::string running(const CLI::App& root) {
+  for (const auto* sub : root.get_subcommands())
+    if (sub->parsed()) return "drivepop " + sub->get_name();
+  return "drivepop";
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
+  using namespace drivepop::app;
   CLI::App root{
       "drivepop - Monte Carlo engine for populations of drivers (Carson 1975 strategy model).\n"
-      "Units: time s, lateral position ft, yaw deg, steering deg (wheel), speed ft/s."};
+      "Units: time s, lateral position ft, yaw deg, steering deg (wheel), speed ft/s.\n"
+      "Exit status: 0 success, 1 bad input, 2 bad command line, 3 I/O failure, 130 interrupted."};
   root.set_version_flag("--version", std::string("drivepop ") + DRIVEPOP_VERSION);
   root.require_subcommand(1);
-  drivepop::app::add_simulate(root);
-  drivepop::app::add_fit(root);
-  drivepop::app::add_sample(root);
-  drivepop::app::add_reproduce(root);
-  drivepop::app::add_sweep(root);
-  drivepop::app::add_bench(root);
+  add_simulate(root);
+  add_fit(root);
+  add_sample(root);
+  add_reproduce(root);
+  add_sweep(root);
+  add_bench(root);
   try {
     root.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    // --help and --version print and succeed; a bad command line gets one line, like bad input.
+    // --help and --version print and succeed; a bad command line gets one line and status 2.
     if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success)) return root.exit(e);
     std::cerr << "drivepop: error: " << e.what() << " (see --help)\n";
-    return e.get_exit_code();
+    return kExitBadCommandLine;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "drivepop: error: " << running(root)
+              << " ran out of memory (std::bad_alloc); reduce the study's size\n";
+    return kExitIoFailure;
+  } catch (const std::invalid_argument& e) {
+    const std::string what = e.what();
+    std::cerr << "drivepop: error: " << what << "\n";
+    // Errors that name a command-line option first are the command line's.
+    return what.rfind("--", 0) == 0 ? kExitBadCommandLine : kExitBadInput;
   } catch (const std::exception& e) {
     std::cerr << "drivepop: error: " << e.what() << "\n";
-    return 1;
+    return kExitIoFailure;
   }
-  return 0;
+  return kExitSuccess;
 }

@@ -49,3 +49,10 @@ foreach(example population_stability vehicle_design_whatif)
             -P ${CMAKE_CURRENT_SOURCE_DIR}/examples/run_example.cmake)
   set_tests_properties(examples.${example} PROPERTIES LABELS examples TIMEOUT 600)
 endforeach()
+
+# tests/engine/reference_linear_loop.csv (the engine's independent reference) is what the
+# independent SciPy model (tests/engine/reference/reference_model.py) computes, to its digits.
+add_test(NAME engine.reference_linear_loop_regenerates
+  COMMAND ${DRIVEPOP_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/engine/reference/check_reference_linear_loop.py
+          ${CMAKE_CURRENT_SOURCE_DIR}/engine/reference_linear_loop.csv)
+set_tests_properties(engine.reference_linear_loop_regenerates PROPERTIES LABELS engine TIMEOUT 120)

@@ -68,6 +68,11 @@ std::string fbool(bool b) {
 
 // ---------- reading ----------
 
+// "a.b" for key b in table a; "b" at the top level.
+std::string join(const std::string& path, std::string_view key) {
+  return path.empty() ? std::string(key) : path + "." + std::string(key);
+}
+
 struct Reader {
   std::string source;
 
@@ -97,13 +102,13 @@ struct Reader {
   const toml::node& node(const toml::table& t, const std::string& path,
                          std::string_view key) const {
     const toml::node* n = t.get(key);
-    if (!n) fail(&t, path + "." + std::string(key), "missing key");
+    if (!n) fail(&t, join(path, key), "missing key");
     return *n;
   }
   const toml::table& table(const toml::table& t, const std::string& path,
                            std::string_view key) const {
     const toml::node& n = node(t, path, key);
-    if (!n.is_table()) fail(&n, path + "." + std::string(key), "must be a table");
+    if (!n.is_table()) fail(&n, join(path, key), "must be a table");
     return *n.as_table();
   }
   double number(const toml::node& n, const std::string& key) const {
@@ -112,40 +117,38 @@ struct Reader {
     fail(&n, key, "must be a number");
   }
   double num(const toml::table& t, const std::string& path, std::string_view key) const {
-    return number(node(t, path, key), path + "." + std::string(key));
+    return number(node(t, path, key), join(path, key));
   }
   long long integer(const toml::table& t, const std::string& path, std::string_view key) const {
     const toml::node& n = node(t, path, key);
-    if (!n.is_integer()) fail(&n, path + "." + std::string(key), "must be an integer");
+    if (!n.is_integer()) fail(&n, join(path, key), "must be an integer");
     return n.as_integer()->get();
   }
   std::size_t count(const toml::table& t, const std::string& path, std::string_view key) const {
     const long long v = integer(t, path, key);
-    if (v < 0)
-      fail(t.get(key), path + "." + std::string(key),
-           "value " + std::to_string(v) + " violates >= 0");
+    if (v < 0) fail(t.get(key), join(path, key), "value " + std::to_string(v) + " violates >= 0");
     return static_cast<std::size_t>(v);
   }
   std::string str(const toml::table& t, const std::string& path, std::string_view key) const {
     const toml::node& n = node(t, path, key);
-    if (!n.is_string()) fail(&n, path + "." + std::string(key), "must be a string");
+    if (!n.is_string()) fail(&n, join(path, key), "must be a string");
     return n.as_string()->get();
   }
   bool boolean(const toml::table& t, const std::string& path, std::string_view key) const {
     const toml::node& n = node(t, path, key);
-    if (!n.is_boolean()) fail(&n, path + "." + std::string(key), "must be true or false");
+    if (!n.is_boolean()) fail(&n, join(path, key), "must be true or false");
     return n.as_boolean()->get();
   }
   const toml::array& array(const toml::table& t, const std::string& path,
                            std::string_view key) const {
     const toml::node& n = node(t, path, key);
-    if (!n.is_array()) fail(&n, path + "." + std::string(key), "must be an array");
+    if (!n.is_array()) fail(&n, join(path, key), "must be an array");
     return *n.as_array();
   }
   std::vector<double> numbers(const toml::table& t, const std::string& path, std::string_view key,
                               std::size_t expect) const {
     const toml::array& a = array(t, path, key);
-    const std::string full = path + "." + std::string(key);
+    const std::string full = join(path, key);
     if (expect != 0 && a.size() != expect)
       fail(&a, full,
            "has " + std::to_string(a.size()) + " elements, expected " + std::to_string(expect));
@@ -158,7 +161,7 @@ struct Reader {
     const toml::array& a = array(t, path, key);
     std::vector<std::string> v;
     for (const auto& e : a) {
-      if (!e.is_string()) fail(&e, path + "." + std::string(key), "elements must be strings");
+      if (!e.is_string()) fail(&e, join(path, key), "elements must be strings");
       v.push_back(e.as_string()->get());
     }
     return v;
@@ -166,7 +169,7 @@ struct Reader {
   Eigen::MatrixXd matrix(const toml::table& t, const std::string& path,
                          std::string_view key) const {
     const toml::array& a = array(t, path, key);
-    const std::string full = path + "." + std::string(key);
+    const std::string full = join(path, key);
     const auto p = static_cast<Eigen::Index>(kNumFree);
     if (a.size() != kNumFree) fail(&a, full, "must have 6 rows");
     Eigen::MatrixXd m(p, p);
@@ -187,7 +190,7 @@ struct Reader {
 
 void check_correlation(const Reader& r, const toml::table& t, const std::string& path,
                        std::string_view key, const Eigen::MatrixXd& c, bool need_pd) {
-  const std::string full = path + "." + std::string(key);
+  const std::string full = join(path, key);
   for (Eigen::Index i = 0; i < c.rows(); ++i)
     for (Eigen::Index j = 0; j < c.cols(); ++j) {
       const double v = c(i, j);

@@ -37,6 +37,18 @@ std::vector<std::string> split(std::string_view line) {
   return out;
 }
 
+// A field in double quotes ("k_y") stands for its content; quotes inside are not supported.
+std::string unquote(std::string f) {
+  if (f.size() >= 2 && f.front() == '"' && f.back() == '"') f = trim(f.substr(1, f.size() - 2));
+  return f;
+}
+
+std::string lower(std::string s) {
+  for (auto& ch : s)
+    if (ch >= 'A' && ch <= 'Z') ch = static_cast<char>(ch - 'A' + 'a');
+  return s;
+}
+
 [[noreturn]] void fail(std::string_view source, std::size_t line, const std::string& why) {
   std::ostringstream os;
   os << source << ":" << line << ": " << why;
@@ -60,6 +72,8 @@ std::vector<double> Table::values(std::string_view name) const {
 }
 
 Table parse_csv(std::string_view text, std::string_view source) {
+  // A UTF-8 byte-order mark (spreadsheet exports) is not part of the first column's name.
+  if (text.substr(0, 3) == "\xEF\xBB\xBF") text.remove_prefix(3);
   Table t;
   t.source = std::string(source);
   std::size_t lineno = 0, pos = 0;
@@ -74,9 +88,18 @@ Table parse_csv(std::string_view text, std::string_view source) {
       continue;
     }
     auto fields = split(line);
+    for (auto& f : fields) f = unquote(std::move(f));
     if (t.columns.empty()) {
-      for (const auto& f : fields)
-        if (f.empty()) fail(source, lineno, "empty column name in header");
+      // Column names compare without case ("K_Y" is k_y); each may appear once.
+      for (std::size_t i = 0; i < fields.size(); ++i) {
+        fields[i] = lower(fields[i]);
+        if (fields[i].empty()) fail(source, lineno, "empty column name in header");
+        for (std::size_t j = 0; j < i; ++j)
+          if (fields[j] == fields[i])
+            fail(source, lineno,
+                 "column '" + fields[i] + "' appears twice (fields " + std::to_string(j + 1) +
+                     " and " + std::to_string(i + 1) + ")");
+      }
       t.columns = std::move(fields);
     } else {
       if (fields.size() != t.columns.size())

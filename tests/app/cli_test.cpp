@@ -1,4 +1,4 @@
-// The drivepop binary: bad input gets one clear line and a non-zero exit, nothing is left
+// The drivepop binary: bad input gets one clear line and exit status 1, nothing is left
 // under the output name, and good input writes a complete file.
 #include <gtest/gtest.h>
 
@@ -34,11 +34,11 @@ class Cli : public ::testing::Test {
     return p.string();
   }
   std::string path(const std::string& name) { return (dir_ / name).string(); }
-  // Runs a command expected to fail: non-zero exit, exactly one line, containing `needle`,
+  // Runs a command expected to fail: status 1 (bad input), exactly one line, containing `needle`,
   // and no output file (nor its .part) left behind.
   void expect_refused(const std::string& args, const std::string& needle) {
     const Result r = run(args + " --out " + path("out.h5"));
-    EXPECT_NE(r.status, 0) << args;
+    EXPECT_EQ(r.status, 1) << args;
     EXPECT_NE(r.out.find(needle), std::string::npos) << "output: " << r.out;
     EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << "output: " << r.out;
     EXPECT_FALSE(fs::exists(path("out.h5")));
@@ -104,7 +104,7 @@ TEST_F(Cli, SimulateRefusesBadDriverFiles) {
 
 TEST_F(Cli, SimulateRefusesBadConfigs) {
   expect_refused("simulate --config " + file("a.toml", "[simulation]\ndt_s = 0.0\n"),
-                 "a.toml: simulation.dt_s = 0 violates 0 < dt_s <= 1");
+                 "a.toml:2: simulation.dt_s = 0 violates 0 < dt_s <= 1");
   expect_refused("simulate --config " + file("b.toml", "[vehicle]\nspeed_fps = 80.0\n"),
                  "b.toml:2: unknown key 'vehicle.speed_fps'");
   expect_refused("simulate --config " + file("c.toml", "[gust]\nms_deg2 = \"big\"\n"),
@@ -126,11 +126,11 @@ TEST_F(Cli, SimulateRefusesBadConfigs) {
 
 TEST_F(Cli, SimulateRefusesBadOutputPath) {
   const Result r = run("simulate --out " + path("no/such/dir/x.h5"));
-  EXPECT_NE(r.status, 0);
+  EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.out.find("does not exist"), std::string::npos) << r.out;
 }
 
-TEST_F(Cli, BadCommandLinesGetOneLineAndANonZeroExit) {
+TEST_F(Cli, BadCommandLinesGetOneLineAndStatus2) {
   for (const auto& [args, needle] : std::vector<std::pair<std::string, std::string>>{
            {"bench --runs 0", "--runs: 0 violates > 0"},
            {"sweep --threads -1", "--threads: -1 violates >= 0"},
@@ -139,7 +139,7 @@ TEST_F(Cli, BadCommandLinesGetOneLineAndANonZeroExit) {
            {"simulate --bogus", "The following argument was not expected: --bogus"},
            {"", "A subcommand is required"}}) {
     const Result r = run(args);
-    EXPECT_NE(r.status, 0) << args;
+    EXPECT_EQ(r.status, 2) << args;
     EXPECT_NE(r.out.find("drivepop: error: " + needle), std::string::npos) << r.out;
     EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
   }

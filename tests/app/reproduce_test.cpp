@@ -96,13 +96,13 @@ TEST(Reproduce, RefusesABadOutputPathWithOneLine) {
   const fs::path dir = temp_dir("drivepop_reproduce_bad");
   for (const std::string opt : {"--out", "--report"}) {
     const Result r = run("reproduce " + opt + " " + (dir / "no/such/x").string());
-    EXPECT_NE(r.status, 0) << opt;
+    EXPECT_EQ(r.status, 2) << opt;
     EXPECT_NE(r.out.find("does not exist"), std::string::npos) << r.out;
     EXPECT_NE(r.out.find(opt), std::string::npos) << r.out;
     EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
   }
   const Result r = run("reproduce --gust-corner-max 0");
-  EXPECT_NE(r.status, 0);
+  EXPECT_EQ(r.status, 2);
   EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
   fs::remove_all(dir);
 }

@@ -50,7 +50,7 @@ class SweepCli : public ::testing::Test {
   void expect_refused(const std::string& toml, const std::string& needle) {
     const std::string cfg = file("bad.toml", toml);
     const Result r = run("sweep -q " + cfg + " --out " + path("out.h5"));
-    EXPECT_NE(r.status, 0) << toml;
+    EXPECT_EQ(r.status, 1) << toml;
     EXPECT_NE(r.out.find(needle), std::string::npos) << "output: " << r.out;
     EXPECT_NE(r.out.find("bad.toml"), std::string::npos) << "output: " << r.out;
     EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << "output: " << r.out;

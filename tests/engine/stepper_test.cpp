@@ -64,9 +64,9 @@ Stat over_replicates(const std::vector<RunMeasures>& runs, F f) {
 
 }  // namespace
 
-// DESIGN.md section 1: for a linear driver the Monte Carlo mean squares agree with the
-// continuous Lyapunov steady state (within 3 standard errors and 5 %), and with the discrete
-// Lyapunov equation of the sampled loop (its exact reference) within 3 standard errors.
+// DESIGN.md section 1: for a linear driver the Monte Carlo mean squares agree with the discrete
+// Lyapunov equation of the sampled loop (their exact reference) within 3 standard errors, and
+// with the continuous Lyapunov steady state within 5 % (the sampling's own bias is < 3 %).
 TEST(Stepper, MonteCarloMeanSquaresMatchLyapunov) {
   SimulationOptions so;  // dt 0.01 s, warm-up 50 s, window 250 s
   const int R = 96;
@@ -97,8 +97,12 @@ TEST(Stepper, MonteCarloMeanSquaresMatchLyapunov) {
     for (const auto& q : qs) {
       const Stat s = over_replicates(runs, q.get);
       SCOPED_TRACE(std::string(c.name) + " " + q.what);
+      // The exact reference of the sampled loop is the discrete Lyapunov value: the Monte Carlo
+      // mean is tested against it. The continuous value is not the mean's reference (the
+      // sampled loop sits up to 3 % above it), so it is only bounded: the deterministic gap
+      // discrete/continuous below 3 %, and the mean within 5 %.
       EXPECT_LT(std::abs(s.mean - q.disc), 3.0 * s.se) << s.mean << " vs discrete " << q.disc;
-      EXPECT_LT(std::abs(s.mean - q.cont), 3.0 * s.se) << s.mean << " vs " << q.cont;
+      EXPECT_LT(std::abs(q.disc / q.cont - 1.0), 0.03) << q.disc << " vs continuous " << q.cont;
       EXPECT_LT(std::abs(s.mean / q.cont - 1.0), 0.05) << s.mean << " vs " << q.cont;
     }
     for (const auto& r : runs) ASSERT_FALSE(r.diverged);

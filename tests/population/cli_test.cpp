@@ -12,24 +12,13 @@
 #include "drivepop/population/model_file.hpp"
 #include "drivepop/population/sampler.hpp"
 
+#include "../app/run_binary.hpp"
+
 namespace fs = std::filesystem;
 namespace dp = drivepop::population;
 
 namespace {
-struct Run {
-  int status = -1;
-  std::string out;  // stdout and stderr
-};
-
-Run run(const std::string& args) {
-  Run r;
-  const std::string cmd = std::string(DRIVEPOP_BINARY) + " " + args + " 2>&1";
-  std::unique_ptr<FILE, int (*)(FILE*)> p(popen(cmd.c_str(), "r"), pclose);
-  std::array<char, 4096> buf;
-  while (std::fgets(buf.data(), buf.size(), p.get())) r.out += buf.data();
-  r.status = pclose(p.release());
-  return r;
-}
+using drivepop::test::run;
 
 fs::path tmp(const std::string& name) {
   return fs::temp_directory_path() / ("drivepop_cli_" + name);
@@ -46,6 +35,8 @@ class Cli : public ::testing::Test {
 TEST_F(Cli, FitThenSampleReproducesTheLibrary) {
   const auto model = tmp("model.toml");
   const auto csv = tmp("drivers.csv");
+  fs::remove(model);
+  fs::remove(csv);
   auto r = run("fit --bootstrap 200 --out " + model.string());
   ASSERT_EQ(r.status, 0) << r.out;
   EXPECT_NE(r.out.find("<- chosen"), std::string::npos) << r.out;
@@ -67,19 +58,19 @@ TEST_F(Cli, FitThenSampleReproducesTheLibrary) {
                 drivepop::engine::driver_field(expect[i], c));
 }
 
-TEST_F(Cli, BadInputIsOneClearLineAndANonZeroStatus) {
+TEST_F(Cli, BadInputIsOneClearLineAndTheDocumentedStatus) {
   const auto bad = tmp("bad_subjects.csv");
   std::ofstream(bad) << "k_y,k_psi,y0,psi0,ms_delta_h,ms_y_m\n0.5,1,0.5,0.3,0.1,0.2\n"
                         "0.6,1,0.5,0.3,0.1,0.2\n0.7,1,0.5,-0.3,0.1,0.2\n";
   auto r = run("fit --subjects " + bad.string() + " --out " + tmp("m.toml").string());
-  EXPECT_NE(r.status, 0);
+  EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.out.find("drivepop: error: " + bad.string() + ":4: column 'psi0' value -0.3"),
             std::string::npos)
       << r.out;
   r = run("sample --model " + tmp("missing.toml").string() + " --out " + tmp("d.csv").string());
-  EXPECT_NE(r.status, 0);
+  EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.out.find("cannot open model file"), std::string::npos) << r.out;
   r = run("sample --model " + tmp("model.toml").string() + " --out " + tmp("d.txt").string());
-  EXPECT_NE(r.status, 0);
+  EXPECT_EQ(r.status, 2);  // a bad --out is a bad command line
   EXPECT_NE(r.out.find("must end in .csv or .h5"), std::string::npos) << r.out;
 }

@@ -140,14 +140,23 @@ TEST(Marginal, ThreeParameterLognormalRecoversItsLocationOrIsRefused) {
   ASSERT_TRUE(f.ok) << f.reason;
   EXPECT_NEAR(f.params[2], 0.8, 0.05);
   EXPECT_NEAR(f.params[1], 0.5, 0.05);
-  // Plain lognormal data: the location runs to its bound 0 -> refused with that reason, or an
-  // interior optimum very near 0. A lognormal with location 0 must not beat the 2-parameter fit.
+  // Plain lognormal data: the location runs to its bound 0 -> refused with exactly that
+  // reason (other refusals also mention "location"; they are wrong answers here), or an
+  // interior optimum near 0 that does not beat the 2-parameter fit on AICc.
   const auto y = draw({dp::Family::kLognormal, {0.0, 1.0}}, 200, 6);
   const auto g = dp::fit_family(dp::Family::kLognormal3, y);
+  const auto two = dp::fit_family(dp::Family::kLognormal, y);
+  ASSERT_TRUE(two.ok) << two.reason;
   if (!g.ok) {
-    EXPECT_NE(g.reason.find("location"), std::string::npos) << g.reason;
+    EXPECT_NE(g.reason.find("location at its bound 0"), std::string::npos) << g.reason;
   } else {
-    EXPECT_GT(g.params[2], 0.0);
+    const double ymin = *std::min_element(y.begin(), y.end());
+    EXPECT_GE(g.params[2], 0.0);
+    EXPECT_LT(g.params[2], 0.5 * ymin);
+    // Nested models: the 3-parameter maximum is at least the 2-parameter one, but the extra
+    // parameter does not pay for itself.
+    EXPECT_GE(g.log_likelihood, two.log_likelihood - 1e-9);
+    EXPECT_GT(g.aicc, two.aicc);
   }
 }
 

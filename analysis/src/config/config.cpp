@@ -1,14 +1,20 @@
 #include "drivepop/analysis/config/config.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <functional>
 #include <iomanip>
+#include <limits>
 #include <map>
 #include <sstream>
 #include <stdexcept>
 
+#include <Eigen/Dense>
+
 #include <toml++/toml.h>
+
+#include "drivepop/engine/stability.hpp"
 
 namespace drivepop::analysis {
 namespace {
@@ -79,10 +85,10 @@ const NumericKey* find_numeric(std::string_view key) {
 
 // Keys that are not plain numbers.
 const std::vector<std::string_view> kOtherKeys = {
-    "seed",         "simulation.replicates", "vehicle.model",
-    "gust.kind",    "population.source",     "population.file",
-    "population.n", "population.method",     "population.adaptation",
-    "sweep.combine"};
+    "seed",          "simulation.replicates",     "vehicle.model",
+    "gust.kind",     "population.source",         "population.file",
+    "population.n",  "population.method",         "population.adaptation",
+    "sweep.combine", "simulation.allow_coarse_dt"};
 
 std::string fmt(double v) {
   std::ostringstream os;
@@ -94,13 +100,19 @@ class Parser {
  public:
   explicit Parser(std::string_view source) : source_(source) {}
 
-  [[noreturn]] void fail(const toml::node& n, const std::string& why) const {
+  std::string loc(const toml::node& n) const {
     std::ostringstream os;
     os << source_;
     if (n.source().begin.line) os << ":" << n.source().begin.line;
-    os << ": " << why;
-    throw std::invalid_argument(os.str());
+    return os.str();
   }
+
+  [[noreturn]] void fail(const toml::node& n, const std::string& why) const {
+    throw std::invalid_argument(loc(n) + ": " + why);
+  }
+
+  // Where each sweep axis was given: the axis sets its key, so it is the key's origin.
+  mutable std::vector<std::pair<std::string, std::string>> axis_origins;
 
   std::string describe(const toml::node& n) const {
     std::ostringstream os;
@@ -146,6 +158,7 @@ class Parser {
   }
 
   void leaf(Config& c, const std::string& key, const toml::node& n) const {
+    c.origin[key] = loc(n);
     if (const NumericKey* k = find_numeric(key)) {
       const double v = number(n, key);
       if (!std::isfinite(v)) fail(n, key + " = " + describe(n) + " violates finite value");
@@ -174,7 +187,12 @@ class Parser {
       c.population.adaptation = string(n, key);
     } else if (key == "sweep.combine") {
       c.sweep_combine = choice(n, key, {"factorial", "zip"});
+    } else if (key == "simulation.allow_coarse_dt") {
+      auto b = n.as_boolean();
+      if (!b) fail(n, key + " = " + describe(n) + " violates type boolean");
+      c.allow_coarse_dt = b->get();
     } else {
+      c.origin.erase(key);
       fail(n, "unknown key '" + key + "'");
     }
   }
@@ -206,6 +224,7 @@ class Parser {
       }
     }
     if (a.parameter.empty()) fail(t, "sweep.axis violates: each axis needs 'parameter'");
+    axis_origins.emplace_back(a.parameter, loc(t));
     if (have_values == have_range)
       fail(t,
            "sweep.axis '" + a.parameter + "' violates: give either 'values' or start/stop/count");
@@ -258,12 +277,11 @@ Config parse_config(std::string_view text, std::string_view source) {
     throw std::invalid_argument(os.str());
   }
   Config c;
-  Parser(source).table(c, t, "");
-  try {
-    validate(c);
-  } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument(std::string(source) + ": " + e.what());
-  }
+  c.source = std::string(source);
+  const Parser parser(source);
+  parser.table(c, t, "");
+  for (const auto& [key, where] : parser.axis_origins) c.origin[key] = where;
+  validate(c);
   return c;
 }
 
@@ -356,7 +374,9 @@ engine::Vehicle make_vehicle(const VehicleConfig& v) {
   throw std::logic_error("make_vehicle: unknown model");
 }
 
-void validate(const Config& c) {
+namespace {
+
+void validate_values(const Config& c) {
   engine::validate(c.simulation);
   engine::validate(c.environment);
   (void)make_vehicle(c.vehicle);  // the vehicle constructors check their parameters
@@ -374,6 +394,132 @@ void validate(const Config& c) {
             std::to_string(c.sweep_axes.front().values.size()) + ")");
 }
 
+void validate_active(const Config& c) {
+  for (const auto& [key, where] : c.origin) {
+    if (key_is_active(c, key) || key.rfind("population.", 0) == 0) continue;
+    const bool swept = std::any_of(c.sweep_axes.begin(), c.sweep_axes.end(),
+                                   [&](const SweepAxis& a) { return a.parameter == key; });
+    if (swept) continue;  // the sweep's own check (validate_sweep) names the axis
+    std::string rule;
+    if (key.rfind("vehicle.", 0) == 0) {
+      rule = "not a parameter of vehicle.model = \"" + std::string(to_string(c.vehicle.model)) +
+             "\" (its keys:";
+      for (const auto& k : vehicle_keys(c.vehicle.model)) rule += " " + k;
+      rule += ")";
+    } else {
+      rule = std::string("does nothing with gust.kind = \"") +
+             engine::to_string(c.environment.gust.kind) + "\"";
+    }
+    throw std::invalid_argument(where + ": " + key + " = " + fmt(get_numeric(c, key)) +
+                                " violates: " + rule);
+  }
+  if (c.population.source == "fit" && c.origin.count("population.file"))
+    throw std::invalid_argument(c.origin.find("population.file")->second +
+                                ": population.file = \"" + c.population.file +
+                                "\" violates: does nothing with population.source = \"fit\" "
+                                "(set source = \"file\" to simulate the file's drivers)");
+}
+
+// The configuration key a validation message is about: its first word.
+std::string_view message_key(std::string_view msg) {
+  return msg.substr(0, std::min(msg.find(' '), msg.size()));
+}
+
+}  // namespace
+
+std::string origin_of(const Config& c, std::string_view key) {
+  if (auto it = c.origin.find(key); it != c.origin.end()) return it->second;
+  return c.source.empty() ? std::string("configuration") : c.source;
+}
+
+std::string locate(const Config& c, const std::string& message) {
+  std::string key(message_key(message));
+  if (key == "sweep.axis") {
+    const auto a = message.find('\''), b = message.find('\'', a + 1);
+    if (a == std::string::npos || b == std::string::npos) return origin_of(c, "") + ": " + message;
+    key = message.substr(a + 1, b - a - 1);
+  }
+  const bool is_key = find_numeric(key) != nullptr ||
+                      std::find(kOtherKeys.begin(), kOtherKeys.end(), key) != kOtherKeys.end();
+  return is_key ? origin_of(c, key) + ": " + message : message;
+}
+
+void set_override_origin(Config& c, std::string_view key, std::string_view option) {
+  c.origin[std::string(key)] = std::string(option);
+}
+
+void set_override(Config& c, std::string_view key, double value, std::string_view option) {
+  set_numeric(c, key, value);
+  set_override_origin(c, key, option);
+}
+
+void validate(const Config& c) {
+  try {
+    validate_values(c);
+  } catch (const std::invalid_argument& e) {
+    const std::string located = locate(c, e.what());
+    throw std::invalid_argument(located == e.what() ? origin_of(c, "") + ": " + located : located);
+  }
+  validate_active(c);
+}
+
+bool key_is_active(const Config& c, std::string_view key) {
+  if (key.rfind("vehicle.", 0) == 0 && key != "vehicle.model") {
+    const auto keys = vehicle_keys(c.vehicle.model);
+    return std::find(keys.begin(), keys.end(), key) != keys.end();
+  }
+  if (key.rfind("gust.", 0) == 0 && key != "gust.kind") {
+    switch (c.environment.gust.kind) {
+      case engine::GustKind::kNone:
+        return false;
+      case engine::GustKind::kNoise:
+        return key == "gust.ms_deg2" || key == "gust.corner_rad_per_s";
+      case engine::GustKind::kStep:
+        return key == "gust.step_deg" || key == "gust.step_time_s";
+      case engine::GustKind::kSine:
+        return key == "gust.sine_amplitude_deg" || key == "gust.sine_freq_rad_per_s";
+    }
+  }
+  if (key == "population.file") return c.population.source == "file";
+  if (key == "population.n" || key == "population.method") return c.population.source == "fit";
+  return true;
+}
+
+std::vector<std::string> config_warnings(const Config& c) {
+  std::vector<std::string> out;
+  for (const char* key : {"population.n", "population.method"})
+    if (c.origin.count(key) && !key_is_active(c, key))
+      out.push_back(origin_of(c, key) + ": warning: " + key +
+                    " does nothing with population.source = \"file\" (every row of " +
+                    c.population.file + " is simulated)");
+  return out;
+}
+
+TimeConstant fastest_time_constant(const Config& c, const std::vector<engine::Driver>& drivers) {
+  const engine::Vehicle v = make_vehicle(c.vehicle);
+  TimeConstant best{std::numeric_limits<double>::infinity(), 0};
+  for (std::size_t i = 0; i < drivers.size(); ++i) {
+    const Eigen::MatrixXd loop =
+        engine::linear_loop_matrix(v, drivers[i].k_y, drivers[i].k_psi, drivers[i].tau);
+    const double fastest = loop.eigenvalues().cwiseAbs().maxCoeff();
+    if (fastest > 0.0 && 1.0 / fastest < best.seconds) best = {1.0 / fastest, i};
+  }
+  return best;
+}
+
+void check_time_step(const Config& c, const std::vector<engine::Driver>& drivers) {
+  if (c.allow_coarse_dt || drivers.empty()) return;
+  const TimeConstant t = fastest_time_constant(c, drivers);
+  if (c.simulation.dt_s <= 0.1 * t.seconds) return;
+  std::ostringstream os;
+  os << origin_of(c, "simulation.dt_s") << ": simulation.dt_s = " << c.simulation.dt_s
+     << " violates dt_s <= T/10 = " << std::setprecision(3) << 0.1 * t.seconds
+     << " s, T = " << t.seconds << " s being the loop's fastest time constant (driver "
+     << t.driver + 1 << " on vehicle.model = \"" << to_string(c.vehicle.model)
+     << "\"); set simulation.allow_coarse_dt = true to run anyway";
+  throw std::invalid_argument(os.str());
+}
+
 std::string to_toml(const Config& c) {
   std::map<std::string, std::vector<std::pair<std::string, std::string>>> sections;
   auto put = [&](std::string_view key, std::string value) {
@@ -381,18 +527,21 @@ std::string to_toml(const Config& c) {
     sections[std::string(key.substr(0, dot))].emplace_back(std::string(key.substr(dot + 1)),
                                                            std::move(value));
   };
-  for (const auto& k : registry()) put(k.key, fmt(k.ref(const_cast<Config&>(c))));
+  for (const auto& k : registry())
+    if (key_is_active(c, k.key)) put(k.key, fmt(k.ref(const_cast<Config&>(c))));
   put("simulation.replicates", std::to_string(c.replicates));
   put("vehicle.model", "\"" + std::string(to_string(c.vehicle.model)) + "\"");
   put("gust.kind", "\"" + std::string(engine::to_string(c.environment.gust.kind)) + "\"");
   put("population.source", "\"" + c.population.source + "\"");
-  put("population.file", "\"" + c.population.file + "\"");
-  put("population.n", std::to_string(c.population.n));
-  put("population.method", "\"" + c.population.method + "\"");
+  if (key_is_active(c, "population.file")) put("population.file", "\"" + c.population.file + "\"");
+  if (key_is_active(c, "population.n")) put("population.n", std::to_string(c.population.n));
+  if (key_is_active(c, "population.method"))
+    put("population.method", "\"" + c.population.method + "\"");
+  put("simulation.allow_coarse_dt", c.allow_coarse_dt ? "true" : "false");
   put("population.adaptation", "\"" + c.population.adaptation + "\"");
   put("sweep.combine", "\"" + c.sweep_combine + "\"");
   std::ostringstream os;
-  os << "# drivepop configuration (every key, defaults included)\n";
+  os << "# drivepop configuration (every key that acts, defaults included)\n";
   os << "seed = " << c.seed << "\n";
   for (const auto& [name, kv] : sections) {
     os << "\n[" << name << "]\n";

@@ -467,13 +467,20 @@ TEST_F(H5Test, CreateDatasetThenWriteSlabsLeavesFillValueElsewhere) {
 }
 
 TEST_F(H5Test, FlushMakesDataVisibleToASecondReader) {
-  const std::string path = file("flush.h5");
+  // The second reader must see only what is on disk while the writer still holds the file open:
+  // it reads a byte copy of the file taken after flush() and before close(). Without the flush,
+  // the metadata (the new dataset and attribute) would still sit in the writer's cache and the
+  // copy would not contain them.
+  const std::string path = file("flush.h5"), copy = file("flush_copy.h5");
   h5::File f = h5::File::create(path);
   f.root().write_scalar<std::int64_t>("n", 3);
   f.root().set_attribute("complete", std::int64_t{0});
-  EXPECT_NO_THROW(f.flush());
-  f.close();
-  EXPECT_FALSE(f.is_open());
-  h5::File g = h5::File::open(path);
+  ASSERT_NO_THROW(f.flush());
+  ASSERT_TRUE(f.is_open());
+  std::filesystem::copy_file(path, copy, std::filesystem::copy_options::overwrite_existing);
+  h5::File g = h5::File::open(copy);
   EXPECT_EQ(g.root().attribute<std::int64_t>("complete"), 0);
+  EXPECT_EQ(g.root().read<std::int64_t>("n").data, std::vector<std::int64_t>{3});
+  g.close();
+  f.close();
 }

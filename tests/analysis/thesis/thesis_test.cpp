@@ -163,10 +163,30 @@ TEST(Thesis, Table6FromTheThesisTablesAndTheRegressionDirection) {
   EXPECT_LE(std::abs(lt.b - d.table6_b[1]), 0.005);
   EXPECT_LE(std::abs(lt.r - d.table6_r[1]), 0.005);
 
+  // 1.021, 0.996, 0.139 (and 0.7854, 0.983 above) are pins of drivepop's own output
+  // (docs/calibration.md's Table 6), not thesis values; the independent check follows.
   const auto& s = t.measures[0];
   EXPECT_NEAR(s.b, 1.021, 5e-4);
   EXPECT_NEAR(s.r, 0.996, 5e-4);
   EXPECT_NEAR(s.p, 0.139, 5e-4);
+
+  // Independent recomputation: the least-squares line of subject RMS on model RMS from raw
+  // (one-pass, long double) sums, b = (n Sxy - Sx Sy) / (n Sxx - Sx^2), r likewise.
+  for (std::size_t k = 0; k < 3; ++k) {
+    long double n = 0, sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0;
+    for (std::size_t i = 0; i < d.table1.size(); ++i) {
+      const double model = k == 0 ? steer[i] : k == 1 ? lat[i] : yaw[i];
+      const double subj = k == 0   ? d.table1[i].ms_steer
+                          : k == 1 ? d.table1[i].ms_lat
+                                   : d.table1[i].ms_yaw;
+      const long double x = std::sqrt(static_cast<long double>(model));
+      const long double yv = std::sqrt(static_cast<long double>(subj));
+      n += 1, sx += x, sy += yv, sxx += x * x, syy += yv * yv, sxy += x * yv;
+    }
+    const long double cxy = n * sxy - sx * sy, cxx = n * sxx - sx * sx, cyy = n * syy - sy * sy;
+    EXPECT_NEAR(t.measures[k].b, static_cast<double>(cxy / cxx), 1e-9) << k;
+    EXPECT_NEAR(t.measures[k].r, static_cast<double>(cxy / std::sqrt(cxx * cyy)), 1e-9) << k;
+  }
 }
 
 // phase1_objective's model values against SciPy's stationary mean squares (reference loop 1 of
@@ -253,20 +273,38 @@ TEST(Thesis, CalibrationGoldenValuesAndEngineDefaults) {
   EXPECT_LE(c.rms_log_error, 0.25);
   EXPECT_TRUE(c.corner_at_bound);
   EXPECT_DOUBLE_EQ(c.params.gust_corner_rad_per_s, opt.corner_max_rad_per_s);
-  // 95 % profile-likelihood lower bound of the corner, bisected to 2 %.
-  EXPECT_GT(c.corner_lower_bound_rad_per_s, 1.0);
-  EXPECT_LT(c.corner_lower_bound_rad_per_s, 1.3);
-  // Identification of the two free parameters: finite, positive, a proper correlation.
+  // 95 % profile-likelihood lower bound of the corner, bisected to 2 %: docs/calibration.md's
+  // 1.13 rad/s within the bisection's 2 % (and the rounding of its last digit).
+  EXPECT_NEAR(c.corner_lower_bound_rad_per_s, 1.13, 0.025 * 1.13);
+  // Identification of the two free parameters, as docs/calibration.md states them to three
+  // digits (s.e. of ln 0.049 and 0.090, correlation -0.83): deterministic (analytic objective),
+  // so the tolerance is half a unit of the last printed digit plus the optimizer's ~1e-5.
   const auto& id = c.identification;
   EXPECT_EQ(id.n_free, 2u);
   EXPECT_FALSE(id.free[2]);
-  EXPECT_GT(id.se_log[0], 0.02);
-  EXPECT_LT(id.se_log[0], 0.1);
-  EXPECT_GT(id.se_log[1], 0.04);
-  EXPECT_LT(id.se_log[1], 0.2);
-  EXPECT_GT(id.corr[0][1], -1.0);
-  EXPECT_LT(id.corr[0][1], 0.0);  // a stiffer vehicle trades against a weaker gust
+  EXPECT_NEAR(id.se_log[0], 0.049, 0.0005 + 1e-5);
+  EXPECT_NEAR(id.se_log[1], 0.090, 0.0005 + 1e-5);
+  EXPECT_NEAR(id.corr[0][1], -0.83,
+              0.005 + 1e-4);  // a stiffer vehicle trades against a weaker gust
   EXPECT_DOUBLE_EQ(id.corr[0][1], id.corr[1][0]);
+  // The optimum is an optimum: moving either free parameter by +-1 % (twenty times the
+  // tolerance above) raises the objective, and the objective at the optimum is the documented
+  // 1.376 (30 x 0.2142^2: the sum of the 30 squared log errors).
+  {
+    const auto drivers = th::phase1_drivers(d, d.table2);
+    const double best = th::phase1_objective(c.params, drivers, d.table3);
+    EXPECT_NEAR(best, 1.376, 0.0005);
+    for (int which = 0; which < 2; ++which)
+      for (double f : {0.99, 1.01}) {
+        th::CalibrationParams q = c.params;
+        if (which == 0)
+          q.gain_scale *= f;
+        else
+          q.gust_ms_deg2 *= f;  // the corner is fixed at its bound: this scales the intensity
+        EXPECT_GT(th::phase1_objective(q, drivers, d.table3), best)
+            << (which == 0 ? "gain_scale x " : "gust intensity x ") << f;
+      }
+  }
   // The residual pattern (disagreement with Table 3, reported): MS delta_L high, y and psi low.
   double dl = 0, lat = 0, yaw = 0;
   for (std::size_t i = 0; i < th::kSubjects; ++i) {
@@ -368,6 +406,12 @@ TEST(Thesis, Phase2GoldenResults) {
     EXPECT_NEAR(s.driver.y0, s.r_y * s.sigma_y, 1e-12);
     EXPECT_DOUBLE_EQ(s.r_psi, s.r_y);  // equal_ratio
   }
-  EXPECT_NEAR(p2[3].r_y, 0.81, 0.1);
-  EXPECT_NEAR(p2[5].r_y, 0.80, 0.1);
+  // A pin of drivepop's own output (docs/calibration.md: R = 0.81 and 0.80), not a thesis value;
+  // the independent checks are beside it (the matched search ends within 5 % of Table 1's
+  // target, eq. 30 brings MS y within 10 % of the subject's). Tolerance: half a unit of the
+  // documented second digit plus the bisection's resolution (0.2 / 2^7 = 0.0016). A change of
+  // the random streams (batched kernel) moves it by its Monte Carlo error; then re-derive the
+  // documented values with `drivepop reproduce`, do not widen this.
+  EXPECT_NEAR(p2[3].r_y, 0.81, 0.005 + 0.0016);
+  EXPECT_NEAR(p2[5].r_y, 0.80, 0.005 + 0.0016);
 }

@@ -23,7 +23,9 @@ struct Table {
 };
 
 // Parses CSV text. Throws std::invalid_argument "<source>:<line>: <reason>" on a malformed line,
-// a non-numeric or non-finite value, or a row with the wrong number of fields.
+// a non-numeric or non-finite value, a row with the wrong number of fields, or a column named
+// twice. A leading UTF-8 byte-order mark is skipped, fields in double quotes stand for their
+// content, and column names are lower-cased ("K_Y" is k_y).
 Table parse_csv(std::string_view text, std::string_view source);
 Table read_csv_file(const std::string& path);
 

@@ -4,11 +4,13 @@
 // name, and a sweep can set any numeric key by its dotted name.
 
 #include <cstdint>
+#include <map>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include "drivepop/engine/closed_loop.hpp"
+#include "drivepop/engine/driver.hpp"
 #include "drivepop/engine/vehicle.hpp"
 
 namespace drivepop::analysis {
@@ -45,6 +47,15 @@ struct Config {
   PopulationConfig population;
   std::vector<SweepAxis> sweep_axes;
   std::string sweep_combine = "factorial";  // "factorial" | "zip"
+  // simulation.allow_coarse_dt: run although dt_s exceeds a tenth of the loop's fastest time
+  // constant (check_time_step).
+  bool allow_coarse_dt = false;
+
+  // Provenance, for messages: where each explicitly given key came from, "<file>:<line>" or a
+  // command-line option ("--duration"); keys at their defaults are absent. `source` names the
+  // configuration file (empty: built in).
+  std::map<std::string, std::string, std::less<>> origin;
+  std::string source;
 };
 
 // Parses TOML text; `source` names the file in messages ("<source>:<line>: <key> = <value>
@@ -61,8 +72,39 @@ void set_numeric(Config& c, std::string_view key, double value);  // throws on u
 double get_numeric(const Config& c, std::string_view key);
 std::string_view numeric_key_units(std::string_view key);
 
-// Validates every value; throws std::invalid_argument "<key> = <value> violates <rule>".
+// Validates every value; throws std::invalid_argument "<where>: <key> = <value> violates
+// <rule>", <where> being the key's origin (file:line or option), else the file. Refuses keys
+// given explicitly that do nothing in this configuration (key_is_active); see
+// docs/configuration.md "Keys that do nothing".
 void validate(const Config& c);
+
+// Sets a key from the command line: the value, and the option as its origin.
+void set_override(Config& c, std::string_view key, double value, std::string_view option);
+void set_override_origin(Config& c, std::string_view key, std::string_view option);
+// "<file>:<line>", "--option", or the file (or "configuration") when the key was not given.
+std::string origin_of(const Config& c, std::string_view key);
+// A message about a key ("<key> = ... violates ...", "sweep.axis '<key>' violates ...")
+// prefixed with that key's origin; other messages unchanged. For checks made outside validate().
+std::string locate(const Config& c, const std::string& message);
+
+// Whether a key acts in this configuration: vehicle keys of the chosen vehicle.model, gust keys
+// of the chosen gust.kind, population.file only with source = "file", population.n and
+// population.method only with source = "fit". Every other key always acts.
+bool key_is_active(const Config& c, std::string_view key);
+// One line per key given explicitly that does nothing but that a user may reasonably leave in
+// place (population.n / population.method with source = "file"): warned about, not refused.
+std::vector<std::string> config_warnings(const Config& c);
+
+// The loop's fastest time constant, 1 / max |lambda| over the linear loops (vehicle + driver
+// lag) of the given drivers on the configured vehicle, and which driver (index) gives it.
+struct TimeConstant {
+  double seconds;
+  std::size_t driver;
+};
+TimeConstant fastest_time_constant(const Config& c, const std::vector<engine::Driver>& drivers);
+// Refuses (std::invalid_argument naming simulation.dt_s's origin, dt and the time constant)
+// dt_s > T / 10, unless simulation.allow_coarse_dt = true.
+void check_time_step(const Config& c, const std::vector<engine::Driver>& drivers);
 
 engine::Vehicle make_vehicle(const VehicleConfig& v);
 // The numeric keys that parameterise the given vehicle model.

@@ -1,0 +1,462 @@
+// Malformed inputs, one per case, across every loader (configuration TOML, driver CSV, subject
+// CSV, population model file) and the command-line options of every command. Each case asserts
+// the documented exit status (README "Exit status"), that the one error line names the culprit
+// (file:line and key, column, or option) and that no output file, nor its .part, is left behind.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <set>
+#include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "run_binary.hpp"
+
+namespace fs = std::filesystem;
+using drivepop::test::Result;
+using drivepop::test::run;
+
+namespace {
+
+constexpr int kBadInput = 1, kBadCommandLine = 2;
+
+struct Case {
+  std::string name;
+  std::vector<std::pair<std::string, std::string>> files;  // written into the case's folder
+  std::string args;                                        // {d} is the case's folder
+  int status;
+  std::vector<std::string> needles;  // each must appear in the error line ({d} expanded)
+  std::string out = "out.h5";        // must not exist afterwards (nor out.part)
+};
+
+const std::string kDriverHeader = "k_y,k_psi,y0,psi0,tau,ms_delta_h,ms_y_m\n";
+const std::string kDriverRow = "0.54,1.13,0.59,0.28,0.5,0.0552,0.1847\n";
+const std::string kSubjects =
+    "k_y,k_psi,y0,psi0,ms_delta_h,ms_y_m\n"
+    "0.54,1.13,0.59,0.28,0.0552,0.1847\n0.84,1.31,0.59,0.07,0.1163,0.1378\n"
+    "0.61,1.06,0.67,0.36,0.0693,0.2990\n0.56,1.30,0.00,0.00,0.0834,0.2990\n"
+    "0.70,1.20,0.40,0.20,0.0700,0.2000\n0.65,1.10,0.50,0.30,0.0600,0.2500\n";
+
+std::string replace_all(std::string s, const std::string& from, const std::string& to) {
+  for (std::size_t p = s.find(from); p != std::string::npos; p = s.find(from, p + to.size()))
+    s.replace(p, from.size(), to);
+  return s;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// A valid population model file written by `drivepop fit`, to be broken case by case.
+const std::string& model_text() {
+  static const std::string text = [] {
+    const fs::path dir = fs::temp_directory_path() / "drivepop_malformed_model";
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    const Result r = run("fit --bootstrap 0 --out " + (dir / "m.toml").string());
+    if (r.status != 0) return std::string("fit failed: ") + r.out;
+    std::string t = slurp(dir / "m.toml");
+    fs::remove_all(dir);
+    return t;
+  }();
+  return text;
+}
+
+std::string model_with(const std::string& regex, const std::string& with) {
+  return std::regex_replace(model_text(), std::regex(regex), with,
+                            std::regex_constants::format_first_only);
+}
+
+std::vector<Case> config_cases() {
+  const std::string sim = "simulate --config {d}/c.toml --out {d}/out.h5";
+  auto cfg = [&](std::string name, std::string toml, std::vector<std::string> needles) {
+    return Case{std::move(name), {{"c.toml", std::move(toml)}}, sim, kBadInput, std::move(needles)};
+  };
+  return {
+      cfg("toml_syntax", "[simulation\n", {"c.toml:1:"}),
+      cfg("unknown_key", "[lane]\nmargin = 3\n", {"c.toml:2: unknown key 'lane.margin'"}),
+      cfg("unknown_section", "[weather]\nrain = 1\n", {"c.toml:1: unknown key 'weather'"}),
+      cfg("duplicate_key", "seed = 1\nseed = 2\n", {"c.toml:2:"}),
+      cfg("seed_negative", "seed = -1\n", {"c.toml:1: seed = -1 violates seed >= 0"}),
+      cfg("seed_string", "seed = \"x\"\n", {"c.toml:1: seed = \"x\" violates type integer"}),
+      cfg("dt_zero", "[simulation]\ndt_s = 0.0\n",
+          {"c.toml:2: simulation.dt_s = 0 violates 0 < dt_s <= 1"}),
+      cfg("dt_string", "[simulation]\ndt_s = \"fast\"\n",
+          {"c.toml:2: simulation.dt_s = \"fast\" violates type number"}),
+      cfg("dt_nan", "[simulation]\ndt_s = nan\n", {"c.toml:2: simulation.dt_s", "finite value"}),
+      cfg("dt_inf", "[simulation]\ndt_s = inf\n", {"c.toml:2: simulation.dt_s", "finite value"}),
+      cfg("dt_coarse", "[simulation]\ndt_s = 0.5\n",
+          {"c.toml:2: simulation.dt_s = 0.5 violates dt_s <= T/10", "fastest time constant",
+           "allow_coarse_dt"}),
+      cfg("allow_coarse_dt_not_bool", "[simulation]\nallow_coarse_dt = \"yes\"\n",
+          {"c.toml:2: simulation.allow_coarse_dt = \"yes\" violates type boolean"}),
+      cfg("duration_negative", "[simulation]\nduration_s = -5\n",
+          {"c.toml:2: simulation.duration_s = -5 violates duration_s >= dt_s"}),
+      cfg("warmup_negative", "[simulation]\nwarmup_s = -1\n",
+          {"c.toml:2: simulation.warmup_s = -1 violates warmup_s >= 0"}),
+      cfg("divergence_bound_zero", "[simulation]\ndivergence_bound_ft = 0\n",
+          {"c.toml:2: simulation.divergence_bound_ft = 0"}),
+      cfg("replicates_zero", "[simulation]\nreplicates = 0\n",
+          {"c.toml:2: simulation.replicates = 0 violates simulation.replicates >= 1"}),
+      cfg("replicates_fraction", "[simulation]\nreplicates = 1.5\n",
+          {"c.toml:2: simulation.replicates = 1.5 violates type integer"}),
+      cfg("vehicle_model_unknown", "[vehicle]\nmodel = \"truck\"\n",
+          {"c.toml:2: vehicle.model = \"truck\" violates one of"}),
+      cfg("speed_negative", "[vehicle]\nspeed_ft_per_s = -1\n",
+          {"c.toml:2: vehicle.speed_ft_per_s = -1 violates speed_ft_per_s > 0"}),
+      cfg("gain_scale_zero", "[vehicle]\ngain_scale = 0\n",
+          {"c.toml:2: vehicle.gain_scale = 0 violates gain_scale > 0"}),
+      cfg("bicycle_key_under_carson", "[vehicle]\nmass_kg = 1500\n",
+          {"c.toml:2: vehicle.mass_kg = 1500 violates: not a parameter of vehicle.model = "
+           "\"carson\""}),
+      cfg("carson_key_under_bicycle", "[vehicle]\nmodel = \"bicycle\"\na = 3\n",
+          {"c.toml:3: vehicle.a = 3 violates: not a parameter of vehicle.model = \"bicycle\""}),
+      cfg("speed_under_double_integrator",
+          "[vehicle]\nmodel = \"double_integrator\"\nspeed_ft_per_s = 60\n",
+          {"c.toml:3: vehicle.speed_ft_per_s = 60", "double_integrator"}),
+      cfg("bicycle_mass_zero", "[vehicle]\nmodel = \"bicycle\"\nmass_kg = 0\n",
+          {"c.toml:3: vehicle.mass_kg = 0 violates mass_kg > 0"}),
+      cfg("gust_noise_key_under_none", "[gust]\nkind = \"none\"\nms_deg2 = 1.0\n",
+          {"c.toml:3: gust.ms_deg2 = 1 violates: does nothing with gust.kind = \"none\""}),
+      cfg("gust_step_key_under_noise", "[gust]\nstep_deg = 1.0\n",
+          {"c.toml:2: gust.step_deg = 1 violates: does nothing with gust.kind = \"noise\""}),
+      cfg("gust_sine_key_under_step", "[gust]\nkind = \"step\"\nsine_freq_rad_per_s = 2\n",
+          {"c.toml:3: gust.sine_freq_rad_per_s = 2", "gust.kind = \"step\""}),
+      cfg("gust_kind_unknown", "[gust]\nkind = \"storm\"\n",
+          {"c.toml:2: gust.kind = \"storm\" violates one of"}),
+      cfg("gust_ms_negative", "[gust]\nms_deg2 = -0.2\n",
+          {"c.toml:2: gust.ms_deg2 = -0.2 violates ms_deg2 >= 0"}),
+      cfg("gust_corner_zero", "[gust]\ncorner_rad_per_s = 0\n",
+          {"c.toml:2: gust.corner_rad_per_s = 0 violates corner_rad_per_s > 0"}),
+      cfg("make_work_inverted", "[make_work]\nlow_rad_per_s = 3.0\nhigh_rad_per_s = 2.0\n",
+          {"c.toml:3: make_work.high_rad_per_s = 2 violates high_rad_per_s > low_rad_per_s"}),
+      cfg("drift_corner_zero", "[reference_drift]\ncorner_rad_per_s = 0\n",
+          {"c.toml:2: reference_drift.corner_rad_per_s = 0"}),
+      cfg("lane_margin_zero", "[lane]\nmargin_ft = 0\n",
+          {"c.toml:2: lane.margin_ft = 0 violates margin_ft > 0"}),
+      cfg("reversal_gap_zero", "[measures]\nreversal_gap_deg = 0\n",
+          {"c.toml:2: measures.reversal_gap_deg = 0"}),
+      cfg("population_source_unknown", "[population]\nsource = \"table\"\n",
+          {"c.toml:2: population.source = \"table\" violates one of"}),
+      cfg("population_file_under_fit", "[population]\nfile = \"d.csv\"\n",
+          {"c.toml:2: population.file = \"d.csv\" violates: does nothing with population.source "
+           "= \"fit\""}),
+      cfg("population_file_missing", "[population]\nsource = \"file\"\n",
+          {"population.file = \"\" violates: required when source = \"file\""}),
+      cfg("population_n_zero", "[population]\nn = 0\n",
+          {"c.toml:2: population.n = 0 violates population.n >= 1"}),
+      cfg("population_method_unknown", "[population]\nmethod = \"grid\"\n",
+          {"c.toml:2: population.method = \"grid\" violates one of"}),
+      cfg("sweep_combine_unknown", "[sweep]\ncombine = \"cross\"\n",
+          {"c.toml:2: sweep.combine = \"cross\" violates one of"}),
+      cfg("sweep_axis_unknown_parameter",
+          "[[sweep.axis]]\nparameter = \"vehicle.colour\"\nvalues = [1]\n",
+          {"c.toml:2: sweep.axis.parameter = \"vehicle.colour\" violates"}),
+      cfg("sweep_axis_values_and_range",
+          "[[sweep.axis]]\nparameter = \"vehicle.gain_scale\"\nvalues = [1]\nstart = 1\n",
+          {"sweep.axis 'vehicle.gain_scale' violates: give either 'values' or start/stop/count"}),
+      cfg("sweep_axis_empty_values", "[[sweep.axis]]\nparameter = \"vehicle.a\"\nvalues = []\n",
+          {"c.toml:3: sweep.axis.values = (array) violates non-empty array"}),
+      Case{"config_missing", {}, sim, kBadInput, {"{d}/c.toml: cannot open configuration file"}},
+  };
+}
+
+std::vector<Case> driver_csv_cases() {
+  const std::string sim = "simulate --drivers {d}/d.csv --out {d}/out.h5";
+  auto csv = [&](std::string name, std::string text, std::vector<std::string> needles) {
+    return Case{std::move(name), {{"d.csv", std::move(text)}}, sim, kBadInput, std::move(needles)};
+  };
+  return {
+      csv("missing_column", "k_y,k_psi,y0,psi0,tau,ms_delta_h\n0.5,1,0,0,0.5,0.1\n",
+          {"{d}/d.csv: missing column 'ms_y_m'"}),
+      csv("duplicated_column",
+          "k_y,k_psi,y0,psi0,tau,ms_delta_h,ms_y_m,k_y\n" + replace_all(kDriverRow, "\n", ",0.6\n"),
+          {"{d}/d.csv:1: column 'k_y' appears twice (fields 1 and 8)"}),
+      csv("duplicated_column_by_case",
+          "k_y,k_psi,y0,psi0,tau,ms_delta_h,ms_y_m,K_Y\n" + replace_all(kDriverRow, "\n", ",0.6\n"),
+          {"{d}/d.csv:1: column 'k_y' appears twice"}),
+      csv("unknown_column",
+          "k_y,k_psi,y0,psi0,tau,ms_delta_h,ms_y_m,colour\n" +
+              replace_all(kDriverRow, "\n", ",1\n"),
+          {"{d}/d.csv: unknown column 'colour'"}),
+      csv("not_a_number", kDriverHeader + "abc,1.13,0.59,0.28,0.5,0.0552,0.1847\n",
+          {"{d}/d.csv:2: column 'k_y' value 'abc' is not a finite number"}),
+      csv("nan_value", kDriverHeader + "0.5,nan,0,0,0.5,0.1,0.1\n",
+          {"{d}/d.csv:2: column 'k_psi' value 'nan' is not a finite number"}),
+      csv("inf_value", kDriverHeader + kDriverRow + "0.5,1,inf,0,0.5,0.1,0.1\n",
+          {"{d}/d.csv:3: column 'y0' value 'inf' is not a finite number"}),
+      csv("short_row", kDriverHeader + "0.5,1,0,0,0.5,0.1\n",
+          {"{d}/d.csv:2: has 6 fields, header has 7"}),
+      csv("long_row", kDriverHeader + kDriverRow + "0.5,1,0,0,0.5,0.1,0.1,9\n",
+          {"{d}/d.csv:3: has 8 fields, header has 7"}),
+      csv("empty_file", "", {"{d}/d.csv: no header line"}),
+      csv("header_only", kDriverHeader, {"{d}/d.csv: no driver rows"}),
+      csv("empty_column_name", "k_y,,k_psi\n1,2,3\n", {"{d}/d.csv:1: empty column name in header"}),
+      csv("tau_zero", kDriverHeader + "0.5,1,0,0,0,0.1,0.1\n",
+          {"{d}/d.csv: driver row 1: tau = 0 violates tau > 0"}),
+      csv("ms_delta_h_negative", kDriverHeader + kDriverRow + "0.5,1,0,0,0.5,-0.1,0.1\n",
+          {"{d}/d.csv: driver row 2: ms_delta_h = -0.1 violates ms_delta_h >= 0"}),
+      Case{"drivers_missing", {}, sim, kBadInput, {"{d}/d.csv: cannot open"}},
+  };
+}
+
+std::vector<Case> subject_csv_cases() {
+  const std::string fit = "fit --bootstrap 0 --subjects {d}/s.csv --out {d}/m.toml";
+  auto csv = [&](std::string name, std::string text, std::vector<std::string> needles) {
+    return Case{std::move(name), {{"s.csv", std::move(text)}}, fit,
+                kBadInput,       std::move(needles),           "m.toml"};
+  };
+  const std::string first_two =
+      kSubjects.substr(0, kSubjects.find('\n', kSubjects.find('\n') + 1) + 1);
+  return {
+      csv("too_few_subjects", first_two, {"{d}/s.csv: 1 subject rows violate n >= 5"}),
+      csv("missing_column", std::regex_replace(kSubjects, std::regex(",[^,\n]*\n"), "\n"),
+          {"{d}/s.csv: missing column 'ms_y_m'"}),
+      csv("duplicated_column", replace_all(kSubjects, "ms_y_m\n", "ms_y_m,k_psi\n"),
+          {"{d}/s.csv:1: column 'k_psi' appears twice (fields 2 and 7)"}),
+      csv("negative_psi0", replace_all(kSubjects, "0.59,0.28", "0.59,-0.28"),
+          {"{d}/s.csv:2: column 'psi0' value -0.28"}),
+      csv("unequal_tau",
+          "k_y,k_psi,y0,psi0,tau,ms_delta_h,ms_y_m\n0.54,1.13,0.59,0.28,0.5,0.0552,0.1847\n"
+          "0.84,1.31,0.59,0.07,0.4,0.1163,0.1378\n0.61,1.06,0.67,0.36,0.5,0.0693,0.2990\n"
+          "0.56,1.30,0,0,0.5,0.0834,0.2990\n0.7,1.2,0.4,0.2,0.5,0.07,0.2\n",
+          {"{d}/s.csv:3: column 'tau' value 0.4 violates tau equal for every subject"}),
+      csv("text_value", replace_all(kSubjects, "0.84,1.31", "0.84,x"),
+          {"{d}/s.csv:3: column 'k_psi' value 'x' is not a finite number"}),
+  };
+}
+
+std::vector<Case> model_file_cases() {
+  const std::string sample = "sample --model {d}/m.toml --n 10 --out {d}/out.csv";
+  auto model = [&](std::string name, std::string text, std::vector<std::string> needles) {
+    return Case{
+        std::move(name), {{"m.toml", std::move(text)}}, sample, kBadInput, std::move(needles),
+        "out.csv"};
+  };
+  return {
+      model("format_version_other", model_with("format_version = [0-9]+", "format_version = 99"),
+            {"{d}/m.toml:", ": format_version: 99 is not supported"}),
+      model("format_version_missing", model_with("format_version = [0-9]+\n", ""),
+            {"{d}/m.toml", ": format_version: missing key"}),
+      model("format_other", model_with("format = \"[^\"]*\"", "format = \"drivepop.results\""),
+            {"{d}/m.toml", "format", "is not a population model"}),
+      model("unknown_top_key", model_text() + "\ncolour = 1\n",
+            {"{d}/m.toml:", ": colour: unknown key"}),
+      model("tau_zero", model_with("tau_s = [0-9.e-]+", "tau_s = 0"),
+            {"{d}/m.toml:", ": provenance.tau_s: 0 violates tau_s > 0"}),
+      model("not_toml", "this is not toml\n", {"{d}/m.toml:1"}),
+      model("truncated", model_text().substr(0, model_text().size() / 3), {"{d}/m.toml"}),
+      model("empty", "", {"{d}/m.toml", ": format: missing key"}),
+      Case{"model_missing",
+           {},
+           sample,
+           kBadInput,
+           {"{d}/m.toml: cannot open model file"},
+           "out.csv"},
+  };
+}
+
+std::vector<Case> option_cases() {
+  const std::string drivers = kDriverHeader + kDriverRow;
+  return {
+      {"seed_negative_simulate",
+       {},
+       "simulate --seed -3 --out {d}/out.h5",
+       kBadCommandLine,
+       {"--seed", "-3", "2^63"}},
+      {"seed_negative_sweep",
+       {},
+       "sweep --seed -3 --out {d}/out.h5",
+       kBadCommandLine,
+       {"--seed", "-3", "2^63"}},
+      {"seed_text_sample",
+       {{"m.toml", model_text()}},
+       "sample --model {d}/m.toml --seed x1 --out {d}/out.csv",
+       kBadCommandLine,
+       {"--seed", "x1"},
+       "out.csv"},
+      {"seed_too_large_fit",
+       {},
+       "fit --seed 9223372036854775808 --out {d}/m.toml",
+       kBadCommandLine,
+       {"--seed", "9223372036854775808"},
+       "m.toml"},
+      {"seed_negative_reproduce",
+       {},
+       "reproduce --seed -1 --out {d}/out.h5",
+       kBadCommandLine,
+       {"--seed", "-1"}},
+      {"threads_negative",
+       {},
+       "simulate --threads -1 --out {d}/out.h5",
+       kBadCommandLine,
+       {"--threads: -1 violates >= 0"}},
+      {"unknown_option", {}, "simulate --bogus --out {d}/out.h5", kBadCommandLine, {"--bogus"}},
+      {"unknown_subcommand", {}, "simulat --out {d}/out.h5", kBadCommandLine, {"simulat"}},
+      {"out_missing_directory",
+       {},
+       "simulate --out {d}/no/such/out.h5",
+       kBadCommandLine,
+       {"--out = \"{d}/no/such/out.h5\" violates: directory '{d}/no/such' does not exist"}},
+      {"out_is_directory",
+       {{"dir/keep", "x"}},
+       "simulate --out {d}/dir",
+       kBadCommandLine,
+       {"--out = \"{d}/dir\" violates: is a directory"}},
+      {"out_equals_config",
+       {{"c.toml", "seed = 3\n"}},
+       "simulate --config {d}/c.toml --out {d}/c.toml",
+       kBadCommandLine,
+       {"--out = \"{d}/c.toml\" violates: is the input file"},
+       "c.toml.part"},
+      {"out_equals_drivers",
+       {{"d.csv", drivers}},
+       "simulate --drivers {d}/d.csv --out {d}/./d.csv",
+       kBadCommandLine,
+       {"--out", "is the input file"},
+       "d.csv.part"},
+      {"out_equals_subjects",
+       {{"s.csv", kSubjects}},
+       "fit --bootstrap 0 --subjects {d}/s.csv --out {d}/s.csv",
+       kBadCommandLine,
+       {"--out", "is the input file"},
+       "s.csv.part"},
+      {"out_equals_model",
+       {{"m.csv", model_text()}},
+       "sample --model {d}/m.csv --out {d}/m.csv",
+       kBadCommandLine,
+       {"--out = \"{d}/m.csv\" violates: is the input file"},
+       "m.csv.part"},
+      {"sample_out_extension",
+       {{"m.toml", model_text()}},
+       "sample --model {d}/m.toml --out {d}/out.txt",
+       kBadCommandLine,
+       {"--out = \"{d}/out.txt\" violates: must end in .csv or .h5"},
+       "out.txt"},
+      {"sample_n_zero",
+       {{"m.toml", model_text()}},
+       "sample --model {d}/m.toml --n 0 --out {d}/out.csv",
+       kBadCommandLine,
+       {"--n = 0 violates n > 0"},
+       "out.csv"},
+      {"sample_size_preflight",
+       {{"m.toml", model_text()}},
+       "sample --model {d}/m.toml --n 1000000000000 --out {d}/out.csv",
+       kBadInput,
+       {"sample: --n 1000000000000", "pre-flight", "GiB"},
+       "out.csv"},
+      {"sweep_size_preflight",
+       {{"c.toml", "[population]\nn = 1000000000000\n"}},
+       "sweep -q {d}/c.toml --out {d}/out.h5",
+       kBadInput,
+       {"sweep:", "pre-flight", "GiB"}},
+      {"sweep_duration_option",
+       {},
+       "sweep -q --duration -5 --out {d}/out.h5",
+       kBadCommandLine,
+       {"--duration: simulation.duration_s = -5 violates duration_s >= dt_s"}},
+      {"sweep_warmup_option",
+       {{"c.toml", "[simulation]\nduration_s = 10\n"}},
+       "sweep -q {d}/c.toml --warmup -1 --out {d}/out.h5",
+       kBadCommandLine,
+       {"--warmup: simulation.warmup_s = -1 violates warmup_s >= 0"}},
+      {"sweep_adaptation_option",
+       {},
+       "sweep -q --adaptation sideways --out {d}/out.h5",
+       kBadCommandLine,
+       {"--adaptation", "sideways"}},
+      {"sweep_replicates_zero",
+       {},
+       "sweep -q --replicates 0 --out {d}/out.h5",
+       kBadCommandLine,
+       {"--replicates: 0 violates > 0"}},
+      {"sweep_out_equals_config",
+       {{"c.toml", "seed = 3\n"}},
+       "sweep -q {d}/c.toml --out {d}/c.toml",
+       kBadCommandLine,
+       {"--out", "is the input file"},
+       "c.toml.part"},
+      {"fit_force_form",
+       {},
+       "fit --force k_y --out {d}/m.toml",
+       kBadCommandLine,
+       {"--force: 'k_y' violates the form PARAM=FAMILY"},
+       "m.toml"},
+      {"fit_force_unknown_parameter",
+       {},
+       "fit --force colour=gamma --out {d}/m.toml",
+       kBadCommandLine,
+       {"--force: unknown parameter 'colour'"},
+       "m.toml"},
+      {"reproduce_out_equals_report",
+       {},
+       "reproduce --out {d}/r.h5 --report {d}/r.h5",
+       kBadCommandLine,
+       {"--report", "is also --out"},
+       "r.h5"},
+      {"reproduce_corner",
+       {},
+       "reproduce --gust-corner-max 0.01 --out {d}/out.h5",
+       kBadCommandLine,
+       {"--gust-corner-max", "violates 0.2 <= corner <= 1000"}},
+  };
+}
+
+std::string expand(std::string s, const fs::path& d) {
+  return replace_all(std::move(s), "{d}", d.string());
+}
+
+std::vector<Case> all_cases() {
+  std::vector<Case> all;
+  for (auto part : {config_cases(), driver_csv_cases(), subject_csv_cases(), model_file_cases(),
+                    option_cases()})
+    for (auto& c : part) all.push_back(std::move(c));
+  return all;
+}
+
+}  // namespace
+
+TEST(MalformedInput, AtLeastSixtyDistinctCases) {
+  const auto cases = all_cases();
+  std::set<std::string> names;
+  for (const auto& c : cases) EXPECT_TRUE(names.insert(c.name).second) << "duplicate " << c.name;
+  EXPECT_GE(names.size(), 60u);
+}
+
+TEST(MalformedInput, EachIsRefusedByNameWithItsStatusAndNoOutput) {
+  ASSERT_EQ(model_text().rfind("fit failed", 0), std::string::npos) << model_text();
+  const fs::path root = fs::temp_directory_path() / "drivepop_malformed";
+  fs::remove_all(root);
+  for (const auto& c : all_cases()) {
+    SCOPED_TRACE(c.name);
+    const fs::path d = root / c.name;
+    fs::create_directories(d);
+    for (const auto& [name, text] : c.files) {
+      fs::create_directories((d / name).parent_path());
+      std::ofstream(d / name, std::ios::binary) << text;
+    }
+    const Result r = run(expand(c.args, d));
+    EXPECT_FALSE(r.signalled) << r.out;
+    EXPECT_EQ(r.status, c.status) << r.out;
+    EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
+    EXPECT_EQ(r.out.rfind("drivepop: error: ", 0), 0u) << r.out;
+    for (const auto& n : c.needles)
+      EXPECT_NE(r.out.find(expand(n, d)), std::string::npos)
+          << "want: " << expand(n, d) << "\ngot:  " << r.out;
+    // Nothing left behind: only the case's own inputs remain in its folder.
+    EXPECT_FALSE(fs::exists(d / c.out)) << c.out;
+    EXPECT_FALSE(fs::exists(d / (c.out + ".part")));
+    std::size_t files = 0;
+    for (const auto& e : fs::recursive_directory_iterator(d)) files += e.is_regular_file();
+    EXPECT_EQ(files, c.files.size());
+    // Inputs are never modified.
+    for (const auto& [name, text] : c.files) EXPECT_EQ(slurp(d / name), text) << name;
+  }
+  fs::remove_all(root);
+}
