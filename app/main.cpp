@@ -10,6 +10,7 @@
 
 #include "commands.hpp"
 #include "common.hpp"
+#include "drivepop/analysis/io/results.hpp"
 
 namespace {
 
@@ -46,6 +47,9 @@ int main(int argc, char** argv) {
     std::cerr << "drivepop: error: " << running(root)
               << " ran out of memory (std::bad_alloc); reduce the study's size\n";
     return kExitIoFailure;
+  } catch (const drivepop::analysis::FormatError& e) {
+    std::cerr << "drivepop: error: " << e.what() << "\n";  // a damaged or foreign input file
+    return kExitBadInput;
   } catch (const std::invalid_argument& e) {
     const std::string what = e.what();
     std::cerr << "drivepop: error: " << what << "\n";

@@ -9,8 +9,10 @@ packages=(
   libboost-dev libboost-random-dev
   libcli11-dev libtomlplusplus-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  python3 python3-h5py python3-numpy python3-matplotlib
+  python3 python3-h5py python3-numpy python3-matplotlib python3-scipy
+  clang-14 libclang-rt-14-dev clang-tidy-14 clang-format
 )
+# ccache speeds up rebuilds when present (scripts/test.sh uses it if found); not required.
 
 missing=()
 for p in "${packages[@]}"; do

@@ -1,8 +1,76 @@
 #!/usr/bin/env bash
-# Installs what is missing, builds Release with warnings as errors, runs the whole test suite.
+# Installs what is missing, then runs the CI stages, each timed (README "Development"):
+#   release  Release build (GCC, warnings as errors) and the whole suite
+#   asan     clang-14 build with AddressSanitizer + UndefinedBehaviorSanitizer (findings abort)
+#            and the libFuzzer targets; the whole suite except the installed-package consumer
+#   tsan     clang-14 build with ThreadSanitizer; the parallel tests (label-free regex below)
+#   fuzz     every libFuzzer target for DRIVEPOP_FUZZ_SECONDS (default 60) on its committed
+#            corpus (scripts/fuzz.sh; needs the asan stage's build)
+#   tidy     clang-tidy-14 with the committed .clang-tidy on every library and app source
+# DRIVEPOP_CI_STAGES selects stages (default: all, in this order). ccache is used when present.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DDRIVEPOP_WERROR=ON
-cmake --build build -j"$(nproc)"
-ctest --test-dir build --output-on-failure -j"$(nproc)"
+
+stages=${DRIVEPOP_CI_STAGES:-"release asan tsan fuzz tidy"}
+jobs=$(nproc)
+launcher=()
+if command -v ccache >/dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
+clang=(-DCMAKE_C_COMPILER=clang-14 -DCMAKE_CXX_COMPILER=clang++-14)
+no_bench=(-DDRIVEPOP_BUILD_BENCH=OFF)
+timings=()
+
+timed() {  # timed NAME COMMAND...: runs it, records the wall time
+  local name=$1 t0=$SECONDS
+  shift
+  echo "=== stage $name ==="
+  "$@"
+  timings+=("$name $((SECONDS - t0)) s")
+  echo "=== stage $name: $((SECONDS - t0)) s ==="
+}
+
+stage_release() {
+  cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DDRIVEPOP_WERROR=ON "${launcher[@]}"
+  cmake --build build -j"$jobs"
+  ctest --test-dir build --output-on-failure -j"$jobs"
+}
+
+stage_asan() {
+  cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DDRIVEPOP_WERROR=ON \
+    -DDRIVEPOP_FUZZ=ON "${clang[@]}" "${no_bench[@]}" "${launcher[@]}"
+  cmake --build build-asan -j"$jobs"
+  # HDF5 keeps free lists until exit (not leaks of ours): tests/sanitizers/lsan.supp.
+  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1 \
+    UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+    LSAN_OPTIONS=suppressions=$PWD/tests/sanitizers/lsan.supp \
+    ctest --test-dir build-asan --output-on-failure -j"$jobs" -LE package --timeout 1500
+}
+
+stage_tsan() {
+  cmake -S . -B build-tsan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DDRIVEPOP_WERROR=ON \
+    -DDRIVEPOP_SANITIZE_THREAD=ON "${clang[@]}" "${no_bench[@]}" "${launcher[@]}"
+  cmake --build build-tsan -j"$jobs" --target drivepop drivepop_analysis_tests drivepop_app_tests \
+    drivepop_engine_tests
+  # The parallel paths: the sweep (threads, blocks, reproducibility across thread counts), the
+  # thread-count invariance of simulate/sample, and the CLI sweeps.
+  TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 suppressions=$PWD/tests/sanitizers/tsan.supp" \
+    ctest --test-dir build-tsan --output-on-failure -j"$jobs" --timeout 1500 \
+    -R 'Sweep|Thread|Parallel|Reproduc|Kernel'
+}
+
+stage_fuzz() {
+  [ -d build-asan ] || stage_asan
+  bash scripts/fuzz.sh build-asan "${DRIVEPOP_FUZZ_SECONDS:-60}"
+}
+
+stage_tidy() {
+  [ -f build-asan/compile_commands.json ] || cmake -S . -B build-asan -DDRIVEPOP_FUZZ=ON "${clang[@]}" "${no_bench[@]}"
+  find engine/src population/src analysis/src app -name '*.cpp' -print0 |
+    xargs -0 -n 1 -P "$jobs" clang-tidy-14 -p build-asan --quiet \
+      --extra-arg=-Wno-unknown-warning-option
+}
+
+for s in $stages; do
+  timed "$s" "stage_$s"
+done
+echo "=== stage times: ${timings[*]} (total $SECONDS s) ==="

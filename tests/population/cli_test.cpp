@@ -9,6 +9,8 @@
 
 #include <gtest/gtest.h>
 
+#include "drivepop/engine/stability.hpp"
+#include "drivepop/engine/vehicle.hpp"
 #include "drivepop/population/model_file.hpp"
 #include "drivepop/population/sampler.hpp"
 
@@ -73,4 +75,55 @@ TEST_F(Cli, BadInputIsOneClearLineAndTheDocumentedStatus) {
   r = run("sample --model " + tmp("model.toml").string() + " --out " + tmp("d.txt").string());
   EXPECT_EQ(r.status, 2);  // a bad --out is a bad command line
   EXPECT_NE(r.out.find("must end in .csv or .h5"), std::string::npos) << r.out;
+}
+
+namespace {
+std::size_t unstable_count(const std::vector<drivepop::engine::Driver>& drivers) {
+  const auto v = drivepop::engine::thesis_vehicle();
+  std::size_t n = 0;
+  for (const auto& d : drivers) n += drivepop::engine::linear_stability(v, d).max_real >= 0.0;
+  return n;
+}
+}  // namespace
+
+// --reject-unstable: every driver written has a stable linear loop on the reference vehicle
+// (checked here with engine::linear_stability, independently of the sampler's filter), while
+// the same model and seed without the flag do give unstable drivers (so the filter acts).
+TEST_F(Cli, RejectUnstableWritesOnlyStableDrivers) {
+  const auto model = tmp("ru_model.toml"), plain = tmp("ru_plain.csv"), kept = tmp("ru_kept.csv");
+  for (const auto& p : {model, plain, kept}) fs::remove(p);
+  ASSERT_EQ(run("fit --bootstrap 0 --out " + model.string()).status, 0);
+  auto r = run("sample --model " + model.string() + " --n 2000 --seed 4 --out " + plain.string());
+  ASSERT_EQ(r.status, 0) << r.out;
+  const auto all = dp::read_driver_csv(plain.string());
+  ASSERT_EQ(all.size(), 2000u);
+  ASSERT_GT(unstable_count(all), 0u) << "no unstable draws: the filter would have nothing to do";
+  r = run("sample --model " + model.string() + " --n 2000 --seed 4 --reject-unstable --out " +
+          kept.string());
+  ASSERT_EQ(r.status, 0) << r.out;
+  const auto stable = dp::read_driver_csv(kept.string());
+  EXPECT_EQ(stable.size(), 2000u);
+  EXPECT_EQ(unstable_count(stable), 0u);
+  for (const auto& p : {model, plain, kept}) fs::remove(p);
+}
+
+// Unresolved draws (one attempt per driver, some first draws unstable): status 1, the message
+// says how many and that nothing was written, and no file (nor .part) exists.
+TEST_F(Cli, SampleWritesNothingWhenDrawsAreUnresolved) {
+  const auto model = tmp("un_model.toml");
+  fs::remove(model);
+  ASSERT_EQ(run("fit --bootstrap 0 --out " + model.string()).status, 0);
+  for (const char* ext : {".csv", ".h5"}) {
+    const auto out = tmp(std::string("unresolved") + ext);
+    fs::remove(out);
+    const auto r =
+        run("sample --model " + model.string() +
+            " --n 2000 --seed 4 --reject-unstable --max-attempts 1 --out " + out.string());
+    EXPECT_EQ(r.status, 1) << r.out;
+    EXPECT_NE(r.out.find("had no acceptable draw in 1 attempts"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("nothing written"), std::string::npos) << r.out;
+    EXPECT_FALSE(fs::exists(out)) << ext;
+    EXPECT_FALSE(fs::exists(out.string() + ".part")) << ext;
+  }
+  fs::remove(model);
 }
