@@ -36,6 +36,20 @@ int main(int argc, char** argv) {
   add_reproduce(root);
   add_sweep(root);
   add_bench(root);
+  // A mistyped command would otherwise be reported as "A subcommand is required".
+  if (argc > 1 && argv[1][0] != '-') {
+    bool known = false;
+    std::string names;
+    for (const auto* sub : root.get_subcommands({})) {
+      known = known || sub->get_name() == argv[1];
+      names += " " + sub->get_name();
+    }
+    if (!known) {
+      std::cerr << "drivepop: error: unknown command '" << argv[1] << "' (commands:" << names
+                << "; see --help)\n";
+      return kExitBadCommandLine;
+    }
+  }
   try {
     root.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -17,7 +17,8 @@
 namespace fs = std::filesystem;
 
 TEST(Interrupt, SecondCtrlCEndsAtOnce) {
-  const fs::path dir = fs::temp_directory_path() / "drivepop_interrupt_twice";
+  const fs::path dir =
+      fs::temp_directory_path() / ("drivepop_interrupt_twice_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   // Blocks of 1000 drivers x 300 s: each block takes seconds, so a clean stop after the first

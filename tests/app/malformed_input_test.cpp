@@ -2,6 +2,8 @@
 // CSV, population model file) and the command-line options of every command. Each case asserts
 // the documented exit status (README "Exit status"), that the one error line names the culprit
 // (file:line and key, column, or option) and that no output file, nor its .part, is left behind.
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -56,7 +58,8 @@ std::string slurp(const fs::path& p) {
 // A valid population model file written by `drivepop fit`, to be broken case by case.
 const std::string& model_text() {
   static const std::string text = [] {
-    const fs::path dir = fs::temp_directory_path() / "drivepop_malformed_model";
+    const fs::path dir =
+        fs::temp_directory_path() / ("drivepop_malformed_model_" + std::to_string(::getpid()));
     fs::remove_all(dir);
     fs::create_directories(dir);
     const Result r = run("fit --bootstrap 0 --out " + (dir / "m.toml").string());
@@ -79,91 +82,98 @@ std::vector<Case> config_cases() {
     return Case{std::move(name), {{"c.toml", std::move(toml)}}, sim, kBadInput, std::move(needles)};
   };
   return {
-      cfg("toml_syntax", "[simulation\n", {"c.toml:1:"}),
-      cfg("unknown_key", "[lane]\nmargin = 3\n", {"c.toml:2: unknown key 'lane.margin'"}),
-      cfg("unknown_section", "[weather]\nrain = 1\n", {"c.toml:1: unknown key 'weather'"}),
-      cfg("duplicate_key", "seed = 1\nseed = 2\n", {"c.toml:2:"}),
-      cfg("seed_negative", "seed = -1\n", {"c.toml:1: seed = -1 violates seed >= 0"}),
-      cfg("seed_string", "seed = \"x\"\n", {"c.toml:1: seed = \"x\" violates type integer"}),
-      cfg("dt_zero", "[simulation]\ndt_s = 0.0\n",
+      cfg("config_toml_syntax", "[simulation\n", {"c.toml:1:"}),
+      cfg("config_unknown_key", "[lane]\nmargin = 3\n", {"c.toml:2: unknown key 'lane.margin'"}),
+      cfg("config_unknown_section", "[weather]\nrain = 1\n", {"c.toml:1: unknown key 'weather'"}),
+      cfg("config_duplicate_key", "seed = 1\nseed = 2\n", {"c.toml:2:"}),
+      cfg("config_seed_negative", "seed = -1\n", {"c.toml:1: seed = -1 violates seed >= 0"}),
+      cfg("config_seed_string", "seed = \"x\"\n", {"c.toml:1: seed = \"x\" violates type integer"}),
+      cfg("config_dt_zero", "[simulation]\ndt_s = 0.0\n",
           {"c.toml:2: simulation.dt_s = 0 violates 0 < dt_s <= 1"}),
-      cfg("dt_string", "[simulation]\ndt_s = \"fast\"\n",
+      cfg("config_dt_string", "[simulation]\ndt_s = \"fast\"\n",
           {"c.toml:2: simulation.dt_s = \"fast\" violates type number"}),
-      cfg("dt_nan", "[simulation]\ndt_s = nan\n", {"c.toml:2: simulation.dt_s", "finite value"}),
-      cfg("dt_inf", "[simulation]\ndt_s = inf\n", {"c.toml:2: simulation.dt_s", "finite value"}),
-      cfg("dt_coarse", "[simulation]\ndt_s = 0.5\n",
+      cfg("config_dt_nan", "[simulation]\ndt_s = nan\n",
+          {"c.toml:2: simulation.dt_s", "finite value"}),
+      cfg("config_dt_inf", "[simulation]\ndt_s = inf\n",
+          {"c.toml:2: simulation.dt_s", "finite value"}),
+      cfg("config_dt_coarse", "[simulation]\ndt_s = 0.5\n",
           {"c.toml:2: simulation.dt_s = 0.5 violates dt_s <= T/10", "fastest time constant",
            "allow_coarse_dt"}),
-      cfg("allow_coarse_dt_not_bool", "[simulation]\nallow_coarse_dt = \"yes\"\n",
+      cfg("config_allow_coarse_dt_not_bool", "[simulation]\nallow_coarse_dt = \"yes\"\n",
           {"c.toml:2: simulation.allow_coarse_dt = \"yes\" violates type boolean"}),
-      cfg("duration_negative", "[simulation]\nduration_s = -5\n",
+      cfg("config_duration_negative", "[simulation]\nduration_s = -5\n",
           {"c.toml:2: simulation.duration_s = -5 violates duration_s >= dt_s"}),
-      cfg("warmup_negative", "[simulation]\nwarmup_s = -1\n",
+      cfg("config_warmup_negative", "[simulation]\nwarmup_s = -1\n",
           {"c.toml:2: simulation.warmup_s = -1 violates warmup_s >= 0"}),
-      cfg("divergence_bound_zero", "[simulation]\ndivergence_bound_ft = 0\n",
+      cfg("config_divergence_bound_zero", "[simulation]\ndivergence_bound_ft = 0\n",
           {"c.toml:2: simulation.divergence_bound_ft = 0"}),
-      cfg("replicates_zero", "[simulation]\nreplicates = 0\n",
+      cfg("config_replicates_zero", "[simulation]\nreplicates = 0\n",
           {"c.toml:2: simulation.replicates = 0 violates simulation.replicates >= 1"}),
-      cfg("replicates_fraction", "[simulation]\nreplicates = 1.5\n",
+      cfg("config_replicates_fraction", "[simulation]\nreplicates = 1.5\n",
           {"c.toml:2: simulation.replicates = 1.5 violates type integer"}),
-      cfg("vehicle_model_unknown", "[vehicle]\nmodel = \"truck\"\n",
+      cfg("config_vehicle_model_unknown", "[vehicle]\nmodel = \"truck\"\n",
           {"c.toml:2: vehicle.model = \"truck\" violates one of"}),
-      cfg("speed_negative", "[vehicle]\nspeed_ft_per_s = -1\n",
+      cfg("config_speed_negative", "[vehicle]\nspeed_ft_per_s = -1\n",
           {"c.toml:2: vehicle.speed_ft_per_s = -1 violates speed_ft_per_s > 0"}),
-      cfg("gain_scale_zero", "[vehicle]\ngain_scale = 0\n",
+      cfg("config_gain_scale_zero", "[vehicle]\ngain_scale = 0\n",
           {"c.toml:2: vehicle.gain_scale = 0 violates gain_scale > 0"}),
-      cfg("bicycle_key_under_carson", "[vehicle]\nmass_kg = 1500\n",
+      cfg("config_bicycle_key_under_carson", "[vehicle]\nmass_kg = 1500\n",
           {"c.toml:2: vehicle.mass_kg = 1500 violates: not a parameter of vehicle.model = "
            "\"carson\""}),
-      cfg("carson_key_under_bicycle", "[vehicle]\nmodel = \"bicycle\"\na = 3\n",
+      cfg("config_carson_key_under_bicycle", "[vehicle]\nmodel = \"bicycle\"\na = 3\n",
           {"c.toml:3: vehicle.a = 3 violates: not a parameter of vehicle.model = \"bicycle\""}),
-      cfg("speed_under_double_integrator",
+      cfg("config_speed_under_double_integrator",
           "[vehicle]\nmodel = \"double_integrator\"\nspeed_ft_per_s = 60\n",
           {"c.toml:3: vehicle.speed_ft_per_s = 60", "double_integrator"}),
-      cfg("bicycle_mass_zero", "[vehicle]\nmodel = \"bicycle\"\nmass_kg = 0\n",
+      cfg("config_bicycle_mass_zero", "[vehicle]\nmodel = \"bicycle\"\nmass_kg = 0\n",
           {"c.toml:3: vehicle.mass_kg = 0 violates mass_kg > 0"}),
-      cfg("gust_noise_key_under_none", "[gust]\nkind = \"none\"\nms_deg2 = 1.0\n",
+      cfg("config_gust_noise_key_under_none", "[gust]\nkind = \"none\"\nms_deg2 = 1.0\n",
           {"c.toml:3: gust.ms_deg2 = 1 violates: does nothing with gust.kind = \"none\""}),
-      cfg("gust_step_key_under_noise", "[gust]\nstep_deg = 1.0\n",
+      cfg("config_gust_step_key_under_noise", "[gust]\nstep_deg = 1.0\n",
           {"c.toml:2: gust.step_deg = 1 violates: does nothing with gust.kind = \"noise\""}),
-      cfg("gust_sine_key_under_step", "[gust]\nkind = \"step\"\nsine_freq_rad_per_s = 2\n",
+      cfg("config_gust_sine_key_under_step", "[gust]\nkind = \"step\"\nsine_freq_rad_per_s = 2\n",
           {"c.toml:3: gust.sine_freq_rad_per_s = 2", "gust.kind = \"step\""}),
-      cfg("gust_kind_unknown", "[gust]\nkind = \"storm\"\n",
+      cfg("config_gust_kind_unknown", "[gust]\nkind = \"storm\"\n",
           {"c.toml:2: gust.kind = \"storm\" violates one of"}),
-      cfg("gust_ms_negative", "[gust]\nms_deg2 = -0.2\n",
+      cfg("config_gust_ms_negative", "[gust]\nms_deg2 = -0.2\n",
           {"c.toml:2: gust.ms_deg2 = -0.2 violates ms_deg2 >= 0"}),
-      cfg("gust_corner_zero", "[gust]\ncorner_rad_per_s = 0\n",
+      cfg("config_gust_corner_zero", "[gust]\ncorner_rad_per_s = 0\n",
           {"c.toml:2: gust.corner_rad_per_s = 0 violates corner_rad_per_s > 0"}),
-      cfg("make_work_inverted", "[make_work]\nlow_rad_per_s = 3.0\nhigh_rad_per_s = 2.0\n",
+      cfg("config_make_work_inverted", "[make_work]\nlow_rad_per_s = 3.0\nhigh_rad_per_s = 2.0\n",
           {"c.toml:3: make_work.high_rad_per_s = 2 violates high_rad_per_s > low_rad_per_s"}),
-      cfg("drift_corner_zero", "[reference_drift]\ncorner_rad_per_s = 0\n",
+      cfg("config_drift_corner_zero", "[reference_drift]\ncorner_rad_per_s = 0\n",
           {"c.toml:2: reference_drift.corner_rad_per_s = 0"}),
-      cfg("lane_margin_zero", "[lane]\nmargin_ft = 0\n",
+      cfg("config_lane_margin_zero", "[lane]\nmargin_ft = 0\n",
           {"c.toml:2: lane.margin_ft = 0 violates margin_ft > 0"}),
-      cfg("reversal_gap_zero", "[measures]\nreversal_gap_deg = 0\n",
+      cfg("config_reversal_gap_zero", "[measures]\nreversal_gap_deg = 0\n",
           {"c.toml:2: measures.reversal_gap_deg = 0"}),
-      cfg("population_source_unknown", "[population]\nsource = \"table\"\n",
+      cfg("config_population_source_unknown", "[population]\nsource = \"table\"\n",
           {"c.toml:2: population.source = \"table\" violates one of"}),
-      cfg("population_file_under_fit", "[population]\nfile = \"d.csv\"\n",
+      cfg("config_population_file_under_fit", "[population]\nfile = \"d.csv\"\n",
           {"c.toml:2: population.file = \"d.csv\" violates: does nothing with population.source "
            "= \"fit\""}),
-      cfg("population_file_missing", "[population]\nsource = \"file\"\n",
+      cfg("config_population_file_missing", "[population]\nsource = \"file\"\n",
           {"population.file = \"\" violates: required when source = \"file\""}),
-      cfg("population_n_zero", "[population]\nn = 0\n",
+      cfg("config_population_n_zero", "[population]\nn = 0\n",
           {"c.toml:2: population.n = 0 violates population.n >= 1"}),
-      cfg("population_method_unknown", "[population]\nmethod = \"grid\"\n",
+      cfg("config_population_method_unknown", "[population]\nmethod = \"grid\"\n",
           {"c.toml:2: population.method = \"grid\" violates one of"}),
-      cfg("sweep_combine_unknown", "[sweep]\ncombine = \"cross\"\n",
+      cfg("config_sweep_combine_unknown", "[sweep]\ncombine = \"cross\"\n",
           {"c.toml:2: sweep.combine = \"cross\" violates one of"}),
-      cfg("sweep_axis_unknown_parameter",
+      cfg("config_sweep_axis_unknown_parameter",
           "[[sweep.axis]]\nparameter = \"vehicle.colour\"\nvalues = [1]\n",
           {"c.toml:2: sweep.axis.parameter = \"vehicle.colour\" violates"}),
-      cfg("sweep_axis_values_and_range",
+      cfg("config_sweep_axis_values_and_range",
           "[[sweep.axis]]\nparameter = \"vehicle.gain_scale\"\nvalues = [1]\nstart = 1\n",
           {"sweep.axis 'vehicle.gain_scale' violates: give either 'values' or start/stop/count"}),
-      cfg("sweep_axis_empty_values", "[[sweep.axis]]\nparameter = \"vehicle.a\"\nvalues = []\n",
+      cfg("config_sweep_axis_empty_values",
+          "[[sweep.axis]]\nparameter = \"vehicle.a\"\nvalues = []\n",
           {"c.toml:3: sweep.axis.values = (array) violates non-empty array"}),
-      Case{"config_missing", {}, sim, kBadInput, {"{d}/c.toml: cannot open configuration file"}},
+      Case{"config_config_missing",
+           {},
+           sim,
+           kBadInput,
+           {"{d}/c.toml: cannot open configuration file"}},
   };
 }
 
@@ -173,36 +183,37 @@ std::vector<Case> driver_csv_cases() {
     return Case{std::move(name), {{"d.csv", std::move(text)}}, sim, kBadInput, std::move(needles)};
   };
   return {
-      csv("missing_column", "k_y,k_psi,y0,psi0,tau,ms_delta_h\n0.5,1,0,0,0.5,0.1\n",
+      csv("drivers_missing_column", "k_y,k_psi,y0,psi0,tau,ms_delta_h\n0.5,1,0,0,0.5,0.1\n",
           {"{d}/d.csv: missing column 'ms_y_m'"}),
-      csv("duplicated_column",
+      csv("drivers_duplicated_column",
           "k_y,k_psi,y0,psi0,tau,ms_delta_h,ms_y_m,k_y\n" + replace_all(kDriverRow, "\n", ",0.6\n"),
           {"{d}/d.csv:1: column 'k_y' appears twice (fields 1 and 8)"}),
-      csv("duplicated_column_by_case",
+      csv("drivers_duplicated_column_by_case",
           "k_y,k_psi,y0,psi0,tau,ms_delta_h,ms_y_m,K_Y\n" + replace_all(kDriverRow, "\n", ",0.6\n"),
           {"{d}/d.csv:1: column 'k_y' appears twice"}),
-      csv("unknown_column",
+      csv("drivers_unknown_column",
           "k_y,k_psi,y0,psi0,tau,ms_delta_h,ms_y_m,colour\n" +
               replace_all(kDriverRow, "\n", ",1\n"),
           {"{d}/d.csv: unknown column 'colour'"}),
-      csv("not_a_number", kDriverHeader + "abc,1.13,0.59,0.28,0.5,0.0552,0.1847\n",
+      csv("drivers_not_a_number", kDriverHeader + "abc,1.13,0.59,0.28,0.5,0.0552,0.1847\n",
           {"{d}/d.csv:2: column 'k_y' value 'abc' is not a finite number"}),
-      csv("nan_value", kDriverHeader + "0.5,nan,0,0,0.5,0.1,0.1\n",
+      csv("drivers_nan_value", kDriverHeader + "0.5,nan,0,0,0.5,0.1,0.1\n",
           {"{d}/d.csv:2: column 'k_psi' value 'nan' is not a finite number"}),
-      csv("inf_value", kDriverHeader + kDriverRow + "0.5,1,inf,0,0.5,0.1,0.1\n",
+      csv("drivers_inf_value", kDriverHeader + kDriverRow + "0.5,1,inf,0,0.5,0.1,0.1\n",
           {"{d}/d.csv:3: column 'y0' value 'inf' is not a finite number"}),
-      csv("short_row", kDriverHeader + "0.5,1,0,0,0.5,0.1\n",
+      csv("drivers_short_row", kDriverHeader + "0.5,1,0,0,0.5,0.1\n",
           {"{d}/d.csv:2: has 6 fields, header has 7"}),
-      csv("long_row", kDriverHeader + kDriverRow + "0.5,1,0,0,0.5,0.1,0.1,9\n",
+      csv("drivers_long_row", kDriverHeader + kDriverRow + "0.5,1,0,0,0.5,0.1,0.1,9\n",
           {"{d}/d.csv:3: has 8 fields, header has 7"}),
-      csv("empty_file", "", {"{d}/d.csv: no header line"}),
-      csv("header_only", kDriverHeader, {"{d}/d.csv: no driver rows"}),
-      csv("empty_column_name", "k_y,,k_psi\n1,2,3\n", {"{d}/d.csv:1: empty column name in header"}),
-      csv("tau_zero", kDriverHeader + "0.5,1,0,0,0,0.1,0.1\n",
+      csv("drivers_empty_file", "", {"{d}/d.csv: no header line"}),
+      csv("drivers_header_only", kDriverHeader, {"{d}/d.csv: no driver rows"}),
+      csv("drivers_empty_column_name", "k_y,,k_psi\n1,2,3\n",
+          {"{d}/d.csv:1: empty column name in header"}),
+      csv("drivers_tau_zero", kDriverHeader + "0.5,1,0,0,0,0.1,0.1\n",
           {"{d}/d.csv: driver row 1: tau = 0 violates tau > 0"}),
-      csv("ms_delta_h_negative", kDriverHeader + kDriverRow + "0.5,1,0,0,0.5,-0.1,0.1\n",
+      csv("drivers_ms_delta_h_negative", kDriverHeader + kDriverRow + "0.5,1,0,0,0.5,-0.1,0.1\n",
           {"{d}/d.csv: driver row 2: ms_delta_h = -0.1 violates ms_delta_h >= 0"}),
-      Case{"drivers_missing", {}, sim, kBadInput, {"{d}/d.csv: cannot open"}},
+      Case{"drivers_drivers_missing", {}, sim, kBadInput, {"{d}/d.csv: cannot open"}},
   };
 }
 
@@ -215,19 +226,19 @@ std::vector<Case> subject_csv_cases() {
   const std::string first_two =
       kSubjects.substr(0, kSubjects.find('\n', kSubjects.find('\n') + 1) + 1);
   return {
-      csv("too_few_subjects", first_two, {"{d}/s.csv: 1 subject rows violate n >= 5"}),
-      csv("missing_column", std::regex_replace(kSubjects, std::regex(",[^,\n]*\n"), "\n"),
+      csv("subjects_too_few_subjects", first_two, {"{d}/s.csv: 1 subject rows violate n >= 5"}),
+      csv("subjects_missing_column", std::regex_replace(kSubjects, std::regex(",[^,\n]*\n"), "\n"),
           {"{d}/s.csv: missing column 'ms_y_m'"}),
-      csv("duplicated_column", replace_all(kSubjects, "ms_y_m\n", "ms_y_m,k_psi\n"),
+      csv("subjects_duplicated_column", replace_all(kSubjects, "ms_y_m\n", "ms_y_m,k_psi\n"),
           {"{d}/s.csv:1: column 'k_psi' appears twice (fields 2 and 7)"}),
-      csv("negative_psi0", replace_all(kSubjects, "0.59,0.28", "0.59,-0.28"),
+      csv("subjects_negative_psi0", replace_all(kSubjects, "0.59,0.28", "0.59,-0.28"),
           {"{d}/s.csv:2: column 'psi0' value -0.28"}),
-      csv("unequal_tau",
+      csv("subjects_unequal_tau",
           "k_y,k_psi,y0,psi0,tau,ms_delta_h,ms_y_m\n0.54,1.13,0.59,0.28,0.5,0.0552,0.1847\n"
           "0.84,1.31,0.59,0.07,0.4,0.1163,0.1378\n0.61,1.06,0.67,0.36,0.5,0.0693,0.2990\n"
           "0.56,1.30,0,0,0.5,0.0834,0.2990\n0.7,1.2,0.4,0.2,0.5,0.07,0.2\n",
           {"{d}/s.csv:3: column 'tau' value 0.4 violates tau equal for every subject"}),
-      csv("text_value", replace_all(kSubjects, "0.84,1.31", "0.84,x"),
+      csv("subjects_text_value", replace_all(kSubjects, "0.84,1.31", "0.84,x"),
           {"{d}/s.csv:3: column 'k_psi' value 'x' is not a finite number"}),
   };
 }
@@ -240,20 +251,22 @@ std::vector<Case> model_file_cases() {
         "out.csv"};
   };
   return {
-      model("format_version_other", model_with("format_version = [0-9]+", "format_version = 99"),
+      model("model_format_version_other",
+            model_with("format_version = [0-9]+", "format_version = 99"),
             {"{d}/m.toml:", ": format_version: 99 is not supported"}),
-      model("format_version_missing", model_with("format_version = [0-9]+\n", ""),
+      model("model_format_version_missing", model_with("format_version = [0-9]+\n", ""),
             {"{d}/m.toml", ": format_version: missing key"}),
-      model("format_other", model_with("format = \"[^\"]*\"", "format = \"drivepop.results\""),
+      model("model_format_other",
+            model_with("format = \"[^\"]*\"", "format = \"drivepop.results\""),
             {"{d}/m.toml", "format", "is not a population model"}),
-      model("unknown_top_key", model_text() + "\ncolour = 1\n",
-            {"{d}/m.toml:", ": colour: unknown key"}),
-      model("tau_zero", model_with("tau_s = [0-9.e-]+", "tau_s = 0"),
-            {"{d}/m.toml:", ": provenance.tau_s: 0 violates tau_s > 0"}),
-      model("not_toml", "this is not toml\n", {"{d}/m.toml:1"}),
-      model("truncated", model_text().substr(0, model_text().size() / 3), {"{d}/m.toml"}),
-      model("empty", "", {"{d}/m.toml", ": format: missing key"}),
-      Case{"model_missing",
+      model("model_unknown_top_key", "colour = 1\n" + model_text(),
+            {"{d}/m.toml:1: colour: unknown key"}),
+      model("model_tau_zero", model_with("tau_s = [0-9.e-]+", "tau_s = 0"),
+            {"{d}/m.toml:", ": provenance.tau_s: 0", "violates tau_s > 0"}),
+      model("model_not_toml", "this is not toml\n", {"{d}/m.toml:1"}),
+      model("model_truncated", model_text().substr(0, model_text().size() / 3), {"{d}/m.toml"}),
+      model("model_empty", "", {"{d}/m.toml", ": format: missing key"}),
+      Case{"model_model_missing",
            {},
            sample,
            kBadInput,
@@ -298,7 +311,11 @@ std::vector<Case> option_cases() {
        kBadCommandLine,
        {"--threads: -1 violates >= 0"}},
       {"unknown_option", {}, "simulate --bogus --out {d}/out.h5", kBadCommandLine, {"--bogus"}},
-      {"unknown_subcommand", {}, "simulat --out {d}/out.h5", kBadCommandLine, {"simulat"}},
+      {"unknown_subcommand",
+       {},
+       "simulat --out {d}/out.h5",
+       kBadCommandLine,
+       {"unknown command 'simulat'"}},
       {"out_missing_directory",
        {},
        "simulate --out {d}/no/such/out.h5",
@@ -431,7 +448,8 @@ TEST(MalformedInput, AtLeastSixtyDistinctCases) {
 
 TEST(MalformedInput, EachIsRefusedByNameWithItsStatusAndNoOutput) {
   ASSERT_EQ(model_text().rfind("fit failed", 0), std::string::npos) << model_text();
-  const fs::path root = fs::temp_directory_path() / "drivepop_malformed";
+  const fs::path root =
+      fs::temp_directory_path() / ("drivepop_malformed_" + std::to_string(::getpid()));
   fs::remove_all(root);
   for (const auto& c : all_cases()) {
     SCOPED_TRACE(c.name);

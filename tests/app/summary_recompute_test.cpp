@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 
 #include "drivepop/analysis/io/results.hpp"
@@ -43,7 +45,8 @@ double type7(std::vector<double> v, double p) {
 }  // namespace
 
 TEST(SummaryRecompute, EveryQuantityFollowsFromTheStoredCells) {
-  const fs::path dir = fs::temp_directory_path() / "drivepop_summary_recompute";
+  const fs::path dir =
+      fs::temp_directory_path() / ("drivepop_summary_recompute_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   // Gains from comfortable to far past the stability boundary: stable, unstable and diverged

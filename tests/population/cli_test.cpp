@@ -78,6 +78,17 @@ TEST_F(Cli, BadInputIsOneClearLineAndTheDocumentedStatus) {
 }
 
 namespace {
+// Subjects half like the thesis's, half with high k_y and low k_psi: about 16 % of the drivers
+// sampled from their model have an unstable linear loop on the thesis vehicle.
+fs::path mixed_subjects() {
+  const auto p = tmp("mixed_subjects.csv");
+  std::ofstream(p) << "k_y,k_psi,y0,psi0,ms_delta_h,ms_y_m\n0.54,1.13,0.59,0.28,0.0552,0.1847\n"
+                      "0.84,1.31,0.59,0.07,0.1163,0.1378\n1.5,0.50,0.5,0.2,0.05,0.2\n"
+                      "0.61,1.06,0.67,0.36,0.0693,0.2990\n2.0,0.60,0.5,0.2,0.07,0.2\n"
+                      "0.56,1.30,0.10,0.10,0.0834,0.2990\n1.2,0.7,0.5,0.3,0.09,0.15\n";
+  return p;
+}
+
 std::size_t unstable_count(const std::vector<drivepop::engine::Driver>& drivers) {
   const auto v = drivepop::engine::thesis_vehicle();
   std::size_t n = 0;
@@ -92,7 +103,10 @@ std::size_t unstable_count(const std::vector<drivepop::engine::Driver>& drivers)
 TEST_F(Cli, RejectUnstableWritesOnlyStableDrivers) {
   const auto model = tmp("ru_model.toml"), plain = tmp("ru_plain.csv"), kept = tmp("ru_kept.csv");
   for (const auto& p : {model, plain, kept}) fs::remove(p);
-  ASSERT_EQ(run("fit --bootstrap 0 --out " + model.string()).status, 0);
+  ASSERT_EQ(
+      run("fit --bootstrap 0 --subjects " + mixed_subjects().string() + " --out " + model.string())
+          .status,
+      0);
   auto r = run("sample --model " + model.string() + " --n 2000 --seed 4 --out " + plain.string());
   ASSERT_EQ(r.status, 0) << r.out;
   const auto all = dp::read_driver_csv(plain.string());
@@ -107,12 +121,15 @@ TEST_F(Cli, RejectUnstableWritesOnlyStableDrivers) {
   for (const auto& p : {model, plain, kept}) fs::remove(p);
 }
 
-// Unresolved draws (one attempt per driver, some first draws unstable): status 1, the message
+// Unresolved draws (one attempt per driver, ~16 % of first draws unstable): status 1, the message
 // says how many and that nothing was written, and no file (nor .part) exists.
 TEST_F(Cli, SampleWritesNothingWhenDrawsAreUnresolved) {
   const auto model = tmp("un_model.toml");
   fs::remove(model);
-  ASSERT_EQ(run("fit --bootstrap 0 --out " + model.string()).status, 0);
+  ASSERT_EQ(
+      run("fit --bootstrap 0 --subjects " + mixed_subjects().string() + " --out " + model.string())
+          .status,
+      0);
   for (const char* ext : {".csv", ".h5"}) {
     const auto out = tmp(std::string("unresolved") + ext);
     fs::remove(out);
