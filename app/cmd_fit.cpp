@@ -8,6 +8,7 @@
 
 #include "commands.hpp"
 #include "common.hpp"
+#include "drivepop/analysis/io/results.hpp"
 #include "drivepop/population/model.hpp"
 #include "drivepop/population/model_file.hpp"
 
@@ -98,8 +99,8 @@ void add_fit(CLI::App& root) {
     population::PopulationModel m = population::fit_population(subjects, f);
     m.software_version = DRIVEPOP_VERSION;
     std::cout << population::format_fit_report(m);
-    write_then_rename(o->out,
-                      [&](const std::string& part) { population::write_model_file(part, m); });
+    analysis::write_atomically(
+        o->out, [&](const std::string& part) { population::write_model_file(part, m); });
     std::cout << "\nwrote " << o->out << "\n";
   });
 }

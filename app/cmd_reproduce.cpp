@@ -92,10 +92,8 @@ void add_reproduce(CLI::App& root) {
     }
     const analysis::thesis::Reproduction r = analysis::thesis::reproduce(opt);
     const std::string report = analysis::thesis::report_markdown(r);
-    if (!o->out.empty())
-      write_then_rename(o->out, [&](const std::string& part) {
-        analysis::thesis::write_reproduction(part, r, command_line(sub));
-      });
+    if (!o->out.empty())  // atomic (.part)
+      analysis::thesis::write_reproduction(o->out, r, command_line(sub));
     if (!o->report.empty()) write_text_atomically(o->report, report);
     if (!o->quiet) std::fputs(report.c_str(), stdout);
     if (!o->out.empty()) std::printf("wrote %s\n", o->out.c_str());

@@ -120,10 +120,8 @@ void add_sample(CLI::App& root) {
                << "\nreject_unstable = " << (o->reject_unstable ? "true" : "false")
                << "\nmax_attempts = " << o->max_attempts << "\n";
     if (h5) {
-      write_then_rename(o->out, [&](const std::string& part) {
-        analysis::write_drivers_file(part, r.drivers, o->seed,
-                                     provenance.str() + "\n# model file:\n" + read_text(o->model));
-      });
+      analysis::write_drivers_file(o->out, r.drivers, o->seed,  // atomic (.part)
+                                   provenance.str() + "\n# model file:\n" + read_text(o->model));
     } else {
       std::vector<std::string> comments = {
           "drivepop " + std::string(DRIVEPOP_VERSION) + " sample --model " + o->model + " --n " +
@@ -137,7 +135,7 @@ void add_sample(CLI::App& root) {
       if (o->populations > 0)
         comments.push_back("rows are population-major: population p has rows p*" +
                            std::to_string(o->n) + " .. (p+1)*" + std::to_string(o->n) + "-1");
-      write_then_rename(o->out, [&](const std::string& part) {
+      analysis::write_atomically(o->out, [&](const std::string& part) {
         population::write_driver_csv(part, r.drivers, comments);
       });
     }

@@ -110,9 +110,7 @@ void add_simulate(CLI::App& root) {
                    (o->history ? " with --history" : ""),
                bytes, bytes, o->out);
     const analysis::SimulationOutput out = analysis::simulate_drivers(cfg, drivers, o->history);
-    write_then_rename(o->out, [&](const std::string& part) {
-      analysis::write_simulation(part, cfg, drivers, out, command_line(sub));
-    });
+    analysis::write_simulation(o->out, cfg, drivers, out, command_line(sub));  // atomic (.part)
     if (thesis)
       std::printf(
           "Table 4 drivers on the thesis vehicle (gain_scale = %g, gust MS %g deg^2 at %g rad/s)\n",

@@ -57,19 +57,6 @@ void check_distinct_outputs(const std::string& option_a, const std::string& a,
     refuse(option_b, b, "is also " + option_a + " (two outputs need two files)");
 }
 
-void write_then_rename(const std::string& path,
-                       const std::function<void(const std::string&)>& write) {
-  const std::string part = path + ".part";
-  try {
-    write(part);
-    fs::rename(part, path);
-  } catch (...) {
-    std::error_code ec;
-    fs::remove(part, ec);
-    throw;
-  }
-}
-
 double physical_memory_bytes() {
   const long pages = ::sysconf(_SC_PHYS_PAGES), size = ::sysconf(_SC_PAGE_SIZE);
   return pages > 0 && size > 0 ? static_cast<double>(pages) * static_cast<double>(size) : 0.0;

@@ -1,6 +1,6 @@
 #pragma once
 // Small helpers shared by the subcommands: exit codes, output-path checks, size pre-flight,
-// write-then-rename, option validators.
+// option validators. (Writing through "<out>.part" + rename: analysis::write_atomically.)
 
 #include <functional>
 #include <memory>
@@ -38,11 +38,6 @@ void check_output_path(const std::string& option, const std::string& path,
 // Two outputs of one command must differ.
 void check_distinct_outputs(const std::string& option_a, const std::string& a,
                             const std::string& option_b, const std::string& b);
-
-// Writes `path` by calling write("<path>.part") and renaming it over `path`, so that no reader
-// ever sees a half-written file under the final name; the part file is removed on failure.
-void write_then_rename(const std::string& path,
-                       const std::function<void(const std::string&)>& write);
 
 // Size pre-flight: refuses (std::invalid_argument naming `what` and the estimates) when the
 // memory estimate exceeds the machine's physical memory or the disk estimate the free space

@@ -1,6 +1,8 @@
 // `drivepop reproduce`: the HDF5 file has the layout of DESIGN.md section 3 (shapes, units, no
 // NaN anywhere), the report prints every thesis table, and a bad output path is refused with
 // one line before any work is done.
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -21,8 +23,10 @@ namespace h5 = drivepop::analysis::h5;
 
 namespace {
 
+// Per process: other checkouts' test runs on the same machine use the same names.
 fs::path temp_dir(const char* name) {
-  const fs::path d = fs::temp_directory_path() / name;
+  const fs::path d =
+      fs::temp_directory_path() / (std::string(name) + "_" + std::to_string(::getpid()));
   fs::remove_all(d);
   fs::create_directories(d);
   return d;
