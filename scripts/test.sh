@@ -50,12 +50,13 @@ stage_tsan() {
   cmake -S . -B build-tsan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DDRIVEPOP_WERROR=ON \
     -DDRIVEPOP_SANITIZE_THREAD=ON "${clang[@]}" "${no_bench[@]}" "${launcher[@]}"
   cmake --build build-tsan -j"$jobs" --target drivepop drivepop_analysis_tests drivepop_app_tests \
-    drivepop_engine_tests
-  # The parallel paths: the sweep (threads, blocks, reproducibility across thread counts), the
-  # thread-count invariance of simulate/sample, and the CLI sweeps.
+    drivepop_engine_tests drivepop_population_tests
+  # The parallel paths: the sweep (threads, blocks, cancellation, results independent of the
+  # thread count), the kernel on one and two threads, the threaded fit and sampler, the CLI
+  # sweeps (the thesis reproduction is left out: ~10x slower under TSan, same parallel code).
   TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 suppressions=$PWD/tests/sanitizers/tsan.supp" \
     ctest --test-dir build-tsan --output-on-failure -j"$jobs" --timeout 1500 \
-    -R 'Sweep|Thread|Parallel|Reproduc|Kernel'
+    -R 'Sweep|Threads|SameSeedSameBits'
 }
 
 stage_fuzz() {

@@ -395,7 +395,9 @@ void validate_values(const Config& c) {
 }
 
 void validate_active(const Config& c) {
-  for (const auto& [key, where] : c.origin) {
+  for (const auto& entry : c.origin) {
+    const std::string& key = entry.first;  // (clang 14 cannot capture structured bindings)
+    const std::string& where = entry.second;
     if (key_is_active(c, key) || key.rfind("population.", 0) == 0) continue;
     const bool swept = std::any_of(c.sweep_axes.begin(), c.sweep_axes.end(),
                                    [&](const SweepAxis& a) { return a.parameter == key; });
