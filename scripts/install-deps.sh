@@ -23,7 +23,9 @@ packages=(
   python3 python3-h5py python3-numpy python3-matplotlib python3-xarray python3-h5netcdf
   python3-scipy  # bench/numpy_peer.py (exact discretisation by scipy.linalg.expm)
   linux-perf     # docs/performance.md profiles
+  clang-14 libclang-rt-14-dev clang-tidy-14 clang-format
 )
+# ccache speeds up rebuilds when present (scripts/test.sh uses it if found); not required.
 if [ "$with_mpi" -eq 1 ]; then
   packages+=(openmpi-bin libopenmpi-dev libhdf5-openmpi-dev)
 fi

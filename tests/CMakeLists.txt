@@ -76,3 +76,9 @@ set_tests_properties(examples.xarray_labelled_arrays examples.plot_edge_cases
 set_tests_properties(examples.xarray_labelled_arrays PROPERTIES FIXTURES_SETUP factorial_grid_file)
 set_tests_properties(examples.matlab_snippet PROPERTIES LABELS examples TIMEOUT 60
   FIXTURES_REQUIRED factorial_grid_file)
+# tests/engine/reference_linear_loop.csv (the engine's independent reference) is what the
+# independent SciPy model (tests/engine/reference/reference_model.py) computes, to its digits.
+add_test(NAME engine.reference_linear_loop_regenerates
+  COMMAND ${DRIVEPOP_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/engine/reference/check_reference_linear_loop.py
+          ${CMAKE_CURRENT_SOURCE_DIR}/engine/reference_linear_loop.csv)
+set_tests_properties(engine.reference_linear_loop_regenerates PROPERTIES LABELS engine TIMEOUT 120)

@@ -1,6 +1,8 @@
 // `drivepop reproduce`: the HDF5 file has the layout of docs/hdf5_layout.md (shapes, units, no
 // NaN anywhere), the report prints every thesis table, and a bad output path is refused with
 // one line before any work is done.
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -21,8 +23,10 @@ namespace h5 = drivepop::analysis::h5;
 
 namespace {
 
+// Per process: other checkouts' test runs on the same machine use the same names.
 fs::path temp_dir(const char* name) {
-  const fs::path d = fs::temp_directory_path() / name;
+  const fs::path d =
+      fs::temp_directory_path() / (std::string(name) + "_" + std::to_string(::getpid()));
   fs::remove_all(d);
   fs::create_directories(d);
   return d;
@@ -96,13 +100,13 @@ TEST(Reproduce, RefusesABadOutputPathWithOneLine) {
   const fs::path dir = temp_dir("drivepop_reproduce_bad");
   for (const std::string opt : {"--out", "--report"}) {
     const Result r = run("reproduce " + opt + " " + (dir / "no/such/x").string());
-    EXPECT_NE(r.status, 0) << opt;
+    EXPECT_EQ(r.status, 2) << opt;
     EXPECT_NE(r.out.find("does not exist"), std::string::npos) << r.out;
     EXPECT_NE(r.out.find(opt), std::string::npos) << r.out;
     EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
   }
   const Result r = run("reproduce --gust-corner-max 0");
-  EXPECT_NE(r.status, 0);
+  EXPECT_EQ(r.status, 2);
   EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
   fs::remove_all(dir);
 }
