@@ -8,6 +8,7 @@ bash scripts/install-deps.sh
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
 cmake --build build -j"$(nproc)"
 mkdir -p out
-./build/app/drivepop sweep --out out/results.h5
+# --force: a rerun replaces the previous results (only once the new sweep completes).
+./build/app/drivepop sweep --force --out out/results.h5
 # Debian's python3 has python3-h5py and python3-matplotlib (another python3 may come first).
 /usr/bin/python3 examples/plot_stability_maps.py out/results.h5 --outdir out/maps

@@ -5,7 +5,7 @@
 file(REMOVE_RECURSE "${WORK_DIR}")
 file(MAKE_DIRECTORY "${WORK_DIR}")
 execute_process(
-  COMMAND "${DRIVEPOP}" sweep "${EXAMPLE}" --quiet --n 24 --replicates 1 --warmup 5 --duration 20
+  COMMAND "${DRIVEPOP}" sweep "${EXAMPLE}" --quiet --n 24 --replicates 1 --warmup 5 --duration 20 --force
           --out "${WORK_DIR}/results.h5"
   RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 if(NOT rc EQUAL 0)

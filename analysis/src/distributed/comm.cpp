@@ -9,6 +9,7 @@ class SerialComm final : public Comm {
   int size() const noexcept override { return 1; }
   void barrier() override {}
   std::uint64_t max(std::uint64_t v) override { return v; }
+  std::uint64_t sum(std::uint64_t v) override { return v; }
   bool any(bool v) override { return v; }
   void broadcast(std::vector<unsigned char>&, int) override {}
   const void* native() const noexcept override { return nullptr; }

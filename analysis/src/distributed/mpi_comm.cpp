@@ -28,6 +28,11 @@ class MpiComm final : public Comm {
     check(MPI_Allreduce(&v, &out, 1, MPI_UINT64_T, MPI_MAX, comm_), "MPI_Allreduce");
     return out;
   }
+  std::uint64_t sum(std::uint64_t v) override {
+    std::uint64_t out = 0;
+    check(MPI_Allreduce(&v, &out, 1, MPI_UINT64_T, MPI_SUM, comm_), "MPI_Allreduce");
+    return out;
+  }
   bool any(bool v) override {
     int in = v ? 1 : 0, out = 0;
     check(MPI_Allreduce(&in, &out, 1, MPI_INT, MPI_LOR, comm_), "MPI_Allreduce");

@@ -399,6 +399,7 @@ SweepReport run_sweep(const Config& cfg, const std::vector<engine::Driver>& driv
   h5::set_collective_writes(false);
   rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const bool all_written = !comm.any(written < runs_of_blocks(plan, mine));
+  rep.steps = comm.sum(rep.steps);  // every rank's steps of this session
   rep.runs_done = runs_before + (all_written ? plan.runs() - runs_before : written);
   if (!all_written) return rep;  // cancelled: <path>.part keeps complete = 0
   if (comm.rank() == 0) {        // the reduction streams /runs: one process, the serial driver

@@ -333,6 +333,33 @@ TEST_F(Sweep, ResumeOfAnotherSweepIsRefusedNamingTheDifference) {
   fs::remove(p);
 }
 
+TEST_F(Sweep, ADamagedPartFileIsReportedInOneLine) {
+  const std::string p = temp_path("damaged.h5");
+  analysis::SweepOptions o;
+  o.block_drivers = 4;
+  std::atomic<int> polls{0};
+  o.cancelled = [&] { return ++polls > 3; };
+  ASSERT_FALSE(analysis::run_sweep(*cfg_, *drivers_, p, o).complete);
+  // What a SIGKILL during a flush can leave: the file cut short.
+  fs::resize_file(analysis::part_path(p), fs::file_size(analysis::part_path(p)) / 3);
+  o.resume = true;
+  o.cancelled = nullptr;
+  try {
+    (void)analysis::run_sweep(*cfg_, *drivers_, p, o);
+    ADD_FAILURE() << "a damaged .part was resumed";
+  } catch (const analysis::SweepFileError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("cannot resume"), std::string::npos) << m;
+    EXPECT_NE(m.find("--force starts again"), std::string::npos) << m;
+    EXPECT_EQ(m.find('\n'), std::string::npos) << m;
+  }
+  o.resume = false;
+  o.force = true;
+  EXPECT_TRUE(analysis::run_sweep(*cfg_, *drivers_, p, o).complete);
+  expect_same_file(p, *path_);
+  fs::remove(p);
+}
+
 TEST_F(Sweep, ACompleteFileIsReplacedOnlyWithForceAndOnlyOnCompletion) {
   const std::string p = temp_path("keep.h5");
   fs::copy_file(*path_, p);

@@ -17,6 +17,7 @@ class Comm {
   virtual int size() const noexcept = 0;
   virtual void barrier() = 0;
   virtual std::uint64_t max(std::uint64_t value) = 0;
+  virtual std::uint64_t sum(std::uint64_t value) = 0;
   virtual bool any(bool value) = 0;
   // Root's bytes to every rank (resized on the others).
   virtual void broadcast(std::vector<unsigned char>& bytes, int root) = 0;

@@ -92,7 +92,8 @@ struct SweepReport {
   std::size_t blocks = 0, block_drivers = 0;
   std::size_t unadapted = 0;  // (variant, driver) pairs the rule could not adapt
   double seconds = 0.0;       // wall time of the runs
-  std::uint64_t steps = 0;    // steps taken (a diverged run stops at its divergence)
+  std::uint64_t steps = 0;    // steps taken in this session, all ranks (a diverged run stops at
+                              // its divergence)
   std::vector<SweepVariant> variant_list;
   std::vector<VariantSummary> summaries;  // per variant, only when complete
 };
