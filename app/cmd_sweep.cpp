@@ -172,6 +172,13 @@ void add_sweep(CLI::App& root) {
     analysis::SweepReport rep;
     try {
       rep = analysis::run_sweep(cfg, drivers, o->out, so);
+    } catch (const analysis::SweepFileError&) {
+      if (!comm) throw;
+      // Every rank has the same error (rank 0's, broadcast before any work): rank 0 reports
+      // it, the others end quietly with the same status.
+      mpi.reset();
+      if (lead) throw;
+      std::exit(1);
     } catch (const std::exception& e) {
       if (!comm) throw;
       // A rank that fails alone would leave the others waiting in a collective call.

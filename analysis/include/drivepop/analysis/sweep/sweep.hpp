@@ -1,7 +1,8 @@
 #pragma once
 // The sweep runner (`drivepop sweep`, docs/sweeps.md): drivers x vehicle (or condition)
 // variants x replicates, in parallel with oneTBB over blocks of runs, written block by block to
-// an in-place results file (docs/hdf5_layout.md), summarised per variant at the end.
+// a checkpointed results file (OUT.part, renamed when complete; docs/hdf5_layout.md),
+// summarised per variant at the end; on one process or on MPI ranks (docs/distributed.md).
 //
 // Reproducibility: run (v, n, r) is engine::simulate_run(ClosedLoop(variant v's vehicle, driver
 // n adapted to it, variant v's environment and options), RunKey{seed, v, n, r}): the same bits
