@@ -15,7 +15,7 @@ launcher=()
 command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
 cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DDRIVEPOP_MPI=ON -DDRIVEPOP_WERROR=ON \
   -DDRIVEPOP_BUILD_BENCH=OFF "${launcher[@]}"
-grep -q 'HDF5_IS_PARALLEL:INTERNAL=TRUE\|HDF5_IS_PARALLEL:BOOL=TRUE' "$build/CMakeCache.txt" ||
-  { echo "test-mpi: $build did not find a parallel HDF5" >&2; exit 1; }
+# (CMakeLists.txt fails the configure without a parallel HDF5; this says which one it took.)
+grep '^HDF5_C_LIBRARY_hdf5:' "$build/CMakeCache.txt"
 nice cmake --build "$build" -j2 --target drivepop drivepop_app_tests drivepop_analysis_tests
 ctest --test-dir "$build" -R 'SweepMpi|SweepCli|Sweep\.|Reduce|Plan' --output-on-failure
