@@ -198,12 +198,13 @@ void add_sweep(CLI::App& root) {
       std::exit(g_interrupted.load() == SIGTERM ? 143 : 130);
     }
     std::printf("%s", analysis::format_stability_map(rep).c_str());
+    const std::size_t ran = rep.runs_done - rep.runs_resumed;  // in this session
     std::printf(
-        "%zu runs (%zu variants x %zu drivers x %zu replicates) in %.1f s: %.0f runs/s, %.3g "
-        "steps/s; %zu unadapted pairs; wrote %s\n",
-        rep.runs_total, rep.variants, rep.drivers, rep.replicates, rep.seconds,
-        static_cast<double>(rep.runs_total) / rep.seconds,
-        static_cast<double>(rep.steps) / rep.seconds, rep.unadapted, o->out.c_str());
+        "%zu runs (%zu variants x %zu drivers x %zu replicates; %zu in this session) in %.1f s: "
+        "%.0f runs/s, %.3g steps/s; %zu unadapted pairs; wrote %s\n",
+        rep.runs_total, rep.variants, rep.drivers, rep.replicates, ran, rep.seconds,
+        static_cast<double>(ran) / rep.seconds, static_cast<double>(rep.steps) / rep.seconds,
+        rep.unadapted, o->out.c_str());
   });
 }
 

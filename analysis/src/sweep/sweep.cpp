@@ -204,10 +204,11 @@ SweepPlan plan_of(const Config& cfg, const std::vector<SweepVariant>& variants, 
 }
 
 // The blocks this rank computes in this session, in index order: those not done it owns.
-std::vector<std::size_t> blocks_to_run(const std::vector<std::uint8_t>& done, int rank, int ranks) {
+std::vector<std::size_t> blocks_to_run(const SweepPlan& plan, const std::vector<std::uint8_t>& done,
+                                       int rank, int ranks) {
   std::vector<std::size_t> out;
   for (std::size_t b = 0; b < done.size(); ++b)
-    if (!done[b] && block_owner(b, ranks) == rank) out.push_back(b);
+    if (!done[b] && block_owner(plan, b, ranks) == rank) out.push_back(b);
   return out;
 }
 
@@ -382,9 +383,10 @@ SweepReport run_sweep(const Config& cfg, const std::vector<engine::Driver>& driv
   std::optional<SweepWriter> out;
   out.emplace(path, plan, p.id, comm.distributed() ? comm.native() : nullptr);
   h5::set_collective_writes(comm.distributed());
-  const std::vector<std::size_t> mine = blocks_to_run(p.done, comm.rank(), comm.size());
+  const std::vector<std::size_t> mine = blocks_to_run(plan, p.done, comm.rank(), comm.size());
   const std::size_t rounds = comm.max(mine.size());
   const std::size_t runs_before = runs_of(plan, p.done);
+  rep.runs_resumed = runs_before;
   const auto t0 = std::chrono::steady_clock::now();
   std::size_t written = 0;
   try {

@@ -32,19 +32,25 @@ TEST(Plan, AutomaticBlockSizeAimsAtTheTargetSteps) {
   EXPECT_EQ(analysis::plan_sweep(3, 5, 1, 0, 10).block_drivers, 5u);  // clamped to N
 }
 
-TEST(Plan, EveryBlockHasExactlyOneRank) {
-  for (int ranks : {1, 2, 3, 8}) {
-    const std::size_t blocks = 29;
-    std::vector<int> owners(blocks, 0);
-    std::size_t total = 0;
-    for (int r = 0; r < ranks; ++r) {
-      std::size_t mine = 0;
-      for (std::size_t b = 0; b < blocks; ++b)
-        if (analysis::block_owner(b, ranks) == r) ++owners[b], ++mine;
-      EXPECT_EQ(mine, analysis::blocks_of_rank(blocks, r, ranks));
-      total += mine;
+TEST(Plan, EveryBlockHasExactlyOneRankAndEveryRankEveryVariant) {
+  const analysis::SweepPlan p = analysis::plan_sweep(4, 40, 1, 5, 1000);  // 8 ranges x 4
+  for (int ranks : {1, 2, 3, 4}) {
+    std::vector<int> per_rank(static_cast<std::size_t>(ranks), 0);
+    std::vector<std::vector<int>> variants(static_cast<std::size_t>(ranks), std::vector<int>(4, 0));
+    for (std::size_t b = 0; b < p.blocks(); ++b) {
+      const int r = analysis::block_owner(p, b, ranks);
+      ASSERT_GE(r, 0);
+      ASSERT_LT(r, ranks);
+      ++per_rank[static_cast<std::size_t>(r)];
+      ++variants[static_cast<std::size_t>(r)][p.block(b).variant];
+      if (p.block(b).variant > 0 && ranks > 1) {  // neighbours in a driver range
+        EXPECT_NE(r, analysis::block_owner(p, b - 1, ranks)) << "block " << b;
+      }
     }
-    EXPECT_EQ(total, blocks);
-    for (int o : owners) EXPECT_EQ(o, 1);
+    // 32 blocks: as even as the counts allow, and every rank computes every variant (the
+    // diagonal), so a cheap or dear variant does not land on one rank.
+    for (int n : per_rank) EXPECT_NEAR(n, 32.0 / ranks, 1.0);
+    for (const auto& v : variants)
+      for (int n : v) EXPECT_GT(n, 0);
   }
 }

@@ -27,9 +27,9 @@ struct SweepContext {
   const std::vector<SweepVariant>* variants = nullptr;
   const std::vector<engine::Driver>* drivers = nullptr;
   std::optional<engine::Vehicle> reference;  // the un-swept vehicle the rule refers to
-  std::vector<engine::Vehicle> vehicles;   // per variant
-  std::vector<double> characteristic;      // per driver (NaN with the fixed rule)
-  const engine::Kernel* kernel = nullptr;  // never null once built
+  std::vector<engine::Vehicle> vehicles;     // per variant
+  std::vector<double> characteristic;        // per driver (NaN with the fixed rule)
+  const engine::Kernel* kernel = nullptr;    // never null once built
 };
 
 // Builds the context (vehicles, the rule's per-driver characteristic, in parallel).

@@ -35,16 +35,15 @@ inline constexpr double kTargetBlockSteps = 4e6;  // steps per block when block_
 SweepPlan plan_sweep(std::size_t variants, std::size_t drivers, std::size_t replicates,
                      std::size_t block_drivers, std::int64_t max_steps);
 
-// The rank that computes and writes block `index` of a sweep on `ranks` ranks: round robin,
-// index mod ranks (neighbouring blocks, of similar cost, go to different ranks).
-inline int block_owner(std::size_t index, int ranks) noexcept {
-  return static_cast<int>(index % static_cast<std::size_t>(ranks));
+// The rank that computes and writes a block on `ranks` ranks: (driver range + variant) mod
+// ranks, a diagonal round robin. Every rank gets every variant in turn (variants differ in
+// cost: a speed that diverges early is cheap), and neighbouring blocks go to different ranks.
+inline int block_owner(const BlockSpan& b, std::size_t block_drivers, int ranks) noexcept {
+  const std::size_t range = b.driver_begin / block_drivers;
+  return static_cast<int>((range + b.variant) % static_cast<std::size_t>(ranks));
 }
-
-// Blocks rank `rank` of `ranks` owns among `blocks`.
-inline std::size_t blocks_of_rank(std::size_t blocks, int rank, int ranks) noexcept {
-  const auto r = static_cast<std::size_t>(rank), n = static_cast<std::size_t>(ranks);
-  return blocks / n + (r < blocks % n ? 1 : 0);
+inline int block_owner(const SweepPlan& plan, std::size_t index, int ranks) {
+  return block_owner(plan.block(index), plan.block_drivers, ranks);
 }
 
 }  // namespace drivepop::analysis

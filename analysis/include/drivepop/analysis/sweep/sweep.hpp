@@ -90,6 +90,7 @@ struct SweepReport {
   int rank = 0, ranks = 1;  // summaries are filled on rank 0 only
   std::size_t variants = 0, drivers = 0, replicates = 1;
   std::size_t runs_total = 0, runs_done = 0;
+  std::size_t runs_resumed = 0;  // runs already done in the file when this session started
   std::size_t blocks = 0, block_drivers = 0;
   std::size_t unadapted = 0;  // (variant, driver) pairs the rule could not adapt
   double seconds = 0.0;       // wall time of the runs
