@@ -13,6 +13,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 #include <thread>
 
@@ -50,6 +51,19 @@ Result run_mpi(int ranks, const std::string& args) {
   while (std::size_t n = fread(buf, 1, sizeof buf, p)) out.append(buf, n);
   const int st = pclose(p);
   return {WEXITSTATUS(st), out};
+}
+
+// Whether a process of this machine has `needle` in its command line (the ranks of a killed
+// mpirun can outlive it for a moment: they must be gone before the resume).
+bool process_with(const std::string& needle) {
+  for (const auto& e : fs::directory_iterator("/proc")) {
+    const std::string name = e.path().filename().string();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::ifstream in(e.path() / "cmdline", std::ios::binary);
+    std::string cmd((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (cmd.find(needle) != std::string::npos && std::stoi(name) != ::getpid()) return true;
+  }
+  return false;
 }
 
 void expect_same_bits(const std::string& a, const std::string& b) {
@@ -114,8 +128,8 @@ TEST_F(SweepMpi, RanksWriteTheSameBitsAsTheSerialSweep) {
 }
 
 TEST_F(SweepMpi, KilledDistributedSweepResumesToTheSameBits) {
-  // 200 s runs (1.9e7 steps): seconds, long enough to be killed mid-way.
-  ASSERT_EQ(run(args("serial.h5", "--duration 200")).status, 0);
+  // 600 s runs (5.8e7 steps): seconds, long enough to be killed mid-way.
+  ASSERT_EQ(run(args("serial.h5", "--duration 600")).status, 0);
   const std::string out = path("k.h5"), part = out + ".part";
   const pid_t pid = fork();
   ASSERT_GE(pid, 0);
@@ -123,21 +137,25 @@ TEST_F(SweepMpi, KilledDistributedSweepResumesToTheSameBits) {
     ::setpgid(0, 0);  // mpirun and its ranks in their own group, killed together
     ::freopen("/dev/null", "w", stdout);
     ::freopen("/dev/null", "w", stderr);
-    const std::string cmd = mpirun(2) + DRIVEPOP_BINARY + " " + args("k.h5", "--duration 200");
+    const std::string cmd = mpirun(2) + DRIVEPOP_BINARY + " " + args("k.h5", "--duration 600");
     ::execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
     ::_exit(127);
   }
   const auto t0 = std::chrono::steady_clock::now();
   while (!fs::exists(part) && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(60))
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
   ::kill(-pid, SIGKILL);
   int st = 0;
   ::waitpid(pid, &st, 0);
+  const auto t1 = std::chrono::steady_clock::now();
+  while (process_with(out) && std::chrono::steady_clock::now() - t1 < std::chrono::seconds(30))
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  ASSERT_FALSE(process_with(out)) << "ranks of the killed sweep still run";
   ASSERT_TRUE(fs::exists(part)) << "the sweep finished before it was killed";
   ASSERT_FALSE(fs::exists(out));
   // Resume with 3 ranks: the blocks not done are split anew.
-  const Result r = run_mpi(3, args("k.h5", "--duration 200 --resume"));
+  const Result r = run_mpi(3, args("k.h5", "--duration 600 --resume"));
   ASSERT_EQ(r.status, 0) << r.out;
   expect_same_bits(out, path("serial.h5"));
 }
