@@ -173,10 +173,11 @@ int interrupt(pid_t pid, const std::string& file, std::chrono::milliseconds afte
 }  // namespace
 
 TEST_F(SweepCli, SweepKilledAtSeveralPointsAndResumedEqualsTheUninterruptedOne) {
-  // 300 drivers x 6 variants x 120 s (2.2e7 steps, blocks of 10 drivers): seconds on two cores.
+  // 300 drivers x 6 variants x 400 s (7.2e7 steps, blocks of 10 drivers): seconds on two
+  // cores, several times longer than the three sessions it is interrupted in.
   const std::string cfg =
       file("k.toml",
-           "seed = 3\n[simulation]\nwarmup_s = 5.0\nduration_s = 115.0\n[population]\nn = 300\n"
+           "seed = 3\n[simulation]\nwarmup_s = 5.0\nduration_s = 395.0\n[population]\nn = 300\n"
            "[[sweep.axis]]\nparameter = \"vehicle.speed_ft_per_s\"\nstart = 40.0\nstop = 120.0\n"
            "count = 6\n");
   const std::string ref = path("ref.h5"), out = path("k.h5"), part = out + ".part";
@@ -195,9 +196,9 @@ TEST_F(SweepCli, SweepKilledAtSeveralPointsAndResumedEqualsTheUninterruptedOne) 
   r = run("sweep -q " + cfg + " --out " + out);
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.out.find("--resume continues it"), std::string::npos) << r.out;
-  st = interrupt(spawn_sweep(resume), part, std::chrono::milliseconds(1300), SIGKILL);
+  st = interrupt(spawn_sweep(resume), part, std::chrono::milliseconds(600), SIGKILL);
   ASSERT_TRUE(WIFSIGNALED(st));
-  st = interrupt(spawn_sweep(resume), part, std::chrono::milliseconds(700), SIGTERM);
+  st = interrupt(spawn_sweep(resume), part, std::chrono::milliseconds(400), SIGTERM);
   ASSERT_TRUE(WIFEXITED(st));
   EXPECT_EQ(WEXITSTATUS(st), 143);
   EXPECT_FALSE(fs::exists(out));

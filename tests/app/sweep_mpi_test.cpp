@@ -128,8 +128,8 @@ TEST_F(SweepMpi, RanksWriteTheSameBitsAsTheSerialSweep) {
 }
 
 TEST_F(SweepMpi, KilledDistributedSweepResumesToTheSameBits) {
-  // 600 s runs (5.8e7 steps): seconds, long enough to be killed mid-way.
-  ASSERT_EQ(run(args("serial.h5", "--duration 600")).status, 0);
+  // 1000 s runs (9.6e7 steps): seconds, several times longer than the kill point.
+  ASSERT_EQ(run(args("serial.h5", "--duration 1000")).status, 0);
   const std::string out = path("k.h5"), part = out + ".part";
   const pid_t pid = fork();
   ASSERT_GE(pid, 0);
@@ -137,14 +137,14 @@ TEST_F(SweepMpi, KilledDistributedSweepResumesToTheSameBits) {
     ::setpgid(0, 0);  // mpirun and its ranks in their own group, killed together
     ::freopen("/dev/null", "w", stdout);
     ::freopen("/dev/null", "w", stderr);
-    const std::string cmd = mpirun(2) + DRIVEPOP_BINARY + " " + args("k.h5", "--duration 600");
+    const std::string cmd = mpirun(2) + DRIVEPOP_BINARY + " " + args("k.h5", "--duration 1000");
     ::execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
     ::_exit(127);
   }
   const auto t0 = std::chrono::steady_clock::now();
   while (!fs::exists(part) && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(60))
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+  std::this_thread::sleep_for(std::chrono::milliseconds(800));
   ::kill(-pid, SIGKILL);
   int st = 0;
   ::waitpid(pid, &st, 0);
@@ -155,7 +155,7 @@ TEST_F(SweepMpi, KilledDistributedSweepResumesToTheSameBits) {
   ASSERT_TRUE(fs::exists(part)) << "the sweep finished before it was killed";
   ASSERT_FALSE(fs::exists(out));
   // Resume with 3 ranks: the blocks not done are split anew.
-  const Result r = run_mpi(3, args("k.h5", "--duration 600 --resume"));
+  const Result r = run_mpi(3, args("k.h5", "--duration 1000 --resume"));
   ASSERT_EQ(r.status, 0) << r.out;
   expect_same_bits(out, path("serial.h5"));
 }
