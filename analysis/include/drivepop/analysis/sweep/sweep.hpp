@@ -1,7 +1,8 @@
 #pragma once
 // The sweep runner (`drivepop sweep`, docs/sweeps.md): drivers x vehicle (or condition)
 // variants x replicates, in parallel with oneTBB over blocks of runs, written block by block to
-// an in-place results file (docs/hdf5_layout.md), summarised per variant at the end.
+// a checkpointed results file (OUT.part, renamed when complete; docs/hdf5_layout.md),
+// summarised per variant at the end; on one process or on MPI ranks (docs/distributed.md).
 //
 // Reproducibility: run (v, n, r) is engine::simulate_run(ClosedLoop(variant v's vehicle, driver
 // n adapted to it, variant v's environment and options), RunKey{seed, v, n, r}): the same bits
@@ -89,10 +90,12 @@ struct SweepReport {
   int rank = 0, ranks = 1;  // summaries are filled on rank 0 only
   std::size_t variants = 0, drivers = 0, replicates = 1;
   std::size_t runs_total = 0, runs_done = 0;
+  std::size_t runs_resumed = 0;  // runs already done in the file when this session started
   std::size_t blocks = 0, block_drivers = 0;
   std::size_t unadapted = 0;  // (variant, driver) pairs the rule could not adapt
   double seconds = 0.0;       // wall time of the runs
-  std::uint64_t steps = 0;    // steps taken (a diverged run stops at its divergence)
+  std::uint64_t steps = 0;    // steps taken in this session, all ranks (a diverged run stops at
+                              // its divergence)
   std::vector<SweepVariant> variant_list;
   std::vector<VariantSummary> summaries;  // per variant, only when complete
 };
