@@ -11,6 +11,7 @@
 #include "commands.hpp"
 #include "common.hpp"
 #include "drivepop/analysis/io/results.hpp"
+#include "drivepop/analysis/sweep/writer.hpp"
 
 namespace {
 
@@ -27,7 +28,8 @@ int main(int argc, char** argv) {
   CLI::App root{
       "drivepop - Monte Carlo engine for populations of drivers (Carson 1975 strategy model).\n"
       "Units: time s, lateral position ft, yaw deg, steering deg (wheel), speed ft/s.\n"
-      "Exit status: 0 success, 1 bad input, 2 bad command line, 3 I/O failure, 130 interrupted."};
+      "Exit status: 0 success, 1 bad input, 2 bad command line, 3 I/O failure, 130 interrupted, "
+      "143 terminated."};
   root.set_version_flag("--version", std::string("drivepop ") + DRIVEPOP_VERSION);
   root.require_subcommand(1);
   add_simulate(root);
@@ -61,6 +63,10 @@ int main(int argc, char** argv) {
     std::cerr << "drivepop: error: " << running(root)
               << " ran out of memory (std::bad_alloc); reduce the study's size\n";
     return kExitIoFailure;
+  } catch (const drivepop::analysis::SweepFileError& e) {
+    // --out as given cannot be used with these flags (exists, nothing to resume, another sweep).
+    std::cerr << "drivepop: error: --out: " << e.what() << "\n";
+    return kExitBadCommandLine;
   } catch (const drivepop::analysis::FormatError& e) {
     std::cerr << "drivepop: error: " << e.what() << "\n";  // a damaged or foreign input file
     return kExitBadInput;

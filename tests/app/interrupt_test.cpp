@@ -21,25 +21,27 @@ TEST(Interrupt, SecondCtrlCEndsAtOnce) {
       fs::temp_directory_path() / ("drivepop_interrupt_twice_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
-  // Blocks of 1000 drivers x 300 s: each block takes seconds, so a clean stop after the first
-  // SIGINT (which waits for the blocks in flight) would take far longer than the bound below.
+  // Blocks of 5000 drivers x 300 s (1.5e8 steps): each block takes seconds even for the batched
+  // kernel, so a clean stop after the first SIGINT (which waits for the blocks in flight) would
+  // take far longer than the bound below.
   std::ofstream(dir / "c.toml")
-      << "[population]\nn = 2000\n[[sweep.axis]]\n"
+      << "[population]\nn = 10000\n[[sweep.axis]]\n"
          "parameter = \"vehicle.speed_ft_per_s\"\nvalues = [60.0, 80.0]\n";
   const std::string out = (dir / "r.h5").string(), cfg = (dir / "c.toml").string();
+  const std::string part = out + ".part";  // the sweep writes OUT.part until it completes
   const pid_t pid = fork();
   ASSERT_GE(pid, 0);
   if (pid == 0) {
     ::freopen("/dev/null", "w", stderr);
     ::freopen("/dev/null", "w", stdout);
     ::execl(DRIVEPOP_BINARY, DRIVEPOP_BINARY, "sweep", cfg.c_str(), "--out", out.c_str(),
-            "--block-drivers", "1000", static_cast<char*>(nullptr));
+            "--block-drivers", "5000", static_cast<char*>(nullptr));
     ::_exit(127);
   }
   const auto t0 = std::chrono::steady_clock::now();
-  while (!fs::exists(out) && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(60))
+  while (!fs::exists(part) && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(60))
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  ASSERT_TRUE(fs::exists(out)) << "the sweep never started";
+  ASSERT_TRUE(fs::exists(part)) << "the sweep never started";
   std::this_thread::sleep_for(std::chrono::milliseconds(300));  // inside the first blocks
   ::kill(pid, SIGINT);
   std::this_thread::sleep_for(std::chrono::milliseconds(100));  // the handler has run

@@ -68,11 +68,11 @@ def main():
         cfg, out = os.path.join(work, name + ".toml"), os.path.join(work, name + ".h5")
         with open(cfg, "w") as f:
             f.write(text)
-        subprocess.run([drivepop, "sweep", cfg, "--quiet", "--out", out], check=True,
+        subprocess.run([drivepop, "sweep", cfg, "--quiet", "--force", "--out", out], check=True,
                        stdout=subprocess.DEVNULL)
         files[name] = out
     sim = os.path.join(work, "simulate.h5")  # the ten Table 4 drivers, one variant, no summary
-    subprocess.run([drivepop, "simulate", "--out", sim], check=True, stdout=subprocess.DEVNULL)
+    subprocess.run([drivepop, "simulate", "--force", "--out", sim], check=True, stdout=subprocess.DEVNULL)
     files["simulate"] = sim
     for name, path in files.items():
         ranges = run_plot(plot, path, os.path.join(work, "maps_" + name))

@@ -283,7 +283,8 @@ void ResultsWriter::write_variants(const Variants& variants) {
   n_variants_ = v;
 }
 
-void ResultsWriter::create_runs(std::size_t variants, std::size_t drivers, std::size_t replicates) {
+void ResultsWriter::create_runs(std::size_t variants, std::size_t drivers, std::size_t replicates,
+                                std::size_t chunk_drivers) {
   if (runs_created_) throw std::logic_error("ResultsWriter::create_runs: /runs exists already");
   if (replicates == 0)
     throw std::invalid_argument("ResultsWriter::create_runs: replicates = 0 must be >= 1");
@@ -294,20 +295,25 @@ void ResultsWriter::create_runs(std::size_t variants, std::size_t drivers, std::
     throw std::invalid_argument("ResultsWriter::create_runs: N = " + std::to_string(drivers) +
                                 " but /drivers has " + std::to_string(*n_drivers_));
   const std::vector<hsize_t> dims = {variants, drivers, replicates};
+  std::vector<hsize_t> chunk;
+  if (chunk_drivers > 0 && variants > 0 && drivers > 0)
+    chunk = {1, std::min<hsize_t>(drivers, chunk_drivers), replicates};
   h5::Group group = file().root().create_group("runs");
   group.set_attribute("dims", "variant, driver, replicate");
   run_sets_.clear();
   for (const auto& f : kRunFields) {
-    run_sets_.push_back(group.create_dataset<double>(f.name, dims, f.units));
+    run_sets_.push_back(group.create_dataset<double>(f.name, dims, f.units, {}, chunk));
     run_sets_.back().set_attribute("description", f.description);
   }
-  run_sets_.push_back(group.create_dataset<std::uint8_t>("diverged", dims, {}, std::uint8_t{0}));
+  run_sets_.push_back(
+      group.create_dataset<std::uint8_t>("diverged", dims, {}, std::uint8_t{0}, chunk));
   run_sets_.back().set_attribute("description", "1 if the run diverged (its measures are NaN)");
-  run_sets_.push_back(group.create_dataset<std::int64_t>("samples", dims, {}, std::int64_t{-1}));
+  run_sets_.push_back(
+      group.create_dataset<std::int64_t>("samples", dims, {}, std::int64_t{-1}, chunk));
   run_sets_.back().set_attribute("description",
                                  "samples in the measurement window; -1: cell not written");
   for (const auto& f : kLinFields) {
-    run_sets_.push_back(group.create_dataset<double>(f.name, dims, f.units));
+    run_sets_.push_back(group.create_dataset<double>(f.name, dims, f.units, {}, chunk));
     run_sets_.back().set_attribute("description", f.description);
   }
   n_variants_ = variants;

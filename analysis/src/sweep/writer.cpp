@@ -146,7 +146,7 @@ SweepWriter::SweepWriter(const std::string& path, const ResultsHeader& header, c
   w_.write_drivers(*ctx.drivers);
   w_.write_variants(variants_table(cfg, variants));
   write_variants_attributes(root, cfg, ctx.rule);
-  w_.create_runs(plan.variants, plan.drivers, plan.replicates);
+  w_.create_runs(plan.variants, plan.drivers, plan.replicates, plan.block_drivers);
   if (ctx.rule != AdaptationRule::kFixed)
     write_adaptation_group(root, ctx.rule, ctx.characteristic, plan.variants, plan.drivers);
   cp_.emplace(Checkpoint::create(w_.file(), id, VariantCounts::kFields));

@@ -181,8 +181,12 @@ class ResultsWriter {
   void write_variants(const Variants& variants);
   // Creates every /runs dataset, shape (V, N, R) (R = 1 included), chunked and filled with NaN
   // (diverged 0, samples -1) so that unwritten cells are recognisable, and the dimension
-  // scales of /drivers, /variants and /runs.
-  void create_runs(std::size_t variants, std::size_t drivers, std::size_t replicates = 1);
+  // scales of /drivers, /variants and /runs. chunk_drivers > 0: chunks of (1, chunk_drivers, R),
+  // one per block of a sweep that writes (one variant, chunk_drivers drivers, every replicate)
+  // at a time, so that each compressed chunk is written once, never read back and rewritten;
+  // 0: the layer's default chunks.
+  void create_runs(std::size_t variants, std::size_t drivers, std::size_t replicates = 1,
+                   std::size_t chunk_drivers = 0);
   // Writes one block of cells (see RunBlock). linear has one row per driver of the block (it
   // does not depend on the replicate and is written to every replicate of the block) or is
   // empty (lin_* stay NaN). Throws std::invalid_argument on sizes or ranges out of /runs.
