@@ -8,7 +8,6 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build-mpi}
-export CCACHE_DIR=${CCACHE_DIR:-/work/.ccache}
 # OpenMPI refuses to run as root (CI containers) unless told; loopback and shared memory only.
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_btl=self,vader
 launcher=()

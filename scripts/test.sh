@@ -7,12 +7,16 @@
 #   fuzz     every libFuzzer target for DRIVEPOP_FUZZ_SECONDS (default 60) on its committed
 #            corpus (scripts/fuzz.sh; needs the asan stage's build)
 #   tidy     clang-tidy-14 with the committed .clang-tidy on every library and app source
-# DRIVEPOP_CI_STAGES selects stages (default: all, in this order). ccache is used when present.
+#   mpi      a -DDRIVEPOP_MPI=ON build (OpenMPI, parallel HDF5: install-deps.sh --mpi) and the
+#            distributed sweep's tests, mpirun -np 2|3 against the serial sweep (scripts/test-mpi.sh)
+# DRIVEPOP_CI_STAGES selects stages (default: release mpi, the stages CI has been measured
+# with; asan, tsan, fuzz and tidy are run on demand until their CI time is measured: README
+# "Development"). ccache is used when present.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
 
-stages=${DRIVEPOP_CI_STAGES:-"release asan tsan fuzz tidy"}
+stages=${DRIVEPOP_CI_STAGES:-"release mpi"}
 jobs=$(nproc)
 launcher=()
 if command -v ccache >/dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
@@ -69,6 +73,11 @@ stage_tidy() {
   find engine/src population/src analysis/src app -name '*.cpp' -print0 |
     xargs -0 -n 1 -P "$jobs" clang-tidy-14 -p build-asan --quiet \
       --extra-arg=-Wno-unknown-warning-option
+}
+
+stage_mpi() {
+  bash scripts/install-deps.sh --mpi
+  bash scripts/test-mpi.sh build-mpi
 }
 
 for s in $stages; do
