@@ -128,8 +128,9 @@ TEST_F(SweepMpi, RanksWriteTheSameBitsAsTheSerialSweep) {
 }
 
 TEST_F(SweepMpi, KilledDistributedSweepResumesToTheSameBits) {
-  // 1000 s runs (9.6e7 steps): seconds, several times longer than the kill point.
-  ASSERT_EQ(run(args("serial.h5", "--duration 1000")).status, 0);
+  // 4000 s runs (3.8e8 steps): seconds even for the batched kernel on both cores, several times
+  // longer than the kill point (at 1000 s the sweep finished first on a quiet machine).
+  ASSERT_EQ(run(args("serial.h5", "--duration 4000")).status, 0);
   const std::string out = path("k.h5"), part = out + ".part";
   const pid_t pid = fork();
   ASSERT_GE(pid, 0);
@@ -137,7 +138,7 @@ TEST_F(SweepMpi, KilledDistributedSweepResumesToTheSameBits) {
     ::setpgid(0, 0);  // mpirun and its ranks in their own group, killed together
     ::freopen("/dev/null", "w", stdout);
     ::freopen("/dev/null", "w", stderr);
-    const std::string cmd = mpirun(2) + DRIVEPOP_BINARY + " " + args("k.h5", "--duration 1000");
+    const std::string cmd = mpirun(2) + DRIVEPOP_BINARY + " " + args("k.h5", "--duration 4000");
     ::execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
     ::_exit(127);
   }
@@ -155,7 +156,7 @@ TEST_F(SweepMpi, KilledDistributedSweepResumesToTheSameBits) {
   ASSERT_TRUE(fs::exists(part)) << "the sweep finished before it was killed";
   ASSERT_FALSE(fs::exists(out));
   // Resume with 3 ranks: the blocks not done are split anew.
-  const Result r = run_mpi(3, args("k.h5", "--duration 1000 --resume"));
+  const Result r = run_mpi(3, args("k.h5", "--duration 4000 --resume"));
   ASSERT_EQ(r.status, 0) << r.out;
   expect_same_bits(out, path("serial.h5"));
 }

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Recomputes every row of tests/engine/reference_linear_loop.csv with reference_model.py (an
-independent NumPy/SciPy model of the linear loop, DESIGN.md section 1) and fails when any stored
+independent NumPy/SciPy model of the linear loop, docs/model.md) and fails when any stored
 value (ms_lat, ms_yaw, ms_delta_l, max_real_eig) differs from the recomputation by more than the
 rounding of its six printed digits (relative 1e-5), or when a row's emptiness (no stationary
 state: unstable loop) differs. Usage: check_reference_linear_loop.py CSV [--write OUT]
