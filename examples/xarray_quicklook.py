@@ -14,6 +14,6 @@ fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4.2))
 grid.stable_fraction.plot(ax=left, cmap="RdYlGn", vmin=0, vmax=1)
 v = runs.isel(variant=0)
 v.sdlp.where(v.diverged == 0).plot.hist(ax=right, bins=30)
-right.set(title=f"SDLP of the drivers, {v.label.item()}", xlabel="SDLP (ft)", ylabel="runs")
+right.set(xlabel="SDLP (ft)", ylabel="runs"); right.set_title(f"SDLP, {v.label.item()}", fontsize=9)  # noqa: E702
 fig.tight_layout()
 fig.savefig(out, dpi=110)
