@@ -27,10 +27,15 @@ drivepop_test_folder(analysis drivepop_analysis)
 drivepop_test_folder(app drivepop_analysis)
 
 # The batched kernel's AVX2 unit shares no inline or template definition with generic code.
-add_test(NAME engine.avx2_unit_exports_one_symbol
-  COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} "-DOBJECTS=$<JOIN:$<TARGET_OBJECTS:drivepop_engine>,|>"
-          -P ${CMAKE_CURRENT_SOURCE_DIR}/engine/check_avx2_symbols.cmake)
-set_tests_properties(engine.avx2_unit_exports_one_symbol PROPERTIES LABELS engine)
+# Not in sanitizer builds: clang's UBSan (-fsanitize=function) emits a weak typeinfo of the
+# entry point's function type in every unit that takes its address, which this check would
+# (rightly, in a plain build) flag; the plain Release build runs it.
+if(NOT DRIVEPOP_SANITIZE AND NOT DRIVEPOP_SANITIZE_THREAD)
+  add_test(NAME engine.avx2_unit_exports_one_symbol
+    COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} "-DOBJECTS=$<JOIN:$<TARGET_OBJECTS:drivepop_engine>,|>"
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/engine/check_avx2_symbols.cmake)
+  set_tests_properties(engine.avx2_unit_exports_one_symbol PROPERTIES LABELS engine)
+endif()
 
 # A separate project consumes the installed package through find_package(drivepop).
 add_test(NAME package.find_package_consumer
