@@ -9,14 +9,14 @@
 #   tidy     clang-tidy-14 with the committed .clang-tidy on every library and app source
 #   mpi      a -DDRIVEPOP_MPI=ON build (OpenMPI, parallel HDF5: install-deps.sh --mpi) and the
 #            distributed sweep's tests, mpirun -np 2|3 against the serial sweep (scripts/test-mpi.sh)
-# DRIVEPOP_CI_STAGES selects stages (default: release mpi, the stages CI has been measured
-# with; asan, tsan, fuzz and tidy are run on demand until their CI time is measured: README
-# "Development"). ccache is used when present.
+# DRIVEPOP_CI_STAGES selects stages (default: release mpi asan fuzz, each measured on this
+# 2-core machine: README "Development"; tsan and tidy run on demand until they are). ccache is
+# used when present.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
 
-stages=${DRIVEPOP_CI_STAGES:-"release mpi"}
+stages=${DRIVEPOP_CI_STAGES:-"release mpi asan fuzz"}
 jobs=$(nproc)
 launcher=()
 if command -v ccache >/dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
@@ -65,7 +65,7 @@ stage_tsan() {
 
 stage_fuzz() {
   [ -d build-asan ] || stage_asan
-  bash scripts/fuzz.sh build-asan "${DRIVEPOP_FUZZ_SECONDS:-60}"
+  bash scripts/fuzz.sh build-asan "${DRIVEPOP_FUZZ_SECONDS:-30}"
 }
 
 stage_tidy() {
