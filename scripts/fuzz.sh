@@ -19,7 +19,9 @@ for t in config driver_csv subjects_csv model_file; do
     "$bin" -runs=0 "tests/fuzz/regressions/$t"/*  # replay: must not crash
   fi
   echo "fuzz_$t: $seconds s"
-  ASAN_OPTIONS=detect_leaks=0 "$bin" -max_total_time="$seconds" -max_len=8192 -timeout=10 \
+  # A fixed seed (DRIVEPOP_FUZZ_SEED, default 1) keeps CI's run repeatable; set another to explore.
+  ASAN_OPTIONS=detect_leaks=0 "$bin" -seed="${DRIVEPOP_FUZZ_SEED:-1}" -max_total_time="$seconds" \
+    -max_len=8192 -timeout=10 \
     -rss_limit_mb=2048 -print_final_stats=1 -artifact_prefix="$scratch/$t/" \
     "$scratch/$t" "tests/fuzz/corpus/$t"
 done

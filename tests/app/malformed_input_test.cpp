@@ -166,6 +166,12 @@ std::vector<Case> config_cases() {
       cfg("config_sweep_axis_values_and_range",
           "[[sweep.axis]]\nparameter = \"vehicle.gain_scale\"\nvalues = [1]\nstart = 1\n",
           {"sweep.axis 'vehicle.gain_scale' violates: give either 'values' or start/stop/count"}),
+      // Found by the configuration fuzzer (out of memory before the check):
+      // tests/fuzz/regressions/config/oom_axis_count.toml.
+      cfg("config_sweep_axis_count_huge",
+          "[[sweep.axis]]\nparameter = \"vehicle.gain_scale\"\nstart = 0.001\nstop = 0.002\n"
+          "count = 477777777777777\n",
+          {"sweep.axis.count = 477777777777777 violates count <= 1000000"}),
       cfg("config_sweep_axis_empty_values",
           "[[sweep.axis]]\nparameter = \"vehicle.a\"\nvalues = []\n",
           {"c.toml:3: sweep.axis.values = (array) violates non-empty array"}),

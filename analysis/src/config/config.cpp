@@ -96,6 +96,8 @@ std::string fmt(double v) {
   return os.str();
 }
 
+constexpr std::int64_t kMaxAxisValues = 1000000;  // values of one sweep axis
+
 class Parser {
  public:
   explicit Parser(std::string_view source) : source_(source) {}
@@ -230,6 +232,11 @@ class Parser {
            "sweep.axis '" + a.parameter + "' violates: give either 'values' or start/stop/count");
     if (have_range) {
       if (count < 1) fail(t, "sweep.axis.count violates count >= 1");
+      // Bounded before the values are made: a huge count must be refused, not allocated (a
+      // case found by the configuration fuzzer, tests/fuzz/regressions/config/).
+      if (count > kMaxAxisValues)
+        fail(t, "sweep.axis.count = " + std::to_string(count) +
+                    " violates count <= " + std::to_string(kMaxAxisValues) + " values per axis");
       for (std::int64_t i = 0; i < count; ++i)
         a.values.push_back(count == 1 ? start
                                       : start + (stop - start) * static_cast<double>(i) /
