@@ -174,17 +174,8 @@ VariantSummary summarize_variant(const VariantCounts& c, const SdlpSource& sdlp,
   s.diverged = c.diverged;
   s.lane_exceed = c.lane_exceed;
   s.sdlp_runs = c.sdlp_runs;
-  s.stable_fraction = static_cast<double>(s.stable) / static_cast<double>(s.drivers);
-  s.diverged_fraction = static_cast<double>(s.diverged) / static_cast<double>(s.runs);
-  s.lane_exceed_prob = static_cast<double>(s.lane_exceed) / static_cast<double>(s.runs);
-  s.stable_ci = wilson_interval(s.stable, s.drivers);
-  s.diverged_ci = wilson_interval(s.diverged, s.runs);
-  s.lane_exceed_ci = wilson_interval(s.lane_exceed, s.runs);
-  if (s.sdlp_runs == 0) {
-    s.sdlp_p50 = s.sdlp_p95 = censored_sdlp_ft;
-    s.sdlp_p50_ci = s.sdlp_p95_ci = {censored_sdlp_ft, censored_sdlp_ft};
-    return s;
-  }
+  summarize_counts(s, censored_sdlp_ft);
+  if (s.sdlp_runs == 0) return s;
   const std::size_t n = s.sdlp_runs;
   const QuantileRanks q50 = quantile_ranks(n, 0.50), q95 = quantile_ranks(n, 0.95);
   const IntervalRanks i50 = quantile_interval_ranks(n, 0.50),

@@ -90,6 +90,19 @@ Bounds quantile_interval_sorted(std::span<const double> sorted, double p, double
   return {sorted[r.low], sorted[r.high]};
 }
 
+void summarize_counts(VariantSummary& s, double censored_sdlp_ft) {
+  s.stable_fraction = static_cast<double>(s.stable) / static_cast<double>(s.drivers);
+  s.diverged_fraction = static_cast<double>(s.diverged) / static_cast<double>(s.runs);
+  s.lane_exceed_prob = static_cast<double>(s.lane_exceed) / static_cast<double>(s.runs);
+  s.stable_ci = wilson_interval(s.stable, s.drivers);
+  s.diverged_ci = wilson_interval(s.diverged, s.runs);
+  s.lane_exceed_ci = wilson_interval(s.lane_exceed, s.runs);
+  if (s.sdlp_runs == 0) {
+    s.sdlp_p50 = s.sdlp_p95 = censored_sdlp_ft;
+    s.sdlp_p50_ci = s.sdlp_p95_ci = {censored_sdlp_ft, censored_sdlp_ft};
+  }
+}
+
 VariantSummary summarize_variant(const VariantCells& c) {
   VariantSummary s;
   s.drivers = c.linear.size();
@@ -106,17 +119,8 @@ VariantSummary summarize_variant(const VariantCells& c) {
     if (ok) sdlp.push_back(m.sdlp);
   }
   s.sdlp_runs = sdlp.size();
-  s.stable_fraction = static_cast<double>(s.stable) / static_cast<double>(s.drivers);
-  s.diverged_fraction = static_cast<double>(s.diverged) / static_cast<double>(s.runs);
-  s.lane_exceed_prob = static_cast<double>(s.lane_exceed) / static_cast<double>(s.runs);
-  s.stable_ci = wilson_interval(s.stable, s.drivers);
-  s.diverged_ci = wilson_interval(s.diverged, s.runs);
-  s.lane_exceed_ci = wilson_interval(s.lane_exceed, s.runs);
-  if (sdlp.empty()) {
-    const double b = c.censored_sdlp_ft;
-    s.sdlp_p50 = s.sdlp_p95 = b;
-    s.sdlp_p50_ci = s.sdlp_p95_ci = {b, b};
-  } else {
+  summarize_counts(s, c.censored_sdlp_ft);
+  if (!sdlp.empty()) {
     std::sort(sdlp.begin(), sdlp.end());
     s.sdlp_p50 = quantile_sorted(sdlp, 0.50);
     s.sdlp_p95 = quantile_sorted(sdlp, 0.95);

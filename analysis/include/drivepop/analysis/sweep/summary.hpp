@@ -71,6 +71,11 @@ struct VariantSummary {
 
 VariantSummary summarize_variant(const VariantCells& cells);
 
+// The step every summary shares: the fractions and their Wilson intervals from s's counts
+// (drivers, runs, stable, diverged, lane_exceed) and, when sdlp_runs = 0, the SDLP percentiles
+// and bounds censored at censored_sdlp_ft.
+void summarize_counts(VariantSummary& s, double censored_sdlp_ft);
+
 // The /summary columns of a sweep, one entry per variant, with their intervals.
 Summary to_summary(const std::vector<VariantSummary>& variants);
 
