@@ -4,8 +4,8 @@
 #   asan     clang-14 build with AddressSanitizer + UndefinedBehaviorSanitizer (findings abort)
 #            and the libFuzzer targets; the whole suite except the installed-package consumer
 #   tsan     clang-14 build with ThreadSanitizer; the parallel tests (label-free regex below)
-#   fuzz     every libFuzzer target for DRIVEPOP_FUZZ_SECONDS (default 60) on its committed
-#            corpus (scripts/fuzz.sh; needs the asan stage's build)
+#   fuzz     every libFuzzer target for DRIVEPOP_FUZZ_RUNS inputs (default 200000) on its
+#            committed corpus after replaying its regressions (scripts/fuzz.sh; the asan build)
 #   tidy     clang-tidy-14 with the committed .clang-tidy on every library and app source
 #   mpi      a -DDRIVEPOP_MPI=ON build (OpenMPI, parallel HDF5: install-deps.sh --mpi) and the
 #            distributed sweep's tests, mpirun -np 2|3 against the serial sweep (scripts/test-mpi.sh)
@@ -65,7 +65,7 @@ stage_tsan() {
 
 stage_fuzz() {
   [ -d build-asan ] || stage_asan
-  bash scripts/fuzz.sh build-asan "${DRIVEPOP_FUZZ_SECONDS:-30}"
+  DRIVEPOP_FUZZ_RUNS=${DRIVEPOP_FUZZ_RUNS:-200000} bash scripts/fuzz.sh build-asan
 }
 
 stage_tidy() {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <functional>
 #include <iomanip>
@@ -94,6 +95,26 @@ std::string fmt(double v) {
   std::ostringstream os;
   os << std::setprecision(17) << v;
   return os.str();
+}
+
+// A TOML basic string holding `s` exactly: quote, backslash and control characters escaped (TOML
+// 1.0 forbids them raw); everything else, UTF-8 included, is written as it is.
+std::string toml_quote(std::string_view s) {
+  std::string out = "\"";
+  for (const char ch : s) {
+    const auto u = static_cast<unsigned char>(ch);
+    if (ch == '"' || ch == '\\') {
+      out += '\\';
+      out += ch;
+    } else if (u < 0x20 || u == 0x7f) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04X", static_cast<unsigned>(u));
+      out += buf;
+    } else {
+      out += ch;
+    }
+  }
+  return out + '"';
 }
 
 constexpr std::int64_t kMaxAxisValues = 1000000;  // values of one sweep axis
@@ -539,16 +560,16 @@ std::string to_toml(const Config& c) {
   for (const auto& k : registry())
     if (key_is_active(c, k.key)) put(k.key, fmt(k.ref(const_cast<Config&>(c))));
   put("simulation.replicates", std::to_string(c.replicates));
-  put("vehicle.model", "\"" + std::string(to_string(c.vehicle.model)) + "\"");
-  put("gust.kind", "\"" + std::string(engine::to_string(c.environment.gust.kind)) + "\"");
-  put("population.source", "\"" + c.population.source + "\"");
-  if (key_is_active(c, "population.file")) put("population.file", "\"" + c.population.file + "\"");
+  put("vehicle.model", toml_quote(to_string(c.vehicle.model)));
+  put("gust.kind", toml_quote(engine::to_string(c.environment.gust.kind)));
+  put("population.source", toml_quote(c.population.source));
+  if (key_is_active(c, "population.file")) put("population.file", toml_quote(c.population.file));
   if (key_is_active(c, "population.n")) put("population.n", std::to_string(c.population.n));
   if (key_is_active(c, "population.method"))
-    put("population.method", "\"" + c.population.method + "\"");
+    put("population.method", toml_quote(c.population.method));
   put("simulation.allow_coarse_dt", c.allow_coarse_dt ? "true" : "false");
-  put("population.adaptation", "\"" + c.population.adaptation + "\"");
-  put("sweep.combine", "\"" + c.sweep_combine + "\"");
+  put("population.adaptation", toml_quote(c.population.adaptation));
+  put("sweep.combine", toml_quote(c.sweep_combine));
   std::ostringstream os;
   os << "# drivepop configuration (every key that acts, defaults included)\n";
   os << "seed = " << c.seed << "\n";
@@ -557,7 +578,7 @@ std::string to_toml(const Config& c) {
     for (const auto& [k, v] : kv) os << k << " = " << v << "\n";
   }
   for (const auto& a : c.sweep_axes) {
-    os << "\n[[sweep.axis]]\nparameter = \"" << a.parameter << "\"\nvalues = [";
+    os << "\n[[sweep.axis]]\nparameter = " << toml_quote(a.parameter) << "\nvalues = [";
     for (std::size_t i = 0; i < a.values.size(); ++i) os << (i ? ", " : "") << fmt(a.values[i]);
     os << "]\n";
   }

@@ -49,6 +49,22 @@ count = 5
   for (const auto& k : numeric_keys()) EXPECT_EQ(get_numeric(a, k), get_numeric(b, k)) << k;
 }
 
+// The configuration fuzzer's round-trip finding: to_toml wrote strings between quotes without
+// escaping, so a file name with a backslash, a quote or a control character read back as another
+// name (or not at all). Every string must come back as it went in.
+TEST(Config, StringsWithEscapesRoundTrip) {
+  const std::string names[] = {R"(a\b)", "a\"b", "tab\there", "new\nline", "bell\x07",
+                               "caf\xc3\xa9 \xe2\x82\xac", "del\x7f", "'single'"};
+  for (const std::string& name : names) {
+    Config a;
+    a.population.source = "file";
+    a.population.file = name;
+    const Config b = parse_config(to_toml(a), "b.toml");
+    EXPECT_EQ(b.population.file, name);
+    EXPECT_EQ(to_toml(a), to_toml(b));
+  }
+}
+
 TEST(Config, NumericKeysAreSettableByName) {
   Config c;
   set_numeric(c, "vehicle.speed_ft_per_s", 100.0);
