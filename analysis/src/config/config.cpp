@@ -84,13 +84,6 @@ const NumericKey* find_numeric(std::string_view key) {
   return nullptr;
 }
 
-// Keys that are not plain numbers.
-const std::vector<std::string_view> kOtherKeys = {
-    "seed",          "simulation.replicates",     "vehicle.model",
-    "gust.kind",     "population.source",         "population.file",
-    "population.n",  "population.method",         "population.adaptation",
-    "sweep.combine", "simulation.allow_coarse_dt"};
-
 std::string fmt(double v) {
   std::ostringstream os;
   os << std::setprecision(17) << v;
@@ -119,9 +112,11 @@ std::string toml_quote(std::string_view s) {
 
 constexpr std::int64_t kMaxAxisValues = 1000000;  // values of one sweep axis
 
-class Parser {
+// Reads one TOML value as the type its key needs; every refusal names where the value was written
+// (file:line), the key, the value and the rule.
+class NodeReader {
  public:
-  explicit Parser(std::string_view source) : source_(source) {}
+  explicit NodeReader(std::string_view source) : source_(source) {}
 
   std::string loc(const toml::node& n) const {
     std::ostringstream os;
@@ -134,10 +129,7 @@ class Parser {
     throw std::invalid_argument(loc(n) + ": " + why);
   }
 
-  // Where each sweep axis was given: the axis sets its key, so it is the key's origin.
-  mutable std::vector<std::pair<std::string, std::string>> axis_origins;
-
-  std::string describe(const toml::node& n) const {
+  static std::string describe(const toml::node& n) {
     std::ostringstream os;
     if (n.is_string())
       os << '"' << n.as_string()->get() << '"';
@@ -154,6 +146,12 @@ class Parser {
     if (auto i = n.as_integer()) return static_cast<double>(i->get());
     if (auto f = n.as_floating_point()) return f->get();
     fail(n, key + " = " + describe(n) + " violates type number");
+  }
+
+  double finite_number(const toml::node& n, const std::string& key) const {
+    const double v = number(n, key);
+    if (!std::isfinite(v)) fail(n, key + " = " + describe(n) + " violates finite value");
+    return v;
   }
 
   std::int64_t integer(const toml::node& n, const std::string& key, std::int64_t min) const {
@@ -180,107 +178,134 @@ class Parser {
     fail(n, key + " = \"" + s + "\" violates " + rule);
   }
 
-  void leaf(Config& c, const std::string& key, const toml::node& n) const {
-    c.origin[key] = loc(n);
-    if (const NumericKey* k = find_numeric(key)) {
-      const double v = number(n, key);
-      if (!std::isfinite(v)) fail(n, key + " = " + describe(n) + " violates finite value");
-      k->ref(c) = v;
-    } else if (key == "seed") {
-      c.seed = static_cast<std::uint64_t>(integer(n, key, 0));
-    } else if (key == "simulation.replicates") {
-      c.replicates = integer(n, key, 1);
-    } else if (key == "vehicle.model") {
-      const std::string m = choice(n, key, {"carson", "bicycle", "double_integrator"});
-      c.vehicle.model = m == "carson"    ? VehicleModel::kCarson
-                        : m == "bicycle" ? VehicleModel::kBicycle
-                                         : VehicleModel::kDoubleIntegrator;
-    } else if (key == "gust.kind") {
-      c.environment.gust.kind =
-          engine::parse_gust_kind(choice(n, key, {"noise", "step", "sine", "none"}));
-    } else if (key == "population.source") {
-      c.population.source = choice(n, key, {"fit", "file"});
-    } else if (key == "population.file") {
-      c.population.file = string(n, key);
-    } else if (key == "population.n") {
-      c.population.n = integer(n, key, 1);
-    } else if (key == "population.method") {
-      c.population.method = choice(n, key, {"mc", "lhs", "sobol"});
-    } else if (key == "population.adaptation") {
-      c.population.adaptation = string(n, key);
-    } else if (key == "sweep.combine") {
-      c.sweep_combine = choice(n, key, {"factorial", "zip"});
-    } else if (key == "simulation.allow_coarse_dt") {
-      auto b = n.as_boolean();
-      if (!b) fail(n, key + " = " + describe(n) + " violates type boolean");
-      c.allow_coarse_dt = b->get();
-    } else {
-      c.origin.erase(key);
-      fail(n, "unknown key '" + key + "'");
-    }
+  bool boolean(const toml::node& n, const std::string& key) const {
+    auto b = n.as_boolean();
+    if (!b) fail(n, key + " = " + describe(n) + " violates type boolean");
+    return b->get();
   }
 
-  void axis(Config& c, const toml::table& t) const {
-    SweepAxis a;
-    bool have_values = false, have_range = false;
-    double start = 0, stop = 0;
-    std::int64_t count = 0;
-    for (const auto& [k, v] : t) {
-      const std::string key = "sweep.axis." + std::string(k.str());
-      if (k == "parameter") {
-        a.parameter = string(v, key);
-        if (!find_numeric(a.parameter))
-          fail(v, key + " = \"" + a.parameter + "\" violates: not a numeric configuration key");
-      } else if (k == "values") {
-        auto arr = v.as_array();
-        if (!arr || arr->empty()) fail(v, key + " = " + describe(v) + " violates non-empty array");
-        for (const auto& e : *arr) a.values.push_back(number(e, key));
-        have_values = true;
-      } else if (k == "start") {
-        start = number(v, key), have_range = true;
-      } else if (k == "stop") {
-        stop = number(v, key), have_range = true;
-      } else if (k == "count") {
-        count = integer(v, key, 1), have_range = true;
-      } else {
-        fail(v, "unknown key '" + key + "'");
-      }
-    }
-    if (a.parameter.empty()) fail(t, "sweep.axis violates: each axis needs 'parameter'");
-    axis_origins.emplace_back(a.parameter, loc(t));
-    if (have_values == have_range)
-      fail(t,
-           "sweep.axis '" + a.parameter + "' violates: give either 'values' or start/stop/count");
-    if (have_range) {
-      if (count < 1) fail(t, "sweep.axis.count violates count >= 1");
-      // Bounded before the values are made: a huge count must be refused, not allocated (a
-      // case found by the configuration fuzzer, tests/fuzz/regressions/config/).
-      if (count > kMaxAxisValues)
-        fail(t, "sweep.axis.count = " + std::to_string(count) +
-                    " violates count <= " + std::to_string(kMaxAxisValues) + " values per axis");
-      for (std::int64_t i = 0; i < count; ++i)
-        a.values.push_back(count == 1 ? start
-                                      : start + (stop - start) * static_cast<double>(i) /
-                                                    static_cast<double>(count - 1));
-    }
-    c.sweep_axes.push_back(std::move(a));
-  }
+ private:
+  std::string source_;
+};
 
-  void table(Config& c, const toml::table& t, const std::string& prefix) const {
+// A key that is not a plain number: how it is read from TOML and written back by to_toml, in one
+// place, so that a key cannot be parsed but not stored (or the other way round). The order is
+// to_toml's order within a section.
+struct SettingKey {
+  std::string_view key;
+  std::function<void(const NodeReader&, const toml::node&, const std::string&, Config&)> read;
+  std::function<std::string(const Config&)> write;
+};
+
+VehicleModel parse_vehicle_model(std::string_view m) {
+  return m == "carson"    ? VehicleModel::kCarson
+         : m == "bicycle" ? VehicleModel::kBicycle
+                          : VehicleModel::kDoubleIntegrator;
+}
+
+const std::vector<SettingKey>& settings() {
+  using R = NodeReader;
+  using N = toml::node;
+  static const std::vector<SettingKey> keys = {
+      {"seed",
+       [](const R& r, const N& n, const std::string& k, Config& c) {
+         c.seed = static_cast<std::uint64_t>(r.integer(n, k, 0));
+       },
+       [](const Config& c) { return std::to_string(c.seed); }},
+      {"simulation.replicates",
+       [](const R& r, const N& n, const std::string& k, Config& c) {
+         c.replicates = r.integer(n, k, 1);
+       },
+       [](const Config& c) { return std::to_string(c.replicates); }},
+      {"vehicle.model",
+       [](const R& r, const N& n, const std::string& k, Config& c) {
+         c.vehicle.model =
+             parse_vehicle_model(r.choice(n, k, {"carson", "bicycle", "double_integrator"}));
+       },
+       [](const Config& c) { return toml_quote(to_string(c.vehicle.model)); }},
+      {"gust.kind",
+       [](const R& r, const N& n, const std::string& k, Config& c) {
+         c.environment.gust.kind =
+             engine::parse_gust_kind(r.choice(n, k, {"noise", "step", "sine", "none"}));
+       },
+       [](const Config& c) { return toml_quote(engine::to_string(c.environment.gust.kind)); }},
+      {"population.source",
+       [](const R& r, const N& n, const std::string& k, Config& c) {
+         c.population.source = r.choice(n, k, {"fit", "file"});
+       },
+       [](const Config& c) { return toml_quote(c.population.source); }},
+      {"population.file",
+       [](const R& r, const N& n, const std::string& k, Config& c) {
+         c.population.file = r.string(n, k);
+       },
+       [](const Config& c) { return toml_quote(c.population.file); }},
+      {"population.n",
+       [](const R& r, const N& n, const std::string& k, Config& c) {
+         c.population.n = r.integer(n, k, 1);
+       },
+       [](const Config& c) { return std::to_string(c.population.n); }},
+      {"population.method",
+       [](const R& r, const N& n, const std::string& k, Config& c) {
+         c.population.method = r.choice(n, k, {"mc", "lhs", "sobol"});
+       },
+       [](const Config& c) { return toml_quote(c.population.method); }},
+      {"simulation.allow_coarse_dt",
+       [](const R& r, const N& n, const std::string& k, Config& c) {
+         c.allow_coarse_dt = r.boolean(n, k);
+       },
+       [](const Config& c) { return std::string(c.allow_coarse_dt ? "true" : "false"); }},
+      {"population.adaptation",
+       [](const R& r, const N& n, const std::string& k, Config& c) {
+         c.population.adaptation = r.string(n, k);
+       },
+       [](const Config& c) { return toml_quote(c.population.adaptation); }},
+      {"sweep.combine",
+       [](const R& r, const N& n, const std::string& k, Config& c) {
+         c.sweep_combine = r.choice(n, k, {"factorial", "zip"});
+       },
+       [](const Config& c) { return toml_quote(c.sweep_combine); }},
+  };
+  return keys;
+}
+
+const SettingKey* find_setting(std::string_view key) {
+  for (const auto& k : settings())
+    if (k.key == key) return &k;
+  return nullptr;
+}
+
+// The values of an axis given as start/stop/count (count already bounded): evenly spaced, both
+// ends included.
+std::vector<double> range_values(double start, double stop, std::int64_t count) {
+  std::vector<double> values;
+  values.reserve(static_cast<std::size_t>(count));
+  for (std::int64_t i = 0; i < count; ++i)
+    values.push_back(count == 1 ? start
+                                : start + (stop - start) * static_cast<double>(i) /
+                                              static_cast<double>(count - 1));
+  return values;
+}
+
+// Walks a TOML document into a Config: sections, leaves (numeric or setting keys) and the
+// [[sweep.axis]] tables, recording where each key was given (Config::origin).
+class Parser {
+ public:
+  explicit Parser(std::string_view source) : r_(source) {}
+
+  // Where each sweep axis was given: the axis sets its key, so it is the key's origin.
+  std::vector<std::pair<std::string, std::string>> axis_origins;
+
+  void table(Config& c, const toml::table& t, const std::string& prefix) {
     for (const auto& [k, v] : t) {
       const std::string key =
           prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
       if (key == "sweep.axis") {
         auto arr = v.as_array();
         if (!arr || !arr->is_array_of_tables())
-          fail(v, "sweep.axis violates: use [[sweep.axis]] tables");
-        for (const auto& e : *arr) axis(c, *e.as_table());
+          r_.fail(v, "sweep.axis violates: use [[sweep.axis]] tables");
+        for (const auto& e : *arr) c.sweep_axes.push_back(axis(*e.as_table()));
       } else if (auto sub = v.as_table()) {
-        const bool known_section =
-            prefix.empty() && (key == "simulation" || key == "vehicle" || key == "gust" ||
-                               key == "make_work" || key == "reference_drift" || key == "lane" ||
-                               key == "population" || key == "sweep" || key == "measures");
-        if (!known_section) fail(v, "unknown key '" + key + "'");
+        if (!prefix.empty() || !is_section(key)) r_.fail(v, "unknown key '" + key + "'");
         table(c, *sub, key);
       } else {
         leaf(c, key, v);
@@ -289,7 +314,67 @@ class Parser {
   }
 
  private:
-  std::string source_;
+  static bool is_section(std::string_view key) {
+    for (std::string_view s : {"simulation", "vehicle", "gust", "make_work", "reference_drift",
+                               "lane", "population", "sweep", "measures"})
+      if (key == s) return true;
+    return false;
+  }
+
+  void leaf(Config& c, const std::string& key, const toml::node& n) {
+    if (const NumericKey* k = find_numeric(key)) {
+      k->ref(c) = r_.finite_number(n, key);
+    } else if (const SettingKey* s = find_setting(key)) {
+      s->read(r_, n, key, c);
+    } else {
+      r_.fail(n, "unknown key '" + key + "'");
+    }
+    c.origin[key] = r_.loc(n);
+  }
+
+  SweepAxis axis(const toml::table& t) {
+    SweepAxis a;
+    bool have_values = false, have_range = false;
+    double start = 0, stop = 0;
+    std::int64_t count = 0;
+    for (const auto& [k, v] : t) {
+      const std::string key = "sweep.axis." + std::string(k.str());
+      if (k == "parameter") {
+        a.parameter = r_.string(v, key);
+        if (!find_numeric(a.parameter))
+          r_.fail(v, key + " = \"" + a.parameter + "\" violates: not a numeric configuration key");
+      } else if (k == "values") {
+        auto arr = v.as_array();
+        if (!arr || arr->empty())
+          r_.fail(v, key + " = " + NodeReader::describe(v) + " violates non-empty array");
+        for (const auto& e : *arr) a.values.push_back(r_.number(e, key));
+        have_values = true;
+      } else if (k == "start" || k == "stop") {
+        (k == "start" ? start : stop) = r_.number(v, key), have_range = true;
+      } else if (k == "count") {
+        count = r_.integer(v, key, 1), have_range = true;
+      } else {
+        r_.fail(v, "unknown key '" + key + "'");
+      }
+    }
+    if (a.parameter.empty()) r_.fail(t, "sweep.axis violates: each axis needs 'parameter'");
+    axis_origins.emplace_back(a.parameter, r_.loc(t));
+    if (have_values == have_range)
+      r_.fail(
+          t, "sweep.axis '" + a.parameter + "' violates: give either 'values' or start/stop/count");
+    if (have_range) {
+      if (count < 1) r_.fail(t, "sweep.axis.count violates count >= 1");
+      // Bounded before the values are made: a huge count must be refused, not allocated (a
+      // case found by the configuration fuzzer, tests/fuzz/regressions/config/).
+      if (count > kMaxAxisValues)
+        r_.fail(t, "sweep.axis.count = " + std::to_string(count) +
+                       " violates count <= " + std::to_string(kMaxAxisValues) + " values per axis");
+      a.values = range_values(start, stop, count);
+    }
+    return a;
+  }
+
+  NodeReader r_;
 };
 
 }  // namespace
@@ -306,7 +391,7 @@ Config parse_config(std::string_view text, std::string_view source) {
   }
   Config c;
   c.source = std::string(source);
-  const Parser parser(source);
+  Parser parser(source);
   parser.table(c, t, "");
   for (const auto& [key, where] : parser.axis_origins) c.origin[key] = where;
   validate(c);
@@ -469,8 +554,7 @@ std::string locate(const Config& c, const std::string& message) {
     if (a == std::string::npos || b == std::string::npos) return origin_of(c, "") + ": " + message;
     key = message.substr(a + 1, b - a - 1);
   }
-  const bool is_key = find_numeric(key) != nullptr ||
-                      std::find(kOtherKeys.begin(), kOtherKeys.end(), key) != kOtherKeys.end();
+  const bool is_key = find_numeric(key) != nullptr || find_setting(key) != nullptr;
   return is_key ? origin_of(c, key) + ": " + message : message;
 }
 
@@ -559,20 +643,11 @@ std::string to_toml(const Config& c) {
   };
   for (const auto& k : registry())
     if (key_is_active(c, k.key)) put(k.key, fmt(k.ref(const_cast<Config&>(c))));
-  put("simulation.replicates", std::to_string(c.replicates));
-  put("vehicle.model", toml_quote(to_string(c.vehicle.model)));
-  put("gust.kind", toml_quote(engine::to_string(c.environment.gust.kind)));
-  put("population.source", toml_quote(c.population.source));
-  if (key_is_active(c, "population.file")) put("population.file", toml_quote(c.population.file));
-  if (key_is_active(c, "population.n")) put("population.n", std::to_string(c.population.n));
-  if (key_is_active(c, "population.method"))
-    put("population.method", toml_quote(c.population.method));
-  put("simulation.allow_coarse_dt", c.allow_coarse_dt ? "true" : "false");
-  put("population.adaptation", toml_quote(c.population.adaptation));
-  put("sweep.combine", toml_quote(c.sweep_combine));
+  for (const auto& k : settings())
+    if (k.key != "seed" && key_is_active(c, k.key)) put(k.key, k.write(c));
   std::ostringstream os;
   os << "# drivepop configuration (every key that acts, defaults included)\n";
-  os << "seed = " << c.seed << "\n";
+  os << "seed = " << find_setting("seed")->write(c) << "\n";
   for (const auto& [name, kv] : sections) {
     os << "\n[" << name << "]\n";
     for (const auto& [k, v] : kv) os << k << " = " << v << "\n";
