@@ -86,6 +86,191 @@ void apply_overrides(const SweepCliOptions& o, analysis::Config& cfg) {
     set_override_origin(cfg, "population.adaptation", "--adaptation");
 }
 
+void add_sweep_options(CLI::App* sub, SweepCliOptions& o) {
+  sub->add_option("config", o.config_toml,
+                  "Study configuration TOML (docs/configuration.md, docs/sweeps.md)")
+      ->check(CLI::ExistingFile);
+  sub->add_option("--out", o.out,
+                  "Output HDF5 results file (written as OUT.part, renamed when complete)")
+      ->capture_default_str();
+  sub->add_option("--threads", o.threads,
+                  "Worker threads (0: all cores); results do not "
+                  "depend on it")
+      ->check(non_negative());
+  sub->add_flag("--quiet,-q", o.quiet, "No progress on stderr");
+  sub->add_option("--seed", o.seed, "Master seed (overrides the configuration's seed)")
+      ->check(seed_value());
+  sub->add_option("--n", o.n, "Drivers to sample (overrides population.n)")->check(positive());
+  sub->add_option("--duration", o.duration_s,
+                  "Measurement window, s (overrides simulation.duration_s)");
+  sub->add_option("--warmup", o.warmup_s, "Warm-up, s (overrides simulation.warmup_s)");
+  sub->add_option("--replicates", o.replicates,
+                  "Replicates per (variant, driver) (overrides simulation.replicates)")
+      ->check(positive());
+  sub->add_option("--adaptation", o.adaptation,
+                  "Driver adaptation: fixed | crossover | natural_frequency (overrides "
+                  "population.adaptation)");
+  sub->add_option("--block-drivers", o.block_drivers,
+                  "Drivers per work block (0: automatic; a resume keeps the file's); results do "
+                  "not depend on it");
+  sub->add_flag("--resume", o.resume,
+                "Continue the interrupted sweep of OUT.part (same configuration, seed, drivers "
+                "and drivepop version; refused naming what differs)");
+  sub->add_flag("--force", o.force,
+                "Replace an existing OUT (once this sweep completes) or discard OUT.part");
+}
+
+void install_stop_handlers() {
+  g_interrupted.store(0);
+  struct sigaction sa {};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  ::sigaction(SIGINT, &sa, nullptr);
+  ::sigaction(SIGTERM, &sa, nullptr);
+}
+
+// The study as resolved from the configuration and the options, before any driver is drawn.
+struct Study {
+  analysis::Config cfg;
+  std::vector<analysis::SweepVariant> variants;
+  std::string base_dir;         // relative paths in the configuration are relative to it
+  std::string population_file;  // resolved, or empty
+  bool default_study = false;
+};
+
+Study resolve_study(const SweepCliOptions& o) {
+  Study s;
+  s.default_study = o.config_toml.empty();
+  s.cfg = s.default_study ? analysis::default_study_config() : analysis::load_config(o.config_toml);
+  apply_overrides(o, s.cfg);
+  // Every error names its origin (file:line, or the option): analysis::validate, and
+  // analysis::locate for the sweep's own checks.
+  try {
+    s.variants = analysis::expand_variants(s.cfg);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(analysis::locate(s.cfg, e.what()));
+  }
+  s.base_dir = s.default_study ? "" : std::filesystem::path(o.config_toml).parent_path().string();
+  if (s.cfg.population.source == "file")
+    s.population_file = (std::filesystem::path(s.base_dir) / s.cfg.population.file).string();
+  return s;
+}
+
+// Size pre-flight. Per run: the measures and linear stability rows (about 40 doubles) on disk,
+// a few doubles in memory; the drivers themselves in memory.
+void check_study_size(const Study& s, double n_drivers, const std::string& out) {
+  const double runs =
+      static_cast<double>(s.variants.size()) * n_drivers * static_cast<double>(s.cfg.replicates);
+  check_size("sweep: " + std::to_string(s.variants.size()) + " variants x " +
+                 std::to_string(static_cast<long long>(n_drivers)) + " drivers x " +
+                 std::to_string(s.cfg.replicates) + " replicates",
+             runs * 64.0 + n_drivers * 7.0 * 8.0, runs * 320.0, out);
+}
+
+// dt against the loop's fastest time constant, every variant; at most ~1e5 loops checked
+// (drivers strided evenly when variants x drivers is larger).
+void check_time_steps(const Study& s, const std::vector<engine::Driver>& drivers) {
+  const std::size_t stride = std::max<std::size_t>(1, s.variants.size() * drivers.size() / 100000);
+  std::vector<engine::Driver> checked;
+  for (std::size_t i = 0; i < drivers.size(); i += stride) checked.push_back(drivers[i]);
+  for (const auto& v : s.variants) analysis::check_time_step(v.config, checked);
+}
+
+// run_sweep under MPI: an error every rank shares is reported once, by rank 0; an error of one
+// rank alone aborts the job, which would otherwise wait in a collective call.
+analysis::SweepReport run_ranked(const Study& s, const std::vector<engine::Driver>& drivers,
+                                 const std::string& out, const analysis::SweepOptions& so,
+                                 std::unique_ptr<analysis::MpiSession>& mpi) {
+  analysis::Comm* comm = so.comm;
+  try {
+    return analysis::run_sweep(s.cfg, drivers, out, so);
+  } catch (const analysis::SweepFileError&) {
+    if (!comm) throw;
+    // Every rank has the same error (rank 0's, broadcast before any work).
+    const bool lead = comm->rank() == 0;
+    mpi.reset();
+    if (lead) throw;
+    std::exit(1);
+  } catch (const std::exception& e) {
+    if (!comm) throw;
+    std::fprintf(stderr, "drivepop: rank %d: %s\n", comm->rank(), e.what());
+    std::fflush(stderr);
+    analysis::mpi_abort(1);
+  }
+}
+
+// The lead rank's last words: an interrupted sweep exits 130 or 143, a complete one prints its
+// stability map and rates.
+void report_outcome(const analysis::SweepReport& rep, const std::string& out) {
+  if (!rep.complete) {
+    std::fprintf(stderr,
+                 "drivepop: interrupted: %zu of %zu runs written to %s.part (complete = 0; "
+                 "--resume continues it)\n",
+                 rep.runs_done, rep.runs_total, out.c_str());
+    std::fflush(stdout);
+    std::exit(g_interrupted.load() == SIGTERM ? 143 : 130);
+  }
+  std::printf("%s", analysis::format_stability_map(rep).c_str());
+  const std::size_t ran = rep.runs_done - rep.runs_resumed;  // in this session
+  std::printf(
+      "%zu runs (%zu variants x %zu drivers x %zu replicates; %zu in this session) in %.1f s: "
+      "%.0f runs/s, %.3g steps/s; %zu unadapted pairs; wrote %s\n",
+      rep.runs_total, rep.variants, rep.drivers, rep.replicates, ran, rep.seconds,
+      static_cast<double>(ran) / rep.seconds, static_cast<double>(rep.steps) / rep.seconds,
+      rep.unadapted, out.c_str());
+}
+
+void run_sweep_command(SweepCliOptions& o, const CLI::App* sub) {
+  const auto gc = thread_limit(o.threads);
+  std::unique_ptr<analysis::MpiSession> mpi;
+  if (kWithMpi && launched_by_mpi()) mpi = std::make_unique<analysis::MpiSession>(nullptr, nullptr);
+  analysis::Comm* comm = mpi && mpi->world().size() > 1 ? &mpi->world() : nullptr;
+  const bool lead = comm == nullptr || comm->rank() == 0;  // prints; the others are quiet
+  if (!lead) o.quiet = true;
+  install_stop_handlers();
+  if (o.resume && o.force) throw std::invalid_argument("--resume and --force exclude each other");
+
+  const Study s = resolve_study(o);
+  // Inputs are never outputs; an existing OUT or OUT.part is the sweep's own rule (--force,
+  // --resume), checked here before the drivers are sampled and again by run_sweep.
+  check_output_path("--out", o.out, {o.config_toml, s.population_file});
+  if (!o.force && !comm)
+    analysis::check_output(
+        o.out, o.resume ? analysis::StartMode::resume : analysis::StartMode::fresh, false);
+  for (const auto& w : analysis::config_warnings(s.cfg)) std::fprintf(stderr, "%s\n", w.c_str());
+  if (s.cfg.population.source == "fit")
+    check_study_size(s, static_cast<double>(s.cfg.population.n), o.out);
+  const std::vector<engine::Driver> drivers = analysis::study_drivers(s.cfg, s.base_dir);
+  check_study_size(s, static_cast<double>(drivers.size()), o.out);
+  check_time_steps(s, drivers);
+
+  const bool tty = ::isatty(STDERR_FILENO) == 1;
+  const std::size_t total =
+      s.variants.size() * drivers.size() * static_cast<std::size_t>(s.cfg.replicates);
+  analysis::ProgressReporter progress(std::cerr, tty, total);
+  analysis::SweepOptions so;
+  so.comm = comm;
+  so.command = command_line(sub);
+  so.block_drivers = o.block_drivers;
+  so.cancelled = [] { return g_interrupted.load() != 0; };
+  so.resume = o.resume;
+  so.force = o.force;
+  if (!o.quiet) {
+    std::fprintf(stderr,
+                 "drivepop sweep: %s: %zu variants x %zu drivers x %lld replicates = %zu runs, "
+                 "adaptation %s, %d threads x %d ranks%s\n",
+                 s.default_study ? "default study" : o.config_toml.c_str(), s.variants.size(),
+                 drivers.size(), static_cast<long long>(s.cfg.replicates), total,
+                 s.cfg.population.adaptation.c_str(), tbb::this_task_arena::max_concurrency(),
+                 comm ? comm->size() : 1, o.resume ? ", resuming" : "");
+    so.progress = [&](std::size_t done, std::size_t) { progress.update(done); };
+  }
+  const analysis::SweepReport rep = run_ranked(s, drivers, o.out, so, mpi);
+  if (!o.quiet) progress.finish(rep.runs_done);
+  mpi.reset();  // MPI_Finalize before any exit
+  if (lead) report_outcome(rep, o.out);
+}
+
 }  // namespace
 
 void add_sweep(CLI::App& root) {
@@ -97,157 +282,8 @@ void add_sweep(CLI::App& root) {
       "Without CONFIG: the built-in default study (1000 drivers fitted to the ten subjects,\n"
       "the thesis vehicle over 5 speeds x 5 vehicle gains). Ctrl-C or SIGTERM stops cleanly\n"
       "(exit 130 or 143): OUT.part is kept with complete = 0 and --resume continues it.");
-  sub->add_option("config", o->config_toml,
-                  "Study configuration TOML (docs/configuration.md, docs/sweeps.md)")
-      ->check(CLI::ExistingFile);
-  sub->add_option("--out", o->out,
-                  "Output HDF5 results file (written as OUT.part, renamed when complete)")
-      ->capture_default_str();
-  sub->add_option("--threads", o->threads,
-                  "Worker threads (0: all cores); results do not "
-                  "depend on it")
-      ->check(non_negative());
-  sub->add_flag("--quiet,-q", o->quiet, "No progress on stderr");
-  sub->add_option("--seed", o->seed, "Master seed (overrides the configuration's seed)")
-      ->check(seed_value());
-  sub->add_option("--n", o->n, "Drivers to sample (overrides population.n)")->check(positive());
-  sub->add_option("--duration", o->duration_s,
-                  "Measurement window, s (overrides simulation.duration_s)");
-  sub->add_option("--warmup", o->warmup_s, "Warm-up, s (overrides simulation.warmup_s)");
-  sub->add_option("--replicates", o->replicates,
-                  "Replicates per (variant, driver) (overrides simulation.replicates)")
-      ->check(positive());
-  sub->add_option("--adaptation", o->adaptation,
-                  "Driver adaptation: fixed | crossover | natural_frequency (overrides "
-                  "population.adaptation)");
-  sub->add_option("--block-drivers", o->block_drivers,
-                  "Drivers per work block (0: automatic; a resume keeps the file's); results do "
-                  "not depend on it");
-  sub->add_flag("--resume", o->resume,
-                "Continue the interrupted sweep of OUT.part (same configuration, seed, drivers "
-                "and drivepop version; refused naming what differs)");
-  sub->add_flag("--force", o->force,
-                "Replace an existing OUT (once this sweep completes) or discard OUT.part");
-  sub->callback([o, sub] {
-    const auto gc = thread_limit(o->threads);
-    std::unique_ptr<analysis::MpiSession> mpi;
-    if (kWithMpi && launched_by_mpi())
-      mpi = std::make_unique<analysis::MpiSession>(nullptr, nullptr);
-    analysis::Comm* comm = mpi && mpi->world().size() > 1 ? &mpi->world() : nullptr;
-    const bool lead = comm == nullptr || comm->rank() == 0;  // prints; the others are quiet
-    if (!lead) o->quiet = true;
-    g_interrupted.store(0);
-    struct sigaction sa {};
-    sa.sa_handler = on_stop_signal;
-    sigemptyset(&sa.sa_mask);
-    ::sigaction(SIGINT, &sa, nullptr);
-    ::sigaction(SIGTERM, &sa, nullptr);
-    if (o->resume && o->force)
-      throw std::invalid_argument("--resume and --force exclude each other");
-
-    const bool default_study = o->config_toml.empty();
-    analysis::Config cfg =
-        default_study ? analysis::default_study_config() : analysis::load_config(o->config_toml);
-    apply_overrides(*o, cfg);
-    // Every error names its origin (file:line, or the option): analysis::validate, and
-    // analysis::locate for the sweep's own checks.
-    std::vector<analysis::SweepVariant> variant_list;
-    try {
-      variant_list = analysis::expand_variants(cfg);
-    } catch (const std::invalid_argument& e) {
-      throw std::invalid_argument(analysis::locate(cfg, e.what()));
-    }
-    const std::size_t variants = variant_list.size();
-    const std::string base_dir =
-        default_study ? "" : std::filesystem::path(o->config_toml).parent_path().string();
-    const std::string population_file =
-        cfg.population.source == "file"
-            ? (std::filesystem::path(base_dir) / cfg.population.file).string()
-            : std::string();
-    // Inputs are never outputs; an existing OUT or OUT.part is the sweep's own rule (--force,
-    // --resume), checked here before the drivers are sampled and again by run_sweep.
-    check_output_path("--out", o->out, {o->config_toml, population_file});
-    if (!o->force && !comm)
-      analysis::check_output(
-          o->out, o->resume ? analysis::StartMode::resume : analysis::StartMode::fresh, false);
-    for (const auto& w : analysis::config_warnings(cfg)) std::fprintf(stderr, "%s\n", w.c_str());
-    // Size pre-flight. Per run: the measures and linear stability rows (about 40 doubles) on
-    // disk, a few doubles in memory; the drivers themselves in memory.
-    auto preflight = [&](double n_drivers) {
-      const double runs =
-          static_cast<double>(variants) * n_drivers * static_cast<double>(cfg.replicates);
-      check_size("sweep: " + std::to_string(variants) + " variants x " +
-                     std::to_string(static_cast<long long>(n_drivers)) + " drivers x " +
-                     std::to_string(cfg.replicates) + " replicates",
-                 runs * 64.0 + n_drivers * 7.0 * 8.0, runs * 320.0, o->out);
-    };
-    if (cfg.population.source == "fit") preflight(static_cast<double>(cfg.population.n));
-    const std::vector<engine::Driver> drivers = analysis::study_drivers(cfg, base_dir);
-    preflight(static_cast<double>(drivers.size()));
-    // dt against the loop's fastest time constant, every variant; at most ~1e5 loops checked
-    // (drivers strided evenly when variants x drivers is larger).
-    const std::size_t stride = std::max<std::size_t>(1, variants * drivers.size() / 100000);
-    std::vector<engine::Driver> checked;
-    for (std::size_t i = 0; i < drivers.size(); i += stride) checked.push_back(drivers[i]);
-    for (const auto& v : variant_list) analysis::check_time_step(v.config, checked);
-
-    const bool tty = ::isatty(STDERR_FILENO) == 1;
-    const std::size_t total = variants * drivers.size() * static_cast<std::size_t>(cfg.replicates);
-    analysis::ProgressReporter progress(std::cerr, tty, total);
-    analysis::SweepOptions so;
-    so.comm = comm;
-    so.command = command_line(sub);
-    so.block_drivers = o->block_drivers;
-    so.cancelled = [] { return g_interrupted.load() != 0; };
-    so.resume = o->resume;
-    so.force = o->force;
-    if (!o->quiet)
-      std::fprintf(stderr,
-                   "drivepop sweep: %s: %zu variants x %zu drivers x %lld replicates = %zu runs, "
-                   "adaptation %s, %d threads x %d ranks%s\n",
-                   default_study ? "default study" : o->config_toml.c_str(), variants,
-                   drivers.size(), static_cast<long long>(cfg.replicates), total,
-                   cfg.population.adaptation.c_str(), tbb::this_task_arena::max_concurrency(),
-                   comm ? comm->size() : 1, o->resume ? ", resuming" : "");
-    if (!o->quiet) so.progress = [&](std::size_t done, std::size_t) { progress.update(done); };
-
-    analysis::SweepReport rep;
-    try {
-      rep = analysis::run_sweep(cfg, drivers, o->out, so);
-    } catch (const analysis::SweepFileError&) {
-      if (!comm) throw;
-      // Every rank has the same error (rank 0's, broadcast before any work): rank 0 reports
-      // it, the others end quietly with the same status.
-      mpi.reset();
-      if (lead) throw;
-      std::exit(1);
-    } catch (const std::exception& e) {
-      if (!comm) throw;
-      // A rank that fails alone would leave the others waiting in a collective call.
-      std::fprintf(stderr, "drivepop: rank %d: %s\n", comm->rank(), e.what());
-      std::fflush(stderr);
-      analysis::mpi_abort(1);
-    }
-    if (!o->quiet) progress.finish(rep.runs_done);
-    mpi.reset();  // MPI_Finalize before any exit
-    if (!lead) return;
-    if (!rep.complete) {
-      std::fprintf(stderr,
-                   "drivepop: interrupted: %zu of %zu runs written to %s.part (complete = 0; "
-                   "--resume continues it)\n",
-                   rep.runs_done, rep.runs_total, o->out.c_str());
-      std::fflush(stdout);
-      std::exit(g_interrupted.load() == SIGTERM ? 143 : 130);
-    }
-    std::printf("%s", analysis::format_stability_map(rep).c_str());
-    const std::size_t ran = rep.runs_done - rep.runs_resumed;  // in this session
-    std::printf(
-        "%zu runs (%zu variants x %zu drivers x %zu replicates; %zu in this session) in %.1f s: "
-        "%.0f runs/s, %.3g steps/s; %zu unadapted pairs; wrote %s\n",
-        rep.runs_total, rep.variants, rep.drivers, rep.replicates, ran, rep.seconds,
-        static_cast<double>(ran) / rep.seconds, static_cast<double>(rep.steps) / rep.seconds,
-        rep.unadapted, o->out.c_str());
-  });
+  add_sweep_options(sub, *o);
+  sub->callback([o, sub] { run_sweep_command(*o, sub); });
 }
 
 }  // namespace drivepop::app
