@@ -314,6 +314,192 @@ double anderson_darling_statistic(std::span<const double> sorted, const Continuo
   return -static_cast<double>(n) - s / static_cast<double>(n);
 }
 
+namespace {
+
+// The sorted sample and the moments the estimators share (1/n normalisation, as the MLEs use).
+struct Sample {
+  std::vector<double> x;  // sorted ascending
+  double n = 0, mean = 0, mean_log = 0, var = 0, var_log = 0;
+};
+
+Sample describe_sample(std::span<const double> positive) {
+  Sample s;
+  s.x.assign(positive.begin(), positive.end());
+  std::sort(s.x.begin(), s.x.end());
+  s.n = static_cast<double>(s.x.size());
+  for (double v : s.x) {
+    s.mean += v / s.n;
+    s.mean_log += std::log(v) / s.n;
+  }
+  for (double v : s.x) {
+    s.var += (v - s.mean) * (v - s.mean) / s.n;
+    s.var_log += (std::log(v) - s.mean_log) * (std::log(v) - s.mean_log) / s.n;
+  }
+  return s;
+}
+
+// A maximum-likelihood estimate, or (params empty) why there is none.
+struct Estimate {
+  std::vector<double> params;
+  std::string refusal;
+};
+
+Estimate refused(std::string why) {
+  return {{}, std::move(why)};
+}
+
+Estimate mle_lognormal(const Sample& s) {
+  return {{s.mean_log, std::sqrt(s.var_log)}, {}};
+}
+
+// Shape from log(mean) - mean(log) by Newton's method from Minka's starting point.
+Estimate mle_gamma(const Sample& s) {
+  const double d = std::log(s.mean) - s.mean_log;
+  if (!(d > 1e-12)) return refused("log(mean) - mean(log) = " + fmt(d) + " <= 0");
+  double shape = (3.0 - d + std::sqrt((d - 3.0) * (d - 3.0) + 24.0 * d)) / (12.0 * d);
+  for (int it = 0; it < 100; ++it) {
+    const double g = std::log(shape) - boost::math::digamma(shape) - d;
+    const double dg = 1.0 / shape - boost::math::trigamma(shape);
+    double next = shape - g / dg;
+    if (!(next > 0.0)) next = 0.5 * shape;
+    const bool done = std::abs(next - shape) <= 1e-15 * shape;
+    shape = next;
+    if (done) break;
+  }
+  if (!(shape < 1e6))
+    return refused("shape " + fmt(shape) + " at its bound 1e6 (values nearly equal)");
+  return {{shape, s.mean / shape}, {}};
+}
+
+// Shape by bisection (in log shape) on the profile score, scale in closed form.
+Estimate mle_weibull(const Sample& s) {
+  const double xmax = s.x.back();
+  auto score = [&](double shape) {
+    double s0 = 0.0, s1 = 0.0, ml = 0.0;
+    for (double v : s.x) {
+      const double y = v / xmax, ly = std::log(y), yk = std::pow(y, shape);
+      s0 += yk;
+      s1 += yk * ly;
+      ml += ly / s.n;
+    }
+    return s1 / s0 - 1.0 / shape - ml;
+  };
+  double lo = std::log(1e-2), hi = std::log(1e3);
+  if (score(std::exp(hi)) < 0.0)
+    return refused("shape at its upper bound 1000 (values nearly equal)");
+  if (score(std::exp(lo)) > 0.0) return refused("shape at its lower bound 0.01");
+  for (int it = 0; it < 200 && hi - lo > 1e-15; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (score(std::exp(mid)) < 0.0 ? lo : hi) = mid;
+  }
+  const double shape = std::exp(0.5 * (lo + hi));
+  double m = 0.0;
+  for (double v : s.x) m += std::pow(v / xmax, shape) / s.n;
+  return {{shape, xmax * std::pow(m, 1.0 / shape)}, {}};
+}
+
+// Nelder-Mead on (mu/sd, log(sigma/sd)), sd the sample's standard deviation.
+Estimate mle_truncated_normal(const Sample& s) {
+  const double sd = std::sqrt(s.var);
+  auto nll = [&](const std::vector<double>& q) {
+    const double mu = q[0] * sd, sigma = std::exp(q[1]) * sd;
+    if (mu / sigma < -30.0 || !std::isfinite(sigma)) return kInf;
+    double l = 0.0;
+    for (double v : s.x) {
+      const double z = (v - mu) / sigma;
+      l += 0.5 * z * z;
+    }
+    return l + s.n * (std::log(sigma) + norm_log_cdf(mu / sigma));
+  };
+  const auto q = nelder_mead(nll, {s.mean / sd, 0.0}, {0.5, 0.3}, 4000);
+  const double mu = q[0] * sd, sigma = std::exp(q[1]) * sd;
+  if (mu / sigma < -6.0)
+    return refused("mu/sigma = " + fmt(mu / sigma) +
+                   " runs away below 0: no interior maximum (the data are as skewed as an "
+                   "exponential)");
+  return {{mu, sigma}, {}};
+}
+
+// Maximum of f on [a, b] by golden-section search, to |b - a| <= 1e-13.
+template <class F>
+double golden_section_max(F f, double a, double b) {
+  const double gr = 0.6180339887498949;
+  double c1 = b - gr * (b - a), c2 = a + gr * (b - a);
+  double f1 = f(c1), f2 = f(c2);
+  for (int it = 0; it < 200 && b - a > 1e-13; ++it) {
+    if (f1 > f2) {
+      b = c2, c2 = c1, f2 = f1;
+      c1 = b - gr * (b - a), f1 = f(c1);
+    } else {
+      a = c1, c1 = c2, f1 = f2;
+      c2 = a + gr * (b - a), f2 = f(c2);
+    }
+  }
+  return 0.5 * (a + b);
+}
+
+// Profile likelihood over the location theta = xmin (1 - e^t), t < 0: a grid finds the interior
+// maximum (refused if there is none), golden-section search refines it; mu and sigma are then
+// the lognormal MLEs of x - theta.
+Estimate mle_lognormal3(const Sample& s) {
+  const double xmin = s.x.front();
+  auto profile = [&](double t) {
+    const double theta = xmin * (1.0 - std::exp(t));
+    double m = 0.0, v = 0.0, sw = 0.0;
+    for (double xi : s.x) m += std::log(xi - theta) / s.n;
+    for (double xi : s.x) {
+      const double w = std::log(xi - theta);
+      v += (w - m) * (w - m) / s.n;
+      sw += w;
+    }
+    return -sw - 0.5 * s.n * std::log(v);
+  };
+  const int grid = 400;
+  const double t_lo = std::log(1e-10);
+  std::vector<double> t(grid + 1), l(grid + 1);
+  for (int i = 0; i <= grid; ++i) {
+    t[i] = t_lo * (1.0 - static_cast<double>(i) / grid);
+    l[i] = profile(t[i]);
+  }
+  int best = -1;
+  for (int i = 1; i < grid; ++i)
+    if (l[i] >= l[i - 1] && l[i] >= l[i + 1] && (best < 0 || l[i] > l[best])) best = i;
+  if (best < 0 || l[best] <= l[grid] + 1e-9) {
+    if (l[0] > l[grid])
+      return refused(
+          "no interior maximum: the likelihood grows without bound as the location runs into the "
+          "smallest value " +
+          fmt(xmin));
+    return refused("location at its bound 0 (reduces to the 2-parameter lognormal)");
+  }
+  const double ts = golden_section_max(profile, t[best - 1], t[best + 1]);
+  const double theta = xmin * (1.0 - std::exp(ts));
+  if (xmin - theta < 1e-6 * xmin)
+    return refused("location " + fmt(theta) + " runs into the smallest value " + fmt(xmin));
+  double m = 0.0, v = 0.0;
+  for (double xi : s.x) m += std::log(xi - theta) / s.n;
+  for (double xi : s.x) v += (std::log(xi - theta) - m) * (std::log(xi - theta) - m) / s.n;
+  return {{m, std::sqrt(v), theta}, {}};
+}
+
+Estimate estimate(Family f, const Sample& s) {
+  switch (f) {
+    case Family::kLognormal:
+      return mle_lognormal(s);
+    case Family::kGamma:
+      return mle_gamma(s);
+    case Family::kWeibull:
+      return mle_weibull(s);
+    case Family::kTruncatedNormal:
+      return mle_truncated_normal(s);
+    case Family::kLognormal3:
+      return mle_lognormal3(s);
+  }
+  throw std::logic_error("fit_family: unknown family");
+}
+
+}  // namespace
+
 FamilyFit fit_family(Family f, std::span<const double> positive) {
   FamilyFit r;
   r.family = f;
@@ -325,171 +511,30 @@ FamilyFit fit_family(Family f, std::span<const double> positive) {
   if (n < k + 2)
     return refuse(r, std::to_string(n) + " positive values are too few for a " + std::to_string(k) +
                          "-parameter family (AICc needs n > k + 1)");
-  std::vector<double> x(positive.begin(), positive.end());
-  std::sort(x.begin(), x.end());
-  const double dn = static_cast<double>(n);
-  double mean = 0.0, mean_log = 0.0;
-  for (double v : x) {
-    mean += v / dn;
-    mean_log += std::log(v) / dn;
-  }
-  double var = 0.0, var_log = 0.0;
-  for (double v : x) {
-    var += (v - mean) * (v - mean) / dn;
-    var_log += (std::log(v) - mean_log) * (std::log(v) - mean_log) / dn;
-  }
-  if (!(x.back() > x.front() * (1.0 + 1e-12)))
-    return refuse(r, "all " + std::to_string(n) + " positive values are equal (" + fmt(x[0]) +
+  const Sample s = describe_sample(positive);
+  if (!(s.x.back() > s.x.front() * (1.0 + 1e-12)))
+    return refuse(r, "all " + std::to_string(n) + " positive values are equal (" + fmt(s.x[0]) +
                          "): no spread to fit");
-
-  switch (f) {
-    case Family::kLognormal:
-      r.params = {mean_log, std::sqrt(var_log)};
-      break;
-    case Family::kGamma: {
-      const double s = std::log(mean) - mean_log;
-      if (!(s > 1e-12)) return refuse(r, "log(mean) - mean(log) = " + fmt(s) + " <= 0");
-      double shape = (3.0 - s + std::sqrt((s - 3.0) * (s - 3.0) + 24.0 * s)) / (12.0 * s);
-      for (int it = 0; it < 100; ++it) {
-        const double g = std::log(shape) - boost::math::digamma(shape) - s;
-        const double dg = 1.0 / shape - boost::math::trigamma(shape);
-        double next = shape - g / dg;
-        if (!(next > 0.0)) next = 0.5 * shape;
-        const bool done = std::abs(next - shape) <= 1e-15 * shape;
-        shape = next;
-        if (done) break;
-      }
-      if (!(shape < 1e6))
-        return refuse(r, "shape " + fmt(shape) + " at its bound 1e6 (values nearly equal)");
-      r.params = {shape, mean / shape};
-      break;
-    }
-    case Family::kWeibull: {
-      const double xmax = x.back();
-      auto g = [&](double shape) {
-        double s0 = 0.0, s1 = 0.0, ml = 0.0;
-        for (double v : x) {
-          const double y = v / xmax, ly = std::log(y), yk = std::pow(y, shape);
-          s0 += yk;
-          s1 += yk * ly;
-          ml += ly / dn;
-        }
-        return s1 / s0 - 1.0 / shape - ml;
-      };
-      double lo = std::log(1e-2), hi = std::log(1e3);
-      if (g(std::exp(hi)) < 0.0)
-        return refuse(r, "shape at its upper bound 1000 (values nearly equal)");
-      if (g(std::exp(lo)) > 0.0) return refuse(r, "shape at its lower bound 0.01");
-      for (int it = 0; it < 200 && hi - lo > 1e-15; ++it) {
-        const double mid = 0.5 * (lo + hi);
-        (g(std::exp(mid)) < 0.0 ? lo : hi) = mid;
-      }
-      const double shape = std::exp(0.5 * (lo + hi));
-      double m = 0.0;
-      for (double v : x) m += std::pow(v / xmax, shape) / dn;
-      r.params = {shape, xmax * std::pow(m, 1.0 / shape)};
-      break;
-    }
-    case Family::kTruncatedNormal: {
-      const double sd = std::sqrt(var);
-      auto nll = [&](const std::vector<double>& q) {
-        const double mu = q[0] * sd, sigma = std::exp(q[1]) * sd;
-        if (mu / sigma < -30.0 || !std::isfinite(sigma)) return kInf;
-        double l = 0.0;
-        for (double v : x) {
-          const double z = (v - mu) / sigma;
-          l += 0.5 * z * z;
-        }
-        return l + dn * (std::log(sigma) + norm_log_cdf(mu / sigma));
-      };
-      const auto q = nelder_mead(nll, {mean / sd, 0.0}, {0.5, 0.3}, 4000);
-      const double mu = q[0] * sd, sigma = std::exp(q[1]) * sd;
-      if (mu / sigma < -6.0)
-        return refuse(r, "mu/sigma = " + fmt(mu / sigma) +
-                             " runs away below 0: no interior maximum (the data are as skewed "
-                             "as an exponential)");
-      r.params = {mu, sigma};
-      break;
-    }
-    case Family::kLognormal3: {
-      const double xmin = x.front();
-      // Profile likelihood over the location theta = xmin (1 - s), s in (0, 1], theta >= 0.
-      auto profile = [&](double t) {
-        const double theta = xmin * (1.0 - std::exp(t));
-        double m = 0.0, v = 0.0, sw = 0.0;
-        for (double xi : x) m += std::log(xi - theta) / dn;
-        for (double xi : x) {
-          const double w = std::log(xi - theta);
-          v += (w - m) * (w - m) / dn;
-          sw += w;
-        }
-        return -sw - 0.5 * dn * std::log(v);
-      };
-      const int grid = 400;
-      const double t_lo = std::log(1e-10);
-      std::vector<double> t(grid + 1), l(grid + 1);
-      for (int i = 0; i <= grid; ++i) {
-        t[i] = t_lo * (1.0 - static_cast<double>(i) / grid);
-        l[i] = profile(t[i]);
-      }
-      int best = -1;
-      for (int i = 1; i < grid; ++i)
-        if (l[i] >= l[i - 1] && l[i] >= l[i + 1] && (best < 0 || l[i] > l[best])) best = i;
-      if (best < 0 || l[best] <= l[grid] + 1e-9) {
-        if (l[0] > l[grid])
-          return refuse(r,
-                        "no interior maximum: the likelihood grows without bound as the location "
-                        "runs into the smallest value " +
-                            fmt(xmin));
-        return refuse(r, "location at its bound 0 (reduces to the 2-parameter lognormal)");
-      }
-      double a = t[best - 1], b = t[best + 1];
-      const double gr = 0.6180339887498949;
-      double c1 = b - gr * (b - a), c2 = a + gr * (b - a);
-      double f1 = profile(c1), f2 = profile(c2);
-      for (int it = 0; it < 200 && b - a > 1e-13; ++it) {
-        if (f1 > f2) {
-          b = c2;
-          c2 = c1;
-          f2 = f1;
-          c1 = b - gr * (b - a);
-          f1 = profile(c1);
-        } else {
-          a = c1;
-          c1 = c2;
-          f1 = f2;
-          c2 = a + gr * (b - a);
-          f2 = profile(c2);
-        }
-      }
-      const double ts = 0.5 * (a + b);
-      const double theta = xmin * (1.0 - std::exp(ts));
-      if (xmin - theta < 1e-6 * xmin)
-        return refuse(r, "location " + fmt(theta) + " runs into the smallest value " + fmt(xmin));
-      double m = 0.0, v = 0.0;
-      for (double xi : x) m += std::log(xi - theta) / dn;
-      for (double xi : x) v += (std::log(xi - theta) - m) * (std::log(xi - theta) - m) / dn;
-      r.params = {m, std::sqrt(v), theta};
-      break;
-    }
-  }
-  Continuous c{f, r.params};
+  Estimate e = estimate(f, s);
+  if (e.params.empty()) return refuse(r, std::move(e.refusal));
+  r.params = std::move(e.params);
+  const Continuous c{f, r.params};
   try {
     validate(c);
-  } catch (const std::invalid_argument& e) {
-    return refuse(r, std::string("degenerate optimum: ") + e.what());
+  } catch (const std::invalid_argument& err) {
+    return refuse(r, std::string("degenerate optimum: ") + err.what());
   }
   double ll = 0.0;
-  for (double v : x) ll += c.log_pdf(v);
+  for (double v : s.x) ll += c.log_pdf(v);
   if (!std::isfinite(ll)) return refuse(r, "log-likelihood is not finite at the optimum");
   const double dk = static_cast<double>(k);
   r.ok = true;
   r.log_likelihood = ll;
-  r.aicc = 2.0 * dk - 2.0 * ll + 2.0 * dk * (dk + 1.0) / (dn - dk - 1.0);
-  r.bic = dk * std::log(dn) - 2.0 * ll;
-  r.ks = ks_statistic(x, c);
+  r.aicc = 2.0 * dk - 2.0 * ll + 2.0 * dk * (dk + 1.0) / (s.n - dk - 1.0);
+  r.bic = dk * std::log(s.n) - 2.0 * ll;
+  r.ks = ks_statistic(s.x, c);
   r.ks_p = ks_p_value(r.ks, n);
-  r.ad = anderson_darling_statistic(x, c);
+  r.ad = anderson_darling_statistic(s.x, c);
   return r;
 }
 
