@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdarg>
 #include <cstdio>
 #include <sstream>
 #include <stdexcept>
@@ -253,110 +254,105 @@ PopulationModel fit_population(const Subjects& subjects, const FitOptions& optio
   return m;
 }
 
+namespace {
+
+// printf into a std::string (the report's rows are fixed-width columns).
+__attribute__((format(printf, 1, 2))) std::string strf(const char* format, ...) {
+  char buf[512];
+  va_list args;
+  va_start(args, format);
+  std::vsnprintf(buf, sizeof buf, format, args);
+  va_end(args);
+  return buf;
+}
+
+// One candidate family's row: its criteria and parameters, or why it was refused.
+std::string candidate_row(const FamilyFit& c, bool chosen) {
+  const std::string family(family_name(c.family));
+  if (!c.ok)
+    return strf("  %-17s %9s %9s %9s %7s %6s %7s  refused: %s\n", family.c_str(), "-", "-", "-",
+                "-", "-", "-", c.reason.c_str());
+  std::string params;
+  const auto names = family_parameter_names(c.family);
+  for (std::size_t q = 0; q < c.params.size(); ++q)
+    params += strf("%s%s = %.4g", q ? ", " : "", std::string(names[q]).c_str(), c.params[q]);
+  return strf("  %-17s %9.3f %9.3f %9.3f %7.4f %6.3f %7.4f  %s%s\n",
+              (family + (chosen ? " *" : "")).c_str(), c.log_likelihood, c.aicc, c.bic, c.ks,
+              c.ks_p, c.ad, params.c_str(), chosen ? "   <- chosen" : "");
+}
+
+void report_marginal(std::ostream& os, const PopulationModel& m, std::size_t j) {
+  const Marginal& mg = m.marginals[j];
+  os << strf("\n%s [%s]: %zu zeros (p_zero = %.3f), %zu positive values\n", mg.name.c_str(),
+             std::string(engine::kDriverUnits[kFreeDriverColumn[j]]).c_str(), mg.n_zero, mg.p_zero,
+             mg.n_positive);
+  os << strf("  %-17s %9s %9s %9s %7s %6s %7s  %s\n", "family", "logL", "AICc", "BIC", "KS D",
+             "KS p", "AD A2", "parameters / reason");
+  for (const FamilyFit& c : mg.candidates)
+    os << candidate_row(c, c.ok && c.family == mg.continuous.family);
+  if (m.bootstrap.resamples == 0 || m.bootstrap.params[j].empty()) return;
+  const auto names = family_parameter_names(mg.continuous.family);
+  os << "  bootstrap " << 100.0 * m.bootstrap.level << "% CI:";
+  for (std::size_t q = 0; q < m.bootstrap.params[j].size(); ++q)
+    os << strf(" %s [%.4g, %.4g]", std::string(names[q]).c_str(), m.bootstrap.params[j][q].lower,
+               m.bootstrap.params[j][q].upper);
+  os << strf("; p_zero [%.3f, %.3f]\n", m.bootstrap.p_zero[j].lower, m.bootstrap.p_zero[j].upper);
+}
+
+void report_matrix(std::ostream& os, const char* title, const Eigen::MatrixXd& a) {
+  os << "\n" << title << "\n" << strf("  %-11s", "");
+  for (auto name : kFreeParameters) os << strf(" %10s", std::string(name).c_str());
+  os << "\n";
+  for (Eigen::Index i = 0; i < a.rows(); ++i) {
+    os << strf("  %-11s", std::string(kFreeParameters[i]).c_str());
+    for (Eigen::Index k = 0; k < a.cols(); ++k) os << strf(" %10.3f", a(i, k));
+    os << "\n";
+  }
+}
+
+// Each pair's sample and fitted Spearman and copula correlation with its bootstrap interval.
+void report_pairs(std::ostream& os, const PopulationModel& m, const Eigen::MatrixXd& fitted) {
+  const CopulaFit& c = m.copula;
+  os << "\nPairs, sample vs fitted Spearman, copula r with its bootstrap "
+     << 100.0 * m.bootstrap.level << "% CI:\n";
+  for (Eigen::Index i = 0; i < c.correlation.rows(); ++i)
+    for (Eigen::Index k = i + 1; k < c.correlation.cols(); ++k)
+      os << strf("  %-10s %-10s  rs %6.3f  fitted %6.3f  r %6.3f [%6.3f, %6.3f]\n",
+                 std::string(kFreeParameters[i]).c_str(), std::string(kFreeParameters[k]).c_str(),
+                 c.sample_spearman(i, k), fitted(i, k), c.correlation(i, k),
+                 m.bootstrap.correlation_lower(i, k), m.bootstrap.correlation_upper(i, k));
+  os << strf("\nBootstrap: %zu resamples (seed %llu), %zu failed%s%s\n", m.bootstrap.resamples,
+             static_cast<unsigned long long>(m.options.seed), m.bootstrap.failed,
+             m.bootstrap.failed ? "; first: " : "", m.bootstrap.first_failure.c_str());
+}
+
+void report_copula(std::ostream& os, const PopulationModel& m) {
+  const CopulaFit& c = m.copula;
+  os << "\nCopula: " << copula_kind_name(c.kind) << " on normal scores (mid-ranks for ties).\n";
+  os << strf(
+      "Shrinkage towards independence: method %s, intensity %.4f%s "
+      "(Schafer-Strimmer %.4f, leave-one-out CV %.4f); smallest eigenvalue %.4f\n",
+      std::string(shrinkage_method_name(c.method)).c_str(), c.intensity,
+      c.raised_for_definiteness ? " (raised for positive definiteness)" : "",
+      c.intensity_schafer_strimmer, c.intensity_loo_cv, c.min_eigenvalue);
+  const Eigen::MatrixXd fitted = spearman_of_gaussian(c.correlation);
+  report_matrix(os, "Sample Spearman rank correlation (mid-ranks):", c.sample_spearman);
+  report_matrix(os, "Fitted Spearman rank correlation of the copula, (6/pi) asin(r/2):", fitted);
+  report_matrix(os, "Copula correlation (shrunk normal-score correlation):", c.correlation);
+  if (m.bootstrap.resamples > 0) report_pairs(os, m, fitted);
+}
+
+}  // namespace
+
 std::string format_fit_report(const PopulationModel& m) {
   std::ostringstream os;
-  char buf[512];
-  const auto n = m.subjects.values.rows();
-  os << "Population model fitted to " << n << " subjects from " << m.subjects.source
-     << " (tau = " << m.subjects.tau << " s fixed)\n\n";
+  os << "Population model fitted to " << m.subjects.values.rows() << " subjects from "
+     << m.subjects.source << " (tau = " << m.subjects.tau << " s fixed)\n\n";
   os << "Marginals: hurdle P(X = 0) plus a continuous family on the positive values, chosen by "
         "AICc.\n";
   os << "KS p is the asymptotic Kolmogorov value (conservative with estimated parameters).\n";
-  for (std::size_t j = 0; j < kNumFree; ++j) {
-    const Marginal& mg = m.marginals[j];
-    std::snprintf(buf, sizeof buf, "\n%s [%s]: %zu zeros (p_zero = %.3f), %zu positive values\n",
-                  mg.name.c_str(), std::string(engine::kDriverUnits[kFreeDriverColumn[j]]).c_str(),
-                  mg.n_zero, mg.p_zero, mg.n_positive);
-    os << buf;
-    std::snprintf(buf, sizeof buf, "  %-17s %9s %9s %9s %7s %6s %7s  %s\n", "family", "logL",
-                  "AICc", "BIC", "KS D", "KS p", "AD A2", "parameters / reason");
-    os << buf;
-    for (const FamilyFit& c : mg.candidates) {
-      const bool chosen = c.ok && c.family == mg.continuous.family;
-      if (!c.ok) {
-        std::snprintf(buf, sizeof buf, "  %-17s %9s %9s %9s %7s %6s %7s  refused: %s\n",
-                      std::string(family_name(c.family)).c_str(), "-", "-", "-", "-", "-", "-",
-                      c.reason.c_str());
-        os << buf;
-        continue;
-      }
-      std::string params;
-      const auto names = family_parameter_names(c.family);
-      for (std::size_t q = 0; q < c.params.size(); ++q) {
-        char pb[64];
-        std::snprintf(pb, sizeof pb, "%s%s = %.4g", q ? ", " : "", std::string(names[q]).c_str(),
-                      c.params[q]);
-        params += pb;
-      }
-      std::snprintf(buf, sizeof buf, "  %-17s %9.3f %9.3f %9.3f %7.4f %6.3f %7.4f  %s%s\n",
-                    (std::string(family_name(c.family)) + (chosen ? " *" : "")).c_str(),
-                    c.log_likelihood, c.aicc, c.bic, c.ks, c.ks_p, c.ad, params.c_str(),
-                    chosen ? "   <- chosen" : "");
-      os << buf;
-    }
-    if (m.bootstrap.resamples > 0 && !m.bootstrap.params[j].empty()) {
-      const auto names = family_parameter_names(mg.continuous.family);
-      os << "  bootstrap " << 100.0 * m.bootstrap.level << "% CI:";
-      for (std::size_t q = 0; q < m.bootstrap.params[j].size(); ++q) {
-        std::snprintf(buf, sizeof buf, " %s [%.4g, %.4g]", std::string(names[q]).c_str(),
-                      m.bootstrap.params[j][q].lower, m.bootstrap.params[j][q].upper);
-        os << buf;
-      }
-      std::snprintf(buf, sizeof buf, "; p_zero [%.3f, %.3f]\n", m.bootstrap.p_zero[j].lower,
-                    m.bootstrap.p_zero[j].upper);
-      os << buf;
-    }
-  }
-  const CopulaFit& c = m.copula;
-  os << "\nCopula: " << copula_kind_name(c.kind) << " on normal scores (mid-ranks for ties).\n";
-  std::snprintf(buf, sizeof buf,
-                "Shrinkage towards independence: method %s, intensity %.4f%s "
-                "(Schafer-Strimmer %.4f, leave-one-out CV %.4f); smallest eigenvalue %.4f\n",
-                std::string(shrinkage_method_name(c.method)).c_str(), c.intensity,
-                c.raised_for_definiteness ? " (raised for positive definiteness)" : "",
-                c.intensity_schafer_strimmer, c.intensity_loo_cv, c.min_eigenvalue);
-  os << buf;
-  const Eigen::MatrixXd fitted = spearman_of_gaussian(c.correlation);
-  auto matrix = [&](const char* title, const Eigen::MatrixXd& a) {
-    os << "\n" << title << "\n";
-    std::snprintf(buf, sizeof buf, "  %-11s", "");
-    os << buf;
-    for (auto name : kFreeParameters) {
-      std::snprintf(buf, sizeof buf, " %10s", std::string(name).c_str());
-      os << buf;
-    }
-    os << "\n";
-    for (Eigen::Index i = 0; i < a.rows(); ++i) {
-      std::snprintf(buf, sizeof buf, "  %-11s", std::string(kFreeParameters[i]).c_str());
-      os << buf;
-      for (Eigen::Index k = 0; k < a.cols(); ++k) {
-        std::snprintf(buf, sizeof buf, " %10.3f", a(i, k));
-        os << buf;
-      }
-      os << "\n";
-    }
-  };
-  matrix("Sample Spearman rank correlation (mid-ranks):", c.sample_spearman);
-  matrix("Fitted Spearman rank correlation of the copula, (6/pi) asin(r/2):", fitted);
-  matrix("Copula correlation (shrunk normal-score correlation):", c.correlation);
-  if (m.bootstrap.resamples > 0) {
-    os << "\nPairs, sample vs fitted Spearman, copula r with its bootstrap "
-       << 100.0 * m.bootstrap.level << "% CI:\n";
-    for (Eigen::Index i = 0; i < c.correlation.rows(); ++i)
-      for (Eigen::Index k = i + 1; k < c.correlation.cols(); ++k) {
-        std::snprintf(
-            buf, sizeof buf, "  %-10s %-10s  rs %6.3f  fitted %6.3f  r %6.3f [%6.3f, %6.3f]\n",
-            std::string(kFreeParameters[i]).c_str(), std::string(kFreeParameters[k]).c_str(),
-            c.sample_spearman(i, k), fitted(i, k), c.correlation(i, k),
-            m.bootstrap.correlation_lower(i, k), m.bootstrap.correlation_upper(i, k));
-        os << buf;
-      }
-    std::snprintf(buf, sizeof buf, "\nBootstrap: %zu resamples (seed %llu), %zu failed%s%s\n",
-                  m.bootstrap.resamples, static_cast<unsigned long long>(m.options.seed),
-                  m.bootstrap.failed, m.bootstrap.failed ? "; first: " : "",
-                  m.bootstrap.first_failure.c_str());
-    os << buf;
-  }
+  for (std::size_t j = 0; j < kNumFree; ++j) report_marginal(os, m, j);
+  report_copula(os, m);
   return os.str();
 }
 
