@@ -1,0 +1,89 @@
+#pragma once
+// Global sensitivity indices of a model output to its inputs (docs/sensitivity.md):
+//   - Shapley effects for inputs joined by a Gaussian copula (the population model's structure),
+//     by the random-permutation estimator of Song, Nelson & Staum (2016) with the exact
+//     conditional sampling a Gaussian copula allows; they are non-negative, sum to the output's
+//     variance and share correlated contributions (Owen 2014);
+//   - first-order and total Sobol indices for independent inputs (Saltelli et al. 2010's
+//     first-order and Jansen's total estimator), the cross-check for independent vehicle inputs.
+// Both run in parallel and give the same bits for a given seed whatever the thread count.
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Dense>
+
+namespace drivepop::analysis::sensitivity {
+
+// The model: one output value per row of x (a row is one input point), written into y (sized by
+// the caller). Called concurrently from several threads on different points.
+using BatchModel = std::function<void(const Eigen::MatrixXd& x, Eigen::VectorXd& y)>;
+
+// Inputs joined by a Gaussian copula: latent z ~ N(0, correlation); to_inputs maps a latent row
+// to the inputs (identity when empty: the inputs are then the standard normals z).
+struct CopulaInputs {
+  std::vector<std::string> names;
+  Eigen::MatrixXd correlation;
+  std::function<void(const Eigen::MatrixXd& z, Eigen::MatrixXd& x)> to_inputs;
+};
+
+// Independent inputs, each given by its quantile function on (0, 1).
+struct IndependentInputs {
+  std::vector<std::string> names;
+  std::vector<std::function<double(double)>> quantile;
+};
+
+// An estimate per input with its bootstrap percentile interval and standard error.
+struct IndexEstimate {
+  Eigen::VectorXd value, lower, upper, standard_error;
+};
+
+struct ShapleyOptions {
+  std::size_t permutations = 1000;       // random input orders (m)
+  std::size_t outer = 1;                 // complement points per conditional variance (N_O)
+  std::size_t inner = 3;                 // conditional points per complement point (N_I)
+  std::size_t variance_samples = 10000;  // points for the output variance (N_V)
+  // The variance of the model's own noise at a fixed input (e.g. Monte Carlo replicates of a
+  // run): the cost of the empty set, so the noise is not attributed to any input and the
+  // effects sum to variance - noise_variance.
+  double noise_variance = 0.0;
+  std::size_t bootstrap = 1000;  // resamples of permutations and variance points
+  double level = 0.95;
+  std::uint64_t seed = 1;
+};
+
+struct ShapleyResult {
+  IndexEstimate effects;            // variance units; they sum to explained_variance
+  IndexEstimate normalised;         // effects / explained_variance
+  double variance = 0.0;            // the output's variance
+  double explained_variance = 0.0;  // variance - noise_variance
+  std::size_t evaluations = 0;      // model evaluations
+};
+
+ShapleyResult shapley_effects(const BatchModel& model, const CopulaInputs& inputs,
+                              const ShapleyOptions& options);
+
+// Exact Shapley effects of y = b^T x, x ~ N(0, sigma): the value of a set S is
+// Var(E[y | x_S]) = (sigma_S. b)^T sigma_SS^-1 (sigma_S. b), averaged over orders by enumerating
+// every subset (inputs <= 20). The analytic reference of the tests (Owen & Prieur 2017).
+Eigen::VectorXd linear_gaussian_shapley(const Eigen::VectorXd& b, const Eigen::MatrixXd& sigma);
+
+struct SobolOptions {
+  std::size_t samples = 10000;  // N: the model runs N (inputs + 2) times
+  std::size_t bootstrap = 1000;
+  double level = 0.95;
+  std::uint64_t seed = 1;
+};
+
+struct SobolResult {
+  IndexEstimate first_order, total;
+  double variance = 0.0;
+  std::size_t evaluations = 0;
+};
+
+SobolResult sobol_indices(const BatchModel& model, const IndependentInputs& inputs,
+                          const SobolOptions& options);
+
+}  // namespace drivepop::analysis::sensitivity
