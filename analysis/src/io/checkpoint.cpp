@@ -84,10 +84,11 @@ Checkpoint Checkpoint::create(h5::File& file, const CheckpointIdentity& id, std:
   g.set_attribute("blocks", id.blocks);
   g.set_attribute("block_drivers", id.block_drivers);
   const auto blocks = static_cast<hsize_t>(id.blocks);
-  h5::Dataset done = g.create_dataset<std::uint8_t>("block_done", {blocks}, {}, std::uint8_t{0});
+  h5::Dataset done =
+      g.create_fixed_dataset<std::uint8_t>("block_done", {blocks}, {}, std::uint8_t{0});
   done.set_attribute("description", "1: the block's cells and counts are on disk");
   h5::Dataset counts =
-      g.create_dataset<std::int64_t>("block_counts", {blocks, fields}, {}, std::int64_t{-1});
+      g.create_fixed_dataset<std::int64_t>("block_counts", {blocks, fields}, {}, std::int64_t{-1});
   counts.set_attribute(
       "description",
       "per block: drivers, runs, stable, diverged, sdlp_runs, lane_exceed, unadapted "

@@ -1,12 +1,18 @@
 #include "drivepop/analysis/io/h5.hpp"
 
 #include <hdf5_hl.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <limits>
+#include <thread>
 
 namespace drivepop::analysis::h5 {
 
@@ -369,6 +375,18 @@ bool Dataset::is_chunked() const {
   return call("H5Pget_layout", where(), H5Pget_layout, dcpl.get()) == H5D_CHUNKED;
 }
 
+std::pair<haddr_t, hsize_t> Dataset::raw_extent() const {
+  PropListHandle dcpl = creation_plist();
+  if (call("H5Pget_layout", where(), H5Pget_layout, dcpl.get()) != H5D_CONTIGUOUS)
+    throw std::logic_error("h5: raw_extent of " + where() + ": not a contiguous dataset");
+  silence_hdf5_errors();
+  const hsize_t size = H5Dget_storage_size(id());
+  if (size == 0) return {HADDR_UNDEF, 0};
+  const haddr_t offset = H5Dget_offset(id());
+  if (offset == HADDR_UNDEF) throw_error("H5Dget_offset", where());
+  return {offset, size};
+}
+
 bool Dataset::has_filter(H5Z_filter_t filter) const {
   PropListHandle dcpl = creation_plist();
   const int n = call("H5Pget_nfilters", where(), H5Pget_nfilters, dcpl.get());
@@ -461,6 +479,14 @@ PropListHandle transfer_plist(const std::string& what) {
 
 }  // namespace
 
+void test_io_delay() {
+  static const long delay_us = [] {
+    const char* v = std::getenv("DRIVEPOP_TEST_IO_DELAY_US");
+    return v ? std::strtol(v, nullptr, 10) : 0L;
+  }();
+  if (delay_us > 0) std::this_thread::sleep_for(std::chrono::microseconds(delay_us));
+}
+
 void set_collective_writes(bool on) noexcept {
   g_collective.store(on);
 }
@@ -528,6 +554,7 @@ void Dataset::write_slab_impl(std::span<const T> data, const std::vector<hsize_t
   PropListHandle dxpl = transfer_plist(where());
   call("H5Dwrite", where(), H5Dwrite, id(), mem_type<T>(), mem.id(), file_space.get(), dxpl.get(),
        static_cast<const void*>(data.data()));
+  test_io_delay();
 }
 
 void Dataset::write_nothing() {
@@ -563,6 +590,7 @@ void Dataset::write_elements(std::span<const std::uint8_t> values, std::span<con
   PropListHandle dxpl = transfer_plist(where());
   call("H5Dwrite", where(), H5Dwrite, id(), mem_type<std::uint8_t>(), mem.get(), file_space.get(),
        dxpl.get(), static_cast<const void*>(values.data()));
+  test_io_delay();
 }
 
 void Dataset::write_slab(std::span<const double> data, const std::vector<hsize_t>& offset,
@@ -688,6 +716,7 @@ Dataset Group::write_impl(std::string_view name, std::span<const T> data, std::v
   if (!data.empty())
     call("H5Dwrite", what, H5Dwrite, ds.id(), mem_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT,
          static_cast<const void*>(data.data()));
+  test_io_delay();
   if (!units.empty()) ds.set_attribute("units", units);
   return ds;
 }
@@ -776,14 +805,40 @@ Dataset Group::create_dataset(std::string_view name, const std::vector<hsize_t>&
   return ds;
 }
 
-#define DRIVEPOP_H5_INSTANTIATE(T)                                                         \
-  template Array<T> Dataset::read<T>() const;                                              \
-  template std::vector<T> Dataset::read_slab<T>(const std::vector<hsize_t>&,               \
-                                                const std::vector<hsize_t>&) const;        \
-  template Dataset Group::write_scalar<T>(std::string_view, T, std::string_view);          \
-  template Dataset Group::create_dataset<T>(std::string_view, const std::vector<hsize_t>&, \
-                                            std::string_view, std::optional<T>,            \
-                                            const std::vector<hsize_t>&);
+template <Element T>
+Dataset Group::create_fixed_dataset(std::string_view name, const std::vector<hsize_t>& dims,
+                                    std::string_view units, std::optional<T> fill) {
+  const std::string n(name), path = child_path(name), what = file_name() + ":" + path;
+  if (dims.empty())
+    throw std::invalid_argument("h5: create_fixed_dataset " + what +
+                                ": needs at least one dimension");
+  PropListHandle dcpl(call("H5Pcreate", what, H5Pcreate, H5P_DATASET_CREATE));
+  call("H5Pset_layout", what, H5Pset_layout, dcpl.get(), H5D_CONTIGUOUS);
+  call("H5Pset_alloc_time", what, H5Pset_alloc_time, dcpl.get(), H5D_ALLOC_TIME_EARLY);
+  call("H5Pset_fill_time", what, H5Pset_fill_time, dcpl.get(), H5D_FILL_TIME_ALLOC);
+  call("H5Pset_obj_track_times", what, H5Pset_obj_track_times, dcpl.get(), hbool_t{0});
+  const T fill_value = fill.value_or(default_fill<T>());
+  call("H5Pset_fill_value", what, H5Pset_fill_value, dcpl.get(), mem_type<T>(),
+       static_cast<const void*>(&fill_value));
+  Dataspace space = Dataspace::simple(dims);
+  PropListHandle lcpl = link_plist(what);
+  DatasetHandle d(call("H5Dcreate2", what, H5Dcreate2, id(), n.c_str(), file_type<T>(), space.id(),
+                       lcpl.get(), dcpl.get(), H5P_DEFAULT));
+  Dataset ds(std::move(d), file_name(), path);
+  if (!units.empty()) ds.set_attribute("units", units);
+  return ds;
+}
+
+#define DRIVEPOP_H5_INSTANTIATE(T)                                                               \
+  template Array<T> Dataset::read<T>() const;                                                    \
+  template std::vector<T> Dataset::read_slab<T>(const std::vector<hsize_t>&,                     \
+                                                const std::vector<hsize_t>&) const;              \
+  template Dataset Group::write_scalar<T>(std::string_view, T, std::string_view);                \
+  template Dataset Group::create_dataset<T>(std::string_view, const std::vector<hsize_t>&,       \
+                                            std::string_view, std::optional<T>,                  \
+                                            const std::vector<hsize_t>&);                        \
+  template Dataset Group::create_fixed_dataset<T>(std::string_view, const std::vector<hsize_t>&, \
+                                                  std::string_view, std::optional<T>);
 DRIVEPOP_H5_INSTANTIATE(double)
 DRIVEPOP_H5_INSTANTIATE(std::int64_t)
 DRIVEPOP_H5_INSTANTIATE(std::int32_t)
@@ -799,9 +854,31 @@ File File::create(const std::string& path) {
   return File(std::move(f), path);
 }
 
+namespace {
+
+// The DRIVEPOP_TEST_H5_WRITE_LOG hook: a "*.part" opened read-write is opened through HDF5's
+// log driver, which writes the address range of every write to "<prefix><n>.log".
+PropListHandle test_write_log_fapl(const std::string& path, Access access) {
+  static std::atomic<int> opened{0};
+  const char* prefix = std::getenv("DRIVEPOP_TEST_H5_WRITE_LOG");
+  const std::string_view suffix = ".part";
+  if (!prefix || access != Access::read_write || path.size() < suffix.size() ||
+      path.compare(path.size() - suffix.size(), suffix.size(), suffix) != 0)
+    return {};
+  PropListHandle fapl(call("H5Pcreate", path, H5Pcreate, H5P_FILE_ACCESS));
+  const std::string log = std::string(prefix) + std::to_string(opened++) + ".log";
+  call("H5Pset_fapl_log", path, H5Pset_fapl_log, fapl.get(), log.c_str(),
+       static_cast<unsigned long long>(H5FD_LOG_LOC_WRITE), std::size_t{0});
+  return fapl;
+}
+
+}  // namespace
+
 File File::open(const std::string& path, Access access) {
   const unsigned flags = access == Access::read_only ? H5F_ACC_RDONLY : H5F_ACC_RDWR;
-  FileHandle f(call("H5Fopen", path, H5Fopen, path.c_str(), flags, H5P_DEFAULT));
+  PropListHandle fapl = test_write_log_fapl(path, access);
+  FileHandle f(
+      call("H5Fopen", path, H5Fopen, path.c_str(), flags, fapl ? fapl.get() : H5P_DEFAULT));
   return File(std::move(f), path);
 }
 
@@ -825,7 +902,19 @@ Group File::root() const {
 }
 
 void File::flush() {
+  test_io_delay();
   call("H5Fflush", path_, H5Fflush, id(), H5F_SCOPE_GLOBAL);
+  test_io_delay();
+}
+
+void File::sync() {
+  flush();
+  PropListHandle fapl(call("H5Fget_access_plist", path_, H5Fget_access_plist, id()));
+  const hid_t driver = call("H5Pget_driver", path_, H5Pget_driver, fapl.get());
+  if (driver != H5FD_SEC2 && driver != H5FD_LOG) return;  // MPI-IO: its flush syncs
+  void* handle = nullptr;
+  call("H5Fget_vfd_handle", path_, H5Fget_vfd_handle, id(), H5P_DEFAULT, &handle);
+  if (::fsync(*static_cast<int*>(handle)) != 0) throw Error("fsync", path_, std::strerror(errno));
 }
 
 }  // namespace drivepop::analysis::h5

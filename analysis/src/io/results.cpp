@@ -182,8 +182,13 @@ void write_atomically(const std::string& path,
 
 // ---- ResultsWriter ------------------------------------------------------------------------
 
-ResultsWriter::ResultsWriter(const std::string& path, const ResultsHeader& header, Mode mode)
-    : path_(path), write_path_(mode == Mode::in_place ? path : part_path(path)), mode_(mode) {
+ResultsWriter::ResultsWriter(const std::string& path, const ResultsHeader& header, Mode mode,
+                             const std::string& write_path)
+    : path_(path),
+      write_path_(mode == Mode::in_place                              ? path
+                  : mode == Mode::checkpointed && !write_path.empty() ? write_path
+                                                                      : part_path(path)),
+      mode_(mode) {
   try {
     file_.emplace(h5::File::create(write_path_));
     write_root_attributes(*file_, kResultsFormat, kResultsFormatVersion, header);
@@ -199,8 +204,11 @@ ResultsWriter::ResultsWriter(const std::string& path, const ResultsHeader& heade
   }
 }
 
-ResultsWriter::ResultsWriter(const std::string& path, ResumeTag, const void* mpi_comm)
-    : path_(path), write_path_(part_path(path)), mode_(Mode::checkpointed) {
+ResultsWriter::ResultsWriter(const std::string& path, ResumeTag, const void* mpi_comm,
+                             const std::string& write_path)
+    : path_(path),
+      write_path_(write_path.empty() ? part_path(path) : write_path),
+      mode_(Mode::checkpointed) {
   file_.emplace(mpi_comm ? h5::File::open_parallel(write_path_, mpi_comm)
                          : h5::File::open(write_path_, h5::Access::read_write));
   const FileInfo info = read_file_info(*file_);
@@ -301,21 +309,19 @@ void ResultsWriter::create_runs(std::size_t variants, std::size_t drivers, std::
   h5::Group group = file().root().create_group("runs");
   group.set_attribute("dims", "variant, driver, replicate");
   run_sets_.clear();
-  for (const auto& f : kRunFields) {
-    run_sets_.push_back(group.create_dataset<double>(f.name, dims, f.units, {}, chunk));
-    run_sets_.back().set_attribute("description", f.description);
-  }
-  run_sets_.push_back(
-      group.create_dataset<std::uint8_t>("diverged", dims, {}, std::uint8_t{0}, chunk));
-  run_sets_.back().set_attribute("description", "1 if the run diverged (its measures are NaN)");
-  run_sets_.push_back(
-      group.create_dataset<std::int64_t>("samples", dims, {}, std::int64_t{-1}, chunk));
-  run_sets_.back().set_attribute("description",
-                                 "samples in the measurement window; -1: cell not written");
-  for (const auto& f : kLinFields) {
-    run_sets_.push_back(group.create_dataset<double>(f.name, dims, f.units, {}, chunk));
-    run_sets_.back().set_attribute("description", f.description);
-  }
+  const bool fixed = mode_ == Mode::checkpointed;
+  auto create = [&]<class T>(std::string_view name, std::string_view units, std::optional<T> fill,
+                             std::string_view description) {
+    run_sets_.push_back(fixed ? group.create_fixed_dataset<T>(name, dims, units, fill)
+                              : group.create_dataset<T>(name, dims, units, fill, chunk));
+    run_sets_.back().set_attribute("description", description);
+  };
+  for (const auto& f : kRunFields) create(f.name, f.units, std::optional<double>{}, f.description);
+  create("diverged", {}, std::optional<std::uint8_t>{0},
+         "1 if the run diverged (its measures are NaN)");
+  create("samples", {}, std::optional<std::int64_t>{-1},
+         "samples in the measurement window; -1: cell not written");
+  for (const auto& f : kLinFields) create(f.name, f.units, std::optional<double>{}, f.description);
   n_variants_ = variants;
   n_drivers_ = drivers;
   n_replicates_ = replicates;
@@ -419,6 +425,18 @@ void ResultsWriter::write_summary(const Summary& summary) {
 
 void ResultsWriter::flush() {
   file().flush();
+}
+
+void ResultsWriter::close() {
+  if (finished_) return;
+  if (mode_ == Mode::atomic)
+    throw std::logic_error("ResultsWriter::close: an atomic write is finished or discarded");
+  close_datasets();
+  h5::File& f = file();
+  f.flush();
+  f.close();
+  file_.reset();
+  finished_ = true;  // nothing more to do, also for the destructor (the file is kept)
 }
 
 void ResultsWriter::finish() {

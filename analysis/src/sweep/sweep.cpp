@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <memory>
 #include <set>
@@ -30,6 +31,16 @@ namespace drivepop::analysis {
 namespace {
 
 constexpr double kFlushEvery_s = 1.0;  // at most one H5Fflush a second
+
+// The seconds between checkpoints: kFlushEvery_s, or 0 (after every block) under the test-only
+// hook DRIVEPOP_TEST_CHECKPOINT_EVERY_BLOCK=1 (tests/app/torture_test.cpp).
+double flush_interval_s() {
+  static const double every = [] {
+    const char* v = std::getenv("DRIVEPOP_TEST_CHECKPOINT_EVERY_BLOCK");
+    return v && std::string_view(v) == "1" ? 0.0 : kFlushEvery_s;
+  }();
+  return every;
+}
 
 std::string num(double v) {
   char buf[32];
@@ -276,7 +287,7 @@ std::size_t run_blocks(const SweepContext& ctx, const SweepPlan& plan,
                         }
                         const auto now = std::chrono::steady_clock::now();
                         bool flush = std::chrono::duration<double>(now - last_flush).count() >=
-                                     kFlushEvery_s;
+                                     flush_interval_s();
                         if (distributed) {  // every round, all ranks agree on stop and flush
                           const bool stop = comm.any(cancelled());
                           flush = comm.any(flush);
@@ -319,12 +330,13 @@ Prepared prepare(const Config& cfg, const std::vector<engine::Driver>& drivers,
   p.id = {cfg.seed,        std::string(software_version()),
           to_toml(cfg),    drivers_hash(drivers),
           p.plan.blocks(), p.plan.block_drivers};
-  const StartMode mode = opt.resume ? StartMode::resume : StartMode::fresh;
+  StartMode mode = opt.resume ? StartMode::resume : StartMode::fresh;
   std::string error;
   std::uint64_t block_drivers = p.plan.block_drivers;
   if (comm.rank() == 0) {
     try {
-      check_output(path, mode, opt.force);
+      mode = check_output(path, mode, opt.force);
+      remove_leftovers(path);
       if (mode == StartMode::resume) {  // the file's block size (results do not depend on it)
         std::uint64_t stored = 0;
         try {
@@ -338,9 +350,9 @@ Prepared prepare(const Config& cfg, const std::vector<engine::Driver>& drivers,
         }
         p.done = SweepWriter(path, p.plan, p.id).done_on_open();
       } else {
-        p.done = SweepWriter(path, ResultsHeader{cfg.seed, to_toml(cfg), opt.command}, cfg,
-                             rep.variant_list, ctx, p.plan, p.id)
-                     .done_on_open();
+        SweepWriter::create(path, ResultsHeader{cfg.seed, to_toml(cfg), opt.command}, cfg,
+                            rep.variant_list, ctx, p.plan, p.id);
+        p.done.assign(p.plan.blocks(), 0);
       }
       block_drivers = p.plan.block_drivers;
     } catch (const std::exception& e) {
@@ -405,10 +417,10 @@ SweepReport run_sweep(const Config& cfg, const std::vector<engine::Driver>& driv
   rep.runs_done = runs_before + (all_written ? plan.runs() - runs_before : written);
   if (!all_written) return rep;  // cancelled: <path>.part keeps complete = 0
   if (comm.rank() == 0) {        // the reduction streams /runs: one process, the serial driver
-    SweepWriter fin(path, plan, p.id);
-    rep.summaries = fin.finish(rep.variant_list);
+    FinishedSweep fin = finish_sweep(path, plan, p.id, rep.variant_list);
+    rep.summaries = std::move(fin.summaries);
     rep.unadapted = 0;
-    for (const auto& c : fin.final_counts()) rep.unadapted += c.unadapted;
+    for (const auto& c : fin.counts) rep.unadapted += c.unadapted;
   }
   comm.barrier();
   rep.complete = true;

@@ -28,8 +28,9 @@ void write_adaptation_group(h5::Group& root, AdaptationRule rule,
       .set_attribute("description", rule == AdaptationRule::kCrossover
                                         ? "gain crossover frequency of the driver's loop"
                                         : "natural frequency of the least damped mode");
-  (void)ag.create_dataset<double>("gain_factor", {V, N}, "1");
-  (void)ag.create_dataset<std::uint8_t>("adapted", {V, N}, {}, std::uint8_t{0});
+  // Written block by block during the sweep: fixed storage, like /runs.
+  (void)ag.create_fixed_dataset<double>("gain_factor", {V, N}, "1");
+  (void)ag.create_fixed_dataset<std::uint8_t>("adapted", {V, N}, {}, std::uint8_t{0});
 }
 
 void write_variants_attributes(h5::Group& root, const Config& cfg, AdaptationRule rule) {
@@ -117,10 +118,20 @@ SdlpSource sdlp_from_file(const h5::Group& runs, const SweepPlan& plan, std::siz
 
 }  // namespace
 
-void check_output(const std::string& path, StartMode mode, bool force) {
+std::string creating_path(const std::string& path) {
+  return part_path(path) + ".new";
+}
+
+std::string finishing_path(const std::string& path) {
+  return part_path(path) + ".finish";
+}
+
+StartMode check_output(const std::string& path, StartMode mode, bool force) {
   const std::string part = part_path(path);
+  const bool was_creating = fs::exists(creating_path(path));  // killed while creating
   if (mode == StartMode::resume) {
-    if (fs::exists(part)) return;
+    if (fs::exists(part)) return StartMode::resume;
+    if (was_creating) return StartMode::fresh;
     if (fs::exists(path))
       throw SweepFileError("nothing to resume: '" + path + "' exists and there is no '" + part +
                            "' of an interrupted sweep");
@@ -136,12 +147,33 @@ void check_output(const std::string& path, StartMode mode, bool force) {
                            "starts again");
     fs::remove(part);
   }
+  return StartMode::fresh;
+}
+
+void remove_leftovers(const std::string& path) {
+  fs::remove(creating_path(path));   // a kill while creating: nothing computed yet
+  fs::remove(finishing_path(path));  // a kill while finishing: the .part is still whole
+}
+
+void SweepWriter::create(const std::string& path, const ResultsHeader& header, const Config& cfg,
+                         const std::vector<SweepVariant>& variants, const SweepContext& ctx,
+                         const SweepPlan& plan, const CheckpointIdentity& id) {
+  try {
+    SweepWriter w(path, header, cfg, variants, ctx, plan, id);
+    w.w_.close();
+    h5::test_io_delay();
+    fs::rename(creating_path(path), part_path(path));
+  } catch (...) {
+    std::error_code ec;
+    fs::remove(creating_path(path), ec);
+    throw;
+  }
 }
 
 SweepWriter::SweepWriter(const std::string& path, const ResultsHeader& header, const Config& cfg,
                          const std::vector<SweepVariant>& variants, const SweepContext& ctx,
                          const SweepPlan& plan, const CheckpointIdentity& id)
-    : w_(path, header, ResultsWriter::Mode::checkpointed), plan_(plan) {
+    : w_(path, header, ResultsWriter::Mode::checkpointed, creating_path(path)), plan_(plan) {
   h5::Group root = w_.file().root();
   w_.write_drivers(*ctx.drivers);
   w_.write_variants(variants_table(cfg, variants));
@@ -155,7 +187,6 @@ SweepWriter::SweepWriter(const std::string& path, const ResultsHeader& header, c
     adapted_set_ = root.open_dataset("adaptation/adapted");
   }
   done_on_open_.assign(plan.blocks(), 0);
-  w_.flush();
 }
 
 namespace {
@@ -215,31 +246,60 @@ void SweepWriter::write_nothing() {
 }
 
 void SweepWriter::checkpoint() {
-  w_.flush();  // the pending blocks' cells and counts are on disk
+  w_.file().sync();  // the pending blocks' cells and counts are on disk
   cp_->mark_done(pending_);
   pending_.clear();
 }
 
-std::vector<VariantSummary> SweepWriter::finish(const std::vector<SweepVariant>& variants) {
-  checkpoint();
-  w_.flush();
-  const std::vector<std::uint8_t> done = cp_->read_done();
+namespace {
+
+// Reads the finished .part (never writing it): every block done, the merged counts and the
+// per-variant summaries.
+FinishedSweep summarize_part(const std::string& path, const SweepPlan& plan,
+                             const CheckpointIdentity& id,
+                             const std::vector<SweepVariant>& variants) {
+  const std::string part = part_path(path);
+  const h5::File file = h5::File::open(part);
+  const Checkpoint cp = Checkpoint::open(file);
+  const std::string diff = identity_difference(cp.identity(), id);
+  if (!diff.empty())
+    throw SweepFileError("cannot finish '" + part + "': it is another sweep (" + diff + ")");
+  const std::vector<std::uint8_t> done = cp.read_done();
   const auto missing = std::count(done.begin(), done.end(), std::uint8_t{0});
-  if (missing > 0)
-    throw std::logic_error("SweepWriter::finish: " + std::to_string(missing) +
-                           " blocks are not done");
-  counts_ = reduce_counts(*cp_, plan_);
-  const std::vector<VariantCounts>& counts = counts_;
-  h5::Group root = w_.file().root();
-  const h5::Group runs = root.open_group("runs");
-  std::vector<VariantSummary> sums;
-  for (std::size_t v = 0; v < plan_.variants; ++v)
-    sums.push_back(summarize_variant(counts[v], sdlp_from_file(runs, plan_, v),
-                                     variants[v].config.simulation.divergence_bound_ft));
-  w_.write_summary(to_summary(sums));
-  write_summary_counts(root, sums, counts);
-  w_.finish();
-  return sums;
+  if (missing > 0 || done.size() != plan.blocks())
+    throw std::logic_error("finish_sweep: " + std::to_string(missing) + " blocks are not done");
+  FinishedSweep out;
+  out.counts = reduce_counts(cp, plan);
+  const h5::Group runs = file.root().open_group("runs");
+  for (std::size_t v = 0; v < plan.variants; ++v)
+    out.summaries.push_back(summarize_variant(out.counts[v], sdlp_from_file(runs, plan, v),
+                                              variants[v].config.simulation.divergence_bound_ft));
+  return out;
+}
+
+}  // namespace
+
+FinishedSweep finish_sweep(const std::string& path, const SweepPlan& plan,
+                           const CheckpointIdentity& id,
+                           const std::vector<SweepVariant>& variants) {
+  FinishedSweep out = summarize_part(path, plan, id, variants);
+  const std::string copy = finishing_path(path);
+  try {
+    fs::copy_file(part_path(path), copy, fs::copy_options::overwrite_existing);
+    h5::test_io_delay();
+    ResultsWriter w(path, ResultsWriter::ResumeTag{}, nullptr, copy);
+    w.write_summary(to_summary(out.summaries));
+    h5::Group root = w.file().root();
+    write_summary_counts(root, out.summaries, out.counts);
+    w.finish();  // complete = 1, renamed to path
+  } catch (...) {
+    std::error_code ec;
+    fs::remove(copy, ec);
+    throw;
+  }
+  h5::test_io_delay();
+  fs::remove(part_path(path));
+  return out;
 }
 
 }  // namespace drivepop::analysis

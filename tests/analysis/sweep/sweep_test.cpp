@@ -340,7 +340,7 @@ TEST_F(Sweep, ADamagedPartFileIsReportedInOneLine) {
   std::atomic<int> polls{0};
   o.cancelled = [&] { return ++polls > 3; };
   ASSERT_FALSE(analysis::run_sweep(*cfg_, *drivers_, p, o).complete);
-  // What a SIGKILL during a flush can leave: the file cut short.
+  // A file cut short (a full disk, a bad copy; a kill cannot do this: writer_test.cpp).
   fs::resize_file(analysis::part_path(p), fs::file_size(analysis::part_path(p)) / 3);
   o.resume = true;
   o.cancelled = nullptr;

@@ -24,6 +24,17 @@
 // 1-D dataset made a scale by Dataset::make_scale() names a dimension and holds its coordinate
 // values; Dataset::attach_scale() ties one axis of another dataset to it.
 //
+// Fixed storage (create_fixed_dataset(), for files that are checkpointed while written, see
+// docs/distributed.md "Crash consistency"): contiguous, unfiltered, allocated and filled at
+// creation, no object times; a later write_slab() of such a dataset writes raw bytes at a
+// fixed file address and changes no HDF5 metadata.
+//
+// Test-only hooks, inert unless their environment variable is set (tests/app/torture_test.cpp):
+// DRIVEPOP_TEST_IO_DELAY_US=n sleeps n microseconds after every dataset write (whole or slab)
+// and before and after every flush (so that a kill lands inside the write path);
+// DRIVEPOP_TEST_H5_WRITE_LOG=prefix opens every "*.part" file opened read-write through HDF5's log
+// driver, which lists every write's address range in "<prefix><n>.log".
+//
 // Not thread-safe: use one HDF5 object from one thread at a time (a sweep funnels its rows to
 // one writer). Libraries throw; only app/ turns errors into exit codes.
 
@@ -153,6 +164,9 @@ using DatatypeHandle = Handle<H5Tclose>;
 void set_collective_writes(bool on) noexcept;
 bool collective_writes() noexcept;
 
+// The DRIVEPOP_TEST_IO_DELAY_US hook (top of this header): sleeps that long, or returns at once.
+void test_io_delay();
+
 // ---- element types ------------------------------------------------------------------------
 
 // Numeric element types of datasets. Stored little-endian: double as IEEE F64LE, integers as
@@ -255,6 +269,9 @@ class Dataset final : public Object {
   bool is_chunked() const;
   bool has_filter(H5Z_filter_t filter) const;  // e.g. H5Z_FILTER_DEFLATE, H5Z_FILTER_SHUFFLE
   bool is_string() const;
+  // A contiguous dataset's raw data in the file: byte offset and size (size 0 when it has no
+  // storage yet; std::logic_error for a chunked or compact dataset).
+  std::pair<haddr_t, hsize_t> raw_extent() const;
 
   template <Element T>
   Array<T> read() const;
@@ -348,6 +365,12 @@ class Group final : public Object {
   Dataset create_dataset(std::string_view name, const std::vector<hsize_t>& dims,
                          std::string_view units = {}, std::optional<T> fill = std::nullopt,
                          const std::vector<hsize_t>& chunk = {});
+  // A dataset of fixed storage (see the top of this header): contiguous, unfiltered, allocated
+  // at creation (H5D_ALLOC_TIME_EARLY) and filled with fill (default as above), object times
+  // not tracked. Its slab writes touch raw data only.
+  template <Element T>
+  Dataset create_fixed_dataset(std::string_view name, const std::vector<hsize_t>& dims,
+                               std::string_view units = {}, std::optional<T> fill = std::nullopt);
 
   template <Element T>
   Array<T> read(std::string_view name) const {
@@ -382,6 +405,9 @@ class File {
   Group root() const;
   // Flushes HDF5's buffers of the whole file to disk (H5Fflush, global scope).
   void flush();
+  // flush(), then fsync(2) of the file (serial driver; the MPI-IO driver's flush syncs
+  // already): what was written before is on the storage device, not only in the page cache.
+  void sync();
   // Closes the file now (throws on failure); objects still open keep it alive in HDF5 until
   // they are closed too (default "weak" close degree).
   void close() { handle_.close(path_); }

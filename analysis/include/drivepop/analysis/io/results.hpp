@@ -162,13 +162,18 @@ class ResultsWriter {
   // writes the root attributes with complete = 0 and, as numeric root attributes named by
   // their keys, the un-swept numeric parameters of header.config_text (a non-empty text that
   // is not a drivepop configuration throws std::invalid_argument).
-  ResultsWriter(const std::string& path, const ResultsHeader& header, Mode mode = Mode::in_place);
+  // write_path (checkpointed only): the file to create instead of "<path>.part" (a sweep
+  // creates "<path>.part.new" and renames it to "<path>.part" once it is complete and closed).
+  ResultsWriter(const std::string& path, const ResultsHeader& header, Mode mode = Mode::in_place,
+                const std::string& write_path = {});
   // Reopens the kept "<path>.part" of an unfinished checkpointed write, read-write, with its
   // /runs datasets (Mode::checkpointed). Throws h5::Error if HDF5 cannot open it, FormatError
   // if it is not a results file with /runs.
   // With mpi_comm (a pointer to an MPI_Comm): opened on every rank with parallel HDF5, for
-  // collective slab writes (h5::File::open_parallel).
-  ResultsWriter(const std::string& path, ResumeTag, const void* mpi_comm = nullptr);
+  // collective slab writes (h5::File::open_parallel). write_path: the file to open instead of
+  // "<path>.part" (a sweep's finishing copy); finish() renames it to path.
+  ResultsWriter(const std::string& path, ResumeTag, const void* mpi_comm = nullptr,
+                const std::string& write_path = {});
   // Unfinished: in_place and checkpointed close the file as it is (complete = 0); atomic
   // removes the .part.
   ~ResultsWriter();
@@ -179,12 +184,14 @@ class ResultsWriter {
   void write_drivers(const std::vector<engine::Driver>& drivers);
   // /variants/<parameter> (V) with units and /variants/label (V).
   void write_variants(const Variants& variants);
-  // Creates every /runs dataset, shape (V, N, R) (R = 1 included), chunked and filled with NaN
-  // (diverged 0, samples -1) so that unwritten cells are recognisable, and the dimension
-  // scales of /drivers, /variants and /runs. chunk_drivers > 0: chunks of (1, chunk_drivers, R),
-  // one per block of a sweep that writes (one variant, chunk_drivers drivers, every replicate)
-  // at a time, so that each compressed chunk is written once, never read back and rewritten;
-  // 0: the layer's default chunks.
+  // Creates every /runs dataset, shape (V, N, R) (R = 1 included), filled with NaN (diverged 0,
+  // samples -1) so that unwritten cells are recognisable, and the dimension scales of
+  // /drivers, /variants and /runs. Mode::checkpointed: fixed storage (h5.hpp,
+  // create_fixed_dataset: contiguous, unfiltered, allocated at creation), so that writing
+  // cells later changes no HDF5 metadata (docs/distributed.md, "Crash consistency");
+  // chunk_drivers is then ignored. Otherwise chunked and compressed from the layer's threshold:
+  // chunk_drivers > 0: chunks of (1, chunk_drivers, R), one per block of (one variant,
+  // chunk_drivers drivers, every replicate); 0: the layer's default chunks.
   void create_runs(std::size_t variants, std::size_t drivers, std::size_t replicates = 1,
                    std::size_t chunk_drivers = 0);
   // Writes one block of cells (see RunBlock). linear has one row per driver of the block (it
@@ -199,6 +206,9 @@ class ResultsWriter {
   void write_summary(const Summary& summary);
 
   void flush();
+  // Closes an unfinished file now (flushed, complete = 0), throwing if HDF5 refuses; the
+  // writer cannot be used afterwards (what the destructor does, with errors reported).
+  void close();
   // Labels the file (dimension scales on every matching dataset of the labelled groups, the
   // variants' coordinates in /runs and /summary, a factorial grid's grid_axes/grid_shape),
   // throws std::logic_error if a dataset of those groups still lacks a description or a scale,

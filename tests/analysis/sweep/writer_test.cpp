@@ -1,0 +1,245 @@
+// The sweep writer's crash consistency (docs/distributed.md, "Crash consistency"): once a
+// sweep's .part exists, a session writes nothing to it but the raw data of the datasets it
+// fills (cells, adaptation, checkpoint) and HDF5's superblock, whose only change is the
+// "open for writing" flag; a kill while the file is created or finished leaves nothing a resume
+// could mistake for progress, and the resume still ends with the uninterrupted run's bits.
+#include "drivepop/analysis/sweep/writer.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <unistd.h>
+
+#include "drivepop/analysis/config/config.hpp"
+#include "drivepop/analysis/io/h5.hpp"
+#include "drivepop/analysis/io/results.hpp"
+#include "drivepop/analysis/sweep/sweep.hpp"
+#include "drivepop/engine/measures.hpp"
+
+namespace fs = std::filesystem;
+using namespace drivepop;
+namespace h5 = drivepop::analysis::h5;
+
+namespace {
+
+fs::path temp_dir() {
+  const fs::path dir =
+      fs::temp_directory_path() / ("drivepop_writer_test_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  return dir;
+}
+
+// 3 speeds x 30 drivers, 2 replicates of 6 s, crossover adaptation (so /adaptation is
+// written block by block too).
+analysis::Config study() {
+  analysis::Config c;
+  c.seed = 9;
+  c.simulation.warmup_s = 1.0;
+  c.simulation.duration_s = 6.0;
+  c.replicates = 2;
+  c.population.n = 30;
+  c.population.adaptation = "crossover";
+  c.sweep_axes = {{"vehicle.speed_ft_per_s", {50.0, 90.0, 130.0}}};
+  return c;
+}
+
+using Extent = std::pair<std::uint64_t, std::uint64_t>;  // [begin, end) in bytes
+
+// The raw-data byte ranges of the datasets a sweep writes while it runs.
+std::vector<Extent> written_extents(const std::string& path) {
+  const h5::File f = h5::File::open(path);
+  const h5::Group root = f.root();
+  std::vector<std::string> names = {"checkpoint/block_done", "checkpoint/block_counts",
+                                    "adaptation/gain_factor", "adaptation/adapted"};
+  for (const auto& n : root.open_group("runs").children())
+    if (root.open_dataset("runs/" + n).dims().size() == 3) names.push_back("runs/" + n);
+  std::vector<Extent> out;
+  for (const auto& n : names) {
+    const auto [offset, size] = root.open_dataset(n).raw_extent();
+    EXPECT_GT(size, 0u) << n << " is not allocated at creation";
+    out.emplace_back(offset, offset + size);
+  }
+  return out;
+}
+
+bool inside(const Extent& w, const std::vector<Extent>& raw) {
+  return std::any_of(raw.begin(), raw.end(),
+                     [&](const Extent& r) { return w.first >= r.first && w.second <= r.second; });
+}
+
+std::string bytes_of(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// The file's bytes outside the raw extents (its HDF5 metadata and the raw data of datasets
+// written at creation only).
+std::string metadata_of(const std::string& path, const std::vector<Extent>& raw) {
+  std::string b = bytes_of(path);
+  for (const auto& [begin, end] : raw)
+    std::fill(b.begin() + static_cast<std::ptrdiff_t>(std::min<std::uint64_t>(begin, b.size())),
+              b.begin() + static_cast<std::ptrdiff_t>(std::min<std::uint64_t>(end, b.size())),
+              '\0');
+  return b;
+}
+
+// The write ranges in HDF5 log-driver files ("<begin>-<end> (<n> bytes) (<type>) Written").
+std::vector<Extent> logged_writes(const fs::path& dir, const std::string& prefix, int* logs) {
+  std::vector<Extent> out;
+  *logs = 0;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind(prefix, 0) != 0 || e.path().extension() != ".log") continue;
+    ++*logs;
+    std::ifstream in(e.path());
+    for (std::string line; std::getline(in, line);) {
+      if (line.find("Written") == std::string::npos) continue;
+      std::istringstream is(line);
+      std::uint64_t begin = 0, last = 0;
+      char dash = 0;
+      is >> begin >> dash >> last;
+      EXPECT_EQ(dash, '-') << line;
+      out.emplace_back(begin, last + 1);
+    }
+  }
+  return out;
+}
+
+void expect_same_results(const std::string& a, const std::string& b) {
+  const analysis::ResultsReader ra(a), rb(b);
+  ASSERT_TRUE(ra.info().complete);
+  const analysis::RunsData x = ra.runs(), y = rb.runs();
+  ASSERT_EQ(x.measures.size(), y.measures.size());
+  for (std::size_t i = 0; i < x.measures.size(); ++i) {
+    ASSERT_TRUE(engine::bitwise_equal(x.measures[i], y.measures[i])) << "cell " << i;
+    ASSERT_EQ(std::memcmp(&x.linear[i], &y.linear[i], sizeof x.linear[i]), 0) << "cell " << i;
+  }
+  EXPECT_EQ(ra.summary().sdlp_p95.value, rb.summary().sdlp_p95.value);
+  EXPECT_EQ(ra.summary().stable_fraction.ci_low, rb.summary().stable_fraction.ci_low);
+}
+
+class SweepWriterCrash : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    cfg_ = new analysis::Config(study());
+    drivers_ = new std::vector<engine::Driver>(analysis::study_drivers(*cfg_));
+    ref_ = new std::string((temp_dir() / "ref.h5").string());
+    fs::remove(*ref_);
+    analysis::SweepOptions o;
+    o.block_drivers = 4;
+    ASSERT_TRUE(analysis::run_sweep(*cfg_, *drivers_, *ref_, o).complete);
+  }
+  static void TearDownTestSuite() {
+    fs::remove_all(temp_dir());
+    delete cfg_;
+    delete drivers_;
+    delete ref_;
+  }
+  // A session of the sweep at `out` that stops after `blocks` checkpoint polls (0: runs on).
+  static analysis::SweepReport session(const std::string& out, bool resume, int blocks) {
+    analysis::SweepOptions o;
+    o.block_drivers = 4;
+    o.resume = resume;
+    auto polls = std::make_shared<std::atomic<int>>(0);
+    if (blocks > 0) o.cancelled = [polls, blocks] { return ++*polls > blocks; };
+    return analysis::run_sweep(*cfg_, *drivers_, out, o);
+  }
+  static analysis::Config* cfg_;
+  static std::vector<engine::Driver>* drivers_;
+  static std::string* ref_;
+};
+analysis::Config* SweepWriterCrash::cfg_ = nullptr;
+std::vector<engine::Driver>* SweepWriterCrash::drivers_ = nullptr;
+std::string* SweepWriterCrash::ref_ = nullptr;
+
+}  // namespace
+
+TEST_F(SweepWriterCrash, ASessionWritesOnlyRawDataAndTheSuperblockFlag) {
+  const fs::path dir = temp_dir();
+  const std::string out = (dir / "raw.h5").string(), part = analysis::part_path(out);
+  const std::string prefix = "raw_session_";
+  ::setenv("DRIVEPOP_TEST_H5_WRITE_LOG", (dir / prefix).c_str(), 1);
+  ASSERT_FALSE(session(out, false, 5).complete);
+  const std::vector<Extent> raw = written_extents(part);
+  const std::string after_first = metadata_of(part, raw);
+  ASSERT_FALSE(session(out, true, 7).complete);
+  const std::string after_second = metadata_of(part, raw);
+  ASSERT_TRUE(session(out, true, 0).complete);  // the finish reads the .part, writes a copy
+  ::unsetenv("DRIVEPOP_TEST_H5_WRITE_LOG");
+  expect_same_results(out, *ref_);
+  // The metadata of the .part after more blocks are the bytes they were (the superblock's
+  // open-for-writing flag is cleared again by a clean close).
+  EXPECT_TRUE(after_first == after_second) << "HDF5 metadata of the .part changed in a session";
+  int logs = 0;
+  const std::vector<Extent> writes = logged_writes(dir, prefix, &logs);
+  // The read-write opens of the .part: the first session's, the second session's resume check
+  // and run, the third's (the finish opens the .part read-only).
+  EXPECT_GE(logs, 4);
+  std::size_t superblock = 0, in_raw = 0;
+  for (const Extent& w : writes) {
+    if (w == Extent{0, 96}) {
+      ++superblock;
+    } else {
+      EXPECT_TRUE(inside(w, raw)) << "a write of bytes [" << w.first << ", " << w.second
+                                  << ") outside the raw data of the datasets a sweep fills";
+      ++in_raw;
+    }
+  }
+  EXPECT_GT(in_raw, 50u);  // the blocks' cells were written (through these logs)
+  EXPECT_EQ(superblock, 2u * static_cast<std::size_t>(logs));  // open and close, each open
+}
+
+TEST_F(SweepWriterCrash, FixedStorageIsContiguousUnfilteredAndAllocatedAtCreation) {
+  const std::string out = (temp_dir() / "fixed.h5").string();
+  ASSERT_FALSE(session(out, false, 1).complete);
+  const h5::File f = h5::File::open(analysis::part_path(out));
+  const h5::Dataset sdlp = f.root().open_dataset("runs/sdlp");
+  EXPECT_FALSE(sdlp.is_chunked());
+  EXPECT_FALSE(sdlp.has_filter(H5Z_FILTER_DEFLATE));
+  EXPECT_EQ(sdlp.raw_extent().second, 3u * 30u * 2u * sizeof(double));
+  const auto counts = f.root().open_dataset("checkpoint/block_counts").raw_extent();
+  EXPECT_EQ(counts.second, 3u * 8u * analysis::VariantCounts::kFields * sizeof(std::int64_t));
+  // Unwritten cells hold the fill values from creation on.
+  const auto samples = f.root().read<std::int64_t>("runs/samples");
+  EXPECT_EQ(samples.data.back(), -1);
+}
+
+TEST_F(SweepWriterCrash, AKillWhileCreatingLeavesNoPartAndTheResumeStartsAfresh) {
+  const std::string out = (temp_dir() / "creating.h5").string();
+  // What a kill while creating leaves: a .part.new cut short, no .part.
+  std::ofstream(analysis::creating_path(out)) << bytes_of(*ref_).substr(0, 700);
+  EXPECT_EQ(analysis::check_output(out, analysis::StartMode::resume, false),
+            analysis::StartMode::fresh);
+  EXPECT_TRUE(fs::exists(analysis::creating_path(out)));  // a check changes nothing
+  ASSERT_TRUE(session(out, true, 0).complete);
+  EXPECT_FALSE(fs::exists(analysis::creating_path(out)));
+  expect_same_results(out, *ref_);
+  // Without a .part.new there is nothing to resume.
+  EXPECT_THROW((void)analysis::check_output((temp_dir() / "none.h5").string(),
+                                            analysis::StartMode::resume, false),
+               analysis::SweepFileError);
+}
+
+TEST_F(SweepWriterCrash, ALeftoverFinishingCopyIsDiscardedAndTheResumeFinishes) {
+  const std::string out = (temp_dir() / "finishing.h5").string();
+  const std::string part = analysis::part_path(out), copy = analysis::finishing_path(out);
+  ASSERT_FALSE(session(out, false, 3).complete);
+  const std::string before = bytes_of(part);
+  // What a kill inside a finish leaves beside the .part: its copy, cut short, never renamed.
+  std::ofstream(copy) << before.substr(0, before.size() / 2);
+  ASSERT_TRUE(session(out, true, 0).complete);
+  EXPECT_FALSE(fs::exists(copy));
+  EXPECT_FALSE(fs::exists(part));
+  expect_same_results(out, *ref_);
+}

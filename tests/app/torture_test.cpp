@@ -1,0 +1,128 @@
+// A sweep SIGKILLed 20 to 45 times, at moments spread over its creation, its run and its finish,
+// many of them inside an HDF5 write or flush (tests/app/kill_torture.hpp), resumed after each kill:
+// no kill leaves a .part that cannot be resumed or whose HDF5 metadata changed, and the final
+// /runs, /summary and per-block counts are bit for bit those of the uninterrupted sweep.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "drivepop/analysis/io/results.hpp"
+#include "drivepop/engine/measures.hpp"
+
+#include "kill_torture.hpp"
+#include "run_binary.hpp"
+
+namespace fs = std::filesystem;
+using drivepop::analysis::ResultsReader;
+
+namespace {
+
+void expect_same_bits(const std::string& a, const std::string& b) {
+  const ResultsReader ra(a), rb(b);
+  ASSERT_TRUE(ra.info().complete) << a;
+  const auto x = ra.runs(), y = rb.runs();
+  ASSERT_EQ(x.measures.size(), y.measures.size());
+  for (std::size_t i = 0; i < x.measures.size(); ++i) {
+    ASSERT_TRUE(drivepop::engine::bitwise_equal(x.measures[i], y.measures[i])) << "cell " << i;
+    ASSERT_EQ(std::memcmp(&x.linear[i], &y.linear[i], sizeof x.linear[i]), 0) << "cell " << i;
+  }
+  const auto s = ra.summary(), t = rb.summary();
+  EXPECT_EQ(s.sdlp_p50.value, t.sdlp_p50.value);
+  EXPECT_EQ(s.sdlp_p95.ci_high, t.sdlp_p95.ci_high);
+  EXPECT_EQ(s.stable_fraction.value, t.stable_fraction.value);
+  EXPECT_EQ(s.lane_exceed_prob.ci_low, t.lane_exceed_prob.ci_low);
+  EXPECT_EQ(ra.file().root().read<std::int64_t>("checkpoint/block_counts").data,
+            rb.file().root().read<std::int64_t>("checkpoint/block_counts").data);
+  EXPECT_EQ(ra.file().root().read<double>("adaptation/gain_factor").data,
+            rb.file().root().read<double>("adaptation/gain_factor").data);
+}
+
+}  // namespace
+
+TEST(SweepTorture, KilledAtManyMomentsItResumesToTheSameBits) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("drivepop_sweep_torture_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  // 60 drivers x 3 speeds of 11 s, blocks of 2 drivers: 90 blocks, each written, flushed and
+  // checkpointed on its own; adaptation on, so /adaptation is written block by block too.
+  std::ofstream(dir / "c.toml") << "seed = 5\n[simulation]\nwarmup_s = 1.0\nduration_s = 10.0\n"
+                                   "[population]\nn = 60\nadaptation = \"crossover\"\n"
+                                   "[[sweep.axis]]\nparameter = \"vehicle.speed_ft_per_s\"\n"
+                                   "values = [50.0, 90.0, 130.0]\n";
+  const std::string cfg = (dir / "c.toml").string(), ref = (dir / "ref.h5").string();
+  const std::string out = (dir / "k.h5").string();
+  const auto r = drivepop::test::run("sweep -q " + cfg + " --block-drivers 2 --out " + ref);
+  ASSERT_EQ(r.status, 0) << r.out;
+  std::string target = out;
+  const drivepop::test::Launch launch = [&](bool resume) {
+    const pid_t pid = ::fork();
+    if (pid == 0) {
+      ::setpgid(0, 0);
+      ::setenv("DRIVEPOP_TEST_CHECKPOINT_EVERY_BLOCK", "1", 1);
+      ::setenv("DRIVEPOP_TEST_IO_DELAY_US", "1000", 1);
+      ::freopen("/dev/null", "w", stdout);
+      ::freopen("/dev/null", "w", stderr);
+      std::vector<const char*> argv = {DRIVEPOP_BINARY,   "sweep", "-q",
+                                       cfg.c_str(),       "--out", target.c_str(),
+                                       "--block-drivers", "2"};
+      if (resume) argv.push_back("--resume");
+      argv.push_back(nullptr);
+      ::execv(DRIVEPOP_BINARY, const_cast<char* const*>(argv.data()));
+      ::_exit(127);
+    }
+    ::setpgid(pid, pid);  // also here: a kill may come before the child ran at all
+    return pid;
+  };
+  // The kill moments are fractions of an uninterrupted session with the hooks (T, about 2.5 s
+  // here; longer under sanitizers): the hooks alone must not change the bits either.
+  target = (dir / "timed.h5").string();
+  const auto t0 = std::chrono::steady_clock::now();
+  int st = 0;
+  ::waitpid(launch(false), &st, 0);
+  const double T = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ASSERT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0);
+  expect_same_bits(target, ref);
+  target = out;
+  // About 30 to 45 kills: 3 early ones (starting, sampling the population), 3 as soon as the
+  // file being created appears, then delays cycling through the run while more than 4 blocks
+  // are left (at most 40 kills), then 6 inside the finish (0 to 40 ms after its copy appears:
+  // summary, labels, flush, rename). The IO delay (1 ms a write or flush) puts most kill
+  // moments inside the write path.
+  const std::string creating = drivepop::analysis::creating_path(out);
+  const std::string finishing = drivepop::analysis::finishing_path(out);
+  int in_finish = 0;
+  const drivepop::test::NextKill next = [&, T](const drivepop::test::TortureOutcome& o) {
+    using drivepop::test::KillAt;
+    const int k = o.kills;
+    if (k < 3) return KillAt{T * (0.008 + 0.006 * k), ""};
+    if (k < 6 && o.blocks < 0) return KillAt{0.003 * (k - 3), creating};
+    if (k < 40 && !o.all_done && (o.blocks < 0 || o.blocks - o.blocks_done_last > 4))
+      return KillAt{T * (0.06 + 0.02 * ((k * 7) % 8)), ""};
+    const double offsets[] = {0.0, 0.003, 0.008, 0.015, 0.025, 0.040};
+    if (in_finish < 6) return KillAt{offsets[in_finish++], finishing};
+    return KillAt{};
+  };
+  const auto t = drivepop::test::kill_torture(launch, out, next);
+  std::printf(
+      "T %.2f s, kills %d: before any file %d, creating %d, running %d, finishing %d; blocks done "
+      "%d..%d\n",
+      T, t.kills, t.before_any_file, t.while_creating, t.while_running, t.while_finishing,
+      t.blocks_done_min, t.blocks_done_max);
+  ASSERT_EQ(t.last_status, 0);
+  EXPECT_GE(t.kills, 20);
+  EXPECT_GE(t.while_running, 10);
+  EXPECT_GE(t.before_any_file + t.while_creating, 1);  // the start was hit
+  EXPECT_GE(t.while_finishing, 1);                     // and the finish
+  EXPECT_FALSE(fs::exists(drivepop::analysis::part_path(out)));
+  expect_same_bits(out, ref);
+  fs::remove_all(dir);
+}
