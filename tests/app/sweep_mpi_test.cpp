@@ -2,7 +2,9 @@
 // writes its blocks' hyperslabs of the one file collectively; /runs, /summary and the
 // per-block counts are bit for bit those of the serial sweep for 2 and 3 ranks and any thread
 // count; a distributed sweep killed mid-way resumes (with other rank counts too) to the same
-// bits. In the default (serial) build these tests are skipped: there is no MPI to test.
+// bits, also when killed again and again, inside its writes and flushes, its creation and its
+// finish (the kill torture of tests/app/kill_torture.hpp with 2 ranks). In the default (serial)
+// build these tests are skipped: there is no MPI to test.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -20,6 +22,7 @@
 #include "drivepop/analysis/io/results.hpp"
 #include "drivepop/engine/measures.hpp"
 
+#include "kill_torture.hpp"
 #include "run_binary.hpp"
 
 namespace fs = std::filesystem;
@@ -158,5 +161,67 @@ TEST_F(SweepMpi, KilledDistributedSweepResumesToTheSameBits) {
   // Resume with 3 ranks: the blocks not done are split anew.
   const Result r = run_mpi(3, args("k.h5", "--duration 4000 --resume"));
   ASSERT_EQ(r.status, 0) << r.out;
+  expect_same_bits(out, path("serial.h5"));
+}
+
+TEST_F(SweepMpi, KilledAtManyMomentsTwoRanksResumeToTheSameBits) {
+  // 60 drivers x 3 speeds, blocks of 2 drivers (90 blocks, 45 collective rounds), a checkpoint
+  // after every round and 1 ms inside every write and flush (the test-only hooks).
+  std::ofstream(dir_ / "t.toml") << "seed = 5\n[simulation]\nwarmup_s = 1.0\nduration_s = 10.0\n"
+                                    "[population]\nn = 60\nadaptation = \"crossover\"\n"
+                                    "[[sweep.axis]]\nparameter = \"vehicle.speed_ft_per_s\"\n"
+                                    "values = [50.0, 90.0, 130.0]\n";
+  const std::string common = "sweep -q " + path("t.toml") + " --block-drivers 2 --threads 1 --out ";
+  ASSERT_EQ(run(common + path("serial.h5")).status, 0);
+  const std::string out = path("k.h5");
+  std::string target = path("timed.h5");
+  const drivepop::test::Launch launch = [&](bool resume) {
+    const pid_t pid = fork();
+    if (pid == 0) {
+      ::setpgid(0, 0);
+      ::freopen("/dev/null", "w", stdout);
+      ::freopen("/dev/null", "w", stderr);
+      const std::string cmd =
+          "DRIVEPOP_TEST_CHECKPOINT_EVERY_BLOCK=1 DRIVEPOP_TEST_IO_DELAY_US=1000 " + mpirun(2) +
+          "-x DRIVEPOP_TEST_CHECKPOINT_EVERY_BLOCK -x DRIVEPOP_TEST_IO_DELAY_US " +
+          DRIVEPOP_BINARY + " " + common + target + (resume ? " --resume" : "");
+      ::execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+      ::_exit(127);
+    }
+    ::setpgid(pid, pid);
+    return pid;
+  };
+  const auto gone = [&] {
+    const auto t1 = std::chrono::steady_clock::now();
+    while (process_with(out) && std::chrono::steady_clock::now() - t1 < std::chrono::seconds(30))
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    ASSERT_FALSE(process_with(out)) << "ranks of a killed sweep still run";
+  };
+  const auto t0 = std::chrono::steady_clock::now();
+  int st = 0;
+  ::waitpid(launch(false), &st, 0);
+  const double T = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ASSERT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0);
+  expect_same_bits(target, path("serial.h5"));
+  target = out;
+  // 2 kills while mpirun starts, 1 as the file being created appears, the run (at most 12
+  // kills in all), then 2 inside the finish on rank 0.
+  int in_finish = 0;
+  const drivepop::test::NextKill next = [&, T](const drivepop::test::TortureOutcome& o) {
+    using drivepop::test::KillAt;
+    const int k = o.kills;
+    if (k < 2) return KillAt{T * (0.05 + 0.1 * k), ""};
+    if (k < 3 && o.blocks < 0) return KillAt{0.0, drivepop::analysis::creating_path(out)};
+    if (k < 12 && !o.all_done && (o.blocks < 0 || o.blocks - o.blocks_done_last > 6))
+      return KillAt{T * (0.3 + 0.1 * (k % 4)), ""};
+    if (in_finish < 2) return KillAt{0.005 * in_finish++, drivepop::analysis::finishing_path(out)};
+    return KillAt{};
+  };
+  const auto t = drivepop::test::kill_torture(launch, out, next, gone);
+  std::printf("T %.2f s, kills %d: before any file %d, creating %d, running %d, finishing %d\n", T,
+              t.kills, t.before_any_file, t.while_creating, t.while_running, t.while_finishing);
+  ASSERT_EQ(t.last_status, 0);
+  EXPECT_GE(t.kills, 6);
+  EXPECT_GE(t.while_running, 3);
   expect_same_bits(out, path("serial.h5"));
 }
