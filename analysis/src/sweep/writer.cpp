@@ -160,6 +160,9 @@ void SweepWriter::create(const std::string& path, const ResultsHeader& header, c
                          const SweepPlan& plan, const CheckpointIdentity& id) {
   try {
     SweepWriter w(path, header, cfg, variants, ctx, plan, id);
+    w.cp_.reset();  // every object closed first: w_.close() then really closes the file
+    w.factor_set_.reset();
+    w.adapted_set_.reset();
     w.w_.close();
     h5::test_io_delay();
     fs::rename(creating_path(path), part_path(path));
@@ -289,9 +292,11 @@ FinishedSweep finish_sweep(const std::string& path, const SweepPlan& plan,
     h5::test_io_delay();
     ResultsWriter w(path, ResultsWriter::ResumeTag{}, nullptr, copy);
     w.write_summary(to_summary(out.summaries));
-    h5::Group root = w.file().root();
-    write_summary_counts(root, out.summaries, out.counts);
-    w.finish();  // complete = 1, renamed to path
+    {
+      h5::Group root = w.file().root();  // closed before the file is
+      write_summary_counts(root, out.summaries, out.counts);
+    }
+    w.finish();  // complete = 1, closed, renamed to path
   } catch (...) {
     std::error_code ec;
     fs::remove(copy, ec);
