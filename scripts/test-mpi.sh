@@ -3,7 +3,7 @@
 # with -DDRIVEPOP_MPI=ON (OpenMPI + Debian's parallel HDF5, scripts/install-deps.sh --mpi),
 # builds drivepop and the command-line tests, and runs the sweep tests that compare
 # `mpirun -np 2|3 --oversubscribe` with the serial sweep bit for bit, plus the serial resume
-# and kill tests in that build.
+# and kill tests (the kill torture too) in that build.
 #   scripts/test-mpi.sh [BUILD_DIR]     (default: build-mpi)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -17,4 +17,5 @@ cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DDRIVEPOP_MPI=ON -DDRIVEPOP_W
 # (CMakeLists.txt fails the configure without a parallel HDF5; this says which one it took.)
 grep '^HDF5_C_LIBRARY_hdf5:' "$build/CMakeCache.txt"
 nice cmake --build "$build" -j2 --target drivepop drivepop_app_tests drivepop_analysis_tests
-ctest --test-dir "$build" -R 'SweepMpi|SweepCli|Sweep\.|Reduce|Plan' --output-on-failure
+ctest --test-dir "$build" -R 'SweepMpi|SweepCli|Sweep\.|SweepWriterCrash|SweepTorture|Reduce|Plan' \
+  --output-on-failure

@@ -21,6 +21,7 @@
 #include <fstream>
 #include <functional>
 #include <iterator>
+#include <optional>
 #include <string>
 #include <thread>
 #include <utility>
@@ -47,10 +48,13 @@ struct TortureOutcome {
 };
 
 // When to kill the next session: `after_s` seconds after its start, or after `file` appears
-// (when not empty); after_s < 0: no more kills, the next session runs to the end.
+// (when not empty), or after `more_blocks` more blocks are marked done in the .part than at
+// its start (when > 0 and a .part was seen: the flags are read as raw bytes, without HDF5);
+// after_s < 0: no more kills, the next session runs to the end.
 struct KillAt {
   double after_s = -1;
   std::string file;
+  int more_blocks = 0;
 };
 using NextKill = std::function<KillAt(const TortureOutcome&)>;
 
@@ -95,17 +99,32 @@ inline std::string metadata_of(const std::string& path, const std::vector<Extent
   return b;
 }
 
-// Waits for pid until the kill moment (at.after_s from now, or from when at.file appears; at
-// most a minute); true (and *status) if it ended first.
-inline bool wait_for(pid_t pid, const KillAt& at, int* status) {
+// The number of block_done flags set, read from the raw bytes [begin, end) of the file.
+inline int flags_set(const std::string& path, const Extent& flags) {
+  std::ifstream in(path, std::ios::binary);
+  std::string b(flags.second - flags.first, '\0');
+  in.seekg(static_cast<std::streamoff>(flags.first));
+  in.read(b.data(), static_cast<std::streamsize>(b.size()));
+  return static_cast<int>(std::count(b.begin(), b.end(), '\1'));
+}
+
+// Waits for pid until the kill moment (at.after_s from now, or from when at.file appears, or
+// from when at.more_blocks more flags are set in `part`; at most two minutes); true (and
+// *status) if it ended first.
+inline bool wait_for(pid_t pid, const KillAt& at, int* status, const std::string& part,
+                     const std::optional<Extent>& flags) {
   using clock = std::chrono::steady_clock;
   auto t0 = clock::now();
-  const auto give_up = t0 + std::chrono::seconds(60);
-  bool armed = at.file.empty();
+  const auto give_up = t0 + std::chrono::seconds(120);
+  const bool by_blocks = at.more_blocks > 0 && flags;
+  const int start = by_blocks ? flags_set(part, *flags) : 0;
+  bool armed = at.file.empty() && !by_blocks;
   for (;;) {
     if (::waitpid(pid, status, WNOHANG) == pid) return true;
     const auto now = clock::now();
-    if (!armed && fs::exists(at.file)) armed = true, t0 = now;
+    if (!armed && !at.file.empty() && fs::exists(at.file)) armed = true, t0 = now;
+    if (!armed && by_blocks && flags_set(part, *flags) >= start + at.more_blocks)
+      armed = true, t0 = now;
     if (now >= give_up) return false;
     if (armed && now - t0 >= std::chrono::duration<double>(at.after_s)) return false;
     std::this_thread::sleep_for(std::chrono::microseconds(500));
@@ -123,12 +142,13 @@ inline TortureOutcome kill_torture(
   TortureOutcome r;
   std::string snapshot;  // the metadata of the .part when first seen
   std::vector<Extent> raw;
+  std::optional<Extent> flags;  // where /checkpoint/block_done's bytes are
   bool resume = false, finished = false;
   for (KillAt at = next_kill(r); at.after_s >= 0; at = next_kill(r)) {
     const double d = at.after_s;
     const pid_t pid = launch(resume);
     int st = 0;
-    if (wait_for(pid, at, &st)) {  // ended before the kill
+    if (wait_for(pid, at, &st, part, flags)) {  // ended before the kill
       r.last_status = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
       EXPECT_EQ(r.last_status, 0) << "a session ended on its own, but not cleanly";
       return r;
@@ -155,12 +175,12 @@ inline TortureOutcome kill_torture(
     try {  // the .part must always open and say which blocks are done
       const h5::File f = h5::File::open(part);
       const auto cp = analysis::Checkpoint::open(f);
-      const auto flags = cp.read_done();
-      const int done = static_cast<int>(std::count(flags.begin(), flags.end(), std::uint8_t{1}));
+      const auto marks = cp.read_done();
+      const int done = static_cast<int>(std::count(marks.begin(), marks.end(), std::uint8_t{1}));
       if (r.blocks_done_min < 0) r.blocks_done_min = done;
       r.blocks_done_min = std::min(r.blocks_done_min, done);
       r.blocks_done_max = std::max(r.blocks_done_max, done);
-      r.blocks = static_cast<int>(flags.size());
+      r.blocks = static_cast<int>(marks.size());
       r.blocks_done_last = done;
       r.all_done = done == r.blocks;
       if (r.all_done || fs::exists(analysis::finishing_path(out)))
@@ -169,6 +189,7 @@ inline TortureOutcome kill_torture(
         ++r.while_running;
       if (snapshot.empty()) {
         raw = written_extents(f);
+        flags = raw.front();  // written_extents lists block_done first
         snapshot = metadata_of(part, raw);
       }
     } catch (const std::exception& e) {

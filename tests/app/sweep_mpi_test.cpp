@@ -204,17 +204,20 @@ TEST_F(SweepMpi, KilledAtManyMomentsTwoRanksResumeToTheSameBits) {
   ASSERT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0);
   expect_same_bits(target, path("serial.h5"));
   target = out;
-  // 2 kills while mpirun starts, 1 as the file being created appears, the run (at most 12
-  // kills in all), then 2 inside the finish on rank 0.
+  // 2 kills while mpirun starts, 1 as the file being created appears, then through the run
+  // each 0 to 9 ms after 8 to 14 more blocks are marked done (at most 12 kills in all), then
+  // 2 inside the finish on rank 0.
   int in_finish = 0;
   const drivepop::test::NextKill next = [&, T](const drivepop::test::TortureOutcome& o) {
     using drivepop::test::KillAt;
     const int k = o.kills;
-    if (k < 2) return KillAt{T * (0.05 + 0.1 * k), ""};
-    if (k < 3 && o.blocks < 0) return KillAt{0.0, drivepop::analysis::creating_path(out)};
-    if (k < 12 && !o.all_done && (o.blocks < 0 || o.blocks - o.blocks_done_last > 6))
-      return KillAt{T * (0.3 + 0.1 * (k % 4)), ""};
-    if (in_finish < 2) return KillAt{0.005 * in_finish++, drivepop::analysis::finishing_path(out)};
+    if (k < 2) return KillAt{T * (0.02 + 0.03 * k), "", 0};
+    if (k < 3 && o.blocks < 0) return KillAt{0.0, drivepop::analysis::creating_path(out), 0};
+    if (o.blocks < 0 && k < 5) return KillAt{T * 0.2, "", 0};  // no .part yet: time it
+    if (k < 12 && !o.all_done && o.blocks - o.blocks_done_last > 14)
+      return KillAt{0.003 * (k % 4), "", 8 + 3 * (k % 3)};
+    if (in_finish < 2)
+      return KillAt{0.005 * in_finish++, drivepop::analysis::finishing_path(out), 0};
     return KillAt{};
   };
   const auto t = drivepop::test::kill_torture(launch, out, next, gone);

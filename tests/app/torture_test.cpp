@@ -92,23 +92,25 @@ TEST(SweepTorture, KilledAtManyMomentsItResumesToTheSameBits) {
   ASSERT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0);
   expect_same_bits(target, ref);
   target = out;
-  // About 30 to 45 kills: 3 early ones (starting, sampling the population), 3 as soon as the
-  // file being created appears, then delays cycling through the run while more than 4 blocks
-  // are left (at most 40 kills), then 6 inside the finish (0 to 40 ms after its copy appears:
-  // summary, labels, flush, rename). The IO delay (1 ms a write or flush) puts most kill
-  // moments inside the write path.
+  // About 30 kills: 3 early ones (starting, sampling the population), 3 as soon as the file
+  // being created appears, then through the run each 0 to 6 ms after 2 to 6 more blocks are
+  // marked done (so that every session advances, whatever the machine's load) while more than
+  // 4 blocks are left, then 6 inside the finish (0 to 40 ms after its copy appears: summary,
+  // labels, flush, rename). The IO delay (1 ms a write or flush) puts most kill moments inside
+  // the write path.
   const std::string creating = drivepop::analysis::creating_path(out);
   const std::string finishing = drivepop::analysis::finishing_path(out);
   int in_finish = 0;
   const drivepop::test::NextKill next = [&, T](const drivepop::test::TortureOutcome& o) {
     using drivepop::test::KillAt;
     const int k = o.kills;
-    if (k < 3) return KillAt{T * (0.008 + 0.006 * k), ""};
-    if (k < 6 && o.blocks < 0) return KillAt{0.003 * (k - 3), creating};
-    if (k < 40 && !o.all_done && (o.blocks < 0 || o.blocks - o.blocks_done_last > 4))
-      return KillAt{T * (0.06 + 0.02 * ((k * 7) % 8)), ""};
+    if (k < 3) return KillAt{T * (0.008 + 0.006 * k), "", 0};
+    if (k < 6 && o.blocks < 0) return KillAt{0.003 * (k - 3), creating, 0};
+    if (o.blocks < 0 && k < 10) return KillAt{T * 0.1, "", 0};  // no .part yet: time it
+    if (k < 45 && !o.all_done && o.blocks - o.blocks_done_last > 4)
+      return KillAt{0.002 * (k % 4), "", 2 + (k * 7) % 5};
     const double offsets[] = {0.0, 0.003, 0.008, 0.015, 0.025, 0.040};
-    if (in_finish < 6) return KillAt{offsets[in_finish++], finishing};
+    if (in_finish < 6) return KillAt{offsets[in_finish++], finishing, 0};
     return KillAt{};
   };
   const auto t = drivepop::test::kill_torture(launch, out, next);
