@@ -51,10 +51,12 @@ struct TortureOutcome {
 // (when not empty), or after `more_blocks` more blocks are marked done in the .part than at
 // its start (when > 0 and a .part was seen: the flags are read as raw bytes, without HDF5);
 // after_s < 0: no more kills, the next session runs to the end.
+// all_blocks: after every block is marked done (at once if they are at the start).
 struct KillAt {
   double after_s = -1;
   std::string file;
   int more_blocks = 0;
+  bool all_blocks = false;
 };
 using NextKill = std::function<KillAt(const TortureOutcome&)>;
 
@@ -116,15 +118,16 @@ inline bool wait_for(pid_t pid, const KillAt& at, int* status, const std::string
   using clock = std::chrono::steady_clock;
   auto t0 = clock::now();
   const auto give_up = t0 + std::chrono::seconds(120);
-  const bool by_blocks = at.more_blocks > 0 && flags;
+  const bool by_blocks = (at.more_blocks > 0 || at.all_blocks) && flags;
   const int start = by_blocks ? flags_set(part, *flags) : 0;
+  const int target =
+      at.all_blocks ? static_cast<int>(flags->second - flags->first) : start + at.more_blocks;
   bool armed = at.file.empty() && !by_blocks;
   for (;;) {
     if (::waitpid(pid, status, WNOHANG) == pid) return true;
     const auto now = clock::now();
     if (!armed && !at.file.empty() && fs::exists(at.file)) armed = true, t0 = now;
-    if (!armed && by_blocks && flags_set(part, *flags) >= start + at.more_blocks)
-      armed = true, t0 = now;
+    if (!armed && by_blocks && flags_set(part, *flags) >= target) armed = true, t0 = now;
     if (now >= give_up) return false;
     if (armed && now - t0 >= std::chrono::duration<double>(at.after_s)) return false;
     std::this_thread::sleep_for(std::chrono::microseconds(500));

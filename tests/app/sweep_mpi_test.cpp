@@ -216,9 +216,10 @@ TEST_F(SweepMpi, KilledAtManyMomentsTwoRanksResumeToTheSameBits) {
     if (o.blocks < 0 && k < 5) return KillAt{T * 0.2, "", 0};  // no .part yet: time it
     if (k < 12 && !o.all_done && o.blocks - o.blocks_done_last > 14)
       return KillAt{0.003 * (k % 4), "", 8 + 3 * (k % 3)};
-    if (in_finish < 2)
-      return KillAt{0.005 * in_finish++, drivepop::analysis::finishing_path(out), 0};
-    return KillAt{};
+    if (in_finish >= 2) return KillAt{};
+    const double d = 0.005 * in_finish++;
+    return o.all_done ? KillAt{d, drivepop::analysis::finishing_path(out), 0}
+                      : KillAt{d, "", 0, true};
   };
   const auto t = drivepop::test::kill_torture(launch, out, next, gone);
   std::printf("T %.2f s, kills %d: before any file %d, creating %d, running %d, finishing %d\n", T,

@@ -95,9 +95,9 @@ TEST(SweepTorture, KilledAtManyMomentsItResumesToTheSameBits) {
   // About 30 kills: 3 early ones (starting, sampling the population), 3 as soon as the file
   // being created appears, then through the run each 0 to 6 ms after 2 to 6 more blocks are
   // marked done (so that every session advances, whatever the machine's load) while more than
-  // 4 blocks are left, then 6 inside the finish (0 to 40 ms after its copy appears: summary,
-  // labels, flush, rename). The IO delay (1 ms a write or flush) puts most kill moments inside
-  // the write path.
+  // 4 blocks are left, then 6 inside the finish (0 to 40 ms after the last block's flag or
+  // after the finishing copy appears: summary, copy, labels, flush, rename). The IO delay (1 ms a
+  // write or flush) puts most kill moments inside the write path.
   const std::string creating = drivepop::analysis::creating_path(out);
   const std::string finishing = drivepop::analysis::finishing_path(out);
   int in_finish = 0;
@@ -109,9 +109,11 @@ TEST(SweepTorture, KilledAtManyMomentsItResumesToTheSameBits) {
     if (o.blocks < 0 && k < 10) return KillAt{T * 0.1, "", 0};  // no .part yet: time it
     if (k < 45 && !o.all_done && o.blocks - o.blocks_done_last > 4)
       return KillAt{0.002 * (k % 4), "", 2 + (k * 7) % 5};
+    // The finish: timed from the last block's flag while blocks are left, else from the copy.
     const double offsets[] = {0.0, 0.003, 0.008, 0.015, 0.025, 0.040};
-    if (in_finish < 6) return KillAt{offsets[in_finish++], finishing, 0};
-    return KillAt{};
+    if (in_finish >= 6) return KillAt{};
+    const double d = offsets[in_finish++];
+    return o.all_done ? KillAt{d, finishing, 0} : KillAt{d, "", 0, true};
   };
   const auto t = drivepop::test::kill_torture(launch, out, next);
   std::printf(
