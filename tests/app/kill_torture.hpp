@@ -91,13 +91,28 @@ inline std::vector<Extent> written_extents(const h5::File& f) {
   return out;
 }
 
-// Bytes outside the extents; the superblock's consistency flags (bytes 20-23 of a version 0
-// superblock: set while a writer has the file open) zeroed.
-inline std::string metadata_of(const std::string& path, const std::vector<Extent>& raw) {
+// Bytes outside the extents, with the two superblock fields HDF5 itself rewrites zeroed: the
+// consistency flags (bytes 20-23 of a version 0 superblock: set while a writer has the file
+// open) and, in the root group's symbol-table entry, the cache type (byte 72) with its scratch
+// pad (80-95: the root group's B-tree and heap addresses, which never move), which HDF5 writes
+// with or without the cached addresses depending on how the file was opened (parallel HDF5
+// caches them; 1.10's serial close clears them). *bad is set if these bytes are neither "no
+// cache, zeros" nor "cached, the addresses seen before" (kept in *cached).
+inline std::string metadata_of(const std::string& path, const std::vector<Extent>& raw,
+                               std::string* cached = nullptr, bool* bad = nullptr) {
   std::string b = bytes_of(path);
   for (const auto& [begin, end] : raw)
     for (std::uint64_t i = begin; i < end && i < b.size(); ++i) b[i] = '\0';
-  for (std::size_t i = 20; i < 24 && i < b.size(); ++i) b[i] = '\0';
+  if (b.size() < 96) return b;
+  for (std::size_t i = 20; i < 24; ++i) b[i] = '\0';
+  const std::string pad = b.substr(80, 16);
+  if (b[72] == 1 && cached) {
+    if (cached->empty()) *cached = pad;
+    if (bad && pad != *cached) *bad = true;
+  } else if (bad && (b[72] != 0 || pad != std::string(16, '\0'))) {
+    *bad = true;
+  }
+  for (std::size_t i = 72; i < 96; ++i) b[i] = '\0';
   return b;
 }
 
@@ -146,6 +161,7 @@ inline TortureOutcome kill_torture(
   std::string snapshot;  // the metadata of the .part when first seen
   std::vector<Extent> raw;
   std::optional<Extent> flags;  // where /checkpoint/block_done's bytes are
+  std::string cached;           // the root group's cached addresses in the superblock
   bool resume = false, finished = false;
   for (KillAt at = next_kill(r); at.after_s >= 0; at = next_kill(r)) {
     const double d = at.after_s;
@@ -193,14 +209,15 @@ inline TortureOutcome kill_torture(
       if (snapshot.empty()) {
         raw = written_extents(f);
         flags = raw.front();  // written_extents lists block_done first
-        snapshot = metadata_of(part, raw);
+        snapshot = metadata_of(part, raw, &cached);
       }
     } catch (const std::exception& e) {
       ADD_FAILURE() << "kill " << r.kills << " (after " << d << " s) left '" << part
                     << "' unreadable: " << e.what();
       return r;
     }
-    EXPECT_TRUE(metadata_of(part, raw) == snapshot)
+    bool bad = false;
+    EXPECT_TRUE(metadata_of(part, raw, &cached, &bad) == snapshot && !bad)
         << "kill " << r.kills << " (after " << d << " s): the HDF5 metadata of the .part changed";
   }
   if (finished) {

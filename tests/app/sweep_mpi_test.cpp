@@ -165,13 +165,13 @@ TEST_F(SweepMpi, KilledDistributedSweepResumesToTheSameBits) {
 }
 
 TEST_F(SweepMpi, KilledAtManyMomentsTwoRanksResumeToTheSameBits) {
-  // 60 drivers x 3 speeds, blocks of 2 drivers (90 blocks, 45 collective rounds), a checkpoint
+  // 60 drivers x 3 speeds, blocks of 4 drivers (45 blocks, 23 collective rounds), a checkpoint
   // after every round and 1 ms inside every write and flush (the test-only hooks).
   std::ofstream(dir_ / "t.toml") << "seed = 5\n[simulation]\nwarmup_s = 1.0\nduration_s = 10.0\n"
                                     "[population]\nn = 60\nadaptation = \"crossover\"\n"
                                     "[[sweep.axis]]\nparameter = \"vehicle.speed_ft_per_s\"\n"
                                     "values = [50.0, 90.0, 130.0]\n";
-  const std::string common = "sweep -q " + path("t.toml") + " --block-drivers 2 --threads 1 --out ";
+  const std::string common = "sweep -q " + path("t.toml") + " --block-drivers 4 --threads 1 --out ";
   ASSERT_EQ(run(common + path("serial.h5")).status, 0);
   const std::string out = path("k.h5");
   std::string target = path("timed.h5");
@@ -205,7 +205,7 @@ TEST_F(SweepMpi, KilledAtManyMomentsTwoRanksResumeToTheSameBits) {
   expect_same_bits(target, path("serial.h5"));
   target = out;
   // 2 kills while mpirun starts, 1 as the file being created appears, then through the run
-  // each 0 to 9 ms after 8 to 14 more blocks are marked done (at most 12 kills in all), then
+  // each 0 to 9 ms after 4 to 8 more blocks are marked done (at most 12 kills in all), then
   // 2 inside the finish on rank 0.
   int in_finish = 0;
   const drivepop::test::NextKill next = [&, T](const drivepop::test::TortureOutcome& o) {
@@ -214,8 +214,8 @@ TEST_F(SweepMpi, KilledAtManyMomentsTwoRanksResumeToTheSameBits) {
     if (k < 2) return KillAt{T * (0.02 + 0.03 * k), "", 0};
     if (k < 3 && o.blocks < 0) return KillAt{0.0, drivepop::analysis::creating_path(out), 0};
     if (o.blocks < 0 && k < 5) return KillAt{T * 0.2, "", 0};  // no .part yet: time it
-    if (k < 12 && !o.all_done && o.blocks - o.blocks_done_last > 14)
-      return KillAt{0.003 * (k % 4), "", 8 + 3 * (k % 3)};
+    if (k < 12 && !o.all_done && o.blocks - o.blocks_done_last > 8)
+      return KillAt{0.003 * (k % 4), "", 4 + 2 * (k % 3)};
     if (in_finish >= 2) return KillAt{};
     const double d = 0.005 * in_finish++;
     return o.all_done ? KillAt{d, drivepop::analysis::finishing_path(out), 0}
