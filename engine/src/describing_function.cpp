@@ -1,5 +1,6 @@
 #include "drivepop/engine/describing_function.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -38,50 +39,85 @@ struct Crossover {
 
 class Solver {
  public:
-  Solver(const LoopResponse& r, const Driver& d) : r_(r), d_(d) {}
+  // The strided grid with what L_N needs there precomputed: Gy, Gpsi, |Gpsi / Gy| and the lag.
+  Solver(const LoopResponse& r, const Driver& d) : r_(r), d_(d) {
+    for (std::size_t i = 0; i < r.w().size(); i += LimitCycleSearch::kFreqStride) {
+      const VehicleResponse& g = r.grid()[i];
+      w_.push_back(r.w()[i]);
+      gy_.push_back(g.y);
+      gpsi_.push_back(g.psi);
+      rho_.push_back(std::abs(g.psi) / std::abs(g.y));
+      lag_.push_back(1.0 / cd(1.0, d.tau * r.w()[i]));
+      rho_max_ = std::max(rho_max_, rho_.back());
+    }
+  }
+  std::size_t size() const { return w_.size(); }
+
+  // L_N on the strided grid at amplitude A; false when both gates stay shut (L_N = 0).
+  bool row(double A, std::vector<cd>& L) const {
+    const double ny = gated_gain_sine_df(d_.k_y, d_.y0, A);
+    if (ny == 0.0 && rho_max_ * A < d_.psi0) return false;
+    L.resize(w_.size());
+    for (std::size_t j = 0; j < w_.size(); ++j) {
+      const double npsi = gated_gain_sine_df(d_.k_psi, d_.psi0, rho_[j] * A);
+      L[j] = (ny * gy_[j] + npsi * gpsi_[j]) * lag_[j];
+    }
+    return true;
+  }
 
   // Phase crossovers of L_N(., A) on the (strided) grid, located by linear interpolation.
   std::vector<Crossover> on_grid(double A) const {
     std::vector<Crossover> out;
-    const auto& w = r_.w();
-    const auto& g = r_.grid();
-    const int s = LimitCycleSearch::kFreqStride;
-    cd prev = describing_loop(g[0], w[0], d_, A);
-    for (std::size_t i = s; i < w.size(); i += s) {
-      const cd cur = describing_loop(g[i], w[i], d_, A);
+    std::vector<cd> L;
+    if (!row(A, L)) return out;
+    for (std::size_t j = 1; j < L.size(); ++j) {
+      const cd prev = L[j - 1], cur = L[j];
       if ((prev.imag() > 0) != (cur.imag() > 0) && (prev.real() < 0 || cur.real() < 0)) {
         const double t = prev.imag() / (prev.imag() - cur.imag());
-        const double lw = std::log(w[i - s]) + t * (std::log(w[i]) - std::log(w[i - s]));
+        const double lw = std::log(w_[j - 1]) + t * (std::log(w_[j]) - std::log(w_[j - 1]));
         const double re = prev.real() + t * (cur.real() - prev.real());
         if (re < 0) out.push_back({std::exp(lw), -re});
       }
-      prev = cur;
     }
     return out;
   }
 
   // The crossover of L_N(., A) nearest w_guess, refined on the exact response.
   bool near(double A, double w_guess, Crossover& c) const {
-    const std::vector<Crossover> all = on_grid(A);
-    const Crossover* best = nullptr;
-    for (const auto& x : all)
-      if (!best || std::abs(std::log(x.w / w_guess)) < std::abs(std::log(best->w / w_guess)))
-        best = &x;
-    if (!best) return false;
+    // Only the grid cells within kWindow of the guess are evaluated.
+    const double dlog = std::log(w_[1] / w_[0]);
+    const long j0 = std::lround(std::log(w_guess / w_[0]) / dlog);
+    const long n = static_cast<long>(w_.size());
+    const long j_lo = std::clamp(j0 - kWindow, 0L, n - 1),
+               j_hi = std::clamp(j0 + kWindow, 0L, n - 1);
+    const double ny = gated_gain_sine_df(d_.k_y, d_.y0, A);
+    const auto L_at = [&](long j) {
+      const double npsi = gated_gain_sine_df(d_.k_psi, d_.psi0, rho_[j] * A);
+      return (ny * gy_[j] + npsi * gpsi_[j]) * lag_[j];
+    };
+    long best = -1;
+    cd prev = L_at(j_lo);
+    for (long j = j_lo + 1; j <= j_hi; ++j) {
+      const cd cur = L_at(j);
+      if ((prev.imag() > 0) != (cur.imag() > 0) && (prev.real() < 0 || cur.real() < 0) &&
+          (best < 0 || std::abs(j - j0) < std::abs(best - j0)))
+        best = j;
+      prev = cur;
+    }
+    if (best < 0) return false;
     const auto im = [&](double u) {
       const double w = std::exp(u);
       return describing_loop(r_.at(w), w, d_, A).imag();
     };
-    const double step = 2 * LimitCycleSearch::kFreqStride * std::log(r_.w()[1] / r_.w()[0]);
-    double lo = std::log(best->w) - step, hi = std::log(best->w) + step;
-    const double flo = im(lo), fhi = im(hi);
-    double wc = best->w;
-    if ((flo > 0) != (fhi > 0)) wc = std::exp(refine_root(im, lo, hi, flo, fhi, 1e-12));
+    const double lo = std::log(w_[best - 1]), hi = std::log(w_[best]);
+    const double wc =
+        std::exp(refine_root(im, lo, hi, L_at(best - 1).imag(), L_at(best).imag(), 1e-12));
     const cd L = describing_loop(r_.at(wc), wc, d_, A);
     if (!(L.real() < 0)) return false;
     c = {wc, -L.real()};
     return true;
   }
+  static constexpr long kWindow = 6;
 
   // Bisection in log A on m(A) - 1 along one crossover branch: at a0 the crossover near w0, at
   // a1 the one near w1 (the branch can move fast in w as a gate opens); the guess in between
@@ -92,7 +128,7 @@ class Solver {
     if ((c0.m > 1) == (c1.m > 1)) return false;
     double lo = std::log(a0), hi = std::log(a1), wlo = c0.w, whi = c1.w;
     Crossover c = c0;
-    for (int it = 0; it < 60 && hi - lo > 1e-11; ++it) {
+    for (int it = 0; it < 40 && hi - lo > 1e-9; ++it) {
       const double mid = 0.5 * (lo + hi);
       if (!near(std::exp(mid), std::sqrt(wlo * whi), c)) return false;
       if ((c.m > 1) == (c0.m > 1)) {
@@ -111,14 +147,16 @@ class Solver {
   }
 
   // The cycle at amplitude ~A: the grid crossover with m nearest 1, polished by refine() in a
-  // bracket of +-1 % (kept at the grid's estimate when the bracket does not straddle m = 1).
+  // bracket of +-2, 8 or 25 % (the grid's interpolation can be off by a few per cent next to a
+  // gate's kink); kept at the grid's estimate when no bracket straddles m = 1.
   bool cycle_at(double A, LimitCycle& out) const {
     const std::vector<Crossover> all = on_grid(A);
     const Crossover* best = nullptr;
     for (const auto& x : all)
       if (!best || std::abs(std::log(x.m)) < std::abs(std::log(best->m))) best = &x;
     if (!best || std::abs(std::log(best->m)) > 0.1) return false;
-    if (refine(A * 0.99, best->w, A * 1.01, best->w, out)) return true;
+    for (double f : {1.02, 1.08, 1.25})
+      if (refine(A / f, best->w, A * f, best->w, out)) return true;
     const VehicleResponse g = r_.at(best->w);
     out = {A, std::abs(g.psi) / std::abs(g.y) * A, best->w, false};
     return true;
@@ -130,18 +168,15 @@ class Solver {
   // -1 the other way, and the curve's start at w -> 0 counts +1 when it leaves -inf above the
   // axis (phase below -180 deg there).
   int unstable_pairs(double A) const {
-    const auto& w = r_.w();
-    const auto& g = r_.grid();
-    const int s = LimitCycleSearch::kFreqStride;
-    cd prev = describing_loop(g[0], w[0], d_, A);
-    int z = prev.real() < -1 && prev.imag() > 0 ? 1 : 0;
-    for (std::size_t i = s; i < w.size(); i += s) {
-      const cd cur = describing_loop(g[i], w[i], d_, A);
+    std::vector<cd> L;
+    if (!row(A, L)) return 0;
+    int z = L[0].real() < -1 && L[0].imag() > 0 ? 1 : 0;
+    for (std::size_t j = 1; j < L.size(); ++j) {
+      const cd prev = L[j - 1], cur = L[j];
       if ((prev.imag() > 0) != (cur.imag() > 0)) {
         const double t = prev.imag() / (prev.imag() - cur.imag());
         if (prev.real() + t * (cur.real() - prev.real()) < -1) z += cur.imag() > 0 ? 1 : -1;
       }
-      prev = cur;
     }
     return z;
   }
@@ -149,6 +184,9 @@ class Solver {
  private:
   const LoopResponse& r_;
   const Driver& d_;
+  std::vector<double> w_, rho_;
+  std::vector<cd> gy_, gpsi_, lag_;
+  double rho_max_ = 0.0;
 };
 
 }  // namespace
@@ -161,15 +199,30 @@ std::vector<LimitCycle> predict_limit_cycles(const LoopResponse& r, const Driver
   std::vector<LimitCycle> cycles;
   if (d.y0 <= 0.0 && d.psi0 <= 0.0) return cycles;  // linear: N constant, no cycle
   const Solver s(r, d);
+  // The log grid of amplitudes plus points just above the position gate, where the count
+  // jumps (the gate opens) and may fall back within a few per cent (a cycle next to the gate).
   const double lo = std::log(LimitCycleSearch::kLowFt), hi = std::log(LimitCycleSearch::kHighFt);
-  const int n = LimitCycleSearch::kAmplitudes;
-  const double step = (hi - lo) / (n - 1);
-  int z_prev = s.unstable_pairs(std::exp(lo));
-  for (int i = 1; i < n; ++i) {
-    const int z = s.unstable_pairs(std::exp(lo + step * i));
-    if (z == z_prev) continue;
-    double a = lo + step * (i - 1), b = lo + step * i;
-    while (b - a > 1e-9) {
+  std::vector<double> grid;
+  for (int i = 0; i < LimitCycleSearch::kAmplitudes; ++i)
+    grid.push_back(lo + (hi - lo) * i / (LimitCycleSearch::kAmplitudes - 1));
+  if (d.y0 > 0.0)
+    for (double f : {-1e-6, 1e-6, 3e-3, 1e-2, 3e-2, 0.1, 0.2})
+      if (std::log(d.y0 * (1 + f)) > lo && std::log(d.y0 * (1 + f)) < hi)
+        grid.push_back(std::log(d.y0 * (1 + f)));
+  std::sort(grid.begin(), grid.end());
+  int z_prev = s.unstable_pairs(std::exp(grid[0]));
+  for (std::size_t i = 1; i < grid.size(); ++i) {
+    const int z = s.unstable_pairs(std::exp(grid[i]));
+    // The count jumps where the position gate opens (N_y leaves 0: a zero-frequency drift, no
+    // cycle): that bracket, [y0 (1 - 1e-6), y0 (1 + 1e-6)], is skipped.
+    const bool gate = d.y0 > 0.0 && grid[i - 1] < std::log(d.y0) && grid[i] > std::log(d.y0) &&
+                      grid[i] - grid[i - 1] < 3e-6;
+    if (z == z_prev || gate) {
+      z_prev = z;
+      continue;
+    }
+    double a = grid[i - 1], b = grid[i];
+    while (b - a > 1e-5) {
       const double mid = 0.5 * (a + b);
       (s.unstable_pairs(std::exp(mid)) == z_prev ? a : b) = mid;
     }

@@ -43,8 +43,8 @@ struct LimitCycle {
 // increasing amplitude. A driver without thresholds has none (N constant).
 struct LimitCycleSearch {
   static constexpr double kLowFt = 1e-3, kHighFt = 1e2;
-  static constexpr int kAmplitudes = 81;  // 16 a decade
-  static constexpr int kFreqStride = 3;   // every 3rd point of LoopResponse's grid
+  static constexpr int kAmplitudes = 41;  // 8 a decade
+  static constexpr int kFreqStride = 4;   // every 4th point of LoopResponse's grid (25 a decade)
 };
 std::vector<LimitCycle> predict_limit_cycles(const LoopResponse& r, const Driver& d);
 
