@@ -12,5 +12,6 @@ void add_sample(CLI::App& root);
 void add_reproduce(CLI::App& root);
 void add_sweep(CLI::App& root);
 void add_bench(CLI::App& root);
+void add_stability(CLI::App& root);
 
 }  // namespace drivepop::app

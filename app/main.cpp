@@ -38,6 +38,7 @@ int main(int argc, char** argv) {
   add_reproduce(root);
   add_sweep(root);
   add_bench(root);
+  add_stability(root);
   // A mistyped command would otherwise be reported as "A subcommand is required".
   if (argc > 1 && argv[1][0] != '-') {
     bool known = false;

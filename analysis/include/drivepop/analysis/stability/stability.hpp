@@ -1,0 +1,109 @@
+#pragma once
+// Stability beyond eigenvalues, per (variant, driver) pair and per population
+// (docs/stability.md): the linear loop's eigenvalues and margins (engine/margins.hpp), the
+// limit cycles the describing functions predict (engine/describing_function.hpp), and the
+// stability boundary along one vehicle parameter. `drivepop stability` writes them as
+// /stability (docs/hdf5_layout.md); write() is the one function a sweep file calls to add them.
+//
+// Reproducibility: every pair is a pure function of its vehicle and driver, computed into its
+// own cell (oneTBB over pairs), so the map is the same bits whatever the thread count. The
+// bootstrap draws come from engine::make_engine(RunKey{seed, variant, 0, resample}), one stream
+// per resample, so the intervals do not depend on threads either.
+
+#include <array>
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "drivepop/analysis/config/config.hpp"
+#include "drivepop/analysis/io/h5.hpp"
+#include "drivepop/engine/driver.hpp"
+#include "drivepop/engine/margins.hpp"
+#include "drivepop/engine/vehicle.hpp"
+
+namespace drivepop::analysis::stability {
+
+inline constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// One (variant, driver) pair.
+struct PairStability {
+  double lin_max_real = kNaN, lin_damping = kNaN, lin_freq = kNaN;
+  engine::Margins margins;
+  // The limit cycle the loop settles into from small disturbances: the stable predicted cycle
+  // of smallest amplitude (NaN without one).
+  double limit_cycle_amplitude_ft = kNaN, limit_cycle_amplitude_deg = kNaN;
+  double limit_cycle_freq_rad_per_s = kNaN;
+  // The smallest unstable predicted cycle: the amplitude beyond which the loop diverges or
+  // leaves for a larger cycle (NaN without one).
+  double unstable_cycle_amplitude_ft = kNaN;
+  std::int64_t stable_cycles = 0, unstable_cycles = 0;
+};
+
+PairStability analyse_pair(const engine::LoopResponse& r, const engine::Driver& d);
+
+// Pairs of V variants x N drivers, variant-major: at(v, n) = pairs[v * drivers + n].
+struct StabilityMap {
+  std::size_t variants = 0, drivers = 0;
+  std::vector<PairStability> pairs;
+  const PairStability& at(std::size_t v, std::size_t n) const { return pairs[v * drivers + n]; }
+};
+
+// drivers[v] holds the N drivers as they drive variant v (adapted, when the study adapts them).
+// Parallel over pairs (oneTBB); the vehicle's frequency response is computed once per variant.
+StabilityMap analyse(const std::vector<engine::Vehicle>& vehicles,
+                     const std::vector<std::vector<engine::Driver>>& drivers);
+
+// The drivers of every variant as a sweep of cfg runs them: population.adaptation applied to
+// each variant's vehicle (the fixed rule: the drivers as sampled). Also the vehicles.
+struct StudyPairs {
+  std::vector<engine::Vehicle> vehicles;
+  std::vector<std::vector<engine::Driver>> drivers;
+};
+StudyPairs study_pairs(const Config& cfg, const std::vector<Config>& variant_configs,
+                       const std::vector<engine::Driver>& drivers);
+
+// ---- stability boundary along one vehicle parameter ----------------------------------------
+
+struct BoundaryOptions {
+  std::string parameter;           // a numeric vehicle key, e.g. "vehicle.speed_ft_per_s"
+  double low = kNaN, high = kNaN;  // the range searched
+  int scan_points = 24;            // bracketing grid (log-spaced when low > 0)
+  double rel_tol = 1e-6;           // bisection, relative to the range
+  int bootstrap = 200;             // resamples of the drivers
+  std::uint64_t seed = 1;          // the configuration's seed
+};
+inline constexpr std::array<double, 3> kBoundaryFractions = {0.01, 0.05, 0.50};
+
+// Per driver: the smallest parameter value in [low, high] at which the linear loop is unstable
+// (max Re >= 0), by scanning then bisection on lin_max_real: low when it is unstable already at
+// low, +inf when it stays stable over the whole range. (The first crossing from low: a loop
+// that restabilises further up is counted unstable from its first crossing.)
+// Per variant and fraction p: the parameter value at which a fraction p of the drivers is
+// unstable (the ceil(p N)-th smallest critical value; NaN when not reached in the range), and
+// a 95 % percentile bootstrap interval over drivers.
+struct Boundary {
+  BoundaryOptions options;
+  std::vector<double> grid;  // the scan's parameter values
+  std::size_t variants = 0, drivers = 0;
+  std::vector<double> critical;                // (V, N)
+  std::vector<double> unstable_fraction;       // (V, grid): fraction unstable at each grid value
+  std::vector<double> value, ci_low, ci_high;  // (V, 3) for kBoundaryFractions
+};
+
+// Throws std::invalid_argument naming the option when the parameter is not a numeric vehicle
+// key of the configured model or the range is not finite with low < high (and > 0 where the
+// key must be).
+Boundary stability_boundary(const std::vector<Config>& variant_configs,
+                            const std::vector<std::vector<engine::Driver>>& drivers,
+                            const BoundaryOptions& options);
+
+// ---- writing -------------------------------------------------------------------------------
+
+// Writes `parent`/stability: the map's (V, N) datasets and, when boundary is given,
+// /stability/boundary (docs/hdf5_layout.md), each with units and a description, and the
+// dimension scales stability/variant, stability/driver (and boundary/fraction, boundary/grid)
+// attached, so netCDF-4 readers open the group as labelled arrays.
+void write(h5::Group& parent, const StabilityMap& map, const Boundary* boundary = nullptr);
+
+}  // namespace drivepop::analysis::stability

@@ -1,0 +1,160 @@
+// Stability boundaries along one vehicle parameter: per driver by bracketing and bisection on
+// the linear loop's largest real eigenvalue part, per population by order statistics with a
+// bootstrap over drivers.
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <boost/random/uniform_int_distribution.hpp>
+#include <cmath>
+#include <sstream>
+
+#include "drivepop/analysis/stability/stability.hpp"
+#include "drivepop/engine/rng.hpp"
+#include "drivepop/engine/stability.hpp"
+
+namespace drivepop::analysis::stability {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+void check_options(const Config& cfg, const BoundaryOptions& o) {
+  const std::vector<std::string> keys = vehicle_keys(cfg.vehicle.model);
+  if (std::find(keys.begin(), keys.end(), o.parameter) == keys.end()) {
+    std::string list;
+    for (const auto& k : keys) list += " " + k;
+    throw std::invalid_argument("--boundary = \"" + o.parameter +
+                                "\" violates: a numeric vehicle key of vehicle.model = \"" +
+                                std::string(to_string(cfg.vehicle.model)) + "\" (" +
+                                list.substr(1) + ")");
+  }
+  if (!(std::isfinite(o.low) && std::isfinite(o.high) && o.low < o.high)) {
+    std::ostringstream os;
+    os << "--boundary-range = " << o.low << "," << o.high << " violates: finite, low < high";
+    throw std::invalid_argument(os.str());
+  }
+  if (o.scan_points < 2 || o.bootstrap < 1)
+    throw std::invalid_argument("stability_boundary: scan_points >= 2 and bootstrap >= 1 needed");
+}
+
+std::vector<double> scan_grid(const BoundaryOptions& o) {
+  std::vector<double> g(static_cast<std::size_t>(o.scan_points));
+  for (std::size_t k = 0; k < g.size(); ++k) {
+    const double t = static_cast<double>(k) / static_cast<double>(g.size() - 1);
+    g[k] = o.low > 0 ? std::exp(std::log(o.low) + t * (std::log(o.high) - std::log(o.low)))
+                     : o.low + t * (o.high - o.low);
+  }
+  g.front() = o.low;
+  g.back() = o.high;
+  return g;
+}
+
+engine::Vehicle vehicle_at(Config& c, const std::string& key, double x) {
+  set_numeric(c, key, x);
+  try {
+    return make_vehicle(c.vehicle);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("--boundary-range: ") + e.what());
+  }
+}
+
+// The first crossing from low: grid scan, then bisection.
+double critical_value(Config& c, const BoundaryOptions& o, const std::vector<double>& grid,
+                      const std::vector<engine::Vehicle>& grid_vehicles, const engine::Driver& d) {
+  std::size_t k = 0;
+  while (k < grid.size() && engine::linear_stability(grid_vehicles[k], d).max_real < 0.0) ++k;
+  if (k == 0) return grid.front();
+  if (k == grid.size()) return kInf;
+  double lo = grid[k - 1], hi = grid[k];
+  const double tol = o.rel_tol * (o.high - o.low);
+  while (hi - lo > tol) {
+    const double mid = 0.5 * (lo + hi);
+    (engine::linear_stability(vehicle_at(c, o.parameter, mid), d).max_real < 0.0 ? lo : hi) = mid;
+  }
+  return hi;
+}
+
+// The ceil(p N)-th smallest of values (sorted in place); NaN when it is +inf (not reached).
+double fraction_value(std::vector<double>& values, double p) {
+  const std::size_t n = values.size();
+  const double rank = std::ceil(p * static_cast<double>(n) - 1e-9);  // 1-based
+  const std::size_t idx = std::min(n, static_cast<std::size_t>(std::max(1.0, rank))) - 1;
+  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(idx), values.end());
+  const double x = values[idx];
+  return std::isfinite(x) ? x : kNaN;
+}
+
+// The percentile of the bootstrap values (NaN, for "not reached", sorts last).
+double percentile(std::vector<double> v, double q) {
+  for (double& x : v)
+    if (std::isnan(x)) x = kInf;
+  std::sort(v.begin(), v.end());
+  const double pos = q * static_cast<double>(v.size() - 1);
+  const std::size_t i = static_cast<std::size_t>(std::floor(pos));
+  const double lo = v[i], hi = v[std::min(i + 1, v.size() - 1)];
+  const double x = lo + (pos - static_cast<double>(i)) * (hi - lo);
+  return std::isfinite(x) ? x : kNaN;
+}
+
+void population_values(Boundary& b, std::size_t v) {
+  const std::size_t N = b.drivers, F = kBoundaryFractions.size();
+  const double* crit = b.critical.data() + v * N;
+  for (std::size_t f = 0; f < F; ++f) {
+    std::vector<double> all(crit, crit + N);
+    b.value[v * F + f] = fraction_value(all, kBoundaryFractions[f]);
+  }
+  const std::size_t B = static_cast<std::size_t>(b.options.bootstrap);
+  std::vector<std::vector<double>> boot(F, std::vector<double>(B));
+  tbb::parallel_for(std::size_t{0}, B, [&](std::size_t r) {
+    engine::RandomEngine eng = engine::make_engine(engine::RunKey{b.options.seed, v, 0, r},
+                                                   engine::Stream::kStabilityBootstrap);
+    boost::random::uniform_int_distribution<std::size_t> pick(0, N - 1);
+    std::vector<double> sample(N);
+    for (double& x : sample) x = crit[pick(eng)];
+    for (std::size_t f = 0; f < F; ++f) boot[f][r] = fraction_value(sample, kBoundaryFractions[f]);
+  });
+  for (std::size_t f = 0; f < F; ++f) {
+    b.ci_low[v * F + f] = percentile(boot[f], 0.025);
+    b.ci_high[v * F + f] = percentile(boot[f], 0.975);
+  }
+}
+
+}  // namespace
+
+Boundary stability_boundary(const std::vector<Config>& variant_configs,
+                            const std::vector<std::vector<engine::Driver>>& drivers,
+                            const BoundaryOptions& options) {
+  if (variant_configs.empty() || variant_configs.size() != drivers.size())
+    throw std::invalid_argument("stability_boundary: one driver list per variant is needed");
+  check_options(variant_configs[0], options);
+  Boundary b;
+  b.options = options;
+  b.grid = scan_grid(options);
+  b.variants = variant_configs.size();
+  b.drivers = drivers[0].size();
+  if (b.drivers == 0) throw std::invalid_argument("stability_boundary: no drivers");
+  const std::size_t N = b.drivers, G = b.grid.size(), F = kBoundaryFractions.size();
+  b.critical.assign(b.variants * N, kNaN);
+  b.unstable_fraction.assign(b.variants * G, kNaN);
+  b.value.assign(b.variants * F, kNaN);
+  b.ci_low = b.value;
+  b.ci_high = b.value;
+  for (std::size_t v = 0; v < b.variants; ++v) {
+    Config c = variant_configs[v];
+    std::vector<engine::Vehicle> grid_vehicles;
+    for (double x : b.grid) grid_vehicles.push_back(vehicle_at(c, options.parameter, x));
+    tbb::parallel_for(std::size_t{0}, N, [&](std::size_t n) {
+      Config local = variant_configs[v];
+      b.critical[v * N + n] = critical_value(local, options, b.grid, grid_vehicles, drivers[v][n]);
+    });
+    for (std::size_t k = 0; k < G; ++k) {
+      std::size_t unstable = 0;
+      for (std::size_t n = 0; n < N; ++n) unstable += b.critical[v * N + n] <= b.grid[k];
+      b.unstable_fraction[v * G + k] = static_cast<double>(unstable) / static_cast<double>(N);
+    }
+    population_values(b, v);
+  }
+  return b;
+}
+
+}  // namespace drivepop::analysis::stability

@@ -1,0 +1,81 @@
+#include "drivepop/analysis/stability/stability.hpp"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <cmath>
+
+#include "drivepop/analysis/sweep/adaptation.hpp"
+#include "drivepop/engine/describing_function.hpp"
+#include "drivepop/engine/stability.hpp"
+
+namespace drivepop::analysis::stability {
+
+PairStability analyse_pair(const engine::LoopResponse& r, const engine::Driver& d) {
+  PairStability p;
+  const engine::LinearStability ls = engine::linear_stability(r.vehicle(), d);
+  p.lin_max_real = ls.max_real;
+  p.lin_damping = ls.damping;
+  p.lin_freq = ls.freq_rad_per_s;
+  p.margins = engine::loop_margins(r, d.k_y, d.k_psi, d.tau, ls.max_real < 0.0);
+  for (const engine::LimitCycle& c : engine::predict_limit_cycles(r, d)) {
+    if (c.stable) {
+      if (p.stable_cycles++ == 0) {
+        p.limit_cycle_amplitude_ft = c.amplitude_ft;
+        p.limit_cycle_amplitude_deg = c.amplitude_deg;
+        p.limit_cycle_freq_rad_per_s = c.freq_rad_per_s;
+      }
+    } else if (p.unstable_cycles++ == 0) {
+      p.unstable_cycle_amplitude_ft = c.amplitude_ft;
+    }
+  }
+  return p;
+}
+
+StabilityMap analyse(const std::vector<engine::Vehicle>& vehicles,
+                     const std::vector<std::vector<engine::Driver>>& drivers) {
+  if (vehicles.size() != drivers.size())
+    throw std::invalid_argument("stability::analyse: one driver list per vehicle is needed");
+  StabilityMap map;
+  map.variants = vehicles.size();
+  map.drivers = drivers.empty() ? 0 : drivers[0].size();
+  for (const auto& list : drivers)
+    if (list.size() != map.drivers)
+      throw std::invalid_argument("stability::analyse: every variant needs the same drivers");
+  map.pairs.resize(map.variants * map.drivers);
+  std::vector<std::optional<engine::LoopResponse>> responses(map.variants);
+  tbb::parallel_for(std::size_t{0}, map.variants,
+                    [&](std::size_t v) { responses[v].emplace(vehicles[v]); });
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, map.pairs.size(), 64),
+                    [&](const tbb::blocked_range<std::size_t>& range) {
+                      for (std::size_t i = range.begin(); i != range.end(); ++i) {
+                        const std::size_t v = i / map.drivers, n = i % map.drivers;
+                        map.pairs[i] = analyse_pair(*responses[v], drivers[v][n]);
+                      }
+                    });
+  return map;
+}
+
+StudyPairs study_pairs(const Config& cfg, const std::vector<Config>& variant_configs,
+                       const std::vector<engine::Driver>& drivers) {
+  StudyPairs out;
+  const AdaptationRule rule = parse_adaptation(cfg.population.adaptation);
+  const engine::Vehicle reference = make_vehicle(cfg.vehicle);
+  std::vector<double> characteristic(drivers.size(), kNaN);
+  if (rule != AdaptationRule::kFixed)
+    tbb::parallel_for(std::size_t{0}, drivers.size(), [&](std::size_t n) {
+      characteristic[n] = adaptation_characteristic(rule, reference, drivers[n]);
+    });
+  for (const Config& c : variant_configs) {
+    out.vehicles.push_back(make_vehicle(c.vehicle));
+    std::vector<engine::Driver> list(drivers.size());
+    const engine::Vehicle& v = out.vehicles.back();
+    tbb::parallel_for(std::size_t{0}, drivers.size(), [&](std::size_t n) {
+      list[n] = adapt_driver(rule, reference, v, drivers[n], characteristic[n]).driver;
+    });
+    out.drivers.push_back(std::move(list));
+  }
+  return out;
+}
+
+}  // namespace drivepop::analysis::stability

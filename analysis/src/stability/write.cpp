@@ -1,0 +1,149 @@
+// /stability in a results file (docs/hdf5_layout.md): labelled (V, N) arrays of the map and the
+// boundary group.
+#include <numeric>
+#include <tuple>
+
+#include "drivepop/analysis/stability/stability.hpp"
+
+namespace drivepop::analysis::stability {
+
+namespace {
+
+h5::Dataset index_scale(h5::Group& g, std::string_view name, std::size_t n,
+                        std::string_view description) {
+  std::vector<std::int64_t> index(n);
+  std::iota(index.begin(), index.end(), std::int64_t{0});
+  h5::Dataset ds = g.write(name, std::span<const std::int64_t>(index));
+  ds.make_scale(name);
+  ds.set_attribute("description", description);
+  return ds;
+}
+
+struct Column {
+  std::string_view name, units, description;
+  double PairStability::*field = nullptr;
+  double engine::Margins::*margin = nullptr;
+};
+
+constexpr Column kColumns[] = {
+    {"lin_max_real", "1/s", "largest real part of the linear loop's eigenvalues (< 0: stable)",
+     &PairStability::lin_max_real, nullptr},
+    {"lin_damping", "1", "damping ratio of the least damped mode", &PairStability::lin_damping,
+     nullptr},
+    {"lin_freq", "rad/s", "natural frequency of the least damped mode", &PairStability::lin_freq,
+     nullptr},
+    {"gain_margin_db", "dB",
+     "gain margin of the loop broken at the steering input (stable: factor on k_y and k_psi to "
+     "instability; unstable: < 0, the reduction to stability)",
+     nullptr, &engine::Margins::gain_margin_db},
+    {"phase_crossover_rad_per_s", "rad/s", "phase crossover frequency of the gain margin", nullptr,
+     &engine::Margins::phase_crossover_rad_per_s},
+    {"phase_margin_deg", "deg", "phase margin at the highest gain crossover", nullptr,
+     &engine::Margins::phase_margin_deg},
+    {"gain_crossover_rad_per_s", "rad/s", "highest gain crossover frequency (|L| = 1)", nullptr,
+     &engine::Margins::gain_crossover_rad_per_s},
+    {"delay_margin_s", "s", "extra pure delay the loop tolerates: phase margin / crossover",
+     nullptr, &engine::Margins::delay_margin_s},
+    {"limit_cycle_amplitude_ft", "ft",
+     "lateral amplitude of the smallest stable predicted limit cycle (NaN: none)",
+     &PairStability::limit_cycle_amplitude_ft, nullptr},
+    {"limit_cycle_amplitude_deg", "deg", "yaw amplitude of that cycle",
+     &PairStability::limit_cycle_amplitude_deg, nullptr},
+    {"limit_cycle_freq_rad_per_s", "rad/s", "frequency of that cycle",
+     &PairStability::limit_cycle_freq_rad_per_s, nullptr},
+    {"unstable_cycle_amplitude_ft", "ft",
+     "lateral amplitude of the smallest unstable predicted cycle: beyond it the oscillation "
+     "grows (NaN: none)",
+     &PairStability::unstable_cycle_amplitude_ft, nullptr},
+};
+
+void write_boundary(h5::Group& st, const Boundary& b, const h5::Dataset& variant_scale,
+                    const h5::Dataset& driver_scale) {
+  h5::Group g = st.create_group("boundary");
+  g.set_attribute("parameter", b.options.parameter);
+  g.set_attribute("units", numeric_key_units(b.options.parameter));
+  g.set_attribute("low", b.options.low);
+  g.set_attribute("high", b.options.high);
+  g.set_attribute("bootstrap", static_cast<std::int64_t>(b.options.bootstrap));
+  g.set_attribute("confidence", 0.95);
+  const std::string units(numeric_key_units(b.options.parameter));
+  const hsize_t V = b.variants, N = b.drivers, G = b.grid.size(), F = kBoundaryFractions.size();
+  h5::Dataset grid = g.write("grid", b.grid, {}, units);
+  grid.make_scale("grid");
+  grid.set_attribute("description", "the scan's values of the boundary parameter");
+  h5::Dataset frac = g.write("fraction", std::span<const double>(kBoundaryFractions), {}, "1");
+  frac.make_scale("fraction");
+  frac.set_attribute("description", "fractions of the drivers unstable");
+  auto put = [&](std::string_view name, const std::vector<double>& data, std::vector<hsize_t> dims,
+                 std::string_view u, std::string_view description, const h5::Dataset& axis1) {
+    h5::Dataset ds = g.write(name, data, dims, u);
+    ds.set_attribute("description", description);
+    ds.attach_scale(variant_scale, 0);
+    ds.attach_scale(axis1, 1);
+  };
+  put("critical", b.critical, {V, N}, units,
+      "smallest value in [low, high] at which driver n's linear loop on variant v is unstable "
+      "(low: unstable already at low; inf: stable over the range)",
+      driver_scale);
+  put("unstable_fraction", b.unstable_fraction, {V, G}, "1",
+      "fraction of the drivers unstable at each grid value", grid);
+  put("value", b.value, {V, F}, units,
+      "value at which the fraction of drivers is unstable (NaN: not reached in the range)", frac);
+  put("ci_low", b.ci_low, {V, F}, units, "2.5 % bootstrap percentile of value (over drivers)",
+      frac);
+  put("ci_high", b.ci_high, {V, F}, units, "97.5 % bootstrap percentile of value (over drivers)",
+      frac);
+}
+
+}  // namespace
+
+void write(h5::Group& parent, const StabilityMap& map, const Boundary* boundary) {
+  h5::Group st = parent.create_group("stability");
+  st.set_attribute("description",
+                   "margins, limit cycles (describing functions) and stability boundaries of "
+                   "every (variant, driver) pair; docs/stability.md");
+  const hsize_t V = map.variants, N = map.drivers;
+  const h5::Dataset vs = index_scale(st, "variant", map.variants, "variant index");
+  const h5::Dataset ds_scale = index_scale(st, "driver", map.drivers, "driver index (/drivers)");
+  std::vector<double> col(map.pairs.size());
+  for (const Column& c : kColumns) {
+    for (std::size_t i = 0; i < map.pairs.size(); ++i)
+      col[i] = c.field ? map.pairs[i].*c.field : map.pairs[i].margins.*c.margin;
+    h5::Dataset ds = st.write(c.name, col, {V, N}, c.units);
+    ds.set_attribute("description", c.description);
+    ds.attach_scale(vs, 0);
+    ds.attach_scale(ds_scale, 1);
+  }
+  for (const auto& [name, field, description] :
+       {std::tuple{"stable_cycles", &PairStability::stable_cycles,
+                   "number of stable limit cycles predicted"},
+        std::tuple{"unstable_cycles", &PairStability::unstable_cycles,
+                   "number of unstable limit cycles predicted"}}) {
+    std::vector<std::int64_t> counts(map.pairs.size());
+    for (std::size_t i = 0; i < map.pairs.size(); ++i) counts[i] = map.pairs[i].*field;
+    h5::Dataset ds = st.write(name, std::span<const std::int64_t>(counts), {V, N});
+    ds.set_attribute("description", description);
+    ds.attach_scale(vs, 0);
+    ds.attach_scale(ds_scale, 1);
+  }
+  // Per variant: the fractions of drivers with a stable linear loop and with a stable cycle.
+  std::vector<double> stable(V, 0.0), cycling(V, 0.0);
+  for (std::size_t v = 0; v < V; ++v) {
+    for (std::size_t n = 0; n < N; ++n) {
+      stable[v] += map.at(v, n).lin_max_real < 0.0;
+      cycling[v] += map.at(v, n).stable_cycles > 0;
+    }
+    if (N > 0) stable[v] /= static_cast<double>(N), cycling[v] /= static_cast<double>(N);
+  }
+  for (const auto& [name, data, description] :
+       {std::tuple{"linear_stable_fraction", &stable, "fraction of drivers with lin_max_real < 0"},
+        std::tuple{"limit_cycle_fraction", &cycling,
+                   "fraction of drivers with a stable predicted limit cycle"}}) {
+    h5::Dataset ds = st.write(name, *data, {V}, "1");
+    ds.set_attribute("description", description);
+    ds.attach_scale(vs, 0);
+  }
+  if (boundary) write_boundary(st, *boundary, vs, ds_scale);
+}
+
+}  // namespace drivepop::analysis::stability

@@ -1,0 +1,181 @@
+// drivepop stability: margins, describing-function limit cycles and (with --boundary) the
+// population's stability boundary of every (variant, driver) pair, without Monte Carlo
+// (docs/stability.md); /drivers, /variants and /stability to HDF5, written atomically.
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "commands.hpp"
+#include "common.hpp"
+#include "drivepop/analysis/io/results.hpp"
+#include "drivepop/analysis/stability/stability.hpp"
+#include "drivepop/analysis/sweep/sweep.hpp"
+
+namespace drivepop::app {
+
+namespace {
+
+struct StabilityCliOptions {
+  std::string config_toml;
+  std::string out = "drivepop_stability.h5";
+  bool force = false;
+  int threads = 0;
+  std::optional<std::uint64_t> seed;
+  std::optional<std::int64_t> n;
+  std::string boundary;
+  std::vector<double> boundary_range;
+  int bootstrap = 200;
+};
+
+analysis::stability::BoundaryOptions boundary_options(const StabilityCliOptions& o,
+                                                      const analysis::Config& cfg) {
+  analysis::stability::BoundaryOptions b;
+  b.parameter = o.boundary;
+  b.seed = cfg.seed;
+  b.bootstrap = o.bootstrap;
+  if (!o.boundary_range.empty()) {
+    if (o.boundary_range.size() != 2)
+      throw std::invalid_argument("--boundary-range: give two values LOW,HIGH");
+    b.low = o.boundary_range[0];
+    b.high = o.boundary_range[1];
+  } else {
+    // Default: a decade either side of the configured value (must be > 0 then).
+    const double x = analysis::get_numeric(cfg, o.boundary);
+    if (!(x > 0))
+      throw std::invalid_argument("--boundary-range: needed, " + o.boundary + " = " +
+                                  std::to_string(x) + " is not > 0");
+    b.low = x / 10;
+    b.high = x * 10;
+  }
+  return b;
+}
+
+void print_summary(const analysis::stability::StabilityMap& map,
+                   const std::vector<analysis::SweepVariant>& variants,
+                   const analysis::stability::Boundary* b) {
+  std::printf("%-40s | %8s | %8s | %s\n", "variant", "stable", "cycling", "median GM dB / PM deg");
+  for (std::size_t v = 0; v < map.variants; ++v) {
+    std::vector<double> gm, pm;
+    double stable = 0, cycling = 0;
+    for (std::size_t n = 0; n < map.drivers; ++n) {
+      const auto& p = map.at(v, n);
+      stable += p.lin_max_real < 0;
+      cycling += p.stable_cycles > 0;
+      gm.push_back(p.margins.gain_margin_db);
+      pm.push_back(p.margins.phase_margin_deg);
+    }
+    const auto median = [](std::vector<double>& x) {
+      std::nth_element(x.begin(), x.begin() + static_cast<std::ptrdiff_t>(x.size() / 2), x.end());
+      return x[x.size() / 2];
+    };
+    const double N = static_cast<double>(map.drivers);
+    std::printf("%-40s | %8.3f | %8.3f | %.2f / %.1f\n", variants[v].label.c_str(), stable / N,
+                cycling / N, median(gm), median(pm));
+  }
+  if (!b) return;
+  std::printf("Stability boundary along %s (%s), 95 %% bootstrap intervals over drivers:\n",
+              b->options.parameter.c_str(),
+              std::string(analysis::numeric_key_units(b->options.parameter)).c_str());
+  for (std::size_t v = 0; v < b->variants; ++v) {
+    std::printf("%-40s", variants[v].label.c_str());
+    for (std::size_t f = 0; f < analysis::stability::kBoundaryFractions.size(); ++f) {
+      const std::size_t i = v * analysis::stability::kBoundaryFractions.size() + f;
+      std::printf(" | %g%%: %.4g [%.4g, %.4g]", 100 * analysis::stability::kBoundaryFractions[f],
+                  b->value[i], b->ci_low[i], b->ci_high[i]);
+    }
+    std::printf("\n");
+  }
+}
+
+}  // namespace
+
+void add_stability(CLI::App& root) {
+  auto o = std::make_shared<StabilityCliOptions>();
+  auto* sub = root.add_subcommand(
+      "stability",
+      "Stability of every (variant, driver) pair without Monte Carlo (docs/stability.md):\n"
+      "eigenvalues, gain/phase/delay margins, describing-function limit cycles and, with\n"
+      "--boundary KEY, the parameter values at which 1 %, 5 %, 50 % of drivers are unstable.\n"
+      "Without CONFIG: the built-in default study of `drivepop sweep`.");
+  sub->add_option("config", o->config_toml, "Study configuration TOML (docs/configuration.md)")
+      ->check(CLI::ExistingFile);
+  sub->add_option("--out", o->out, "Output HDF5 file")->capture_default_str();
+  sub->add_flag("--force", o->force, "Replace --out if it exists");
+  sub->add_option("--threads", o->threads, "Worker threads (0: all cores)")->check(non_negative());
+  sub->add_option("--seed", o->seed, "Master seed (overrides the configuration's seed)")
+      ->check(seed_value());
+  sub->add_option("--n", o->n, "Drivers to sample (overrides population.n)")->check(positive());
+  sub->add_option("--boundary", o->boundary,
+                  "Numeric vehicle key to find the stability boundary along, e.g. "
+                  "vehicle.speed_ft_per_s");
+  sub->add_option("--boundary-range", o->boundary_range,
+                  "LOW,HIGH of the boundary search (default: a decade either side of the "
+                  "configured value)")
+      ->delimiter(',')
+      ->expected(2);
+  sub->add_option("--bootstrap", o->bootstrap, "Bootstrap resamples over drivers")
+      ->check(positive())
+      ->capture_default_str();
+  sub->callback([o, sub] {
+    const auto gc = thread_limit(o->threads);
+    const bool default_study = o->config_toml.empty();
+    analysis::Config cfg =
+        default_study ? analysis::default_study_config() : analysis::load_config(o->config_toml);
+    if (o->seed) cfg.seed = *o->seed, analysis::set_override_origin(cfg, "seed", "--seed");
+    if (o->n) cfg.population.n = *o->n, analysis::set_override_origin(cfg, "population.n", "--n");
+    std::vector<analysis::SweepVariant> variant_list;
+    try {
+      variant_list = analysis::expand_variants(cfg);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(analysis::locate(cfg, e.what()));
+    }
+    const std::string base_dir =
+        default_study ? "" : std::filesystem::path(o->config_toml).parent_path().string();
+    const std::string population_file =
+        cfg.population.source == "file"
+            ? (std::filesystem::path(base_dir) / cfg.population.file).string()
+            : std::string();
+    check_output_path("--out", o->out, {o->config_toml, population_file}, o->force);
+    for (const auto& w : analysis::config_warnings(cfg)) std::fprintf(stderr, "%s\n", w.c_str());
+    std::optional<analysis::stability::BoundaryOptions> bopt;
+    if (!o->boundary.empty()) bopt = boundary_options(*o, cfg);
+
+    const auto t0 = std::chrono::steady_clock::now();
+    const std::vector<engine::Driver> drivers = analysis::study_drivers(cfg, base_dir);
+    std::vector<analysis::Config> configs;
+    for (const auto& v : variant_list) configs.push_back(v.config);
+    const analysis::stability::StudyPairs pairs =
+        analysis::stability::study_pairs(cfg, configs, drivers);
+    const auto t1 = std::chrono::steady_clock::now();
+    const analysis::stability::StabilityMap map =
+        analysis::stability::analyse(pairs.vehicles, pairs.drivers);
+    const auto t2 = std::chrono::steady_clock::now();
+    std::optional<analysis::stability::Boundary> boundary;
+    if (bopt) boundary = analysis::stability::stability_boundary(configs, pairs.drivers, *bopt);
+    const auto t3 = std::chrono::steady_clock::now();
+
+    analysis::ResultsHeader header;
+    header.seed = cfg.seed;
+    header.config_text = analysis::to_toml(cfg);
+    header.command = command_line(sub);
+    analysis::ResultsWriter w(o->out, header, analysis::ResultsWriter::Mode::atomic);
+    w.write_drivers(drivers);
+    w.write_variants(analysis::variants_table(cfg, variant_list));
+    analysis::h5::Group file_root = w.file().root();
+    analysis::stability::write(file_root, map, boundary ? &*boundary : nullptr);
+    w.finish();
+    print_summary(map, variant_list, boundary ? &*boundary : nullptr);
+    const auto secs = [](auto a, auto b) { return std::chrono::duration<double>(b - a).count(); };
+    std::printf(
+        "%zu variants x %zu drivers = %zu pairs: margins and limit cycles in %.2f s%s "
+        "(drivers and adaptation %.2f s); wrote %s\n",
+        map.variants, map.drivers, map.pairs.size(), secs(t1, t2),
+        boundary ? (", boundary in " + std::to_string(secs(t2, t3)) + " s").c_str() : "",
+        secs(t0, t1), o->out.c_str());
+  });
+}
+
+}  // namespace drivepop::app
