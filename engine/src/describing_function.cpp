@@ -1,6 +1,7 @@
 #include "drivepop/engine/describing_function.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numbers>
 
@@ -24,13 +25,41 @@ double gated_gain_random_df(double k, double e0, double sigma) {
 }
 
 cd describing_loop(const VehicleResponse& g, double w, const Driver& d, double A) {
-  const double a_psi = std::abs(g.psi) / std::abs(g.y) * A;
+  const double a_psi = std::sqrt(std::norm(g.psi) / std::norm(g.y)) * A;
   const double ny = gated_gain_sine_df(d.k_y, d.y0, A);
   const double npsi = gated_gain_sine_df(d.k_psi, d.psi0, a_psi);
-  return (ny * g.y + npsi * g.psi) / cd(1.0, d.tau * w);
+  const double tw = d.tau * w;
+  return (ny * g.y + npsi * g.psi) * cd(1.0, -tw) / (1.0 + tw * tw);
 }
 
 namespace {
+
+// N / k as a function of r = e0 / A in [0, 1], tabulated for the grid scans (linear
+// interpolation; the largest error, next to r = 1, is below 1e-4 k). The refinements use
+// gated_gain_sine_df itself.
+class SineDfTable {
+ public:
+  static constexpr int kSize = 4096;
+  SineDfTable() {
+    for (int i = 0; i <= kSize; ++i)
+      t_[i] = gated_gain_sine_df(1.0, static_cast<double>(i) / kSize, 1.0);
+  }
+  double operator()(double k, double e0, double A) const {
+    if (!(A > e0)) return e0 > 0.0 ? 0.0 : k;
+    const double x = e0 / A * kSize;
+    const int i = static_cast<int>(x);
+    const double f = x - i;
+    return k * (t_[i] + f * (t_[std::min(i + 1, kSize)] - t_[i]));
+  }
+
+ private:
+  std::array<double, kSize + 1> t_{};
+};
+
+const SineDfTable& sine_df_table() {
+  static const SineDfTable table;
+  return table;
+}
 
 struct Crossover {
   double w;  // phase crossover of L_N (Im L_N = 0, Re L_N < 0)
@@ -46,8 +75,9 @@ class Solver {
       w_.push_back(r.w()[i]);
       gy_.push_back(g.y);
       gpsi_.push_back(g.psi);
-      rho_.push_back(std::abs(g.psi) / std::abs(g.y));
-      lag_.push_back(1.0 / cd(1.0, d.tau * r.w()[i]));
+      rho_.push_back(std::sqrt(std::norm(g.psi) / std::norm(g.y)));
+      const double tw = d.tau * r.w()[i];
+      lag_.push_back(cd(1.0, -tw) / (1.0 + tw * tw));
       rho_max_ = std::max(rho_max_, rho_.back());
     }
   }
@@ -55,11 +85,12 @@ class Solver {
 
   // L_N on the strided grid at amplitude A; false when both gates stay shut (L_N = 0).
   bool row(double A, std::vector<cd>& L) const {
-    const double ny = gated_gain_sine_df(d_.k_y, d_.y0, A);
+    const SineDfTable& df = sine_df_table();
+    const double ny = df(d_.k_y, d_.y0, A);
     if (ny == 0.0 && rho_max_ * A < d_.psi0) return false;
     L.resize(w_.size());
     for (std::size_t j = 0; j < w_.size(); ++j) {
-      const double npsi = gated_gain_sine_df(d_.k_psi, d_.psi0, rho_[j] * A);
+      const double npsi = df(d_.k_psi, d_.psi0, rho_[j] * A);
       L[j] = (ny * gy_[j] + npsi * gpsi_[j]) * lag_[j];
     }
     return true;

@@ -8,7 +8,24 @@ namespace drivepop::engine {
 
 using cd = std::complex<double>;
 
+namespace {
+
+template <int N>
+VehicleResponse response_fixed(const Vehicle& v, double w) {
+  using Mat = Eigen::Matrix<cd, N, N>;
+  using Vec = Eigen::Matrix<cd, N, 1>;
+  Mat M = -v.A().cast<cd>();
+  M.diagonal().array() += cd(0.0, w);
+  const Vec x = M.partialPivLu().solve(Vec(v.B().cast<cd>()));
+  return {(v.c_lat().cast<cd>() * x)(0), (v.c_yaw().cast<cd>() * x)(0)};
+}
+
+}  // namespace
+
+// Fixed sizes for the 4-state vehicles (no allocation: the sweep of crossovers calls this).
 VehicleResponse vehicle_response(const Vehicle& v, double w) {
+  if (v.states() == 4) return response_fixed<4>(v, w);
+  if (v.states() == 2) return response_fixed<2>(v, w);
   Eigen::MatrixXcd M = -v.A().cast<cd>();
   M.diagonal().array() += cd(0.0, w);
   const Eigen::VectorXcd x = M.partialPivLu().solve(v.B().cast<cd>());
@@ -87,7 +104,7 @@ void gain_margin(const std::vector<double>& w, const std::vector<cd>& L,
 // The phase margin at the highest gain crossover (|L| = 1) and the delay margin from it.
 void phase_margin(const std::vector<double>& w, const std::vector<cd>& L,
                   const std::function<cd(double)>& exact, Margins& m) {
-  const auto logmag = [](cd z) { return std::log(std::abs(z)); };
+  const auto logmag = [](cd z) { return 0.5 * std::log(std::norm(z)); };  // no hypot
   for (std::size_t i = w.size() - 1; i-- > 0;) {
     const double f0 = logmag(L[i]), f1 = logmag(L[i + 1]);
     if ((f0 > 0) == (f1 > 0)) continue;

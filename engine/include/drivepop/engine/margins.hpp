@@ -30,7 +30,9 @@ VehicleResponse vehicle_response(const Vehicle& v, double w_rad_per_s);
 // The open loop at s = jw from the vehicle's response there.
 inline std::complex<double> open_loop(const VehicleResponse& g, double w, double k_y, double k_psi,
                                       double tau) {
-  return (k_y * g.y + k_psi * g.psi) / std::complex<double>(1.0, tau * w);
+  // Division by 1 + j tau w written out (std::complex division handles infinities, slowly).
+  const double tw = tau * w;
+  return (k_y * g.y + k_psi * g.psi) * std::complex<double>(1.0, -tw) / (1.0 + tw * tw);
 }
 
 // A vehicle's response on a fixed log-spaced frequency grid (shared by every driver of a
