@@ -1,0 +1,213 @@
+// The stability map and boundaries: thread-count independence, the boundary against a dense
+// eigenvalue scan and against the gain margin (speed enters the carson vehicle only through
+// its gain), population fractions as order statistics, and the /stability layout.
+#include "drivepop/analysis/stability/stability.hpp"
+
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+
+#include "drivepop/engine/stability.hpp"
+
+using namespace drivepop;
+using namespace drivepop::analysis;
+using namespace drivepop::analysis::stability;
+
+namespace {
+
+std::vector<engine::Driver> some_drivers(std::size_t n) {
+  std::vector<engine::Driver> out(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double t = static_cast<double>(i) / static_cast<double>(n);
+    out[i].k_y = 0.4 + 0.8 * t;
+    out[i].k_psi = 0.8 + 1.2 * std::fmod(7.3 * t, 1.0);
+    out[i].y0 = 0.6 * std::fmod(3.1 * t, 1.0);
+    out[i].psi0 = 0.5 * std::fmod(5.7 * t, 1.0);
+    out[i].tau = 0.5;
+  }
+  return out;
+}
+
+std::vector<Config> speed_variants(const std::vector<double>& speeds) {
+  std::vector<Config> out;
+  for (double u : speeds) {
+    Config c;
+    c.vehicle.speed_ft_per_s = u;
+    out.push_back(c);
+  }
+  return out;
+}
+
+bool same_bits(const PairStability& a, const PairStability& b) {
+  const double x[] = {a.lin_max_real,
+                      a.margins.gain_margin_db,
+                      a.margins.phase_margin_deg,
+                      a.margins.delay_margin_s,
+                      a.margins.gain_crossover_rad_per_s,
+                      a.margins.phase_crossover_rad_per_s,
+                      a.limit_cycle_amplitude_ft,
+                      a.limit_cycle_freq_rad_per_s,
+                      a.unstable_cycle_amplitude_ft};
+  const double y[] = {b.lin_max_real,
+                      b.margins.gain_margin_db,
+                      b.margins.phase_margin_deg,
+                      b.margins.delay_margin_s,
+                      b.margins.gain_crossover_rad_per_s,
+                      b.margins.phase_crossover_rad_per_s,
+                      b.limit_cycle_amplitude_ft,
+                      b.limit_cycle_freq_rad_per_s,
+                      b.unstable_cycle_amplitude_ft};
+  return std::memcmp(x, y, sizeof x) == 0 && a.stable_cycles == b.stable_cycles &&
+         a.unstable_cycles == b.unstable_cycles;
+}
+
+}  // namespace
+
+TEST(StabilityMap, SameBitsWhateverTheThreadCount) {
+  const std::vector<Config> configs = speed_variants({60.0, 80.67, 110.0});
+  const std::vector<engine::Driver> drivers = some_drivers(120);
+  const StudyPairs pairs = study_pairs(Config{}, configs, drivers);
+  BoundaryOptions bo;
+  bo.parameter = "vehicle.gain_scale";
+  bo.low = 1e-4;
+  bo.high = 1e-2;
+  bo.bootstrap = 50;
+  StabilityMap one, two;
+  Boundary b_one, b_two;
+  {
+    tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 1);
+    one = analyse(pairs.vehicles, pairs.drivers);
+    b_one = stability_boundary(configs, pairs.drivers, bo);
+  }
+  {
+    tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 2);
+    two = analyse(pairs.vehicles, pairs.drivers);
+    b_two = stability_boundary(configs, pairs.drivers, bo);
+  }
+  ASSERT_EQ(one.pairs.size(), 360u);
+  std::size_t cycling = 0;
+  for (std::size_t i = 0; i < one.pairs.size(); ++i) {
+    EXPECT_TRUE(same_bits(one.pairs[i], two.pairs[i])) << i;
+    cycling += one.pairs[i].stable_cycles > 0;
+  }
+  EXPECT_GT(cycling, 10u);  // the map holds limit cycles, not only NaN
+  EXPECT_EQ(std::memcmp(b_one.critical.data(), b_two.critical.data(),
+                        b_one.critical.size() * sizeof(double)),
+            0);
+  EXPECT_EQ(std::memcmp(b_one.ci_low.data(), b_two.ci_low.data(), b_one.ci_low.size() * 8), 0);
+  EXPECT_EQ(std::memcmp(b_one.ci_high.data(), b_two.ci_high.data(), b_one.ci_high.size() * 8), 0);
+}
+
+// The critical speed against a dense scan of the eigenvalues (step 0.05 ft/s), and against
+// the gain margin: on the carson vehicle L is proportional to the speed, so the loop turns
+// unstable at speed x 10^(GM/20).
+TEST(StabilityBoundary, CriticalSpeedMatchesDenseScanAndGainMargin) {
+  const std::vector<Config> configs = speed_variants({80.67});
+  std::vector<engine::Driver> drivers = some_drivers(12);
+  BoundaryOptions bo;
+  bo.parameter = "vehicle.speed_ft_per_s";
+  bo.low = 10;
+  bo.high = 1000;
+  bo.bootstrap = 20;
+  const Boundary b = stability_boundary(configs, {drivers}, bo);
+  const engine::Vehicle base = make_vehicle(configs[0].vehicle);
+  const engine::LoopResponse r(base);
+  int finite = 0;
+  for (std::size_t n = 0; n < drivers.size(); ++n) {
+    const double crit = b.critical[n];
+    const engine::LinearStability ls = engine::linear_stability(base, drivers[n]);
+    const engine::Margins m =
+        engine::loop_margins(r, drivers[n].k_y, drivers[n].k_psi, drivers[n].tau, ls.max_real < 0);
+    if (!std::isfinite(crit)) continue;
+    ++finite;
+    EXPECT_NEAR(crit, 80.67 * std::pow(10.0, m.gain_margin_db / 20), 1e-4 * crit) << n;
+    // Dense scan around it: stable just below, unstable just above.
+    Config c = configs[0];
+    double first_unstable = NAN;
+    for (double u = crit - 5.0; u < crit + 5.0; u += 0.05) {
+      c.vehicle.speed_ft_per_s = u;
+      if (engine::linear_stability(make_vehicle(c.vehicle), drivers[n]).max_real >= 0) {
+        first_unstable = u;
+        break;
+      }
+    }
+    EXPECT_NEAR(first_unstable, crit, 0.05 + 1e-6 * crit) << n;
+  }
+  EXPECT_GT(finite, 8);
+  // Population values are order statistics of the critical values, consistent with the
+  // fraction unstable on the grid.
+  std::vector<double> sorted(b.critical.begin(), b.critical.end());
+  std::sort(sorted.begin(), sorted.end());
+  EXPECT_EQ(b.value[2], sorted[5]);  // 50 % of 12: the 6th smallest
+  EXPECT_EQ(b.value[0], sorted[0]);  // 1 %: the smallest
+  EXPECT_LE(b.ci_low[2], b.value[2]);
+  EXPECT_GE(b.ci_high[2], b.value[2]);
+  for (std::size_t k = 0; k < b.grid.size(); ++k) {
+    const double f = static_cast<double>(std::count_if(sorted.begin(), sorted.end(),
+                                                       [&](double x) { return x <= b.grid[k]; })) /
+                     12.0;
+    EXPECT_EQ(b.unstable_fraction[k], f);
+  }
+}
+
+TEST(StabilityBoundary, RefusesAKeyThatIsNotAVehicleKeyOrABadRange) {
+  const std::vector<Config> configs = speed_variants({80.67});
+  BoundaryOptions bo;
+  bo.parameter = "simulation.dt_s";
+  bo.low = 1;
+  bo.high = 2;
+  EXPECT_THROW(stability_boundary(configs, {some_drivers(3)}, bo), std::invalid_argument);
+  bo.parameter = "vehicle.mass_kg";  // a bicycle key on the carson vehicle
+  EXPECT_THROW(stability_boundary(configs, {some_drivers(3)}, bo), std::invalid_argument);
+  bo.parameter = "vehicle.speed_ft_per_s";
+  bo.low = 3;
+  EXPECT_THROW(stability_boundary(configs, {some_drivers(3)}, bo), std::invalid_argument);
+  bo.low = -10;  // a speed <= 0 is refused by the vehicle, named
+  try {
+    stability_boundary(configs, {some_drivers(3)}, bo);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("vehicle.speed_ft_per_s"), std::string::npos);
+  }
+}
+
+TEST(StabilityWrite, LabelledStabilityGroup) {
+  const std::vector<Config> configs = speed_variants({60.0, 80.67});
+  const StudyPairs pairs = study_pairs(Config{}, configs, some_drivers(7));
+  const StabilityMap map = analyse(pairs.vehicles, pairs.drivers);
+  BoundaryOptions bo;
+  bo.parameter = "vehicle.speed_ft_per_s";
+  bo.low = 10;
+  bo.high = 500;
+  bo.bootstrap = 10;
+  const Boundary b = stability_boundary(configs, pairs.drivers, bo);
+  const std::string path =
+      (std::filesystem::temp_directory_path() / "drivepop_stability_write.h5").string();
+  {
+    h5::File f = h5::File::create(path);
+    h5::Group root = f.root();
+    write(root, map, &b);
+  }
+  const h5::File f = h5::File::open(path);
+  const h5::Group st = f.root().open_group("stability");
+  for (const char* name : {"lin_max_real", "gain_margin_db", "phase_margin_deg", "delay_margin_s",
+                           "limit_cycle_amplitude_ft", "limit_cycle_freq_rad_per_s"}) {
+    const h5::Dataset ds = st.open_dataset(name);
+    EXPECT_EQ(ds.dims(), (std::vector<hsize_t>{2, 7})) << name;
+    EXPECT_TRUE(ds.has_attribute("description")) << name;
+    EXPECT_EQ(ds.dimension_names(), (std::vector<std::string>{"variant", "driver"})) << name;
+  }
+  EXPECT_EQ(st.open_dataset("delay_margin_s").units(), "s");
+  const h5::Array<double> pm = st.read<double>("phase_margin_deg");
+  EXPECT_EQ(pm.data[7 + 3], map.at(1, 3).margins.phase_margin_deg);
+  const h5::Group bg = st.open_group("boundary");
+  EXPECT_EQ(bg.string_attribute("parameter"), "vehicle.speed_ft_per_s");
+  EXPECT_EQ(bg.open_dataset("value").dims(), (std::vector<hsize_t>{2, 3}));
+  EXPECT_EQ(bg.open_dataset("value").units(), "ft/s");
+  EXPECT_EQ(bg.open_dataset("unstable_fraction").dimension_names(),
+            (std::vector<std::string>{"variant", "grid"}));
+  std::filesystem::remove(path);
+}
