@@ -141,7 +141,10 @@ void add_stability(CLI::App& root) {
     check_output_path("--out", o->out, {o->config_toml, population_file}, o->force);
     for (const auto& w : analysis::config_warnings(cfg)) std::fprintf(stderr, "%s\n", w.c_str());
     std::optional<analysis::stability::BoundaryOptions> bopt;
-    if (!o->boundary.empty()) bopt = boundary_options(*o, cfg);
+    if (!o->boundary.empty()) {
+      bopt = boundary_options(*o, cfg);
+      for (const auto& v : variant_list) analysis::stability::validate_boundary(v.config, *bopt);
+    }
 
     const auto t0 = std::chrono::steady_clock::now();
     const std::vector<engine::Driver> drivers = analysis::study_drivers(cfg, base_dir);

@@ -121,12 +121,19 @@ void population_values(Boundary& b, std::size_t v) {
 
 }  // namespace
 
+void validate_boundary(const Config& cfg, const BoundaryOptions& options) {
+  check_options(cfg, options);
+  Config c = cfg;
+  vehicle_at(c, options.parameter, options.low);
+  vehicle_at(c, options.parameter, options.high);
+}
+
 Boundary stability_boundary(const std::vector<Config>& variant_configs,
                             const std::vector<std::vector<engine::Driver>>& drivers,
                             const BoundaryOptions& options) {
   if (variant_configs.empty() || variant_configs.size() != drivers.size())
     throw std::invalid_argument("stability_boundary: one driver list per variant is needed");
-  check_options(variant_configs[0], options);
+  for (const Config& c : variant_configs) validate_boundary(c, options);
   Boundary b;
   b.options = options;
   b.grid = scan_grid(options);

@@ -91,6 +91,9 @@ struct Boundary {
   std::vector<double> value, ci_low, ci_high;  // (V, 3) for kBoundaryFractions
 };
 
+// The checks of stability_boundary() alone, for a command to make before any work.
+void validate_boundary(const Config& cfg, const BoundaryOptions& options);
+
 // Throws std::invalid_argument naming the option when the parameter is not a numeric vehicle
 // key of the configured model or the range is not finite with low < high (and > 0 where the
 // key must be).
