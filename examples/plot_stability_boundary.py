@@ -1,0 +1,152 @@
+"""Plots of a `drivepop stability` file (docs/stability.md, docs/hdf5_layout.md /stability).
+
+    /usr/bin/python3 examples/plot_stability_boundary.py boundary.h5 --outdir plots
+
+Writes into --outdir:
+  boundary.png    fraction of drivers whose linear loop is unstable against the boundary
+                  parameter, one curve per variant, with its 95 % Wilson band (sampling of the
+                  N drivers); the 1 %, 5 % and 50 % values marked with their 95 % bootstrap
+                  intervals (only when the file has /stability/boundary)
+  margins.png     population histograms per variant of the gain margin (dB), phase margin
+                  (deg) and delay margin (s); +inf margins (no limiting crossover) are counted
+                  in the title, not drawn
+  limit_cycles.png  histogram per variant of the predicted stable limit cycles' lateral
+                  amplitude (ft), with the fraction of drivers that have one
+
+Needs Debian's python3-h5py, python3-numpy, python3-matplotlib (Agg backend).
+"""
+
+import argparse
+import os
+
+import h5py
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+def wilson(k, n, z=1.96):
+    p = k / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return centre - half, centre + half
+
+
+def labels_of(f, v):
+    if "variants/label" in f:
+        return [s.decode() if isinstance(s, bytes) else str(s) for s in f["variants/label"][:]]
+    return [f"variant {i}" for i in range(v)]
+
+
+def plot_boundary(f, labels, out):
+    b = f["stability/boundary"]
+    grid = b["grid"][:]
+    frac = b["unstable_fraction"][:]  # on the scan grid; the curves use the critical values
+    value, lo, hi = b["value"][:], b["ci_low"][:], b["ci_high"][:]
+    fractions = b["fraction"][:]
+    n = b["critical"].shape[1]
+    param = b.attrs["parameter"]
+    param = param.decode() if isinstance(param, bytes) else param
+    units = b.attrs["units"]
+    units = units.decode() if isinstance(units, bytes) else units
+    fig, ax = plt.subplots(figsize=(8, 5))
+    crit = b["critical"][:]
+    # The empirical distribution of the exact critical values (finer than the scan grid, which
+    # only brackets them): fraction unstable at x = fraction of drivers with critical <= x.
+    x = (np.geomspace(grid[0], grid[-1], 600) if grid[0] > 0 else
+         np.linspace(grid[0], grid[-1], 600))
+    for v in range(frac.shape[0]):
+        c = np.sort(crit[v])
+        fx = np.searchsorted(c, x, side="right") / n
+        (line,) = ax.step(x, fx, where="post", label=labels[v])
+        band_lo, band_hi = wilson(np.round(fx * n), n)
+        ax.fill_between(x, band_lo, band_hi, step="post", alpha=0.2, color=line.get_color())
+        for j, p in enumerate(fractions):
+            if np.isfinite(value[v, j]):
+                xerr = [[value[v, j] - lo[v, j]], [hi[v, j] - value[v, j]]] if np.isfinite(
+                    lo[v, j]) and np.isfinite(hi[v, j]) else None
+                ax.errorbar([value[v, j]], [p], xerr=xerr, fmt="o", color=line.get_color(),
+                            capsize=3)
+    if grid[0] > 0 and grid[-1] / grid[0] > 20:
+        ax.set_xscale("log")
+    ax.set_xlabel(f"{param} ({units})")
+    ax.set_ylabel("fraction of drivers unstable (linear loop)")
+    ax.set_ylim(-0.02, 1.02)
+    ax.set_title(f"Stability boundary over {n} drivers: curves with 95 % Wilson bands;\n"
+                 "points: 1 %, 5 %, 50 % unstable with 95 % bootstrap intervals")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+
+
+def plot_margins(f, labels, out):
+    st = f["stability"]
+    names = [("gain_margin_db", "gain margin (dB)"), ("phase_margin_deg", "phase margin (deg)"),
+             ("delay_margin_s", "delay margin (s)")]
+    fig, axes = plt.subplots(1, 3, figsize=(14, 4.5))
+    for ax, (name, title) in zip(axes, names):
+        data = st[name][:]
+        finite = data[np.isfinite(data)]
+        if finite.size == 0:
+            ax.set_title(f"{title}: no finite values")
+            continue
+        bins = np.linspace(finite.min(), finite.max(), 40) if finite.min() < finite.max() else 10
+        infs = []
+        for v in range(data.shape[0]):
+            row = data[v]
+            ax.hist(row[np.isfinite(row)], bins=bins, histtype="step", label=labels[v])
+            infs.append(int(np.sum(np.isinf(row))))
+        ax.axvline(0, color="k", lw=0.8)
+        ax.set_title(f"{title}; +/-inf per variant: {infs}", fontsize=9)
+        ax.set_ylabel("drivers")
+    axes[0].legend(fontsize=7)
+    fig.suptitle("Margins of the loop broken at the steering input (< 0: unstable)")
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+
+
+def plot_cycles(f, labels, out):
+    st = f["stability"]
+    amp = st["limit_cycle_amplitude_ft"][:]
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    finite = amp[np.isfinite(amp)]
+    if finite.size:
+        bins = np.linspace(0, finite.max(), 40)
+        for v in range(amp.shape[0]):
+            row = amp[v][np.isfinite(amp[v])]
+            ax.hist(row, bins=bins, histtype="step",
+                    label=f"{labels[v]} ({row.size / amp.shape[1]:.0%} with a cycle)")
+        ax.legend(fontsize=8)
+    ax.set_xlabel("predicted stable limit cycle, lateral amplitude (ft)")
+    ax.set_ylabel("drivers")
+    ax.set_title("Limit cycles of the threshold drivers (describing functions, noise-free)")
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("file")
+    ap.add_argument("--outdir", default="stability_plots")
+    a = ap.parse_args()
+    os.makedirs(a.outdir, exist_ok=True)
+    with h5py.File(a.file, "r") as f:
+        if "stability" not in f:
+            raise SystemExit(f"{a.file}: no /stability group (not a drivepop stability file)")
+        v = f["stability/lin_max_real"].shape[0]
+        labels = labels_of(f, v)
+        if "stability/boundary" in f:
+            plot_boundary(f, labels, os.path.join(a.outdir, "boundary.png"))
+        plot_margins(f, labels, os.path.join(a.outdir, "margins.png"))
+        plot_cycles(f, labels, os.path.join(a.outdir, "limit_cycles.png"))
+    print(f"wrote {a.outdir}")
+
+
+if __name__ == "__main__":
+    main()
