@@ -61,6 +61,14 @@ foreach(example population_stability vehicle_design_whatif)
   set_tests_properties(examples.${example} PROPERTIES LABELS examples TIMEOUT 600)
 endforeach()
 
+# The stability example at small size: the command with a boundary, then its plots exist.
+add_test(NAME examples.stability_boundary
+  COMMAND sh -c "mkdir -p \"$1\" && \"$2\" stability \"$3\" --n 200 --boundary vehicle.speed_ft_per_s --boundary-range 20,400 --bootstrap 50 --force --out \"$1/b.h5\" && \"$4\" \"$5\" \"$1/b.h5\" --outdir \"$1/plots\" && test -s \"$1/plots/boundary.png\" && test -s \"$1/plots/margins.png\" && test -s \"$1/plots/limit_cycles.png\""
+          sh ${CMAKE_CURRENT_BINARY_DIR}/examples/stability_boundary $<TARGET_FILE:drivepop>
+          ${PROJECT_SOURCE_DIR}/examples/stability_boundary.toml ${DRIVEPOP_PYTHON3}
+          ${PROJECT_SOURCE_DIR}/examples/plot_stability_boundary.py)
+set_tests_properties(examples.stability_boundary PROPERTIES LABELS examples TIMEOUT 300)
+
 # Results files as labelled arrays (xarray + h5netcdf), the plot script on edge-case files, and
 # the MATLAB snippet checked against a real file by h5dump (Octave has no h5read).
 set(DRIVEPOP_EXAMPLES_WORK ${CMAKE_CURRENT_BINARY_DIR}/examples)
