@@ -6,6 +6,8 @@
 
 #include <tbb/global_control.h>
 
+#include "drivepop/engine/describing_function.hpp"
+#include "drivepop/engine/margins.hpp"
 #include "drivepop/engine/stability.hpp"
 #include "drivepop/engine/stepper.hpp"
 
@@ -79,5 +81,34 @@ static void BM_LinearStability(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations());
 }
 BENCHMARK(BM_LinearStability);
+
+// Margins of one pair on a variant's shared frequency response (drivepop stability, per pair).
+static void BM_LoopMargins(benchmark::State& state) {
+  const LoopResponse r(thesis_vehicle());
+  Driver d = kSubject1;
+  for (auto _ : state) {
+    d.k_y += 1e-9;
+    benchmark::DoNotOptimize(loop_margins(r, d.k_y, d.k_psi, d.tau, true));
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_LoopMargins)->Unit(benchmark::kMicrosecond);
+
+// The limit-cycle search of one threshold driver (Table 4's model 1: one stable cycle).
+static void BM_LimitCycles(benchmark::State& state) {
+  const LoopResponse r(thesis_vehicle());
+  Driver d;
+  d.k_y = 0.54;
+  d.k_psi = 1.13;
+  d.y0 = 0.59;
+  d.psi0 = 0.28;
+  d.tau = 0.5;
+  for (auto _ : state) {
+    d.k_y += 1e-9;
+    benchmark::DoNotOptimize(predict_limit_cycles(r, d));
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_LimitCycles)->Unit(benchmark::kMicrosecond);
 
 BENCHMARK_MAIN();
