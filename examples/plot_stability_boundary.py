@@ -10,6 +10,10 @@ Writes into --outdir:
   margins.png     population histograms per variant of the gain margin (dB), phase margin
                   (deg) and delay margin (s); +inf margins (no limiting crossover) are counted
                   in the title, not drawn
+  nyquist.png     (carson vehicle) one driver's loop L(jw) and the quasi-linear loops
+                  L_N(jw, A) of its describing functions for a few amplitudes A, with the
+                  predicted limit cycle (L_N through -1) marked; --driver/--variant choose it
+                  (default: the first driver of variant 0 with a stable predicted cycle)
   limit_cycles.png  histogram per variant of the predicted stable limit cycles' lateral
                   amplitude (ft), with the fraction of drivers that have one
 
@@ -130,10 +134,90 @@ def plot_cycles(f, labels, out):
     plt.close(fig)
 
 
+def carson_params(f, v):
+    """Eq. 27's coefficients of variant v: the root's base values, swept ones from /variants."""
+    p = {}
+    for key in ("speed_ft_per_s", "gain_scale", "a", "b", "c", "k1"):
+        name = "vehicle." + key
+        p[key] = float(f["variants/" + name][v]) if "variants/" + name in f else float(
+            f.attrs[name])
+    return p
+
+
+def vehicle_response(p, w):
+    """Gy, Gpsi from the state-space model of docs/model.md (controllable form of eq. 27)."""
+    K = 3.92 * p["speed_ft_per_s"] * p["gain_scale"]
+    A = np.zeros((4, 4))
+    A[0, 1] = A[1, 2] = A[2, 3] = 1.0
+    A[3, 2], A[3, 3] = -p["c"], -p["b"]
+    B = np.array([0, 0, 0, 1.0])
+    c_lat = np.array([K * p["a"], K, 0, 0])
+    c_yaw = np.array([0, p["k1"] * K * p["a"], p["k1"] * K, 0])
+    gy, gpsi = [], []
+    for wi in w:
+        x = np.linalg.solve(1j * wi * np.eye(4) - A, B)
+        gy.append(c_lat @ x)
+        gpsi.append(c_yaw @ x)
+    return np.array(gy), np.array(gpsi)
+
+
+def sine_df(k, e0, A):
+    A = np.asarray(A, dtype=float)
+    r = np.where(A > e0, e0 / np.maximum(A, 1e-300), 1.0)
+    n = k * (1 - 2 / np.pi * (np.arcsin(r) - r * np.sqrt(1 - r * r)))
+    return np.where(A > e0, n, 0.0 if e0 > 0 else k)
+
+
+def plot_nyquist(f, labels, out, variant, driver):
+    st = f["stability"]
+    amp = st["limit_cycle_amplitude_ft"][:]
+    if driver is None:
+        rows = np.where(np.isfinite(amp[variant]))[0]
+        if rows.size == 0:
+            return False
+        driver = int(rows[0])
+    d = {k: float(f["drivers/" + k][driver]) for k in ("k_y", "k_psi", "y0", "psi0", "tau")}
+    p = carson_params(f, variant)
+    w = np.geomspace(0.05, 20, 1500)
+    gy, gpsi = vehicle_response(p, w)
+    lag = 1 / (1 + 1j * d["tau"] * w)
+    fig, ax = plt.subplots(figsize=(7, 6))
+    L = (d["k_y"] * gy + d["k_psi"] * gpsi) * lag
+    ax.plot(L.real, L.imag, "k", lw=2, label="linear loop L(jw) (no thresholds)")
+    A_star = amp[variant, driver]
+    w_star = st["limit_cycle_freq_rad_per_s"][variant, driver]
+    rho = np.abs(gpsi / gy)
+    amps = [A_star * q for q in (0.7, 1.0, 1.5)] if np.isfinite(A_star) else [0.5, 1.0, 2.0]
+    for A in amps:
+        LN = (sine_df(d["k_y"], d["y0"], A) * gy + sine_df(d["k_psi"], d["psi0"], rho * A) *
+              gpsi) * lag
+        ax.plot(LN.real, LN.imag, lw=1, label=f"L_N(jw, A_y = {A:.3g} ft)")
+    ax.plot([-1], [0], "r+", ms=14, mew=2, label="-1")
+    if np.isfinite(A_star):
+        ax.annotate(f"predicted cycle: A_y = {A_star:.3g} ft, w = {w_star:.3g} rad/s",
+                    xy=(-1, 0), xytext=(-2.8, 1.2), arrowprops=dict(arrowstyle="->"))
+    ax.set_xlim(-4, 1)
+    ax.set_ylim(-3, 2)
+    ax.axhline(0, color="grey", lw=0.5)
+    ax.axvline(0, color="grey", lw=0.5)
+    ax.set_xlabel("Re")
+    ax.set_ylabel("Im")
+    ax.set_title(f"Nyquist, driver {driver} on {labels[variant]}\n"
+                 f"k_y {d['k_y']:.2f}, k_psi {d['k_psi']:.2f}, y0 {d['y0']:.2f} ft, "
+                 f"psi0 {d['psi0']:.2f} deg", fontsize=9)
+    ax.legend(fontsize=7, loc="lower left")
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return True
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("file")
     ap.add_argument("--outdir", default="stability_plots")
+    ap.add_argument("--variant", type=int, default=0, help="variant of the Nyquist plot")
+    ap.add_argument("--driver", type=int, default=None, help="driver of the Nyquist plot")
     a = ap.parse_args()
     os.makedirs(a.outdir, exist_ok=True)
     with h5py.File(a.file, "r") as f:
@@ -145,6 +229,10 @@ def main():
             plot_boundary(f, labels, os.path.join(a.outdir, "boundary.png"))
         plot_margins(f, labels, os.path.join(a.outdir, "margins.png"))
         plot_cycles(f, labels, os.path.join(a.outdir, "limit_cycles.png"))
+        model = f.attrs.get("config", b"")
+        model = model.decode() if isinstance(model, bytes) else str(model)
+        if 'model = "carson"' in model:
+            plot_nyquist(f, labels, os.path.join(a.outdir, "nyquist.png"), a.variant, a.driver)
     print(f"wrote {a.outdir}")
 
 

@@ -63,7 +63,7 @@ endforeach()
 
 # The stability example at small size: the command with a boundary, then its plots exist.
 add_test(NAME examples.stability_boundary
-  COMMAND sh -c "mkdir -p \"$1\" && \"$2\" stability \"$3\" --n 200 --boundary vehicle.speed_ft_per_s --boundary-range 20,400 --bootstrap 50 --force --out \"$1/b.h5\" && \"$4\" \"$5\" \"$1/b.h5\" --outdir \"$1/plots\" && test -s \"$1/plots/boundary.png\" && test -s \"$1/plots/margins.png\" && test -s \"$1/plots/limit_cycles.png\""
+  COMMAND sh -c "mkdir -p \"$1\" && \"$2\" stability \"$3\" --n 200 --boundary vehicle.speed_ft_per_s --boundary-range 20,400 --bootstrap 50 --force --out \"$1/b.h5\" && \"$4\" \"$5\" \"$1/b.h5\" --outdir \"$1/plots\" && test -s \"$1/plots/boundary.png\" && test -s \"$1/plots/margins.png\" && test -s \"$1/plots/limit_cycles.png\" && test -s \"$1/plots/nyquist.png\""
           sh ${CMAKE_CURRENT_BINARY_DIR}/examples/stability_boundary $<TARGET_FILE:drivepop>
           ${PROJECT_SOURCE_DIR}/examples/stability_boundary.toml ${DRIVEPOP_PYTHON3}
           ${PROJECT_SOURCE_DIR}/examples/plot_stability_boundary.py)
