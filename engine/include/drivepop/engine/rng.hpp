@@ -14,7 +14,10 @@ enum class Stream : std::uint64_t {
   kProcess = 2,       // discrete process noise of the closed loop, one vector per step
   kPopulation = 16,   // synthetic-driver sampling (population/), keyed by driver index
   kBootstrap = 17,    // bootstrap resampling in population fitting
-  kStabilityBootstrap = 18,  // bootstrap over drivers of stability boundaries (analysis/stability)
+
+  // Bootstrap over drivers of the stability boundaries (analysis/stability), keyed by variant and
+  // resample.
+  kStabilityBootstrap = 18,
 };
 
 struct RunKey {
