@@ -1,6 +1,7 @@
 // drivepop bench: closed-loop driver-steps per second of the engine (all threads).
 #include <chrono>
 #include <cstdio>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -35,12 +36,18 @@ void add_bench(CLI::App& root) {
                   "Instruction set of the batched kernel: auto (AVX2+FMA if the CPU has it), "
                   "avx2 or generic")
       ->check(CLI::IsMember({"auto", "avx2", "generic"}));
-  sub->add_option("--precision", o->precision, "State precision (double only, for now)")
-      ->check(CLI::IsMember({"double"}));
+  sub->add_option("--precision", o->precision,
+                  "State precision of the batched kernel (simulation.precision): double or float "
+                  "(float state, double sums; the scalar kernel is double only)")
+      ->check(CLI::IsMember({"double", "float"}));
   sub->callback([o] {
     const auto gc = thread_limit(o->threads);
     const auto drivers = population::carson1975_phase2_drivers();
     engine::SimulationOptions so;
+    so.precision = engine::parse_precision(o->precision);
+    if (o->kernel == "scalar" && so.precision != engine::Precision::kDouble)
+      throw std::invalid_argument("--precision = \"" + o->precision +
+                                  "\" violates: the scalar kernel runs double state only");
     so.warmup_s = 10.0;
     so.duration_s = o->duration_s - so.warmup_s;
     if (so.duration_s <= 0) so.duration_s = o->duration_s, so.warmup_s = 0.0;

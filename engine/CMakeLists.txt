@@ -12,18 +12,21 @@ target_link_libraries(drivepop_engine PUBLIC Eigen3::Eigen Boost::random TBB::tb
 install(TARGETS drivepop_engine EXPORT drivepopTargets)
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 
-# The batched kernel's wide step loop, compiled twice: baseline (batched_generic.cpp) and AVX2 +
-# FMA (batched_avx2.cpp, selected at run time by __builtin_cpu_supports). No -march=native.
+# The batched kernel's wide step loop, compiled twice per state precision: baseline
+# (batched_generic.cpp, batched_generic_f32.cpp) and AVX2 + FMA (batched_avx2.cpp,
+# batched_avx2_f32.cpp, selected at run time by __builtin_cpu_supports). No -march=native.
 # -Wno-psabi: GCC vector types wider than the baseline's registers; no ABI crosses these TUs.
 include(CheckCXXCompilerFlag)
 check_cxx_compiler_flag("-mavx2 -mfma" DRIVEPOP_COMPILER_HAS_AVX2)
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/batched_generic.cpp
+                            ${CMAKE_CURRENT_SOURCE_DIR}/src/batched_generic_f32.cpp
                             PROPERTIES COMPILE_OPTIONS "-Wno-psabi")
+set(DRIVEPOP_AVX2_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/batched_avx2.cpp
+                          ${CMAKE_CURRENT_SOURCE_DIR}/src/batched_avx2_f32.cpp)
 if(DRIVEPOP_COMPILER_HAS_AVX2 AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
-  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/batched_avx2.cpp
+  set_source_files_properties(${DRIVEPOP_AVX2_SOURCES}
                               PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma;-Wno-psabi")
   target_compile_definitions(drivepop_engine PRIVATE DRIVEPOP_HAVE_AVX2_PATH)
 else()
-  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/batched_avx2.cpp
-                              PROPERTIES HEADER_FILE_ONLY ON)
+  set_source_files_properties(${DRIVEPOP_AVX2_SOURCES} PROPERTIES HEADER_FILE_ONLY ON)
 endif()

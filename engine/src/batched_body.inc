@@ -1,8 +1,16 @@
-// The batched kernel's wide step loop, included by batched_generic.cpp (baseline x86-64) and
-// batched_avx2.cpp (-mavx2 -mfma) with DRIVEPOP_RUN_LANES naming the entry point. kLanes runs
-// advance together, one per lane of GCC vector types on plain arrays; every lane executes the
-// same instruction sequence, so a run's result does not depend on its lane, its lane group or
-// the batch (a lane that diverges is frozen at zero; the others never see it).
+// The batched kernel's wide step loop, included by batched_generic.cpp (baseline x86-64),
+// batched_avx2.cpp (-mavx2 -mfma) and their float-state twins (batched_*_f32.cpp) with
+// DRIVEPOP_RUN_LANES naming the entry point, DRIVEPOP_LANES the doubles per native vector and
+// DRIVEPOP_FLOAT_STATE (0 or 1) the precision of the state. kLanes runs advance together, one
+// per lane of GCC vector types on plain arrays; every lane executes the same instruction
+// sequence, so a run's result does not depend on its lane, its lane group or the batch (a lane
+// that diverges is frozen at zero; the others never see it).
+//
+// Float state: the state, Ad, Bd, the noise factor, the gains and the normals are float, in
+// twice as many lanes per register; the measures' sums are double: each is summed in float over
+// at most kBlock steps (the normal buffer's refill period, the same steps in every lane) and
+// then added into a double per lane, so a window of any length sums exactly as far as float
+// partial sums of 32 terms allow (a few 1e-7 relative), and the counts stay exact integers.
 //
 // No Eigen, no standard-library templates: see batched_plan.hpp.
 
@@ -12,20 +20,34 @@
 namespace drivepop::engine::batched {
 namespace {
 
+#if DRIVEPOP_FLOAT_STATE
+using Real = float;
+using F = VF;
+using M = VI32;  // comparison masks of F
+using UM = VU32;
+constexpr int kLanes = 2 * DRIVEPOP_LANES;
+constexpr UM kAbsMask = UM{} + 0x7FFFFFFFU;
+#else
+using Real = double;
 using F = VD;
+using M = VI;
+using UM = VU;
 constexpr int kLanes = DRIVEPOP_LANES;
+constexpr UM kAbsMask = UM{} + 0x7FFFFFFFFFFFFFFFULL;
+#endif
 static_assert(kLanes <= kMaxLanes);
+static_assert(sizeof(F) == sizeof(VD));
 
-inline F splat(double c) {
+inline F splat(Real c) {
   return RealTraits<F>::splat(c);
 }
-inline F load(const double* p) {
-  F v;
-  std::memcpy(&v, p, sizeof v);
-  return v;
+inline F splat_d(double c) {  // a double constant in the state's precision
+  return splat(static_cast<Real>(c));
 }
-inline void store(double* p, F v) {
-  std::memcpy(p, &v, sizeof v);
+inline F load(const double* p) {  // kLanes doubles, rounded to the state's precision
+  F v;
+  for (int l = 0; l < kLanes; ++l) v[l] = static_cast<Real>(p[l]);
+  return v;
 }
 inline VU load_u(const std::uint64_t* p) {
   VU v;
@@ -33,90 +55,168 @@ inline VU load_u(const std::uint64_t* p) {
   return v;
 }
 inline F vabs(F v) {
-  return (F)((VU)v & (VU{} + 0x7FFFFFFFFFFFFFFFULL));
+  return (F)((UM)v & kAbsMask);
 }
-#if DRIVEPOP_LANES == 4
-inline bool any(VI m) {
+#if DRIVEPOP_LANES == 4 && DRIVEPOP_FLOAT_STATE
+inline bool any(M m) {
+  return _mm256_movemask_ps((__m256)m) != 0;
+}
+#elif DRIVEPOP_LANES == 4
+inline bool any(M m) {
   return _mm256_movemask_pd((__m256d)m) != 0;
 }
+#elif defined(__SSE2__) && DRIVEPOP_FLOAT_STATE
+inline bool any(M m) {
+  return _mm_movemask_ps((__m128)m) != 0;
+}
 #elif defined(__SSE2__)
-inline bool any(VI m) {
+inline bool any(M m) {
   return _mm_movemask_pd((__m128d)m) != 0;
 }
 #else
-inline bool any(VI m) {
-  return (m[0] | m[1]) != 0;
+inline bool any(M m) {
+  bool r = false;
+  for (int l = 0; l < kLanes; ++l) r = r || m[l] != 0;
+  return r;
 }
 #endif
 
+// One measure's sum over the window, per lane. Double state: the sum itself. Float state: a
+// float partial sum, flushed into a double total every block (flush) and at the end.
+struct Sum {
+  F part;
+#if DRIVEPOP_FLOAT_STATE
+  double total[kLanes] = {};
+  void flush() {
+    for (int l = 0; l < kLanes; ++l) total[l] += static_cast<double>(part[l]);
+    part = F{};
+  }
+  void store(double* out) {
+    flush();
+    for (int l = 0; l < kLanes; ++l) out[l] = total[l];
+  }
+#else
+  void flush() {}
+  void store(double* out) { std::memcpy(out, &part, sizeof part); }
+#endif
+};
+
 // The streaming reversal counter of stepper.cpp, one per lane, without branches.
 struct Reversals {
-  F lo, hi, ext, dir, count;
+  F lo, hi, ext, dir;
+  Sum count;
   void first(F s) {
     lo = s;
     hi = s;
   }
   void add(F s, F gap) {
-    const F zero = splat(0.0);
-    const VI z = dir == zero, p = dir > zero, n = dir < zero;
+    const F zero = F{};
+    const M z = dir == zero, p = dir > zero, n = dir < zero;
     lo = z ? ((s < lo) ? s : lo) : lo;
     hi = z ? ((hi < s) ? s : hi) : hi;
-    const VI zu = z & (s - lo >= gap);
-    const VI zd = z & ~zu & (hi - s >= gap);
-    const VI pe = p & (s > ext);
-    const VI pr = p & ~pe & (ext - s >= gap);
-    const VI ne = n & (s < ext);
-    const VI nr = n & ~ne & (s - ext >= gap);
+    const M zu = z & (s - lo >= gap);
+    const M zd = z & ~zu & (hi - s >= gap);
+    const M pe = p & (s > ext);
+    const M pr = p & ~pe & (ext - s >= gap);
+    const M ne = n & (s < ext);
+    const M nr = n & ~ne & (s - ext >= gap);
     ext = (zu | zd | pe | pr | ne | nr) ? s : ext;
-    count = (pr | nr) ? count + splat(1.0) : count;
-    dir = (zu | nr) ? splat(1.0) : ((zd | pr) ? splat(-1.0) : dir);
+    count.part = (pr | nr) ? count.part + splat(1) : count.part;
+    dir = (zu | nr) ? splat(1) : ((zd | pr) ? splat(-1) : dir);
   }
+};
+
+// The plan's coefficients in the state's precision (a copy: rounded once, read every step).
+struct Coefficients {
+  Real a_val[kMaxN * kMaxN], f_val[kMaxN * kNormals], bd0[kMaxN], bd1[kMaxN], lat_v[kMaxN],
+      yaw_v[kMaxN];
+  explicit Coefficients(const Plan& p) {
+    for (int j = 0; j < p.a_start[p.n]; ++j) a_val[j] = static_cast<Real>(p.a_val[j]);
+    for (int j = 0; j < p.f_start[p.n]; ++j) f_val[j] = static_cast<Real>(p.f_val[j]);
+    for (int i = 0; i < p.n; ++i) {
+      bd0[i] = static_cast<Real>(p.bd0[i]);
+      bd1[i] = static_cast<Real>(p.bd1[i]);
+    }
+    for (int j = 0; j < p.lat_n; ++j) lat_v[j] = static_cast<Real>(p.lat_v[j]);
+    for (int j = 0; j < p.yaw_n; ++j) yaw_v[j] = static_cast<Real>(p.yaw_v[j]);
+  }
+};
+
+// Each lane's process stream: xoshiro256+ on 64-bit lanes. Double state: one generator vector;
+// float state: two (a and b), lane l in vector hi32_vector(l), element hi32_element(l).
+struct Generator {
+#if DRIVEPOP_FLOAT_STATE
+  Xoshiro256Plus<VU> a, b;
+  explicit Generator(const Lanes& in) {
+    VU s[2][4] = {};
+    for (int l = 0; l < kLanes; ++l)
+      for (int w = 0; w < 4; ++w) s[hi32_vector(l)][w][hi32_element(l)] = in.rng[w][l];
+    a = {s[0][0], s[0][1], s[0][2], s[0][3]};
+    b = {s[1][0], s[1][1], s[1][2], s[1][3]};
+  }
+  // Normals 2i and 2i + 1 of every lane's stream from its next two words.
+  void pair(F& z0, F& z1) {
+    const VU32 u = hi32(a.next(), b.next());
+    const VU32 v = hi32(a.next(), b.next());
+    normal_pair_f<F>(u, v, z0, z1);
+  }
+#else
+  Xoshiro256Plus<VU> g;
+  explicit Generator(const Lanes& in)
+      : g{load_u(in.rng[0]), load_u(in.rng[1]), load_u(in.rng[2]), load_u(in.rng[3])} {}
+  void pair(F& z0, F& z1) {
+    const VU u = g.next();
+    const VU v = g.next();
+    normal_pair<F>(u, v, z0, z1);
+  }
+#endif
 };
 
 }  // namespace
 
 void DRIVEPOP_RUN_LANES(const Plan& p, const Lanes& in, Sums& out) {
   const int n = p.n;
+  const Coefficients c(p);
   F x[kMaxN], xn[kMaxN];
-  for (int i = 0; i < kMaxN; ++i) x[i] = i < n ? load(in.x0[i]) : splat(0.0);
+  for (int i = 0; i < kMaxN; ++i) x[i] = i < n ? load(in.x0[i]) : F{};
   const F k_y = load(in.k_y), k_psi = load(in.k_psi), y0 = load(in.y0), psi0 = load(in.psi0);
-  const F scale[kNormals] = {load(in.s_dh), load(in.s_dh), load(in.s_ym), splat(p.s_gust),
-                             splat(p.s_gust)};
-  Xoshiro256Plus<VU> gen{load_u(in.rng[0]), load_u(in.rng[1]), load_u(in.rng[2]),
-                         load_u(in.rng[3])};
+  const F scale[kNormals] = {load(in.s_dh), load(in.s_dh), load(in.s_ym), splat_d(p.s_gust),
+                             splat_d(p.s_gust)};
+  Generator gen(in);
   F normals[kBlock * kNormals];
   int next_step = kBlock;  // index into normals, in steps
 
-  const F bound = splat(p.bound), margin = splat(p.margin), gap = splat(p.gap),
-          beta_dh = splat(p.beta_dh), zero = splat(0.0);
-  F s_steer = zero, s_lp = zero, s_hp = zero, s_dl = zero, s_dh = zero, s_y2 = zero, s_psi = zero,
-    s_y = zero, max_abs_y = zero, out_of_lane = zero;
-  Reversals rev{zero, zero, zero, zero, zero};
-  F diverged_at = splat(__builtin_nan(""));
-  VI alive = VI{} - 1;
+  const F bound = splat_d(p.bound), margin = splat_d(p.margin), gap = splat_d(p.gap),
+          beta_dh = splat_d(p.beta_dh), zero = F{};
+  Sum s_steer{}, s_lp{}, s_hp{}, s_dl{}, s_dh{}, s_y2{}, s_psi{}, s_y{}, out_of_lane{};
+  F max_abs_y = zero;
+  Reversals rev{zero, zero, zero, zero, {}};
+  double diverged_at[kLanes];
+  for (double& d : diverged_at) d = __builtin_nan("");
+  M alive = M{} - 1;
   std::int64_t samples = 0;
 
   for (std::int64_t k = 0; k < p.total; ++k) {
     const double t = static_cast<double>(k) * p.dt;
     F y = zero, psi = zero;
-    for (int j = 0; j < p.lat_n; ++j) y = y + splat(p.lat_v[j]) * x[p.lat_i[j]];
-    for (int j = 0; j < p.yaw_n; ++j) psi = psi + splat(p.yaw_v[j]) * x[p.yaw_i[j]];
+    for (int j = 0; j < p.lat_n; ++j) y = y + splat(c.lat_v[j]) * x[p.lat_i[j]];
+    for (int j = 0; j < p.yaw_n; ++j) psi = psi + splat(c.yaw_v[j]) * x[p.yaw_i[j]];
     // Divergence: non-finite y or psi, or |y| beyond the bound (x - x == 0 iff x is finite).
-    const VI ok = ((y - y) == zero) & ((psi - psi) == zero) & (vabs(y) <= bound);
-    const VI bad = ~ok & alive;
+    const M ok = ((y - y) == zero) & ((psi - psi) == zero) & (vabs(y) <= bound);
+    const M bad = ~ok & alive;
     if (any(bad)) {
-      std::int64_t left = 0;
+      bool left = false;
       for (int l = 0; l < kLanes; ++l) {
         if (bad[l]) {
           diverged_at[l] = t;
           alive[l] = 0;
-          for (int i = 0; i < kMaxN; ++i) x[i][l] = 0.0;
+          for (int i = 0; i < kMaxN; ++i) x[i][l] = 0;
         }
-        left |= alive[l];
+        left = left || alive[l] != 0;
       }
-      if (left == 0) break;
-      y = (F)((VU)y & (VU)alive);
-      psi = (F)((VU)psi & (VU)alive);
+      if (!left) break;
+      y = (F)((UM)y & (UM)alive);
+      psi = (F)((UM)psi & (UM)alive);
     }
     // Eq. 5, gates as in gated_correction (a NaN signal switches its term on).
     const F e = y - x[p.i_y_m];
@@ -126,16 +226,16 @@ void DRIVEPOP_RUN_LANES(const Plan& p, const Lanes& in, Sums& out) {
     if (k >= p.k_window) {
       const F dl = x[p.i_delta_l], dh = beta_dh * x[p.i_delta_h], steer = dl + dh;
       const F lp = x[p.i_low_pass], hp = steer - lp, ay = vabs(y);
-      s_steer += steer * steer;
-      s_lp += lp * lp;
-      s_hp += hp * hp;
-      s_dl += dl * dl;
-      s_dh += dh * dh;
-      s_y2 += y * y;
-      s_psi += psi * psi;
-      s_y += y;
+      s_steer.part += steer * steer;
+      s_lp.part += lp * lp;
+      s_hp.part += hp * hp;
+      s_dl.part += dl * dl;
+      s_dh.part += dh * dh;
+      s_y2.part += y * y;
+      s_psi.part += psi * psi;
+      s_y.part += y;
       max_abs_y = (max_abs_y < ay) ? ay : max_abs_y;
-      out_of_lane = (ay > margin) ? out_of_lane + splat(1.0) : out_of_lane;
+      out_of_lane.part = (ay > margin) ? out_of_lane.part + splat(1) : out_of_lane.part;
       if (k == p.k_window)
         rev.first(steer);
       else
@@ -144,43 +244,43 @@ void DRIVEPOP_RUN_LANES(const Plan& p, const Lanes& in, Sums& out) {
     }
 
     if (next_step == kBlock) {  // refill: normal 5k + j of the lane's stream in step k, slot j
-      for (int i = 0; i < kBlock * kNormals; i += 2) {
-        const VU a = gen.next();
-        const VU b = gen.next();
-        normal_pair<F>(a, b, normals[i], normals[i + 1]);
-      }
+      s_steer.flush(), s_lp.flush(), s_hp.flush(), s_dl.flush(), s_dh.flush();
+      s_y2.flush(), s_psi.flush(), s_y.flush(), out_of_lane.flush(), rev.count.flush();
+      for (int i = 0; i < kBlock * kNormals; i += 2) gen.pair(normals[i], normals[i + 1]);
       next_step = 0;
     }
     F w[kNormals];
     for (int j = 0; j < kNormals; ++j) w[j] = scale[j] * normals[next_step * kNormals + j];
     ++next_step;
 
-    const F nd = splat(p.n_det ? p.n_det[k] : 0.0);
+    const F nd = splat_d(p.n_det ? p.n_det[k] : 0.0);
     for (int i = 0; i < n; ++i) {
       F acc = zero;
       for (int j = p.a_start[i]; j < p.a_start[i + 1]; ++j)
-        acc += splat(p.a_val[j]) * x[p.a_col[j]];
-      acc += splat(p.bd0[i]) * u;
-      if (p.n_det) acc += splat(p.bd1[i]) * nd;
+        acc += splat(c.a_val[j]) * x[p.a_col[j]];
+      acc += splat(c.bd0[i]) * u;
+      if (p.n_det) acc += splat(c.bd1[i]) * nd;
       for (int j = p.f_start[i]; j < p.f_start[i + 1]; ++j)
-        acc += splat(p.f_val[j]) * w[p.f_col[j]];
+        acc += splat(c.f_val[j]) * w[p.f_col[j]];
       xn[i] = acc;
     }
     for (int i = 0; i < n; ++i) x[i] = xn[i];
   }
 
-  store(out.steer, s_steer);
-  store(out.lp, s_lp);
-  store(out.hp, s_hp);
-  store(out.dl, s_dl);
-  store(out.dh, s_dh);
-  store(out.y2, s_y2);
-  store(out.psi2, s_psi);
-  store(out.y, s_y);
-  store(out.max_abs_y, max_abs_y);
-  store(out.out_of_lane, out_of_lane);
-  store(out.reversals, rev.count);
-  store(out.diverged_at, diverged_at);
+  s_steer.store(out.steer);
+  s_lp.store(out.lp);
+  s_hp.store(out.hp);
+  s_dl.store(out.dl);
+  s_dh.store(out.dh);
+  s_y2.store(out.y2);
+  s_psi.store(out.psi2);
+  s_y.store(out.y);
+  out_of_lane.store(out.out_of_lane);
+  rev.count.store(out.reversals);
+  for (int l = 0; l < kLanes; ++l) {
+    out.max_abs_y[l] = static_cast<double>(max_abs_y[l]);
+    out.diverged_at[l] = diverged_at[l];
+  }
   out.samples = samples;
 }
 

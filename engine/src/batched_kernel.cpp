@@ -162,12 +162,13 @@ void BatchedKernel::run(const RunBatch& batch, std::span<RunMeasures> out) const
   if (batch.keys.size() != out.size() || batch.drivers.size() != out.size())
     throw std::invalid_argument("BatchedKernel::run: drivers, keys and out differ in size");
   if (out.empty()) return;
-  batched::RunLanes fn = batched::run_lanes_generic;
-  std::size_t lanes = batched::kLanesGeneric;
+  const bool f32 = batch.options.precision == Precision::kFloat;
+  batched::RunLanes fn = f32 ? batched::run_lanes_generic_f32 : batched::run_lanes_generic;
+  std::size_t lanes = f32 ? batched::kLanesGenericF32 : batched::kLanesGeneric;
 #if defined(DRIVEPOP_HAVE_AVX2_PATH)
   if (path_ == KernelPath::kAvx2) {
-    fn = batched::run_lanes_avx2;
-    lanes = batched::kLanesAvx2;
+    fn = f32 ? batched::run_lanes_avx2_f32 : batched::run_lanes_avx2;
+    lanes = f32 ? batched::kLanesAvx2F32 : batched::kLanesAvx2;
   }
 #endif
   for (const Driver& d : batch.drivers) validate(d);

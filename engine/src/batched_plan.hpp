@@ -11,9 +11,12 @@ namespace drivepop::engine::batched {
 inline constexpr int kMaxLanes = 8;      // capacity of the per-lane arrays
 inline constexpr int kLanesGeneric = 2;  // runs per lane group: one SSE2 vector of doubles
 inline constexpr int kLanesAvx2 = 4;     // one AVX2 vector
-inline constexpr int kMaxN = 12;         // ClosedLoop::kMaxStates
-inline constexpr int kNormals = 5;       // ClosedLoop::kNoiseNormals
-inline constexpr int kBlock = 32;        // steps of normals generated ahead of the step loop
+// Float state: twice the lanes in the same registers.
+inline constexpr int kLanesGenericF32 = 4;
+inline constexpr int kLanesAvx2F32 = 8;
+inline constexpr int kMaxN = 12;    // ClosedLoop::kMaxStates
+inline constexpr int kNormals = 5;  // ClosedLoop::kNoiseNormals
+inline constexpr int kBlock = 32;   // steps of normals generated ahead of the step loop
 
 // What all lanes share: one (vehicle, environment, options, tau).
 struct Plan {
@@ -56,10 +59,14 @@ struct Sums {
   std::int64_t samples;
 };
 
+// Entry points of the wide step loop, per instruction set and state precision (_f32: float
+// state with double sums; batched_body.inc).
 using RunLanes = void (*)(const Plan&, const Lanes&, Sums&);
 void run_lanes_generic(const Plan& p, const Lanes& in, Sums& out);
+void run_lanes_generic_f32(const Plan& p, const Lanes& in, Sums& out);
 #if defined(DRIVEPOP_HAVE_AVX2_PATH)
 void run_lanes_avx2(const Plan& p, const Lanes& in, Sums& out);
+void run_lanes_avx2_f32(const Plan& p, const Lanes& in, Sums& out);
 #endif
 
 }  // namespace drivepop::engine::batched

@@ -16,6 +16,17 @@ GustKind parse_gust_kind(const std::string& s) {
                               "\" violates one of \"noise\", \"step\", \"sine\", \"none\"");
 }
 
+Precision parse_precision(const std::string& s) {
+  if (s == "double") return Precision::kDouble;
+  if (s == "float") return Precision::kFloat;
+  throw std::invalid_argument("simulation.precision = \"" + s +
+                              "\" violates one of \"double\", \"float\"");
+}
+
+const char* to_string(Precision p) {
+  return p == Precision::kFloat ? "float" : "double";
+}
+
 const char* to_string(GustKind k) {
   switch (k) {
     case GustKind::kNone:

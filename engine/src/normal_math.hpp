@@ -81,7 +81,75 @@ struct RealTraits<VD> {
 #error "DRIVEPOP_LANES must be 2 (generic) or 4 (AVX2)"
 #endif
 };
+
+// Float vectors of twice as many lanes in the same register width (the float-state kernel):
+// VF (floats), VU32 (uint32) and VI32 (int32, comparison masks).
+typedef float VF __attribute__((vector_size(8 * DRIVEPOP_LANES)));
+typedef std::uint32_t VU32 __attribute__((vector_size(8 * DRIVEPOP_LANES)));
+typedef std::int32_t VI32 __attribute__((vector_size(8 * DRIVEPOP_LANES)));
+
+template <>
+struct RealTraits<VF> {
+  using U = VU32;
+  static U bits(VF x) { return (U)x; }
+  static VF from(U u) { return (VF)u; }
+  static VF splat(float c) { return VF{} + c; }
+#if DRIVEPOP_LANES == 4
+  static VF sqrt(VF x) {
+    return (VF)_mm256_sqrt_ps((__m256)x);
+  }
+#elif DRIVEPOP_LANES == 2 && defined(__SSE2__)
+  static VF sqrt(VF x) {
+    return (VF)_mm_sqrt_ps((__m128)x);
+  }
+#else
+  static VF sqrt(VF x) {
+    VF r;
+    for (int l = 0; l < 2 * DRIVEPOP_LANES; ++l) r[l] = __builtin_sqrtf(x[l]);
+    return r;
+  }
 #endif
+};
+
+// The high 32 bits of the 64-bit words of two generator vectors, as one vector of 2 *
+// DRIVEPOP_LANES uint32: lane l comes from vector (l >> 1) & 1 (a or b), element
+// 2 (l >> 2) + (l & 1) (the order _mm256_shuffle_ps / _mm_shuffle_ps with (3, 1, 3, 1) give).
+inline int hi32_vector(int l) {
+  return (l >> 1) & 1;
+}
+inline int hi32_element(int l) {
+  return 2 * (l >> 2) + (l & 1);
+}
+inline VU32 hi32(VU a, VU b) {
+#if DRIVEPOP_LANES == 4
+  return (VU32)_mm256_shuffle_ps((__m256)a, (__m256)b, 0xDD);
+#elif DRIVEPOP_LANES == 2 && defined(__SSE2__)
+  return (VU32)_mm_shuffle_ps((__m128)a, (__m128)b, 0xDD);
+#else
+  VU32 r;
+  for (int l = 0; l < 2 * DRIVEPOP_LANES; ++l)
+    r[l] = static_cast<std::uint32_t>((hi32_vector(l) ? b : a)[hi32_element(l)] >> 32);
+  return r;
+#endif
+}
+#endif
+
+template <>
+struct RealTraits<float> {
+  using U = std::uint32_t;
+  static U bits(float x) {
+    U u;
+    std::memcpy(&u, &x, sizeof u);
+    return u;
+  }
+  static float from(U u) {
+    float x;
+    std::memcpy(&x, &u, sizeof x);
+    return x;
+  }
+  static float sqrt(float x) { return __builtin_sqrtf(x); }
+  static float splat(float c) { return c; }
+};
 
 // xoshiro256+ (Blackman and Vigna 2018): 256 bits of state, period 2^256 - 1; its top 53 bits
 // pass BigCrush and are what we use. U is std::uint64_t or a vector of them.
@@ -193,6 +261,78 @@ inline void normal_pair(typename RealTraits<F>::U a, typename RealTraits<F>::U b
   const F r = T::sqrt(T::splat(-2.0) * poly_log(u1));
   F c, s;
   poly_sincos_2pi(u2, c, s);
+  z0 = r * c;
+  z1 = r * s;
+}
+
+// The float-state kernel's normals: the same Box-Muller on the top 23 bits of the same two
+// 64-bit words (their high 32 bits, `a` and `b`), in float: log to s^9 (truncation < 3e-9
+// relative) and sin/cos Taylor to degree 9/10 on [-pi/4, pi/4] (< 2e-9), so a float normal is
+// the double normal of the same words to float rounding (a few 1e-7 relative), except that
+// u1 keeps 23 bits: the largest |z| is sqrt(-2 ln 2^-23) = 5.64 (8.49 in double), a tail
+// probability of 1.7e-8 per normal.
+template <class F>
+inline F poly_log_f(F x) {
+  using T = RealTraits<F>;
+  using U = typename T::U;
+  const U b = T::bits(x);
+  const U ex = b >> 23;  // biased exponent (sign bit is 0)
+  F m = T::from((b & (U{} + 0x007FFFFFU)) | (U{} + 0x3F800000U));  // [1, 2)
+  F e = T::from(ex | (U{} + 0x4B000000U)) - T::splat(8388608.0f);  // exactly, as above
+  const auto big = m > T::splat(1.41421356f);
+  m = big ? m * T::splat(0.5f) : m;
+  e = big ? e + T::splat(1.0f) : e;
+  e = e - T::splat(127.0f);
+  const F f = m - T::splat(1.0f);
+  const F s = f / (f + T::splat(2.0f));
+  const F z = s * s;
+  F p = T::splat(1.0f / 9.0f);
+  p = p * z + T::splat(1.0f / 7.0f);
+  p = p * z + T::splat(1.0f / 5.0f);
+  p = p * z + T::splat(1.0f / 3.0f);
+  const F r = (s + s) * (z * p);
+  const F ln2_hi = T::splat(6.93145751953125e-01f),  // 15 significant bits: e * ln2_hi exact
+      ln2_lo = T::splat(1.4286068202862268e-06f);
+  return e * ln2_hi + ((e * ln2_lo + r) + (s + s));
+}
+
+template <class F>
+inline void poly_sincos_2pi_f(F f, F& c, F& s) {
+  using T = RealTraits<F>;
+  const F t = f * T::splat(4.0f);
+  const F magic = T::splat(12582912.0f);  // 1.5 * 2^23
+  const F q = (t + magic) - magic;
+  const F a = (t - q) * T::splat(1.57079632679f);
+  const F a2 = a * a;
+  F ps = T::splat(1.0f / 362880.0f);  // 1/9!
+  ps = ps * a2 - T::splat(1.0f / 5040.0f);
+  ps = ps * a2 + T::splat(1.0f / 120.0f);
+  ps = ps * a2 - T::splat(1.0f / 6.0f);
+  const F sa = a + a * (a2 * ps);
+  F pc = T::splat(1.0f / 3628800.0f);  // 1/10!
+  pc = pc * a2 - T::splat(1.0f / 40320.0f);
+  pc = pc * a2 + T::splat(1.0f / 720.0f);
+  pc = pc * a2 - T::splat(1.0f / 24.0f);
+  pc = pc * a2 + T::splat(0.5f);
+  const F ca = T::splat(1.0f) - a2 * pc;
+  const auto q1 = q == T::splat(1.0f), q2 = q == T::splat(2.0f), q3 = q == T::splat(3.0f);
+  const auto swap = q1 | q3;
+  const F c0 = swap ? sa : ca, s0 = swap ? ca : sa;
+  c = (q1 | q2) ? -c0 : c0;
+  s = (q2 | q3) ? -s0 : s0;
+}
+
+// Two standard normals from the high 32 bits of two 64-bit generator words.
+template <class F>
+inline void normal_pair_f(typename RealTraits<F>::U a, typename RealTraits<F>::U b, F& z0, F& z1) {
+  using T = RealTraits<F>;
+  using U = typename T::U;
+  const U one = U{} + 0x3F800000U;
+  const F u1 = T::splat(2.0f) - T::from((a >> 9) | one);  // (0, 1]
+  const F u2 = T::from((b >> 9) | one) - T::splat(1.0f);  // [0, 1)
+  const F r = T::sqrt(T::splat(-2.0f) * poly_log_f(u1));
+  F c, s;
+  poly_sincos_2pi_f(u2, c, s);
   z0 = r * c;
   z1 = r * s;
 }

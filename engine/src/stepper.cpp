@@ -219,6 +219,10 @@ void ScalarKernel::run(const ClosedLoop& loop, std::span<const RunKey> keys,
 void ScalarKernel::run(const RunBatch& batch, std::span<RunMeasures> out) const {
   if (batch.keys.size() != out.size() || batch.drivers.size() != out.size())
     throw std::invalid_argument("ScalarKernel::run: drivers, keys and out differ in size");
+  if (batch.options.precision != Precision::kDouble)
+    throw std::invalid_argument(
+        "simulation.precision = \"float\" violates: the scalar reference kernel runs double "
+        "state only (the batched kernel runs both)");
   tbb::parallel_for(
       tbb::blocked_range<std::size_t>(0, out.size(), 1),
       [&](const tbb::blocked_range<std::size_t>& rg) {

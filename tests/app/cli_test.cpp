@@ -133,6 +133,8 @@ TEST_F(Cli, SimulateRefusesBadOutputPath) {
 TEST_F(Cli, BadCommandLinesGetOneLineAndStatus2) {
   for (const auto& [args, needle] : std::vector<std::pair<std::string, std::string>>{
            {"bench --runs 0", "--runs: 0 violates > 0"},
+           {"bench --kernel scalar --precision float --runs 1 --duration 1",
+            "--precision = \"float\" violates: the scalar kernel runs double state only"},
            {"sweep --threads -1", "--threads: -1 violates >= 0"},
            {"sweep --threads x", "--threads: x violates: not a number"},
            {"reproduce --rule bogus", "--rule: bogus not in"},

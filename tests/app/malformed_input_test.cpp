@@ -160,6 +160,8 @@ std::vector<Case> config_cases() {
           {"c.toml:2: population.method = \"grid\" violates one of"}),
       cfg("config_sweep_combine_unknown", "[sweep]\ncombine = \"cross\"\n",
           {"c.toml:2: sweep.combine = \"cross\" violates one of"}),
+      cfg("config_precision_unknown", "[simulation]\nprecision = \"half\"\n",
+          {"c.toml:2: simulation.precision = \"half\" violates one of"}),
       cfg("config_sweep_axis_unknown_parameter",
           "[[sweep.axis]]\nparameter = \"vehicle.colour\"\nvalues = [1]\n",
           {"c.toml:2: sweep.axis.parameter = \"vehicle.colour\" violates"}),

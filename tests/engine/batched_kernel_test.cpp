@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <vector>
 
@@ -117,6 +118,11 @@ void expect_close(const RunMeasures& a, const RunMeasures& b, double rel) {
   EXPECT_EQ(a.srr, b.srr);
 }
 
+Case with_precision(Case c, Precision p) {
+  c.so.precision = p;
+  return c;
+}
+
 std::vector<KernelPath> paths() {
   std::vector<KernelPath> p{KernelPath::kGeneric};
   if (BatchedKernel::avx2_available()) p.push_back(KernelPath::kAvx2);
@@ -173,25 +179,35 @@ TEST(BatchedKernel, DivergenceIsFlaggedAtTheScalarKernelsTime) {
 }
 
 // Same bits for a run whatever its lane, its lane group, the batch size, order or thread count.
+// Float state too: 25 runs are three full lane groups and a partial one in 8 lanes, six and a
+// partial one in 4.
 TEST(BatchedKernel, SameBitsWhateverBatchOrderAndThreads) {
-  const Case c = cases()[0];
-  const Runs r = make_runs(c.drivers, 5);  // 25 runs: three full lane groups and a partial one
-  for (KernelPath path : paths()) {
-    const BatchedKernel k(path);
-    std::vector<RunMeasures> two;
-    {
-      tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 2);
-      two = run(k, c, r);
+  for (Precision prec : {Precision::kDouble, Precision::kFloat})
+    for (KernelPath path : paths()) {
+      const Case c = with_precision(cases()[0], prec);
+      const Runs r = make_runs(c.drivers, 5);
+      const BatchedKernel k(path);
+      SCOPED_TRACE(std::string(k.name()) + " " + to_string(prec));
+      std::vector<RunMeasures> two;
+      {
+        tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 2);
+        two = run(k, c, r);
+      }
+      tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 1);
+      Runs rev{{r.drivers.rbegin(), r.drivers.rend()}, {r.keys.rbegin(), r.keys.rend()}};
+      const auto backwards = run(k, c, rev);
+      for (std::size_t i = 0; i < r.keys.size(); ++i) {
+        EXPECT_TRUE(bitwise_equal(two[i], backwards[r.keys.size() - 1 - i])) << i;
+        const Runs one{{r.drivers[i]}, {r.keys[i]}};
+        EXPECT_TRUE(bitwise_equal(two[i], run(k, c, one)[0])) << i;
+      }
+      // A sub-batch of 11 runs (another lane-group split) gives the same bits too.
+      const Runs part{{r.drivers.begin() + 7, r.drivers.begin() + 18},
+                      {r.keys.begin() + 7, r.keys.begin() + 18}};
+      const auto sub = run(k, c, part);
+      for (std::size_t i = 0; i < sub.size(); ++i)
+        EXPECT_TRUE(bitwise_equal(two[7 + i], sub[i])) << i;
     }
-    tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 1);
-    Runs rev{{r.drivers.rbegin(), r.drivers.rend()}, {r.keys.rbegin(), r.keys.rend()}};
-    const auto backwards = run(k, c, rev);
-    for (std::size_t i = 0; i < r.keys.size(); ++i) {
-      EXPECT_TRUE(bitwise_equal(two[i], backwards[r.keys.size() - 1 - i])) << i;
-      const Runs one{{r.drivers[i]}, {r.keys[i]}};
-      EXPECT_TRUE(bitwise_equal(two[i], run(k, c, one)[0])) << i;
-    }
-  }
 }
 
 TEST(BatchedKernel, RefusesMismatchedSpansAndBadDrivers) {
@@ -209,4 +225,161 @@ TEST(BatchedKernel, RefusesMismatchedSpansAndBadDrivers) {
 TEST(BatchedKernel, DefaultKernelIsBatchedWithTheBestPath) {
   EXPECT_EQ(std::string(default_kernel().name()),
             BatchedKernel::avx2_available() ? "batched-avx2" : "batched-generic");
+}
+
+// ---- Float state (simulation.precision = "float") against double state.
+
+namespace {
+
+struct Measure {
+  const char* name;
+  double RunMeasures::*field;
+};
+constexpr Measure kMeasures[] = {
+    {"ms_steer", &RunMeasures::ms_steer},
+    {"ms_steer_lp", &RunMeasures::ms_steer_lp},
+    {"ms_steer_hp", &RunMeasures::ms_steer_hp},
+    {"ms_delta_l", &RunMeasures::ms_delta_l},
+    {"ms_delta_h", &RunMeasures::ms_delta_h},
+    {"ms_lat", &RunMeasures::ms_lat},
+    {"ms_yaw", &RunMeasures::ms_yaw},
+    {"sdlp", &RunMeasures::sdlp},
+    {"mean_lat", &RunMeasures::mean_lat},
+    {"max_abs_lat", &RunMeasures::max_abs_lat},
+    {"lane_exceed_frac", &RunMeasures::lane_exceed_frac},
+    {"srr", &RunMeasures::srr},
+};
+
+// Table 4's ten Phase-2 drivers (tau = 0.5 s), thesis vehicle, noise gust; 100 replicates each.
+// The lane margin is 1 ft (about 1.6 SDLP) so that lane_exceed_frac is not all zeros.
+Case table4_population() {
+  SimulationOptions so;
+  so.warmup_s = 5.0;
+  so.duration_s = 40.0;
+  so.lane_margin_ft = 1.0;
+  const double t4[10][6] = {
+      {0.54, 1.13, 0.59, 0.28, 0.0552, 0.1847}, {0.84, 1.31, 0.59, 0.07, 0.1163, 0.1378},
+      {0.61, 1.06, 0.67, 0.36, 0.0693, 0.2990}, {0.83, 2.01, 0.17, 0.73, 0.2855, 0.2579},
+      {1.10, 1.35, 0.64, 0.07, 0.1422, 0.0762}, {0.54, 1.28, 0.48, 0.47, 0.0682, 0.3136},
+      {0.63, 1.29, 0.71, 0.35, 0.0812, 0.2521}, {0.72, 1.20, 0.40, 0.00, 0.1222, 0.2228},
+      {0.61, 1.28, 0.67, 0.36, 0.0729, 0.2462}, {0.56, 1.30, 0.00, 0.00, 0.0834, 0.2990}};
+  std::vector<Driver> ds;
+  for (const auto& r : t4) ds.push_back({r[0], r[1], r[2], r[3], 0.5, r[4], r[5]});
+  return {"Table 4 population", thesis_vehicle(), Environment{}, so, ds};
+}
+
+}  // namespace
+
+// Over 1000 runs every measure's population mean with float state agrees with double state
+// far inside its Monte Carlo standard error. Why SE/5: both precisions draw the same normals
+// (float Box-Muller on the same stream words), so the two populations are paired and their
+// difference is precision alone, not sampling; a shift of a fifth of the standard error is
+// what a study of this size could begin to see, so float passing at SE/5 cannot be told from
+// double by it. A wrong float normal, a noise factor or gate off by 0.3 % (SE/5 of ms_lat here)
+// or sums that lose precision would fail. The test prints |difference| / SE per measure
+// (docs/performance.md quotes them).
+TEST(BatchedKernelFloat, PopulationMeansAgreeWithDoubleFarInsideTheirStandardError) {
+  const Case dc = table4_population();
+  const Case fc = with_precision(dc, Precision::kFloat);
+  const Runs r = make_runs(dc.drivers, 100);
+  const double n = static_cast<double>(r.keys.size());
+  for (KernelPath path : paths()) {
+    const BatchedKernel k(path);
+    SCOPED_TRACE(k.name());
+    const auto d = run(k, dc, r);
+    const auto f = run(k, fc, r);
+    for (std::size_t i = 0; i < d.size(); ++i) {
+      ASSERT_FALSE(d[i].diverged) << i;
+      ASSERT_FALSE(f[i].diverged) << i;
+      ASSERT_EQ(d[i].samples, f[i].samples);
+    }
+    for (const Measure& m : kMeasures) {
+      double sd = 0, sf = 0, sdd = 0;
+      for (std::size_t i = 0; i < d.size(); ++i) sd += d[i].*m.field, sf += f[i].*m.field;
+      const double mean_d = sd / n, mean_f = sf / n;
+      for (std::size_t i = 0; i < d.size(); ++i)
+        sdd += (d[i].*m.field - mean_d) * (d[i].*m.field - mean_d);
+      const double se = std::sqrt(sdd / (n - 1) / n);
+      ASSERT_GT(se, 0.0) << m.name;  // a measure that never varies would make the bound empty
+      const double diff = std::abs(mean_f - mean_d);
+      std::printf("  %-16s %-15s mean %.6g  |float - double| = %.3g (%.2g relative) = %.3g SE\n",
+                  k.name(), m.name, mean_d, diff, diff / std::abs(mean_d), diff / se);
+      EXPECT_LT(diff, se / 5.0) << m.name << ": double " << mean_d << ", float " << mean_f
+                                << ", SE " << se;
+    }
+  }
+}
+
+// Without gates (subject 10: y0 = psi0 = 0) the loop is linear, so a float run follows its
+// double run: the mean squares of every run agree to 1e-4 relative. This says the float
+// normals are the double stream's normals (another stream would differ by tens of percent)
+// and bounds what float state does to one run: Ad rounded to float moves the slowest poles
+// (the drift's exp(-0.1 dt) = 0.999) by about 6e-8 / (1 - 0.999) = 6e-5 of their distance from
+// 1, so the mean squares move by a few 1e-5 (measured: 3.8e-5 worst over these 40 runs).
+TEST(BatchedKernelFloat, LinearRunsFollowTheirDoubleRunsRunForRun) {
+  Case dc = table4_population();
+  dc.drivers = {dc.drivers[9]};
+  const Case fc = with_precision(dc, Precision::kFloat);
+  const Runs r = make_runs(dc.drivers, 40);
+  for (KernelPath path : paths()) {
+    const BatchedKernel k(path);
+    SCOPED_TRACE(k.name());
+    const auto d = run(k, dc, r);
+    const auto f = run(k, fc, r);
+    double worst = 0;
+    for (std::size_t i = 0; i < d.size(); ++i)
+      for (const Measure& m : kMeasures) {
+        if (m.field == &RunMeasures::mean_lat || m.field == &RunMeasures::lane_exceed_frac ||
+            m.field == &RunMeasures::srr)
+          continue;  // signed (near 0) and counts: compared in the population test
+        const double rel = std::abs(f[i].*m.field - d[i].*m.field) / std::abs(d[i].*m.field);
+        worst = std::max(worst, rel);
+        EXPECT_LT(rel, 1e-4) << m.name << " run " << i;
+      }
+    std::printf("  %s: worst run-for-run relative difference of a mean square %.2g\n", k.name(),
+                worst);
+  }
+}
+
+// Divergence is flagged at the same step as in double state (the scalar kernel's time), and a
+// stable run sharing a lane group with diverging ones keeps its bits.
+TEST(BatchedKernelFloat, DivergenceIsFlaggedAtTheSameStepAsDouble) {
+  const Case c = cases()[4];
+  const Case fc = with_precision(c, Precision::kFloat);
+  const Runs r = make_runs(c.drivers, 6);  // 12 runs: a full 8-lane group and a partial one
+  const auto ref = run(ScalarKernel(), c, r);
+  for (KernelPath path : paths()) {
+    const auto got = run(BatchedKernel(path), fc, r);
+    for (std::size_t i = 0; i < ref.size(); ++i) {
+      ASSERT_TRUE(ref[i].diverged);
+      EXPECT_TRUE(got[i].diverged) << i;
+      EXPECT_EQ(got[i].diverged_at_s, ref[i].diverged_at_s) << i;
+      EXPECT_TRUE(std::isnan(got[i].ms_lat));
+    }
+  }
+  const Case mixed = with_precision(cases()[0], Precision::kFloat);
+  Runs m = make_runs(mixed.drivers, 2);
+  for (KernelPath path : paths()) {
+    const BatchedKernel k(path);
+    const auto alone = run(k, mixed, m);
+    Runs with_bad = m;
+    with_bad.drivers.insert(with_bad.drivers.begin() + 1, Driver{50.0, 50.0, 0, 0, 0.5, 0.05, 0.1});
+    with_bad.keys.insert(with_bad.keys.begin() + 1, RunKey{11, 3, 99, 0});
+    const auto with = run(k, mixed, with_bad);
+    EXPECT_TRUE(with[1].diverged);
+    EXPECT_TRUE(bitwise_equal(alone[0], with[0]));
+    for (std::size_t i = 1; i < alone.size(); ++i)
+      EXPECT_TRUE(bitwise_equal(alone[i], with[i + 1])) << i;
+  }
+}
+
+TEST(BatchedKernelFloat, ScalarKernelRefusesFloatState) {
+  const Case c = with_precision(cases()[0], Precision::kFloat);
+  const Runs r = make_runs(c.drivers, 1);
+  std::vector<RunMeasures> out(r.keys.size());
+  EXPECT_THROW(ScalarKernel().run({c.vehicle, c.env, c.so, r.drivers, r.keys}, out),
+               std::invalid_argument);
+  EXPECT_EQ(parse_precision("float"), Precision::kFloat);
+  EXPECT_EQ(std::string(to_string(Precision::kDouble)), "double");
+  EXPECT_THROW(parse_precision("half"), std::invalid_argument);
 }

@@ -86,10 +86,10 @@ const NumericKey* find_numeric(std::string_view key) {
 
 // Keys that are not plain numbers.
 const std::vector<std::string_view> kOtherKeys = {
-    "seed",          "simulation.replicates",     "vehicle.model",
-    "gust.kind",     "population.source",         "population.file",
-    "population.n",  "population.method",         "population.adaptation",
-    "sweep.combine", "simulation.allow_coarse_dt"};
+    "seed",          "simulation.replicates",      "vehicle.model",
+    "gust.kind",     "population.source",          "population.file",
+    "population.n",  "population.method",          "population.adaptation",
+    "sweep.combine", "simulation.allow_coarse_dt", "simulation.precision"};
 
 std::string fmt(double v) {
   std::ostringstream os;
@@ -208,6 +208,8 @@ class Parser {
       c.population.method = choice(n, key, {"mc", "lhs", "sobol"});
     } else if (key == "population.adaptation") {
       c.population.adaptation = string(n, key);
+    } else if (key == "simulation.precision") {
+      c.simulation.precision = engine::parse_precision(choice(n, key, {"double", "float"}));
     } else if (key == "sweep.combine") {
       c.sweep_combine = choice(n, key, {"factorial", "zip"});
     } else if (key == "simulation.allow_coarse_dt") {
@@ -568,6 +570,7 @@ std::string to_toml(const Config& c) {
   if (key_is_active(c, "population.method"))
     put("population.method", toml_quote(c.population.method));
   put("simulation.allow_coarse_dt", c.allow_coarse_dt ? "true" : "false");
+  put("simulation.precision", toml_quote(engine::to_string(c.simulation.precision)));
   put("population.adaptation", toml_quote(c.population.adaptation));
   put("sweep.combine", toml_quote(c.sweep_combine));
   std::ostringstream os;

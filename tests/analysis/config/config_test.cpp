@@ -16,7 +16,29 @@ TEST(Config, DefaultsAreTheDesignDefaults) {
   EXPECT_DOUBLE_EQ(c.environment.make_work.high_rad_per_s, 2.5);
   EXPECT_DOUBLE_EQ(c.environment.drift.corner_rad_per_s, 0.1);
   EXPECT_DOUBLE_EQ(c.simulation.lane_margin_ft, 3.0);
+  EXPECT_EQ(c.simulation.precision, drivepop::engine::Precision::kDouble);
   EXPECT_EQ(c.population.n, 1000);
+}
+
+// simulation.precision reaches engine::SimulationOptions, is written by to_toml (so a resumed or
+// re-run study keeps it) and refuses anything but its two values.
+TEST(Config, PrecisionIsAChoiceThatRoundTrips) {
+  const Config a = parse_config("[simulation]\nprecision = \"float\"\n", "a.toml");
+  EXPECT_EQ(a.simulation.precision, drivepop::engine::Precision::kFloat);
+  EXPECT_NE(to_toml(a).find("precision = \"float\""), std::string::npos);
+  const Config b = parse_config(to_toml(a), "b.toml");
+  EXPECT_EQ(b.simulation.precision, drivepop::engine::Precision::kFloat);
+  EXPECT_EQ(to_toml(a), to_toml(b));
+  const Config d = parse_config(to_toml(Config{}), "d.toml");
+  EXPECT_EQ(d.simulation.precision, drivepop::engine::Precision::kDouble);
+  try {
+    parse_config("[simulation]\nprecision = \"half\"\n", "x.toml");
+    FAIL() << "accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "x.toml:2: simulation.precision = \"half\" violates one of \"double\" \"float\"");
+  }
+  EXPECT_THROW(parse_config("[simulation]\nprecision = 32\n", "x.toml"), std::invalid_argument);
 }
 
 TEST(Config, RoundTripsThroughToml) {
@@ -53,8 +75,9 @@ count = 5
 // escaping, so a file name with a backslash, a quote or a control character read back as another
 // name (or not at all). Every string must come back as it went in.
 TEST(Config, StringsWithEscapesRoundTrip) {
-  const std::string names[] = {R"(a\b)", "a\"b", "tab\there", "new\nline", "bell\x07",
-                               "caf\xc3\xa9 \xe2\x82\xac", "del\x7f", "'single'"};
+  const std::string names[] = {R"(a\b)",    "a\"b",     "tab\there",
+                               "new\nline", "bell\x07", "caf\xc3\xa9 \xe2\x82\xac",
+                               "del\x7f",   "'single'"};
   for (const std::string& name : names) {
     Config a;
     a.population.source = "file";

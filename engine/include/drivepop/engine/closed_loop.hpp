@@ -50,13 +50,20 @@ struct Environment {
   DriftSpec drift;
 };
 
+// State precision of the batched kernel: kFloat runs the state and matrices in float (twice the
+// SIMD lanes) with the measures' sums in double; the scalar reference kernel is double only.
+enum class Precision { kDouble, kFloat };
+Precision parse_precision(const std::string& s);  // "double" | "float"
+const char* to_string(Precision p);
+
 struct SimulationOptions {
   double dt_s = 0.01;
   double warmup_s = 50.0;
-  double duration_s = 250.0;           // measurement window T
-  double divergence_bound_ft = 100.0;  // |y| beyond this flags the run as diverged
-  double lane_margin_ft = 3.0;         // |y| > margin counts as out of lane
-  double reversal_gap_deg = 0.5;       // steering reversal gap (SRR)
+  double duration_s = 250.0;                 // measurement window T
+  double divergence_bound_ft = 100.0;        // |y| beyond this flags the run as diverged
+  double lane_margin_ft = 3.0;               // |y| > margin counts as out of lane
+  double reversal_gap_deg = 0.5;             // steering reversal gap (SRR)
+  Precision precision = Precision::kDouble;  // simulation.precision
 };
 
 void validate(const Environment& env);        // throws std::invalid_argument naming the key

@@ -72,7 +72,8 @@ class Kernel {
   virtual void run(const RunBatch& batch, std::span<RunMeasures> out) const = 0;
 };
 
-// The reference kernel: simulate_run for each run, in parallel over runs with oneTBB.
+// The reference kernel: simulate_run for each run, in parallel over runs with oneTBB. Double
+// state only: run(batch) throws std::invalid_argument if batch.options.precision is kFloat.
 class ScalarKernel final : public Kernel {
  public:
   const char* name() const override { return "scalar"; }
@@ -91,6 +92,12 @@ enum class KernelPath { kAuto, kGeneric, kAvx2 };
 // oneTBB. Same streams as ScalarKernel: every run agrees with it to rounding (FMA and the order
 // of sums differ); bits are the same for a given build and CPU path whatever the batch, its
 // order or the thread count.
+//
+// With options.precision = kFloat the state, Ad, Bd and noise factors are float in twice the
+// lanes (8 AVX2, 4 SSE2), the normals are float Box-Muller on the same stream words (the
+// streams stay a pure function of the key) and the measures' sums are double: a run agrees with
+// its double run to float rounding amplified by the loop (population means far inside their
+// Monte Carlo error; docs/performance.md), and the same bits contract holds per build and path.
 class BatchedKernel final : public Kernel {
  public:
   // Throws std::invalid_argument if kAvx2 is asked for and this build or CPU lacks it.
