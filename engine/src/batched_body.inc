@@ -97,7 +97,9 @@ struct Sum {
   }
 #else
   void flush() {}
-  void store(double* out) { std::memcpy(out, &part, sizeof part); }
+  void store(double* out) {
+    std::memcpy(out, &part, sizeof part);
+  }
 #endif
 };
 
@@ -126,13 +128,82 @@ struct Reversals {
   }
 };
 
-// The plan's coefficients in the state's precision (a copy: rounded once, read every step).
+// Where the non-zeros of Ad and of the noise factor F may be, row by row (compressed rows):
+// the plan's own (run time), or the loop's structure for a vehicle of NV states (compile time,
+// so the step unrolls completely with no index loads). The loop's states are the vehicle's,
+// then delta_L (NV), make-work (NV + 1, NV + 2), y_m (NV + 3), the gust (NV + 4) and the
+// steering low-pass (NV + 5) (ClosedLoop's indices); Ad's vehicle rows may depend on every
+// vehicle state, delta_L, make-work and the gust. A superset of the plan's non-zeros computes
+// the same sums: an entry not in the plan is 0, and acc + 0 * x = acc for finite x (a lane
+// whose state is not finite is flagged and zeroed at the next step).
+template <int NV>
+struct Pattern {
+  static constexpr int n = NV + 6;
+  int a_start[n + 1]{}, a_col[n * n]{}, f_start[n + 1]{}, f_col[n * kNormals]{};
+};
+
+template <int NV>
+constexpr Pattern<NV> make_pattern() {
+  Pattern<NV> p{};
+  int na = 0, nf = 0;
+  for (int i = 0; i < p.n; ++i) {
+    p.a_start[i] = na;
+    p.f_start[i] = nf;
+    const auto a = [&](int col) { p.a_col[na++] = col; };
+    const auto f = [&](int col) { p.f_col[nf++] = col; };
+    if (i < NV) {
+      for (int col = 0; col < NV; ++col) a(col);
+      a(NV), a(NV + 1), a(NV + 2), a(NV + 4);
+      f(0), f(1), f(3), f(4);
+    } else if (i == NV) {
+      a(NV);
+    } else if (i <= NV + 2) {
+      a(NV + 1), a(NV + 2);
+      f(0), f(1);
+    } else if (i == NV + 3) {
+      a(NV + 3);
+      f(2);
+    } else if (i == NV + 4) {
+      a(NV + 4);
+      f(3), f(4);
+    } else {
+      a(NV), a(NV + 1), a(NV + 2), a(NV + 5);
+      f(0), f(1);
+    }
+  }
+  p.a_start[p.n] = na;
+  p.f_start[p.n] = nf;
+  return p;
+}
+
+template <int NV>
+constexpr Pattern<NV> kPattern = make_pattern<NV>();
+
+// The plan's values placed in a structure (start/col arrays of n rows); false if one of the
+// plan's non-zeros has no place in it.
+inline bool place(int n, const int* p_start, const int* p_col, const double* p_val,
+                  const int* start, const int* col, Real* val) {
+  for (int j = 0; j < start[n]; ++j) val[j] = 0;
+  for (int i = 0; i < n; ++i)
+    for (int k = p_start[i]; k < p_start[i + 1]; ++k) {
+      int j = start[i];
+      while (j < start[i + 1] && col[j] != p_col[k]) ++j;
+      if (j == start[i + 1]) return false;
+      val[j] = static_cast<Real>(p_val[k]);
+    }
+  return true;
+}
+
+// The plan's coefficients in the state's precision (a copy: rounded once, read every step),
+// Ad and F in the order of the structure the step loop uses.
 struct Coefficients {
   Real a_val[kMaxN * kMaxN], f_val[kMaxN * kNormals], bd0[kMaxN], bd1[kMaxN], lat_v[kMaxN],
       yaw_v[kMaxN];
-  explicit Coefficients(const Plan& p) {
-    for (int j = 0; j < p.a_start[p.n]; ++j) a_val[j] = static_cast<Real>(p.a_val[j]);
-    for (int j = 0; j < p.f_start[p.n]; ++j) f_val[j] = static_cast<Real>(p.f_val[j]);
+  bool fits = true;
+  Coefficients(const Plan& p, const int* a_start, const int* a_col, const int* f_start,
+               const int* f_col) {
+    fits = place(p.n, p.a_start, p.a_col, p.a_val, a_start, a_col, a_val) &&
+           place(p.n, p.f_start, p.f_col, p.f_val, f_start, f_col, f_val);
     for (int i = 0; i < p.n; ++i) {
       bd0[i] = static_cast<Real>(p.bd0[i]);
       bd1[i] = static_cast<Real>(p.bd1[i]);
@@ -172,12 +243,16 @@ struct Generator {
 #endif
 };
 
-}  // namespace
-
-void DRIVEPOP_RUN_LANES(const Plan& p, const Lanes& in, Sums& out) {
-  const int n = p.n;
-  const Coefficients c(p);
-  F x[kMaxN], xn[kMaxN];
+// The step loop. NV > 0: Ad and F in kPattern<NV> (c placed in it), n = NV + 6 at compile
+// time; NV = 0: the plan's own compressed rows.
+template <int NV>
+void run_impl(const Plan& p, const Coefficients& c, const Lanes& in, Sums& out) {
+  const int n = NV > 0 ? NV + 6 : p.n;
+  const int* a_start = NV > 0 ? kPattern<NV>.a_start : p.a_start;
+  const int* a_col = NV > 0 ? kPattern<NV>.a_col : p.a_col;
+  const int* f_start = NV > 0 ? kPattern<NV>.f_start : p.f_start;
+  const int* f_col = NV > 0 ? kPattern<NV>.f_col : p.f_col;
+  F x[kMaxN], xn[kMaxN] = {};
   for (int i = 0; i < kMaxN; ++i) x[i] = i < n ? load(in.x0[i]) : F{};
   const F k_y = load(in.k_y), k_psi = load(in.k_psi), y0 = load(in.y0), psi0 = load(in.psi0);
   const F scale[kNormals] = {load(in.s_dh), load(in.s_dh), load(in.s_ym), splat_d(p.s_gust),
@@ -205,16 +280,12 @@ void DRIVEPOP_RUN_LANES(const Plan& p, const Lanes& in, Sums& out) {
     const M ok = ((y - y) == zero) & ((psi - psi) == zero) & (vabs(y) <= bound);
     const M bad = ~ok & alive;
     if (any(bad)) {
-      bool left = false;
-      for (int l = 0; l < kLanes; ++l) {
-        if (bad[l]) {
-          diverged_at[l] = t;
-          alive[l] = 0;
-          for (int i = 0; i < kMaxN; ++i) x[i][l] = 0;
-        }
-        left = left || alive[l] != 0;
-      }
-      if (!left) break;
+      for (int l = 0; l < kLanes; ++l)
+        if (bad[l]) diverged_at[l] = t;
+      alive = alive & ~bad;
+      if (!any(alive)) break;
+#pragma GCC unroll 12
+      for (int i = 0; i < kMaxN; ++i) x[i] = (F)((UM)x[i] & (UM)alive);
       y = (F)((UM)y & (UM)alive);
       psi = (F)((UM)psi & (UM)alive);
     }
@@ -254,16 +325,18 @@ void DRIVEPOP_RUN_LANES(const Plan& p, const Lanes& in, Sums& out) {
     ++next_step;
 
     const F nd = splat_d(p.n_det ? p.n_det[k] : 0.0);
+#pragma GCC unroll 12
     for (int i = 0; i < n; ++i) {
       F acc = zero;
-      for (int j = p.a_start[i]; j < p.a_start[i + 1]; ++j)
-        acc += splat(c.a_val[j]) * x[p.a_col[j]];
+#pragma GCC unroll 12
+      for (int j = a_start[i]; j < a_start[i + 1]; ++j) acc += splat(c.a_val[j]) * x[a_col[j]];
       acc += splat(c.bd0[i]) * u;
       if (p.n_det) acc += splat(c.bd1[i]) * nd;
-      for (int j = p.f_start[i]; j < p.f_start[i + 1]; ++j)
-        acc += splat(c.f_val[j]) * w[p.f_col[j]];
+#pragma GCC unroll 5
+      for (int j = f_start[i]; j < f_start[i + 1]; ++j) acc += splat(c.f_val[j]) * w[f_col[j]];
       xn[i] = acc;
     }
+#pragma GCC unroll 12
     for (int i = 0; i < n; ++i) x[i] = xn[i];
   }
 
@@ -282,6 +355,26 @@ void DRIVEPOP_RUN_LANES(const Plan& p, const Lanes& in, Sums& out) {
     out.diverged_at[l] = diverged_at[l];
   }
   out.samples = samples;
+}
+
+template <int NV>
+bool try_pattern(const Plan& p, const Lanes& in, Sums& out) {
+  if (p.n != NV + 6) return false;
+  const Coefficients c(p, kPattern<NV>.a_start, kPattern<NV>.a_col, kPattern<NV>.f_start,
+                       kPattern<NV>.f_col);
+  if (!c.fits) return false;
+  run_impl<NV>(p, c, in, out);
+  return true;
+}
+
+}  // namespace
+
+// Four-state vehicles (carson, bicycle) and the double integrator (two) run the unrolled
+// step; anything else the plan's compressed rows.
+void DRIVEPOP_RUN_LANES(const Plan& p, const Lanes& in, Sums& out) {
+  if (try_pattern<4>(p, in, out) || try_pattern<2>(p, in, out)) return;
+  const Coefficients c(p, p.a_start, p.a_col, p.f_start, p.f_col);
+  run_impl<0>(p, c, in, out);
 }
 
 }  // namespace drivepop::engine::batched

@@ -93,7 +93,15 @@ struct RealTraits<VF> {
   using U = VU32;
   static U bits(VF x) { return (U)x; }
   static VF from(U u) { return (VF)u; }
-  static VF splat(float c) { return VF{} + c; }
+#if DRIVEPOP_LANES == 4
+  static VF splat(float c) {
+    return VF{c, c, c, c, c, c, c, c};
+  }
+#else
+  static VF splat(float c) {
+    return VF{c, c, c, c};
+  }
+#endif
 #if DRIVEPOP_LANES == 4
   static VF sqrt(VF x) {
     return (VF)_mm256_sqrt_ps((__m256)x);
