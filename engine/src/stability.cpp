@@ -1,8 +1,10 @@
 #include "drivepop/engine/stability.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <utility>
 
 namespace drivepop::engine {
 
@@ -21,29 +23,185 @@ Eigen::MatrixXd linear_loop_matrix(const Vehicle& v, double k_y, double k_psi, d
 
 namespace {
 
-// Eigenvalues only; fixed sizes for the common loops (vehicle of 4 states + lag, 2 + lag) let
-// Eigen avoid heap allocation and unroll (the sweep solves one per (driver, variant) pair).
-template <int N>
-Eigen::VectorXcd eigenvalues_fixed(const Eigen::MatrixXd& m) {
-  const Eigen::Matrix<double, N, N> f = m;
-  return Eigen::EigenSolver<Eigen::Matrix<double, N, N>>(f, false).eigenvalues();
+constexpr int kSmall = 8;  // loops up to this size take the plain-array path below
+
+// Reduces a (n x n, row-major, n <= kSmall) to upper Hessenberg form by Gaussian elimination
+// with partial pivoting (a similarity transform: the eigenvalues are kept); the entries below
+// the subdiagonal are set to zero.
+void to_hessenberg(double a[kSmall][kSmall], int n) {
+  for (int m = 1; m < n - 1; ++m) {
+    double x = 0.0;
+    int piv = m;
+    for (int j = m; j < n; ++j)
+      if (std::abs(a[j][m - 1]) > std::abs(x)) x = a[j][m - 1], piv = j;
+    if (piv != m) {
+      for (int j = m - 1; j < n; ++j) std::swap(a[piv][j], a[m][j]);
+      for (int j = 0; j < n; ++j) std::swap(a[j][piv], a[j][m]);
+    }
+    if (x != 0.0)
+      for (int i = m + 1; i < n; ++i) {
+        const double y = a[i][m - 1] / x;
+        if (y == 0.0) continue;
+        for (int j = m; j < n; ++j) a[i][j] -= y * a[m][j];
+        for (int j = 0; j < n; ++j) a[j][m] += y * a[j][i];
+      }
+  }
+  for (int i = 2; i < n; ++i)
+    for (int j = 0; j < i - 1; ++j) a[i][j] = 0.0;
 }
 
-Eigen::VectorXcd eigenvalues(const Eigen::MatrixXd& m) {
-  switch (m.rows()) {
-    case 3:
-      return eigenvalues_fixed<3>(m);
-    case 5:
-      return eigenvalues_fixed<5>(m);
-    default:
-      return Eigen::EigenSolver<Eigen::MatrixXd>(m, false).eigenvalues();
+double sign_of(double a, double b) {
+  return b >= 0.0 ? std::abs(a) : -std::abs(a);
+}
+
+// Eigenvalues of an upper Hessenberg matrix (destroyed) by the Francis double-shift QR
+// iteration with deflation (the EISPACK hqr algorithm): wr + i wi. False if an eigenvalue
+// takes more than 30 iterations (the caller then uses Eigen's general solver).
+bool hessenberg_qr(double a[kSmall][kSmall], int n, double wr[], double wi[]) {
+  double anorm = 0.0;
+  for (int i = 0; i < n; ++i)
+    for (int j = std::max(i - 1, 0); j < n; ++j) anorm += std::abs(a[i][j]);
+  int nn = n - 1, l = 0;
+  double t = 0.0;
+  while (nn >= 0) {
+    int its = 0;
+    do {
+      for (l = nn; l >= 1; --l) {  // a small subdiagonal element splits the matrix
+        double s = std::abs(a[l - 1][l - 1]) + std::abs(a[l][l]);
+        if (s == 0.0) s = anorm;
+        if (std::abs(a[l][l - 1]) + s == s) {
+          a[l][l - 1] = 0.0;
+          break;
+        }
+      }
+      double x = a[nn][nn];
+      if (l == nn) {  // one root
+        wr[nn] = x + t;
+        wi[nn] = 0.0;
+        --nn;
+        continue;
+      }
+      double y = a[nn - 1][nn - 1], w = a[nn][nn - 1] * a[nn - 1][nn];
+      if (l == nn - 1) {  // two roots
+        const double p = 0.5 * (y - x), q = p * p + w;
+        double z = std::sqrt(std::abs(q));
+        x += t;
+        if (q >= 0.0) {
+          z = p + sign_of(z, p);
+          wr[nn - 1] = wr[nn] = x + z;
+          if (z != 0.0) wr[nn] = x - w / z;
+          wi[nn - 1] = wi[nn] = 0.0;
+        } else {
+          wr[nn - 1] = wr[nn] = x + p;
+          wi[nn - 1] = -z;
+          wi[nn] = z;
+        }
+        nn -= 2;
+        continue;
+      }
+      if (its == 30) return false;
+      if (its == 10 || its == 20) {  // exceptional shift
+        t += x;
+        for (int i = 0; i <= nn; ++i) a[i][i] -= x;
+        const double s = std::abs(a[nn][nn - 1]) + std::abs(a[nn - 1][nn - 2]);
+        y = x = 0.75 * s;
+        w = -0.4375 * s * s;
+      }
+      ++its;
+      int m = nn - 2;
+      double p = 0, q = 0, r = 0, z = 0;
+      for (; m >= l; --m) {  // two consecutive small subdiagonal elements
+        z = a[m][m];
+        r = x - z;
+        double s = y - z;
+        p = (r * s - w) / a[m + 1][m] + a[m][m + 1];
+        q = a[m + 1][m + 1] - z - r - s;
+        r = a[m + 2][m + 1];
+        s = std::abs(p) + std::abs(q) + std::abs(r);
+        p /= s;
+        q /= s;
+        r /= s;
+        if (m == l) break;
+        const double u = std::abs(a[m][m - 1]) * (std::abs(q) + std::abs(r));
+        const double v =
+            std::abs(p) * (std::abs(a[m - 1][m - 1]) + std::abs(z) + std::abs(a[m + 1][m + 1]));
+        if (u + v == v) break;
+      }
+      for (int i = m + 2; i <= nn; ++i) {
+        a[i][i - 2] = 0.0;
+        if (i != m + 2) a[i][i - 3] = 0.0;
+      }
+      for (int k = m; k <= nn - 1; ++k) {  // the double QR step on rows l..nn, columns m..nn
+        if (k != m) {
+          p = a[k][k - 1];
+          q = a[k + 1][k - 1];
+          r = k != nn - 1 ? a[k + 2][k - 1] : 0.0;
+          x = std::abs(p) + std::abs(q) + std::abs(r);
+          if (x != 0.0) {
+            p /= x;
+            q /= x;
+            r /= x;
+          }
+        }
+        const double s = sign_of(std::sqrt(p * p + q * q + r * r), p);
+        if (s == 0.0) continue;
+        if (k == m) {
+          if (l != m) a[k][k - 1] = -a[k][k - 1];
+        } else {
+          a[k][k - 1] = -s * x;
+        }
+        p += s;
+        x = p / s;
+        y = q / s;
+        z = r / s;
+        q /= p;
+        r /= p;
+        for (int j = k; j <= nn; ++j) {
+          p = a[k][j] + q * a[k + 1][j];
+          if (k != nn - 1) {
+            p += r * a[k + 2][j];
+            a[k + 2][j] -= p * z;
+          }
+          a[k + 1][j] -= p * y;
+          a[k][j] -= p * x;
+        }
+        const int mmin = nn < k + 3 ? nn : k + 3;
+        for (int i = l; i <= mmin; ++i) {
+          p = x * a[i][k] + y * a[i][k + 1];
+          if (k != nn - 1) {
+            p += z * a[i][k + 2];
+            a[i][k + 2] -= p * r;
+          }
+          a[i][k + 1] -= p * q;
+          a[i][k] -= p;
+        }
+      }
+    } while (l < nn - 1);
   }
+  return true;
 }
 
 }  // namespace
 
+Eigen::VectorXcd loop_eigenvalues(const Eigen::MatrixXd& m) {
+  if (m.rows() != m.cols()) throw std::invalid_argument("loop_eigenvalues: matrix not square");
+  const int n = static_cast<int>(m.rows());
+  if (n > 0 && n <= kSmall && m.allFinite()) {
+    double a[kSmall][kSmall], wr[kSmall], wi[kSmall];
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j) a[i][j] = m(i, j);
+    to_hessenberg(a, n);
+    if (hessenberg_qr(a, n, wr, wi)) {
+      Eigen::VectorXcd ev(n);
+      for (int i = 0; i < n; ++i) ev(i) = {wr[i], wi[i]};
+      return ev;
+    }
+  }
+  return Eigen::EigenSolver<Eigen::MatrixXd>(m, false).eigenvalues();
+}
+
 LinearStability stability_of(const Eigen::MatrixXd& loop) {
-  const Eigen::VectorXcd ev = eigenvalues(loop);
+  const Eigen::VectorXcd ev = loop_eigenvalues(loop);
   LinearStability s{-std::numeric_limits<double>::infinity(),
                     std::numeric_limits<double>::infinity(), 0.0};
   for (Eigen::Index i = 0; i < ev.size(); ++i) {

@@ -19,6 +19,12 @@ struct LinearStability {
 // without lag (vehicle states only), as in eq. 9's analysis.
 Eigen::MatrixXd linear_loop_matrix(const Vehicle& v, double k_y, double k_psi, double tau);
 
+// Eigenvalues of a loop matrix. Up to 8 x 8 (the loops: 5 and 3): Hessenberg reduction and the
+// Francis double-shift QR iteration on plain arrays (a few times faster than Eigen's general
+// EigenSolver, which it falls back to for larger, non-finite or non-converging matrices).
+// Order unspecified.
+Eigen::VectorXcd loop_eigenvalues(const Eigen::MatrixXd& m);
+
 LinearStability stability_of(const Eigen::MatrixXd& loop);
 LinearStability linear_stability(const Vehicle& v, const Driver& d);
 
