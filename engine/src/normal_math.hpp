@@ -274,8 +274,8 @@ inline void normal_pair(typename RealTraits<F>::U a, typename RealTraits<F>::U b
 }
 
 // The float-state kernel's normals: the same Box-Muller on the top 23 bits of the same two
-// 64-bit words (their high 32 bits, `a` and `b`), in float: log to s^9 (truncation < 3e-9
-// relative) and sin/cos Taylor to degree 9/10 on [-pi/4, pi/4] (< 2e-9), so a float normal is
+// 64-bit words (their high 32 bits, `a` and `b`), in float: log by a polynomial of degree 10 in
+// m - 1 (below) and sin/cos Taylor to degree 9/10 on [-pi/4, pi/4] (< 2e-9), so a float normal is
 // the double normal of the same words to float rounding (a few 1e-7 relative), except that
 // u1 keeps 23 bits: the largest |z| is sqrt(-2 ln 2^-23) = 5.64 (8.49 in double), a tail
 // probability of 1.7e-8 per normal.
@@ -291,17 +291,22 @@ inline F poly_log_f(F x) {
   m = big ? m * T::splat(0.5f) : m;
   e = big ? e + T::splat(1.0f) : e;
   e = e - T::splat(127.0f);
-  const F f = m - T::splat(1.0f);
-  const F s = f / (f + T::splat(2.0f));
-  const F z = s * s;
-  F p = T::splat(1.0f / 9.0f);
-  p = p * z + T::splat(1.0f / 7.0f);
-  p = p * z + T::splat(1.0f / 5.0f);
-  p = p * z + T::splat(1.0f / 3.0f);
-  const F r = (s + s) * (z * p);
+  const F f = m - T::splat(1.0f);  // [sqrt(1/2) - 1, sqrt(2) - 1]
+  // log(1 + f) = f + f^2 q(f), q of degree 8: a Chebyshev fit of degree 9 to log1p(f) / f on
+  // this interval, in monomials (max relative error 1.2e-8; 1.7e-7 in float arithmetic). No
+  // division: vdivps is not pipelined on Zen 1.
+  F q = T::splat(-0.07539792358875275f);
+  q = q * f + T::splat(0.12748663127422333f);
+  q = q * f + T::splat(-0.13198958337306976f);
+  q = q * f + T::splat(0.1420261114835739f);
+  q = q * f + T::splat(-0.16616526246070862f);
+  q = q * f + T::splat(0.20001155138015747f);
+  q = q * f + T::splat(-0.25001269578933716f);
+  q = q * f + T::splat(0.3333333432674408f);
+  q = q * f + T::splat(-0.49999991059303284f);
   const F ln2_hi = T::splat(6.93145751953125e-01f),  // 15 significant bits: e * ln2_hi exact
       ln2_lo = T::splat(1.4286068202862268e-06f);
-  return e * ln2_hi + ((e * ln2_lo + r) + (s + s));
+  return e * ln2_hi + ((e * ln2_lo + (f * f) * q) + f);
 }
 
 template <class F>
