@@ -1,6 +1,7 @@
 // drivepop bench: closed-loop driver-steps per second of the engine (all threads).
 #include <chrono>
 #include <cstdio>
+#include <ctime>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -69,16 +70,18 @@ void add_bench(CLI::App& root) {
     const engine::Environment env;
     std::vector<engine::RunMeasures> out(runs);
     const auto t0 = std::chrono::steady_clock::now();
+    const std::clock_t c0 = std::clock();  // process CPU time, all threads
     kernel.run({vehicle, env, so, run_drivers, keys}, out);
+    const double cpu = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
     const std::int64_t steps = static_cast<std::int64_t>(runs) * engine::steps_per_run(so);
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     // A diverged run stops early: its steps were not all taken, so the rate would be inflated.
     std::size_t diverged = 0;
     for (const auto& m : out) diverged += m.diverged ? 1 : 0;
     std::printf(
-        "drivepop bench: %lld driver-steps in %.3f s = %.3e driver-steps/s (%s kernel, %s, %s "
-        "threads; %zu of %zu runs diverged%s)\n",
-        static_cast<long long>(steps), s, static_cast<double>(steps) / s, kernel.name(),
+        "drivepop bench: %lld driver-steps in %.3f s = %.3e driver-steps/s (cpu %.3f s; %s "
+        "kernel, %s, %s threads; %zu of %zu runs diverged%s)\n",
+        static_cast<long long>(steps), s, static_cast<double>(steps) / s, cpu, kernel.name(),
         o->precision.c_str(), o->threads > 0 ? std::to_string(o->threads).c_str() : "all", diverged,
         runs, diverged ? ": the rate is overstated" : "");
   });

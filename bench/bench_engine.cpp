@@ -1,5 +1,6 @@
 // Closed-loop driver-steps per second of the scalar reference kernel and the batched kernel
-// (both instruction-set paths), and (driver, variant) pairs per second of linear stability.
+// (both instruction-set paths, double and float state), and (driver, variant) pairs per second of
+// linear stability.
 #include <benchmark/benchmark.h>
 
 #include <vector>
@@ -37,10 +38,12 @@ BENCHMARK(BM_ScalarRun)->Unit(benchmark::kMillisecond);
 // A batch of runs through a kernel on one thread: arg 0 = runs, arg 1 = steps per run
 // (1: the step kernel's set-up cost dominates; 10,000: a whole run).
 template <class K>
-static void BM_KernelBatch(benchmark::State& state, K make) {
+static void BM_KernelBatch(benchmark::State& state, K make,
+                           Precision precision = Precision::kDouble) {
   tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 1);
   const auto kernel = make();
   SimulationOptions so;
+  so.precision = precision;
   so.warmup_s = 0.0;
   so.duration_s = static_cast<double>(state.range(1)) * so.dt_s;
   const std::size_t runs = static_cast<std::size_t>(state.range(0));
@@ -64,6 +67,17 @@ BENCHMARK_CAPTURE(BM_KernelBatch, batched_generic,
     ->Args({16, 10000})
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_KernelBatch, batched_auto, [] { return BatchedKernel(); })
+    ->Args({16, 10000})
+    ->Args({64, 100})
+    ->Unit(benchmark::kMillisecond);
+// Float state (simulation.precision = "float"): 8 AVX2 / 4 SSE2 lanes.
+BENCHMARK_CAPTURE(
+    BM_KernelBatch, batched_generic_float, [] { return BatchedKernel(KernelPath::kGeneric); },
+    Precision::kFloat)
+    ->Args({16, 10000})
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(
+    BM_KernelBatch, batched_auto_float, [] { return BatchedKernel(); }, Precision::kFloat)
     ->Args({16, 10000})
     ->Args({64, 100})
     ->Unit(benchmark::kMillisecond);

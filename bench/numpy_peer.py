@@ -187,12 +187,12 @@ def main():
     ap.add_argument("--seed", type=int, default=1)
     a = ap.parse_args()
     warmup = 10.0
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     total, res = run(a.drivers, a.duration - warmup, warmup, 0.01, a.seed)
-    t = time.perf_counter() - t0
+    t, cpu = time.perf_counter() - t0, time.process_time() - c0
     steps = total * a.drivers
     print(f"numpy peer: {steps} driver-steps in {t:.3f} s = {steps / t:.3e} driver-steps/s "
-          f"(numpy {np.__version__}, {a.drivers} drivers vectorised, one process; "
+          f"(cpu {cpu:.3f} s; numpy {np.__version__}, {a.drivers} drivers vectorised, one process; "
           f"{int(res['diverged'].sum())} diverged; mean SDLP {np.nanmean(res['sdlp']):.3f} ft, "
           f"mean MS delta_L {np.nanmean(res['dl']):.4f} deg^2)")
 
