@@ -1,6 +1,8 @@
 // drivepop bench: closed-loop driver-steps per second of the engine (all threads).
 #include <chrono>
 #include <cstdio>
+#include <ctime>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -35,12 +37,18 @@ void add_bench(CLI::App& root) {
                   "Instruction set of the batched kernel: auto (AVX2+FMA if the CPU has it), "
                   "avx2 or generic")
       ->check(CLI::IsMember({"auto", "avx2", "generic"}));
-  sub->add_option("--precision", o->precision, "State precision (double only, for now)")
-      ->check(CLI::IsMember({"double"}));
+  sub->add_option("--precision", o->precision,
+                  "State precision of the batched kernel (simulation.precision): double or float "
+                  "(float state, double sums; the scalar kernel is double only)")
+      ->check(CLI::IsMember({"double", "float"}));
   sub->callback([o] {
     const auto gc = thread_limit(o->threads);
     const auto drivers = population::carson1975_phase2_drivers();
     engine::SimulationOptions so;
+    so.precision = engine::parse_precision(o->precision);
+    if (o->kernel == "scalar" && so.precision != engine::Precision::kDouble)
+      throw std::invalid_argument("--precision = \"" + o->precision +
+                                  "\" violates: the scalar kernel runs double state only");
     so.warmup_s = 10.0;
     so.duration_s = o->duration_s - so.warmup_s;
     if (so.duration_s <= 0) so.duration_s = o->duration_s, so.warmup_s = 0.0;
@@ -62,16 +70,18 @@ void add_bench(CLI::App& root) {
     const engine::Environment env;
     std::vector<engine::RunMeasures> out(runs);
     const auto t0 = std::chrono::steady_clock::now();
+    const std::clock_t c0 = std::clock();  // process CPU time, all threads
     kernel.run({vehicle, env, so, run_drivers, keys}, out);
+    const double cpu = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
     const std::int64_t steps = static_cast<std::int64_t>(runs) * engine::steps_per_run(so);
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     // A diverged run stops early: its steps were not all taken, so the rate would be inflated.
     std::size_t diverged = 0;
     for (const auto& m : out) diverged += m.diverged ? 1 : 0;
     std::printf(
-        "drivepop bench: %lld driver-steps in %.3f s = %.3e driver-steps/s (%s kernel, %s, %s "
-        "threads; %zu of %zu runs diverged%s)\n",
-        static_cast<long long>(steps), s, static_cast<double>(steps) / s, kernel.name(),
+        "drivepop bench: %lld driver-steps in %.3f s = %.3e driver-steps/s (cpu %.3f s; %s "
+        "kernel, %s, %s threads; %zu of %zu runs diverged%s)\n",
+        static_cast<long long>(steps), s, static_cast<double>(steps) / s, cpu, kernel.name(),
         o->precision.c_str(), o->threads > 0 ? std::to_string(o->threads).c_str() : "all", diverged,
         runs, diverged ? ": the rate is overstated" : "");
   });

@@ -254,6 +254,11 @@ const std::vector<SettingKey>& settings() {
          c.allow_coarse_dt = r.boolean(n, k);
        },
        [](const Config& c) { return std::string(c.allow_coarse_dt ? "true" : "false"); }},
+      {"simulation.precision",
+       [](const R& r, const N& n, const std::string& k, Config& c) {
+         c.simulation.precision = engine::parse_precision(r.choice(n, k, {"double", "float"}));
+       },
+       [](const Config& c) { return toml_quote(engine::to_string(c.simulation.precision)); }},
       {"population.adaptation",
        [](const R& r, const N& n, const std::string& k, Config& c) {
          c.population.adaptation = r.string(n, k);
