@@ -8,9 +8,8 @@
 #include <stdexcept>
 #include <vector>
 
-#include <tbb/parallel_for.h>
-
 #include "batched_plan.hpp"
+#include "drivepop/engine/parallel.hpp"
 #include "drivepop/engine/stepper.hpp"
 #include "normal_math.hpp"
 
@@ -208,7 +207,7 @@ void BatchedKernel::run(const RunBatch& batch, std::span<RunMeasures> out) const
   for (std::size_t g = 0; g < groups.size(); ++g)
     for (std::size_t f = 0; f < groups[g].runs.size(); f += lanes) tasks.push_back({g, f});
 
-  tbb::parallel_for(std::size_t{0}, tasks.size(), [&](std::size_t t) {
+  engine::parallel_loop(std::size_t{0}, tasks.size(), [&](std::size_t t) {
     const Group& g = groups[tasks[t].group];
     const std::size_t first = tasks[t].first;
     const std::size_t real = std::min(lanes, g.runs.size() - first);

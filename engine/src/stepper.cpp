@@ -1,11 +1,12 @@
 #include "drivepop/engine/stepper.hpp"
 
+#include <bit>
 #include <cmath>
-#include <cstring>
+#include <cstdint>
 #include <optional>
 #include <stdexcept>
 
-#include <tbb/parallel_for.h>
+#include "drivepop/engine/parallel.hpp"
 
 namespace drivepop::engine {
 
@@ -29,6 +30,16 @@ std::int64_t steps_per_run(const SimulationOptions& opt) {
 }
 
 namespace {
+
+// Bit-for-bit equality of two drivers' parameters: then they close the same loop. (A memcmp of
+// the struct would also compare padding, if Driver ever had any.)
+bool same_bits(const Driver& a, const Driver& b) {
+  for (std::size_t c = 0; c < kDriverColumns.size(); ++c)
+    if (std::bit_cast<std::uint64_t>(driver_field(a, c)) !=
+        std::bit_cast<std::uint64_t>(driver_field(b, c)))
+      return false;
+  return true;
+}
 
 // Streaming steering-reversal counter: a reversal is a change of direction of at least `gap`
 // from the running extreme (Ostlund et al. 2005 style, without their pre-filter).
@@ -97,7 +108,7 @@ RunMeasures run_impl(const ClosedLoop& loop, const RunKey& key, const RunOptions
   const MatU Bd = loop.Bd();
   const MatL L = loop.L();
   const Eigen::Index r = L.cols();
-  const auto c_lat = loop.c_lat(), c_yaw = loop.c_yaw();
+  const Eigen::RowVectorXd &c_lat = loop.c_lat(), &c_yaw = loop.c_yaw();
   const Eigen::Index iym = loop.i_y_m(), idl = loop.i_delta_l(), ilp = loop.i_low_pass(),
                      ig = loop.i_gust();
   const double beta_dh = loop.c_delta_h()(loop.i_make_work() + 1);
@@ -209,24 +220,23 @@ void ScalarKernel::run(const ClosedLoop& loop, std::span<const RunKey> keys,
                        std::span<RunMeasures> out) const {
   if (keys.size() != out.size())
     throw std::invalid_argument("ScalarKernel::run: keys and out differ in size");
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, keys.size(), 1),
-                    [&](const tbb::blocked_range<std::size_t>& rg) {
-                      for (std::size_t i = rg.begin(); i != rg.end(); ++i)
-                        out[i] = simulate_run(loop, keys[i]);
-                    });
+  engine::parallel_loop(tbb::blocked_range<std::size_t>(0, keys.size(), 1),
+                        [&](const tbb::blocked_range<std::size_t>& rg) {
+                          for (std::size_t i = rg.begin(); i != rg.end(); ++i)
+                            out[i] = simulate_run(loop, keys[i]);
+                        });
 }
 
 void ScalarKernel::run(const RunBatch& batch, std::span<RunMeasures> out) const {
   if (batch.keys.size() != out.size() || batch.drivers.size() != out.size())
     throw std::invalid_argument("ScalarKernel::run: drivers, keys and out differ in size");
-  tbb::parallel_for(
+  engine::parallel_loop(
       tbb::blocked_range<std::size_t>(0, out.size(), 1),
       [&](const tbb::blocked_range<std::size_t>& rg) {
         std::optional<ClosedLoop> loop;
         for (std::size_t i = rg.begin(); i != rg.end(); ++i) {
           // Consecutive replicates of one driver share its loop.
-          if (!loop || i == rg.begin() ||
-              std::memcmp(&batch.drivers[i], &batch.drivers[i - 1], sizeof(Driver)) != 0)
+          if (!loop || i == rg.begin() || !same_bits(batch.drivers[i], batch.drivers[i - 1]))
             loop.emplace(batch.vehicle, batch.drivers[i], batch.environment, batch.options);
           out[i] = simulate_run(*loop, batch.keys[i]);
         }

@@ -161,7 +161,6 @@ std::vector<std::string_view> family_parameter_names(Family f) {
     case Family::kLognormal:
       return {"mu", "sigma"};
     case Family::kGamma:
-      return {"shape", "scale"};
     case Family::kWeibull:
       return {"shape", "scale"};
     case Family::kTruncatedNormal:

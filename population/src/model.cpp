@@ -7,8 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include <tbb/parallel_for.h>
-
+#include "drivepop/engine/parallel.hpp"
 #include "drivepop/engine/rng.hpp"
 
 namespace drivepop::population {
@@ -211,7 +210,7 @@ PopulationModel fit_population(const Subjects& subjects, const FitOptions& optio
   std::vector<PopulationModel> fits(B);
   std::vector<std::string> reasons(B);
   std::vector<char> ok(B, 0);
-  tbb::parallel_for(std::size_t{0}, B, [&](std::size_t b) {
+  engine::parallel_loop(std::size_t{0}, B, [&](std::size_t b) {
     const auto rows = bootstrap_rows(n, options.seed, 0, b, 0);
     Eigen::MatrixXd v(static_cast<Eigen::Index>(n), kNumFree);
     for (std::size_t i = 0; i < n; ++i)

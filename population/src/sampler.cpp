@@ -8,11 +8,11 @@
 #include <stdexcept>
 
 #include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 #include <boost/math/special_functions/erf.hpp>
 #include <boost/random/sobol.hpp>
 
+#include "drivepop/engine/parallel.hpp"
 #include "drivepop/engine/rng.hpp"
 
 namespace drivepop::population {
@@ -102,7 +102,7 @@ void sample_one(const PopulationModel& model, const SampleOptions& o, std::uint6
   }
   const SobolScramble scramble(o.seed, pop);
   const double dn = static_cast<double>(n);
-  tbb::parallel_for(
+  engine::parallel_loop(
       tbb::blocked_range<std::size_t>(0, n, kGrain),
       [&](const tbb::blocked_range<std::size_t>& range) {
         boost::random::sobol qrng(kNumFree);

@@ -4,10 +4,9 @@
 #include <cmath>
 #include <limits>
 
-#include <tbb/parallel_for.h>
-
 #include "drivepop/analysis/sweep/sweep.hpp"
 #include "drivepop/engine/closed_loop.hpp"
+#include "drivepop/engine/parallel.hpp"
 #include "drivepop/engine/stability.hpp"
 
 namespace drivepop::analysis {
@@ -24,7 +23,7 @@ SweepContext make_context(const Config& cfg, const std::vector<SweepVariant>& va
   for (const auto& v : variants) c.vehicles.push_back(make_vehicle(v.config.vehicle));
   c.characteristic.assign(drivers.size(), std::numeric_limits<double>::quiet_NaN());
   if (c.rule != AdaptationRule::kFixed)
-    tbb::parallel_for(std::size_t{0}, drivers.size(), [&](std::size_t i) {
+    engine::parallel_loop(std::size_t{0}, drivers.size(), [&](std::size_t i) {
       c.characteristic[i] = adaptation_characteristic(c.rule, *c.reference, drivers[i]);
     });
   c.kernel = kernel ? kernel : &engine::default_kernel();
@@ -57,7 +56,7 @@ BlockResult run_block(const SweepContext& ctx, const BlockSpan& span, std::size_
   b.adapted.resize(nd);
   std::vector<engine::Driver> run_drivers(nd * R);
   std::vector<engine::RunKey> keys(nd * R);
-  tbb::parallel_for(std::size_t{0}, nd, [&](std::size_t j) {
+  engine::parallel_loop(std::size_t{0}, nd, [&](std::size_t j) {
     const std::size_t n = span.driver_begin + j;
     const Adapted a = adapt_driver(ctx.rule, *ctx.reference, ctx.vehicles[v], (*ctx.drivers)[n],
                                    ctx.characteristic[n]);

@@ -1,6 +1,6 @@
 #include "drivepop/analysis/sweep/simulate.hpp"
 
-#include <tbb/parallel_for.h>
+#include "drivepop/engine/parallel.hpp"
 
 #include "drivepop/analysis/io/results.hpp"
 
@@ -18,7 +18,7 @@ SimulationOutput simulate_drivers(const Config& cfg, const std::vector<engine::D
   if (keep_history) out.histories.resize(out.drivers);
   // One immutable loop per driver; runs share it read-only.
   std::vector<std::optional<engine::ClosedLoop>> loops(out.drivers);
-  tbb::parallel_for(std::size_t{0}, out.drivers, [&](std::size_t i) {
+  engine::parallel_loop(std::size_t{0}, out.drivers, [&](std::size_t i) {
     loops[i].emplace(vehicle, drivers[i], cfg.environment, cfg.simulation);
     out.linear[i] = engine::linear_stability(vehicle, drivers[i]);
   });
@@ -35,7 +35,7 @@ SimulationOutput simulate_drivers(const Config& cfg, const std::vector<engine::D
   engine::default_kernel().run({vehicle, cfg.environment, cfg.simulation, run_drivers, keys},
                                out.runs);
   if (keep_history)
-    tbb::parallel_for(std::size_t{0}, out.drivers, [&](std::size_t i) {
+    engine::parallel_loop(std::size_t{0}, out.drivers, [&](std::size_t i) {
       engine::RunOptions ro;
       ro.history = &out.histories[i];
       engine::simulate_run(*loops[i], keys[i * out.replicates], ro);

@@ -21,6 +21,7 @@
 #include "drivepop/analysis/sweep/plan.hpp"
 #include "drivepop/analysis/sweep/writer.hpp"
 #include "drivepop/engine/closed_loop.hpp"
+#include "drivepop/engine/parallel.hpp"
 #include "drivepop/engine/stability.hpp"
 #include "drivepop/population/model.hpp"
 #include "drivepop/population/sampler.hpp"
@@ -241,59 +242,71 @@ std::size_t run_blocks(const SweepContext& ctx, const SweepPlan& plan,
   const std::size_t tokens =
       2 * static_cast<std::size_t>(std::max(1, tbb::this_task_arena::max_concurrency()));
   auto cancelled = [&] { return opt.cancelled && opt.cancelled(); };
+  // Items are slots of a ring of `tokens` rounds: items enter and leave the pipeline in order
+  // (both serial stages are in order) and at most `tokens` are in flight, so a slot is free again
+  // when it comes round. Raw pointers pass between stages as they are, so each stage's bracket
+  // (engine/parallel.hpp: the hand-offs ThreadSanitizer cannot see inside libtbb) covers every
+  // access to its item; the serial stages also bracket their own state.
+  std::vector<Round> ring(tokens);
+  const engine::ForkJoinEdges edges;
+  edges.fork();
   tbb::parallel_pipeline(
-      tokens, tbb::make_filter<void, std::shared_ptr<Round>>(
-                  tbb::filter_mode::serial_in_order,
-                  [&](tbb::flow_control& fc) -> std::shared_ptr<Round> {
-                    // Serial: stop starting blocks at once; distributed: only once all ranks
-                    // agreed.
-                    if (next >= rounds || stopping.load() || (!distributed && cancelled())) {
-                      fc.stop();
-                      return nullptr;
-                    }
-                    auto r = std::make_shared<Round>();
-                    if (next < mine.size()) r->span = plan.block(mine[next]);
-                    ++next;
-                    return r;
-                  }) &
-                  tbb::make_filter<std::shared_ptr<Round>, std::shared_ptr<Round>>(
-                      tbb::filter_mode::parallel,
-                      [&](std::shared_ptr<Round> r) {
-                        if (r->span && !stopping.load())
-                          r->result.emplace(run_block(ctx, *r->span, plan.replicates));
-                        return r;
-                      }) &
-                  tbb::make_filter<std::shared_ptr<Round>, void>(
-                      tbb::filter_mode::serial_in_order, [&](std::shared_ptr<Round> r) {
-                        if (stopping.load()) return;  // agreed stop: later rounds are dropped
-                        if (r->result) {
-                          out.write(*r->result);
-                          rep.steps += r->result->steps;
-                          rep.unadapted += r->result->counts.unadapted;
-                          written += r->result->runs.size();
-                        } else {
-                          out.write_nothing();
-                        }
-                        const auto now = std::chrono::steady_clock::now();
-                        bool flush = std::chrono::duration<double>(now - last_flush).count() >=
-                                     kFlushEvery_s;
-                        if (distributed) {  // every round, all ranks agree on stop and flush
-                          const bool stop = comm.any(cancelled());
-                          flush = comm.any(flush);
-                          if (stop) {
-                            out.checkpoint();
-                            stopping.store(true);
-                            return;
-                          }
-                        }
-                        if (flush) {
-                          out.checkpoint();
-                          last_flush = now;
-                        }
-                        if (opt.progress)
-                          opt.progress(std::min(plan.runs(), runs_before + written * comm.size()),
-                                       plan.runs());
-                      }));
+      tokens,
+      tbb::make_filter<
+          void, Round*>(tbb::filter_mode::serial_in_order, [&](tbb::flow_control& fc) -> Round* {
+        const engine::ForkJoinEdges::Body body(edges);
+        const engine::HandOff stage(&next);
+        // Serial: stop starting blocks at once; distributed: only once all ranks
+        // agreed.
+        if (next >= rounds || stopping.load() || (!distributed && cancelled())) {
+          fc.stop();
+          return nullptr;
+        }
+        Round* r = &ring[next % tokens];
+        const engine::HandOff item(r);
+        *r = Round{};
+        if (next < mine.size()) r->span = plan.block(mine[next]);
+        ++next;
+        return r;
+      }) & tbb::make_filter<Round*, Round*>(tbb::filter_mode::parallel, [&](Round* r) {
+        const engine::ForkJoinEdges::Body body(edges);
+        const engine::HandOff item(r);
+        if (r->span && !stopping.load())
+          r->result.emplace(run_block(ctx, *r->span, plan.replicates));
+        return r;
+      }) & tbb::make_filter<Round*, void>(tbb::filter_mode::serial_in_order, [&](Round* r) {
+        const engine::ForkJoinEdges::Body body(edges);
+        const engine::HandOff stage(&written), item(r);
+        std::optional<BlockResult> result = std::move(r->result);
+        r->result.reset();            // the slot keeps no results until it comes round
+        if (stopping.load()) return;  // agreed stop: later rounds are dropped
+        if (result) {
+          out.write(*result);
+          rep.steps += result->steps;
+          rep.unadapted += result->counts.unadapted;
+          written += result->runs.size();
+        } else {
+          out.write_nothing();
+        }
+        const auto now = std::chrono::steady_clock::now();
+        bool flush = std::chrono::duration<double>(now - last_flush).count() >= kFlushEvery_s;
+        if (distributed) {  // every round, all ranks agree on stop and flush
+          const bool stop = comm.any(cancelled());
+          flush = comm.any(flush);
+          if (stop) {
+            out.checkpoint();
+            stopping.store(true);
+            return;
+          }
+        }
+        if (flush) {
+          out.checkpoint();
+          last_flush = now;
+        }
+        if (opt.progress)
+          opt.progress(std::min(plan.runs(), runs_before + written * comm.size()), plan.runs());
+      }));
+  edges.join();
   return written;
 }
 
