@@ -190,12 +190,13 @@ TEST_F(SweepCli, SweepKilledAtSeveralPointsAndResumedEqualsTheUninterruptedOne) 
   int st = interrupt(spawn_sweep(args), part, std::chrono::milliseconds(150), SIGKILL);
   ASSERT_TRUE(WIFSIGNALED(st));
   // A different seed or a fresh start are refused with one line; the .part stays.
+  // README "Exit status": an --out that cannot be used with these flags is a bad command line.
   Result r = run("sweep -q " + cfg + " --out " + out + " --seed 4 --resume");
-  EXPECT_NE(r.status, 0);
+  EXPECT_EQ(r.status, 2) << r.out;
   EXPECT_NE(r.out.find("seed: the file has 3, this sweep 4"), std::string::npos) << r.out;
   EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
   r = run("sweep -q " + cfg + " --out " + out);
-  EXPECT_NE(r.status, 0);
+  EXPECT_EQ(r.status, 2) << r.out;
   EXPECT_NE(r.out.find("--resume continues it"), std::string::npos) << r.out;
   st = interrupt(spawn_sweep(resume), part, std::chrono::milliseconds(600), SIGKILL);
   ASSERT_TRUE(WIFSIGNALED(st));
@@ -217,7 +218,7 @@ TEST_F(SweepCli, SweepKilledAtSeveralPointsAndResumedEqualsTheUninterruptedOne) 
   EXPECT_EQ(a.summary().stable_fraction.value, b.summary().stable_fraction.value);
   // A complete file is not replaced without --force.
   r = run("sweep -q " + cfg + " --out " + out);
-  EXPECT_NE(r.status, 0);
+  EXPECT_EQ(r.status, 2) << r.out;
   EXPECT_NE(r.out.find("--force replaces it"), std::string::npos) << r.out;
 }
 
