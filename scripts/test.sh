@@ -3,10 +3,13 @@
 #   release  Release build (GCC, warnings as errors) and the whole suite
 #   asan     clang-14 build with AddressSanitizer + UndefinedBehaviorSanitizer (findings abort)
 #            and the libFuzzer targets; the whole suite except the installed-package consumer
-#   tsan     clang-14 build with ThreadSanitizer; the parallel tests (label-free regex below)
+#   tsan     clang-14 build with ThreadSanitizer; the parallel tests (regex below). oneTBB's
+#            hand-offs are annotated (engine/parallel.hpp), its internals suppressed by top frame
+#            (tests/sanitizers/tsan.supp); any other report fails the test
 #   fuzz     every libFuzzer target for DRIVEPOP_FUZZ_RUNS inputs (default 200000) on its
 #            committed corpus after replaying its regressions (scripts/fuzz.sh; the asan build)
-#   tidy     clang-tidy-14 with the committed .clang-tidy on every library and app source
+#   tidy     clang-tidy-14 with the committed .clang-tidy on every library and app source; any
+#            finding fails the stage
 #   mpi      a -DDRIVEPOP_MPI=ON build (OpenMPI, parallel HDF5: install-deps.sh --mpi) and the
 #            distributed sweep's tests, mpirun -np 2|3 against the serial sweep (scripts/test-mpi.sh)
 # DRIVEPOP_CI_STAGES selects stages (default: release mpi asan fuzz, each measured on this
@@ -57,10 +60,16 @@ stage_tsan() {
     drivepop_engine_tests drivepop_population_tests
   # The parallel paths: the sweep (threads, blocks, cancellation, results independent of the
   # thread count), the kernel on one and two threads, the threaded fit and sampler, the CLI
-  # sweeps (the thesis reproduction is left out: ~10x slower under TSan, same parallel code).
+  # sweeps and Ctrl-C (the thesis reproduction is left out: ~10x slower under TSan, same
+  # parallel code).
+  # Left out: the two CLI tests that stop a sweep at fixed delays (SIGINT 1 s after the part
+  # file appears; SIGKILL at 150 and 600 ms): under TSan's slowdown the stop comes before the
+  # first block is written and they fail on timing, not on a race. The same stop and resume code
+  # runs under TSan in Sweep.Cancelled*, Sweep.Resumed* and Interrupt.SecondCtrlCEndsAtOnce.
   TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 suppressions=$PWD/tests/sanitizers/tsan.supp" \
     ctest --test-dir build-tsan --output-on-failure -j"$jobs" --timeout 1500 \
-    -R 'Sweep|Threads|SameSeedSameBits'
+    -R 'Sweep|Threads|SameSeedSameBits|Interrupt' \
+    -E 'SweepCli\.(InterruptLeaves|SweepKilledAtSeveralPoints)'
 }
 
 stage_fuzz() {
@@ -70,6 +79,8 @@ stage_fuzz() {
 
 stage_tidy() {
   [ -f build-asan/compile_commands.json ] || cmake -S . -B build-asan -DDRIVEPOP_FUZZ=ON "${clang[@]}" "${no_bench[@]}"
+  # Every finding is an error (.clang-tidy: WarningsAsErrors '*'): clang-tidy exits non-zero,
+  # xargs with 123, and the stage fails.
   find engine/src population/src analysis/src app -name '*.cpp' -print0 |
     xargs -0 -n 1 -P "$jobs" clang-tidy-14 -p build-asan --quiet \
       --extra-arg=-Wno-unknown-warning-option

@@ -248,64 +248,65 @@ std::size_t run_blocks(const SweepContext& ctx, const SweepPlan& plan,
   // (engine/parallel.hpp: the hand-offs ThreadSanitizer cannot see inside libtbb) covers every
   // access to its item; the serial stages also bracket their own state.
   std::vector<Round> ring(tokens);
+  auto start = [&](tbb::flow_control& fc) -> Round* {
+    const engine::HandOff stage(&next);
+    // Serial: stop starting blocks at once; distributed: only once all ranks agreed.
+    if (next >= rounds || stopping.load() || (!distributed && cancelled())) {
+      fc.stop();
+      return nullptr;
+    }
+    Round* r = &ring[next % tokens];
+    const engine::HandOff item(r);
+    *r = Round{};
+    if (next < mine.size()) r->span = plan.block(mine[next]);
+    ++next;
+    return r;
+  };
+  auto compute = [&](Round* r) {
+    const engine::HandOff item(r);
+    if (r->span && !stopping.load()) r->result.emplace(run_block(ctx, *r->span, plan.replicates));
+    return r;
+  };
+  auto write = [&](Round* r) {
+    const engine::HandOff stage(&written), item(r);
+    std::optional<BlockResult> result = std::move(r->result);
+    r->result.reset();            // the slot keeps no results until it comes round
+    if (stopping.load()) return;  // agreed stop: later rounds are dropped
+    if (result) {
+      out.write(*result);
+      rep.steps += result->steps;
+      rep.unadapted += result->counts.unadapted;
+      written += result->runs.size();
+    } else {
+      out.write_nothing();
+    }
+    const auto now = std::chrono::steady_clock::now();
+    bool flush = std::chrono::duration<double>(now - last_flush).count() >= kFlushEvery_s;
+    if (distributed) {  // every round, all ranks agree on stop and flush
+      const bool stop = comm.any(cancelled());
+      flush = comm.any(flush);
+      if (stop) {
+        out.checkpoint();
+        stopping.store(true);
+        return;
+      }
+    }
+    if (flush) {
+      out.checkpoint();
+      last_flush = now;
+    }
+    if (opt.progress)
+      opt.progress(std::min(plan.runs(), runs_before + written * comm.size()), plan.runs());
+  };
   const engine::ForkJoinEdges edges;
   edges.fork();
   tbb::parallel_pipeline(
-      tokens,
-      tbb::make_filter<
-          void, Round*>(tbb::filter_mode::serial_in_order, [&](tbb::flow_control& fc) -> Round* {
-        const engine::ForkJoinEdges::Body body(edges);
-        const engine::HandOff stage(&next);
-        // Serial: stop starting blocks at once; distributed: only once all ranks
-        // agreed.
-        if (next >= rounds || stopping.load() || (!distributed && cancelled())) {
-          fc.stop();
-          return nullptr;
-        }
-        Round* r = &ring[next % tokens];
-        const engine::HandOff item(r);
-        *r = Round{};
-        if (next < mine.size()) r->span = plan.block(mine[next]);
-        ++next;
-        return r;
-      }) & tbb::make_filter<Round*, Round*>(tbb::filter_mode::parallel, [&](Round* r) {
-        const engine::ForkJoinEdges::Body body(edges);
-        const engine::HandOff item(r);
-        if (r->span && !stopping.load())
-          r->result.emplace(run_block(ctx, *r->span, plan.replicates));
-        return r;
-      }) & tbb::make_filter<Round*, void>(tbb::filter_mode::serial_in_order, [&](Round* r) {
-        const engine::ForkJoinEdges::Body body(edges);
-        const engine::HandOff stage(&written), item(r);
-        std::optional<BlockResult> result = std::move(r->result);
-        r->result.reset();            // the slot keeps no results until it comes round
-        if (stopping.load()) return;  // agreed stop: later rounds are dropped
-        if (result) {
-          out.write(*result);
-          rep.steps += result->steps;
-          rep.unadapted += result->counts.unadapted;
-          written += result->runs.size();
-        } else {
-          out.write_nothing();
-        }
-        const auto now = std::chrono::steady_clock::now();
-        bool flush = std::chrono::duration<double>(now - last_flush).count() >= kFlushEvery_s;
-        if (distributed) {  // every round, all ranks agree on stop and flush
-          const bool stop = comm.any(cancelled());
-          flush = comm.any(flush);
-          if (stop) {
-            out.checkpoint();
-            stopping.store(true);
-            return;
-          }
-        }
-        if (flush) {
-          out.checkpoint();
-          last_flush = now;
-        }
-        if (opt.progress)
-          opt.progress(std::min(plan.runs(), runs_before + written * comm.size()), plan.runs());
-      }));
+      tokens, tbb::make_filter<void, Round*>(tbb::filter_mode::serial_in_order,
+                                             engine::pipeline_stage(edges, start)) &
+                  tbb::make_filter<Round*, Round*>(tbb::filter_mode::parallel,
+                                                   engine::pipeline_stage(edges, compute)) &
+                  tbb::make_filter<Round*, void>(tbb::filter_mode::serial_in_order,
+                                                 engine::pipeline_stage(edges, write)));
   edges.join();
   return written;
 }

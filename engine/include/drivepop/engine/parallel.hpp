@@ -9,6 +9,8 @@
 // the call happens before each body, and each body before the return. Bodies stay unordered
 // among themselves, so a race between two of them (two tasks writing one cell, say) is still
 // reported. In every other build the annotations are empty and the wrappers are tbb's calls.
+// What the annotations cannot reach (oneTBB's own task objects, and a wrapper reading the copy
+// of its closure that oneTBB made) is suppressed by top frame in tests/sanitizers/tsan.supp.
 // The sweep's pipeline brackets its stages the same way (analysis/src/sweep/sweep.cpp).
 #include <cstddef>
 #include <utility>
@@ -108,6 +110,16 @@ void parallel_loop(const tbb::blocked_range<Value>& range, const F& body,
       },
       std::forward<Partitioner>(partitioner)...);
   edges.join();
+}
+
+// A stage of a tbb::parallel_pipeline: calls stage(item...) bracketed as one body of `edges`
+// (fork before the pipeline, join after it). `edges` and `stage` must outlive the pipeline.
+template <class F>
+auto pipeline_stage(const ForkJoinEdges& edges, const F& stage) {
+  return [&edges, &stage](auto&&... item) {
+    const ForkJoinEdges::Body b(edges);
+    return stage(std::forward<decltype(item)>(item)...);
+  };
 }
 
 }  // namespace drivepop::engine
