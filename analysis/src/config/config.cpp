@@ -172,7 +172,7 @@ class Parser {
 
   std::string choice(const toml::node& n, const std::string& key,
                      std::initializer_list<std::string_view> allowed) const {
-    const std::string s = string(n, key);
+    std::string s = string(n, key);
     for (auto a : allowed)
       if (s == a) return s;
     std::string rule = "one of";

@@ -139,7 +139,13 @@ Adapted adapt_driver(AdaptationRule rule, const engine::Vehicle& reference,
       const double step = std::log(1.2), limit = std::log(kMaxFactor);
       double a = kNaN, b = kNaN;
       double up = 0.0, h_up = h0, down = 0.0, h_down = h0;
-      for (double x = step; x <= limit + 1e-12; x += step) {
+      // An integer count of the steps (37 for 1.2 up to 1e3); the
+      // log-factor x accumulates as before.
+      const int steps = static_cast<int>((limit + 1e-12) / step);
+      double x_step = 0.0;
+      for (int k = 0; k < steps; ++k) {
+        x_step += step;
+        const double x = x_step;
         const double hu = h(x);
         if (std::isfinite(hu) && (hu > 0.0) != (h_up > 0.0)) {
           a = up, b = x;

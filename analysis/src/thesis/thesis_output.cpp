@@ -519,6 +519,7 @@ void write_phase2(h5::Group& root, const Reproduction& r) {
   column(
       p2, "min_ms_delta_l", [&](std::size_t i) { return q[i].min_ms_delta_l; }, "deg^2");
   std::vector<McMeans> finals;
+  finals.reserve(q.size());
   for (const auto& s : q) finals.push_back(s.final);
   write_mc_means(p2, finals);
 }
