@@ -42,6 +42,8 @@ fi
 bin=$PWD/$build/app/drivepop
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
 export LSAN_OPTIONS=suppressions=$PWD/tests/sanitizers/lsan.supp
+# A ThreadSanitizer build (scripts/test.sh's build-tsan) works too: oneTBB's internals suppressed.
+export TSAN_OPTIONS=${TSAN_OPTIONS:-"halt_on_error=1 suppressions=$PWD/tests/sanitizers/tsan.supp"}
 
 fail() {  # fail MESSAGE: prints it with where the files are kept, exits 1
   echo "soak: FAILED: $1"
@@ -140,9 +142,9 @@ TOML
       if [ "$rc" = 0 ]; then
         break  # finished before the signal (or the signal came after the rename)
       fi
-      if grep -q "cannot resume" "$work/last.log"; then
+      if [ "$rc" = 1 ] || [ "$rc" = 2 ]; then  # refused (README "Exit status"), not stopped
         cat "$work/last.log"
-        fail "soak resume: round $i: the part file left by the previous stop cannot be resumed (signals.log)"
+        fail "soak resume: round $i: the part file left by the previous stop was refused (exit $rc; the stops are in signals.log)"
       fi
       check_stopped "$sig" "$rc" || exit 1
       stops=$((stops + 1))
