@@ -6,6 +6,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include "drivepop/engine/parallel.hpp"
 #include "drivepop/engine/rng.hpp"
 
 namespace drivepop::analysis::sensitivity {
@@ -85,7 +86,7 @@ VectorXd evaluate(const BatchModel& model, const MatrixXd& x) {
   constexpr Index kChunk = 256;
   VectorXd y(x.rows());
   const Index chunks = (x.rows() + kChunk - 1) / kChunk;
-  tbb::parallel_for(Index{0}, chunks, [&](Index c) {
+  engine::parallel_loop(Index{0}, chunks, [&](Index c) {
     const Index begin = c * kChunk, n = std::min(kChunk, x.rows() - begin);
     const MatrixXd rows = x.middleRows(begin, n);
     VectorXd out(n);
@@ -219,15 +220,16 @@ ShapleyResult shapley_effects(const BatchModel& model, const CopulaInputs& in,
   constexpr std::size_t kChunk = 1024;
   const std::size_t nv = o.variance_samples;
   MatrixXd z(static_cast<Index>(nv), d);
-  tbb::parallel_for(std::size_t{0}, (nv + kChunk - 1) / kChunk, [&](std::size_t c) {
+  engine::parallel_loop(std::size_t{0}, (nv + kChunk - 1) / kChunk, [&](std::size_t c) {
     NormalStream g = stream(o.seed, kVariance, c);
     for (std::size_t i = c * kChunk; i < std::min(nv, (c + 1) * kChunk); ++i)
       z.row(static_cast<Index>(i)) = (root * standard_normals(g, d)).transpose();
   });
   const VectorXd y = evaluate(model, to_inputs(in, z));
   std::vector<OrderIncrements> orders(o.permutations);
-  tbb::parallel_for(std::size_t{0}, o.permutations,
-                    [&](std::size_t m) { orders[m] = order_increments(model, in, root, o, m); });
+  engine::parallel_loop(std::size_t{0}, o.permutations, [&](std::size_t m) {
+    orders[m] = order_increments(model, in, root, o, m);
+  });
 
   ShapleyResult r;
   r.variance = sample_variance(y);
@@ -239,7 +241,7 @@ ShapleyResult shapley_effects(const BatchModel& model, const CopulaInputs& in,
   r.normalised.value = r.effects.value / r.explained_variance;
   // Bootstrap: the orders and the variance points resampled together.
   MatrixXd eff(static_cast<Index>(o.bootstrap), d), norm(static_cast<Index>(o.bootstrap), d);
-  tbb::parallel_for(std::size_t{0}, o.bootstrap, [&](std::size_t b) {
+  engine::parallel_loop(std::size_t{0}, o.bootstrap, [&](std::size_t b) {
     NormalStream g = stream(o.seed, kBootstrap, b);
     std::vector<std::size_t> picks(o.permutations);
     for (auto& p : picks) p = below(g, o.permutations);
@@ -297,7 +299,7 @@ SobolResult sobol_indices(const BatchModel& model, const IndependentInputs& in,
   // column j taken from B, for each j: N (d + 2) points in all.
   constexpr Index kChunk = 256;
   MatrixXd a(n, d), bm(n, d);
-  tbb::parallel_for(Index{0}, (n + kChunk - 1) / kChunk, [&](Index c) {
+  engine::parallel_loop(Index{0}, (n + kChunk - 1) / kChunk, [&](Index c) {
     NormalStream g = stream(o.seed, kSobolRows, static_cast<std::uint64_t>(c));
     for (Index i = c * kChunk; i < std::min(n, (c + 1) * kChunk); ++i)
       for (Index j = 0; j < 2 * d; ++j) {
@@ -343,7 +345,7 @@ SobolResult sobol_indices(const BatchModel& model, const IndependentInputs& in,
   for (Index i = 0; i < n; ++i) all[static_cast<std::size_t>(i)] = i;
   r.variance = indices(all, r.first_order.value, r.total.value);
   MatrixXd first(static_cast<Index>(o.bootstrap), d), total(static_cast<Index>(o.bootstrap), d);
-  tbb::parallel_for(std::size_t{0}, o.bootstrap, [&](std::size_t b) {
+  engine::parallel_loop(std::size_t{0}, o.bootstrap, [&](std::size_t b) {
     NormalStream g = stream(o.seed, kBootstrap, b);
     std::vector<Index> rows(static_cast<std::size_t>(n));
     for (auto& i : rows) i = static_cast<Index>(below(g, static_cast<std::size_t>(n)));

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "drivepop/analysis/stability/stability.hpp"
+#include "drivepop/engine/parallel.hpp"
 #include "drivepop/engine/rng.hpp"
 #include "drivepop/engine/stability.hpp"
 
@@ -105,7 +106,7 @@ void population_values(Boundary& b, std::size_t v) {
   }
   const std::size_t B = static_cast<std::size_t>(b.options.bootstrap);
   std::vector<std::vector<double>> boot(F, std::vector<double>(B));
-  tbb::parallel_for(std::size_t{0}, B, [&](std::size_t r) {
+  engine::parallel_loop(std::size_t{0}, B, [&](std::size_t r) {
     engine::RandomEngine eng = engine::make_engine(engine::RunKey{b.options.seed, v, 0, r},
                                                    engine::Stream::kStabilityBootstrap);
     boost::random::uniform_int_distribution<std::size_t> pick(0, N - 1);
@@ -150,7 +151,7 @@ Boundary stability_boundary(const std::vector<Config>& variant_configs,
     Config c = variant_configs[v];
     std::vector<engine::Vehicle> grid_vehicles;
     for (double x : b.grid) grid_vehicles.push_back(vehicle_at(c, options.parameter, x));
-    tbb::parallel_for(std::size_t{0}, N, [&](std::size_t n) {
+    engine::parallel_loop(std::size_t{0}, N, [&](std::size_t n) {
       Config local = variant_configs[v];
       b.critical[v * N + n] = critical_value(local, options, b.grid, grid_vehicles, drivers[v][n]);
     });

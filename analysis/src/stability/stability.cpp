@@ -7,6 +7,7 @@
 
 #include "drivepop/analysis/sweep/adaptation.hpp"
 #include "drivepop/engine/describing_function.hpp"
+#include "drivepop/engine/parallel.hpp"
 #include "drivepop/engine/stability.hpp"
 
 namespace drivepop::analysis::stability {
@@ -44,15 +45,15 @@ StabilityMap analyse(const std::vector<engine::Vehicle>& vehicles,
       throw std::invalid_argument("stability::analyse: every variant needs the same drivers");
   map.pairs.resize(map.variants * map.drivers);
   std::vector<std::optional<engine::LoopResponse>> responses(map.variants);
-  tbb::parallel_for(std::size_t{0}, map.variants,
-                    [&](std::size_t v) { responses[v].emplace(vehicles[v]); });
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, map.pairs.size(), 64),
-                    [&](const tbb::blocked_range<std::size_t>& range) {
-                      for (std::size_t i = range.begin(); i != range.end(); ++i) {
-                        const std::size_t v = i / map.drivers, n = i % map.drivers;
-                        map.pairs[i] = analyse_pair(*responses[v], drivers[v][n]);
-                      }
-                    });
+  engine::parallel_loop(std::size_t{0}, map.variants,
+                        [&](std::size_t v) { responses[v].emplace(vehicles[v]); });
+  engine::parallel_loop(tbb::blocked_range<std::size_t>(0, map.pairs.size(), 64),
+                        [&](const tbb::blocked_range<std::size_t>& range) {
+                          for (std::size_t i = range.begin(); i != range.end(); ++i) {
+                            const std::size_t v = i / map.drivers, n = i % map.drivers;
+                            map.pairs[i] = analyse_pair(*responses[v], drivers[v][n]);
+                          }
+                        });
   return map;
 }
 
@@ -63,14 +64,14 @@ StudyPairs study_pairs(const Config& cfg, const std::vector<Config>& variant_con
   const engine::Vehicle reference = make_vehicle(cfg.vehicle);
   std::vector<double> characteristic(drivers.size(), kNaN);
   if (rule != AdaptationRule::kFixed)
-    tbb::parallel_for(std::size_t{0}, drivers.size(), [&](std::size_t n) {
+    engine::parallel_loop(std::size_t{0}, drivers.size(), [&](std::size_t n) {
       characteristic[n] = adaptation_characteristic(rule, reference, drivers[n]);
     });
   for (const Config& c : variant_configs) {
     out.vehicles.push_back(make_vehicle(c.vehicle));
     std::vector<engine::Driver> list(drivers.size());
     const engine::Vehicle& v = out.vehicles.back();
-    tbb::parallel_for(std::size_t{0}, drivers.size(), [&](std::size_t n) {
+    engine::parallel_loop(std::size_t{0}, drivers.size(), [&](std::size_t n) {
       list[n] = adapt_driver(rule, reference, v, drivers[n], characteristic[n]).driver;
     });
     out.drivers.push_back(std::move(list));
