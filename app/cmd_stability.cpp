@@ -149,6 +149,7 @@ void add_stability(CLI::App& root) {
     const auto t0 = std::chrono::steady_clock::now();
     const std::vector<engine::Driver> drivers = analysis::study_drivers(cfg, base_dir);
     std::vector<analysis::Config> configs;
+    configs.reserve(variant_list.size());
     for (const auto& v : variant_list) configs.push_back(v.config);
     const analysis::stability::StudyPairs pairs =
         analysis::stability::study_pairs(cfg, configs, drivers);

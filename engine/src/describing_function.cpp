@@ -234,6 +234,7 @@ std::vector<LimitCycle> predict_limit_cycles(const LoopResponse& r, const Driver
   // jumps (the gate opens) and may fall back within a few per cent (a cycle next to the gate).
   const double lo = std::log(LimitCycleSearch::kLowFt), hi = std::log(LimitCycleSearch::kHighFt);
   std::vector<double> grid;
+  grid.reserve(static_cast<std::size_t>(LimitCycleSearch::kAmplitudes) + 7);
   for (int i = 0; i < LimitCycleSearch::kAmplitudes; ++i)
     grid.push_back(lo + (hi - lo) * i / (LimitCycleSearch::kAmplitudes - 1));
   if (d.y0 > 0.0)

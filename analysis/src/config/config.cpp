@@ -85,6 +85,9 @@ const NumericKey* find_numeric(std::string_view key) {
 }
 
 std::string fmt(double v) {
+  // "-0" would read back as the TOML integer 0, i.e. +0.0 (a configuration fuzzer finding:
+  // warmup_s = -0.0 did not round-trip); a negative zero is written as a float.
+  if (v == 0.0 && std::signbit(v)) return "-0.0";
   std::ostringstream os;
   os << std::setprecision(17) << v;
   return os.str();

@@ -74,8 +74,9 @@ void write_boundary(h5::Group& st, const Boundary& b, const h5::Dataset& variant
   h5::Dataset frac = g.write("fraction", std::span<const double>(kBoundaryFractions), {}, "1");
   frac.make_scale("fraction");
   frac.set_attribute("description", "fractions of the drivers unstable");
-  auto put = [&](std::string_view name, const std::vector<double>& data, std::vector<hsize_t> dims,
-                 std::string_view u, std::string_view description, const h5::Dataset& axis1) {
+  auto put = [&](std::string_view name, const std::vector<double>& data,
+                 const std::vector<hsize_t>& dims, std::string_view u, std::string_view description,
+                 const h5::Dataset& axis1) {
     h5::Dataset ds = g.write(name, data, dims, u);
     ds.set_attribute("description", description);
     ds.attach_scale(variant_scale, 0);

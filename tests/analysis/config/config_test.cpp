@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 using namespace drivepop::analysis;
 
 TEST(Config, DefaultsAreTheDesignDefaults) {
@@ -86,6 +88,16 @@ TEST(Config, StringsWithEscapesRoundTrip) {
     EXPECT_EQ(b.population.file, name);
     EXPECT_EQ(to_toml(a), to_toml(b));
   }
+}
+
+// A negative zero is a legal value (warmup_s >= 0 holds for it) and must come back with its
+// sign: written as "-0" it read back as the integer 0 (a configuration fuzzer finding).
+TEST(Config, NegativeZeroRoundTrips) {
+  const Config a = parse_config("[simulation]\nwarmup_s = -0.0\n", "a.toml");
+  ASSERT_TRUE(std::signbit(a.simulation.warmup_s));
+  const Config b = parse_config(to_toml(a), "b.toml");
+  EXPECT_TRUE(std::signbit(b.simulation.warmup_s));
+  EXPECT_EQ(to_toml(a), to_toml(b));
 }
 
 TEST(Config, NumericKeysAreSettableByName) {
