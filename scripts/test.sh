@@ -71,10 +71,12 @@ stage_tsan() {
   # file appears; SIGKILL at 150 and 600 ms): under TSan's slowdown the stop comes before the
   # first block is written and they fail on timing, not on a race. The same stop and resume code
   # runs under TSan in Sweep.Cancelled*, Sweep.Resumed* and Interrupt.SecondCtrlCEndsAtOnce.
+  # Also left out: SweepTorture (SIGKILLs timed by the file's progress; a test of crash
+  # consistency, not of threads, run by the release and asan stages).
   TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 suppressions=$PWD/tests/sanitizers/tsan.supp" \
     ctest --test-dir build-tsan --output-on-failure -j"$jobs" --timeout 1500 \
     -R 'Sweep|Threads|SameSeedSameBits|Interrupt' \
-    -E 'SweepCli\.(InterruptLeaves|SweepKilledAtSeveralPoints)'
+    -E 'SweepCli\.(InterruptLeaves|SweepKilledAtSeveralPoints)|SweepTorture'
 }
 
 stage_fuzz() {
