@@ -106,7 +106,9 @@ TEST(SweepTorture, KilledAtManyMomentsItResumesToTheSameBits) {
     const int k = o.kills;
     if (k < 3) return KillAt{T * (0.008 + 0.006 * k), "", 0};
     if (k < 6 && o.blocks < 0) return KillAt{0.003 * (k - 3), creating, 0};
-    if (o.blocks < 0 && k < 10) return KillAt{T * 0.1, "", 0};  // no .part yet: time it
+    // No .part yet: time it, later each time, so that a slow layout (seen under ASan and TSan:
+    // every kill at 0.1 T landed in it and the run was never reached) is passed.
+    if (o.blocks < 0 && k < 12) return KillAt{T * (0.1 + 0.15 * (k - 6)), "", 0};
     if (k < 45 && !o.all_done && o.blocks - o.blocks_done_last > 4)
       return KillAt{0.002 * (k % 4), "", 2 + (k * 7) % 5};
     // The finish: timed from the last block's flag while blocks are left, else from the copy.
