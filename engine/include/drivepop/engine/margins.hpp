@@ -6,7 +6,7 @@
 //   Gpsi = c_yaw (sI - A)^-1 B,
 // so that the closed loop delta = -L-output has the characteristic equation 1 + L(s) = 0 and the
 // eigenvalues of linear_loop_matrix(). For the carson and double-integrator vehicles
-// Gpsi = k1 s Gy, which is DESIGN.md's L(s) = (k_y + k_psi k1 s) Gy(s) / (tau s + 1); for the
+// Gpsi = k1 s Gy, so L(s) = (k_y + k_psi k1 s) Gy(s) / (tau s + 1) (docs/stability.md); for the
 // bicycle model the yaw output is used as it is.
 
 #include <complex>
