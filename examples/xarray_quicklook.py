@@ -9,9 +9,9 @@ import xarray as xr
 path, out = sys.argv[1], (sys.argv[2] if len(sys.argv) > 2 else "quicklook.png")
 summary = xr.open_dataset(path, group="summary", engine="h5netcdf")  # dim: variant
 runs = xr.open_dataset(path, group="runs", engine="h5netcdf")  # dims: variant, driver, replicate
-grid = summary.set_index(variant=summary.attrs["grid_axes"].split(",")).unstack("variant")
+stable = summary.set_index(variant=summary.attrs["grid_axes"].split(",")).stable_fraction.unstack()
 fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4.2))
-grid.stable_fraction.plot(ax=left, cmap="RdYlGn", vmin=0, vmax=1)
+stable.plot(ax=left, cmap="RdYlGn", vmin=0, vmax=1)
 v = runs.isel(variant=0)
 v.sdlp.where(v.diverged == 0).plot.hist(ax=right, bins=30)
 right.set(xlabel="SDLP (ft)", ylabel="runs"); right.set_title(f"SDLP, {v.label.item()}", fontsize=9)  # noqa: E702
