@@ -8,6 +8,7 @@
 
 #include "commands.hpp"
 #include "common.hpp"
+#include "drivepop/analysis/config/config.hpp"
 #include "drivepop/engine/stepper.hpp"
 #include "drivepop/population/tables.hpp"
 
@@ -24,7 +25,7 @@ void add_bench(CLI::App& root) {
     int threads = 0;
     std::string kernel = "batched";
     std::string path = "auto";
-    std::string precision = "double";
+    std::string precision = engine::to_string(analysis::study_simulation_defaults().precision);
   };
   auto o = std::make_shared<Opts>();
   sub->add_option("--runs", o->runs, "Runs (drivers x replicates)")->check(positive());
@@ -37,11 +38,15 @@ void add_bench(CLI::App& root) {
                   "Instruction set of the batched kernel: auto (AVX2+FMA if the CPU has it), "
                   "avx2 or generic")
       ->check(CLI::IsMember({"auto", "avx2", "generic"}));
-  sub->add_option("--precision", o->precision,
-                  "State precision of the batched kernel (simulation.precision): double or float "
-                  "(float state, double sums; the scalar kernel is double only)")
-      ->check(CLI::IsMember({"double", "float"}));
-  sub->callback([o] {
+  auto* precision =
+      sub->add_option("--precision", o->precision,
+                      "State precision of the batched kernel (simulation.precision, whose default "
+                      "it takes): double or float (float state, double sums; the scalar kernel "
+                      "is double only and runs double unless told otherwise)")
+          ->check(CLI::IsMember({"double", "float"}))
+          ->capture_default_str();
+  sub->callback([o, precision] {
+    if (o->kernel == "scalar" && precision->count() == 0) o->precision = "double";
     const auto gc = thread_limit(o->threads);
     const auto drivers = population::carson1975_phase2_drivers();
     engine::SimulationOptions so;

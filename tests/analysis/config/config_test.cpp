@@ -18,21 +18,23 @@ TEST(Config, DefaultsAreTheDesignDefaults) {
   EXPECT_DOUBLE_EQ(c.environment.make_work.high_rad_per_s, 2.5);
   EXPECT_DOUBLE_EQ(c.environment.drift.corner_rad_per_s, 0.1);
   EXPECT_DOUBLE_EQ(c.simulation.lane_margin_ft, 3.0);
-  EXPECT_EQ(c.simulation.precision, drivepop::engine::Precision::kDouble);
+  EXPECT_EQ(c.simulation.precision, drivepop::engine::Precision::kFloat);  // studies: float
+  EXPECT_EQ(drivepop::engine::SimulationOptions{}.precision,
+            drivepop::engine::Precision::kDouble);  // the engine's own default stays double
   EXPECT_EQ(c.population.n, 1000);
 }
 
 // simulation.precision reaches engine::SimulationOptions, is written by to_toml (so a resumed or
 // re-run study keeps it) and refuses anything but its two values.
 TEST(Config, PrecisionIsAChoiceThatRoundTrips) {
-  const Config a = parse_config("[simulation]\nprecision = \"float\"\n", "a.toml");
-  EXPECT_EQ(a.simulation.precision, drivepop::engine::Precision::kFloat);
-  EXPECT_NE(to_toml(a).find("precision = \"float\""), std::string::npos);
+  const Config a = parse_config("[simulation]\nprecision = \"double\"\n", "a.toml");
+  EXPECT_EQ(a.simulation.precision, drivepop::engine::Precision::kDouble);
+  EXPECT_NE(to_toml(a).find("precision = \"double\""), std::string::npos);
   const Config b = parse_config(to_toml(a), "b.toml");
-  EXPECT_EQ(b.simulation.precision, drivepop::engine::Precision::kFloat);
+  EXPECT_EQ(b.simulation.precision, drivepop::engine::Precision::kDouble);
   EXPECT_EQ(to_toml(a), to_toml(b));
   const Config d = parse_config(to_toml(Config{}), "d.toml");
-  EXPECT_EQ(d.simulation.precision, drivepop::engine::Precision::kDouble);
+  EXPECT_EQ(d.simulation.precision, drivepop::engine::Precision::kFloat);
   try {
     parse_config("[simulation]\nprecision = \"half\"\n", "x.toml");
     FAIL() << "accepted";

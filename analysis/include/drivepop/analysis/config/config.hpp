@@ -38,9 +38,17 @@ struct SweepAxis {
   std::vector<double> values;  // listed, or expanded from {start, stop, count}
 };
 
+// A study's simulation options: the engine's, but float state by default (simulation.precision;
+// docs/configuration.md says why).
+inline engine::SimulationOptions study_simulation_defaults() {
+  engine::SimulationOptions o;
+  o.precision = engine::Precision::kFloat;
+  return o;
+}
+
 struct Config {
   std::uint64_t seed = 1;
-  engine::SimulationOptions simulation;
+  engine::SimulationOptions simulation = study_simulation_defaults();
   std::int64_t replicates = 1;
   VehicleConfig vehicle;
   engine::Environment environment;
