@@ -37,6 +37,11 @@ if(NOT DRIVEPOP_SANITIZE AND NOT DRIVEPOP_SANITIZE_THREAD)
   set_tests_properties(engine.avx2_unit_exports_one_symbol PROPERTIES LABELS engine)
 endif()
 
+# Every parallel loop goes through engine/parallel.hpp (what the tsan stage relies on).
+add_test(NAME engine.parallel_loops_go_through_engine_parallel
+  COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/engine/check_parallel_loops.cmake)
+set_tests_properties(engine.parallel_loops_go_through_engine_parallel PROPERTIES LABELS engine)
+
 # A separate project consumes the installed package through find_package(drivepop).
 add_test(NAME package.find_package_consumer
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBUILD_DIR=${PROJECT_BINARY_DIR}
