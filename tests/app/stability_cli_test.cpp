@@ -2,6 +2,7 @@
 // failure), the same bits for 1 and 2 threads, bad options refused in one line.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
 #include <algorithm>
 #include <cstring>
 #include <filesystem>
@@ -23,7 +24,8 @@ class StabilityCli : public ::testing::Test {
   void SetUp() override {
     dir_ = fs::temp_directory_path() /
            ("drivepop_stability_cli_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" +
+            std::to_string(::getpid()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     std::ofstream(dir_ / "study.toml") << "seed = 7\n[population]\nn = 40\n"

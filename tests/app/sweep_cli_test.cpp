@@ -40,7 +40,8 @@ class SweepCli : public ::testing::Test {
   void SetUp() override {
     dir_ = fs::temp_directory_path() /
            ("drivepop_sweep_cli_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" +
+            std::to_string(::getpid()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     std::ofstream(dir_ / "drivers.csv") << kDrivers;

@@ -96,7 +96,8 @@ class SweepMpi : public ::testing::Test {
     if (!kMpiBuild) GTEST_SKIP() << "a build without -DDRIVEPOP_MPI=ON";
     dir_ = fs::temp_directory_path() /
            ("drivepop_sweep_mpi_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" +
+            std::to_string(::getpid()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     // 120 drivers x 4 variants x 2 replicates of 20 s, blocks of 7 drivers (72 blocks: the
