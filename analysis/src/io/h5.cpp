@@ -775,6 +775,24 @@ Dataset Group::write_strings(std::string_view name, const std::vector<std::strin
   return ds;
 }
 
+// The common tail of create_dataset and create_fixed_dataset: the fill value into the creation
+// property list `dcpl` (which holds the layout), then the dataset and its units.
+template <Element T>
+Dataset Group::create_with(const std::string& name, const std::vector<hsize_t>& dims,
+                           std::string_view units, std::optional<T> fill,
+                           const PropListHandle& dcpl, const std::string& what) {
+  const T fill_value = fill.value_or(default_fill<T>());
+  call("H5Pset_fill_value", what, H5Pset_fill_value, dcpl.get(), mem_type<T>(),
+       static_cast<const void*>(&fill_value));
+  Dataspace space = Dataspace::simple(dims);
+  PropListHandle lcpl = link_plist(what);
+  DatasetHandle d(call("H5Dcreate2", what, H5Dcreate2, id(), name.c_str(), file_type<T>(),
+                       space.id(), lcpl.get(), dcpl.get(), H5P_DEFAULT));
+  Dataset ds(std::move(d), file_name(), child_path(name));
+  if (!units.empty()) ds.set_attribute("units", units);
+  return ds;
+}
+
 template <Element T>
 Dataset Group::create_dataset(std::string_view name, const std::vector<hsize_t>& dims,
                               std::string_view units, std::optional<T> fill,
@@ -793,16 +811,7 @@ Dataset Group::create_dataset(std::string_view name, const std::vector<hsize_t>&
     dcpl = chunked_plist(chunk.empty() ? default_chunk(dims, sizeof(T)) : chunk,
                          count >= kChunkThreshold, what);
   }
-  const T fill_value = fill.value_or(default_fill<T>());
-  call("H5Pset_fill_value", what, H5Pset_fill_value, dcpl.get(), mem_type<T>(),
-       static_cast<const void*>(&fill_value));
-  Dataspace space = Dataspace::simple(dims);
-  PropListHandle lcpl = link_plist(what);
-  DatasetHandle d(call("H5Dcreate2", what, H5Dcreate2, id(), n.c_str(), file_type<T>(), space.id(),
-                       lcpl.get(), dcpl.get(), H5P_DEFAULT));
-  Dataset ds(std::move(d), file_name(), path);
-  if (!units.empty()) ds.set_attribute("units", units);
-  return ds;
+  return create_with(n, dims, units, fill, dcpl, what);
 }
 
 template <Element T>
@@ -817,16 +826,7 @@ Dataset Group::create_fixed_dataset(std::string_view name, const std::vector<hsi
   call("H5Pset_alloc_time", what, H5Pset_alloc_time, dcpl.get(), H5D_ALLOC_TIME_EARLY);
   call("H5Pset_fill_time", what, H5Pset_fill_time, dcpl.get(), H5D_FILL_TIME_ALLOC);
   call("H5Pset_obj_track_times", what, H5Pset_obj_track_times, dcpl.get(), hbool_t{0});
-  const T fill_value = fill.value_or(default_fill<T>());
-  call("H5Pset_fill_value", what, H5Pset_fill_value, dcpl.get(), mem_type<T>(),
-       static_cast<const void*>(&fill_value));
-  Dataspace space = Dataspace::simple(dims);
-  PropListHandle lcpl = link_plist(what);
-  DatasetHandle d(call("H5Dcreate2", what, H5Dcreate2, id(), n.c_str(), file_type<T>(), space.id(),
-                       lcpl.get(), dcpl.get(), H5P_DEFAULT));
-  Dataset ds(std::move(d), file_name(), path);
-  if (!units.empty()) ds.set_attribute("units", units);
-  return ds;
+  return create_with(n, dims, units, fill, dcpl, what);
 }
 
 #define DRIVEPOP_H5_INSTANTIATE(T)                                                               \

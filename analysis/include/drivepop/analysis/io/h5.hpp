@@ -384,6 +384,10 @@ class Group final : public Object {
   template <Element T>
   Dataset write_impl(std::string_view name, std::span<const T> data, std::vector<hsize_t> dims,
                      std::string_view units);
+  template <Element T>
+  Dataset create_with(const std::string& name, const std::vector<hsize_t>& dims,
+                      std::string_view units, std::optional<T> fill, const PropListHandle& dcpl,
+                      const std::string& what);
   GroupHandle handle_;
 };
 
