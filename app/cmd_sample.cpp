@@ -11,6 +11,7 @@
 
 #include "commands.hpp"
 #include "common.hpp"
+#include "drivepop/analysis/config/config.hpp"
 #include "drivepop/analysis/io/results.hpp"
 #include "drivepop/engine/stability.hpp"
 #include "drivepop/engine/vehicle.hpp"
@@ -121,9 +122,9 @@ void write_samples(const SampleCommand& o, const population::SampleResult& r) {
   const auto& rep = r.report;
   if (ends_with(o.out, ".h5")) {
     std::ostringstream provenance;
-    provenance << "# drivepop sample\nmodel = \"" << o.model << "\"\nn = " << o.n
-               << "\nseed = " << o.seed << "\nmethod = \"" << o.method
-               << "\"\npopulations = " << o.populations
+    provenance << "# drivepop sample\nmodel = " << analysis::toml_quote(o.model) << "\nn = " << o.n
+               << "\nseed = " << o.seed << "\nmethod = " << analysis::toml_quote(o.method)
+               << "\npopulations = " << o.populations
                << "\nreject_unstable = " << (o.reject_unstable ? "true" : "false")
                << "\nmax_attempts = " << o.max_attempts << "\n";
     analysis::write_drivers_file(o.out, r.drivers, o.seed,  // atomic (.part)

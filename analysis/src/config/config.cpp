@@ -18,6 +18,25 @@
 #include "drivepop/engine/stability.hpp"
 
 namespace drivepop::analysis {
+
+std::string toml_quote(std::string_view s) {
+  std::string out = "\"";
+  for (const char ch : s) {
+    const auto u = static_cast<unsigned char>(ch);
+    if (ch == '"' || ch == '\\') {
+      out += '\\';
+      out += ch;
+    } else if (u < 0x20 || u == 0x7f) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04X", static_cast<unsigned>(u));
+      out += buf;
+    } else {
+      out += ch;
+    }
+  }
+  return out + '"';
+}
+
 namespace {
 
 struct NumericKey {
@@ -91,26 +110,6 @@ std::string fmt(double v) {
   std::ostringstream os;
   os << std::setprecision(17) << v;
   return os.str();
-}
-
-// A TOML basic string holding `s` exactly: quote, backslash and control characters escaped (TOML
-// 1.0 forbids them raw); everything else, UTF-8 included, is written as it is.
-std::string toml_quote(std::string_view s) {
-  std::string out = "\"";
-  for (const char ch : s) {
-    const auto u = static_cast<unsigned char>(ch);
-    if (ch == '"' || ch == '\\') {
-      out += '\\';
-      out += ch;
-    } else if (u < 0x20 || u == 0x7f) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\u%04X", static_cast<unsigned>(u));
-      out += buf;
-    } else {
-      out += ch;
-    }
-  }
-  return out + '"';
 }
 
 constexpr std::int64_t kMaxAxisValues = 1000000;  // values of one sweep axis

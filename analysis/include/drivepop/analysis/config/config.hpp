@@ -73,6 +73,9 @@ Config load_config(const std::string& path);
 
 // The whole configuration, every key with its value, as TOML (what results files store).
 std::string to_toml(const Config& c);
+// A TOML basic string holding `s` exactly: quote, backslash and control characters escaped (TOML
+// 1.0 forbids them raw); everything else, UTF-8 included, is written as it is.
+std::string toml_quote(std::string_view s);
 
 // Numeric keys that a sweep axis may set, and access to them by dotted name.
 std::vector<std::string> numeric_keys();
