@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -22,6 +23,7 @@
 #include "commands.hpp"
 #include "common.hpp"
 #include "drivepop/analysis/distributed/mpi_comm.hpp"
+#include "drivepop/analysis/stability/stability.hpp"
 #include "drivepop/analysis/sweep/adaptation.hpp"
 #include "drivepop/analysis/sweep/progress.hpp"
 #include "drivepop/analysis/sweep/sweep.hpp"
@@ -201,7 +203,7 @@ analysis::SweepReport run_ranked(const Study& s, const std::vector<engine::Drive
 
 // The lead rank's last words: an interrupted sweep exits 130 or 143, a complete one prints its
 // stability map and rates.
-void report_outcome(const analysis::SweepReport& rep, const std::string& out) {
+void report_outcome(const analysis::SweepReport& rep, const std::string& out, double stability_s) {
   if (!rep.complete) {
     std::fprintf(stderr,
                  "drivepop: interrupted: %zu of %zu runs written to %s.part (complete = 0; "
@@ -214,10 +216,28 @@ void report_outcome(const analysis::SweepReport& rep, const std::string& out) {
   const std::size_t ran = rep.runs_done - rep.runs_resumed;  // in this session
   std::printf(
       "%zu runs (%zu variants x %zu drivers x %zu replicates; %zu in this session) in %.1f s: "
-      "%.0f runs/s, %.3g steps/s; %zu unadapted pairs; wrote %s\n",
+      "%.0f runs/s, %.3g steps/s; %zu unadapted pairs; /stability of %zu pairs in %.2f s; "
+      "wrote %s\n",
       rep.runs_total, rep.variants, rep.drivers, rep.replicates, ran, rep.seconds,
       static_cast<double>(ran) / rep.seconds, static_cast<double>(rep.steps) / rep.seconds,
-      rep.unadapted, out.c_str());
+      rep.unadapted, rep.variants * rep.drivers, stability_s, out.c_str());
+}
+
+// /stability of the finished file (docs/stability.md): the margins and limit cycles of every
+// (variant, driver) pair, computed at the finish on the writing rank from the configuration
+// and the drivers alone (so a resumed sweep writes the same bits), exactly as
+// `drivepop stability` computes them. Records the seconds it took.
+std::function<void(analysis::h5::Group&)> stability_writer(const Study& s,
+                                                           const std::vector<engine::Driver>& d,
+                                                           double& seconds) {
+  return [&s, &d, &seconds](analysis::h5::Group& root) {
+    const auto t0 = std::chrono::steady_clock::now();
+    std::vector<analysis::Config> configs;
+    configs.reserve(s.variants.size());
+    for (const auto& v : s.variants) configs.push_back(v.config);
+    analysis::stability::write(root, analysis::stability::analyse_study(s.cfg, configs, d));
+    seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
 }
 
 void run_sweep_command(SweepCliOptions& o, const CLI::App* sub) {
@@ -255,6 +275,8 @@ void run_sweep_command(SweepCliOptions& o, const CLI::App* sub) {
   so.cancelled = [] { return g_interrupted.load() != 0; };
   so.resume = o.resume;
   so.force = o.force;
+  double stability_s = 0.0;
+  so.finish_groups = stability_writer(s, drivers, stability_s);
   if (!o.quiet) {
     std::fprintf(stderr,
                  "drivepop sweep: %s: %zu variants x %zu drivers x %lld replicates = %zu runs, "
@@ -268,7 +290,7 @@ void run_sweep_command(SweepCliOptions& o, const CLI::App* sub) {
   const analysis::SweepReport rep = run_ranked(s, drivers, o.out, so, mpi);
   if (!o.quiet) progress.finish(rep.runs_done);
   mpi.reset();  // MPI_Finalize before any exit
-  if (lead) report_outcome(rep, o.out);
+  if (lead) report_outcome(rep, o.out, stability_s);
 }
 
 }  // namespace

@@ -1,7 +1,8 @@
 // `drivepop sweep`: a sweep's cells equal `drivepop simulate` of the same drivers and variant,
 // --threads does not change a bit, Ctrl-C leaves a valid OUT.part marked incomplete with exit
 // 130, a sweep SIGKILLed at several points and resumed equals an uninterrupted one, a resume of
-// another sweep and a replacement of a complete file without --force are refused,
+// another sweep and a replacement of a complete file without --force are refused, the
+// file's /stability is `drivepop stability`'s bit for bit (resumed too) and labelled,
 // and bad sweep configurations are refused by key name with one line and no file.
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -10,6 +11,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -21,6 +23,7 @@
 #include "drivepop/engine/measures.hpp"
 
 #include "run_binary.hpp"
+#include "stability_bits.hpp"
 
 namespace fs = std::filesystem;
 using drivepop::analysis::ResultsReader;
@@ -216,10 +219,52 @@ TEST_F(SweepCli, SweepKilledAtSeveralPointsAndResumedEqualsTheUninterruptedOne) 
   EXPECT_EQ(a.summary().sdlp_p95.value, b.summary().sdlp_p95.value);
   EXPECT_EQ(a.summary().sdlp_p50.ci_low, b.summary().sdlp_p50.ci_low);
   EXPECT_EQ(a.summary().stable_fraction.value, b.summary().stable_fraction.value);
+  drivepop::test::expect_same_stability(out, ref);  // computed at the finish of the resume
   // A complete file is not replaced without --force.
   r = run("sweep -q " + cfg + " --out " + out);
   EXPECT_EQ(r.status, 2) << r.out;
   EXPECT_NE(r.out.find("--force replaces it"), std::string::npos) << r.out;
+}
+
+TEST_F(SweepCli, SweepFileStabilityIsTheStabilityCommandsBitForBit) {
+  // Two axes, drivers adapted to each variant (crossover): /stability of the sweep file must be
+  // the bits `drivepop stability` writes for the same configuration, seed and drivers, whatever
+  // the sweep's threads and blocks; its datasets carry the group's own scales.
+  const std::string cfg =
+      file("s.toml",
+           "seed = 9\n[simulation]\nwarmup_s = 1.0\nduration_s = 5.0\n[population]\nn = 60\n"
+           "adaptation = \"crossover\"\n[[sweep.axis]]\nparameter = \"vehicle.speed_ft_per_s\"\n"
+           "values = [50.0, 110.0]\n[[sweep.axis]]\nparameter = \"vehicle.gain_scale\"\n"
+           "values = [0.0006, 0.0012, 0.0024]\n");
+  Result r = run("sweep -q " + cfg + " --threads 2 --block-drivers 7 --out " + path("sw.h5"));
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("/stability of 360 pairs"), std::string::npos) << r.out;
+  r = run("stability " + cfg + " --threads 1 --out " + path("st.h5"));
+  ASSERT_EQ(r.status, 0) << r.out;
+  drivepop::test::expect_same_stability(path("sw.h5"), path("st.h5"));
+  namespace h5 = drivepop::analysis::h5;
+  const h5::File f = h5::File::open(path("sw.h5"));
+  EXPECT_EQ(f.root().attribute<std::int64_t>("complete"), 1);
+  const h5::Group st = f.root().open_group("stability");
+  const h5::Dataset gm = st.open_dataset("gain_margin_db");
+  EXPECT_EQ(gm.dims(), (std::vector<hsize_t>{6, 60}));
+  EXPECT_TRUE(gm.is_attached(st.open_dataset("variant"), 0));
+  EXPECT_TRUE(gm.is_attached(st.open_dataset("driver"), 1));
+  EXPECT_EQ(gm.units(), "dB");
+  // The drivers are adapted: on the carson vehicle speed and gain_scale only scale the loop,
+  // and the crossover rule undoes that scale (docs/sweeps.md), so every variant has the
+  // reference loop's margins and cycles (unadapted, the margins would move by 20 log10 4 dB).
+  for (const char* name : {"gain_margin_db", "phase_margin_deg", "limit_cycle_amplitude_ft"}) {
+    const auto x = st.read<double>(name).data;
+    for (std::size_t i = 60; i < x.size(); ++i)
+      if (std::isfinite(x[i % 60])) {
+        EXPECT_NEAR(x[i], x[i % 60], 1e-9 * std::abs(x[i % 60])) << name;
+      }
+  }
+  const auto lmr_runs = f.root().read<double>("runs/lin_max_real").data;  // (V, N, 1)
+  const auto lmr = st.read<double>("lin_max_real").data;
+  ASSERT_EQ(lmr_runs.size(), lmr.size());
+  for (std::size_t i = 0; i < lmr.size(); ++i) EXPECT_EQ(lmr[i], lmr_runs[i]) << "pair " << i;
 }
 
 TEST_F(SweepCli, BadSweepConfigurationsAreRefusedByKeyName) {

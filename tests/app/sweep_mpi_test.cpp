@@ -1,10 +1,10 @@
 // `mpirun -np R drivepop sweep` (a -DDRIVEPOP_MPI=ON build, scripts/test-mpi.sh): every rank
 // writes its blocks' hyperslabs of the one file collectively; /runs, /summary and the
-// per-block counts are bit for bit those of the serial sweep for 2 and 3 ranks and any thread
-// count; a distributed sweep killed mid-way resumes (with other rank counts too) to the same
-// bits, also when killed again and again, inside its writes and flushes, its creation and its
-// finish (the kill torture of tests/app/kill_torture.hpp with 2 ranks). In the default (serial)
-// build these tests are skipped: there is no MPI to test.
+// per-block counts (and /stability, written by rank 0 at the finish) are bit for bit those of the
+// serial sweep for 2 and 3 ranks and any thread count; a distributed sweep killed mid-way resumes
+// (with other rank counts too) to the same bits, also when killed again and again, inside its
+// writes and flushes, its creation and its finish (the kill torture of tests/app/kill_torture.hpp
+// with 2 ranks). In the default (serial) build these tests are skipped: there is no MPI to test.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -24,6 +24,7 @@
 
 #include "kill_torture.hpp"
 #include "run_binary.hpp"
+#include "stability_bits.hpp"
 
 namespace fs = std::filesystem;
 using drivepop::analysis::ResultsReader;
@@ -127,6 +128,8 @@ TEST_F(SweepMpi, RanksWriteTheSameBitsAsTheSerialSweep) {
     ASSERT_EQ(r.status, 0) << r.out;
     EXPECT_NE(r.out.find("stable % [95% CI]"), std::string::npos) << r.out;  // rank 0 prints
     expect_same_bits(path(out), path("serial.h5"));
+    // /stability is written at the finish by the writing rank alone, the serial bits.
+    drivepop::test::expect_same_stability(path(out), path("serial.h5"));
   }
 }
 
@@ -162,6 +165,7 @@ TEST_F(SweepMpi, KilledDistributedSweepResumesToTheSameBits) {
   const Result r = run_mpi(3, args("k.h5", "--duration 4000 --resume"));
   ASSERT_EQ(r.status, 0) << r.out;
   expect_same_bits(out, path("serial.h5"));
+  drivepop::test::expect_same_stability(out, path("serial.h5"));
 }
 
 // DISABLED (15 Dec 2026): on a quiet machine the 2-rank sweep finished after 3 kills, before any

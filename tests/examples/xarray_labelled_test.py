@@ -1,5 +1,5 @@
-"""xarray (Debian's python3-xarray + python3-h5netcdf) opens /runs and /summary of a 2-axis
-factorial sweep as labelled arrays: dims variant, driver, replicate; coordinate values equal to
+"""xarray (Debian's python3-xarray + python3-h5netcdf) opens /runs, /summary and /stability of a
+2-axis factorial sweep as labelled arrays: dims variant, driver, replicate; coordinate values equal to
 the configuration's; the documented one-liner gives the map; examples/xarray_quicklook.py runs.
 
     xarray_labelled_test.py DRIVEPOP WORK_DIR QUICKLOOK_SCRIPT
@@ -87,6 +87,19 @@ def main():
                          raw_stable[1 * 3 + 2]), "the documented reshape")
     drivers = xr.open_dataset(path, group="drivers", engine="h5netcdf")
     check(drivers.k_y.dims == ("driver",), "drivers dims")
+
+    stab = xr.open_dataset(path, group="stability", engine="h5netcdf")  # the sweep's /stability
+    check(stab.gain_margin_db.dims == ("variant", "driver"), str(stab.gain_margin_db.dims))
+    check(dict(stab.sizes) == {"variant": V, "driver": N}, str(stab.sizes))
+    check(list(stab.driver.values) == list(range(N)), "stability driver coordinate 0..N-1")
+    check(stab.linear_stable_fraction.dims == ("variant",), "stability fractions per variant")
+    check(stab.delay_margin_s.attrs["units"] == "s" and stab.delay_margin_s.dtype == np.float64,
+          "delay margin in s, not decoded as a timedelta")
+    with h5py.File(path, "r") as f:  # the eigenvalues of /stability are those of /runs
+        check(np.array_equal(stab.lin_max_real.values, f["runs/lin_max_real"][..., 0]),
+              "stability lin_max_real = runs lin_max_real")
+        check(np.array_equal(stab.linear_stable_fraction.values, raw_stable),
+              "stability stable fraction = summary stable_fraction")
 
     png = os.path.join(work, "quicklook.png")
     subprocess.run([sys.executable, quicklook, path, png], check=True)

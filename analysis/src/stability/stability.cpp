@@ -79,4 +79,10 @@ StudyPairs study_pairs(const Config& cfg, const std::vector<Config>& variant_con
   return out;
 }
 
+StabilityMap analyse_study(const Config& cfg, const std::vector<Config>& variant_configs,
+                           const std::vector<engine::Driver>& drivers) {
+  const StudyPairs pairs = study_pairs(cfg, variant_configs, drivers);
+  return analyse(pairs.vehicles, pairs.drivers);
+}
+
 }  // namespace drivepop::analysis::stability

@@ -431,7 +431,7 @@ SweepReport run_sweep(const Config& cfg, const std::vector<engine::Driver>& driv
   rep.runs_done = runs_before + (all_written ? plan.runs() - runs_before : written);
   if (!all_written) return rep;  // cancelled: <path>.part keeps complete = 0
   if (comm.rank() == 0) {        // the reduction streams /runs: one process, the serial driver
-    FinishedSweep fin = finish_sweep(path, plan, p.id, rep.variant_list);
+    FinishedSweep fin = finish_sweep(path, plan, p.id, rep.variant_list, opt.finish_groups);
     rep.summaries = std::move(fin.summaries);
     rep.unadapted = 0;
     for (const auto& c : fin.counts) rep.unadapted += c.unadapted;

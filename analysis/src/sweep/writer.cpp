@@ -283,8 +283,8 @@ FinishedSweep summarize_part(const std::string& path, const SweepPlan& plan,
 }  // namespace
 
 FinishedSweep finish_sweep(const std::string& path, const SweepPlan& plan,
-                           const CheckpointIdentity& id,
-                           const std::vector<SweepVariant>& variants) {
+                           const CheckpointIdentity& id, const std::vector<SweepVariant>& variants,
+                           const std::function<void(h5::Group&)>& extra_groups) {
   FinishedSweep out = summarize_part(path, plan, id, variants);
   const std::string copy = finishing_path(path);
   try {
@@ -295,6 +295,7 @@ FinishedSweep finish_sweep(const std::string& path, const SweepPlan& plan,
     {
       h5::Group root = w.file().root();  // closed before the file is
       write_summary_counts(root, out.summaries, out.counts);
+      if (extra_groups) extra_groups(root);
     }
     w.finish();  // complete = 1, closed, renamed to path
   } catch (...) {

@@ -63,6 +63,12 @@ struct StudyPairs {
 StudyPairs study_pairs(const Config& cfg, const std::vector<Config>& variant_configs,
                        const std::vector<engine::Driver>& drivers);
 
+// The map of a study: study_pairs then analyse. `drivepop stability` and the /stability of a
+// `drivepop sweep` file both come from here, so they are the same bits for the same
+// configuration, seed and drivers.
+StabilityMap analyse_study(const Config& cfg, const std::vector<Config>& variant_configs,
+                           const std::vector<engine::Driver>& drivers);
+
 // ---- stability boundary along one vehicle parameter ----------------------------------------
 
 struct BoundaryOptions {
@@ -89,6 +95,12 @@ struct Boundary {
   std::vector<double> critical;                // (V, N)
   std::vector<double> unstable_fraction;       // (V, grid): fraction unstable at each grid value
   std::vector<double> value, ci_low, ci_high;  // (V, 3) for kBoundaryFractions
+  // With add_population_uncertainty (`--populations P`), else empty: population p's values,
+  // (V, P, 3), and the 95 % percentile interval over the P populations, (V, 3), which covers
+  // both the population model's uncertainty and the sampling of the drivers.
+  std::size_t populations = 0;
+  std::vector<double> population_value, population_ci_low, population_ci_high;
+  std::vector<std::string> population_sources;  // which bootstrap resample each one refitted
 };
 
 // The checks of stability_boundary() alone, for a command to make before any work.
@@ -100,6 +112,20 @@ void validate_boundary(const Config& cfg, const BoundaryOptions& options);
 Boundary stability_boundary(const std::vector<Config>& variant_configs,
                             const std::vector<std::vector<engine::Driver>>& drivers,
                             const BoundaryOptions& options);
+
+// Intervals over the population model's uncertainty as well as over drivers (docs/
+// stability.md, "Over the population model's uncertainty"): population p = 0..P-1 refits the
+// population model to its own bootstrap resample of the ten subjects and samples as many
+// drivers as the study (population::sample_population with populations = P: the resample and
+// the drivers are streams of the configuration's seed), adapted to every variant as a sweep
+// adapts them; its boundary values are b.value's order statistics of its own drivers. The
+// interval is the 2.5 and 97.5 % percentiles of the P values (a combined, one-level parametric
+// bootstrap of subjects -> model -> drivers -> value). Needs population.source = "fit"
+// (std::invalid_argument naming --populations otherwise) and b from stability_boundary() of
+// the same variant_configs. The same bits whatever the thread count.
+void add_population_uncertainty(Boundary& b, const Config& cfg,
+                                const std::vector<Config>& variant_configs,
+                                std::size_t populations);
 
 // ---- writing -------------------------------------------------------------------------------
 

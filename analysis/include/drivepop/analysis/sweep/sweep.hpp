@@ -23,6 +23,7 @@
 
 #include "drivepop/analysis/config/config.hpp"
 #include "drivepop/analysis/distributed/comm.hpp"
+#include "drivepop/analysis/io/h5.hpp"
 #include "drivepop/analysis/io/results.hpp"
 #include "drivepop/analysis/sweep/adaptation.hpp"
 #include "drivepop/analysis/sweep/summary.hpp"
@@ -83,6 +84,12 @@ struct SweepOptions {
   // The ranks sharing the sweep (docs/distributed.md); nullptr: this process alone. Every
   // rank calls run_sweep with the same arguments; blocks go to ranks by block_owner().
   Comm* comm = nullptr;
+  // Further groups of the finished file, written on rank 0 into the finishing copy (never into
+  // OUT.part, whose metadata do not change mid-run: docs/distributed.md) just before it is
+  // marked complete: `drivepop sweep` writes /stability there (app/cmd_sweep.cpp). It must be
+  // a pure function of the configuration and the drivers, so that a resumed sweep writes the
+  // same bits as an uninterrupted one.
+  std::function<void(h5::Group& root)> finish_groups;
 };
 
 struct SweepReport {

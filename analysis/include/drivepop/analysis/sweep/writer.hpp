@@ -20,6 +20,7 @@
 //   order statistics streamed from the written /runs (reduce.hpp), per variant.
 
 #include <cstddef>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -99,8 +100,12 @@ struct FinishedSweep {
 // Every block of <path>.part must be done (std::logic_error otherwise); it must be the sweep
 // `id` (SweepFileError). Reads <path>.part without writing it: reduces the counts and streams
 // the SDLP order statistics; copies it to <path>.part.finish, writes /summary, the labels and
-// complete = 1 there, renames the copy to <path> and removes <path>.part.
+// complete = 1 there, renames the copy to <path> and removes <path>.part. `extra_groups`, when
+// given, writes further groups into the copy's root before complete = 1 (drivepop sweep:
+// /stability); it is never called on <path>.part, and an exception from it leaves <path>.part
+// whole (the copy is removed), so a later --resume finishes again.
 FinishedSweep finish_sweep(const std::string& path, const SweepPlan& plan,
-                           const CheckpointIdentity& id, const std::vector<SweepVariant>& variants);
+                           const CheckpointIdentity& id, const std::vector<SweepVariant>& variants,
+                           const std::function<void(h5::Group&)>& extra_groups = {});
 
 }  // namespace drivepop::analysis
