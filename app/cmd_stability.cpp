@@ -28,6 +28,7 @@ struct StabilityCliOptions {
   std::string boundary;
   std::vector<double> boundary_range;
   int bootstrap = 200;
+  std::size_t populations = 0;
 };
 
 analysis::stability::BoundaryOptions boundary_options(const StabilityCliOptions& o,
@@ -76,15 +77,18 @@ void print_summary(const analysis::stability::StabilityMap& map,
                 cycling / N, median(gm), median(pm));
   }
   if (!b) return;
-  std::printf("Stability boundary along %s (%s), 95 %% bootstrap intervals over drivers:\n",
+  std::printf("Stability boundary along %s (%s), 95 %% bootstrap intervals over drivers%s:\n",
               b->options.parameter.c_str(),
-              std::string(analysis::numeric_key_units(b->options.parameter)).c_str());
+              std::string(analysis::numeric_key_units(b->options.parameter)).c_str(),
+              b->populations > 0 ? ", then over the refitted populations and their drivers" : "");
   for (std::size_t v = 0; v < b->variants; ++v) {
     std::printf("%-40s", variants[v].label.c_str());
     for (std::size_t f = 0; f < analysis::stability::kBoundaryFractions.size(); ++f) {
       const std::size_t i = v * analysis::stability::kBoundaryFractions.size() + f;
       std::printf(" | %g%%: %.4g [%.4g, %.4g]", 100 * analysis::stability::kBoundaryFractions[f],
                   b->value[i], b->ci_low[i], b->ci_high[i]);
+      if (b->populations > 0)
+        std::printf(" [%.4g, %.4g]", b->population_ci_low[i], b->population_ci_high[i]);
     }
     std::printf("\n");
   }
@@ -119,6 +123,10 @@ void add_stability(CLI::App& root) {
   sub->add_option("--bootstrap", o->bootstrap, "Bootstrap resamples over drivers")
       ->check(positive())
       ->capture_default_str();
+  sub->add_option("--populations", o->populations,
+                  "With --boundary: P >= 2 refits of the population model to bootstrap "
+                  "resamples of the subjects, each with its own drivers; adds intervals over "
+                  "the model's uncertainty and the drivers (population.source = \"fit\")");
   sub->callback([o, sub] {
     const auto gc = thread_limit(o->threads);
     const bool default_study = o->config_toml.empty();
@@ -141,6 +149,15 @@ void add_stability(CLI::App& root) {
     check_output_path("--out", o->out, {o->config_toml, population_file}, o->force);
     for (const auto& w : analysis::config_warnings(cfg)) std::fprintf(stderr, "%s\n", w.c_str());
     std::optional<analysis::stability::BoundaryOptions> bopt;
+    if (o->populations > 0 && o->boundary.empty())
+      throw std::invalid_argument("--populations needs --boundary KEY");
+    if (o->populations == 1)
+      throw std::invalid_argument("--populations = 1 violates: >= 2 (an interval needs several)");
+    if (o->populations > 0 && cfg.population.source != "fit")
+      throw std::invalid_argument(
+          "--populations needs population.source = \"fit\" (the model is refitted to "
+          "resamples of the subjects); the study has \"" +
+          cfg.population.source + "\"");
     if (!o->boundary.empty()) {
       bopt = boundary_options(*o, cfg);
       for (const auto& v : variant_list) analysis::stability::validate_boundary(v.config, *bopt);
@@ -159,6 +176,8 @@ void add_stability(CLI::App& root) {
     const auto t2 = std::chrono::steady_clock::now();
     std::optional<analysis::stability::Boundary> boundary;
     if (bopt) boundary = analysis::stability::stability_boundary(configs, pairs.drivers, *bopt);
+    if (boundary && o->populations > 0)
+      analysis::stability::add_population_uncertainty(*boundary, cfg, configs, o->populations);
     const auto t3 = std::chrono::steady_clock::now();
 
     analysis::ResultsHeader header;

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -63,6 +64,38 @@ TEST_F(StabilityCli, WritesACompleteLabelledFileWithTheSameBitsOnAnyThreadCount)
   EXPECT_NE(a.out.find("Stability boundary along vehicle.gain_scale"), std::string::npos);
 }
 
+TEST_F(StabilityCli, PopulationsAddLabelledIntervalsOverRefittedPopulations) {
+  const Result r = run("stability " + path("study.toml") +
+                       " --boundary vehicle.speed_ft_per_s --boundary-range 20,400 --bootstrap 20 "
+                       "--populations 5 --out " +
+                       path("p.h5"));
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("then over the refitted populations"), std::string::npos) << r.out;
+  const h5::File f = h5::File::open(path("p.h5"));
+  const h5::Group g = f.root().open_group("stability/boundary");
+  EXPECT_EQ(g.attribute<std::int64_t>("populations"), 5);
+  const h5::Dataset pv = g.open_dataset("population_value");
+  EXPECT_EQ(pv.dims(), (std::vector<hsize_t>{3, 5, 3}));
+  EXPECT_EQ(pv.dimension_names(), (std::vector<std::string>{"variant", "population", "fraction"}));
+  EXPECT_EQ(pv.units(), "ft/s");
+  const h5::Dataset lo = g.open_dataset("population_ci_low");
+  EXPECT_EQ(lo.dims(), (std::vector<hsize_t>{3, 3}));
+  EXPECT_EQ(lo.dimension_names(), (std::vector<std::string>{"variant", "fraction"}));
+  const auto v = pv.read<double>().data, l = lo.read<double>().data,
+             h = g.read<double>("population_ci_high").data;
+  for (std::size_t i = 0; i < l.size(); ++i) {
+    double mn = INFINITY, mx = -INFINITY;  // the percentiles lie within the populations' values
+    for (std::size_t p = 0; p < 5; ++p) {
+      const double x = v[(i / 3 * 5 + p) * 3 + i % 3];
+      mn = std::min(mn, x), mx = std::max(mx, x);
+    }
+    if (!std::isfinite(mn)) continue;  // a fraction not reached in the range
+    EXPECT_GE(l[i], mn) << i;
+    EXPECT_LE(h[i], mx) << i;
+    EXPECT_LE(l[i], h[i]) << i;
+  }
+}
+
 TEST_F(StabilityCli, BadOptionsAreRefusedInOneLineWithoutOutput) {
   for (const auto& [args, status, needle] : std::vector<std::tuple<std::string, int, std::string>>{
            {"--boundary simulation.dt_s", 2, "--boundary = \"simulation.dt_s\" violates"},
@@ -70,7 +103,10 @@ TEST_F(StabilityCli, BadOptionsAreRefusedInOneLineWithoutOutput) {
             "--boundary-range = 100,50 violates"},
            {"--boundary vehicle.speed_ft_per_s --boundary-range -5,50", 2,
             "vehicle.speed_ft_per_s = -5 violates"},
-           {"--bootstrap 0", 2, "--bootstrap: 0 violates > 0"}}) {
+           {"--bootstrap 0", 2, "--bootstrap: 0 violates > 0"},
+           {"--populations 4", 2, "--populations needs --boundary KEY"},
+           {"--boundary vehicle.speed_ft_per_s --populations 1", 2,
+            "--populations = 1 violates: >= 2"}}) {
     const Result r = run("stability " + path("study.toml") + " " + args + " --out " + path("o.h5"));
     EXPECT_EQ(r.status, status) << args << ": " << r.out;
     EXPECT_NE(r.out.find(needle), std::string::npos) << r.out;

@@ -12,6 +12,9 @@
 #include "drivepop/engine/parallel.hpp"
 #include "drivepop/engine/rng.hpp"
 #include "drivepop/engine/stability.hpp"
+#include "drivepop/population/model.hpp"
+#include "drivepop/population/sampler.hpp"
+#include "drivepop/population/tables.hpp"
 
 namespace drivepop::analysis::stability {
 
@@ -73,6 +76,20 @@ double critical_value(Config& c, const BoundaryOptions& o, const std::vector<dou
     (engine::linear_stability(vehicle_at(c, o.parameter, mid), d).max_real < 0.0 ? lo : hi) = mid;
   }
   return hi;
+}
+
+// The critical value of every driver of one variant, into out[0..N).
+void critical_values(const Config& variant_config, const BoundaryOptions& o,
+                     const std::vector<double>& grid, const std::vector<engine::Driver>& drivers,
+                     double* out) {
+  Config c = variant_config;
+  std::vector<engine::Vehicle> grid_vehicles;
+  grid_vehicles.reserve(grid.size());
+  for (double x : grid) grid_vehicles.push_back(vehicle_at(c, o.parameter, x));
+  engine::parallel_loop(std::size_t{0}, drivers.size(), [&](std::size_t n) {
+    Config local = variant_config;
+    out[n] = critical_value(local, o, grid, grid_vehicles, drivers[n]);
+  });
 }
 
 // The ceil(p N)-th smallest of values (sorted in place); NaN when it is +inf (not reached).
@@ -148,13 +165,7 @@ Boundary stability_boundary(const std::vector<Config>& variant_configs,
   b.ci_low = b.value;
   b.ci_high = b.value;
   for (std::size_t v = 0; v < b.variants; ++v) {
-    Config c = variant_configs[v];
-    std::vector<engine::Vehicle> grid_vehicles;
-    for (double x : b.grid) grid_vehicles.push_back(vehicle_at(c, options.parameter, x));
-    engine::parallel_loop(std::size_t{0}, N, [&](std::size_t n) {
-      Config local = variant_configs[v];
-      b.critical[v * N + n] = critical_value(local, options, b.grid, grid_vehicles, drivers[v][n]);
-    });
+    critical_values(variant_configs[v], options, b.grid, drivers[v], b.critical.data() + v * N);
     for (std::size_t k = 0; k < G; ++k) {
       std::size_t unstable = 0;
       for (std::size_t n = 0; n < N; ++n) unstable += b.critical[v * N + n] <= b.grid[k];
@@ -163,6 +174,74 @@ Boundary stability_boundary(const std::vector<Config>& variant_configs,
     population_values(b, v);
   }
   return b;
+}
+
+namespace {
+
+// The P populations of drivers refitted to bootstrap resamples of the subjects, as lists.
+std::vector<std::vector<engine::Driver>> refitted_populations(const Config& cfg,
+                                                              std::size_t populations,
+                                                              std::vector<std::string>& sources) {
+  if (cfg.population.source != "fit")
+    throw std::invalid_argument("--populations = " + std::to_string(populations) +
+                                " violates: needs population.source = \"fit\" (the model is "
+                                "refitted to resamples of the subjects; this study has \"" +
+                                cfg.population.source + "\")");
+  population::FitOptions fo;
+  fo.seed = cfg.seed;
+  fo.bootstrap_resamples = 0;
+  const population::PopulationModel model =
+      population::fit_population(population::carson1975_subjects(), fo);
+  population::SampleOptions so;
+  so.n = static_cast<std::size_t>(cfg.population.n);
+  so.seed = cfg.seed;
+  so.method = population::sample_method_from_name(cfg.population.method);
+  so.populations = populations;
+  population::SampleResult r = population::sample_population(model, so);
+  if (r.report.unresolved > 0)
+    throw std::runtime_error("--populations: " + std::to_string(r.report.unresolved) +
+                             " drivers could not be drawn");
+  sources = r.report.population_sources;
+  std::vector<std::vector<engine::Driver>> out(populations);
+  for (std::size_t p = 0; p < populations; ++p)
+    out[p].assign(r.drivers.begin() + static_cast<std::ptrdiff_t>(p * so.n),
+                  r.drivers.begin() + static_cast<std::ptrdiff_t>((p + 1) * so.n));
+  return out;
+}
+
+}  // namespace
+
+void add_population_uncertainty(Boundary& b, const Config& cfg,
+                                const std::vector<Config>& variant_configs,
+                                std::size_t populations) {
+  if (populations < 2)
+    throw std::invalid_argument("--populations = " + std::to_string(populations) +
+                                " violates: >= 2 (an interval needs several populations)");
+  if (variant_configs.size() != b.variants)
+    throw std::invalid_argument("add_population_uncertainty: not the boundary's variants");
+  const std::size_t V = b.variants, P = populations, F = kBoundaryFractions.size();
+  const std::vector<std::vector<engine::Driver>> pops =
+      refitted_populations(cfg, P, b.population_sources);
+  b.populations = P;
+  b.population_value.assign(V * P * F, kNaN);
+  for (std::size_t p = 0; p < P; ++p) {
+    const StudyPairs pairs = study_pairs(cfg, variant_configs, pops[p]);
+    std::vector<double> crit(pops[p].size());
+    for (std::size_t v = 0; v < V; ++v) {
+      critical_values(variant_configs[v], b.options, b.grid, pairs.drivers[v], crit.data());
+      for (std::size_t f = 0; f < F; ++f)
+        b.population_value[(v * P + p) * F + f] = fraction_value(crit, kBoundaryFractions[f]);
+    }
+  }
+  b.population_ci_low.assign(V * F, kNaN);
+  b.population_ci_high.assign(V * F, kNaN);
+  for (std::size_t v = 0; v < V; ++v)
+    for (std::size_t f = 0; f < F; ++f) {
+      std::vector<double> values(P);
+      for (std::size_t p = 0; p < P; ++p) values[p] = b.population_value[(v * P + p) * F + f];
+      b.population_ci_low[v * F + f] = percentile(values, 0.025);
+      b.population_ci_high[v * F + f] = percentile(values, 0.975);
+    }
 }
 
 }  // namespace drivepop::analysis::stability

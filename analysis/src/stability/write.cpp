@@ -57,6 +57,42 @@ constexpr Column kColumns[] = {
      &PairStability::unstable_cycle_amplitude_ft, nullptr},
 };
 
+// --populations: each population's values (V, P, 3) and the interval over them (V, 3).
+void write_populations(h5::Group& g, const Boundary& b, const std::string& units,
+                       const h5::Dataset& variant_scale, const h5::Dataset& frac) {
+  const hsize_t V = b.variants, P = b.populations, F = kBoundaryFractions.size();
+  g.set_attribute("populations", static_cast<std::int64_t>(b.populations));
+  g.set_attribute("population_scheme",
+                  "combined: population p refits the population model to a bootstrap resample "
+                  "of the subjects and samples the study's number of drivers from it; the "
+                  "interval is the 2.5 and 97.5 % percentiles of the P populations' values");
+  h5::Dataset pop = index_scale(g, "population", b.populations,
+                                "population index (a refit to a bootstrap resample of the "
+                                "subjects)");
+  std::string sources;
+  for (const auto& s : b.population_sources) sources += (sources.empty() ? "" : "; ") + s;
+  pop.set_attribute("sources", sources);
+  h5::Dataset pv = g.write("population_value", b.population_value, {V, P, F}, units);
+  pv.set_attribute("description",
+                   "value at which the fraction of population p's drivers is unstable (NaN: not "
+                   "reached in the range)");
+  pv.attach_scale(variant_scale, 0);
+  pv.attach_scale(pop, 1);
+  pv.attach_scale(frac, 2);
+  for (const auto& [name, data, description] :
+       {std::tuple{"population_ci_low", &b.population_ci_low,
+                   "2.5 % percentile of population_value over the populations (model "
+                   "uncertainty and driver sampling)"},
+        std::tuple{"population_ci_high", &b.population_ci_high,
+                   "97.5 % percentile of population_value over the populations (model "
+                   "uncertainty and driver sampling)"}}) {
+    h5::Dataset ds = g.write(name, *data, {V, F}, units);
+    ds.set_attribute("description", description);
+    ds.attach_scale(variant_scale, 0);
+    ds.attach_scale(frac, 1);
+  }
+}
+
 void write_boundary(h5::Group& st, const Boundary& b, const h5::Dataset& variant_scale,
                     const h5::Dataset& driver_scale) {
   h5::Group g = st.create_group("boundary");
@@ -94,6 +130,7 @@ void write_boundary(h5::Group& st, const Boundary& b, const h5::Dataset& variant
       frac);
   put("ci_high", b.ci_high, {V, F}, units, "97.5 % bootstrap percentile of value (over drivers)",
       frac);
+  if (b.populations > 0) write_populations(g, b, units, variant_scale, frac);
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 // The stability map and boundaries: thread-count independence, the boundary against a dense
 // eigenvalue scan and against the gain margin (speed enters the carson vehicle only through
-// its gain), population fractions as order statistics, and the /stability layout.
+// its gain), population fractions as order statistics, the intervals over refitted populations
+// (--populations), and the /stability layout.
 #include "drivepop/analysis/stability/stability.hpp"
 
 #include <gtest/gtest.h>
@@ -10,7 +11,10 @@
 #include <cstring>
 #include <filesystem>
 
+#include "drivepop/analysis/sweep/sweep.hpp"
 #include "drivepop/engine/stability.hpp"
+#include "drivepop/population/model.hpp"
+#include "drivepop/population/sampler.hpp"
 
 using namespace drivepop;
 using namespace drivepop::analysis;
@@ -172,6 +176,79 @@ TEST(StabilityBoundary, RefusesAKeyThatIsNotAVehicleKeyOrABadRange) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("vehicle.speed_ft_per_s"), std::string::npos);
   }
+}
+
+TEST(StabilityBoundary, PopulationIntervalsCoverModelUncertaintyAndAreThreadIndependent) {
+  // One variant (the thesis vehicle), 300 fitted drivers, the critical speed, 16 populations.
+  Config cfg;
+  cfg.seed = 3;
+  cfg.population.n = 300;
+  const std::vector<Config> configs = {cfg};
+  const std::vector<engine::Driver> drivers = study_drivers(cfg);
+  BoundaryOptions bo;
+  bo.parameter = "vehicle.speed_ft_per_s";
+  bo.low = 20;
+  bo.high = 400;
+  bo.bootstrap = 100;
+  bo.seed = cfg.seed;
+  const StudyPairs pairs = study_pairs(cfg, configs, drivers);
+  constexpr std::size_t P = 16;
+  auto with_populations = [&](int threads) {
+    const tbb::global_control gc(tbb::global_control::max_allowed_parallelism, threads);
+    Boundary b = stability_boundary(configs, pairs.drivers, bo);
+    add_population_uncertainty(b, cfg, configs, P);
+    return b;
+  };
+  const Boundary b1 = with_populations(1), b = with_populations(2);
+  ASSERT_EQ(b.populations, P);
+  ASSERT_EQ(b.population_value.size(), P * 3);
+  EXPECT_EQ(std::memcmp(b1.population_value.data(), b.population_value.data(),
+                        b.population_value.size() * sizeof(double)),
+            0);
+  EXPECT_EQ(b1.population_ci_low, b.population_ci_low);
+  EXPECT_EQ(b1.population_ci_high, b.population_ci_high);
+  // Population p's values are its own drivers' order statistics: recomputed here from
+  // `drivepop sample --populations`'s drivers (population::sample_population) by the
+  // drivers-only boundary.
+  population::FitOptions fo;
+  fo.seed = cfg.seed;
+  fo.bootstrap_resamples = 0;
+  population::SampleOptions so;
+  so.n = 300;
+  so.seed = cfg.seed;
+  so.populations = P;
+  const auto all = population::sample_population(
+      population::fit_population(population::carson1975_subjects(), fo), so);
+  for (std::size_t p : {std::size_t{0}, P - 1}) {
+    const std::vector<engine::Driver> mine(all.drivers.begin() + static_cast<long>(p * 300),
+                                           all.drivers.begin() + static_cast<long>((p + 1) * 300));
+    const Boundary alone = stability_boundary(configs, {mine}, bo);
+    for (std::size_t f = 0; f < 3; ++f)
+      EXPECT_EQ(b.population_value[p * 3 + f], alone.value[f]) << "population " << p;
+  }
+  for (std::size_t f = 0; f < 3; ++f) {
+    double lo = INFINITY, hi = -INFINITY;
+    for (std::size_t p = 0; p < P; ++p) {
+      lo = std::min(lo, b.population_value[p * 3 + f]);
+      hi = std::max(hi, b.population_value[p * 3 + f]);
+    }
+    SCOPED_TRACE("fraction " + std::to_string(kBoundaryFractions[f]));
+    ASSERT_TRUE(std::isfinite(b.value[f]));
+    EXPECT_LT(lo, hi);  // the refits differ
+    EXPECT_GE(b.population_ci_low[f], lo);
+    EXPECT_LE(b.population_ci_high[f], hi);
+    // Ten subjects leave the model far less certain than 300 drivers leave the quantile: the
+    // interval over both sources is wider than the drivers-only one and holds the point value.
+    EXPECT_GT(b.population_ci_high[f] - b.population_ci_low[f], b.ci_high[f] - b.ci_low[f]);
+    EXPECT_LE(b.population_ci_low[f], b.value[f]);
+    EXPECT_GE(b.population_ci_high[f], b.value[f]);
+  }
+  // A file population (no model to refit) and a single population are refused by name.
+  Config file_cfg = cfg;
+  file_cfg.population.source = "file";
+  Boundary c = stability_boundary(configs, pairs.drivers, bo);
+  EXPECT_THROW(add_population_uncertainty(c, file_cfg, configs, 4), std::invalid_argument);
+  EXPECT_THROW(add_population_uncertainty(c, cfg, configs, 1), std::invalid_argument);
 }
 
 TEST(StabilityWrite, LabelledStabilityGroup) {
