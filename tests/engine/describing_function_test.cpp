@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <complex>
 #include <numbers>
 #include <random>
 
@@ -35,9 +36,15 @@ struct Observed {
   double y_range_ft, psi_max_deg;  // over the second half
 };
 
+// The observed half of a run's history.
+struct Waveform {
+  std::vector<double> t, y, psi;
+};
+
 // Noise-free run (no make-work, no drift, no gust) from y(0) = y_init, 200 s settling then
-// 200 s observed; the dominant frequency by a DFT scan of y over the observed half.
-Observed simulate(const Driver& d_in, double y_init) {
+// 200 s observed; the dominant frequency by a DFT scan of y over the observed half (and that
+// half itself into `wave`, when given).
+Observed simulate(const Driver& d_in, double y_init, Waveform* wave = nullptr) {
   Driver d = d_in;
   d.ms_delta_h = 0;
   d.ms_y_m = 0;
@@ -45,6 +52,7 @@ Observed simulate(const Driver& d_in, double y_init) {
   Environment env;
   env.gust.kind = GustKind::kNone;
   SimulationOptions opt;
+  opt.precision = Precision::kDouble;  // the scalar stepper's; set, not the default's
   opt.warmup_s = 200;
   opt.duration_s = 200;
   const ClosedLoop loop(v, d, env, opt);
@@ -75,7 +83,21 @@ Observed simulate(const Driver& d_in, double y_init) {
     const double a = 2 * std::hypot(c, s) / count;
     if (a > o.amplitude_ft) o.amplitude_ft = a, o.freq_rad_per_s = w;
   }
+  if (wave) {
+    wave->t.assign(h.t.begin() + static_cast<long>(i0), h.t.end());
+    wave->y.assign(h.y.begin() + static_cast<long>(i0), h.y.end());
+    wave->psi.assign(h.psi.begin() + static_cast<long>(i0), h.psi.end());
+  }
   return o;
+}
+
+// Complex Fourier coefficient of x at w over the samples: x ~ Re(X e^{jwt}).
+std::complex<double> harmonic(const std::vector<double>& t, const std::vector<double>& x,
+                              double w) {
+  std::complex<double> sum = 0;
+  for (std::size_t i = 0; i < x.size(); ++i)
+    sum += x[i] * std::exp(std::complex<double>(0, -w * t[i]));
+  return 2.0 * sum / static_cast<double>(x.size());
 }
 
 Driver driver(double k_y, double k_psi, double y0, double psi0) {
@@ -224,5 +246,66 @@ TEST(LimitCycle, TableFourTwoGateDriversOscillateAsPredicted) {
     EXPECT_FALSE(o.diverged);
     EXPECT_NEAR(o.amplitude_ft / cycles[0].amplitude_ft, 1.0, 0.40);
     EXPECT_NEAR(o.freq_rad_per_s / cycles[0].freq_rad_per_s, 1.0, 0.35);
+  }
+}
+
+// Why the two-gate cycles of Table 4 miss by 17-32 % in frequency (docs/stability.md §3): not
+// the simulation's measurement, not the amplitude ratio or the phase between the two gates'
+// inputs, but the sinusoidal-input assumption at the yaw gate. Measured on the simulated cycle:
+// psi's fundamental is the vehicle's Gpsi/Gy times y's (both gates' inputs in the linear
+// ratio and phase), psi carries a large third harmonic (psi ~ dy/dt triples y's), its
+// fundamental lies *below* psi0 while its peaks exceed it, so the sine describing function
+// says the gate is shut (N_psi = 0) where the real gate passes pulses with a large, phase-
+// leading first harmonic. With the gates' first-harmonic gains taken from the simulated
+// waveforms instead, the harmonic balance 1 + L = 0 holds at the simulated frequency.
+TEST(LimitCycle, TwoGateMissIsTheYawGatesNonSinusoidalInput) {
+  const LoopResponse r(thesis_vehicle());
+  const double models[][4] = {{0.54, 1.13, 0.59, 0.28},   // Table 4 model 1
+                              {0.61, 1.06, 0.67, 0.36},   // 3
+                              {0.63, 1.29, 0.71, 0.35},   // 7
+                              {0.61, 1.28, 0.67, 0.36}};  // 9
+  for (const auto& row : models) {
+    const Driver d = driver(row[0], row[1], row[2], row[3]);
+    Waveform wave;
+    const Observed o = simulate(d, 3.0, &wave);
+    ASSERT_FALSE(o.diverged);
+    // The frequency to 1e-4 rad/s (the scan's step is 2e-3): the peak of |Y(w)|.
+    double w = o.freq_rad_per_s, best = 0;
+    for (double u = o.freq_rad_per_s - 2e-3; u <= o.freq_rad_per_s + 2e-3; u += 1e-4)
+      if (const double a = std::abs(harmonic(wave.t, wave.y, u)); a > best) best = a, w = u;
+    const std::complex<double> Y1 = harmonic(wave.t, wave.y, w), P1 = harmonic(wave.t, wave.psi, w),
+                               P3 = harmonic(wave.t, wave.psi, 3 * w);
+    const VehicleResponse g = r.at(w);
+    SCOPED_TRACE(testing::Message()
+                 << "model (" << row[0] << ", " << row[1] << ", " << row[2] << ", " << row[3]
+                 << ") w " << w << " |Y1| " << std::abs(Y1) << " |P1| " << std::abs(P1)
+                 << " |P3/P1| " << std::abs(P3 / P1));
+    // 1. The two inputs' fundamentals are in the vehicle's ratio and phase (3 %, 3 deg).
+    const std::complex<double> q = (P1 / Y1) / (g.psi / g.y);
+    EXPECT_NEAR(std::abs(q), 1.0, 0.03);
+    EXPECT_NEAR(std::arg(q), 0.0, 3.0 * std::numbers::pi / 180);
+    // 2. psi is far from a sinusoid, its fundamental below the gate, its peaks above it.
+    double psi_peak = 0;
+    for (double x : wave.psi) psi_peak = std::max(psi_peak, std::abs(x));
+    EXPECT_GT(std::abs(P3 / P1), 0.3);
+    EXPECT_LT(std::abs(P1), d.psi0);
+    EXPECT_GT(psi_peak, d.psi0);
+    // 3. Harmonic balance with the gates' gains measured on the waveforms holds (|1 + L| of a
+    // few 1e-3 on a loop whose terms are of order 1); with the sine describing functions at
+    // the simulated amplitudes it does not.
+    std::vector<double> fy(wave.y.size()), fpsi(wave.y.size());
+    for (std::size_t i = 0; i < wave.y.size(); ++i) {
+      fy[i] = std::abs(wave.y[i]) >= d.y0 ? d.k_y * wave.y[i] : 0.0;
+      fpsi[i] = std::abs(wave.psi[i]) >= d.psi0 ? d.k_psi * wave.psi[i] : 0.0;
+    }
+    const std::complex<double> ny = harmonic(wave.t, fy, w) / Y1,
+                               npsi = harmonic(wave.t, fpsi, w) / P1,
+                               lag = 1.0 / std::complex<double>(1.0, d.tau * w);
+    EXPECT_GT(std::arg(npsi), 0.3);  // the yaw gate's pulses lead psi's fundamental
+    EXPECT_LT(std::abs(1.0 + (ny * g.y + npsi * g.psi) * lag), 0.03);
+    const double ny_sine = gated_gain_sine_df(d.k_y, d.y0, std::abs(Y1)),
+                 npsi_sine = gated_gain_sine_df(d.k_psi, d.psi0, std::abs(P1));
+    EXPECT_EQ(npsi_sine, 0.0);
+    EXPECT_GT(std::abs(1.0 + (ny_sine * g.y + npsi_sine * g.psi) * lag), 0.15);
   }
 }
