@@ -4,6 +4,9 @@
 #include <array>
 #include <cmath>
 #include <numbers>
+#include <stdexcept>
+
+#include <Eigen/Dense>
 
 namespace drivepop::engine {
 
@@ -267,6 +270,128 @@ std::vector<LimitCycle> predict_limit_cycles(const LoopResponse& r, const Driver
     z_prev = z;
   }
   return cycles;
+}
+
+namespace {
+
+// The multi-harmonic balance's residual, unknowns x = (log w, D_1, Re D_3, Im D_3, ...).
+class HarmonicBalance {
+ public:
+  HarmonicBalance(const LoopResponse& r, const Driver& d, int max_harmonic, int samples)
+      : r_(r), d_(d), H_((max_harmonic + 1) / 2), M_(samples) {}
+  int unknowns() const { return 2 * H_; }
+
+  // (D_k + Lag(kw) F_k) / D_1 for k = 1, 3, ...: zero at a cycle.
+  Eigen::VectorXd residual(const Eigen::VectorXd& x) const {
+    const double w = std::exp(x[0]);
+    std::vector<cd> D(H_), gy(H_), gpsi(H_), lag(H_);
+    D[0] = x[1];
+    for (int h = 1; h < H_; ++h) D[h] = cd(x[2 * h], x[2 * h + 1]);
+    for (int h = 0; h < H_; ++h) {
+      const double kw = (2 * h + 1) * w;
+      const VehicleResponse g = r_.at(kw);
+      gy[h] = g.y * D[h];
+      gpsi[h] = g.psi * D[h];
+      lag[h] = 1.0 / cd(1.0, d_.tau * kw);
+    }
+    std::vector<double> y(M_ + 1), psi(M_ + 1);
+    for (int i = 0; i <= M_; ++i) {
+      const double th = 2 * std::numbers::pi * i / M_;
+      for (int h = 0; h < H_; ++h) {
+        const cd e = std::polar(1.0, (2 * h + 1) * th);
+        y[i] += (gy[h] * e).real();
+        psi[i] += (gpsi[h] * e).real();
+      }
+    }
+    std::vector<cd> F(H_, 0.0);
+    add_gate(y, d_.k_y, d_.y0, F);
+    add_gate(psi, d_.k_psi, d_.psi0, F);
+    Eigen::VectorXd R(2 * H_);
+    for (int h = 0; h < H_; ++h) {
+      const cd res = (D[h] + lag[h] * F[h]) / x[1];
+      R[2 * h] = res.real();
+      R[2 * h + 1] = res.imag();
+    }
+    return R;
+  }
+
+ private:
+  // The harmonics of k s [|s| >= e0] over one period sampled at M_ points (s linear between
+  // samples, the on part of a sample interval cut at the crossing: F is continuous in x).
+  void add_gate(const std::vector<double>& s, double k, double e0, std::vector<cd>& F) const {
+    for (int i = 0; i < M_; ++i) {
+      const double a0 = s[i], a1 = s[i + 1];
+      const bool on0 = std::abs(a0) >= e0, on1 = std::abs(a1) >= e0;
+      if (!on0 && !on1) continue;
+      double f0 = 0.0, f1 = 1.0;
+      if (on0 != on1) {
+        const double level = (on1 ? a1 : a0) > 0 ? e0 : -e0;
+        const double fc = std::clamp((level - a0) / (a1 - a0), 0.0, 1.0);
+        (on1 ? f0 : f1) = fc;
+      }
+      const double fm = 0.5 * (f0 + f1), v = a0 + fm * (a1 - a0);
+      const double th = 2 * std::numbers::pi * (i + fm) / M_;
+      for (int h = 0; h < H_; ++h)
+        F[h] += k * v * (f1 - f0) * (2.0 / M_) * std::polar(1.0, -(2 * h + 1) * th);
+    }
+  }
+
+  const LoopResponse& r_;
+  const Driver& d_;
+  int H_, M_;
+};
+
+// Levenberg-Marquardt from x (finite-difference Jacobian); returns the residual norm reached.
+double solve_levenberg_marquardt(const HarmonicBalance& hb, Eigen::VectorXd& x) {
+  const int n = hb.unknowns();
+  double mu = 1e-3, norm = hb.residual(x).norm();
+  for (int it = 0; it < 80 && norm > 1e-10; ++it) {
+    const Eigen::VectorXd R = hb.residual(x);
+    Eigen::MatrixXd J(n, n);
+    for (int j = 0; j < n; ++j) {
+      Eigen::VectorXd xp = x;
+      const double step = 1e-6 * std::max(1.0, std::abs(x[j]));
+      xp[j] += step;
+      J.col(j) = (hb.residual(xp) - R) / step;
+    }
+    bool improved = false;
+    for (int tries = 0; tries < 12 && !improved; ++tries) {
+      Eigen::MatrixXd A = J.transpose() * J;
+      A.diagonal().array() += mu;
+      const Eigen::VectorXd xn = x + A.ldlt().solve(-J.transpose() * R);
+      const double nn = xn[1] > 0 ? hb.residual(xn).norm() : norm;
+      if (nn < norm) {
+        x = xn, norm = nn, mu = std::max(1e-12, mu * 0.3), improved = true;
+      } else {
+        mu *= 10;
+      }
+    }
+    if (!improved) break;
+  }
+  return norm;
+}
+
+}  // namespace
+
+std::optional<LimitCycle> harmonic_balance_cycle(const LoopResponse& r, const Driver& d,
+                                                 const LimitCycle& start, int max_harmonic,
+                                                 int samples) {
+  if (max_harmonic < 1 || samples < 64)
+    throw std::invalid_argument("harmonic_balance_cycle: max_harmonic >= 1, samples >= 64");
+  const HarmonicBalance hb(r, d, max_harmonic, samples);
+  // Starts around the first-harmonic cycle (the higher harmonics move w by up to ~20 %).
+  for (double wf : {1.0, 0.9, 0.8, 1.1})
+    for (double af : {1.0, 0.9, 1.15}) {
+      Eigen::VectorXd x = Eigen::VectorXd::Zero(hb.unknowns());
+      const double w0 = start.freq_rad_per_s * wf;
+      x[0] = std::log(w0);
+      x[1] = af * start.amplitude_ft / std::abs(r.at(w0).y);
+      if (solve_levenberg_marquardt(hb, x) > 1e-8) continue;
+      const double w = std::exp(x[0]);
+      const VehicleResponse g = r.at(w);
+      return LimitCycle{std::abs(g.y) * x[1], std::abs(g.psi) * x[1], w, start.stable};
+    }
+  return std::nullopt;
 }
 
 }  // namespace drivepop::engine

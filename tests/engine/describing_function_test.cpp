@@ -7,6 +7,7 @@
 #include <cmath>
 #include <complex>
 #include <numbers>
+#include <optional>
 #include <random>
 
 #include "drivepop/engine/gain_compensation.hpp"
@@ -225,28 +226,53 @@ TEST(LimitCycle, NoCyclePredictedAndNoneFound) {
   }
 }
 
-// Table 4's threshold drivers (both gates): every stable cycle predicted is a sustained
-// oscillation in simulation. The two-input approximation is coarser here (the yaw cycle sits
-// at its gate, so psi is far from sinusoidal): measured errors are up to 37 % in amplitude and
-// 31 % in frequency (docs/stability.md), asserted at 40 % / 35 % so that a regression shows.
+// Table 4's threshold drivers (both gates), and the yaw gate with a large k_psi: every stable
+// cycle predicted is a sustained oscillation in simulation. The first-harmonic balance is
+// coarse here (the yaw cycle sits at its gate, psi is far from sinusoidal: see the next test):
+// up to 36 % in amplitude and 32 % in frequency (docs/stability.md), held at 40 % / 35 % so a
+// regression shows. The multi-harmonic balance (harmonics 1, 3, 5) meets the 20 % goal.
 TEST(LimitCycle, TableFourTwoGateDriversOscillateAsPredicted) {
   const LoopResponse r(thesis_vehicle());
   const double t4[][4] = {{0.54, 1.13, 0.59, 0.28}, {0.61, 1.06, 0.67, 0.36},
                           {0.83, 2.01, 0.17, 0.73}, {0.54, 1.28, 0.48, 0.47},
-                          {0.63, 1.29, 0.71, 0.35}, {0.61, 1.28, 0.67, 0.36}};
+                          {0.63, 1.29, 0.71, 0.35}, {0.61, 1.28, 0.67, 0.36},
+                          {0.54, 2.0, 0.0, 0.3}};
   for (const auto& row : t4) {
     const Driver d = driver(row[0], row[1], row[2], row[3]);
     const std::vector<LimitCycle> cycles = predict_limit_cycles(r, d);
     ASSERT_EQ(cycles.size(), 1u) << row[0];
     EXPECT_TRUE(cycles[0].stable);
+    const std::optional<LimitCycle> hb = harmonic_balance_cycle(r, d, cycles[0]);
+    ASSERT_TRUE(hb.has_value()) << row[0] << " " << row[1];
     const Observed o = simulate(d, 3.0);
-    SCOPED_TRACE(testing::Message() << "k_y " << row[0] << " predicted A " << cycles[0].amplitude_ft
-                                    << " w " << cycles[0].freq_rad_per_s << "; simulated A "
-                                    << o.amplitude_ft << " w " << o.freq_rad_per_s);
+    SCOPED_TRACE(testing::Message()
+                 << "driver (" << row[0] << ", " << row[1] << ", " << row[2] << ", " << row[3]
+                 << ") first harmonic A " << cycles[0].amplitude_ft << " w "
+                 << cycles[0].freq_rad_per_s << "; harmonics 1-5 A " << hb->amplitude_ft << " w "
+                 << hb->freq_rad_per_s << "; simulated A " << o.amplitude_ft << " w "
+                 << o.freq_rad_per_s);
     EXPECT_FALSE(o.diverged);
     EXPECT_NEAR(o.amplitude_ft / cycles[0].amplitude_ft, 1.0, 0.40);
     EXPECT_NEAR(o.freq_rad_per_s / cycles[0].freq_rad_per_s, 1.0, 0.35);
+    EXPECT_NEAR(o.amplitude_ft / hb->amplitude_ft, 1.0, 0.20);
+    EXPECT_NEAR(o.freq_rad_per_s / hb->freq_rad_per_s, 1.0, 0.20);
   }
+}
+
+// The multi-harmonic balance with the fundamental alone is the first-harmonic cycle: its gates
+// integrated over sampled waveforms, against the closed-form describing functions (to 0.2 %).
+TEST(LimitCycle, HarmonicBalanceWithOneHarmonicIsTheFirstHarmonicCycle) {
+  const LoopResponse r(thesis_vehicle());
+  for (const Driver& d : {driver(0.54, 1.13, 0.0, 0.3), driver(0.54, 1.28, 0.48, 0.47)}) {
+    const std::vector<LimitCycle> cycles = predict_limit_cycles(r, d);
+    ASSERT_EQ(cycles.size(), 1u);
+    const std::optional<LimitCycle> one = harmonic_balance_cycle(r, d, cycles[0], 1, 8192);
+    ASSERT_TRUE(one.has_value());
+    EXPECT_NEAR(one->amplitude_ft / cycles[0].amplitude_ft, 1.0, 2e-3);
+    EXPECT_NEAR(one->freq_rad_per_s / cycles[0].freq_rad_per_s, 1.0, 2e-3);
+  }
+  EXPECT_THROW(harmonic_balance_cycle(r, driver(0.54, 1.13, 0.0, 0.3), LimitCycle{}, 0),
+               std::invalid_argument);
 }
 
 // Why the two-gate cycles of Table 4 miss by 17-32 % in frequency (docs/stability.md §3): not

@@ -11,6 +11,7 @@
 // with the thesis's H(R) of eq. 26 (H is the gain that restores the gated output's RMS,
 // N_R the one that minimises the mean-square error of the linear fit).
 
+#include <optional>
 #include <vector>
 
 #include "drivepop/engine/driver.hpp"
@@ -47,6 +48,21 @@ struct LimitCycleSearch {
   static constexpr int kFreqStride = 4;   // every 4th point of LoopResponse's grid (25 a decade)
 };
 std::vector<LimitCycle> predict_limit_cycles(const LoopResponse& r, const Driver& d);
+
+// Multi-harmonic balance of the two-gate loop (docs/stability.md §3, "Beyond the first
+// harmonic"): the steering of the cycle is taken as its odd harmonics 1, 3, ..., max_harmonic
+// (half-wave symmetric), D(t) = Re sum_k D_k e^{jkwt} with D_1 real > 0; y and psi follow from
+// the vehicle's response at each kw; each gate acts on its true (non-sinusoidal) input, sampled
+// at `samples` points a period with the threshold crossings located within a sample; and
+// D_k = -Lag(kw) F_k, F_k the k-th harmonic of the gates' output. Solved for (w, D_1, D_3, ...)
+// by Levenberg-Marquardt from the first-harmonic cycle `start` (a few starts around it); the
+// residual is scaled by D_1 so that the trivial solution (both gates shut) is not one. Returns
+// the cycle with amplitude_ft, amplitude_deg the fundamentals of y and psi, w the frequency and
+// `stable` as in `start` (not re-derived), or nothing when it does not converge (|residual| >
+// 1e-8). About 1-10 ms a cycle: for single drivers, not for the population map.
+std::optional<LimitCycle> harmonic_balance_cycle(const LoopResponse& r, const Driver& d,
+                                                 const LimitCycle& start, int max_harmonic = 5,
+                                                 int samples = 2048);
 
 // The quasi-linear open loop L_N(jw, A_y) of the two-gate driver.
 std::complex<double> describing_loop(const VehicleResponse& g, double w, const Driver& d,
