@@ -45,6 +45,7 @@ struct SweepCliOptions {
   std::optional<std::string> adaptation;
   std::size_t block_drivers = 0;
   bool resume = false, force = false;
+  bool no_stability = false;
 };
 
 std::atomic<int> g_interrupted{0};  // the signal that asked to stop, 0: none
@@ -120,6 +121,9 @@ void add_sweep_options(CLI::App* sub, SweepCliOptions& o) {
                 "and drivepop version; refused naming what differs)");
   sub->add_flag("--force", o.force,
                 "Replace an existing OUT (once this sweep completes) or discard OUT.part");
+  sub->add_flag("--no-stability", o.no_stability,
+                "Do not add /stability (margins and limit cycles of every pair, computed at the "
+                "finish; docs/stability.md) to OUT");
 }
 
 void install_stop_handlers() {
@@ -202,7 +206,7 @@ analysis::SweepReport run_ranked(const Study& s, const std::vector<engine::Drive
 }
 
 // The lead rank's last words: an interrupted sweep exits 130 or 143, a complete one prints its
-// stability map and rates.
+// stability map and rates (and the seconds /stability took, when stability_s >= 0).
 void report_outcome(const analysis::SweepReport& rep, const std::string& out, double stability_s) {
   if (!rep.complete) {
     std::fprintf(stderr,
@@ -213,14 +217,17 @@ void report_outcome(const analysis::SweepReport& rep, const std::string& out, do
     std::exit(g_interrupted.load() == SIGTERM ? 143 : 130);
   }
   std::printf("%s", analysis::format_stability_map(rep).c_str());
+  char stability[96] = "";
+  if (stability_s >= 0)
+    std::snprintf(stability, sizeof stability, "/stability of %zu pairs in %.2f s; ",
+                  rep.variants * rep.drivers, stability_s);
   const std::size_t ran = rep.runs_done - rep.runs_resumed;  // in this session
   std::printf(
       "%zu runs (%zu variants x %zu drivers x %zu replicates; %zu in this session) in %.1f s: "
-      "%.0f runs/s, %.3g steps/s; %zu unadapted pairs; /stability of %zu pairs in %.2f s; "
-      "wrote %s\n",
+      "%.0f runs/s, %.3g steps/s; %zu unadapted pairs; %swrote %s\n",
       rep.runs_total, rep.variants, rep.drivers, rep.replicates, ran, rep.seconds,
       static_cast<double>(ran) / rep.seconds, static_cast<double>(rep.steps) / rep.seconds,
-      rep.unadapted, rep.variants * rep.drivers, stability_s, out.c_str());
+      rep.unadapted, stability, out.c_str());
 }
 
 // /stability of the finished file (docs/stability.md): the margins and limit cycles of every
@@ -275,8 +282,8 @@ void run_sweep_command(SweepCliOptions& o, const CLI::App* sub) {
   so.cancelled = [] { return g_interrupted.load() != 0; };
   so.resume = o.resume;
   so.force = o.force;
-  double stability_s = 0.0;
-  so.finish_groups = stability_writer(s, drivers, stability_s);
+  double stability_s = -1.0;  // stays < 0 without /stability
+  if (!o.no_stability) so.finish_groups = stability_writer(s, drivers, stability_s);
   if (!o.quiet) {
     std::fprintf(stderr,
                  "drivepop sweep: %s: %zu variants x %zu drivers x %lld replicates = %zu runs, "

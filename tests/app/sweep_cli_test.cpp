@@ -242,6 +242,10 @@ TEST_F(SweepCli, SweepFileStabilityIsTheStabilityCommandsBitForBit) {
   r = run("stability " + cfg + " --threads 1 --out " + path("st.h5"));
   ASSERT_EQ(r.status, 0) << r.out;
   drivepop::test::expect_same_stability(path("sw.h5"), path("st.h5"));
+  r = run("sweep -q " + cfg + " --no-stability --out " + path("none.h5"));
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_EQ(r.out.find("/stability"), std::string::npos) << r.out;
+  EXPECT_FALSE(drivepop::analysis::h5::File::open(path("none.h5")).root().exists("stability"));
   namespace h5 = drivepop::analysis::h5;
   const h5::File f = h5::File::open(path("sw.h5"));
   EXPECT_EQ(f.root().attribute<std::int64_t>("complete"), 1);
