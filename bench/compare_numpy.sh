@@ -1,26 +1,71 @@
 #!/bin/sh
-# Runs the NumPy peer and `drivepop bench` (same model, same drivers, all cores for drivepop,
-# one process for NumPy, which is what a NumPy user gets) one after the other and prints the
-# ratio of their driver-steps per second: wall clock and, because the machine may be shared,
-# per CPU-second of the timed loop too (both print their process CPU time, NumPy's BLAS
-# threads included). Usage: bench/compare_numpy.sh [build-dir] [double|float]
+# Runs the NumPy peer (bench/numpy_peer.py) and `drivepop bench` side by side, interleaved
+# (NumPy, drivepop, NumPy, drivepop, ...), ROUNDS times each, and prints every run's rate, the
+# median and best of each side, and the ratio of medians and of bests: wall clock (drivepop on
+# all cores, NumPy in one process, which is what a NumPy user gets) and, because the machine may
+# be shared, per CPU-second of the timed loop too (both print their process CPU time, NumPy's
+# BLAS threads included).
+#
+# Both sides simulate runs of the same length (DURATION s of simulated time, 10 s of it warm-up,
+# dt 0.01 s, the same model and drivers), so their per-driver-step rates compare like with like;
+# drivepop runs DP_RUNS of them (default 20000 = 1.2e8 driver-steps, about 0.6 s on two cores)
+# so that thread start-up and set-up do not dominate its timing, NumPy NP_DRIVERS (default 2000,
+# vectorised across them: 1.2e7 driver-steps, about 2 s). The load average is printed before and
+# after: a ratio taken under load is not a quiet-machine ratio.
+#
+# Usage: bench/compare_numpy.sh [build-dir] [double|float]
+# Environment: ROUNDS (3), DURATION (60), NP_DRIVERS (2000), DP_RUNS (20000).
 set -eu
 here=$(cd "$(dirname "$0")" && pwd)
 build=${1:-$here/../build}
 precision=${2:-double}
-np_line=$(/usr/bin/python3 "$here/numpy_peer.py" --drivers 2000 --duration 60)
-dp_line=$("$build/app/drivepop" bench --runs 2000 --duration 60 --precision "$precision")
-echo "$np_line"
-echo "$dp_line"
-field() { echo "$1" | sed -n "s/$2/\1/p"; }
-np_rate=$(field "$np_line" '.* = \([0-9.e+]*\) driver-steps\/s.*')
-dp_rate=$(field "$dp_line" '.* = \([0-9.e+]*\) driver-steps\/s.*')
-np_steps=$(field "$np_line" '[^0-9]*\([0-9]*\) driver-steps in.*')
-dp_steps=$(field "$dp_line" '[^0-9]*\([0-9]*\) driver-steps in.*')
-np_cpu=$(field "$np_line" '.*(cpu \([0-9.]*\) s.*')
-dp_cpu=$(field "$dp_line" '.*(cpu \([0-9.]*\) s.*')
-/usr/bin/python3 -c "
-np_rate, dp_rate, np_steps, dp_steps, np_cpu, dp_cpu = $np_rate, $dp_rate, $np_steps, $dp_steps, $np_cpu, $dp_cpu
-print('drivepop / numpy = %.1f (wall clock)' % (dp_rate / np_rate))
-print('per CPU-second: numpy %.3g, drivepop %.3g driver-steps/s, ratio %.1f'
-      % (np_steps / np_cpu, dp_steps / dp_cpu, (dp_steps / dp_cpu) / (np_steps / np_cpu)))"
+rounds=${ROUNDS:-3}
+duration=${DURATION:-60}
+np_drivers=${NP_DRIVERS:-2000}
+dp_runs=${DP_RUNS:-20000}
+[ -x "$build/app/drivepop" ] || {
+  echo "compare_numpy.sh: $build/app/drivepop not found (build the drivepop target first)" >&2
+  exit 2
+}
+lines=$(mktemp)
+trap 'rm -f "$lines"' EXIT
+echo "load average before: $(cut -d' ' -f1-3 /proc/loadavg)"
+i=1
+while [ "$i" -le "$rounds" ]; do
+  np=$(/usr/bin/python3 "$here/numpy_peer.py" --drivers "$np_drivers" --duration "$duration")
+  echo "$np"
+  echo "numpy $np" >>"$lines"
+  dp=$("$build/app/drivepop" bench --runs "$dp_runs" --duration "$duration" --precision "$precision")
+  echo "$dp"
+  echo "drivepop $dp" >>"$lines"
+  i=$((i + 1))
+done
+echo "load average after: $(cut -d' ' -f1-3 /proc/loadavg)"
+/usr/bin/python3 - "$lines" <<'EOF'
+import re
+import statistics
+import sys
+
+pat = re.compile(r"(\d+) driver-steps in ([0-9.]+) s = [0-9.e+]+ driver-steps/s \(cpu ([0-9.]+) s")
+runs = {"numpy": [], "drivepop": []}
+for line in open(sys.argv[1]):
+    side, rest = line.split(" ", 1)
+    m = pat.search(rest)
+    if not m:
+        sys.exit("compare_numpy.sh: cannot read a rate from: " + rest.strip())
+    steps, wall, cpu = int(m.group(1)), float(m.group(2)), float(m.group(3))
+    runs[side].append((steps / wall, steps / cpu))
+stats = {}
+for side, r in runs.items():
+    wall = [w for w, _ in r]
+    cpu = [c for _, c in r]
+    stats[side] = (statistics.median(wall), max(wall), statistics.median(cpu), max(cpu))
+    for what, v, k, unit in (("wall", wall, 0, "driver-steps/s"), ("cpu", cpu, 2, "per CPU-second")):
+        print("%-8s %-4s %s  median %.3g  best %.3g %s" % (side, what, " ".join("%.3g" % x for x in v),
+                                                          stats[side][k], stats[side][k + 1], unit))
+n, d = stats["numpy"], stats["drivepop"]
+print("drivepop / numpy = %.1f (wall clock, ratio of medians; of bests %.1f)" % (d[0] / n[0],
+                                                                                d[1] / n[1]))
+print("per CPU-second: numpy %.3g, drivepop %.3g driver-steps/s (medians), ratio %.1f "
+      "(of bests %.1f)" % (n[2], d[2], d[2] / n[2], d[3] / n[3]))
+EOF
