@@ -128,23 +128,52 @@ struct Reversals {
   }
 };
 
-// Where the non-zeros of Ad and of the noise factor F may be, row by row (compressed rows):
-// the plan's own (run time), or the loop's structure for a vehicle of NV states (compile time,
-// so the step unrolls completely with no index loads). The loop's states are the vehicle's,
-// then delta_L (NV), make-work (NV + 1, NV + 2), y_m (NV + 3), the gust (NV + 4) and the
-// steering low-pass (NV + 5) (ClosedLoop's indices); Ad's vehicle rows may depend on every
-// vehicle state, delta_L, make-work and the gust. A superset of the plan's non-zeros computes
-// the same sums: an entry not in the plan is 0, and acc + 0 * x = acc for finite x (a lane
-// whose state is not finite is flagged and zeroed at the next step).
-template <int NV>
-struct Pattern {
-  static constexpr int n = NV + 6;
-  int a_start[n + 1]{}, a_col[n * n]{}, f_start[n + 1]{}, f_col[n * kNormals]{};
+// Where the loop's coefficients may be non-zero: Ad and the noise factor F in compressed rows,
+// the rows of Bd's two columns, the output rows y = c_lat x and psi = c_yaw x, and the states the
+// gates and measures read. A superset of the plan's non-zeros computes the same sums: an entry
+// not in the plan is 0, and acc + 0 * x = acc for finite x (a lane whose state is not finite is
+// flagged and zeroed at the next step).
+struct Structure {
+  int n = 0;
+  int a_start[kMaxN + 1]{}, a_col[kMaxN * kMaxN]{}, f_start[kMaxN + 1]{}, f_col[kMaxN * kNormals]{};
+  bool bd0[kMaxN]{}, bd1[kMaxN]{};
+  int lat_n = 0, lat_i[kMaxN]{}, yaw_n = 0, yaw_i[kMaxN]{};
+  int i_y_m = 0, i_delta_l = 0, i_delta_h = 0, i_low_pass = 0;
 };
 
-template <int NV>
-constexpr Pattern<NV> make_pattern() {
-  Pattern<NV> p{};
+// The plan's own structure (run time: index loads, the state in memory).
+inline Structure structure_of(const Plan& p) {
+  Structure s;
+  s.n = p.n;
+  for (int i = 0; i <= p.n; ++i) s.a_start[i] = p.a_start[i], s.f_start[i] = p.f_start[i];
+  for (int j = 0; j < p.a_start[p.n]; ++j) s.a_col[j] = p.a_col[j];
+  for (int j = 0; j < p.f_start[p.n]; ++j) s.f_col[j] = p.f_col[j];
+  for (int i = 0; i < p.n; ++i) s.bd0[i] = s.bd1[i] = true;
+  s.lat_n = p.lat_n;
+  s.yaw_n = p.yaw_n;
+  for (int j = 0; j < p.lat_n; ++j) s.lat_i[j] = p.lat_i[j];
+  for (int j = 0; j < p.yaw_n; ++j) s.yaw_i[j] = p.yaw_i[j];
+  s.i_y_m = p.i_y_m;
+  s.i_delta_l = p.i_delta_l;
+  s.i_delta_h = p.i_delta_h;
+  s.i_low_pass = p.i_low_pass;
+  return s;
+}
+
+// The loop's structure for a vehicle of NV states (compile time, so the step unrolls completely,
+// with no index loads and the state in registers). The loop's states are the vehicle's, then
+// delta_L (NV), make-work (NV + 1, NV + 2; delta_H = beta x[NV + 2]), y_m (NV + 3), the gust
+// (NV + 4) and the steering low-pass (NV + 5) (ClosedLoop's indices). General: Ad's vehicle rows
+// may depend on every vehicle state, delta_L, make-work and the gust, y and psi on every vehicle
+// state. Carson (kCarson): the thesis vehicle's chain of integrators, A's vehicle block upper
+// Hessenberg with A(3, 2) and A(3, 3), so Ad's vehicle row i depends on vehicle states
+// max(i, 2)..3 only (5 of 43 entries fewer), y on states 0 and 1, psi on 1 and 2. Either way the
+// held input delta_L0 (Bd's column 0) reaches the vehicle, delta_L and the low-pass only, the
+// deterministic gust (column 1) the vehicle only: the noise filters evolve on their own.
+template <int NV, bool kCarson>
+constexpr Structure make_pattern() {
+  Structure p{};
+  p.n = NV + 6;
   int na = 0, nf = 0;
   for (int i = 0; i < p.n; ++i) {
     p.a_start[i] = na;
@@ -152,7 +181,7 @@ constexpr Pattern<NV> make_pattern() {
     const auto a = [&](int col) { p.a_col[na++] = col; };
     const auto f = [&](int col) { p.f_col[nf++] = col; };
     if (i < NV) {
-      for (int col = 0; col < NV; ++col) a(col);
+      for (int col = kCarson ? (i < 2 ? i : 2) : 0; col < NV; ++col) a(col);
       a(NV), a(NV + 1), a(NV + 2), a(NV + 4);
       f(0), f(1), f(3), f(4);
     } else if (i == NV) {
@@ -170,17 +199,30 @@ constexpr Pattern<NV> make_pattern() {
       a(NV), a(NV + 1), a(NV + 2), a(NV + 5);
       f(0), f(1);
     }
+    p.bd0[i] = i <= NV || i == NV + 5;
+    p.bd1[i] = i < NV;
   }
   p.a_start[p.n] = na;
   p.f_start[p.n] = nf;
+  if (kCarson) {
+    p.lat_n = 2, p.lat_i[0] = 0, p.lat_i[1] = 1;
+    p.yaw_n = 2, p.yaw_i[0] = 1, p.yaw_i[1] = 2;
+  } else {
+    p.lat_n = p.yaw_n = NV;
+    for (int j = 0; j < NV; ++j) p.lat_i[j] = p.yaw_i[j] = j;
+  }
+  p.i_delta_l = NV;
+  p.i_delta_h = NV + 2;
+  p.i_y_m = NV + 3;
+  p.i_low_pass = NV + 5;
   return p;
 }
 
-template <int NV>
-constexpr Pattern<NV> kPattern = make_pattern<NV>();
+template <int NV, bool kCarson>
+constexpr Structure kPattern = make_pattern<NV, kCarson>();
 
-// The plan's values placed in a structure (start/col arrays of n rows); false if one of the
-// plan's non-zeros has no place in it.
+// The plan's values placed in a structure's compressed rows (start/col arrays of n rows); false
+// if one of the plan's non-zeros has no place in it.
 inline bool place(int n, const int* p_start, const int* p_col, const double* p_val,
                   const int* start, const int* col, Real* val) {
   for (int j = 0; j < start[n]; ++j) val[j] = 0;
@@ -194,22 +236,37 @@ inline bool place(int n, const int* p_start, const int* p_col, const double* p_v
   return true;
 }
 
-// The plan's coefficients in the state's precision (a copy: rounded once, read every step),
-// Ad and F in the order of the structure the step loop uses.
+// The same for one sparse row (an output row): false if a non-zero has no place.
+inline bool place_row(int p_n, const int* p_i, const double* p_v, int n, const int* idx,
+                      Real* val) {
+  for (int j = 0; j < n; ++j) val[j] = 0;
+  for (int k = 0; k < p_n; ++k) {
+    int j = 0;
+    while (j < n && idx[j] != p_i[k]) ++j;
+    if (j == n) return false;
+    val[j] = static_cast<Real>(p_v[k]);
+  }
+  return true;
+}
+
+// The plan's coefficients in the state's precision (a copy: rounded once, read every step), in
+// the order of the structure the step loop uses; fits is false if the plan does not fit it.
 struct Coefficients {
   Real a_val[kMaxN * kMaxN], f_val[kMaxN * kNormals], bd0[kMaxN], bd1[kMaxN], lat_v[kMaxN],
       yaw_v[kMaxN];
   bool fits = true;
-  Coefficients(const Plan& p, const int* a_start, const int* a_col, const int* f_start,
-               const int* f_col) {
-    fits = place(p.n, p.a_start, p.a_col, p.a_val, a_start, a_col, a_val) &&
-           place(p.n, p.f_start, p.f_col, p.f_val, f_start, f_col, f_val);
+  Coefficients(const Plan& p, const Structure& s) {
+    fits = p.n == s.n && p.i_y_m == s.i_y_m && p.i_delta_l == s.i_delta_l &&
+           p.i_delta_h == s.i_delta_h && p.i_low_pass == s.i_low_pass &&
+           place(p.n, p.a_start, p.a_col, p.a_val, s.a_start, s.a_col, a_val) &&
+           place(p.n, p.f_start, p.f_col, p.f_val, s.f_start, s.f_col, f_val) &&
+           place_row(p.lat_n, p.lat_i, p.lat_v, s.lat_n, s.lat_i, lat_v) &&
+           place_row(p.yaw_n, p.yaw_i, p.yaw_v, s.yaw_n, s.yaw_i, yaw_v);
     for (int i = 0; i < p.n; ++i) {
       bd0[i] = static_cast<Real>(p.bd0[i]);
       bd1[i] = static_cast<Real>(p.bd1[i]);
+      fits = fits && (s.bd0[i] || p.bd0[i] == 0.0) && (s.bd1[i] || p.bd1[i] == 0.0);
     }
-    for (int j = 0; j < p.lat_n; ++j) lat_v[j] = static_cast<Real>(p.lat_v[j]);
-    for (int j = 0; j < p.yaw_n; ++j) yaw_v[j] = static_cast<Real>(p.yaw_v[j]);
   }
 };
 
@@ -243,15 +300,23 @@ struct Generator {
 #endif
 };
 
-// The step loop. NV > 0: Ad and F in kPattern<NV> (c placed in it), n = NV + 6 at compile
-// time; NV = 0: the plan's own compressed rows.
-template <int NV>
-void run_impl(const Plan& p, const Coefficients& c, const Lanes& in, Sums& out) {
-  const int n = NV > 0 ? NV + 6 : p.n;
-  const int* a_start = NV > 0 ? kPattern<NV>.a_start : p.a_start;
-  const int* a_col = NV > 0 ? kPattern<NV>.a_col : p.a_col;
-  const int* f_start = NV > 0 ? kPattern<NV>.f_start : p.f_start;
-  const int* f_col = NV > 0 ? kPattern<NV>.f_col : p.f_col;
+// kDet: the deterministic gust is absent (0), present (1) or looked up at run time (2).
+template <int NV, bool kCarson>
+constexpr const Structure& pick(const Structure& plan_structure) {
+  if constexpr (NV > 0)
+    return kPattern<NV, kCarson>;
+  else
+    return plan_structure;
+}
+
+// The step loop. NV > 0: the structure kPattern<NV, kCarson> (c placed in it), known at compile
+// time; NV = 0: the plan's own (ps).
+template <int NV, bool kCarson, int kDet>
+void run_impl(const Plan& p, const Structure& ps, const Coefficients& c, const Lanes& in,
+              Sums& out) {
+  const Structure& s = pick<NV, kCarson>(ps);
+  const int n = s.n;
+  const bool det = kDet == 2 ? p.n_det != nullptr : kDet == 1;
   F x[kMaxN], xn[kMaxN] = {};
   for (int i = 0; i < kMaxN; ++i) x[i] = i < n ? load(in.x0[i]) : F{};
   const F k_y = load(in.k_y), k_psi = load(in.k_psi), y0 = load(in.y0), psi0 = load(in.psi0);
@@ -274,8 +339,10 @@ void run_impl(const Plan& p, const Coefficients& c, const Lanes& in, Sums& out) 
   for (std::int64_t k = 0; k < p.total; ++k) {
     const double t = static_cast<double>(k) * p.dt;
     F y = zero, psi = zero;
-    for (int j = 0; j < p.lat_n; ++j) y = y + splat(c.lat_v[j]) * x[p.lat_i[j]];
-    for (int j = 0; j < p.yaw_n; ++j) psi = psi + splat(c.yaw_v[j]) * x[p.yaw_i[j]];
+#pragma GCC unroll 12
+    for (int j = 0; j < s.lat_n; ++j) y = y + splat(c.lat_v[j]) * x[s.lat_i[j]];
+#pragma GCC unroll 12
+    for (int j = 0; j < s.yaw_n; ++j) psi = psi + splat(c.yaw_v[j]) * x[s.yaw_i[j]];
     // Divergence: non-finite y or psi, or |y| beyond the bound (x - x == 0 iff x is finite).
     const M ok = ((y - y) == zero) & ((psi - psi) == zero) & (vabs(y) <= bound);
     const M bad = ~ok & alive;
@@ -290,13 +357,13 @@ void run_impl(const Plan& p, const Coefficients& c, const Lanes& in, Sums& out) 
       psi = (F)((UM)psi & (UM)alive);
     }
     // Eq. 5, gates as in gated_correction (a NaN signal switches its term on).
-    const F e = y - x[p.i_y_m];
+    const F e = y - x[s.i_y_m];
     F u = ((e < y0) & (-e < y0)) ? zero : zero - k_y * e;
     u = ((psi < psi0) & (-psi < psi0)) ? u : u - k_psi * psi;
 
     if (k >= p.k_window) {
-      const F dl = x[p.i_delta_l], dh = beta_dh * x[p.i_delta_h], steer = dl + dh;
-      const F lp = x[p.i_low_pass], hp = steer - lp, ay = vabs(y);
+      const F dl = x[s.i_delta_l], dh = beta_dh * x[s.i_delta_h], steer = dl + dh;
+      const F lp = x[s.i_low_pass], hp = steer - lp, ay = vabs(y);
       s_steer.part += steer * steer;
       s_lp.part += lp * lp;
       s_hp.part += hp * hp;
@@ -324,16 +391,18 @@ void run_impl(const Plan& p, const Coefficients& c, const Lanes& in, Sums& out) 
     for (int j = 0; j < kNormals; ++j) w[j] = scale[j] * normals[next_step * kNormals + j];
     ++next_step;
 
-    const F nd = splat_d(p.n_det ? p.n_det[k] : 0.0);
+    const F nd = det ? splat_d(p.n_det[k]) : zero;
 #pragma GCC unroll 12
     for (int i = 0; i < n; ++i) {
       F acc = zero;
 #pragma GCC unroll 12
-      for (int j = a_start[i]; j < a_start[i + 1]; ++j) acc += splat(c.a_val[j]) * x[a_col[j]];
-      acc += splat(c.bd0[i]) * u;
-      if (p.n_det) acc += splat(c.bd1[i]) * nd;
+      for (int j = s.a_start[i]; j < s.a_start[i + 1]; ++j)
+        acc += splat(c.a_val[j]) * x[s.a_col[j]];
+      if (s.bd0[i]) acc += splat(c.bd0[i]) * u;
+      if (det && s.bd1[i]) acc += splat(c.bd1[i]) * nd;
 #pragma GCC unroll 5
-      for (int j = f_start[i]; j < f_start[i + 1]; ++j) acc += splat(c.f_val[j]) * w[f_col[j]];
+      for (int j = s.f_start[i]; j < s.f_start[i + 1]; ++j)
+        acc += splat(c.f_val[j]) * w[s.f_col[j]];
       xn[i] = acc;
     }
 #pragma GCC unroll 12
@@ -357,24 +426,28 @@ void run_impl(const Plan& p, const Coefficients& c, const Lanes& in, Sums& out) 
   out.samples = samples;
 }
 
-template <int NV>
+template <int NV, bool kCarson, int kDet>
 bool try_pattern(const Plan& p, const Lanes& in, Sums& out) {
-  if (p.n != NV + 6) return false;
-  const Coefficients c(p, kPattern<NV>.a_start, kPattern<NV>.a_col, kPattern<NV>.f_start,
-                       kPattern<NV>.f_col);
+  if (p.n != NV + 6 || (kDet != 2 && (p.n_det != nullptr) != (kDet == 1))) return false;
+  const Coefficients c(p, kPattern<NV, kCarson>);
   if (!c.fits) return false;
-  run_impl<NV>(p, c, in, out);
+  run_impl<NV, kCarson, kDet>(p, kPattern<NV, kCarson>, c, in, out);
   return true;
 }
 
 }  // namespace
 
-// Four-state vehicles (carson, bicycle) and the double integrator (two) run the unrolled
-// step; anything else the plan's compressed rows.
+// Four-state vehicles run the unrolled step, the thesis vehicle's (carson) structure first, then
+// any four-state vehicle's (bicycle), each with and without a deterministic gust; the double
+// integrator (two states) its own; anything else the plan's compressed rows.
 void DRIVEPOP_RUN_LANES(const Plan& p, const Lanes& in, Sums& out) {
-  if (try_pattern<4>(p, in, out) || try_pattern<2>(p, in, out)) return;
-  const Coefficients c(p, p.a_start, p.a_col, p.f_start, p.f_col);
-  run_impl<0>(p, c, in, out);
+  if (try_pattern<4, true, 0>(p, in, out) || try_pattern<4, true, 1>(p, in, out) ||
+      try_pattern<4, false, 0>(p, in, out) || try_pattern<4, false, 1>(p, in, out) ||
+      try_pattern<2, false, 2>(p, in, out))
+    return;
+  const Structure s = structure_of(p);
+  const Coefficients c(p, s);
+  run_impl<0, false, 2>(p, s, c, in, out);
 }
 
 }  // namespace drivepop::engine::batched
