@@ -27,6 +27,7 @@ using M = VI32;  // comparison masks of F
 using UM = VU32;
 constexpr int kLanes = 2 * DRIVEPOP_LANES;
 constexpr UM kAbsMask = UM{} + 0x7FFFFFFFU;
+constexpr float kFiniteMax = __FLT_MAX__;
 #else
 using Real = double;
 using F = VD;
@@ -34,6 +35,7 @@ using M = VI;
 using UM = VU;
 constexpr int kLanes = DRIVEPOP_LANES;
 constexpr UM kAbsMask = UM{} + 0x7FFFFFFFFFFFFFFFULL;
+constexpr double kFiniteMax = __DBL_MAX__;
 #endif
 static_assert(kLanes <= kMaxLanes);
 static_assert(sizeof(F) == sizeof(VD));
@@ -103,7 +105,14 @@ struct Sum {
 #endif
 };
 
-// The streaming reversal counter of stepper.cpp, one per lane, without branches.
+// The streaming reversal counter of stepper.cpp, one per lane, without branches. While the
+// direction is unknown (dir 0) it tracks the lowest and highest steer (lo, hi; they are not read
+// again once dir is set, so they are updated unconditionally); once dir is +1 or -1 the two
+// directions are one case on g = dir (s - ext): s extends the extreme when g > 0 (s > ext going
+// up, s < ext going down) and reverses when g <= -gap (ext - s >= gap going up, s - ext >= gap
+// going down). Multiplying by +-1 and negating are exact and fl(ext - s) = -fl(s - ext), so
+// these are the comparisons of stepper.cpp, bit for bit; gap > 0 (validated) makes them
+// exclusive.
 struct Reversals {
   F lo, hi, ext, dir;
   Sum count;
@@ -111,20 +120,19 @@ struct Reversals {
     lo = s;
     hi = s;
   }
-  void add(F s, F gap) {
+  void add(F s, F gap, F neg_gap) {
     const F zero = F{};
-    const M z = dir == zero, p = dir > zero, n = dir < zero;
-    lo = z ? ((s < lo) ? s : lo) : lo;
-    hi = z ? ((hi < s) ? s : hi) : hi;
+    const M z = dir == zero;
+    lo = (s < lo) ? s : lo;
+    hi = (hi < s) ? s : hi;
     const M zu = z & (s - lo >= gap);
     const M zd = z & ~zu & (hi - s >= gap);
-    const M pe = p & (s > ext);
-    const M pr = p & ~pe & (ext - s >= gap);
-    const M ne = n & (s < ext);
-    const M nr = n & ~ne & (s - ext >= gap);
-    ext = (zu | zd | pe | pr | ne | nr) ? s : ext;
-    count.part = (pr | nr) ? count.part + splat(1) : count.part;
-    dir = (zu | nr) ? splat(1) : ((zd | pr) ? splat(-1) : dir);
+    const F g = dir * (s - ext);
+    const M extend = g > zero;
+    const M reverse = ~z & (g <= neg_gap);
+    ext = (zu | zd | extend | reverse) ? s : ext;
+    count.part = reverse ? count.part + splat(1) : count.part;
+    dir = zu ? splat(1) : (zd ? splat(-1) : (reverse ? -dir : dir));
   }
 };
 
@@ -326,8 +334,10 @@ void run_impl(const Plan& p, const Structure& ps, const Coefficients& c, const L
   F normals[kBlock * kNormals];
   int next_step = kBlock;  // index into normals, in steps
 
-  const F bound = splat_d(p.bound), margin = splat_d(p.margin), gap = splat_d(p.gap),
-          beta_dh = splat_d(p.beta_dh), zero = F{};
+  // The bound (> 0, validated) capped at the largest finite Real: the same test for finite y.
+  const Real bound_r = static_cast<Real>(p.bound), finite_max = kFiniteMax;
+  const F bound = splat(bound_r < finite_max ? bound_r : finite_max), margin = splat_d(p.margin),
+          gap = splat_d(p.gap), beta_dh = splat_d(p.beta_dh), zero = F{}, neg_gap = zero - gap;
   Sum s_steer{}, s_lp{}, s_hp{}, s_dl{}, s_dh{}, s_y2{}, s_psi{}, s_y{}, out_of_lane{};
   F max_abs_y = zero;
   Reversals rev{zero, zero, zero, zero, {}};
@@ -343,8 +353,9 @@ void run_impl(const Plan& p, const Structure& ps, const Coefficients& c, const L
     for (int j = 0; j < s.lat_n; ++j) y = y + splat(c.lat_v[j]) * x[s.lat_i[j]];
 #pragma GCC unroll 12
     for (int j = 0; j < s.yaw_n; ++j) psi = psi + splat(c.yaw_v[j]) * x[s.yaw_i[j]];
-    // Divergence: non-finite y or psi, or |y| beyond the bound (x - x == 0 iff x is finite).
-    const M ok = ((y - y) == zero) & ((psi - psi) == zero) & (vabs(y) <= bound);
+    // Divergence: non-finite y or psi, or |y| beyond the bound (x - x == 0 iff x is finite;
+    // |y| <= bound is false for a NaN or infinite y since bound is finite).
+    const M ok = ((psi - psi) == zero) & (vabs(y) <= bound);
     const M bad = ~ok & alive;
     if (any(bad)) {
       for (int l = 0; l < kLanes; ++l)
@@ -358,8 +369,9 @@ void run_impl(const Plan& p, const Structure& ps, const Coefficients& c, const L
     }
     // Eq. 5, gates as in gated_correction (a NaN signal switches its term on).
     const F e = y - x[s.i_y_m];
-    F u = ((e < y0) & (-e < y0)) ? zero : zero - k_y * e;
-    u = ((psi < psi0) & (-psi < psi0)) ? u : u - k_psi * psi;
+    // |e| < y0 is (e < y0 && -e < y0) for every e, NaN included (false).
+    F u = (vabs(e) < y0) ? zero : zero - k_y * e;
+    u = (vabs(psi) < psi0) ? u : u - k_psi * psi;
 
     if (k >= p.k_window) {
       const F dl = x[s.i_delta_l], dh = beta_dh * x[s.i_delta_h], steer = dl + dh;
@@ -377,7 +389,7 @@ void run_impl(const Plan& p, const Structure& ps, const Coefficients& c, const L
       if (k == p.k_window)
         rev.first(steer);
       else
-        rev.add(steer, gap);
+        rev.add(steer, gap, neg_gap);
       ++samples;
     }
 
