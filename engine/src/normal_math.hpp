@@ -91,6 +91,7 @@ typedef std::int32_t VI32 __attribute__((vector_size(8 * DRIVEPOP_LANES)));
 template <>
 struct RealTraits<VF> {
   using U = VU32;
+  using I = VI32;
   static U bits(VF x) { return (U)x; }
   static VF from(U u) { return (VF)u; }
 #if DRIVEPOP_LANES == 4
@@ -222,11 +223,10 @@ inline F poly_log(F x) {
   return e * ln2_hi + ((e * ln2_lo + r) + (s + s));
 }
 
-// cos and sin of 2 pi f for f in [0, 1).
+// cos and sin of (pi / 2) t for t in [0, 4) (t = 4 f: 2 pi f).
 template <class F>
-inline void poly_sincos_2pi(F f, F& c, F& s) {
+inline void poly_sincos_quarters(F t, F& c, F& s) {
   using T = RealTraits<F>;
-  const F t = f * T::splat(4.0);                       // exact
   const F magic = T::splat(6755399441055744.0);        // 1.5 * 2^52: rounds to the nearest integer
   const F q = (t + magic) - magic;                     // 0..4
   const F a = (t - q) * T::splat(1.5707963267948966);  // [-pi/4, pi/4]
@@ -265,10 +265,12 @@ inline void normal_pair(typename RealTraits<F>::U a, typename RealTraits<F>::U b
   using U = typename T::U;
   const U one = U{} + 0x3FF0000000000000ULL;
   const F u1 = T::splat(2.0) - T::from((a >> 12) | one);  // (0, 1]
-  const F u2 = T::from((b >> 12) | one) - T::splat(1.0);  // [0, 1)
+  // t = 4 u2 in [0, 4), u2 = x - 1 in [0, 1): 4 x - 4 is exact (x in [1, 2) has 52 fraction
+  // bits), so one multiply-add gives the bits of (x - 1) * 4.
+  const F t = T::from((b >> 12) | one) * T::splat(4.0) - T::splat(4.0);
   const F r = T::sqrt(T::splat(-2.0) * poly_log(u1));
   F c, s;
-  poly_sincos_2pi(u2, c, s);
+  poly_sincos_quarters(t, c, s);
   z0 = r * c;
   z1 = r * s;
 }
@@ -309,12 +311,19 @@ inline F poly_log_f(F x) {
   return e * ln2_hi + ((e * ln2_lo + (f * f) * q) + f);
 }
 
+// cos and sin of (pi / 2) t, t in [0, 4), for a vector F. The quadrant q = round(t) (0..4) is in
+// the low bits of t + 1.5 * 2^23; its bits select and negate as the comparisons q == 1, 2, 3
+// would (q = 4 is quadrant 0): swap sin and cos if q is odd, negate cos if q + 1 has bit 1 set
+// (q = 1, 2), sin if q has (q = 2, 3).
 template <class F>
-inline void poly_sincos_2pi_f(F f, F& c, F& s) {
+inline void poly_sincos_quarters_f(F t, F& c, F& s) {
   using T = RealTraits<F>;
-  const F t = f * T::splat(4.0f);
+  using U = typename T::U;
+  using I = typename T::I;
   const F magic = T::splat(12582912.0f);  // 1.5 * 2^23
-  const F q = (t + magic) - magic;
+  const F tm = t + magic;
+  const U qb = T::bits(tm);
+  const F q = tm - magic;
   const F a = (t - q) * T::splat(1.57079632679f);
   const F a2 = a * a;
   F ps = T::splat(1.0f / 362880.0f);  // 1/9!
@@ -328,11 +337,11 @@ inline void poly_sincos_2pi_f(F f, F& c, F& s) {
   pc = pc * a2 - T::splat(1.0f / 24.0f);
   pc = pc * a2 + T::splat(0.5f);
   const F ca = T::splat(1.0f) - a2 * pc;
-  const auto q1 = q == T::splat(1.0f), q2 = q == T::splat(2.0f), q3 = q == T::splat(3.0f);
-  const auto swap = q1 | q3;
-  const F c0 = swap ? sa : ca, s0 = swap ? ca : sa;
-  c = (q1 | q2) ? -c0 : c0;
-  s = (q2 | q3) ? -s0 : s0;
+  const I swap = (I)(qb << 31);  // sign bit: q odd
+  const F c0 = (swap < I{}) ? sa : ca, s0 = (swap < I{}) ? ca : sa;
+  const U sign = U{} + 0x80000000U;
+  c = T::from(T::bits(c0) ^ (((qb + 1) << 30) & sign));
+  s = T::from(T::bits(s0) ^ ((qb << 30) & sign));
 }
 
 // Two standard normals from the high 32 bits of two 64-bit generator words.
@@ -341,11 +350,11 @@ inline void normal_pair_f(typename RealTraits<F>::U a, typename RealTraits<F>::U
   using T = RealTraits<F>;
   using U = typename T::U;
   const U one = U{} + 0x3F800000U;
-  const F u1 = T::splat(2.0f) - T::from((a >> 9) | one);  // (0, 1]
-  const F u2 = T::from((b >> 9) | one) - T::splat(1.0f);  // [0, 1)
+  const F u1 = T::splat(2.0f) - T::from((a >> 9) | one);                  // (0, 1]
+  const F t = T::from((b >> 9) | one) * T::splat(4.0f) - T::splat(4.0f);  // 4 u2, exactly
   const F r = T::sqrt(T::splat(-2.0f) * poly_log_f(u1));
   F c, s;
-  poly_sincos_2pi_f(u2, c, s);
+  poly_sincos_quarters_f(t, c, s);
   z0 = r * c;
   z1 = r * s;
 }
