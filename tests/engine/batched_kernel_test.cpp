@@ -66,6 +66,13 @@ std::vector<Case> cases() {
                 Environment{},
                 so,
                 {{0.48, 1.0, 0, 0, 0.5, 0.0552, 0.0}, {0.2, 0.5, 0.3, 0.2, 0.5, 0.05, 0.1}}});
+  // A four-state vehicle other than the thesis vehicle's structure with a deterministic gust
+  // (the general unrolled step with the gust's input; the thesis cases take the tighter one).
+  cs.push_back({"bicycle, sine gust",
+                Vehicle::bicycle(BicycleParams{}),
+                sine,
+                so,
+                {{0.3, 0.9, 0.2, 0.1, 0.4, 0.08, 0.1}, {0.5, 1.1, 0.0, 0.0, 0.3, 0.05, 0.0}}});
   return cs;
 }
 
@@ -163,6 +170,24 @@ TEST(BatchedKernel, DivergenceIsFlaggedAtTheScalarKernelsTime) {
       EXPECT_TRUE(got[i].diverged);
       EXPECT_EQ(got[i].diverged_at_s, ref[i].diverged_at_s);
       EXPECT_GT(got[i].diverged_at_s, 0.0);
+    }
+  }
+  // A bound beyond float range (finite: validated): double state flags as the scalar kernel
+  // does; float state rounds the bound to infinity and must still flag every run once its y or
+  // psi is no longer finite, later than at the default 100 ft.
+  Case far = c;
+  far.so.divergence_bound_ft = 1e50;  // float: 3.4e38 at most
+  const auto ref_far = run(ScalarKernel(), far, r);
+  for (KernelPath path : paths()) {
+    const auto got = run(BatchedKernel(path), far, r);
+    const auto got_f = run(BatchedKernel(path), with_precision(far, Precision::kFloat), r);
+    for (std::size_t i = 0; i < ref_far.size(); ++i) {
+      ASSERT_TRUE(ref_far[i].diverged);
+      EXPECT_GT(ref_far[i].diverged_at_s, ref[i].diverged_at_s);
+      EXPECT_TRUE(got[i].diverged);
+      EXPECT_EQ(got[i].diverged_at_s, ref_far[i].diverged_at_s);
+      EXPECT_TRUE(got_f[i].diverged);
+      EXPECT_GT(got_f[i].diverged_at_s, ref[i].diverged_at_s);
     }
   }
   // A stable run sharing a lane group with diverging ones is untouched by them.
