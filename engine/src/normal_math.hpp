@@ -195,15 +195,14 @@ template <class F>
 inline F poly_log(F x) {
   using T = RealTraits<F>;
   using U = typename T::U;
-  const U b = T::bits(x);
-  const U ex = b >> 52;  // biased exponent (sign bit is 0)
-  F m = T::from((b & (U{} + 0x000FFFFFFFFFFFFFULL)) | (U{} + 0x3FF0000000000000ULL));  // [1, 2)
-  // exponent as a double, exactly: 2^52 + ex has ex in its low mantissa bits.
-  F e = T::from(ex | (U{} + 0x4330000000000000ULL)) - T::splat(4503599627370496.0);
-  const auto big = m > T::splat(1.4142135623730951);
-  m = big ? m * T::splat(0.5) : m;
-  e = big ? e + T::splat(1.0) : e;
-  e = e - T::splat(1023.0);
+  // x = 2^(ex - 1023) m0, m0 in [1, 2); m = m0 / 2 and e = ex - 1022 if m0 > sqrt(2) (the
+  // double 0x3FF6A09E667F3BCD), else m = m0 and e = ex - 1023, so m is in [sqrt(1/2), sqrt(2)].
+  // Adding 2^52 - (fraction of sqrt(2) + 1) to x's bits carries into the exponent exactly when
+  // m0 > sqrt(2): the exponent field is then e + 1023 and the fraction, moved back, m's.
+  const U b = T::bits(x) + (U{} + 0x00095F619980C432ULL);
+  const F m = T::from((b & (U{} + 0x000FFFFFFFFFFFFFULL)) + (U{} + 0x3FE6A09E667F3BCEULL));
+  // the exponent as a double, exactly: 2^52 + (e + 1023) has e + 1023 in its low mantissa bits.
+  const F e = T::from((b >> 52) | (U{} + 0x4330000000000000ULL)) - T::splat(4503599627371519.0);
   const F f = m - T::splat(1.0);  // exact (Sterbenz)
   const F s = f / (f + T::splat(2.0));
   const F z = s * s;
@@ -285,14 +284,11 @@ template <class F>
 inline F poly_log_f(F x) {
   using T = RealTraits<F>;
   using U = typename T::U;
-  const U b = T::bits(x);
-  const U ex = b >> 23;  // biased exponent (sign bit is 0)
-  F m = T::from((b & (U{} + 0x007FFFFFU)) | (U{} + 0x3F800000U));  // [1, 2)
-  F e = T::from(ex | (U{} + 0x4B000000U)) - T::splat(8388608.0f);  // exactly, as above
-  const auto big = m > T::splat(1.41421356f);
-  m = big ? m * T::splat(0.5f) : m;
-  e = big ? e + T::splat(1.0f) : e;
-  e = e - T::splat(127.0f);
+  // As in poly_log: m = m0 / 2, e = ex - 126 if m0 > sqrt(2) (the float 0x3FB504F3), else
+  // m = m0, e = ex - 127, by one integer addition that carries into the exponent exactly then.
+  const U b = T::bits(x) + (U{} + 0x004AFB0CU);
+  const F m = T::from((b & (U{} + 0x007FFFFFU)) + (U{} + 0x3F3504F4U));
+  const F e = T::from((b >> 23) | (U{} + 0x4B000000U)) - T::splat(8388735.0f);  // exactly
   const F f = m - T::splat(1.0f);  // [sqrt(1/2) - 1, sqrt(2) - 1]
   // log(1 + f) = f + f^2 q(f), q of degree 8: a Chebyshev fit of degree 9 to log1p(f) / f on
   // this interval, in monomials (max relative error 1.2e-8; 1.7e-7 in float arithmetic). No

@@ -6,8 +6,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <numbers>
 #include <vector>
+
+#include "../../engine/src/normal_math.hpp"  // the polynomial log (internal header)
 
 using namespace drivepop::engine;
 
@@ -59,6 +63,49 @@ TEST(NormalStream, MatchesLibmBoxMullerOnTheSameWords) {
     worst = std::max(worst, std::abs(normals() - r * std::sin(th)));
   }
   EXPECT_LT(worst, 1e-13);
+}
+
+// The logs' range reduction (one integer addition that carries into the exponent when the
+// mantissa exceeds sqrt(2)) at its edges: the mantissas next to sqrt(2)'s in every binade of
+// (2^-60, 1], double and float, against libm.
+TEST(PolyLog, AgreesWithLibmNextToTheRangeReductionsEdge) {
+  double worst = 0, worst_f = 0;
+  for (int binade = 1; binade <= 60; ++binade)
+    for (std::int64_t d = -4; d <= 4; ++d) {
+      const std::uint64_t b = (static_cast<std::uint64_t>(1023 - binade) << 52) +
+                              0x6A09E667F3BCDULL + static_cast<std::uint64_t>(d);
+      double x;
+      std::memcpy(&x, &b, sizeof x);
+      worst = std::max(worst, std::abs(poly_log(x) - std::log(x)) / std::abs(std::log(x)));
+      const std::uint32_t bf = (static_cast<std::uint32_t>(127 - binade) << 23) + 0x3504F3U +
+                               static_cast<std::uint32_t>(static_cast<std::int32_t>(d));
+      float xf;
+      std::memcpy(&xf, &bf, sizeof xf);
+      const double ref = std::log(static_cast<double>(xf));
+      worst_f =
+          std::max(worst_f, std::abs(static_cast<double>(poly_log_f(xf)) - ref) / std::abs(ref));
+    }
+  EXPECT_LT(worst, 1e-15);
+  EXPECT_LT(worst_f, 1.7e-7);
+}
+
+// The float log of every u1 the float Box-Muller can draw (2 - x for the 2^23 floats x in [1, 2))
+// within the 1.7e-7 relative that normal_math.hpp documents (and exact at u1 = 1).
+TEST(PolyLog, FloatLogOfEveryFloatUniformWithinItsDocumentedAccuracy) {
+  double worst = 0;
+  for (std::uint32_t k = 0; k < (1U << 23); ++k) {
+    const std::uint32_t xb = 0x3F800000U | k;
+    float x;
+    std::memcpy(&x, &xb, sizeof x);
+    const float u1 = 2.0F - x;
+    const double ref = std::log(static_cast<double>(u1));
+    const double got = poly_log_f(u1);
+    if (ref == 0.0)
+      EXPECT_EQ(got, 0.0);
+    else
+      worst = std::max(worst, std::abs(got - ref) / std::abs(ref));
+  }
+  EXPECT_LT(worst, 1.7e-7);
 }
 
 TEST(NormalStream, IsAPureFunctionOfKeyAndStream) {
