@@ -45,7 +45,7 @@ struct SweepCliOptions {
   std::optional<std::string> adaptation;
   std::size_t block_drivers = 0;
   bool resume = false, force = false;
-  bool no_stability = false;
+  bool stability = false;
 };
 
 std::atomic<int> g_interrupted{0};  // the signal that asked to stop, 0: none
@@ -121,9 +121,10 @@ void add_sweep_options(CLI::App* sub, SweepCliOptions& o) {
                 "and drivepop version; refused naming what differs)");
   sub->add_flag("--force", o.force,
                 "Replace an existing OUT (once this sweep completes) or discard OUT.part");
-  sub->add_flag("--no-stability", o.no_stability,
-                "Do not add /stability (margins and limit cycles of every pair, computed at the "
-                "finish; docs/stability.md) to OUT");
+  sub->add_flag("--stability", o.stability,
+                "Also add /stability to OUT: the margins and limit cycles of every pair, "
+                "computed at the finish (docs/stability.md; about 80 us of CPU a pair, nearly "
+                "doubling the default study's time, and held in memory until written)");
 }
 
 void install_stop_handlers() {
@@ -283,7 +284,7 @@ void run_sweep_command(SweepCliOptions& o, const CLI::App* sub) {
   so.resume = o.resume;
   so.force = o.force;
   double stability_s = -1.0;  // stays < 0 without /stability
-  if (!o.no_stability) so.finish_groups = stability_writer(s, drivers, stability_s);
+  if (o.stability) so.finish_groups = stability_writer(s, drivers, stability_s);
   if (!o.quiet) {
     std::fprintf(stderr,
                  "drivepop sweep: %s: %zu variants x %zu drivers x %lld replicates = %zu runs, "

@@ -178,16 +178,18 @@ int interrupt(pid_t pid, const std::string& file, std::chrono::milliseconds afte
 }  // namespace
 
 TEST_F(SweepCli, SweepKilledAtSeveralPointsAndResumedEqualsTheUninterruptedOne) {
-  // 300 drivers x 6 variants x 400 s (7.2e7 steps, blocks of 10 drivers): seconds on two
-  // cores, several times longer than the three sessions it is interrupted in.
+  // 300 drivers x 6 variants x 3000 s (5.4e8 steps, blocks of 10 drivers): about 2 s on two
+  // quiet cores with the float kernel (2.5e8 steps/s), longer than the three sessions it is
+  // interrupted in (0.15 + 0.6 + 0.4 s); at 400 s the sweep finished before the second kill.
   const std::string cfg =
       file("k.toml",
-           "seed = 3\n[simulation]\nwarmup_s = 5.0\nduration_s = 395.0\n[population]\nn = 300\n"
+           "seed = 3\n[simulation]\nwarmup_s = 5.0\nduration_s = 2995.0\n[population]\nn = 300\n"
            "[[sweep.axis]]\nparameter = \"vehicle.speed_ft_per_s\"\nstart = 40.0\nstop = 120.0\n"
            "count = 6\n");
   const std::string ref = path("ref.h5"), out = path("k.h5"), part = out + ".part";
-  ASSERT_EQ(run("sweep -q " + cfg + " --out " + ref).status, 0);
-  const std::vector<std::string> args = {cfg, "-q", "--out", out, "--block-drivers", "10"};
+  ASSERT_EQ(run("sweep -q --stability " + cfg + " --out " + ref).status, 0);
+  const std::vector<std::string> args = {cfg, "-q", "--stability", "--out", out, "--block-drivers",
+                                         "10"};
   std::vector<std::string> resume = args;
   resume.push_back("--resume");
   // SIGKILL early (during the first blocks), SIGKILL later, SIGTERM (clean stop, exit 143).
@@ -208,7 +210,7 @@ TEST_F(SweepCli, SweepKilledAtSeveralPointsAndResumedEqualsTheUninterruptedOne) 
   ASSERT_TRUE(WIFEXITED(st));
   EXPECT_EQ(WEXITSTATUS(st), 143);
   EXPECT_FALSE(fs::exists(out));
-  r = run("sweep -q " + cfg + " --out " + out + " --resume");
+  r = run("sweep -q --stability " + cfg + " --out " + out + " --resume");
   ASSERT_EQ(r.status, 0) << r.out;
   EXPECT_FALSE(fs::exists(part));
   const ResultsReader a(out), b(ref);
@@ -237,13 +239,14 @@ TEST_F(SweepCli, SweepFileStabilityIsTheStabilityCommandsBitForBit) {
            "adaptation = \"crossover\"\n[[sweep.axis]]\nparameter = \"vehicle.speed_ft_per_s\"\n"
            "values = [50.0, 110.0]\n[[sweep.axis]]\nparameter = \"vehicle.gain_scale\"\n"
            "values = [0.0006, 0.0012, 0.0024]\n");
-  Result r = run("sweep -q " + cfg + " --threads 2 --block-drivers 7 --out " + path("sw.h5"));
+  Result r =
+      run("sweep -q " + cfg + " --stability --threads 2 --block-drivers 7 --out " + path("sw.h5"));
   ASSERT_EQ(r.status, 0) << r.out;
   EXPECT_NE(r.out.find("/stability of 360 pairs"), std::string::npos) << r.out;
   r = run("stability " + cfg + " --threads 1 --out " + path("st.h5"));
   ASSERT_EQ(r.status, 0) << r.out;
   drivepop::test::expect_same_stability(path("sw.h5"), path("st.h5"));
-  r = run("sweep -q " + cfg + " --no-stability --out " + path("none.h5"));
+  r = run("sweep -q " + cfg + " --out " + path("none.h5"));  // without --stability
   ASSERT_EQ(r.status, 0) << r.out;
   EXPECT_EQ(r.out.find("/stability"), std::string::npos) << r.out;
   EXPECT_FALSE(drivepop::analysis::h5::File::open(path("none.h5")).root().exists("stability"));

@@ -113,7 +113,8 @@ class SweepMpi : public ::testing::Test {
   }
   std::string path(const std::string& n) { return (dir_ / n).string(); }
   std::string args(const std::string& out, const std::string& extra = "") {
-    return "sweep -q " + path("c.toml") + " --block-drivers 7 --out " + path(out) + " " + extra;
+    return "sweep -q --stability " + path("c.toml") + " --block-drivers 7 --out " + path(out) +
+           " " + extra;
   }
   fs::path dir_;
 };

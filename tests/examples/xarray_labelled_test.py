@@ -46,7 +46,8 @@ def main():
     cfg_path, path = os.path.join(work, "grid.toml"), os.path.join(work, "grid.h5")
     with open(cfg_path, "w") as f:
         f.write(CONFIG)
-    subprocess.run([drivepop, "sweep", cfg_path, "--quiet", "--force", "--out", path], check=True,
+    subprocess.run([drivepop, "sweep", cfg_path, "--quiet", "--force", "--stability", "--out", path],
+                   check=True,
                    stdout=subprocess.DEVNULL)
     cfg = tomllib.loads(CONFIG)
     axes = [a["parameter"] for a in cfg["sweep"]["axis"]]
