@@ -11,6 +11,7 @@
 #include "drivepop/analysis/io/results.hpp"
 #include "drivepop/population/model.hpp"
 #include "drivepop/population/model_file.hpp"
+#include "drivepop/population/predictive.hpp"
 
 namespace drivepop::app {
 
@@ -28,6 +29,7 @@ struct FitCommand {
   std::vector<std::string> force;
   int threads = 0;
   bool overwrite = false;
+  bool loso = false;
 };
 }  // namespace
 
@@ -40,7 +42,12 @@ void add_fit(CLI::App& root) {
   sub->add_option("--subjects", o->subjects,
                   "Subject CSV with columns k_y,k_psi,y0,psi0,ms_delta_h,ms_y_m (optional "
                   "model|subject|id and tau); default: the thesis's Table 4");
-  sub->add_option("--out", o->out, "Model file to write (TOML)")->required();
+  sub->add_option("--out", o->out, "Model file to write (TOML); required unless --loso");
+  sub->add_flag("--loso", o->loso,
+                "Leave-one-subject-out predictive check: fit on all subjects but one, score the "
+                "held-out one (log predictive density, PIT) for AICc and each forced family x "
+                "Schafer-Strimmer, loo_cv, no shrinkage, independence; print the table (with "
+                "--out, then fit and write the model as usual)");
   sub->add_option("--seed", o->seed, "Bootstrap seed")->check(seed_value())->capture_default_str();
   sub->add_flag("--overwrite", o->overwrite,
                 "Replace --out if it exists (fit's --force chooses families)");
@@ -62,7 +69,8 @@ void add_fit(CLI::App& root) {
   sub->add_option("--threads", o->threads, "Worker threads (0: all cores)")->capture_default_str();
   sub->callback([o, sub] {
     const auto gc = thread_limit(o->threads);
-    check_output_path("--out", o->out, {o->subjects}, o->overwrite);
+    if (!o->loso || !o->out.empty())
+      check_output_path("--out", o->out, {o->subjects}, o->overwrite);
     population::FitOptions f;
     f.seed = o->seed;
     f.bootstrap_resamples = o->bootstrap;
@@ -96,6 +104,13 @@ void add_fit(CLI::App& root) {
     const population::Subjects subjects = o->subjects.empty()
                                               ? population::carson1975_subjects()
                                               : population::read_subjects_csv(o->subjects);
+    if (o->loso) {
+      const auto check = population::leave_one_subject_out(
+          subjects, population::standard_predictive_models(subjects, f.marginal.candidates));
+      std::cout << population::format_predictive_report(check);
+      if (o->out.empty()) return;
+      std::cout << "\n";
+    }
     population::PopulationModel m = population::fit_population(subjects, f);
     m.software_version = DRIVEPOP_VERSION;
     std::cout << population::format_fit_report(m);
