@@ -5,9 +5,11 @@
 #include <cstdarg>
 #include <cstdio>
 #include <limits>
+#include <numbers>
 #include <sstream>
 #include <stdexcept>
 
+#include <boost/math/quadrature/gauss_kronrod.hpp>
 #include <boost/math/special_functions/erf.hpp>
 
 #include "drivepop/engine/parallel.hpp"
@@ -110,6 +112,23 @@ double copula_log_density(const Eigen::MatrixXd& r, const MarginalPart& part) {
   return out;
 }
 
+// P(X <= h, Y <= k) for standard normals with correlation rho, by Plackett's identity
+// d/dr Phi_2 = phi_2: Phi(h) Phi(k) + (1 / 2 pi) int_0^asin(rho) exp(-(h^2 + k^2 -
+// 2 h k sin t) / (2 cos^2 t)) dt, a smooth integrand on a finite interval (adaptive
+// Gauss-Kronrod).
+double bivariate_normal_cdf(double h, double k, double rho) {
+  if (h == -kInf || k == -kInf) return 0.0;
+  rho = std::clamp(rho, -1.0, 1.0);
+  const auto f = [&](double t) {
+    const double c = std::cos(t);
+    if (c <= 0.0) return 0.0;
+    return std::exp(-(h * h + k * k - 2.0 * h * k * std::sin(t)) / (2.0 * c * c));
+  };
+  const double integral = boost::math::quadrature::gauss_kronrod<double, 31>::integrate(
+      f, 0.0, std::asin(rho), 15, 1e-13);
+  return std::clamp(norm_cdf(h) * norm_cdf(k) + integral / (2.0 * std::numbers::pi), 0.0, 1.0);
+}
+
 }  // namespace
 
 double zero_probability(const Marginal& m, ZeroProbability rule) {
@@ -125,6 +144,9 @@ double gaussian_orthant(const Eigen::VectorXd& b, const Eigen::MatrixXd& s) {
     throw std::invalid_argument("gaussian_orthant: covariance is not " + std::to_string(d) + "x" +
                                 std::to_string(d));
   if (d == 1) return norm_cdf(b(0) / std::sqrt(s(0, 0)));
+  if (d == 2)
+    return bivariate_normal_cdf(b(0) / std::sqrt(s(0, 0)), b(1) / std::sqrt(s(1, 1)),
+                                s(0, 1) / std::sqrt(s(0, 0) * s(1, 1)));
   const Eigen::LLT<Eigen::MatrixXd> llt(s);
   if (llt.info() != Eigen::Success)
     throw std::invalid_argument("gaussian_orthant: covariance is not positive definite");
@@ -169,8 +191,10 @@ VectorScore score_vector(const PopulationModel& m, std::span<const double> x,
                                   fmt(x[j]) + " violates finite and >= 0");
   VectorScore s;
   const MarginalPart part = score_marginals(m, x, rule, s);
+  // The zeros' log p are reported per coordinate but enter the joint only through the
+  // copula's orthant probability (which is prod p under independence).
   double total = 0.0;
-  for (double v : s.log_marginal) total += v;
+  for (Eigen::Index j : part.positive) total += s.log_marginal[static_cast<std::size_t>(j)];
   if (total == -kInf) {
     s.log_density = -kInf;
     return s;

@@ -38,9 +38,12 @@ enum class ZeroProbability {
 double zero_probability(const Marginal& m, ZeroProbability rule);
 
 struct VectorScore {
-  double log_density = 0.0;                     // log f(x) as above (may be -inf, never NaN)
-  std::array<double, kNumFree> log_marginal{};  // per coordinate: log(1-p)+log f_j, or log p
+  double log_density = 0.0;  // log f(x) as above (may be -inf, never NaN)
+  // Per coordinate: log(1 - p) + log f_j(x_j), or log p for a zero (reported; the zeros enter
+  // log_density through the copula's orthant probability, not through this term).
+  std::array<double, kNumFree> log_marginal{};
   // PIT per coordinate: p + (1 - p) F(x) for x > 0; p / 2 (the mid-PIT of the atom) for x = 0.
+  // It rounds to 1 when x lies so far in the fitted tail that 1 - F(x) < 2^-53.
   std::array<double, kNumFree> pit{};
 };
 
@@ -49,9 +52,9 @@ struct VectorScore {
 VectorScore score_vector(const PopulationModel& m, std::span<const double> x,
                          ZeroProbability rule = ZeroProbability::kFitted);
 
-// P(Y <= b) for Y ~ N(0, S), S positive definite (d >= 1). d = 1 exactly; d >= 2 by Genz's
-// separation of variables on a fixed rank-1 lattice (deterministic; for d = 2 the midpoint
-// rule in one variable on 8192 points).
+// P(Y <= b) for Y ~ N(0, S), S positive definite (d >= 1). d = 1 exactly; d = 2 by
+// Plackett's identity integrated by adaptive Gauss-Kronrod (to ~1e-13); d >= 3 by Genz's
+// separation of variables on a fixed rank-1 lattice of 16384 points (deterministic, ~1e-4).
 double gaussian_orthant(const Eigen::VectorXd& b, const Eigen::MatrixXd& s);
 
 // A model variant to compare: a name and the options fit_population uses on each fold.
