@@ -12,6 +12,7 @@
 #include "drivepop/engine/stability.hpp"
 #include "drivepop/engine/vehicle.hpp"
 #include "drivepop/population/model_file.hpp"
+#include "drivepop/population/predictive.hpp"
 #include "drivepop/population/sampler.hpp"
 
 #include "../app/run_binary.hpp"
@@ -143,4 +144,30 @@ TEST_F(Cli, SampleWritesNothingWhenDrawsAreUnresolved) {
     EXPECT_FALSE(fs::exists(out.string() + ".part")) << ext;
   }
   fs::remove(model);
+}
+
+// --loso prints the library's leave-one-subject-out report (the text of
+// format_predictive_report on the same subjects) and writes nothing without --out; with --out
+// the model is fitted and written as usual.
+TEST_F(Cli, LeaveOneOutPrintsTheLibrarysReport) {
+  const auto model = tmp("loso_model.toml");
+  fs::remove(model);
+  auto r = run("fit --loso --families lognormal gamma");
+  ASSERT_EQ(r.status, 0) << r.out;
+  const auto subjects = dp::carson1975_subjects();
+  const std::vector<dp::Family> families = {dp::Family::kLognormal, dp::Family::kGamma};
+  const auto check =
+      dp::leave_one_subject_out(subjects, dp::standard_predictive_models(subjects, families));
+  EXPECT_NE(r.out.find(dp::format_predictive_report(check)), std::string::npos) << r.out;
+  EXPECT_EQ(check.models.size(), 12U);
+  EXPECT_NE(r.out.find("lognormal + loo_cv"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("wrote"), std::string::npos) << r.out;
+  r = run("fit --loso --families lognormal gamma --bootstrap 0 --out " + model.string());
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("Decision"), std::string::npos) << r.out;
+  EXPECT_NO_THROW(dp::read_model_file(model.string()));
+  r = run("fit --bootstrap 0");  // neither --out nor --loso: a bad command line
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("--out = \"\" violates: a file name is required"), std::string::npos)
+      << r.out;
 }
