@@ -210,8 +210,10 @@ TEST(Predictive, GaussianOrthantMatchesClosedForms) {
 
 TEST(Predictive, TableFourLeaveOneOutIsThreadIndependentWithPitInsideTheUnitInterval) {
   const auto subjects = dp::carson1975_subjects();
-  const auto models = dp::standard_predictive_models(subjects);
-  ASSERT_EQ(models.size(), 24U);
+  // Two candidate families keep it short (12 models; `drivepop fit --loso` runs all 24).
+  const auto models =
+      dp::standard_predictive_models(subjects, {dp::Family::kLognormal, dp::Family::kLognormal3});
+  ASSERT_EQ(models.size(), 12U);
   EXPECT_EQ(models[0].name, "aicc + schafer_strimmer");
   dp::PredictiveCheck one, two;
   tbb::task_arena(1).execute([&] { one = dp::leave_one_subject_out(subjects, models); });
