@@ -208,7 +208,8 @@ TEST(Predictive, GaussianOrthantMatchesClosedForms) {
               1e-9);
 }
 
-TEST(Predictive, TableFourLeaveOneOutIsThreadIndependentWithPitInsideTheUnitInterval) {
+// "Threads" in the name: scripts/test.sh runs it in the tsan stage (-R ...Threads...).
+TEST(Predictive, TableFourLeaveOneOutSameOnOneAndTwoThreadsPitInsideTheUnitInterval) {
   const auto subjects = dp::carson1975_subjects();
   // Two candidate families keep it short (12 models; `drivepop fit --loso` runs all 24).
   const auto models =
