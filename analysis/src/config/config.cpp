@@ -181,6 +181,26 @@ class NodeReader {
     fail(n, key + " = \"" + s + "\" violates " + rule);
   }
 
+  // A non-empty array of distinct strings, each one of `allowed`.
+  std::vector<std::string> choices(const toml::node& n, const std::string& key,
+                                   const std::vector<std::string_view>& allowed) const {
+    auto arr = n.as_array();
+    if (!arr || arr->empty()) fail(n, key + " = " + describe(n) + " violates non-empty array");
+    std::vector<std::string> out;
+    for (const auto& e : *arr) {
+      std::string v = string(e, key);
+      if (std::find(allowed.begin(), allowed.end(), v) == allowed.end()) {
+        std::string rule = "one of";
+        for (auto a : allowed) rule += " \"" + std::string(a) + "\"";
+        fail(e, key + " = \"" + v + "\" violates " + rule);
+      }
+      if (std::find(out.begin(), out.end(), v) != out.end())
+        fail(e, key + " = \"" + v + "\" violates: each name at most once");
+      out.push_back(std::move(v));
+    }
+    return out;
+  }
+
   bool boolean(const toml::node& n, const std::string& key) const {
     auto b = n.as_boolean();
     if (!b) fail(n, key + " = " + describe(n) + " violates type boolean");
@@ -204,6 +224,21 @@ VehicleModel parse_vehicle_model(std::string_view m) {
   return m == "carson"    ? VehicleModel::kCarson
          : m == "bicycle" ? VehicleModel::kBicycle
                           : VehicleModel::kDoubleIntegrator;
+}
+
+std::string toml_list(const std::vector<std::string>& v) {
+  std::string out = "[";
+  for (std::size_t i = 0; i < v.size(); ++i) out += (i ? ", " : "") + toml_quote(v[i]);
+  return out + "]";
+}
+
+SettingKey sensitivity_integer(std::string_view key, std::int64_t SensitivityConfig::*field,
+                               std::int64_t min) {
+  return {key,
+          [field, min](const NodeReader& r, const toml::node& n, const std::string& k, Config& c) {
+            c.sensitivity.*field = r.integer(n, k, min);
+          },
+          [field](const Config& c) { return std::to_string(c.sensitivity.*field); }};
 }
 
 const std::vector<SettingKey>& settings() {
@@ -272,6 +307,31 @@ const std::vector<SettingKey>& settings() {
          c.sweep_combine = r.choice(n, k, {"factorial", "zip"});
        },
        [](const Config& c) { return toml_quote(c.sweep_combine); }},
+      {"sensitivity.outputs",
+       [](const R& r, const N& n, const std::string& k, Config& c) {
+         c.sensitivity.outputs = r.choices(n, k, sensitivity_output_names());
+       },
+       [](const Config& c) { return toml_list(c.sensitivity.outputs); }},
+      {"sensitivity.drivers",
+       [](const R& r, const N& n, const std::string& k, Config& c) {
+         c.sensitivity.drivers = r.choices(n, k, sensitivity_driver_names());
+       },
+       [](const Config& c) { return toml_list(c.sensitivity.drivers); }},
+      sensitivity_integer("sensitivity.permutations", &SensitivityConfig::permutations, 2),
+      sensitivity_integer("sensitivity.outer", &SensitivityConfig::outer, 1),
+      sensitivity_integer("sensitivity.inner", &SensitivityConfig::inner, 2),
+      sensitivity_integer("sensitivity.variance_samples", &SensitivityConfig::variance_samples, 2),
+      sensitivity_integer("sensitivity.sobol_samples", &SensitivityConfig::sobol_samples, 2),
+      sensitivity_integer("sensitivity.replicates", &SensitivityConfig::replicates, 2),
+      {"sensitivity.target_width",
+       [](const R& r, const N& n, const std::string& k, Config& c) {
+         const double v = r.finite_number(n, k);
+         if (!(v > 0.0)) r.fail(n, k + " = " + NodeReader::describe(n) + " violates > 0");
+         c.sensitivity.target_width = v;
+       },
+       [](const Config& c) { return fmt(c.sensitivity.target_width); }},
+      sensitivity_integer("sensitivity.max_runs", &SensitivityConfig::max_runs, 1),
+      sensitivity_integer("sensitivity.bootstrap", &SensitivityConfig::bootstrap, 10),
   };
   return keys;
 }
@@ -312,8 +372,14 @@ class Parser {
         if (!arr || !arr->is_array_of_tables())
           r_.fail(v, "sweep.axis violates: use [[sweep.axis]] tables");
         for (const auto& e : *arr) c.sweep_axes.push_back(axis(*e.as_table()));
+      } else if (key == "sensitivity.input") {
+        auto arr = v.as_array();
+        if (!arr || !arr->is_array_of_tables())
+          r_.fail(v, "sensitivity.input violates: use [[sensitivity.input]] tables");
+        for (const auto& e : *arr) c.sensitivity.inputs.push_back(input(c, *e.as_table()));
       } else if (auto sub = v.as_table()) {
         if (!prefix.empty() || !is_section(key)) r_.fail(v, "unknown key '" + key + "'");
+        if (key == "sensitivity") c.sensitivity.given = true;
         table(c, *sub, key);
       } else {
         leaf(c, key, v);
@@ -324,7 +390,7 @@ class Parser {
  private:
   static bool is_section(std::string_view key) {
     for (std::string_view s : {"simulation", "vehicle", "gust", "make_work", "reference_drift",
-                               "lane", "population", "sweep", "measures"})
+                               "lane", "population", "sweep", "measures", "sensitivity"})
       if (key == s) return true;
     return false;
   }
@@ -382,10 +448,56 @@ class Parser {
     return a;
   }
 
+  // One [[sensitivity.input]]: parameter (a numeric vehicle.* or gust.* key), low < high.
+  SensitivityInput input(const Config& c, const toml::table& t) {
+    SensitivityInput in;
+    bool have_low = false, have_high = false;
+    for (const auto& [k, v] : t) {
+      const std::string key = "sensitivity.input." + std::string(k.str());
+      if (k == "parameter") {
+        in.parameter = r_.string(v, key);
+        const bool physical =
+            in.parameter.rfind("vehicle.", 0) == 0 || in.parameter.rfind("gust.", 0) == 0;
+        if (!find_numeric(in.parameter) || !physical)
+          r_.fail(v, key + " = \"" + in.parameter +
+                         "\" violates: a numeric vehicle.* or gust.* configuration key");
+      } else if (k == "low") {
+        in.low = r_.finite_number(v, key), have_low = true;
+      } else if (k == "high") {
+        in.high = r_.finite_number(v, key), have_high = true;
+      } else {
+        r_.fail(v, "unknown key '" + key + "'");
+      }
+    }
+    if (in.parameter.empty())
+      r_.fail(t, "sensitivity.input violates: each input needs 'parameter'");
+    if (!have_low || !have_high)
+      r_.fail(t, "sensitivity.input '" + in.parameter + "' violates: needs 'low' and 'high'");
+    if (!(in.low < in.high))
+      r_.fail(t, "sensitivity.input '" + in.parameter + "' low = " + fmt(in.low) +
+                     ", high = " + fmt(in.high) + " violates low < high");
+    for (const auto& other : c.sensitivity.inputs)
+      if (other.parameter == in.parameter)
+        r_.fail(t,
+                "sensitivity.input '" + in.parameter + "' violates: each parameter at most once");
+    in.origin = r_.loc(t);
+    return in;
+  }
+
   NodeReader r_;
 };
 
 }  // namespace
+
+std::vector<std::string_view> sensitivity_output_names() {
+  return {"sdlp",         "lane_exceed_frac", "ms_steer",       "ms_lat",
+          "ms_yaw",       "ms_delta_l",       "max_abs_lat",    "srr",
+          "lin_max_real", "phase_margin_deg", "gain_margin_db", "delay_margin_s"};
+}
+
+std::vector<std::string_view> sensitivity_driver_names() {
+  return {"k_y", "k_psi", "y0", "psi0", "ms_delta_h", "ms_y_m"};
+}
 
 Config parse_config(std::string_view text, std::string_view source) {
   toml::table t;
@@ -515,6 +627,32 @@ void validate_values(const Config& c) {
             std::to_string(c.sweep_axes.front().values.size()) + ")");
 }
 
+// Each [[sensitivity.input]] acts in this configuration and both ends of its range are valid
+// values of the key.
+void validate_sensitivity(const Config& c) {
+  for (const auto& in : c.sensitivity.inputs) {
+    if (!key_is_active(c, in.parameter))
+      throw std::invalid_argument(in.origin + ": sensitivity.input '" + in.parameter +
+                                  "' violates: " +
+                                  (in.parameter.rfind("vehicle.", 0) == 0
+                                       ? "not a parameter of vehicle.model = \"" +
+                                             std::string(to_string(c.vehicle.model)) + "\""
+                                       : std::string("does nothing with gust.kind = \"") +
+                                             engine::to_string(c.environment.gust.kind) + "\""));
+    for (const double v : {in.low, in.high}) {
+      Config at = c;
+      set_numeric(at, in.parameter, v);
+      try {
+        validate_values(at);
+      } catch (const std::invalid_argument& e) {
+        throw std::invalid_argument(in.origin + ": sensitivity.input '" + in.parameter +
+                                    "' range [" + fmt(in.low) + ", " + fmt(in.high) +
+                                    "] violates: at " + fmt(v) + ": " + e.what());
+      }
+    }
+  }
+}
+
 void validate_active(const Config& c) {
   for (const auto& entry : c.origin) {
     const std::string& key = entry.first;  // (clang 14 cannot capture structured bindings)
@@ -583,6 +721,7 @@ void validate(const Config& c) {
     throw std::invalid_argument(located == e.what() ? origin_of(c, "") + ": " + located : located);
   }
   validate_active(c);
+  validate_sensitivity(c);
 }
 
 bool key_is_active(const Config& c, std::string_view key) {
@@ -602,6 +741,7 @@ bool key_is_active(const Config& c, std::string_view key) {
         return key == "gust.sine_amplitude_deg" || key == "gust.sine_freq_rad_per_s";
     }
   }
+  if (key.rfind("sensitivity.", 0) == 0) return c.sensitivity.given;
   if (key == "population.file") return c.population.source == "file";
   if (key == "population.n" || key == "population.method") return c.population.source == "fit";
   return true;
@@ -665,6 +805,9 @@ std::string to_toml(const Config& c) {
     for (std::size_t i = 0; i < a.values.size(); ++i) os << (i ? ", " : "") << fmt(a.values[i]);
     os << "]\n";
   }
+  for (const auto& in : c.sensitivity.inputs)
+    os << "\n[[sensitivity.input]]\nparameter = " << toml_quote(in.parameter)
+       << "\nlow = " << fmt(in.low) << "\nhigh = " << fmt(in.high) << "\n";
   return os.str();
 }
 

@@ -129,3 +129,72 @@ TEST(Config, RefusesByKeyName) {
             "configuration key");
   EXPECT_EQ(msg("[simulation]\ntau = 0.5\n"), "x.toml:2: unknown key 'simulation.tau'");
 }
+
+// [sensitivity]: parsed, written back only when given, round trip exact; each refusal is one
+// line naming file:line, the key, the value and the rule.
+TEST(Config, SensitivitySectionRoundTripsAndIsWrittenOnlyWhenGiven) {
+  EXPECT_EQ(to_toml(Config{}).find("sensitivity"), std::string::npos);
+  const Config a = parse_config(
+      "[sensitivity]\noutputs = [\"sdlp\", \"lin_max_real\"]\ndrivers = [\"k_y\", \"y0\"]\n"
+      "permutations = 7\nreplicates = 3\ntarget_width = 0.1\nmax_runs = 5000\n"
+      "[[sensitivity.input]]\nparameter = \"vehicle.speed_ft_per_s\"\nlow = 60\nhigh = 100.5\n",
+      "s.toml");
+  EXPECT_TRUE(a.sensitivity.given);
+  EXPECT_EQ(a.sensitivity.outputs, (std::vector<std::string>{"sdlp", "lin_max_real"}));
+  EXPECT_EQ(a.sensitivity.drivers, (std::vector<std::string>{"k_y", "y0"}));
+  EXPECT_EQ(a.sensitivity.permutations, 7);
+  EXPECT_EQ(a.sensitivity.replicates, 3);
+  EXPECT_DOUBLE_EQ(a.sensitivity.target_width, 0.1);
+  ASSERT_EQ(a.sensitivity.inputs.size(), 1u);
+  EXPECT_EQ(a.sensitivity.inputs[0].parameter, "vehicle.speed_ft_per_s");
+  EXPECT_DOUBLE_EQ(a.sensitivity.inputs[0].high, 100.5);
+  EXPECT_EQ(a.sensitivity.inputs[0].origin, "s.toml:8");
+  const Config b = parse_config(to_toml(a), "b.toml");
+  EXPECT_EQ(to_toml(a), to_toml(b));
+  EXPECT_EQ(b.sensitivity.inputs.size(), 1u);
+  EXPECT_EQ(b.sensitivity.max_runs, 5000);
+  // An empty section is given: all its defaults are written and read back.
+  const Config e = parse_config("[sensitivity]\n", "e.toml");
+  EXPECT_TRUE(e.sensitivity.given);
+  EXPECT_EQ(to_toml(parse_config(to_toml(e), "e2.toml")), to_toml(e));
+}
+
+TEST(Config, SensitivityRefusalsNameLineKeyValueAndRule) {
+  const auto message = [](const std::string& text) {
+    try {
+      parse_config(text, "bad.toml");
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(message("[sensitivity]\noutputs = [\"sdlp\", \"sdlp_ft\"]\n"),
+            "bad.toml:2: sensitivity.outputs = \"sdlp_ft\" violates one of \"sdlp\" "
+            "\"lane_exceed_frac\" \"ms_steer\" \"ms_lat\" \"ms_yaw\" \"ms_delta_l\" "
+            "\"max_abs_lat\" \"srr\" \"lin_max_real\" \"phase_margin_deg\" \"gain_margin_db\" "
+            "\"delay_margin_s\"");
+  EXPECT_EQ(message("[sensitivity]\ndrivers = [\"k_y\", \"k_y\"]\n"),
+            "bad.toml:2: sensitivity.drivers = \"k_y\" violates: each name at most once");
+  EXPECT_EQ(message("[sensitivity]\npermutations = 1\n"),
+            "bad.toml:2: sensitivity.permutations = 1 violates sensitivity.permutations >= 2");
+  EXPECT_EQ(message("[sensitivity]\ntarget_width = -0.5\n"),
+            "bad.toml:2: sensitivity.target_width = -0.5 violates > 0");
+  EXPECT_EQ(message("[sensitivity]\nwidth = 1\n"), "bad.toml:2: unknown key 'sensitivity.width'");
+  EXPECT_EQ(message("[[sensitivity.input]]\nparameter = \"simulation.dt_s\"\nlow = 0\nhigh = 1\n"),
+            "bad.toml:2: sensitivity.input.parameter = \"simulation.dt_s\" violates: a numeric "
+            "vehicle.* or gust.* configuration key");
+  EXPECT_EQ(message("[[sensitivity.input]]\nparameter = \"vehicle.a\"\nlow = 2\nhigh = 1\n"),
+            "bad.toml:1: sensitivity.input 'vehicle.a' low = 2, high = 1 violates low < high");
+  EXPECT_EQ(message("[[sensitivity.input]]\nparameter = \"vehicle.mass_kg\"\nlow = 1\nhigh = 2\n"),
+            "bad.toml:1: sensitivity.input 'vehicle.mass_kg' violates: not a parameter of "
+            "vehicle.model = \"carson\"");
+  const std::string range = message(
+      "[[sensitivity.input]]\nparameter = \"vehicle.speed_ft_per_s\"\nlow = -10\n"
+      "high = 100\n");
+  EXPECT_EQ(range.rfind("bad.toml:1: sensitivity.input 'vehicle.speed_ft_per_s' range [-10, 100] "
+                        "violates: at -10: ",
+                        0),
+            0u)
+      << range;
+  EXPECT_EQ(range.find('\n'), std::string::npos);
+}

@@ -38,6 +38,42 @@ struct SweepAxis {
   std::vector<double> values;  // listed, or expanded from {start, stop, count}
 };
 
+// A vehicle or gust input of a sensitivity study: uniform on [low, high], independent of the
+// drivers ([[sensitivity.input]]).
+struct SensitivityInput {
+  std::string parameter;  // a numeric vehicle.* or gust.* key that acts
+  double low = 0.0, high = 0.0;
+  std::string origin;  // "<file>:<line>" of its table, for messages
+};
+
+// The names [sensitivity] accepts: outputs and driver inputs.
+std::vector<std::string_view> sensitivity_output_names();
+std::vector<std::string_view> sensitivity_driver_names();
+
+// The [sensitivity] section (docs/configuration.md, docs/sensitivity.md): what `drivepop
+// sensitivity` estimates and how long it runs. Written back by to_toml only when the
+// configuration has the section (`given`).
+struct SensitivityConfig {
+  bool given = false;
+  // Outputs, /runs dataset names ("sdlp", "lane_exceed_frac", "ms_steer", ...) or the
+  // stability columns "lin_max_real", "phase_margin_deg", "gain_margin_db", "delay_margin_s".
+  std::vector<std::string> outputs = {"sdlp", "lane_exceed_frac", "ms_steer", "lin_max_real",
+                                      "phase_margin_deg"};
+  // Driver inputs: population parameters (engine::kDriverColumns names other than tau); the
+  // others are held at their marginal medians.
+  std::vector<std::string> drivers = {"k_y", "k_psi", "y0", "psi0", "ms_delta_h", "ms_y_m"};
+  std::vector<SensitivityInput> inputs;
+  std::int64_t permutations = 100;      // random orders per batch
+  std::int64_t outer = 1;               // complement points per conditional variance
+  std::int64_t inner = 3;               // conditional points per complement point
+  std::int64_t variance_samples = 500;  // independent points per batch (output variance)
+  std::int64_t sobol_samples = 200;     // Sobol rows per batch (N: N (d + 2) evaluations)
+  std::int64_t replicates = 2;          // runs per evaluation (their mean; noise variance)
+  double target_width = 0.05;           // every 95 % interval of a normalised index narrower
+  std::int64_t max_runs = 200000;       // closed-loop runs (all evaluations x replicates)
+  std::int64_t bootstrap = 200;         // resamples per interval
+};
+
 struct Config {
   std::uint64_t seed = 1;
   engine::SimulationOptions simulation;
@@ -47,6 +83,7 @@ struct Config {
   PopulationConfig population;
   std::vector<SweepAxis> sweep_axes;
   std::string sweep_combine = "factorial";  // "factorial" | "zip"
+  SensitivityConfig sensitivity;
   // simulation.allow_coarse_dt: run although dt_s exceeds a tenth of the loop's fastest time
   // constant (check_time_step).
   bool allow_coarse_dt = false;
