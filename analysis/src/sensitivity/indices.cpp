@@ -4,8 +4,6 @@
 #include <cmath>
 #include <stdexcept>
 
-#include <tbb/parallel_for.h>
-
 #include "drivepop/engine/parallel.hpp"
 #include "drivepop/engine/rng.hpp"
 
@@ -82,18 +80,27 @@ VectorXd standard_normals(NormalStream& g, Index n) {
 
 // The model on every row of x, in parallel chunks (each row's value does not depend on the
 // chunking: the model's contract).
-VectorXd evaluate(const BatchModel& model, const MatrixXd& x) {
+MatrixXd evaluate(const MultiModel& model, std::size_t columns, const MatrixXd& x) {
   constexpr Index kChunk = 256;
-  VectorXd y(x.rows());
+  const auto k = static_cast<Index>(columns);
+  MatrixXd y(x.rows(), k);
   const Index chunks = (x.rows() + kChunk - 1) / kChunk;
   engine::parallel_loop(Index{0}, chunks, [&](Index c) {
     const Index begin = c * kChunk, n = std::min(kChunk, x.rows() - begin);
     const MatrixXd rows = x.middleRows(begin, n);
-    VectorXd out(n);
+    MatrixXd out(n, k);
     model(rows, out);
-    y.segment(begin, n) = out;
+    y.middleRows(begin, n) = out;
   });
   return y;
+}
+
+MultiModel as_multi(const BatchModel& model) {
+  return [&model](const MatrixXd& x, MatrixXd& y) {
+    VectorXd out(x.rows());
+    model(x, out);
+    y.col(0) = out;
+  };
 }
 
 MatrixXd to_inputs(const CopulaInputs& in, const MatrixXd& z) {
@@ -103,25 +110,27 @@ MatrixXd to_inputs(const CopulaInputs& in, const MatrixXd& z) {
   return x;
 }
 
-double sample_variance(const VectorXd& y) {
+template <class V>
+double sample_variance(const V& y) {
   const double mean = y.mean();
   return (y.array() - mean).square().sum() / static_cast<double>(y.size() - 1);
 }
 
-// One random order's increments of the cost c(J) = E[Var(y | x_{-J})] (Song, Nelson & Staum
-// 2016, Algorithm 1): increments[order[j]] = c(order[0..j]) - c(order[0..j-1]) for j < d - 1;
-// the last input's increment, V - c(order[0..d-2]), is completed with the variance estimate.
-struct OrderIncrements {
-  VectorXd increments;   // the last input's entry is 0 until completed
-  Index last = 0;        // the order's last input
-  double last_cost = 0;  // c(order[0..d-2])
+// One random order and its costs c(J) = E[Var(y | x_{-J})] for the proper prefixes J (Song,
+// Nelson & Staum 2016, Algorithm 1), for every model column.
+struct OrderCosts {
+  std::vector<Index> order;
+  MatrixXd costs;  // (d - 1) x columns: row j is c(order[0..j])
 };
 
-OrderIncrements order_increments(const BatchModel& model, const CopulaInputs& in,
-                                 const MatrixXd& root, const ShapleyOptions& o, std::size_t m) {
+OrderCosts order_costs(const MultiModel& model, std::size_t columns, const CopulaInputs& in,
+                       const MatrixXd& root, const ShapleyBatch& o, std::uint64_t seed,
+                       std::uint64_t m) {
   const Index d = in.correlation.rows();
-  NormalStream g = stream(o.seed, kPermutation, m);
-  std::vector<Index> order(static_cast<std::size_t>(d));
+  NormalStream g = stream(seed, kPermutation, m);
+  OrderCosts r;
+  r.order.resize(static_cast<std::size_t>(d));
+  std::vector<Index>& order = r.order;
   for (Index i = 0; i < d; ++i) order[static_cast<std::size_t>(i)] = i;
   for (std::size_t i = order.size() - 1; i > 0; --i) std::swap(order[i], order[below(g, i + 1)]);
   const auto no = static_cast<Index>(o.outer), ni = static_cast<Index>(o.inner);
@@ -146,30 +155,34 @@ OrderIncrements order_increments(const BatchModel& model, const CopulaInputs& in
       }
     }
   }
-  const VectorXd y = evaluate(model, to_inputs(in, z));
-  OrderIncrements r;
-  r.increments = VectorXd::Zero(d);
-  double previous = o.noise_variance;  // c(empty set): the model's own noise
-  for (Index j = 1; j < d; ++j) {
-    double cost = 0.0;
-    for (Index l = 0; l < no; ++l)
-      cost += sample_variance(y.segment(((j - 1) * no + l) * ni, ni)) / static_cast<double>(no);
-    r.increments(order[static_cast<std::size_t>(j - 1)]) = cost - previous;
-    previous = cost;
-  }
-  r.last = order.back();
-  r.last_cost = previous;
+  const MatrixXd y = evaluate(model, columns, to_inputs(in, z));
+  r.costs = MatrixXd::Zero(d - 1, static_cast<Index>(columns));
+  for (Index col = 0; col < static_cast<Index>(columns); ++col)
+    for (Index j = 1; j < d; ++j)
+      for (Index l = 0; l < no; ++l)
+        r.costs(j - 1, col) += sample_variance(y.col(col).segment(((j - 1) * no + l) * ni, ni)) /
+                               static_cast<double>(no);
   return r;
 }
 
-VectorXd mean_effects(const std::vector<OrderIncrements>& orders,
-                      const std::vector<std::size_t>& pick_orders, double variance) {
-  VectorXd sum = VectorXd::Zero(orders.front().increments.size());
-  for (std::size_t m : pick_orders) {
-    sum += orders[m].increments;
-    sum(orders[m].last) += variance - orders[m].last_cost;
+// The mean over the picked orders of the increments c(prefix + i) - c(prefix): the first
+// input's increment starts from the noise (the cost of the empty set), the last one ends at the
+// variance.
+VectorXd mean_effects(const ShapleySamples& s, Index col, const std::vector<std::size_t>& picks,
+                      double variance, double noise) {
+  const auto d = static_cast<Index>(s.orders.front().size());
+  VectorXd sum = VectorXd::Zero(d);
+  for (std::size_t m : picks) {
+    const std::vector<Index>& order = s.orders[m];
+    double previous = noise;
+    for (Index j = 0; j + 1 < d; ++j) {
+      const double cost = s.costs[m](j, col);
+      sum(order[static_cast<std::size_t>(j)]) += cost - previous;
+      previous = cost;
+    }
+    sum(order.back()) += variance - previous;
   }
-  return sum / static_cast<double>(pick_orders.size());
+  return sum / static_cast<double>(picks.size());
 }
 
 // Percentile interval and standard deviation of the rows of `draws` (one bootstrap replicate
@@ -194,7 +207,7 @@ void summarise(const MatrixXd& draws, double level, IndexEstimate& e) {
   }
 }
 
-void check(const CopulaInputs& in, const ShapleyOptions& o) {
+void check(const CopulaInputs& in) {
   const Index d = in.correlation.rows();
   if (d < 2 || in.correlation.cols() != d)
     throw std::invalid_argument("shapley_effects: the correlation must be square with >= 2 inputs");
@@ -202,59 +215,118 @@ void check(const CopulaInputs& in, const ShapleyOptions& o) {
     throw std::invalid_argument("shapley_effects: one name per input");
   if (in.correlation.llt().info() != Eigen::Success)
     throw std::invalid_argument("shapley_effects: the correlation is not positive definite");
-  if (o.permutations < 2 || o.outer < 1 || o.inner < 2 || o.variance_samples < 2 ||
-      o.bootstrap < 2 || !(o.level > 0.0 && o.level < 1.0) || !(o.noise_variance >= 0.0))
+}
+
+void check(const ShapleyBatch& o) {
+  if (o.permutations < 2 || o.outer < 1 || o.inner < 2 || o.variance_samples < 2)
     throw std::invalid_argument(
-        "shapley_effects: needs permutations >= 2, outer >= 1, inner >= 2, variance_samples >= 2, "
-        "bootstrap >= 2, 0 < level < 1, noise_variance >= 0");
+        "shapley_effects: needs permutations >= 2, outer >= 1, inner >= 2, variance_samples >= 2");
+}
+
+void check_summary(const ShapleyOptions& o) {
+  if (o.bootstrap < 2 || !(o.level > 0.0 && o.level < 1.0) || !(o.noise_variance >= 0.0))
+    throw std::invalid_argument(
+        "shapley_effects: needs bootstrap >= 2, 0 < level < 1, noise_variance >= 0");
 }
 
 }  // namespace
 
-ShapleyResult shapley_effects(const BatchModel& model, const CopulaInputs& in,
-                              const ShapleyOptions& o) {
-  check(in, o);
+void shapley_sample(const MultiModel& model, std::size_t columns, const CopulaInputs& in,
+                    const ShapleyBatch& o, std::uint64_t seed, std::size_t batch,
+                    ShapleySamples& s) {
+  check(in);
+  check(o);
+  if (columns < 1) throw std::invalid_argument("shapley_sample: the model needs >= 1 column");
+  if (s.columns != 0 && s.columns != columns)
+    throw std::invalid_argument("shapley_sample: every batch needs the same model columns");
+  s.columns = columns;
   const Index d = in.correlation.rows();
   const MatrixXd root = MatrixXd(in.correlation.llt().matrixL());
-  // The output's variance from independent points (in chunks keyed by chunk index).
+  // The output's variance from independent points (in chunks keyed by batch and chunk index).
   constexpr std::size_t kChunk = 1024;
   const std::size_t nv = o.variance_samples;
   MatrixXd z(static_cast<Index>(nv), d);
   engine::parallel_loop(std::size_t{0}, (nv + kChunk - 1) / kChunk, [&](std::size_t c) {
-    NormalStream g = stream(o.seed, kVariance, c);
+    NormalStream g = stream(seed, kVariance, (std::uint64_t{batch} << 32) | c);
     for (std::size_t i = c * kChunk; i < std::min(nv, (c + 1) * kChunk); ++i)
       z.row(static_cast<Index>(i)) = (root * standard_normals(g, d)).transpose();
   });
-  const VectorXd y = evaluate(model, to_inputs(in, z));
-  std::vector<OrderIncrements> orders(o.permutations);
+  const MatrixXd y = evaluate(model, columns, to_inputs(in, z));
+  const std::size_t first = s.orders.size();
+  std::vector<OrderCosts> orders(o.permutations);
   engine::parallel_loop(std::size_t{0}, o.permutations, [&](std::size_t m) {
-    orders[m] = order_increments(model, in, root, o, m);
+    orders[m] = order_costs(model, columns, in, root, o, seed, first + m);
   });
+  MatrixXd all(s.variance_points.rows() + y.rows(), static_cast<Index>(columns));
+  all << s.variance_points, y;
+  s.variance_points = std::move(all);
+  for (auto& oc : orders) {
+    s.orders.push_back(std::move(oc.order));
+    s.costs.push_back(std::move(oc.costs));
+  }
+  s.evaluations += nv + o.permutations * static_cast<std::size_t>(d - 1) * o.outer * o.inner;
+}
+
+ShapleyResult shapley_summary(const ShapleySamples& s, std::size_t column,
+                              std::optional<std::size_t> noise_column, const ShapleyOptions& o) {
+  check_summary(o);
+  if (s.orders.size() < 2 || s.variance_points.rows() < 2 || column >= s.columns ||
+      (noise_column && *noise_column >= s.columns))
+    throw std::invalid_argument("shapley_summary: no samples or no such column");
+  const auto col = static_cast<Index>(column);
+  const VectorXd y = s.variance_points.col(col);
+  const VectorXd noise_points =
+      noise_column ? VectorXd(s.variance_points.col(static_cast<Index>(*noise_column)))
+                   : VectorXd();
+  const auto noise_of = [&](const std::vector<std::size_t>& rows) {
+    if (!noise_column) return o.noise_variance;
+    double sum = 0.0;
+    for (std::size_t i : rows) sum += noise_points(static_cast<Index>(i));
+    return sum / static_cast<double>(rows.size());
+  };
+  const std::size_t nv = static_cast<std::size_t>(y.size()), m = s.orders.size();
+  std::vector<std::size_t> all_rows(nv), all_orders(m);
+  for (std::size_t i = 0; i < nv; ++i) all_rows[i] = i;
+  for (std::size_t i = 0; i < m; ++i) all_orders[i] = i;
+  const Index d = static_cast<Index>(s.orders.front().size());
 
   ShapleyResult r;
+  const double noise = noise_of(all_rows);
   r.variance = sample_variance(y);
-  r.explained_variance = r.variance - o.noise_variance;
-  r.evaluations = nv + o.permutations * static_cast<std::size_t>(d - 1) * o.outer * o.inner;
-  std::vector<std::size_t> all(o.permutations);
-  for (std::size_t m = 0; m < all.size(); ++m) all[m] = m;
-  r.effects.value = mean_effects(orders, all, r.variance);
+  r.explained_variance = r.variance - noise;
+  r.evaluations = s.evaluations;
+  r.effects.value = mean_effects(s, col, all_orders, r.variance, noise);
   r.normalised.value = r.effects.value / r.explained_variance;
-  // Bootstrap: the orders and the variance points resampled together.
+  // Bootstrap: the orders and the variance points (with their noise) resampled together.
   MatrixXd eff(static_cast<Index>(o.bootstrap), d), norm(static_cast<Index>(o.bootstrap), d);
   engine::parallel_loop(std::size_t{0}, o.bootstrap, [&](std::size_t b) {
     NormalStream g = stream(o.seed, kBootstrap, b);
-    std::vector<std::size_t> picks(o.permutations);
-    for (auto& p : picks) p = below(g, o.permutations);
+    std::vector<std::size_t> picks(m), rows(nv);
+    for (auto& p : picks) p = below(g, m);
     VectorXd yb(static_cast<Index>(nv));
-    for (Index i = 0; i < yb.size(); ++i) yb(i) = y(static_cast<Index>(below(g, nv)));
-    const double vb = sample_variance(yb);
-    const VectorXd e = mean_effects(orders, picks, vb);
+    for (Index i = 0; i < yb.size(); ++i) {
+      rows[static_cast<std::size_t>(i)] = below(g, nv);
+      yb(i) = y(static_cast<Index>(rows[static_cast<std::size_t>(i)]));
+    }
+    const double vb = sample_variance(yb), nb = noise_of(rows);
+    const VectorXd e = mean_effects(s, col, picks, vb, nb);
     eff.row(static_cast<Index>(b)) = e.transpose();
-    norm.row(static_cast<Index>(b)) = (e / (vb - o.noise_variance)).transpose();
+    norm.row(static_cast<Index>(b)) = (e / (vb - nb)).transpose();
   });
   summarise(eff, o.level, r.effects);
   summarise(norm, o.level, r.normalised);
   return r;
+}
+
+ShapleyResult shapley_effects(const BatchModel& model, const CopulaInputs& in,
+                              const ShapleyOptions& o) {
+  check(in);
+  check(ShapleyBatch{o.permutations, o.outer, o.inner, o.variance_samples});
+  check_summary(o);
+  ShapleySamples s;
+  shapley_sample(as_multi(model), 1, in,
+                 ShapleyBatch{o.permutations, o.outer, o.inner, o.variance_samples}, o.seed, 0, s);
+  return shapley_summary(s, 0, std::nullopt, o);
 }
 
 Eigen::VectorXd linear_gaussian_shapley(const Eigen::VectorXd& b, const Eigen::MatrixXd& sigma) {
@@ -288,19 +360,22 @@ Eigen::VectorXd linear_gaussian_shapley(const Eigen::VectorXd& b, const Eigen::M
   return sh;
 }
 
-SobolResult sobol_indices(const BatchModel& model, const IndependentInputs& in,
-                          const SobolOptions& o) {
+void sobol_sample(const MultiModel& model, std::size_t columns, const IndependentInputs& in,
+                  std::size_t samples_per_batch, std::uint64_t seed, std::size_t batch,
+                  SobolSamples& s) {
   const auto d = static_cast<Index>(in.quantile.size());
-  if (d < 1 || o.samples < 2 || o.bootstrap < 2 || !(o.level > 0.0 && o.level < 1.0))
-    throw std::invalid_argument(
-        "sobol_indices: needs >= 1 input, samples >= 2, bootstrap >= 2, 0 < level < 1");
-  const auto n = static_cast<Index>(o.samples);
-  // Matrices A and B of independent points, row chunks keyed by chunk index; then A with its
-  // column j taken from B, for each j: N (d + 2) points in all.
+  if (d < 1 || samples_per_batch < 2 || columns < 1)
+    throw std::invalid_argument("sobol_indices: needs >= 1 input, samples >= 2, >= 1 column");
+  if (s.columns != 0 && s.columns != columns)
+    throw std::invalid_argument("sobol_sample: every batch needs the same model columns");
+  const auto n = static_cast<Index>(samples_per_batch);
+  // Matrices A and B of independent points, row chunks keyed by batch and chunk index; then A
+  // with its column j taken from B, for each j: N (d + 2) points in all.
   constexpr Index kChunk = 256;
   MatrixXd a(n, d), bm(n, d);
   engine::parallel_loop(Index{0}, (n + kChunk - 1) / kChunk, [&](Index c) {
-    NormalStream g = stream(o.seed, kSobolRows, static_cast<std::uint64_t>(c));
+    NormalStream g =
+        stream(seed, kSobolRows, (std::uint64_t{batch} << 32) | static_cast<std::uint64_t>(c));
     for (Index i = c * kChunk; i < std::min(n, (c + 1) * kChunk); ++i)
       for (Index j = 0; j < 2 * d; ++j) {
         const double u = uniform(g);
@@ -317,20 +392,46 @@ SobolResult sobol_indices(const BatchModel& model, const IndependentInputs& in,
     x.middleRows((j + 2) * n, n) = a;
     x.block((j + 2) * n, j, n, 1) = bm.col(j);
   }
-  const VectorXd y = evaluate(model, x);
-  const VectorXd fa = y.head(n), fb = y.segment(n, n);
+  const MatrixXd y = evaluate(model, columns, x);
+  const auto append = [](MatrixXd& to, const MatrixXd& rows) {
+    MatrixXd all(to.rows() + rows.rows(), rows.cols());
+    all << to, rows;
+    to = std::move(all);
+  };
+  if (s.columns == 0) {
+    s.columns = columns;
+    s.a.resize(0, static_cast<Index>(columns));
+    s.b.resize(0, static_cast<Index>(columns));
+    s.ab.assign(static_cast<std::size_t>(d), MatrixXd(0, static_cast<Index>(columns)));
+  }
+  append(s.a, y.topRows(n));
+  append(s.b, y.middleRows(n, n));
+  for (Index j = 0; j < d; ++j)
+    append(s.ab[static_cast<std::size_t>(j)], y.middleRows((j + 2) * n, n));
+  s.evaluations += static_cast<std::size_t>(x.rows());
+}
+
+SobolResult sobol_summary(const SobolSamples& s, std::size_t column, const SobolOptions& o) {
+  if (s.a.rows() < 2 || column >= s.columns || o.bootstrap < 2 || !(o.level > 0.0 && o.level < 1.0))
+    throw std::invalid_argument(
+        "sobol_indices: needs samples >= 2, bootstrap >= 2, 0 < level < 1 and a column");
+  const auto d = static_cast<Index>(s.ab.size());
+  const auto col = static_cast<Index>(column);
+  const Index n = s.a.rows();
+  const VectorXd fa = s.a.col(col), fb = s.b.col(col);
   // Saltelli et al. (2010): first order mean(fB (fABj - fA)) / V; Jansen: total
   // mean((fA - fABj)^2) / (2 V); V the variance of fA and fB together.
   auto indices = [&](const std::vector<Index>& rows, VectorXd& first, VectorXd& total) {
     const auto m = static_cast<double>(rows.size());
-    double s = 0.0, s2 = 0.0;
-    for (Index i : rows) s += fa(i) + fb(i), s2 += fa(i) * fa(i) + fb(i) * fb(i);
-    const double v = (s2 - s * s / (2.0 * m)) / (2.0 * m - 1.0);
+    double sum = 0.0, s2 = 0.0;
+    for (Index i : rows) sum += fa(i) + fb(i), s2 += fa(i) * fa(i) + fb(i) * fb(i);
+    const double v = (s2 - sum * sum / (2.0 * m)) / (2.0 * m - 1.0);
     first.resize(d), total.resize(d);
     for (Index j = 0; j < d; ++j) {
+      const MatrixXd& ab = s.ab[static_cast<std::size_t>(j)];
       double f1 = 0.0, ft = 0.0;
       for (Index i : rows) {
-        const double fab = y((j + 2) * n + i);
+        const double fab = ab(i, col);
         f1 += fb(i) * (fab - fa(i));
         ft += (fa(i) - fab) * (fa(i) - fab);
       }
@@ -340,7 +441,7 @@ SobolResult sobol_indices(const BatchModel& model, const IndependentInputs& in,
     return v;
   };
   SobolResult r;
-  r.evaluations = static_cast<std::size_t>(x.rows());
+  r.evaluations = s.evaluations;
   std::vector<Index> all(static_cast<std::size_t>(n));
   for (Index i = 0; i < n; ++i) all[static_cast<std::size_t>(i)] = i;
   r.variance = indices(all, r.first_order.value, r.total.value);
@@ -357,6 +458,16 @@ SobolResult sobol_indices(const BatchModel& model, const IndependentInputs& in,
   summarise(first, o.level, r.first_order);
   summarise(total, o.level, r.total);
   return r;
+}
+
+SobolResult sobol_indices(const BatchModel& model, const IndependentInputs& in,
+                          const SobolOptions& o) {
+  if (in.quantile.empty() || o.samples < 2 || o.bootstrap < 2 || !(o.level > 0.0 && o.level < 1.0))
+    throw std::invalid_argument(
+        "sobol_indices: needs >= 1 input, samples >= 2, bootstrap >= 2, 0 < level < 1");
+  SobolSamples s;
+  sobol_sample(as_multi(model), 1, in, o.samples, o.seed, 0, s);
+  return sobol_summary(s, 0, o);
 }
 
 }  // namespace drivepop::analysis::sensitivity

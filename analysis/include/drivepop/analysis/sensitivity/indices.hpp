@@ -10,6 +10,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -84,6 +85,64 @@ struct SobolResult {
 };
 
 SobolResult sobol_indices(const BatchModel& model, const IndependentInputs& inputs,
+                          const SobolOptions& options);
+
+// ---- batches: the same estimators, accumulated over batches, for several outputs ----------
+//
+// A study that stops when its intervals are narrow enough (analysis/sensitivity/study.hpp)
+// draws the estimators' samples in batches and summarises everything drawn so far. Batch k's
+// points come from streams keyed by (seed, purpose, k and the point's index): order m of the
+// Shapley estimator is keyed by its global index (so batch sizes do not change an order), the
+// variance and Sobol points by (batch, chunk). Batch 0 of one output is exactly what
+// shapley_effects() / sobol_indices() draw. The same bits whatever the thread count.
+
+// A model with several columns: y (rows x columns, sized by the caller) for the rows of x.
+// Called concurrently from several threads on different rows.
+using MultiModel = std::function<void(const Eigen::MatrixXd& x, Eigen::MatrixXd& y)>;
+
+// What the Shapley estimator has drawn and evaluated so far.
+struct ShapleySamples {
+  std::size_t columns = 0;                        // model columns
+  std::vector<std::vector<Eigen::Index>> orders;  // one random order of the inputs each
+  // Per order: c(order[0..j]) for j = 0..d-2 (rows) and every model column (columns).
+  std::vector<Eigen::MatrixXd> costs;
+  Eigen::MatrixXd variance_points;  // model columns at the independent variance points
+  std::size_t evaluations = 0;
+};
+
+// Sizes of one batch (ShapleyOptions' meanings).
+struct ShapleyBatch {
+  std::size_t permutations = 100, outer = 1, inner = 3, variance_samples = 1000;
+};
+
+// Draws and evaluates batch `batch` and appends it to `samples` (columns fixed by the first).
+void shapley_sample(const MultiModel& model, std::size_t columns, const CopulaInputs& inputs,
+                    const ShapleyBatch& sizes, std::uint64_t seed, std::size_t batch,
+                    ShapleySamples& samples);
+
+// Shapley effects of one model column from everything drawn so far. The noise (cost of the
+// empty set) is `noise_column`'s mean over the variance points when given (a column holding,
+// per point, the variance of that point's output about its expectation: e.g. the replicates'
+// sample variance divided by their count when the output is their mean), resampled with the
+// points in the bootstrap; otherwise options.noise_variance. Options' sizes are ignored.
+ShapleyResult shapley_summary(const ShapleySamples& samples, std::size_t column,
+                              std::optional<std::size_t> noise_column,
+                              const ShapleyOptions& options);
+
+// What the Sobol design has drawn and evaluated so far: rows of A, B and, per input j, A with
+// column j from B (each N_total x columns).
+struct SobolSamples {
+  std::size_t columns = 0;
+  Eigen::MatrixXd a, b;
+  std::vector<Eigen::MatrixXd> ab;
+  std::size_t evaluations = 0;
+};
+
+void sobol_sample(const MultiModel& model, std::size_t columns, const IndependentInputs& inputs,
+                  std::size_t samples_per_batch, std::uint64_t seed, std::size_t batch,
+                  SobolSamples& samples);
+
+SobolResult sobol_summary(const SobolSamples& samples, std::size_t column,
                           const SobolOptions& options);
 
 }  // namespace drivepop::analysis::sensitivity
