@@ -13,5 +13,6 @@ void add_reproduce(CLI::App& root);
 void add_sweep(CLI::App& root);
 void add_bench(CLI::App& root);
 void add_stability(CLI::App& root);
+void add_sensitivity(CLI::App& root);
 
 }  // namespace drivepop::app

@@ -39,6 +39,7 @@ int main(int argc, char** argv) {
   add_sweep(root);
   add_bench(root);
   add_stability(root);
+  add_sensitivity(root);
   // A mistyped command would otherwise be reported as "A subcommand is required".
   if (argc > 1 && argv[1][0] != '-') {
     bool known = false;

@@ -419,20 +419,23 @@ SobolResult sobol_summary(const SobolSamples& s, std::size_t column, const Sobol
   const auto col = static_cast<Index>(column);
   const Index n = s.a.rows();
   const VectorXd fa = s.a.col(col), fb = s.b.col(col);
-  // Saltelli et al. (2010): first order mean(fB (fABj - fA)) / V; Jansen: total
+  // Saltelli et al. (2010): first order mean(fB (fABj - fA)) / V, with fB centred on the mean
+  // of fA and fB (the same expectation, as E[fABj - fA] = 0, but a variance that does not grow
+  // with the output's mean: an output far from 0, such as SDLP, needs it); Jansen: total
   // mean((fA - fABj)^2) / (2 V); V the variance of fA and fB together.
   auto indices = [&](const std::vector<Index>& rows, VectorXd& first, VectorXd& total) {
     const auto m = static_cast<double>(rows.size());
     double sum = 0.0, s2 = 0.0;
     for (Index i : rows) sum += fa(i) + fb(i), s2 += fa(i) * fa(i) + fb(i) * fb(i);
     const double v = (s2 - sum * sum / (2.0 * m)) / (2.0 * m - 1.0);
+    const double mean = sum / (2.0 * m);
     first.resize(d), total.resize(d);
     for (Index j = 0; j < d; ++j) {
       const MatrixXd& ab = s.ab[static_cast<std::size_t>(j)];
       double f1 = 0.0, ft = 0.0;
       for (Index i : rows) {
         const double fab = ab(i, col);
-        f1 += fb(i) * (fab - fa(i));
+        f1 += (fb(i) - mean) * (fab - fa(i));
         ft += (fa(i) - fab) * (fa(i) - fab);
       }
       first(j) = f1 / m / v;
