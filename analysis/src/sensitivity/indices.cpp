@@ -411,8 +411,10 @@ void sobol_sample(const MultiModel& model, std::size_t columns, const Independen
   s.evaluations += static_cast<std::size_t>(x.rows());
 }
 
-SobolResult sobol_summary(const SobolSamples& s, std::size_t column, const SobolOptions& o) {
-  if (s.a.rows() < 2 || column >= s.columns || o.bootstrap < 2 || !(o.level > 0.0 && o.level < 1.0))
+SobolResult sobol_summary(const SobolSamples& s, std::size_t column, const SobolOptions& o,
+                          std::optional<std::size_t> noise_column) {
+  if (s.a.rows() < 2 || column >= s.columns || o.bootstrap < 2 ||
+      !(o.level > 0.0 && o.level < 1.0) || (noise_column && *noise_column >= s.columns))
     throw std::invalid_argument(
         "sobol_indices: needs samples >= 2, bootstrap >= 2, 0 < level < 1 and a column");
   const auto d = static_cast<Index>(s.ab.size());
@@ -427,7 +429,14 @@ SobolResult sobol_summary(const SobolSamples& s, std::size_t column, const Sobol
     const auto m = static_cast<double>(rows.size());
     double sum = 0.0, s2 = 0.0;
     for (Index i : rows) sum += fa(i) + fb(i), s2 += fa(i) * fa(i) + fb(i) * fb(i);
-    const double v = (s2 - sum * sum / (2.0 * m)) / (2.0 * m - 1.0);
+    double noise = 0.0;
+    if (noise_column) {
+      const auto nc = static_cast<Index>(*noise_column);
+      for (Index i : rows) noise += s.a(i, nc) + s.b(i, nc);
+      noise /= 2.0 * m;
+    }
+    const double v_noisy = (s2 - sum * sum / (2.0 * m)) / (2.0 * m - 1.0);
+    const double v = v_noisy - noise;
     const double mean = sum / (2.0 * m);
     first.resize(d), total.resize(d);
     for (Index j = 0; j < d; ++j) {
@@ -439,9 +448,9 @@ SobolResult sobol_summary(const SobolSamples& s, std::size_t column, const Sobol
         ft += (fa(i) - fab) * (fa(i) - fab);
       }
       first(j) = f1 / m / v;
-      total(j) = ft / (2.0 * m) / v;
+      total(j) = (ft / (2.0 * m) - noise) / v;
     }
-    return v;
+    return v_noisy;
   };
   SobolResult r;
   r.evaluations = s.evaluations;

@@ -424,7 +424,7 @@ StudyResult run_study(const Config& cfg, const population::PopulationModel& mode
       o.shapley = shapley_summary(shapley_samples, k, K + k, so);
       o.noise_variance = o.shapley.variance - o.shapley.explained_variance;
       o.constant = !(o.shapley.explained_variance > 0.0);
-      if (sobol) o.sobol = sobol_summary(sobol_samples, k, bo);
+      if (sobol) o.sobol = sobol_summary(sobol_samples, k, bo, K + k);
       if (!o.constant) {
         widest.consider(o.shapley.normalised, "shapley", o.name, names);
         if (o.sobol) {

@@ -159,8 +159,9 @@ void write_content(h5::File& file, const Config& cfg, const StudyResult& r) {
       "first-order Sobol index Var(E[y | x_i]) / variance (Saltelli 2010)",
       [](const OutputIndices& o) -> const IndexEstimate& { return o.sobol->first_order; });
   write_estimate(root, r, S, so, "sobol_total", "1",
-                 "total Sobol index E[Var(y | x_-i)] / variance (Jansen); includes "
-                 "noise_variance / variance, as the two runs of a pair have independent noise",
+                 "total Sobol index E[Var(y | x_-i)] / explained variance (Jansen) of the "
+                 "noise-free output: the noise, which the two runs of a pair carry "
+                 "independently, taken off",
                  [](const OutputIndices& o) -> const IndexEstimate& { return o.sobol->total; });
   std::vector<double> sv;
   for (const auto& o : r.outputs) sv.push_back(o.sobol->variance);

@@ -193,3 +193,37 @@ TEST(SensitivitySobol, IshigamiIndicesMatchTheClosedForm) {
                 "total");
   EXPECT_EQ(r.evaluations, std::size_t{(1 << 15) * 5});
 }
+
+// Batches and noise: y = x1 + 2 x2 (x uniform on (0, 1)) plus noise of variance 0.25 given per
+// point in a second column. The noise-corrected Sobol indices are those of the noise-free
+// output (first 1/5 and 4/5, totals the same, x3 absent: 0), the uncorrected totals carry the
+// noise (0.25 / (5/12 + 0.25) for x3); three batches of N rows accumulate to 3N rows.
+TEST(SensitivitySobol, NoiseColumnIsTakenOffAndBatchesAccumulate) {
+  IndependentInputs in;
+  for (int j = 0; j < 3; ++j) in.quantile.emplace_back([](double u) { return u; });
+  const MultiModel model = [](const MatrixXd& x, MatrixXd& y) {
+    for (Eigen::Index i = 0; i < x.rows(); ++i) {
+      std::uint64_t h = 0;
+      for (Eigen::Index j = 0; j < x.cols(); ++j)
+        h = drivepop::engine::mix64(h ^ std::bit_cast<std::uint64_t>(x(i, j)));
+      drivepop::engine::NormalStream g(h);
+      y(i, 0) = x(i, 0) + 2.0 * x(i, 1) + 0.5 * g();
+      y(i, 1) = 0.25;
+    }
+  };
+  SobolSamples s;
+  for (std::size_t b = 0; b < 3; ++b) sobol_sample(model, 2, in, 8000, 3, b, s);
+  EXPECT_EQ(s.a.rows(), 24000);
+  EXPECT_EQ(s.evaluations, std::size_t{24000 * 5});
+  SobolOptions o;
+  o.bootstrap = 200;
+  const SobolResult clean = sobol_summary(s, 0, o, 1);
+  const VectorXd first = (VectorXd(3) << 0.2, 0.8, 0.0).finished();
+  expect_within(clean.first_order, first, 0.02, "first order, noise taken off");
+  expect_within(clean.total, first, 0.02, "total, noise taken off");
+  const SobolResult noisy = sobol_summary(s, 0, o);
+  const double v = 5.0 / 12.0 + 0.25;
+  expect_within(noisy.total,
+                (VectorXd(3) << (1.0 / 12 + 0.25) / v, (4.0 / 12 + 0.25) / v, 0.25 / v).finished(),
+                0.02, "total with the noise");
+}

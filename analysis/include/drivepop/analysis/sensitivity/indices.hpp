@@ -142,7 +142,13 @@ void sobol_sample(const MultiModel& model, std::size_t columns, const Independen
                   std::size_t samples_per_batch, std::uint64_t seed, std::size_t batch,
                   SobolSamples& samples);
 
+// Sobol indices of one model column. With `noise_column` (as for shapley_summary: per point,
+// the variance of that point's output about its expectation), the indices are those of the
+// noise-free output: the noise, the mean of the column over the rows of A and B, is taken off
+// the variance and off Jansen's numerator (the two points of a pair carry independent noise,
+// which adds the noise variance to E[(fA - fABj)^2] / 2); `variance` stays the noisy one.
 SobolResult sobol_summary(const SobolSamples& samples, std::size_t column,
-                          const SobolOptions& options);
+                          const SobolOptions& options,
+                          std::optional<std::size_t> noise_column = std::nullopt);
 
 }  // namespace drivepop::analysis::sensitivity
