@@ -69,6 +69,16 @@ add_test(NAME examples.stability_boundary
           ${PROJECT_SOURCE_DIR}/examples/plot_stability_boundary.py)
 set_tests_properties(examples.stability_boundary PROPERTIES LABELS examples TIMEOUT 300)
 
+# The sensitivity example at small size: the command, then one bar chart per output, each a
+# non-trivial PNG.
+add_test(NAME examples.sensitivity
+  COMMAND sh -c "mkdir -p \"$1\" && sed -e 's/^permutations = .*/permutations = 8/' -e 's/^variance_samples = .*/variance_samples = 60/' -e 's/^sobol_samples = .*/sobol_samples = 20/' -e 's/^max_runs = .*/max_runs = 3000/' -e 's/^bootstrap = .*/bootstrap = 20/' -e 's/^duration_s = .*/duration_s = 10.0/' \"$3\" > \"$1/small.toml\" && \"$2\" sensitivity \"$1/small.toml\" -q --force --out \"$1/s.h5\" && \"$4\" \"$5\" \"$1/s.h5\" --outdir \"$1/plots\" && \"$4\" \"$6\" \"$1/s.h5\" \"$1/plots\""
+          sh ${CMAKE_CURRENT_BINARY_DIR}/examples/sensitivity $<TARGET_FILE:drivepop>
+          ${PROJECT_SOURCE_DIR}/examples/sensitivity_default.toml ${DRIVEPOP_PYTHON3}
+          ${PROJECT_SOURCE_DIR}/examples/plot_sensitivity.py
+          ${CMAKE_CURRENT_SOURCE_DIR}/examples/check_sensitivity.py)
+set_tests_properties(examples.sensitivity PROPERTIES LABELS examples TIMEOUT 300)
+
 # Results files as labelled arrays (xarray + h5netcdf), the plot script on edge-case files, and
 # the MATLAB snippet checked against a real file by h5dump (Octave has no h5read).
 set(DRIVEPOP_EXAMPLES_WORK ${CMAKE_CURRENT_BINARY_DIR}/examples)
