@@ -24,6 +24,7 @@ void put(h5::Group& g, std::string_view name, const std::vector<double>& data,
          const std::vector<const h5::Dataset*>& scales, std::string_view units,
          std::string_view description) {
   std::vector<hsize_t> dims;
+  dims.reserve(scales.size());
   for (const auto* s : scales) dims.push_back(s->size());
   h5::Dataset ds = g.write(name, data, dims, units);
   ds.set_attribute("description", description);
