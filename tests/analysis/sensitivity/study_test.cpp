@@ -59,7 +59,8 @@ bool same_bits(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
 // differing in the gust alone gives the same value) and its Shapley effect is 0 within its
 // interval; the speed, which enters the loop, is bounded by its first-order and total indices.
 TEST(SensitivityStudy, StabilityOutputsIgnoreTheGustAndObeyTheCrossCheck) {
-  const StudyResult r = run_study(small_study("\"lin_max_real\", \"phase_margin_deg\"", 1e-6, 6000), model());
+  const StudyResult r =
+      run_study(small_study("\"lin_max_real\", \"phase_margin_deg\"", 1e-6, 6000), model());
   ASSERT_EQ(r.outputs.size(), 2u);
   ASSERT_EQ(r.inputs.size(), 5u);
   EXPECT_EQ(r.inputs[kGust].name, "gust.ms_deg2");
@@ -120,7 +121,11 @@ TEST(SensitivityStudy, RunOutputsCarryTheirNoiseAndStopAsConfigured) {
 }
 
 TEST(SensitivityStudy, SameBitsOnOneAndTwoThreads) {
-  const Config cfg = small_study("\"sdlp\", \"lin_max_real\"", 1e-6, 8100);
+  Config cfg = small_study("\"sdlp\", \"lin_max_real\"", 1e-6, 1);
+  cfg.sensitivity.permutations = 15;
+  cfg.sensitivity.variance_samples = 100;
+  cfg.sensitivity.sobol_samples = 50;
+  cfg.sensitivity.max_runs = static_cast<std::int64_t>(2 * runs_per_batch(cfg));  // 2 batches
   StudyResult one, two;
   {
     tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 1);
@@ -130,6 +135,7 @@ TEST(SensitivityStudy, SameBitsOnOneAndTwoThreads) {
     tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 2);
     two = run_study(cfg, model());
   }
+  EXPECT_EQ(one.batches, 2u);
   ASSERT_EQ(one.outputs.size(), two.outputs.size());
   for (std::size_t k = 0; k < one.outputs.size(); ++k) {
     EXPECT_TRUE(
