@@ -19,7 +19,6 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kSqrt2 = 1.4142135623730950488;
-constexpr double kLog2Pi = 1.8378770664093454836;
 
 double norm_cdf(double z) {
   return 0.5 * boost::math::erfc(-z / kSqrt2);
