@@ -16,6 +16,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.patches import Patch  # noqa: E402
 import numpy as np  # noqa: E402
 
 
@@ -46,10 +47,10 @@ def plot_output(f, k, outdir):
     ax.invert_yaxis()
     ax.axvline(0.0, color="black", linewidth=0.8)
     ax.set_xlabel("Shapley effect / explained variance")
-    from matplotlib.patches import Patch
+    # Below the axes: inside, it hid the last bars and their intervals.
     ax.legend(handles=[Patch(color="tab:blue", label="driver (population model)"),
                        Patch(color="tab:orange", label="vehicle / gust (uniform range)")],
-              fontsize=8, loc="lower right")
+              fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2, frameon=False)
     noise = f["noise_variance"][k] / f["variance"][k] if f["variance"][k] > 0 else 0.0
     ax.set_title(f"{name} [{units}]: Shapley (noise {100 * noise:.1f} % of variance)", fontsize=10)
     if has_sobol:

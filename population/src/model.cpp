@@ -3,13 +3,12 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
-#include <cstdarg>
-#include <cstdio>
 #include <sstream>
 #include <stdexcept>
 
 #include "drivepop/engine/parallel.hpp"
 #include "drivepop/engine/rng.hpp"
+#include "strf.hpp"
 
 namespace drivepop::population {
 namespace {
@@ -255,15 +254,7 @@ PopulationModel fit_population(const Subjects& subjects, const FitOptions& optio
 
 namespace {
 
-// printf into a std::string (the report's rows are fixed-width columns).
-__attribute__((format(printf, 1, 2))) std::string strf(const char* format, ...) {
-  char buf[512];
-  va_list args;
-  va_start(args, format);
-  std::vsnprintf(buf, sizeof buf, format, args);
-  va_end(args);
-  return buf;
-}
+using detail::strf;
 
 // One candidate family's row: its criteria and parameters, or why it was refused.
 std::string candidate_row(const FamilyFit& c, bool chosen) {

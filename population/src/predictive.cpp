@@ -2,8 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdarg>
-#include <cstdio>
 #include <limits>
 #include <numbers>
 #include <sstream>
@@ -13,6 +11,7 @@
 #include <boost/math/special_functions/erf.hpp>
 
 #include "drivepop/engine/parallel.hpp"
+#include "strf.hpp"
 
 namespace drivepop::population {
 namespace {
@@ -409,14 +408,7 @@ PredictiveCheck leave_one_subject_out(const Subjects& s,
 
 namespace {
 
-__attribute__((format(printf, 1, 2))) std::string strf(const char* format, ...) {
-  char buf[512];
-  va_list args;
-  va_start(args, format);
-  std::vsnprintf(buf, sizeof buf, format, args);
-  va_end(args);
-  return buf;
-}
+using detail::strf;
 
 std::string num_or_dash(double v, const char* format) {
   if (std::isnan(v)) return "-";

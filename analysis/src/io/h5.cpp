@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <limits>
+#include <numeric>
 #include <thread>
 
 namespace drivepop::analysis::h5 {
@@ -718,6 +719,16 @@ Dataset Group::write_impl(std::string_view name, std::span<const T> data, std::v
          static_cast<const void*>(data.data()));
   test_io_delay();
   if (!units.empty()) ds.set_attribute("units", units);
+  return ds;
+}
+
+Dataset Group::write_index_scale(std::string_view name, std::size_t n,
+                                 std::string_view description) {
+  std::vector<std::int64_t> index(n);
+  std::iota(index.begin(), index.end(), std::int64_t{0});
+  Dataset ds = write(name, std::span<const std::int64_t>(index));
+  ds.make_scale(name);
+  ds.set_attribute("description", description);
   return ds;
 }
 

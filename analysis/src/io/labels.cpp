@@ -64,12 +64,7 @@ h5::Dataset require_scale(h5::Group& g, Dim d, std::size_t n) {
                              std::string(name) + "'");
     return ds;
   }
-  std::vector<std::int64_t> index(n);
-  std::iota(index.begin(), index.end(), std::int64_t{0});
-  h5::Dataset ds = g.write(name, std::span<const std::int64_t>(index));
-  ds.make_scale(name);
-  ds.set_attribute("description", kDimDescriptions[static_cast<std::size_t>(d)]);
-  return ds;
+  return g.write_index_scale(name, n, kDimDescriptions[static_cast<std::size_t>(d)]);
 }
 
 // Names of the datasets (not subgroups) of g.

@@ -15,7 +15,6 @@
 #include "drivepop/engine/parallel.hpp"
 #include "drivepop/engine/rng.hpp"
 #include "drivepop/engine/stability.hpp"
-#include "drivepop/population/tables.hpp"
 
 namespace drivepop::analysis::sensitivity {
 namespace {
@@ -366,13 +365,6 @@ std::size_t runs_per_batch(const Config& cfg) {
   if (!s.inputs.empty())
     evaluations += static_cast<std::size_t>(s.sobol_samples) * (s.inputs.size() + 1 + 2);
   return evaluations * (has_run_output(cfg) ? static_cast<std::size_t>(s.replicates) : 1);
-}
-
-population::PopulationModel study_population(const Config& cfg) {
-  population::FitOptions fo;
-  fo.seed = cfg.seed;
-  fo.bootstrap_resamples = 0;
-  return population::fit_population(population::carson1975_subjects(), fo);
 }
 
 StudyResult run_study(const Config& cfg, const population::PopulationModel& model,

@@ -1,6 +1,5 @@
 // The "drivepop.sensitivity" file (docs/hdf5_layout.md): labelled arrays (output, input) and
 // (output, sobol_input) with dimension scales, a description on every dataset.
-#include <numeric>
 
 #include "drivepop/analysis/io/h5.hpp"
 #include "drivepop/analysis/io/results.hpp"
@@ -8,16 +7,6 @@
 
 namespace drivepop::analysis::sensitivity {
 namespace {
-
-h5::Dataset index_scale(h5::Group& g, std::string_view name, std::size_t n,
-                        std::string_view description) {
-  std::vector<std::int64_t> index(n);
-  std::iota(index.begin(), index.end(), std::int64_t{0});
-  h5::Dataset ds = g.write(name, std::span<const std::int64_t>(index));
-  ds.make_scale(name);
-  ds.set_attribute("description", description);
-  return ds;
-}
 
 // A dataset along the given scales with its description (and units when not empty).
 void put(h5::Group& g, std::string_view name, const std::vector<double>& data,
@@ -94,8 +83,8 @@ void write_content(h5::File& file, const Config& cfg, const StudyResult& r) {
   root.set_attribute("sobol_rows", static_cast<std::int64_t>(r.sobol_rows));
 
   const std::size_t I = r.inputs.size(), O = r.outputs.size();
-  const h5::Dataset in_scale = index_scale(root, "input", I, "Shapley input index");
-  const h5::Dataset out_scale = index_scale(root, "output", O, "output index");
+  const h5::Dataset in_scale = root.write_index_scale("input", I, "Shapley input index");
+  const h5::Dataset out_scale = root.write_index_scale("output", O, "output index");
   std::vector<std::string> in_names, in_units, in_kind, out_names, out_units;
   std::vector<double> low, high, variance, noise, explained, constant;
   for (const auto& in : r.inputs) {
@@ -151,7 +140,7 @@ void write_content(h5::File& file, const Config& cfg, const StudyResult& r) {
       [](const OutputIndices& o) -> const IndexEstimate& { return o.shapley.normalised; });
   if (r.sobol_inputs.empty()) return;
   const std::size_t S = r.sobol_inputs.size();
-  const h5::Dataset sobol_scale = index_scale(root, "sobol_input", S, "Sobol input index");
+  const h5::Dataset sobol_scale = root.write_index_scale("sobol_input", S, "Sobol input index");
   put_strings(root, "sobol_input_name", r.sobol_inputs, sobol_scale,
               "Sobol input: a vehicle input, or 'drivers' (every driver input as one group)");
   const std::vector<const h5::Dataset*> so{&out_scale, &sobol_scale};

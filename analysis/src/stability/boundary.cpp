@@ -9,12 +9,12 @@
 #include <sstream>
 
 #include "drivepop/analysis/stability/stability.hpp"
+#include "drivepop/analysis/sweep/sweep.hpp"
 #include "drivepop/engine/parallel.hpp"
 #include "drivepop/engine/rng.hpp"
 #include "drivepop/engine/stability.hpp"
 #include "drivepop/population/model.hpp"
 #include "drivepop/population/sampler.hpp"
-#include "drivepop/population/tables.hpp"
 
 namespace drivepop::analysis::stability {
 
@@ -187,17 +187,9 @@ std::vector<std::vector<engine::Driver>> refitted_populations(const Config& cfg,
                                 " violates: needs population.source = \"fit\" (the model is "
                                 "refitted to resamples of the subjects; this study has \"" +
                                 cfg.population.source + "\")");
-  population::FitOptions fo;
-  fo.seed = cfg.seed;
-  fo.bootstrap_resamples = 0;
-  const population::PopulationModel model =
-      population::fit_population(population::carson1975_subjects(), fo);
-  population::SampleOptions so;
-  so.n = static_cast<std::size_t>(cfg.population.n);
-  so.seed = cfg.seed;
-  so.method = population::sample_method_from_name(cfg.population.method);
+  population::SampleOptions so = study_sample_options(cfg);
   so.populations = populations;
-  population::SampleResult r = population::sample_population(model, so);
+  population::SampleResult r = population::sample_population(study_population_model(cfg), so);
   if (r.report.unresolved > 0)
     throw std::runtime_error("--populations: " + std::to_string(r.report.unresolved) +
                              " drivers could not be drawn");

@@ -1,6 +1,5 @@
 // /stability in a results file (docs/hdf5_layout.md): labelled (V, N) arrays of the map and the
 // boundary group.
-#include <numeric>
 #include <tuple>
 
 #include "drivepop/analysis/stability/stability.hpp"
@@ -8,16 +7,6 @@
 namespace drivepop::analysis::stability {
 
 namespace {
-
-h5::Dataset index_scale(h5::Group& g, std::string_view name, std::size_t n,
-                        std::string_view description) {
-  std::vector<std::int64_t> index(n);
-  std::iota(index.begin(), index.end(), std::int64_t{0});
-  h5::Dataset ds = g.write(name, std::span<const std::int64_t>(index));
-  ds.make_scale(name);
-  ds.set_attribute("description", description);
-  return ds;
-}
 
 struct Column {
   std::string_view name, units, description;
@@ -66,9 +55,9 @@ void write_populations(h5::Group& g, const Boundary& b, const std::string& units
                   "combined: population p refits the population model to a bootstrap resample "
                   "of the subjects and samples the study's number of drivers from it; the "
                   "interval is the 2.5 and 97.5 % percentiles of the P populations' values");
-  h5::Dataset pop = index_scale(g, "population", b.populations,
-                                "population index (a refit to a bootstrap resample of the "
-                                "subjects)");
+  h5::Dataset pop = g.write_index_scale("population", b.populations,
+                                        "population index (a refit to a bootstrap resample of the "
+                                        "subjects)");
   std::string sources;
   for (const auto& s : b.population_sources) sources += (sources.empty() ? "" : "; ") + s;
   pop.set_attribute("sources", sources);
@@ -141,8 +130,9 @@ void write(h5::Group& parent, const StabilityMap& map, const Boundary* boundary)
                    "margins, limit cycles (describing functions) and stability boundaries of "
                    "every (variant, driver) pair; docs/stability.md");
   const hsize_t V = map.variants, N = map.drivers;
-  const h5::Dataset vs = index_scale(st, "variant", map.variants, "variant index");
-  const h5::Dataset ds_scale = index_scale(st, "driver", map.drivers, "driver index (/drivers)");
+  const h5::Dataset vs = st.write_index_scale("variant", map.variants, "variant index");
+  const h5::Dataset ds_scale =
+      st.write_index_scale("driver", map.drivers, "driver index (/drivers)");
   std::vector<double> col(map.pairs.size());
   for (const Column& c : kColumns) {
     for (std::size_t i = 0; i < map.pairs.size(); ++i)

@@ -165,16 +165,22 @@ std::vector<engine::Driver> study_drivers(const Config& cfg, const std::string& 
   if (cfg.population.source != "fit")
     throw std::invalid_argument("population.source = \"" + cfg.population.source +
                                 "\" violates one of \"fit\" \"file\"");
+  return population::sample_drivers(study_population_model(cfg), study_sample_options(cfg));
+}
+
+population::PopulationModel study_population_model(const Config& cfg) {
   population::FitOptions fo;
   fo.seed = cfg.seed;
   fo.bootstrap_resamples = 0;
-  const population::PopulationModel model =
-      population::fit_population(population::carson1975_subjects(), fo);
+  return population::fit_population(population::carson1975_subjects(), fo);
+}
+
+population::SampleOptions study_sample_options(const Config& cfg) {
   population::SampleOptions so;
   so.n = static_cast<std::size_t>(cfg.population.n);
   so.seed = cfg.seed;
   so.method = population::sample_method_from_name(cfg.population.method);
-  return population::sample_drivers(model, so);
+  return so;
 }
 
 Config default_study_config() {

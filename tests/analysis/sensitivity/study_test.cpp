@@ -14,6 +14,7 @@
 #include <tbb/global_control.h>
 
 #include "drivepop/analysis/io/h5.hpp"
+#include "drivepop/analysis/sweep/sweep.hpp"
 
 using namespace drivepop::analysis;
 using namespace drivepop::analysis::sensitivity;
@@ -37,7 +38,8 @@ Config small_study(const std::string& outputs, double target = 1e-6, int max_run
 }
 
 const drivepop::population::PopulationModel& model() {
-  static const auto m = study_population(parse_config("seed = 5\n", "seed.toml"));
+  static const auto m =
+      drivepop::analysis::study_population_model(parse_config("seed = 5\n", "seed.toml"));
   return m;
 }
 

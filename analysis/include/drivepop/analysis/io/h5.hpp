@@ -354,6 +354,9 @@ class Group final : public Object {
   // A scalar (rank 0) dataset.
   template <Element T>
   Dataset write_scalar(std::string_view name, T value, std::string_view units = {});
+  // A dimension scale of plain indices: int64 0..n-1 named `name`, made a scale of that name,
+  // with a `description` attribute (the coordinate of an axis that has no values of its own).
+  Dataset write_index_scale(std::string_view name, std::size_t n, std::string_view description);
   // A 1-D dataset of variable-length UTF-8 strings, shape (values.size()).
   Dataset write_strings(std::string_view name, const std::vector<std::string>& values,
                         std::string_view units = {});

@@ -89,10 +89,6 @@ struct StudyOptions {
 // inputs, replicates < 2 with a run output, a max_runs smaller than one batch.
 void validate_study(const Config& cfg);
 
-// The population model a study draws from: fitted to the ten subjects of Table 4 like
-// study_drivers() (no bootstrap).
-population::PopulationModel study_population(const Config& cfg);
-
 StudyResult run_study(const Config& cfg, const population::PopulationModel& model,
                       const StudyOptions& options = {});
 

@@ -29,6 +29,8 @@
 #include "drivepop/analysis/sweep/summary.hpp"
 #include "drivepop/engine/driver.hpp"
 #include "drivepop/engine/stepper.hpp"
+#include "drivepop/population/model.hpp"
+#include "drivepop/population/sampler.hpp"
 
 namespace drivepop::analysis {
 
@@ -59,6 +61,11 @@ Variants variants_table(const Config& base, const std::vector<SweepVariant>& var
 // and the configuration's seed; "file" reads the driver CSV population.file (every row;
 // population.n is ignored), a relative name being taken relative to base_dir when given.
 std::vector<engine::Driver> study_drivers(const Config& cfg, const std::string& base_dir = "");
+// The two halves of study_drivers' "fit" source, for analyses that need them apart: the model
+// fitted to Table 4's subjects (the configuration's seed, no bootstrap), and the sampling
+// options (population.n, population.method, the seed).
+population::PopulationModel study_population_model(const Config& cfg);
+population::SampleOptions study_sample_options(const Config& cfg);
 
 // The built-in default study of `drivepop sweep` without a configuration (docs/sweeps.md):
 // seed 1, 1000 drivers fitted and sampled (mc), the thesis vehicle (carson) at the default
