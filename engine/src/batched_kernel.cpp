@@ -109,13 +109,14 @@ void fill_lane(const ClosedLoop& loop, const Driver& d, const RunKey& key, int l
   in.s_dh[l] = s_dh;
   in.s_ym[l] = s_ym;
   const Eigen::Index n = loop.states(), imw = loop.i_make_work();
-  Eigen::MatrixXd L0 = Eigen::MatrixXd::Zero(n, 4);
+  const Eigen::MatrixXd& g = loop.unit_noise().initial_gust;
+  Eigen::MatrixXd L0 = Eigen::MatrixXd::Zero(n, 3 + g.cols());
   L0.block(imw, 0, 2, 2) = s_dh * loop.unit_noise().initial_make_work;
   L0(loop.i_y_m(), 2) = s_ym;
-  L0(loop.i_gust(), 3) = std::sqrt(loop.ms_gust());
+  L0.rightCols(g.cols()) = std::sqrt(loop.ms_gust()) * g;
   NormalStream g0(key, Stream::kInitialState);
-  Eigen::VectorXd z(4);
-  for (Eigen::Index i = 0; i < 4; ++i) z(i) = g0();
+  Eigen::VectorXd z(L0.cols());
+  for (Eigen::Index i = 0; i < z.size(); ++i) z(i) = g0();
   const Eigen::VectorXd x0 = L0 * z;
   for (Eigen::Index i = 0; i < kMaxN; ++i) in.x0[i][l] = i < n ? x0(i) : 0.0;
   std::uint64_t s[4];

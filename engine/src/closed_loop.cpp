@@ -16,6 +16,69 @@ GustKind parse_gust_kind(const std::string& s) {
                               "\" violates one of \"noise\", \"step\", \"sine\", \"none\"");
 }
 
+GustSpectrum parse_gust_spectrum(const std::string& s) {
+  if (s == "first_order") return GustSpectrum::kFirstOrder;
+  if (s == "second_order") return GustSpectrum::kSecondOrder;
+  if (s == "band_pass") return GustSpectrum::kBandPass;
+  throw std::invalid_argument(
+      "gust.spectrum = \"" + s +
+      "\" violates one of \"first_order\", \"second_order\", \"band_pass\"");
+}
+
+const char* to_string(GustSpectrum s) {
+  switch (s) {
+    case GustSpectrum::kFirstOrder:
+      return "first_order";
+    case GustSpectrum::kSecondOrder:
+      return "second_order";
+    case GustSpectrum::kBandPass:
+      return "band_pass";
+  }
+  return "?";
+}
+
+GustEntry parse_gust_entry(const std::string& s) {
+  if (s == "steering") return GustEntry::kSteering;
+  if (s == "lateral_force") return GustEntry::kLateralForce;
+  if (s == "side_slip") return GustEntry::kSideSlip;
+  throw std::invalid_argument("gust.entry = \"" + s +
+                              "\" violates one of \"steering\", \"lateral_force\", \"side_slip\"");
+}
+
+const char* to_string(GustEntry e) {
+  switch (e) {
+    case GustEntry::kSteering:
+      return "steering";
+    case GustEntry::kLateralForce:
+      return "lateral_force";
+    case GustEntry::kSideSlip:
+      return "side_slip";
+  }
+  return "?";
+}
+
+const char* ms_unit(GustEntry e) {
+  switch (e) {
+    case GustEntry::kLateralForce:
+      return "ft^2/s^4";
+    case GustEntry::kSideSlip:
+      return "ft^2/s^2";
+    default:
+      return "deg^2";
+  }
+}
+
+const char* ms_key(GustEntry e) {
+  switch (e) {
+    case GustEntry::kLateralForce:
+      return "gust.ms_ft2_per_s4";
+    case GustEntry::kSideSlip:
+      return "gust.ms_ft2_per_s2";
+    default:
+      return "gust.ms_deg2";
+  }
+}
+
 Precision parse_precision(const std::string& s) {
   if (s == "double") return Precision::kDouble;
   if (s == "float") return Precision::kFloat;
@@ -51,9 +114,11 @@ void require(const char* key, double v, bool ok, const char* rule) {
 }  // namespace
 
 void validate(const Environment& e) {
-  require("gust.ms_deg2", e.gust.ms_deg2, e.gust.ms_deg2 >= 0, "ms_deg2 >= 0");
+  const std::string ms_rule = std::string(ms_key(e.gust.entry)).substr(5) + " >= 0";
+  require(ms_key(e.gust.entry), e.gust.ms, e.gust.ms >= 0, ms_rule.c_str());
   require("gust.corner_rad_per_s", e.gust.corner_rad_per_s, e.gust.corner_rad_per_s > 0,
           "corner_rad_per_s > 0");
+  require("gust.damping", e.gust.damping, e.gust.damping > 0, "damping > 0");
   require("gust.step_deg", e.gust.step_deg, true, "");
   require("gust.step_time_s", e.gust.step_time_s, e.gust.step_time_s >= 0, "step_time_s >= 0");
   require("gust.sine_amplitude_deg", e.gust.sine_amplitude_deg, true, "");
@@ -89,6 +154,66 @@ void validate(const SimulationOptions& o) {
           "(warmup_s + duration_s) / dt_s < 1e10 steps");
 }
 
+Eigen::Index ClosedLoop::loop_states(const GustSpec& g) {
+  return g.kind == GustKind::kNoise && g.spectrum != GustSpectrum::kFirstOrder ? 7 : 6;
+}
+
+namespace {
+
+// The noise gust's filter over its states (g1 at i_gust, g2 at the last state): the matrix
+// block, where the white noise enters, its density for unit mean square of n, the output row
+// n = c x and the lower factor of the filter's unit stationary covariance.
+struct GustFilter {
+  Eigen::Index input;
+  double density;
+  Eigen::RowVectorXd c;
+  Eigen::MatrixXd initial;  // n x gust states
+};
+
+GustFilter gust_filter(const GustSpec& g, Eigen::Index ig, Eigen::Index ig2, Eigen::Index n,
+                       Eigen::MatrixXd& A) {
+  const double w = g.corner_rad_per_s, z = g.damping;
+  GustFilter f{ig, 2.0 * w, Eigen::RowVectorXd::Unit(n, ig), Eigen::MatrixXd::Zero(n, 1)};
+  if (g.kind != GustKind::kNoise || g.spectrum == GustSpectrum::kFirstOrder) {
+    // g' = -w g + xi, var = W / (2 w): W = 2 w for unit mean square.
+    A(ig, ig) = -w;
+    f.initial(ig, 0) = 1.0;
+    return f;
+  }
+  // g1' = g2, g2' = -w^2 g1 - 2 zeta w g2 + xi: var g1 = W / (4 zeta w^3), var g2 = W / (4 zeta w),
+  // uncorrelated. Second order: n = g1; band-pass: n = 2 zeta w g2.
+  A(ig, ig2) = 1.0;
+  A(ig2, ig) = -w * w;
+  A(ig2, ig2) = -2.0 * z * w;
+  f.input = ig2;
+  f.initial = Eigen::MatrixXd::Zero(n, 2);
+  if (g.spectrum == GustSpectrum::kSecondOrder) {
+    f.density = 4.0 * z * w * w * w;
+    f.initial(ig, 0) = 1.0;
+    f.initial(ig2, 1) = w;
+  } else {
+    f.density = 1.0 / (z * w);
+    f.c = 2.0 * z * w * Eigen::RowVectorXd::Unit(n, ig2);
+    f.initial(ig, 0) = 1.0 / (2.0 * z * w * w);
+    f.initial(ig2, 1) = 1.0 / (2.0 * z * w);
+  }
+  return f;
+}
+
+// The vehicle input of the noise gust (GustEntry).
+Eigen::VectorXd gust_input(const Vehicle& v, GustEntry e) {
+  const Eigen::VectorXd& b = e == GustEntry::kLateralForce ? v.B_force()
+                             : e == GustEntry::kSideSlip   ? v.B_slip()
+                                                           : v.B();
+  if (b.size() != v.states())
+    throw std::invalid_argument(std::string("gust.entry = \"") + to_string(e) +
+                                "\" violates a vehicle that takes it (the " + v.name() +
+                                " vehicle as given does not)");
+  return b;
+}
+
+}  // namespace
+
 ClosedLoop::ClosedLoop(const Vehicle& vehicle, const Driver& driver, const Environment& env,
                        const SimulationOptions& opt)
     : driver_(driver), env_(env), opt_(opt) {
@@ -96,11 +221,11 @@ ClosedLoop::ClosedLoop(const Vehicle& vehicle, const Driver& driver, const Envir
   validate(env);
   validate(opt);
   nv_ = vehicle.states();
-  n_ = nv_ + 6;
+  n_ = nv_ + loop_states(env.gust);
   if (n_ > kMaxStates)
     throw std::invalid_argument("vehicle has " + std::to_string(nv_) +
                                 " states; the stepper supports at most " +
-                                std::to_string(kMaxStates - 6));
+                                std::to_string(kMaxStates - (n_ - nv_)) + " with this gust");
   const Eigen::Index idl = i_delta_l(), imw = i_make_work(), iym = i_y_m(), ig = i_gust(),
                      ilp = i_low_pass();
 
@@ -108,8 +233,7 @@ ClosedLoop::ClosedLoop(const Vehicle& vehicle, const Driver& driver, const Envir
   const double w0sq = env.make_work.low_rad_per_s * env.make_work.high_rad_per_s;
   const double beta = env.make_work.high_rad_per_s - env.make_work.low_rad_per_s;
   const double wd = env.drift.corner_rad_per_s;
-  const double wg = env.gust.corner_rad_per_s;
-  const double ms_gust = env.gust.kind == GustKind::kNoise ? env.gust.ms_deg2 : 0.0;
+  const double ms_gust = env.gust.kind == GustKind::kNoise ? env.gust.ms : 0.0;
 
   c_lat_ = Eigen::RowVectorXd::Zero(n_);
   c_lat_.head(nv_) = vehicle.c_lat();
@@ -122,14 +246,24 @@ ClosedLoop::ClosedLoop(const Vehicle& vehicle, const Driver& driver, const Envir
   c_dl_ = Eigen::RowVectorXd::Unit(n_, idl);
   c_steer_ = c_dl_ + c_dh_;
   c_lp_ = Eigen::RowVectorXd::Unit(n_, ilp);
-  c_gust_ = Eigen::RowVectorXd::Unit(n_, ig);
 
   A_ = Eigen::MatrixXd::Zero(n_, n_);
   Bu_ = Eigen::MatrixXd::Zero(n_, 2);
   Q_ = Eigen::MatrixXd::Zero(n_, n_);
-  // Vehicle, driven by D = delta_L + delta_H + n_noise + n_det.
+  const GustFilter gf = gust_filter(env.gust, ig, n_ - 1, n_, A_);
+  c_gust_ = gf.c;
+  // Vehicle, driven by D = delta_L + delta_H + n_det at the steering and the noise gust at its
+  // entry (at the steering too by default: D = delta + n).
   A_.topLeftCorner(nv_, nv_) = vehicle.A();
-  A_.block(0, 0, nv_, n_) += vehicle.B() * (c_steer_ + c_gust_);
+  const Eigen::VectorXd b_gust = env.gust.kind == GustKind::kNoise
+                                     ? gust_input(vehicle, env.gust.entry)
+                                     : Eigen::VectorXd(vehicle.B());
+  if (env.gust.entry == GustEntry::kSteering || env.gust.kind != GustKind::kNoise) {
+    A_.block(0, 0, nv_, n_) += vehicle.B() * (c_steer_ + c_gust_);
+  } else {
+    A_.block(0, 0, nv_, n_) += vehicle.B() * c_steer_;
+    A_.block(0, 0, nv_, n_) += b_gust * c_gust_;
+  }
   Bu_.block(0, 1, nv_, 1) = vehicle.B();
   // Driver lag: tau delta_L' + delta_L = delta_L0.
   A_(idl, idl) = -1.0 / driver.tau;
@@ -139,11 +273,10 @@ ClosedLoop::ClosedLoop(const Vehicle& vehicle, const Driver& driver, const Envir
   A_(imw + 1, imw) = -w0sq;
   A_(imw + 1, imw + 1) = -beta;
   Q_(imw + 1, imw + 1) = 2.0 * driver.ms_delta_h / beta;
-  // Drift and gust: x' = -w x + xi, var = W / (2 w) -> W = 2 w ms.
+  // Drift: x' = -w x + xi, var = W / (2 w) -> W = 2 w ms; the gust's filter (above) likewise.
   A_(iym, iym) = -wd;
   Q_(iym, iym) = 2.0 * wd * driver.ms_y_m;
-  A_(ig, ig) = -wg;
-  Q_(ig, ig) = 2.0 * wg * ms_gust;
+  Q_(gf.input, gf.input) = gf.density * ms_gust;
   // Steering low-pass G(s) = 1/(1+s) of delta (eq. 28).
   A_.row(ilp) += c_steer_;
   A_(ilp, ilp) -= 1.0;
@@ -162,7 +295,8 @@ ClosedLoop::ClosedLoop(const Vehicle& vehicle, const Driver& driver, const Envir
   };
   unit_.make_work = unit(imw + 1, 2.0 / beta, 2);
   unit_.drift = unit(iym, 2.0 * wd, 1);
-  unit_.gust = unit(ig, 2.0 * wg, 2);
+  unit_.gust = unit(gf.input, gf.density, 2);
+  unit_.initial_gust = gf.initial;
   const double s_dh = std::sqrt(driver.ms_delta_h), s_ym = std::sqrt(driver.ms_y_m),
                s_g = std::sqrt(ms_gust);
   L_.resize(n_, kNoiseNormals);
@@ -177,10 +311,10 @@ ClosedLoop::ClosedLoop(const Vehicle& vehicle, const Driver& driver, const Envir
   Qmw(1, 1) = 2.0 / beta;
   const Eigen::MatrixXd Pmw = lyapunov_continuous(Amw, Qmw);
   unit_.initial_make_work = Eigen::LLT<Eigen::Matrix2d>(Eigen::Matrix2d(Pmw)).matrixL();
-  L0_ = Eigen::MatrixXd::Zero(n_, 4);
+  L0_ = Eigen::MatrixXd::Zero(n_, 3 + gf.initial.cols());
   L0_.block(imw, 0, 2, 2) = s_dh * unit_.initial_make_work;
   L0_(iym, 2) = s_ym;
-  L0_(ig, 3) = s_g;
+  L0_.rightCols(gf.initial.cols()) = s_g * gf.initial;
 }
 
 double ClosedLoop::deterministic_gust(double t) const {

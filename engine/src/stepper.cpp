@@ -117,8 +117,8 @@ RunMeasures run_impl(const ClosedLoop& loop, const RunKey& key, const RunOptions
   const MatL L = loop.L();
   const Eigen::Index r = L.cols();
   const Eigen::RowVectorXd &c_lat = loop.c_lat(), &c_yaw = loop.c_yaw();
-  const Eigen::Index iym = loop.i_y_m(), idl = loop.i_delta_l(), ilp = loop.i_low_pass(),
-                     ig = loop.i_gust();
+  const Eigen::Index iym = loop.i_y_m(), idl = loop.i_delta_l(), ilp = loop.i_low_pass();
+  const Eigen::RowVectorXd& c_gust = loop.c_gust();
   const double beta_dh = loop.c_delta_h()(loop.i_make_work() + 1);
   const Eigen::Index idh = loop.i_make_work() + 1;
   const bool det_gust = loop.environment().gust.kind == GustKind::kStep ||
@@ -172,7 +172,7 @@ RunMeasures run_impl(const ClosedLoop& loop, const RunKey& key, const RunOptions
     const double u0 = gated_correction(d, e, psi);
     const double ndet = det_gust ? loop.deterministic_gust(t) : 0.0;
     const double dl = x(idl), dh = beta_dh * x(idh), steer = dl + dh;
-    if (ro.history) ro.history->record({t, y, psi, steer, dl, dh, x(iym), x(ig) + ndet});
+    if (ro.history) ro.history->record({t, y, psi, steer, dl, dh, x(iym), c_gust.dot(x) + ndet});
     // The pre-filter runs from the first step (settled by the window), at rest on its input.
     if (k == 0) prefilter.reset(steer);
     const double steer_f = prefilter.step(steer);

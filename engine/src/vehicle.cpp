@@ -40,6 +40,13 @@ Vehicle Vehicle::carson(const CarsonParams& p) {
   v.c_yaw_ << 0.0, p.k1 * K * p.a, p.k1 * K, 0.0;
   v.c_acc_ = Eigen::RowVectorXd::Zero(4);
   v.c_acc_ << 0.0, 0.0, K * p.a, K;  // y'' = K (a w'' + w''')
+  // Nothing depends on w (A's column 0 is zero) and y = K (a w + w'): a velocity n / (K a) added
+  // to w' moves y' by n and psi not (side slip); a force enters through w and w' so that y and
+  // y' stay continuous and y'' gains n (y' = K (a w' + w''), and psi = k1 y' follows it).
+  if (p.a != 0.0) {
+    v.B_slip_ = Eigen::VectorXd::Unit(4, 0) / (K * p.a);
+    v.B_force_ = (Eigen::VectorXd::Unit(4, 1) - Eigen::VectorXd::Unit(4, 0) / p.a) / (K * p.a);
+  }
   return v;
 }
 
@@ -81,6 +88,9 @@ Vehicle Vehicle::bicycle(const BicycleParams& p) {
   // y'' = v' + u psi' = v' + u r.
   v.c_acc_ = (v.A_.row(0) + u * Eigen::RowVectorXd::Unit(4, 1)) / kFt;
   v.d_acc_ = v.B_(0) / kFt;
+  // A force per unit mass at the CG enters v' (the tyres then respond); a side slip enters y'.
+  v.B_force_ = kFt * Eigen::VectorXd::Unit(4, 0);
+  v.B_slip_ = kFt * Eigen::VectorXd::Unit(4, 3);
   return v;
 }
 
@@ -98,6 +108,8 @@ Vehicle Vehicle::double_integrator(const DoubleIntegratorParams& p) {
   v.c_yaw_ = p.k1 * Eigen::RowVectorXd::Unit(2, 1);  // psi = k1 y'
   v.c_acc_ = Eigen::RowVectorXd::Zero(2);
   v.d_acc_ = p.k_ft_per_s2_per_deg;
+  v.B_force_ = Eigen::VectorXd::Unit(2, 1);
+  v.B_slip_ = Eigen::VectorXd::Unit(2, 0);
   return v;
 }
 

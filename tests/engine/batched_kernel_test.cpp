@@ -77,6 +77,19 @@ std::vector<Case> cases() {
                 sine,
                 so,
                 {{0.3, 0.9, 0.2, 0.1, 0.4, 0.08, 0.1}, {0.5, 1.1, 0.0, 0.0, 0.3, 0.05, 0.0}}});
+  // Another gust spectrum and entry: two gust states (the general step), and a first-order
+  // side slip (the thesis structure's indices, TLC's velocity reading the gust).
+  Environment band_slip;
+  band_slip.gust.spectrum = GustSpectrum::kBandPass;
+  band_slip.gust.entry = GustEntry::kSideSlip;
+  band_slip.gust.ms = 0.04;
+  band_slip.gust.corner_rad_per_s = 1.0;
+  cs.push_back({"thesis vehicle, band-pass side slip", thesis_vehicle(), band_slip, so, thesis});
+  Environment first_force;
+  first_force.gust.entry = GustEntry::kLateralForce;
+  first_force.gust.ms = 0.05;
+  first_force.gust.corner_rad_per_s = 5.0;
+  cs.push_back({"thesis vehicle, lateral force", thesis_vehicle(), first_force, so, thesis});
   return cs;
 }
 

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <complex>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -70,7 +71,7 @@ TEST(ClosedLoop, StationaryCovarianceMatchesIndependentScipyReference) {
     p.k1 = v[8];
     Driver d{v[0], v[1], 0.0, 0.0, v[2], v[9], v[12]};
     Environment env;
-    env.gust.ms_deg2 = v[10];
+    env.gust.ms = v[10];
     env.gust.corner_rad_per_s = v[11];
     env.drift.corner_rad_per_s = v[13];
     const Vehicle veh = Vehicle::carson(p);
@@ -91,7 +92,7 @@ TEST(ClosedLoop, StationaryCovarianceMatchesIndependentScipyReference) {
 TEST(ClosedLoop, NoiseFiltersAreScaledToTheirMeanSquares) {
   Driver d{0.5, 1.0, 0.0, 0.0, 0.5, 0.07, 0.2};
   Environment env;
-  env.gust.ms_deg2 = 0.3;
+  env.gust.ms = 0.3;
   const ClosedLoop loop(thesis_vehicle(), d, env, SimulationOptions{});
   const Eigen::Index i = loop.i_make_work();
   const Eigen::MatrixXd Pf =
@@ -125,7 +126,7 @@ TEST(ClosedLoop, ValidationNamesTheKey) {
     EXPECT_NE(std::string(e.what()).find("simulation.dt_s = -0.01"), std::string::npos) << e.what();
   }
   Environment env;
-  env.gust.ms_deg2 = -1;
+  env.gust.ms = -1;
   EXPECT_THROW(
       ClosedLoop(thesis_vehicle(), Driver{0.5, 1, 0, 0, 0.5, 0, 0}, env, SimulationOptions{}),
       std::invalid_argument);
@@ -143,7 +144,7 @@ TEST(ClosedLoop, PerSourceNoiseFactorsAndTheirTruncation) {
     Environment e;
   };
   Environment slow_gust;
-  slow_gust.gust.ms_deg2 = 0.3;
+  slow_gust.gust.ms = 0.3;
   slow_gust.gust.corner_rad_per_s = 1.0;
   const std::vector<C> cs = {
       {thesis_vehicle(), Driver{0.54, 1.13, 0.0, 0.0, 0.5, 0.0552, 0.1847}, Environment{}},
@@ -190,4 +191,109 @@ TEST(ClosedLoop, PerSourceNoiseFactorsAndTheirTruncation) {
     }
     std::printf("truncation: worst relative change of a stationary mean square %.2e\n", worst);
   }
+}
+
+namespace {
+
+// The noise gust's power spectrum from the loop's own matrices: |c_gust (jw - A_g)^-1 b|^2 over
+// the gust's filter states (uncoupled from the rest of the loop).
+double gust_psd(const ClosedLoop& loop, double w) {
+  using cd = std::complex<double>;
+  const Eigen::Index n = loop.states();
+  const Eigen::MatrixXcd M = cd(0, w) * Eigen::MatrixXcd::Identity(n, n) - loop.A().cast<cd>();
+  Eigen::VectorXcd b = Eigen::VectorXcd::Zero(n);
+  const Eigen::Index input = loop.gust_states() == 1 ? loop.i_gust() : n - 1;
+  b(input) = 1.0;
+  const cd h = (loop.c_gust().cast<cd>() * M.partialPivLu().solve(b))(0);
+  return std::norm(h);
+}
+
+}  // namespace
+
+// Each gust spectrum has the shape its documentation gives (PSD ratios against the analytic
+// |H(jw)|^2 at three frequencies) and mean square gust.ms (Lyapunov), and only the gust's
+// states depend on the spectrum's order.
+TEST(ClosedLoop, GustSpectraHaveTheirShapeAndMeanSquare) {
+  const Driver d{0.5, 1.0, 0.0, 0.0, 0.5, 0.07, 0.2};
+  const double w = 1.3, z = 0.4;
+  auto analytic = [&](GustSpectrum s, double f) {
+    const double den = (w * w - f * f) * (w * w - f * f) + 4 * z * z * w * w * f * f;
+    switch (s) {
+      case GustSpectrum::kFirstOrder:
+        return w * w / (w * w + f * f);
+      case GustSpectrum::kSecondOrder:
+        return w * w * w * w / den;
+      case GustSpectrum::kBandPass:
+        return 4 * z * z * w * w * f * f / den;
+    }
+    return 0.0;
+  };
+  for (GustSpectrum s :
+       {GustSpectrum::kFirstOrder, GustSpectrum::kSecondOrder, GustSpectrum::kBandPass}) {
+    SCOPED_TRACE(to_string(s));
+    Environment env;
+    env.gust.spectrum = s;
+    env.gust.ms = 0.37;
+    env.gust.corner_rad_per_s = w;
+    env.gust.damping = z;
+    const ClosedLoop loop(thesis_vehicle(), d, env, SimulationOptions{});
+    EXPECT_EQ(loop.gust_states(), s == GustSpectrum::kFirstOrder ? 1 : 2);
+    EXPECT_EQ(loop.states(), 4 + 5 + loop.gust_states());
+    const Eigen::MatrixXd P = lyapunov_continuous(loop.linear_closed_loop_continuous(), loop.Q());
+    EXPECT_NEAR((loop.c_gust() * P * loop.c_gust().transpose())(0, 0), 0.37, 1e-9);
+    const double f0 = 0.5, f1 = w, f2 = 4.0;
+    for (double f : {f0, f2})
+      EXPECT_NEAR(gust_psd(loop, f) / gust_psd(loop, f1), analytic(s, f) / analytic(s, f1), 1e-9)
+          << "at " << f << " rad/s";
+    // The initial draw's factor gives the filter's stationary covariance.
+    const Eigen::MatrixXd L0g = loop.unit_noise().initial_gust;
+    const Eigen::MatrixXd P0 = 0.37 * L0g * L0g.transpose();
+    for (Eigen::Index i : {loop.i_gust(), loop.states() - 1}) {
+      if (loop.gust_states() == 1 && i != loop.i_gust()) continue;
+      EXPECT_NEAR(P0(i, i), P(i, i), 1e-9 * P(i, i)) << "state " << i;
+    }
+  }
+}
+
+// Eq. 27's psi = k1 dy/dt makes y and psi uncorrelated for a gust at the steering or as a
+// lateral force (the heading follows the path); a side slip moves the path without turning the
+// car, so the gust part breaks it (docs/calibration.md, Disagreement 1).
+TEST(ClosedLoop, OnlyASideSlipGustCorrelatesLateralPositionAndYaw) {
+  const Driver d{0.5, 1.0, 0.0, 0.0, 0.5, 0.07, 0.0};
+  for (GustEntry e : {GustEntry::kSteering, GustEntry::kLateralForce, GustEntry::kSideSlip}) {
+    SCOPED_TRACE(to_string(e));
+    Environment env;
+    env.gust.entry = e;
+    env.gust.ms = 0.3;
+    env.gust.corner_rad_per_s = 2.0;
+    const ClosedLoop loop(thesis_vehicle(), d, env, SimulationOptions{});
+    const Eigen::MatrixXd P = lyapunov_continuous(loop.linear_closed_loop_continuous(), loop.Q());
+    const double yy = (loop.c_lat() * P * loop.c_lat().transpose())(0, 0);
+    const double pp = (loop.c_yaw() * P * loop.c_yaw().transpose())(0, 0);
+    const double rho = (loop.c_lat() * P * loop.c_yaw().transpose())(0, 0) / std::sqrt(yy * pp);
+    if (e == GustEntry::kSideSlip)
+      EXPECT_GT(std::abs(rho), 0.05);
+    else
+      EXPECT_NEAR(rho, 0.0, 1e-9);
+  }
+}
+
+TEST(ClosedLoop, GustEntryTheVehicleCannotTakeIsRefused) {
+  CarsonParams no_a;
+  no_a.a = 0.0;
+  Environment env;
+  env.gust.entry = GustEntry::kSideSlip;
+  try {
+    const ClosedLoop loop(Vehicle::carson(no_a), Driver{0.5, 1.0, 0, 0, 0.5, 0.07, 0.0}, env,
+                          SimulationOptions{});
+    FAIL() << "accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("gust.entry = \"side_slip\""), std::string::npos)
+        << e.what();
+  }
+  env.gust.entry = GustEntry::kSteering;
+  env.gust.damping = 0.0;
+  EXPECT_THROW(ClosedLoop(thesis_vehicle(), Driver{0.5, 1.0, 0, 0, 0.5, 0.07, 0.0}, env,
+                          SimulationOptions{}),
+               std::invalid_argument);
 }

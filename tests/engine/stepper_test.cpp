@@ -27,12 +27,12 @@ struct Case {
 std::vector<Case> linear_cases() {
   std::vector<Case> cs;
   Environment gust_only;
-  gust_only.gust.ms_deg2 = 0.165;
+  gust_only.gust.ms = 0.165;
   gust_only.gust.corner_rad_per_s = 1.86;
   cs.push_back({"thesis subject 1, make-work + gust", thesis_vehicle(),
                 Driver{0.48, 1.0, 0, 0, 0.5, 0.0552, 0.0}, gust_only});
   Environment all;
-  all.gust.ms_deg2 = 0.3;
+  all.gust.ms = 0.3;
   all.gust.corner_rad_per_s = 1.0;
   CarsonParams fast;
   fast.speed_ft_per_s = 60.0;
@@ -43,10 +43,32 @@ std::vector<Case> linear_cases() {
   cs.push_back({"bicycle, make-work + drift only", Vehicle::bicycle(BicycleParams{}),
                 Driver{0.3, 0.9, 0, 0, 0.4, 0.08, 0.1}, mw_only});
   Environment gust2;
-  gust2.gust.ms_deg2 = 0.2;
+  gust2.gust.ms = 0.2;
   gust2.gust.corner_rad_per_s = 3.0;
   cs.push_back({"double integrator, gust only", Vehicle::double_integrator({0.5, 1.17}),
                 Driver{0.5, 0.8, 0, 0, 0.5, 0.0, 0.0}, gust2});
+  // The other gust spectra and entries (the batched kernel's general step; two gust states).
+  Environment band_slip;
+  band_slip.gust.spectrum = GustSpectrum::kBandPass;
+  band_slip.gust.entry = GustEntry::kSideSlip;
+  band_slip.gust.ms = 0.04;
+  band_slip.gust.corner_rad_per_s = 1.0;
+  cs.push_back({"thesis subject 1, band-pass side slip", thesis_vehicle(),
+                Driver{0.48, 1.0, 0, 0, 0.5, 0.0552, 0.1}, band_slip});
+  Environment second_force;
+  second_force.gust.spectrum = GustSpectrum::kSecondOrder;
+  second_force.gust.entry = GustEntry::kLateralForce;
+  second_force.gust.ms = 0.05;
+  second_force.gust.corner_rad_per_s = 2.0;
+  second_force.gust.damping = 0.5;
+  cs.push_back({"bicycle, second-order lateral force", Vehicle::bicycle(BicycleParams{}),
+                Driver{0.3, 0.9, 0, 0, 0.4, 0.08, 0.1}, second_force});
+  Environment first_slip;
+  first_slip.gust.entry = GustEntry::kSideSlip;
+  first_slip.gust.ms = 0.05;
+  first_slip.gust.corner_rad_per_s = 3.0;
+  cs.push_back({"double integrator, first-order side slip", Vehicle::double_integrator({0.5, 1.17}),
+                Driver{0.5, 0.8, 0, 0, 0.5, 0.02, 0.0}, first_slip});
   return cs;
 }
 

@@ -75,3 +75,30 @@ TEST(Vehicle, RejectsNonPhysicalParameters) {
   c.gain_scale = 0;
   EXPECT_THROW(Vehicle::carson(c), std::invalid_argument);
 }
+
+// The gust's entry vectors (GustEntry): a side slip moves y' by exactly n and turns nothing (no
+// other state's derivative, no heading); a lateral force leaves y and y' continuous and moves
+// y'' by exactly n. Checked on each vehicle's own matrices.
+TEST(Vehicle, GustEntryVectorsActAsALateralVelocityAndALateralAcceleration) {
+  const Vehicle vehicles[] = {thesis_vehicle(), Vehicle::bicycle(BicycleParams{}),
+                              Vehicle::double_integrator({0.5, 1.17})};
+  for (const Vehicle& v : vehicles) {
+    SCOPED_TRACE(v.name());
+    ASSERT_EQ(v.B_slip().size(), v.states());
+    ASSERT_EQ(v.B_force().size(), v.states());
+    EXPECT_NEAR(v.c_lat().dot(v.B_slip()), 1.0, 1e-12);
+    EXPECT_NEAR(v.c_yaw().dot(v.B_slip()), 0.0, 1e-12);
+    EXPECT_NEAR((v.A() * v.B_slip()).norm(), 0.0, 1e-12);
+    EXPECT_NEAR(v.c_lat().dot(v.B_force()), 0.0, 1e-12);
+    EXPECT_NEAR(v.c_lat().dot(v.A() * v.B_force()), 1.0, 1e-12);
+  }
+  // The force on the bicycle: y'' gains n, and the yaw rate only through the tyres (no direct
+  // yaw moment at the centre of gravity).
+  const Vehicle b = Vehicle::bicycle(BicycleParams{});
+  EXPECT_EQ(b.B_force()(1), 0.0);
+  // Eq. 27 with a = 0 cannot take either (y = K w' has no state free of the dynamics).
+  CarsonParams no_zero;
+  no_zero.a = 0.0;
+  EXPECT_EQ(Vehicle::carson(no_zero).B_slip().size(), 0);
+  EXPECT_EQ(Vehicle::carson(no_zero).B_force().size(), 0);
+}

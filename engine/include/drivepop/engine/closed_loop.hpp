@@ -4,7 +4,8 @@
 // gust. Random processes are white noise through filters inside the same system, so the whole
 // linear part is discretised exactly (zero-order hold; noise covariance by Van Loan).
 //
-// State layout: [ vehicle (nv) | delta_L | make-work (2) | y_m | gust | steering low-pass ].
+// State layout: [ vehicle (nv) | delta_L | make-work (2) | y_m | gust | steering low-pass ], and
+// a second gust state after the low-pass when the gust's spectrum is of second order.
 
 #include <cstdint>
 #include <stdexcept>
@@ -21,13 +22,34 @@ enum class GustKind { kNone, kNoise, kStep, kSine };
 GustKind parse_gust_kind(const std::string& s);  // "none" | "noise" | "step" | "sine"
 const char* to_string(GustKind k);
 
-// Lateral gust n (steering-equivalent, deg), added to the driver's steering at the vehicle input.
+// The noise gust's spectrum: white noise through a first-order low-pass w/(s + w), a
+// second-order low-pass w^2/(s^2 + 2 zeta w s + w^2) or a band-pass
+// 2 zeta w s/(s^2 + 2 zeta w s + w^2) (unit gain at w), w = corner_rad_per_s, zeta = damping.
+enum class GustSpectrum { kFirstOrder, kSecondOrder, kBandPass };
+GustSpectrum parse_gust_spectrum(const std::string& s);  // "first_order" | "second_order" | ...
+const char* to_string(GustSpectrum s);
+
+// Where the noise gust n enters the vehicle (Vehicle::B, B_force, B_slip):
+//   kSteering      n is an equivalent steering (deg) added to the driver's, D = delta + n (eq. 9);
+//   kLateralForce  n is a lateral acceleration (ft/s^2) at the centre of gravity;
+//   kSideSlip      n is a lateral velocity (ft/s) of the path that does not turn the vehicle.
+// A deterministic gust (step, sine) always enters at the steering (deg).
+enum class GustEntry { kSteering, kLateralForce, kSideSlip };
+GustEntry parse_gust_entry(const std::string& s);  // "steering" | "lateral_force" | "side_slip"
+const char* to_string(GustEntry e);
+const char* ms_unit(GustEntry e);  // "deg^2", "ft^2/s^4", "ft^2/s^2"
+const char* ms_key(GustEntry e);   // "gust.ms_deg2", "gust.ms_ft2_per_s4", "gust.ms_ft2_per_s2"
+
+// Lateral gust n, added at the vehicle input its entry names.
 struct GustSpec {
   GustKind kind = GustKind::kNoise;
-  double ms_deg2 = 2.59;           // noise: mean square of n (calibrated, docs/calibration.md)
-  double corner_rad_per_s = 30.0;  // noise: first-order corner w_g (the calibration's bound)
-  double step_deg = 0.0;           // step: amplitude
-  double step_time_s = 0.0;        // step: onset time
+  GustSpectrum spectrum = GustSpectrum::kFirstOrder;  // noise
+  GustEntry entry = GustEntry::kSteering;             // noise
+  double ms = 2.59;  // noise: mean square of n in ms_unit(entry) (docs/calibration.md)
+  double corner_rad_per_s = 30.0;       // noise: corner w_g (the calibration's bound)
+  double damping = 0.7071067811865476;  // noise, second order and band-pass: zeta
+  double step_deg = 0.0;                // step: amplitude
+  double step_time_s = 0.0;             // step: onset time
   double sine_amplitude_deg = 0.0;
   double sine_freq_rad_per_s = 1.0;
 };
@@ -80,6 +102,8 @@ struct StationaryMoments {
 class ClosedLoop {
  public:
   static constexpr Eigen::Index kMaxStates = 12;
+  // States besides the vehicle's: 6, or 7 with a second-order gust spectrum.
+  static Eigen::Index loop_states(const GustSpec& g);
 
   ClosedLoop(const Vehicle& vehicle, const Driver& driver, const Environment& env,
              const SimulationOptions& opt);
@@ -94,8 +118,9 @@ class ClosedLoop {
   Eigen::Index i_delta_l() const { return nv_; }
   Eigen::Index i_make_work() const { return nv_ + 1; }  // two states
   Eigen::Index i_y_m() const { return nv_ + 3; }
-  Eigen::Index i_gust() const { return nv_ + 4; }
+  Eigen::Index i_gust() const { return nv_ + 4; }  // the gust's (first) filter state
   Eigen::Index i_low_pass() const { return nv_ + 5; }
+  Eigen::Index gust_states() const { return n_ - nv_ - 5; }  // 1, or 2 (the second at nv + 6)
 
   // Continuous system x' = A x + Bu [delta_L0; n_det] + noise of spectral density Q.
   const Eigen::MatrixXd& A() const { return A_; }
@@ -116,14 +141,16 @@ class ClosedLoop {
   struct NoiseFactors {
     Eigen::MatrixXd make_work, drift, gust;  // n x 2, n x 1, n x 2, unit mean square
     Eigen::Matrix2d initial_make_work;       // lower factor of the unit stationary covariance
+    Eigen::MatrixXd initial_gust;  // n x gust_states(): factor of the gust filter's unit one
   };
   static constexpr Eigen::Index kNoiseNormals = 5;
   const NoiseFactors& unit_noise() const { return unit_; }
   double ms_gust() const { return ms_gust_; }  // 0 unless the gust is noise
   // L = [sqrt(ms_delta_h) F_mw | sqrt(ms_y_m) F_drift | sqrt(ms_gust) F_gust], n x 5.
   const Eigen::MatrixXd& L() const { return L_; }
-  // Factor of the stationary covariance of the noise-filter states (initial draw), n x 4:
-  // columns make-work (2), drift, gust, each source scaled by the square root of its mean square.
+  // Factor of the stationary covariance of the noise-filter states (initial draw),
+  // n x (3 + gust_states()): columns make-work (2), drift, gust (1 or 2), each source scaled by
+  // the square root of its mean square.
   const Eigen::MatrixXd& L0() const { return L0_; }
 
   // Output rows over the full state.
@@ -134,7 +161,7 @@ class ClosedLoop {
   const Eigen::RowVectorXd& c_delta_l() const { return c_dl_; }
   const Eigen::RowVectorXd& c_steer() const { return c_steer_; }  // delta = delta_H + delta_L
   const Eigen::RowVectorXd& c_steer_lp() const { return c_lp_; }
-  const Eigen::RowVectorXd& c_gust() const { return c_gust_; }
+  const Eigen::RowVectorXd& c_gust() const { return c_gust_; }  // the noise gust n
 
   // Deterministic gust at time t (deg).
   double deterministic_gust(double t) const;

@@ -46,6 +46,12 @@ class Vehicle {
 
   const Eigen::MatrixXd& A() const { return A_; }
   const Eigen::VectorXd& B() const { return B_; }
+  // Inputs of a lateral gust (GustEntry): B_force takes a lateral acceleration at the centre of
+  // gravity (ft/s^2: y'' gains it at once, y' and y not), B_slip a lateral velocity of the path
+  // that turns nothing (ft/s: y' gains it, psi and every other state's derivative not). Empty
+  // where the vehicle cannot take it (eq. 27 with a = 0).
+  const Eigen::VectorXd& B_force() const { return B_force_; }
+  const Eigen::VectorXd& B_slip() const { return B_slip_; }
   const Eigen::RowVectorXd& c_lat() const { return c_lat_; }  // y, ft
   const Eigen::RowVectorXd& c_yaw() const { return c_yaw_; }  // psi, deg
   const Eigen::RowVectorXd& c_acc() const { return c_acc_; }  // a_y = y'' (from state)
@@ -57,7 +63,7 @@ class Vehicle {
   Vehicle() = default;
   static void check(const char* name, double v, bool ok, const char* rule);
   Eigen::MatrixXd A_;
-  Eigen::VectorXd B_;
+  Eigen::VectorXd B_, B_force_, B_slip_;
   Eigen::RowVectorXd c_lat_, c_yaw_, c_acc_;
   double d_acc_ = 0.0;
   std::string name_;
