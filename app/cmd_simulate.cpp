@@ -113,9 +113,12 @@ void add_simulate(CLI::App& root) {
     analysis::write_simulation(o->out, cfg, drivers, out, command_line(sub));  // atomic (.part)
     if (thesis)
       std::printf(
-          "Table 4 drivers on the thesis vehicle (gain_scale = %g, gust MS %g deg^2 at %g rad/s)\n",
-          cfg.vehicle.carson.gain_scale, cfg.environment.gust.ms_deg2,
-          cfg.environment.gust.corner_rad_per_s);
+          "Table 4 drivers on the thesis vehicle (gain_scale = %g, gust MS %g %s at %g rad/s, %s "
+          "spectrum, entry %s)\n",
+          cfg.vehicle.carson.gain_scale, cfg.environment.gust.ms,
+          engine::ms_unit(cfg.environment.gust.entry), cfg.environment.gust.corner_rad_per_s,
+          engine::to_string(cfg.environment.gust.spectrum),
+          engine::to_string(cfg.environment.gust.entry));
     print_table(drivers, out, thesis);
     std::size_t diverged = 0;
     for (const auto& m : out.runs) diverged += m.diverged;

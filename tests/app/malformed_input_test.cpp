@@ -137,6 +137,23 @@ std::vector<Case> config_cases() {
           {"c.toml:2: gust.kind = \"storm\" violates one of"}),
       cfg("config_gust_ms_negative", "[gust]\nms_deg2 = -0.2\n",
           {"c.toml:2: gust.ms_deg2 = -0.2 violates ms_deg2 >= 0"}),
+      cfg("config_gust_entry_without_its_mean_square", "[gust]\nentry = \"side_slip\"\n",
+          {"c.toml:2: gust.entry = \"side_slip\" violates: needs gust.ms_ft2_per_s2 (ft^2/s^2; "
+           "the default gust.ms_deg2 is a steering's)"}),
+      cfg("config_gust_ms_key_of_another_entry",
+          "[gust]\nentry = \"lateral_force\"\nms_deg2 = 1.0\n",
+          {"c.toml:3: gust.ms_deg2 = 1 violates: does nothing with gust.entry = \"lateral_force\" "
+           "(its mean square is gust.ms_ft2_per_s4)"}),
+      cfg("config_gust_damping_under_first_order", "[gust]\ndamping = 0.5\n",
+          {"c.toml:2: gust.damping = 0.5 violates: does nothing with gust.spectrum = "
+           "\"first_order\""}),
+      cfg("config_gust_spectrum_under_step", "[gust]\nkind = \"step\"\nspectrum = \"band_pass\"\n",
+          {"c.toml:3: gust.spectrum = \"band_pass\" violates: does nothing with gust.kind = "
+           "\"step\""}),
+      cfg("config_gust_spectrum_unknown", "[gust]\nspectrum = \"pink\"\n",
+          {"c.toml:2: gust.spectrum = \"pink\" violates one of"}),
+      cfg("config_gust_damping_zero", "[gust]\nspectrum = \"band_pass\"\ndamping = 0\n",
+          {"c.toml:3: gust.damping = 0 violates damping > 0"}),
       cfg("config_gust_corner_zero", "[gust]\ncorner_rad_per_s = 0\n",
           {"c.toml:2: gust.corner_rad_per_s = 0 violates corner_rad_per_s > 0"}),
       cfg("config_make_work_inverted", "[make_work]\nlow_rad_per_s = 3.0\nhigh_rad_per_s = 2.0\n",

@@ -74,7 +74,13 @@ const std::vector<NumericKey>& registry() {
        [](Config& c) -> double& { return c.vehicle.bicycle.cornering_rear_n_per_rad; }},
       {"vehicle.steering_ratio", "1",
        [](Config& c) -> double& { return c.vehicle.bicycle.steering_ratio; }},
-      {"gust.ms_deg2", "deg^2", [](Config& c) -> double& { return c.environment.gust.ms_deg2; }},
+      // One mean square, in the unit of gust.entry: the key that names it acts (key_is_active).
+      {"gust.ms_deg2", "deg^2", [](Config& c) -> double& { return c.environment.gust.ms; }},
+      {"gust.ms_ft2_per_s4", "ft^2/s^4",
+       [](Config& c) -> double& { return c.environment.gust.ms; }},
+      {"gust.ms_ft2_per_s2", "ft^2/s^2",
+       [](Config& c) -> double& { return c.environment.gust.ms; }},
+      {"gust.damping", "1", [](Config& c) -> double& { return c.environment.gust.damping; }},
       {"gust.corner_rad_per_s", "rad/s",
        [](Config& c) -> double& { return c.environment.gust.corner_rad_per_s; }},
       {"gust.step_deg", "deg", [](Config& c) -> double& { return c.environment.gust.step_deg; }},
@@ -271,6 +277,18 @@ const std::vector<SettingKey>& settings() {
              engine::parse_gust_kind(r.choice(n, k, {"noise", "step", "sine", "none"}));
        },
        [](const Config& c) { return toml_quote(engine::to_string(c.environment.gust.kind)); }},
+      {"gust.spectrum",
+       [](const R& r, const N& n, const std::string& k, Config& c) {
+         c.environment.gust.spectrum = engine::parse_gust_spectrum(
+             r.choice(n, k, {"first_order", "second_order", "band_pass"}));
+       },
+       [](const Config& c) { return toml_quote(engine::to_string(c.environment.gust.spectrum)); }},
+      {"gust.entry",
+       [](const R& r, const N& n, const std::string& k, Config& c) {
+         c.environment.gust.entry =
+             engine::parse_gust_entry(r.choice(n, k, {"steering", "lateral_force", "side_slip"}));
+       },
+       [](const Config& c) { return toml_quote(engine::to_string(c.environment.gust.entry)); }},
       {"population.source",
        [](const R& r, const N& n, const std::string& k, Config& c) {
          c.population.source = r.choice(n, k, {"fit", "file"});
@@ -656,8 +674,7 @@ void validate_sensitivity(const Config& c) {
                                   (in.parameter.rfind("vehicle.", 0) == 0
                                        ? "not a parameter of vehicle.model = \"" +
                                              std::string(to_string(c.vehicle.model)) + "\""
-                                       : std::string("does nothing with gust.kind = \"") +
-                                             engine::to_string(c.environment.gust.kind) + "\""));
+                                       : inactive_rule(c, in.parameter)));
     for (const double v : {in.low, in.high}) {
       Config at = c;
       set_numeric(at, in.parameter, v);
@@ -680,19 +697,24 @@ void validate_active(const Config& c) {
     const bool swept = std::any_of(c.sweep_axes.begin(), c.sweep_axes.end(),
                                    [&](const SweepAxis& a) { return a.parameter == key; });
     if (swept) continue;  // the sweep's own check (validate_sweep) names the axis
-    std::string rule;
-    if (key.rfind("vehicle.", 0) == 0) {
-      rule = "not a parameter of vehicle.model = \"" + std::string(to_string(c.vehicle.model)) +
-             "\" (its keys:";
-      for (const auto& k : vehicle_keys(c.vehicle.model)) rule += " " + k;
-      rule += ")";
-    } else {
-      rule = std::string("does nothing with gust.kind = \"") +
-             engine::to_string(c.environment.gust.kind) + "\"";
-    }
-    throw std::invalid_argument(where + ": " + key + " = " + fmt(get_numeric(c, key)) +
-                                " violates: " + rule);
+    const std::string value = key == "gust.spectrum" || key == "gust.entry"
+                                  ? find_setting(key)->write(c)
+                                  : fmt(get_numeric(c, key));
+    throw std::invalid_argument(where + ": " + key + " = " + value +
+                                " violates: " + inactive_rule(c, key));
   }
+  const engine::GustSpec& g = c.environment.gust;
+  const std::string ms = engine::ms_key(g.entry);
+  const bool ms_given = c.origin.count(ms) ||
+                        std::any_of(c.sweep_axes.begin(), c.sweep_axes.end(),
+                                    [&](const SweepAxis& a) { return a.parameter == ms; }) ||
+                        std::any_of(c.sensitivity.inputs.begin(), c.sensitivity.inputs.end(),
+                                    [&](const auto& in) { return in.parameter == ms; });
+  if (g.kind == engine::GustKind::kNoise && g.entry != engine::GustEntry::kSteering && !ms_given)
+    throw std::invalid_argument(origin_of(c, "gust.entry") + ": gust.entry = \"" +
+                                engine::to_string(g.entry) + "\" violates: needs " +
+                                engine::ms_key(g.entry) + " (" + engine::ms_unit(g.entry) +
+                                "; the default gust.ms_deg2 is a steering's)");
   if (c.population.source == "fit" && c.origin.count("population.file"))
     throw std::invalid_argument(c.origin.find("population.file")->second +
                                 ": population.file = \"" + c.population.file +
@@ -743,17 +765,36 @@ void validate(const Config& c) {
   validate_sensitivity(c);
 }
 
+std::string inactive_rule(const Config& c, std::string_view key) {
+  if (key.rfind("vehicle.", 0) == 0) {
+    std::string rule = "not a parameter of vehicle.model = \"" +
+                       std::string(to_string(c.vehicle.model)) + "\" (its keys:";
+    for (const auto& k : vehicle_keys(c.vehicle.model)) rule += " " + k;
+    return rule + ")";
+  }
+  const engine::GustSpec& g = c.environment.gust;
+  if (g.kind == engine::GustKind::kNoise && key.rfind("gust.ms_", 0) == 0)
+    return std::string("does nothing with gust.entry = \"") + engine::to_string(g.entry) +
+           "\" (its mean square is " + engine::ms_key(g.entry) + ")";
+  if (g.kind == engine::GustKind::kNoise && key == "gust.damping")
+    return "does nothing with gust.spectrum = \"first_order\"";
+  return std::string("does nothing with gust.kind = \"") + engine::to_string(g.kind) + "\"";
+}
+
 bool key_is_active(const Config& c, std::string_view key) {
   if (key.rfind("vehicle.", 0) == 0 && key != "vehicle.model") {
     const auto keys = vehicle_keys(c.vehicle.model);
     return std::find(keys.begin(), keys.end(), key) != keys.end();
   }
   if (key.rfind("gust.", 0) == 0 && key != "gust.kind") {
-    switch (c.environment.gust.kind) {
+    const engine::GustSpec& g = c.environment.gust;
+    switch (g.kind) {
       case engine::GustKind::kNone:
         return false;
       case engine::GustKind::kNoise:
-        return key == "gust.ms_deg2" || key == "gust.corner_rad_per_s";
+        if (key.rfind("gust.ms_", 0) == 0) return key == engine::ms_key(g.entry);
+        if (key == "gust.damping") return g.spectrum != engine::GustSpectrum::kFirstOrder;
+        return key == "gust.corner_rad_per_s" || key == "gust.spectrum" || key == "gust.entry";
       case engine::GustKind::kStep:
         return key == "gust.step_deg" || key == "gust.step_time_s";
       case engine::GustKind::kSine:

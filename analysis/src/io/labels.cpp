@@ -281,6 +281,8 @@ void write_base_parameters(h5::Group root, std::string_view config_text) {
     if (key.rfind("vehicle.", 0) == 0 &&
         std::find(vehicle.begin(), vehicle.end(), key) == vehicle.end())
       continue;  // a parameter of another vehicle model
+    if (key.rfind("gust.ms_", 0) == 0 && key != engine::ms_key(cfg.environment.gust.entry))
+      continue;  // the gust's mean square under another entry's unit
     root.set_attribute(key, get_numeric(cfg, key));
   }
   root.set_attribute("simulation.replicates", cfg.replicates);

@@ -59,7 +59,8 @@ bool starts_with(const std::string& s, std::string_view p) {
 
 // Which gust kind an axis of the gust section acts in ("" for any).
 std::string_view gust_kind_of(const std::string& key) {
-  if (key == "gust.ms_deg2" || key == "gust.corner_rad_per_s") return "noise";
+  if (starts_with(key, "gust.ms_") || key == "gust.corner_rad_per_s" || key == "gust.damping")
+    return "noise";
   if (starts_with(key, "gust.step_")) return "step";
   if (starts_with(key, "gust.sine_")) return "sine";
   return "";
@@ -96,6 +97,8 @@ void validate_sweep(const Config& base) {
       throw std::invalid_argument(where + "acts only with gust.kind = \"" + std::string(kind) +
                                   "\" (the configuration has \"" +
                                   engine::to_string(base.environment.gust.kind) + "\")");
+    if (starts_with(a.parameter, "gust.") && !key_is_active(base, a.parameter))
+      throw std::invalid_argument(where + inactive_rule(base, a.parameter));
   }
 }
 

@@ -122,7 +122,7 @@ TEST(Config, NumericKeysAreSettableByName) {
   set_numeric(c, "vehicle.speed_ft_per_s", 100.0);
   set_numeric(c, "gust.ms_deg2", 0.5);
   EXPECT_DOUBLE_EQ(c.vehicle.speed_ft_per_s, 100.0);
-  EXPECT_DOUBLE_EQ(c.environment.gust.ms_deg2, 0.5);
+  EXPECT_DOUBLE_EQ(c.environment.gust.ms, 0.5);
   EXPECT_EQ(numeric_key_units("vehicle.speed_ft_per_s"), "ft/s");
   EXPECT_THROW(set_numeric(c, "vehicle.speed", 1.0), std::invalid_argument);
 }
@@ -229,4 +229,28 @@ TEST(Config, SensitivityRefusalsNameLineKeyValueAndRule) {
             0u)
       << range;
   EXPECT_EQ(range.find('\n'), std::string::npos);
+}
+
+// The gust's spectrum and entry: the mean square is read from the key of the entry's unit and
+// written back under it, with the damping only where the spectrum has one.
+TEST(Config, GustSpectrumAndEntryRoundTripUnderTheEntrysKey) {
+  const Config a = parse_config(
+      "[gust]\nspectrum = \"band_pass\"\nentry = \"side_slip\"\nms_ft2_per_s2 = 0.04\n"
+      "corner_rad_per_s = 1.2\ndamping = 0.3\n",
+      "a.toml");
+  EXPECT_EQ(a.environment.gust.spectrum, drivepop::engine::GustSpectrum::kBandPass);
+  EXPECT_EQ(a.environment.gust.entry, drivepop::engine::GustEntry::kSideSlip);
+  EXPECT_DOUBLE_EQ(a.environment.gust.ms, 0.04);
+  EXPECT_DOUBLE_EQ(a.environment.gust.damping, 0.3);
+  const std::string t = to_toml(a);
+  EXPECT_NE(t.find("ms_ft2_per_s2 = 0.04"), std::string::npos) << t;
+  EXPECT_EQ(t.find("ms_deg2"), std::string::npos) << t;
+  EXPECT_NE(t.find("entry = \"side_slip\""), std::string::npos) << t;
+  const Config b = parse_config(t, "b.toml");
+  EXPECT_EQ(to_toml(b), t);
+  // The default gust writes neither a damping nor another entry's mean square.
+  const std::string d = to_toml(Config{});
+  EXPECT_EQ(d.find("damping"), std::string::npos) << d;
+  EXPECT_NE(d.find("ms_deg2 = "), std::string::npos) << d;
+  EXPECT_EQ(d.find("ms_ft2"), std::string::npos) << d;
 }

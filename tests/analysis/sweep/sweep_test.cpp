@@ -121,6 +121,16 @@ TEST(SweepVariants, BadSweepsAreRefusedByKeyName) {
   refused(c, "sweep variant 1 (vehicle.speed_ft_per_s = -5)");
   c.sweep_axes = {{"gust.step_deg", {1.0}}};  // default gust kind is noise
   refused(c, "acts only with gust.kind = \"step\"");
+  // A side-slip gust's mean square is in ft^2/s^2: the steering's deg^2 key does nothing.
+  c.environment.gust.entry = engine::GustEntry::kSideSlip;
+  c.origin["gust.ms_ft2_per_s2"] = "c.toml:3";
+  c.sweep_axes = {{"gust.ms_deg2", {1.0}}};
+  refused(c,
+          "does nothing with gust.entry = \"side_slip\" (its mean square is gust.ms_ft2_per_s2)");
+  c.sweep_axes = {{"gust.damping", {0.5}}};
+  refused(c, "does nothing with gust.spectrum = \"first_order\"");
+  c.environment.gust.entry = engine::GustEntry::kSteering;
+  c.origin.erase("gust.ms_ft2_per_s2");
   c.sweep_axes.clear();
   c.population.adaptation = "retune";
   refused(c, "population.adaptation = \"retune\"");

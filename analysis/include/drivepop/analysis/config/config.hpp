@@ -139,6 +139,9 @@ std::string locate(const Config& c, const std::string& message);
 // of the chosen gust.kind, population.file only with source = "file", population.n and
 // population.method only with source = "fit". Every other key always acts.
 bool key_is_active(const Config& c, std::string_view key);
+// Why an inactive vehicle.* or gust.* key does nothing in c ("does nothing with gust.kind =
+// \"none\"", "not a parameter of vehicle.model = ..."): the rule of the refusal.
+std::string inactive_rule(const Config& c, std::string_view key);
 // One line per key given explicitly that does nothing but that a user may reasonably leave in
 // place (population.n / population.method with source = "file"): warned about, not refused.
 std::vector<std::string> config_warnings(const Config& c);
