@@ -1,7 +1,8 @@
 // drivepop calibrate --joint: the thesis vehicle's gain_scale and the gust's intensity and corner
 // fitted on Tables 3 and 5 together (issue 14; docs/calibration.md section 5), under either
 // reading of the "low-pass" column, optionally on one table alone, with Phase 2 redone at the
-// optimum; prints the comparison (Markdown).
+// optimum; prints the comparison (Markdown). --spectrum and --entry fit other gusts (a fit per
+// combination of reading, spectrum, entry and table set).
 #include <cstdio>
 #include <memory>
 #include <stdexcept>
@@ -20,12 +21,15 @@ struct CalibrateCliOptions {
   bool joint = false;
   std::vector<std::string> readings = {"delta_l"};
   std::vector<std::string> tables = {"3+5"};
+  std::vector<std::string> spectra = {"first_order"};
+  std::vector<std::string> entries = {"steering"};
   bool drop_copies = false;
   std::size_t mc_evaluations = 150;
   std::size_t replicates = 8;
   std::uint64_t seed = 1975;
   bool phase2 = false;
   bool quick = false;
+  bool at_defaults = false;
   int threads = 0;
 };
 
@@ -62,6 +66,21 @@ void add_calibrate(CLI::App& root) {
   sub->add_option("--tables", o->tables, "Table set(s) fitted: 3, 5, 3+5")
       ->check(CLI::IsMember({"3", "5", "3+5"}))
       ->capture_default_str();
+  auto* spectrum_opt = sub->add_option("--spectrum", o->spectra,
+                                       "Gust spectrum (or spectra): first_order, second_order, "
+                                       "band_pass")
+                           ->check(CLI::IsMember({"first_order", "second_order", "band_pass"}))
+                           ->capture_default_str();
+  auto* entry_opt = sub->add_option("--entry", o->entries,
+                                    "Gust entry point(s): steering, lateral_force, "
+                                    "side_slip")
+                        ->check(CLI::IsMember({"steering", "lateral_force", "side_slip"}))
+                        ->capture_default_str();
+  sub->add_flag("--at-defaults", o->at_defaults,
+                "No fit: evaluate the engine's default vehicle and gust (Monte Carlo) per reading "
+                "and table set")
+      ->excludes(spectrum_opt)
+      ->excludes(entry_opt);
   sub->add_flag("--drop-copies", o->drop_copies,
                 "Leave out Table 5's suspect copies (model 10's and model 9's low-pass and yaw)");
   sub->add_option("--mc-evaluations", o->mc_evaluations,
@@ -84,28 +103,39 @@ void add_calibrate(CLI::App& root) {
     std::vector<th::JointFit> fits;
     std::vector<std::vector<th::Phase2Subject>> phase2;
     for (const std::string& reading : o->readings)
-      for (const std::string& tables : o->tables) {
-        th::JointOptions opt;
-        opt.reading = th::parse_low_pass_reading(reading);
-        opt.selection = selection_of(tables, o->drop_copies);
-        opt.mc.replicates = o->replicates;
-        opt.mc.seed = o->seed;
-        opt.mc_evaluations = o->mc_evaluations;
-        if (o->quick) {
-          opt.search.grid_gain_scale = {5e-4, 1e-3, 2e-3};
-          opt.search.grid_gust_intensity = {0.03, 0.1, 0.3};
-          opt.search.grid_corner = {1.0, 10.0};
-          opt.search.n_starts = 1;
-          opt.search.max_evaluations = 200;
-          opt.profile_corners = {1.0, 10.0};
-          opt.profile_mc_evaluations = 20;
-        }
-        fits.push_back(th::calibrate_joint(data, opt));
-        th::Phase2Options p2;
-        p2.search.seed = p2.final.seed = o->seed;
-        phase2.push_back(o->phase2 ? th::phase2_at(data, fits.back(), p2)
-                                   : std::vector<th::Phase2Subject>{});
-      }
+      for (const std::string& spectrum : o->spectra)
+        for (const std::string& entry : o->entries)
+          for (const std::string& tables : o->tables) {
+            th::JointOptions opt;
+            opt.reading = th::parse_low_pass_reading(reading);
+            opt.spectrum = engine::parse_gust_spectrum(spectrum);
+            opt.entry = engine::parse_gust_entry(entry);
+            opt.selection = selection_of(tables, o->drop_copies);
+            opt.mc.replicates = o->replicates;
+            opt.mc.seed = o->seed;
+            opt.mc_evaluations = o->mc_evaluations;
+            if (o->quick) {
+              opt.search.grid_gain_scale = {5e-4, 1e-3, 2e-3};
+              opt.search.grid_gust_intensity = {0.03, 0.1, 0.3};
+              opt.search.grid_corner = {1.0, 10.0};
+              opt.search.n_starts = 1;
+              opt.search.max_evaluations = 200;
+              opt.profile_corners = {1.0, 10.0};
+              opt.profile_mc_evaluations = 20;
+            }
+            if (o->at_defaults) {
+              const engine::GustSpec g;
+              const th::CalibrationParams defaults{engine::CarsonParams{}.gain_scale, g.ms,
+                                                   g.corner_rad_per_s, g.spectrum, g.entry};
+              fits.push_back(th::evaluate_joint(data, defaults, opt));
+            } else {
+              fits.push_back(th::calibrate_joint(data, opt));
+            }
+            th::Phase2Options p2;
+            p2.search.seed = p2.final.seed = o->seed;
+            phase2.push_back(o->phase2 ? th::phase2_at(data, fits.back(), p2)
+                                       : std::vector<th::Phase2Subject>{});
+          }
     std::fputs(th::joint_report_markdown(data, fits, phase2).c_str(), stdout);
   });
 }

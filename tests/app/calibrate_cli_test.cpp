@@ -13,10 +13,24 @@ using drivepop::test::run;
 TEST(CalibrateCli, QuickTable3FitReproducesTheTable3Calibration) {
   const Result r = run("calibrate --joint --quick --tables 3 --mc-evaluations 0 --threads 1");
   ASSERT_EQ(r.status, 0) << r.out;
-  EXPECT_NE(r.out.find("| delta_l | 3 | 30 | quasi_linear |"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("| delta_l | first_order, steering (deg^2) | 3 | 30 | quasi_linear |"),
+            std::string::npos)
+      << r.out;
   // The reduced search lands on the same optimum (the corner at its bound 30 rad/s).
   EXPECT_NE(r.out.find("30 (bound) | 0.2142 | 0.2142 | nan |"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("**delta_l, tables 3**"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("**delta_l, first_order, steering (deg^2), tables 3**"), std::string::npos)
+      << r.out;
+}
+
+// --at-defaults: no search, the engine's default environment evaluated: on Table 3 under the
+// literal reading it is the Table-3-only calibration rounded to three digits (rms 0.2142).
+TEST(CalibrateCli, AtDefaultsEvaluatesTheEngineDefaultsWithoutAFit) {
+  const Result r = run("calibrate --joint --at-defaults --tables 3 --threads 1");
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("| fixed, monte_carlo | 0.0009 | 0.08633 | 30 | 0.2142 | 0.2142 | nan |"),
+            std::string::npos)
+      << r.out;
+  EXPECT_EQ(run("calibrate --joint --at-defaults --spectrum band_pass").status, 2);
 }
 
 TEST(CalibrateCli, RefusesBadArguments) {
@@ -25,4 +39,8 @@ TEST(CalibrateCli, RefusesBadArguments) {
   EXPECT_EQ(r.status, 2) << r.out;
   EXPECT_NE(r.out.find("--reading"), std::string::npos) << r.out;
   EXPECT_EQ(run("calibrate --joint --tables 4").status, 2);
+  const Result s = run("calibrate --joint --spectrum pink");
+  EXPECT_EQ(s.status, 2) << s.out;
+  EXPECT_NE(s.out.find("--spectrum"), std::string::npos) << s.out;
+  EXPECT_EQ(run("calibrate --joint --entry roof").status, 2);
 }

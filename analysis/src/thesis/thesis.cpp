@@ -118,7 +118,9 @@ engine::Vehicle thesis_vehicle(const CalibrationParams& p) {
 engine::Environment thesis_environment(const CalibrationParams& p) {
   engine::Environment env;
   env.gust.kind = engine::GustKind::kNoise;
-  env.gust.ms_deg2 = p.gust_ms_deg2;
+  env.gust.ms = p.gust_ms;
+  env.gust.spectrum = p.gust_spectrum;
+  env.gust.entry = p.gust_entry;
   env.gust.corner_rad_per_s = p.gust_corner_rad_per_s;
   return env;
 }

@@ -30,8 +30,8 @@ CalibrationParams from_log(const std::vector<double>& x) {
 }
 
 bool in_range(const CalibrationParams& p) {
-  return p.gain_scale >= 1e-6 && p.gain_scale <= 1.0 && p.gust_ms_deg2 >= 1e-6 &&
-         p.gust_ms_deg2 <= 1e4 && p.gust_corner_rad_per_s >= 1e-3 && p.gust_corner_rad_per_s <= 1e3;
+  return p.gain_scale >= 1e-6 && p.gain_scale <= 1.0 && p.gust_ms >= 1e-6 && p.gust_ms <= 1e4 &&
+         p.gust_corner_rad_per_s >= 1e-3 && p.gust_corner_rad_per_s <= 1e3;
 }
 
 }  // namespace
@@ -43,7 +43,7 @@ double phase1_objective(const CalibrationParams& p, const std::vector<engine::Dr
                                 " drivers for " + std::to_string(table3.size()) + " models");
   const double nan = std::numeric_limits<double>::quiet_NaN();
   if (residuals) residuals->assign(3 * drivers.size(), nan);
-  if (!(std::isfinite(p.gain_scale) && std::isfinite(p.gust_ms_deg2) &&
+  if (!(std::isfinite(p.gain_scale) && std::isfinite(p.gust_ms) &&
         std::isfinite(p.gust_corner_rad_per_s)) ||
       !in_range(p))
     return 2 * kUnstablePenalty;

@@ -50,14 +50,14 @@ using detail::Objective;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr std::uint64_t kVariantJoint = 14;  // RunKey variant of the Table 5 Monte Carlo
 
-CalibrationParams from_log(const std::vector<double>& x) {
-  return {std::exp(x[0]), std::exp(x[1] + x[2]), std::exp(x[2])};
+CalibrationParams from_log(const std::vector<double>& x, const JointOptions& o) {
+  return {std::exp(x[0]), std::exp(x[1] + x[2]), std::exp(x[2]), o.spectrum, o.entry};
 }
 
 bool in_range(const CalibrationParams& p) {
-  return std::isfinite(p.gain_scale) && std::isfinite(p.gust_ms_deg2) &&
+  return std::isfinite(p.gain_scale) && std::isfinite(p.gust_ms) &&
          std::isfinite(p.gust_corner_rad_per_s) && p.gain_scale >= 1e-6 && p.gain_scale <= 1.0 &&
-         p.gust_ms_deg2 >= 1e-6 && p.gust_ms_deg2 <= 1e4 && p.gust_corner_rad_per_s >= 1e-3 &&
+         p.gust_ms >= 1e-6 && p.gust_ms <= 1e4 && p.gust_corner_rad_per_s >= 1e-3 &&
          p.gust_corner_rad_per_s <= 1e3;
 }
 
@@ -180,10 +180,10 @@ struct JointProblem {
   // The objective in theta with the corner's wall beyond the cap (as calibrate()).
   double operator()(const std::vector<double>& x, Table5Method method) {
     ++evaluations;
-    if (x[2] <= log_cap) return joint_objective(from_log(x), data, opt, method);
+    if (x[2] <= log_cap) return joint_objective(from_log(x, opt), data, opt, method);
     std::vector<double> y = x;
     y[2] = log_cap;
-    return joint_objective(from_log(y), data, opt, method) +
+    return joint_objective(from_log(y, opt), data, opt, method) +
            1e3 * (x[2] - log_cap) * (x[2] - log_cap);
   }
   Objective with(Table5Method method) {
@@ -230,8 +230,8 @@ Identification identify(const JointProblem& prob, const std::vector<double>& x, 
     std::vector<double> xp = x, xm = x, rp, rm;
     xp[k] += h;
     xm[k] -= h;
-    joint_objective(from_log(xp), prob.data, prob.opt, method, &rp);
-    joint_objective(from_log(xm), prob.data, prob.opt, method, &rm);
+    joint_objective(from_log(xp, prob.opt), prob.data, prob.opt, method, &rp);
+    joint_objective(from_log(xm, prob.opt), prob.data, prob.opt, method, &rm);
     Eigen::Index row = 0;
     for (std::size_t i = 0; i < kJointValues; ++i)
       if (mask[i]) J(row++, j) = (rp[i] - rm[i]) / (2 * h);
@@ -258,8 +258,87 @@ double rms_of(const std::vector<double>& r, const std::array<bool, kJointValues>
 
 }  // namespace
 
-JointFit calibrate_joint(const ThesisData& data, const JointOptions& opt) {
+double entry_intensity_scale(engine::GustEntry entry, double gain_scale) {
+  if (entry == engine::GustEntry::kSteering) return 1.0;
+  const engine::CarsonParams c;
+  const double g = 3.92 * c.speed_ft_per_s * gain_scale * c.a / c.c;
+  constexpr double kLoopBand = 1.5;  // rad/s
+  return entry == engine::GustEntry::kLateralForce ? g * g : g * g / (kLoopBand * kLoopBand);
+}
+
+JointFit evaluate_joint(const ThesisData& data, const CalibrationParams& p, const JointOptions& opt,
+                        Table5Method method) {
   const auto t0 = std::chrono::steady_clock::now();
+  JointFit fit;
+  fit.options = opt;
+  fit.options.spectrum = p.gust_spectrum;
+  fit.options.entry = p.gust_entry;
+  fit.method = method;
+  fit.fixed = true;
+  fit.params = fit.quasi_linear_params = p;
+  const std::array<bool, kJointValues> mask = joint_mask(opt.selection);
+  fit.n_values = static_cast<std::size_t>(std::count(mask.begin(), mask.end(), true));
+  fit.objective = joint_objective(p, data, opt, method, &fit.residuals);
+  fit.rms_log_error = std::sqrt(fit.objective / static_cast<double>(fit.n_values));
+  fit.rms_table3 = rms_of(fit.residuals, mask, 0, 30);
+  fit.rms_table5 = rms_of(fit.residuals, mask, 30, 60);
+  fit.noise_floor = joint_noise_floor(p, data, opt);
+  fit.evaluations = 1;
+  fit.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return fit;
+}
+
+double joint_noise_floor(const CalibrationParams& p, const ThesisData& data,
+                         const JointOptions& opt, std::size_t replicates) {
+  if (replicates < 2)
+    throw std::invalid_argument("joint_noise_floor: replicates = " + std::to_string(replicates) +
+                                " violates >= 2");
+  constexpr std::uint64_t kVariantFloor = 15;
+  const std::vector<engine::Driver> p1 = phase1_drivers(data, data.table2);
+  const std::array<bool, kJointValues> mask = joint_mask(opt.selection);
+  std::vector<engine::Driver> drivers;
+  std::vector<engine::RunKey> keys;
+  for (std::size_t m = 0; m < 2 * kSubjects; ++m)
+    for (std::size_t r = 0; r < replicates; ++r) {
+      drivers.push_back(m < kSubjects ? p1[m] : data.table4[m - kSubjects]);
+      keys.push_back({opt.mc.seed, kVariantFloor, m, r});
+    }
+  std::vector<engine::RunMeasures> out(drivers.size());
+  engine::default_kernel().run(
+      {thesis_vehicle(p), thesis_environment(p), opt.mc.sim, drivers, keys}, out);
+  double sum = 0;
+  std::size_t count = 0;
+  for (std::size_t m = 0; m < 2 * kSubjects; ++m)
+    for (std::size_t k = 0; k < 3; ++k) {
+      if (!mask[3 * m + k]) continue;
+      double s = 0, s2 = 0;
+      std::size_t n = 0;
+      for (std::size_t r = 0; r < replicates; ++r) {
+        const engine::RunMeasures& run = out[m * replicates + r];
+        if (run.diverged) continue;
+        const double low =
+            opt.reading == LowPassReading::steer_lp ? run.ms_steer_lp : run.ms_delta_l;
+        const double v = std::log(k == 0 ? low : k == 1 ? run.ms_lat : run.ms_yaw);
+        s += v;
+        s2 += v * v;
+        ++n;
+      }
+      if (n < 2) return kNaN;
+      const double nn = static_cast<double>(n), mean = s / nn;
+      sum += std::max(0.0, (s2 - nn * mean * mean) / (nn - 1));
+      ++count;
+    }
+  return count > 0 ? std::sqrt(sum / static_cast<double>(count)) : kNaN;
+}
+
+JointFit calibrate_joint(const ThesisData& data, const JointOptions& options) {
+  const auto t0 = std::chrono::steady_clock::now();
+  JointOptions opt = options;
+  {
+    const std::vector<double>& gs = opt.search.grid_gain_scale;
+    const double mid = gs.empty() ? 9e-4 : gs[gs.size() / 2];
+    for (double& v : opt.search.grid_gust_intensity) v *= entry_intensity_scale(opt.entry, mid);
+  }
   const CalibrationOptions& s = opt.search;
   if (!opt.selection.table3 && !opt.selection.table5)
     throw std::invalid_argument("calibrate_joint: selection violates at least one table");
@@ -280,7 +359,7 @@ JointFit calibrate_joint(const ThesisData& data, const JointOptions& opt) {
   bool at_cap = false;
   Minimum best = settle_on_cap(prob, quasi_linear_search(prob), Table5Method::quasi_linear, 0.05,
                                s.max_evaluations, s.tolerance, at_cap);
-  fit.quasi_linear_params = from_log(best.x);
+  fit.quasi_linear_params = from_log(best.x, opt);
   std::vector<double> r;
   const std::array<bool, kJointValues> mask = joint_mask(opt.selection);
   fit.n_values = static_cast<std::size_t>(std::count(mask.begin(), mask.end(), true));
@@ -298,12 +377,13 @@ JointFit calibrate_joint(const ThesisData& data, const JointOptions& opt) {
                          at_cap);
   }
   fit.corner_at_bound = at_cap;
-  fit.params = from_log(best.x);
+  fit.params = from_log(best.x, opt);
   fit.objective = joint_objective(fit.params, data, opt, fit.method, &fit.residuals);
   fit.rms_log_error = std::sqrt(fit.objective / static_cast<double>(fit.n_values));
   fit.rms_table3 = rms_of(fit.residuals, mask, 0, 30);
   fit.rms_table5 = rms_of(fit.residuals, mask, 30, 60);
   fit.identification = identify(prob, best.x, at_cap, fit.method, fit.objective, fit.n_values);
+  fit.noise_floor = joint_noise_floor(fit.params, data, opt);
 
   // 3. The profile over the corner (gain_scale and intensity re-optimised at each corner).
   const std::size_t budget =
@@ -345,6 +425,12 @@ std::string tables_of(const JointSelection& s) {
   return t;
 }
 
+// "band_pass, side_slip (ft^2/s^2)".
+std::string gust_of(const JointOptions& o) {
+  return std::string(engine::to_string(o.spectrum)) + ", " + engine::to_string(o.entry) + " (" +
+         engine::ms_unit(o.entry) + ")";
+}
+
 // "1.23e-3 (x/ 1.05)" or "at bound".
 std::string with_se(double value, double se_log, bool free) {
   if (!free) return fmt("%.4g", value) + " (bound)";
@@ -357,9 +443,10 @@ std::string with_se(double value, double se_log, bool free) {
 std::string joint_report_markdown(const ThesisData& data, const std::vector<JointFit>& fits,
                                   const std::vector<std::vector<Phase2Subject>>& phase2) {
   std::string out =
-      "| reading | tables | values | method | gain_scale | intensity (deg^2 s/rad) | corner "
-      "(rad/s) | rms all | rms T3 | rms T5 | corner profile (rms) | Phase-2 matched | s |\n"
-      "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+      "| reading | gust (spectrum, entry) | tables | values | method | gain_scale | intensity "
+      "(ms unit x s/rad) | corner (rad/s) | rms all | rms T3 | rms T5 | noise floor | corner "
+      "profile (rms) | Phase-2 matched | s |\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (std::size_t f = 0; f < fits.size(); ++f) {
     const JointFit& j = fits[f];
     const Identification& id = j.identification;
@@ -378,22 +465,23 @@ std::string joint_report_markdown(const ThesisData& data, const std::vector<Join
         }
       matched = std::to_string(n) + " (" + who + ")";
     }
-    out += std::string("| ") + to_string(j.options.reading) + " | " +
+    out += std::string("| ") + to_string(j.options.reading) + " | " + gust_of(j.options) + " | " +
            tables_of(j.options.selection) + " | " + std::to_string(j.n_values) + " | " +
-           to_string(j.method) + " | " + with_se(j.params.gain_scale, id.se_log[0], id.free[0]) +
-           " | " + with_se(j.params.gust_intensity(), id.se_log[1], id.free[1]) + " | " +
+           (j.fixed ? std::string("fixed, ") : std::string()) + to_string(j.method) + " | " +
+           with_se(j.params.gain_scale, id.se_log[0], id.free[0]) + " | " +
+           with_se(j.params.gust_intensity(), id.se_log[1], id.free[1]) + " | " +
            with_se(j.params.gust_corner_rad_per_s, id.se_log[2], id.free[2]) + " | " +
            fmt("%.4f", j.rms_log_error) + " | " + fmt("%.4f", j.rms_table3) + " | " +
-           fmt("%.4f", j.rms_table5) + " | " + profile + " | " + matched + " | " +
-           fmt("%.1f", j.seconds) + " |\n";
+           fmt("%.4f", j.rms_table5) + " | " + fmt("%.4f", j.noise_floor) + " | " + profile +
+           " | " + matched + " | " + fmt("%.1f", j.seconds) + " |\n";
   }
   out +=
       "\nResiduals ln(model / table), per fit: Table 3 then Table 5, per model (low-pass, lat, "
       "yaw); '.' = not fitted.\n\n";
   for (std::size_t f = 0; f < fits.size(); ++f) {
     const JointFit& j = fits[f];
-    out += std::string("**") + to_string(j.options.reading) + ", tables " +
-           tables_of(j.options.selection) +
+    out += std::string("**") + to_string(j.options.reading) + ", " + gust_of(j.options) +
+           ", tables " + tables_of(j.options.selection) +
            "**\n\n| model | T3 low | T3 lat | T3 yaw | T5 low | "
            "T5 lat | T5 yaw |\n|---|---|---|---|---|---|---|\n";
     for (std::size_t i = 0; i < data.table3.size(); ++i) {

@@ -107,7 +107,7 @@ std::string calibration_section(const Reproduction& r) {
               kParamNames[k], pv[k], units[k], r.options.calibration.corner_max_rad_per_s,
               c.corner_lower_bound_rad_per_s);
   }
-  o += fmt("| gust_ms (= intensity x corner) | %.5g deg^2 | %s | - |\n", c.params.gust_ms_deg2,
+  o += fmt("| gust_ms (= intensity x corner) | %.5g deg^2 | %s | - |\n", c.params.gust_ms,
            id.free[2] ? "from the two above" : "as the intensity's, the corner being fixed");
   o += fmt("\nrms log error %.4f (objective %.5f, %zu evaluations).\n\n", c.rms_log_error,
            c.objective, c.evaluations);
@@ -419,7 +419,7 @@ void write_calibration(h5::Group& root, const Reproduction& r) {
                     "least squares on ln of Table 3's MS delta_L, MS y, MS psi (continuous "
                     "Lyapunov); se_log: standard errors of the ln-parameters");
   cal.write_scalar("gain_scale", c.params.gain_scale, "1");
-  cal.write_scalar("gust_ms", c.params.gust_ms_deg2, "deg^2");
+  cal.write_scalar("gust_ms", c.params.gust_ms, "deg^2");
   cal.write_scalar("gust_corner_rad_per_s", c.params.gust_corner_rad_per_s, "rad/s");
   cal.write_scalar("gust_intensity", c.params.gust_intensity(), "deg^2 s/rad");
   cal.write_scalar("rms_log_error", c.rms_log_error, "1");

@@ -14,7 +14,7 @@ inline const analysis::thesis::ThesisData& thesis_data() {
 
 inline analysis::thesis::CalibrationParams engine_defaults() {
   const engine::GustSpec g;
-  return {engine::CarsonParams{}.gain_scale, g.ms_deg2, g.corner_rad_per_s};
+  return {engine::CarsonParams{}.gain_scale, g.ms, g.corner_rad_per_s};
 }
 
 }  // namespace drivepop::test

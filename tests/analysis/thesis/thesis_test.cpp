@@ -295,7 +295,7 @@ TEST(Thesis, CalibrationGoldenValuesAndEngineDefaults) {
         if (which == 0)
           q.gain_scale *= f;
         else
-          q.gust_ms_deg2 *= f;  // the corner is fixed at its bound: this scales the intensity
+          q.gust_ms *= f;  // the corner is fixed at its bound: this scales the intensity
         EXPECT_GT(th::phase1_objective(q, drivers, d.table3), best)
             << (which == 0 ? "gain_scale x " : "gust intensity x ") << f;
       }
@@ -313,7 +313,7 @@ TEST(Thesis, CalibrationGoldenValuesAndEngineDefaults) {
   // The engine's default thesis vehicle and gust are this calibration (rounded to 3 digits).
   const th::CalibrationParams e = engine_defaults();
   EXPECT_NEAR(std::log(e.gain_scale / c.params.gain_scale), 0.0, 0.005);
-  EXPECT_NEAR(std::log(e.gust_ms_deg2 / c.params.gust_ms_deg2), 0.0, 0.005);
+  EXPECT_NEAR(std::log(e.gust_ms / c.params.gust_ms), 0.0, 0.005);
   EXPECT_DOUBLE_EQ(e.gust_corner_rad_per_s, c.params.gust_corner_rad_per_s);
   EXPECT_THROW(th::calibrate(d, d.table2,
                              [] {

@@ -35,6 +35,10 @@ struct JointSelection {
 
 struct JointOptions {
   LowPassReading reading = LowPassReading::delta_l;
+  // The gust's spectrum and entry (the fitted corner is the spectrum's w; the intensity is
+  // ms / w in the entry's unit times s/rad).
+  engine::GustSpectrum spectrum = engine::GustSpectrum::kFirstOrder;
+  engine::GustEntry entry = engine::GustEntry::kSteering;
   JointSelection selection{};
   // Table 5 by Monte Carlo: 8 replicates of 250 s after 50 s per model at dt = 0.01 s, double
   // state (the objective's finite differences and the CRN smoothness do not depend on the SIMD
@@ -42,7 +46,8 @@ struct JointOptions {
   McOptions mc{{}, 8, 1975};
   // The grid, bounds and Nelder-Mead settings of the quasi-linear search (a coarser grid than
   // calibrate()'s: a quasi-linear evaluation of the 20 loops costs ~30 ms; the profile fields
-  // are unused, the joint profile is profile_corners).
+  // are unused, the joint profile is profile_corners). The intensity grid is in steering terms
+  // (deg^2 s/rad); for another entry calibrate_joint scales it by entry_intensity_scale().
   CalibrationOptions search{
       {5e-4, 1e-3, 2e-3}, {0.03, 0.1, 0.3}, {0.3, 3.0, 30.0}, 30.0, 2, 400, 1e-9, {}, {}};
   // Nelder-Mead evaluations of the Monte Carlo refinement from the quasi-linear optimum
@@ -67,6 +72,7 @@ double joint_objective(const CalibrationParams& p, const ThesisData& data, const
 struct JointFit {
   JointOptions options;
   Table5Method method = Table5Method::quasi_linear;  // of the reported optimum
+  bool fixed = false;  // evaluate_joint: parameters given, not fitted (no s.e., no profile)
   CalibrationParams params{};
   double objective = 0.0;
   std::size_t n_values = 0;       // selected values
@@ -74,6 +80,9 @@ struct JointFit {
   double rms_table3 = 0.0;        // over Table 3's selected values (NaN if none)
   double rms_table5 = 0.0;        // over Table 5's selected values (NaN if none)
   std::vector<double> residuals;  // 60, as joint_objective
+  // The Monte Carlo noise floor at the optimum (joint_noise_floor): the rms log error a model
+  // exactly right would leave on single 250 s measurements such as the thesis's.
+  double noise_floor = 0.0;
   bool corner_at_bound = false;
   Identification identification;            // Gauss-Newton at the optimum, as calibrate()
   std::vector<ProfilePoint> profile;        // rms log error over the corner, others re-optimised
@@ -84,6 +93,24 @@ struct JointFit {
 };
 
 JointFit calibrate_joint(const ThesisData& data, const JointOptions& opt = {});
+
+// The same report at given parameters, without a search: residuals, rms per table and the noise
+// floor under `method` (p's gust shape is used; opt's spectrum and entry are not).
+JointFit evaluate_joint(const ThesisData& data, const CalibrationParams& p, const JointOptions& opt,
+                        Table5Method method = Table5Method::monte_carlo);
+
+// The rms over the selected values of the standard deviation of ln(MS) of one run (opt.mc.sim's
+// window, 250 s) of each model at p, from `replicates` Monte Carlo runs per model (RunKey
+// variant 15, other random numbers than the fit's). The thesis's tables are single runs of the
+// analog computer, so a fit cannot be expected to go below this.
+double joint_noise_floor(const CalibrationParams& p, const ThesisData& data,
+                         const JointOptions& opt, std::size_t replicates = 32);
+
+// The factor that turns a steering gust's intensity into one of similar effect at another entry:
+// g^2 with g = K a / c, the thesis vehicle's steady lateral acceleration per degree of steering
+// (eq. 27 at the given gain_scale), for a lateral force; g^2 / w_l^2 for a side slip, w_l =
+// 1.5 rad/s the middle of the loop's band (make-work 1-2.5 rad/s). 1 at the steering.
+double entry_intensity_scale(engine::GustEntry entry, double gain_scale);
 
 // Phase 2 of the pipeline (fit_phase2 with Table 2's gains) at the fit's parameters, matching
 // the fit's reading of the low-pass column; Phase2Subject::matched is the thesis pipeline's

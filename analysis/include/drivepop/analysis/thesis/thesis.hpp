@@ -69,11 +69,14 @@ std::vector<Gains> estimate_gains(const std::vector<MeanSquareRow>& subjects);
 // ---- 2. calibration -----------------------------------------------------------------------
 struct CalibrationParams {
   double gain_scale;             // K = 3.92 u gain_scale (eq. 27), u = 80.67 ft/s
-  double gust_ms_deg2;           // mean square of the gust's equivalent steering n
-  double gust_corner_rad_per_s;  // its first-order low-pass corner
+  double gust_ms;                // mean square of the gust n, in engine::ms_unit(gust_entry)
+  double gust_corner_rad_per_s;  // its corner (the first-order low-pass's by default)
+  // The gust's shape (the engine's defaults: first-order spectrum at the steering, eq. 9).
+  engine::GustSpectrum gust_spectrum = engine::GustSpectrum::kFirstOrder;
+  engine::GustEntry gust_entry = engine::GustEntry::kSteering;
   // The gust's intensity gust_ms / corner, deg^2 s/rad: its one-sided PSD at low frequency is
   // (2/pi) times this. What Table 3 identifies when the corner is far above the loop's bandwidth.
-  double gust_intensity() const { return gust_ms_deg2 / gust_corner_rad_per_s; }
+  double gust_intensity() const { return gust_ms / gust_corner_rad_per_s; }
 };
 
 // The thesis vehicle (eq. 27 at 55 mph) with the given gain_scale, and the environment with the
