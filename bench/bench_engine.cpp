@@ -41,7 +41,7 @@ BENCHMARK(BM_ScalarRun)->Unit(benchmark::kMillisecond);
 // (1: the step kernel's set-up cost dominates; 10,000: a whole run).
 template <class K>
 static void BM_KernelBatch(benchmark::State& state, K make,
-                           Precision precision = Precision::kDouble) {
+                           Precision precision = Precision::kDouble, Environment env = {}) {
   tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 1);
   const auto kernel = make();
   SimulationOptions so;
@@ -54,7 +54,6 @@ static void BM_KernelBatch(benchmark::State& state, K make,
   for (std::size_t i = 0; i < runs; ++i) keys[i] = {1, 0, i, 0};
   std::vector<RunMeasures> out(runs);
   const Vehicle v = thesis_vehicle();
-  const Environment env;
   for (auto _ : state) {
     kernel.run({v, env, so, drivers, keys}, out);
     benchmark::DoNotOptimize(out.data());
@@ -82,6 +81,27 @@ BENCHMARK_CAPTURE(
     BM_KernelBatch, batched_auto_float, [] { return BatchedKernel(); }, Precision::kFloat)
     ->Args({16, 10000})
     ->Args({64, 100})
+    ->Unit(benchmark::kMillisecond);
+// Another gust (docs/model.md "Other noise gusts"): a band-pass spectrum (two gust states: the
+// general step) and a first-order side slip (the thesis structure does not fit: TLC's lateral
+// velocity reads the gust state).
+static Environment gust_env(GustSpectrum s, GustEntry e) {
+  Environment env;
+  env.gust.spectrum = s;
+  env.gust.entry = e;
+  env.gust.ms = 0.04;
+  env.gust.corner_rad_per_s = 1.0;
+  return env;
+}
+BENCHMARK_CAPTURE(
+    BM_KernelBatch, batched_auto_band_pass, [] { return BatchedKernel(); }, Precision::kDouble,
+    gust_env(GustSpectrum::kBandPass, GustEntry::kSteering))
+    ->Args({16, 10000})
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(
+    BM_KernelBatch, batched_auto_side_slip, [] { return BatchedKernel(); }, Precision::kDouble,
+    gust_env(GustSpectrum::kFirstOrder, GustEntry::kSideSlip))
+    ->Args({16, 10000})
     ->Unit(benchmark::kMillisecond);
 
 // Linear stability of one (driver, variant) pair, as the sweep computes it per pair.
