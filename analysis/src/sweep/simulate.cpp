@@ -73,7 +73,14 @@ void write_simulation(const std::string& path, const Config& cfg,
       g.write("delta_l", std::span<const double>(h.delta_l), {}, "deg");
       g.write("delta_h", std::span<const double>(h.delta_h), {}, "deg");
       g.write("y_m", std::span<const double>(h.y_m), {}, "ft");
-      g.write("gust", std::span<const double>(h.gust), {}, "deg");
+      // The gust in its entry's unit (a deterministic gust enters at the steering, deg).
+      const engine::GustSpec& gust = cfg.environment.gust;
+      const bool steering =
+          gust.kind != engine::GustKind::kNoise || gust.entry == engine::GustEntry::kSteering;
+      g.write("gust", std::span<const double>(h.gust), {},
+              steering                                         ? "deg"
+              : gust.entry == engine::GustEntry::kLateralForce ? "ft/s^2"
+                                                               : "ft/s");
     }
   }
   w.finish();
