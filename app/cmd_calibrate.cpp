@@ -46,6 +46,32 @@ analysis::thesis::JointSelection selection_of(const std::string& t, bool drop) {
   return s;
 }
 
+// The fit's options for one combination of the command's lists.
+analysis::thesis::JointOptions joint_options(const CalibrateCliOptions& o,
+                                             const std::string& reading,
+                                             const std::string& spectrum, const std::string& entry,
+                                             const std::string& tables) {
+  namespace th = analysis::thesis;
+  th::JointOptions opt;
+  opt.reading = th::parse_low_pass_reading(reading);
+  opt.spectrum = engine::parse_gust_spectrum(spectrum);
+  opt.entry = engine::parse_gust_entry(entry);
+  opt.selection = selection_of(tables, o.drop_copies);
+  opt.mc.replicates = o.replicates;
+  opt.mc.seed = o.seed;
+  opt.mc_evaluations = o.mc_evaluations;
+  if (o.quick) {
+    opt.search.grid_gain_scale = {5e-4, 1e-3, 2e-3};
+    opt.search.grid_gust_intensity = {0.03, 0.1, 0.3};
+    opt.search.grid_corner = {1.0, 10.0};
+    opt.search.n_starts = 1;
+    opt.search.max_evaluations = 200;
+    opt.profile_corners = {1.0, 10.0};
+    opt.profile_mc_evaluations = 20;
+  }
+  return opt;
+}
+
 }  // namespace
 
 void add_calibrate(CLI::App& root) {
@@ -106,23 +132,7 @@ void add_calibrate(CLI::App& root) {
       for (const std::string& spectrum : o->spectra)
         for (const std::string& entry : o->entries)
           for (const std::string& tables : o->tables) {
-            th::JointOptions opt;
-            opt.reading = th::parse_low_pass_reading(reading);
-            opt.spectrum = engine::parse_gust_spectrum(spectrum);
-            opt.entry = engine::parse_gust_entry(entry);
-            opt.selection = selection_of(tables, o->drop_copies);
-            opt.mc.replicates = o->replicates;
-            opt.mc.seed = o->seed;
-            opt.mc_evaluations = o->mc_evaluations;
-            if (o->quick) {
-              opt.search.grid_gain_scale = {5e-4, 1e-3, 2e-3};
-              opt.search.grid_gust_intensity = {0.03, 0.1, 0.3};
-              opt.search.grid_corner = {1.0, 10.0};
-              opt.search.n_starts = 1;
-              opt.search.max_evaluations = 200;
-              opt.profile_corners = {1.0, 10.0};
-              opt.profile_mc_evaluations = 20;
-            }
+            const th::JointOptions opt = joint_options(*o, reading, spectrum, entry, tables);
             if (o->at_defaults) {
               const engine::GustSpec g;
               const th::CalibrationParams defaults{engine::CarsonParams{}.gain_scale, g.ms,
