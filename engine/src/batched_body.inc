@@ -227,10 +227,13 @@ inline Structure structure_of(const Plan& p) {
 // max(i, 2)..3 only (5 of 43 entries fewer), y on states 0 and 1, psi on 1 and 2. Either way the
 // held input delta_L0 (Bd's column 0) reaches the vehicle, delta_L and the low-pass only, the
 // deterministic gust (column 1) the vehicle only: the noise filters evolve on their own.
-template <int NV, bool kCarson>
+// G = 2: a second-order gust spectrum's second state after the low-pass (NV + 6), coupled with
+// the first and read by the vehicle rows (a noise gust: no deterministic one), at the steering or
+// as a lateral force (a side slip's lateral velocity reads the gust: the plan's own structure).
+template <int NV, bool kCarson, int G = 1>
 constexpr Structure make_pattern() {
   Structure p{};
-  p.n = NV + 6;
+  p.n = NV + 5 + G;
   int na = 0, nf = 0;
   for (int i = 0; i < p.n; ++i) {
     p.a_start[i] = na;
@@ -240,6 +243,7 @@ constexpr Structure make_pattern() {
     if (i < NV) {
       for (int col = kCarson ? (i < 2 ? i : 2) : 0; col < NV; ++col) a(col);
       a(NV), a(NV + 1), a(NV + 2), a(NV + 4);
+      if (G == 2) a(NV + 6);
       f(0), f(1), f(3), f(4);
     } else if (i == NV) {
       a(NV);
@@ -249,8 +253,9 @@ constexpr Structure make_pattern() {
     } else if (i == NV + 3) {
       a(NV + 3);
       f(2);
-    } else if (i == NV + 4) {
+    } else if (i == NV + 4 || i == NV + 6) {
       a(NV + 4);
+      if (G == 2) a(NV + 6);
       f(3), f(4);
     } else {
       a(NV), a(NV + 1), a(NV + 2), a(NV + 5);
@@ -278,8 +283,8 @@ constexpr Structure make_pattern() {
   return p;
 }
 
-template <int NV, bool kCarson>
-constexpr Structure kPattern = make_pattern<NV, kCarson>();
+template <int NV, bool kCarson, int G = 1>
+constexpr Structure kPattern = make_pattern<NV, kCarson, G>();
 
 // The plan's values placed in a structure's compressed rows (start/col arrays of n rows); false
 // if one of the plan's non-zeros has no place in it.
@@ -362,10 +367,10 @@ struct Generator {
 };
 
 // kDet: the deterministic gust is absent (0), present (1) or looked up at run time (2).
-template <int NV, bool kCarson>
+template <int NV, bool kCarson, int G>
 constexpr const Structure& pick(const Structure& plan_structure) {
   if constexpr (NV > 0)
-    return kPattern<NV, kCarson>;
+    return kPattern<NV, kCarson, G>;
   else
     return plan_structure;
 }
@@ -405,12 +410,12 @@ inline void record_lane(const S& s, const C& c, const F* x, F y, F ay, F half,
   was_over = over;
 }
 
-// The step loop. NV > 0: the structure kPattern<NV, kCarson> (c placed in it), known at compile
-// time; NV = 0: the plan's own (ps).
-template <int NV, bool kCarson, int kDet>
+// The step loop. NV > 0: the structure kPattern<NV, kCarson, G> (c placed in it), known at
+// compile time; NV = 0: the plan's own (ps).
+template <int NV, bool kCarson, int kDet, int G = 1>
 void run_impl(const Plan& p, const Structure& ps, const Coefficients& c, const Lanes& in,
               Sums& out) {
-  const Structure& s = pick<NV, kCarson>(ps);
+  const Structure& s = pick<NV, kCarson, G>(ps);
   const int n = s.n;
   const bool det = kDet == 2 ? p.n_det != nullptr : kDet == 1;
   F x[kMaxN], xn[kMaxN] = {};
@@ -549,12 +554,12 @@ void run_impl(const Plan& p, const Structure& ps, const Coefficients& c, const L
   out.samples = samples;
 }
 
-template <int NV, bool kCarson, int kDet>
+template <int NV, bool kCarson, int kDet, int G = 1>
 bool try_pattern(const Plan& p, const Lanes& in, Sums& out) {
-  if (p.n != NV + 6 || (kDet != 2 && (p.n_det != nullptr) != (kDet == 1))) return false;
-  const Coefficients c(p, kPattern<NV, kCarson>);
+  if (p.n != NV + 5 + G || (kDet != 2 && (p.n_det != nullptr) != (kDet == 1))) return false;
+  const Coefficients c(p, kPattern<NV, kCarson, G>);
   if (!c.fits) return false;
-  run_impl<NV, kCarson, kDet>(p, kPattern<NV, kCarson>, c, in, out);
+  run_impl<NV, kCarson, kDet, G>(p, kPattern<NV, kCarson, G>, c, in, out);
   return true;
 }
 
@@ -562,11 +567,13 @@ bool try_pattern(const Plan& p, const Lanes& in, Sums& out) {
 
 // Four-state vehicles run the unrolled step, the thesis vehicle's (carson) structure first, then
 // any four-state vehicle's (bicycle), each with and without a deterministic gust; the double
-// integrator (two states) its own; anything else the plan's compressed rows.
+// integrator (two states) its own; the four-state ones again with a second-order noise gust
+// (G = 2); anything else the plan's compressed rows.
 void DRIVEPOP_RUN_LANES(const Plan& p, const Lanes& in, Sums& out) {
   if (try_pattern<4, true, 0>(p, in, out) || try_pattern<4, true, 1>(p, in, out) ||
       try_pattern<4, false, 0>(p, in, out) || try_pattern<4, false, 1>(p, in, out) ||
-      try_pattern<2, false, 2>(p, in, out))
+      try_pattern<2, false, 2>(p, in, out) || try_pattern<4, true, 0, 2>(p, in, out) ||
+      try_pattern<4, false, 0, 2>(p, in, out))
     return;
   const Structure s = structure_of(p);
   const Coefficients c(p, s);
