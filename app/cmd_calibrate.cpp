@@ -134,10 +134,7 @@ void add_calibrate(CLI::App& root) {
           for (const std::string& tables : o->tables) {
             const th::JointOptions opt = joint_options(*o, reading, spectrum, entry, tables);
             if (o->at_defaults) {
-              const engine::GustSpec g;
-              const th::CalibrationParams defaults{engine::CarsonParams{}.gain_scale, g.ms,
-                                                   g.corner_rad_per_s, g.spectrum, g.entry};
-              fits.push_back(th::evaluate_joint(data, defaults, opt));
+              fits.push_back(th::evaluate_joint(data, th::engine_default_params(), opt));
             } else {
               fits.push_back(th::calibrate_joint(data, opt));
             }

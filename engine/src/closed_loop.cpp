@@ -68,6 +68,17 @@ const char* ms_unit(GustEntry e) {
   }
 }
 
+const char* unit(GustEntry e) {
+  switch (e) {
+    case GustEntry::kLateralForce:
+      return "ft/s^2";
+    case GustEntry::kSideSlip:
+      return "ft/s";
+    default:
+      return "deg";
+  }
+}
+
 const char* ms_key(GustEntry e) {
   switch (e) {
     case GustEntry::kLateralForce:
@@ -200,19 +211,20 @@ GustFilter gust_filter(const GustSpec& g, Eigen::Index ig, Eigen::Index ig2, Eig
   return f;
 }
 
-// The vehicle input of the noise gust (GustEntry).
-Eigen::VectorXd gust_input(const Vehicle& v, GustEntry e) {
-  const Eigen::VectorXd& b = e == GustEntry::kLateralForce ? v.B_force()
-                             : e == GustEntry::kSideSlip   ? v.B_slip()
-                                                           : v.B();
-  if (b.size() != v.states())
-    throw std::invalid_argument(std::string("gust.entry = \"") + to_string(e) +
-                                "\" violates a vehicle that takes it (the " + v.name() +
-                                " vehicle as given does not)");
-  return b;
+// The vehicle input of a noise gust entering elsewhere than at the steering.
+const Eigen::VectorXd& gust_input(const Vehicle& v, GustEntry e) {
+  return e == GustEntry::kLateralForce ? v.B_force() : v.B_slip();
 }
 
 }  // namespace
+
+void validate(const Vehicle& vehicle, const GustSpec& gust) {
+  if (gust.kind != GustKind::kNoise || gust.entry == GustEntry::kSteering) return;
+  if (gust_input(vehicle, gust.entry).size() != vehicle.states())
+    throw std::invalid_argument(std::string("gust.entry = \"") + to_string(gust.entry) +
+                                "\" violates: a vehicle that takes it (the " + vehicle.name() +
+                                " vehicle as given does not; eq. 27 needs vehicle.a != 0)");
+}
 
 ClosedLoop::ClosedLoop(const Vehicle& vehicle, const Driver& driver, const Environment& env,
                        const SimulationOptions& opt)
@@ -220,6 +232,7 @@ ClosedLoop::ClosedLoop(const Vehicle& vehicle, const Driver& driver, const Envir
   validate(driver);
   validate(env);
   validate(opt);
+  validate(vehicle, env.gust);
   nv_ = vehicle.states();
   n_ = nv_ + loop_states(env.gust);
   if (n_ > kMaxStates)
@@ -255,14 +268,11 @@ ClosedLoop::ClosedLoop(const Vehicle& vehicle, const Driver& driver, const Envir
   // Vehicle, driven by D = delta_L + delta_H + n_det at the steering and the noise gust at its
   // entry (at the steering too by default: D = delta + n).
   A_.topLeftCorner(nv_, nv_) = vehicle.A();
-  const Eigen::VectorXd b_gust = env.gust.kind == GustKind::kNoise
-                                     ? gust_input(vehicle, env.gust.entry)
-                                     : Eigen::VectorXd(vehicle.B());
-  if (env.gust.entry == GustEntry::kSteering || env.gust.kind != GustKind::kNoise) {
-    A_.block(0, 0, nv_, n_) += vehicle.B() * (c_steer_ + c_gust_);
-  } else {
+  if (env.gust.kind == GustKind::kNoise && env.gust.entry != GustEntry::kSteering) {
     A_.block(0, 0, nv_, n_) += vehicle.B() * c_steer_;
-    A_.block(0, 0, nv_, n_) += b_gust * c_gust_;
+    A_.block(0, 0, nv_, n_) += gust_input(vehicle, env.gust.entry) * c_gust_;
+  } else {
+    A_.block(0, 0, nv_, n_) += vehicle.B() * (c_steer_ + c_gust_);
   }
   Bu_.block(0, 1, nv_, 1) = vehicle.B();
   // Driver lag: tau delta_L' + delta_L = delta_L0.

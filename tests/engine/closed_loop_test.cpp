@@ -257,7 +257,8 @@ TEST(ClosedLoop, GustSpectraHaveTheirShapeAndMeanSquare) {
 
 // Eq. 27's psi = k1 dy/dt makes y and psi uncorrelated for a gust at the steering or as a
 // lateral force (the heading follows the path); a side slip moves the path without turning the
-// car, so the gust part breaks it (docs/calibration.md, Disagreement 1).
+// car, so the gust part breaks it (docs/calibration.md, Disagreement 1): rho = -0.55 here, the
+// bound 0.05 only says "clearly not zero".
 TEST(ClosedLoop, OnlyASideSlipGustCorrelatesLateralPositionAndYaw) {
   const Driver d{0.5, 1.0, 0.0, 0.0, 0.5, 0.07, 0.0};
   for (GustEntry e : {GustEntry::kSteering, GustEntry::kLateralForce, GustEntry::kSideSlip}) {

@@ -649,7 +649,8 @@ namespace {
 void validate_values(const Config& c) {
   engine::validate(c.simulation);
   engine::validate(c.environment);
-  (void)make_vehicle(c.vehicle);  // the vehicle constructors check their parameters
+  // The vehicle constructors check their parameters; the vehicle, the gust's entry.
+  engine::validate(make_vehicle(c.vehicle), c.environment.gust);
   if (c.population.source == "file" && c.population.file.empty())
     throw std::invalid_argument("population.file = \"\" violates: required when source = \"file\"");
   if (c.sweep_combine != "zip" && c.sweep_combine != "factorial")

@@ -75,12 +75,9 @@ void write_simulation(const std::string& path, const Config& cfg,
       g.write("y_m", std::span<const double>(h.y_m), {}, "ft");
       // The gust in its entry's unit (a deterministic gust enters at the steering, deg).
       const engine::GustSpec& gust = cfg.environment.gust;
-      const bool steering =
-          gust.kind != engine::GustKind::kNoise || gust.entry == engine::GustEntry::kSteering;
       g.write("gust", std::span<const double>(h.gust), {},
-              steering                                         ? "deg"
-              : gust.entry == engine::GustEntry::kLateralForce ? "ft/s^2"
-                                                               : "ft/s");
+              engine::unit(gust.kind == engine::GustKind::kNoise ? gust.entry
+                                                                 : engine::GustEntry::kSteering));
     }
   }
   w.finish();

@@ -115,6 +115,11 @@ engine::Vehicle thesis_vehicle(const CalibrationParams& p) {
   return engine::Vehicle::carson(c);
 }
 
+CalibrationParams engine_default_params() {
+  const engine::GustSpec g;
+  return {engine::CarsonParams{}.gain_scale, g.ms, g.corner_rad_per_s, g.spectrum, g.entry};
+}
+
 engine::Environment thesis_environment(const CalibrationParams& p) {
   engine::Environment env;
   env.gust.kind = engine::GustKind::kNoise;

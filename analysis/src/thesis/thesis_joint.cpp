@@ -129,7 +129,7 @@ double table5_monte_carlo(const engine::Vehicle& v, const engine::Environment& e
     for (std::size_t k = 0; k < nr; ++k) {
       const engine::RunMeasures& m = out[i * nr + k];
       diverged = diverged || m.diverged;
-      low += (opt.reading == LowPassReading::steer_lp ? m.ms_steer_lp : m.ms_delta_l);
+      low += low_pass_measure(m, opt.reading);
       lat += m.ms_lat;
       yaw += m.ms_yaw;
     }
@@ -256,6 +256,22 @@ double rms_of(const std::vector<double>& r, const std::array<bool, kJointValues>
   return n > 0 ? std::sqrt(s / static_cast<double>(n)) : kNaN;
 }
 
+std::size_t selected_values(const JointSelection& s) {
+  const std::array<bool, kJointValues> mask = joint_mask(s);
+  return static_cast<std::size_t>(std::count(mask.begin(), mask.end(), true));
+}
+
+// The fit's report at fit.params under fit.method: objective, residuals, rms overall and per
+// table, and the noise floor (fit.n_values set).
+void score(JointFit& fit, const ThesisData& data, const JointOptions& opt) {
+  const std::array<bool, kJointValues> mask = joint_mask(opt.selection);
+  fit.objective = joint_objective(fit.params, data, opt, fit.method, &fit.residuals);
+  fit.rms_log_error = std::sqrt(fit.objective / static_cast<double>(fit.n_values));
+  fit.rms_table3 = rms_of(fit.residuals, mask, 0, 30);
+  fit.rms_table5 = rms_of(fit.residuals, mask, 30, 60);
+  fit.noise_floor = joint_noise_floor(fit.params, data, opt);
+}
+
 }  // namespace
 
 double entry_intensity_scale(engine::GustEntry entry, double gain_scale) {
@@ -276,13 +292,8 @@ JointFit evaluate_joint(const ThesisData& data, const CalibrationParams& p, cons
   fit.method = method;
   fit.fixed = true;
   fit.params = fit.quasi_linear_params = p;
-  const std::array<bool, kJointValues> mask = joint_mask(opt.selection);
-  fit.n_values = static_cast<std::size_t>(std::count(mask.begin(), mask.end(), true));
-  fit.objective = joint_objective(p, data, opt, method, &fit.residuals);
-  fit.rms_log_error = std::sqrt(fit.objective / static_cast<double>(fit.n_values));
-  fit.rms_table3 = rms_of(fit.residuals, mask, 0, 30);
-  fit.rms_table5 = rms_of(fit.residuals, mask, 30, 60);
-  fit.noise_floor = joint_noise_floor(p, data, opt);
+  fit.n_values = selected_values(opt.selection);
+  score(fit, data, opt);
   fit.evaluations = 1;
   fit.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return fit;
@@ -316,9 +327,9 @@ double joint_noise_floor(const CalibrationParams& p, const ThesisData& data,
       for (std::size_t r = 0; r < replicates; ++r) {
         const engine::RunMeasures& run = out[m * replicates + r];
         if (run.diverged) continue;
-        const double low =
-            opt.reading == LowPassReading::steer_lp ? run.ms_steer_lp : run.ms_delta_l;
-        const double v = std::log(k == 0 ? low : k == 1 ? run.ms_lat : run.ms_yaw);
+        const double v = std::log(k == 0   ? low_pass_measure(run, opt.reading)
+                                  : k == 1 ? run.ms_lat
+                                           : run.ms_yaw);
         s += v;
         s2 += v * v;
         ++n;
@@ -360,9 +371,7 @@ JointFit calibrate_joint(const ThesisData& data, const JointOptions& options) {
   Minimum best = settle_on_cap(prob, quasi_linear_search(prob), Table5Method::quasi_linear, 0.05,
                                s.max_evaluations, s.tolerance, at_cap);
   fit.quasi_linear_params = from_log(best.x, opt);
-  std::vector<double> r;
-  const std::array<bool, kJointValues> mask = joint_mask(opt.selection);
-  fit.n_values = static_cast<std::size_t>(std::count(mask.begin(), mask.end(), true));
+  fit.n_values = selected_values(opt.selection);
   fit.quasi_linear_rms =
       std::sqrt(joint_objective(fit.quasi_linear_params, data, opt, Table5Method::quasi_linear) /
                 static_cast<double>(fit.n_values));
@@ -378,12 +387,8 @@ JointFit calibrate_joint(const ThesisData& data, const JointOptions& options) {
   }
   fit.corner_at_bound = at_cap;
   fit.params = from_log(best.x, opt);
-  fit.objective = joint_objective(fit.params, data, opt, fit.method, &fit.residuals);
-  fit.rms_log_error = std::sqrt(fit.objective / static_cast<double>(fit.n_values));
-  fit.rms_table3 = rms_of(fit.residuals, mask, 0, 30);
-  fit.rms_table5 = rms_of(fit.residuals, mask, 30, 60);
+  score(fit, data, opt);
   fit.identification = identify(prob, best.x, at_cap, fit.method, fit.objective, fit.n_values);
-  fit.noise_floor = joint_noise_floor(fit.params, data, opt);
 
   // 3. The profile over the corner (gain_scale and intensity re-optimised at each corner).
   const std::size_t budget =

@@ -40,6 +40,10 @@ double low_pass_measure(const McMeans& m, LowPassReading r) {
   return r == LowPassReading::steer_lp ? m.ms_steer_lp : m.ms_delta_l;
 }
 
+double low_pass_measure(const engine::RunMeasures& m, LowPassReading r) {
+  return r == LowPassReading::steer_lp ? m.ms_steer_lp : m.ms_delta_l;
+}
+
 namespace {
 
 // Monte Carlo variants (the RunKey's variant field) of the pipeline's parts.

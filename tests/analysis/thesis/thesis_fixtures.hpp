@@ -2,8 +2,6 @@
 // What the thesis tests share: the thesis's data, loaded once, and the calibrated vehicle and
 // gust as the engine's defaults carry them.
 #include "drivepop/analysis/thesis/thesis.hpp"
-#include "drivepop/engine/closed_loop.hpp"
-#include "drivepop/engine/vehicle.hpp"
 
 namespace drivepop::test {
 
@@ -13,8 +11,7 @@ inline const analysis::thesis::ThesisData& thesis_data() {
 }
 
 inline analysis::thesis::CalibrationParams engine_defaults() {
-  const engine::GustSpec g;
-  return {engine::CarsonParams{}.gain_scale, g.ms, g.corner_rad_per_s};
+  return analysis::thesis::engine_default_params();
 }
 
 }  // namespace drivepop::test

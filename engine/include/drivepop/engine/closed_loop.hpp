@@ -37,6 +37,7 @@ const char* to_string(GustSpectrum s);
 enum class GustEntry { kSteering, kLateralForce, kSideSlip };
 GustEntry parse_gust_entry(const std::string& s);  // "steering" | "lateral_force" | "side_slip"
 const char* to_string(GustEntry e);
+const char* unit(GustEntry e);     // of n: "deg", "ft/s^2", "ft/s"
 const char* ms_unit(GustEntry e);  // "deg^2", "ft^2/s^4", "ft^2/s^2"
 const char* ms_key(GustEntry e);   // "gust.ms_deg2", "gust.ms_ft2_per_s4", "gust.ms_ft2_per_s2"
 
@@ -91,7 +92,10 @@ struct SimulationOptions {
   Precision precision = Precision::kDouble;  // simulation.precision
 };
 
-void validate(const Environment& env);        // throws std::invalid_argument naming the key
+void validate(const Environment& env);  // throws std::invalid_argument naming the key
+// The noise gust's entry on this vehicle (Vehicle::B_force, B_slip): throws
+// std::invalid_argument "gust.entry = ... violates ..." if the vehicle cannot take it.
+void validate(const Vehicle& vehicle, const GustSpec& gust);
 void validate(const SimulationOptions& opt);  // throws std::invalid_argument naming the key
 
 // Stationary mean squares of the threshold-free (linear) loop under the random processes.

@@ -23,6 +23,7 @@
 
 #include "drivepop/engine/closed_loop.hpp"
 #include "drivepop/engine/driver.hpp"
+#include "drivepop/engine/measures.hpp"
 #include "drivepop/engine/vehicle.hpp"
 
 namespace drivepop::analysis::thesis {
@@ -82,6 +83,9 @@ struct CalibrationParams {
 // The thesis vehicle (eq. 27 at 55 mph) with the given gain_scale, and the environment with the
 // given noise gust (make-work and drift at the engine's defaults).
 engine::Vehicle thesis_vehicle(const CalibrationParams& p);
+// The engine's default thesis vehicle and gust (engine::CarsonParams, engine::GustSpec) as
+// calibration parameters.
+CalibrationParams engine_default_params();
 engine::Environment thesis_environment(const CalibrationParams& p);
 
 // The ten Phase-1 models: the given gains, y0 = psi0 = 0, tau = 0.5 s, ms_delta_h = the
@@ -192,6 +196,7 @@ LowPassReading parse_low_pass_reading(const std::string& s);  // "delta_l" | "st
 // The model's measure under that reading.
 double low_pass_measure(const engine::StationaryMoments& m, LowPassReading r);
 double low_pass_measure(const McMeans& m, LowPassReading r);
+double low_pass_measure(const engine::RunMeasures& m, LowPassReading r);
 
 // ---- 3. Phase 2 -----------------------------------------------------------------------------
 // How the second threshold is tied to the first (two thresholds against one target):
