@@ -19,9 +19,9 @@ namespace {
 
 struct CalibrateCliOptions {
   bool joint = false;
-  std::vector<std::string> readings = {"delta_l"};
+  std::vector<std::string> readings = {"steer_lp"};  // the adopted reading
   std::vector<std::string> tables = {"3+5"};
-  std::vector<std::string> spectra = {"first_order"};
+  std::vector<std::string> spectra = {"band_pass"};  // the adopted gust
   std::vector<std::string> entries = {"steering"};
   bool drop_copies = false;
   std::size_t mc_evaluations = 150;
@@ -30,6 +30,7 @@ struct CalibrateCliOptions {
   bool phase2 = false;
   bool quick = false;
   bool at_defaults = false;
+  bool at_table3_fit = false;
   int threads = 0;
 };
 
@@ -102,11 +103,18 @@ void add_calibrate(CLI::App& root) {
                                     "side_slip")
                         ->check(CLI::IsMember({"steering", "lateral_force", "side_slip"}))
                         ->capture_default_str();
-  sub->add_flag("--at-defaults", o->at_defaults,
-                "No fit: evaluate the engine's default vehicle and gust (Monte Carlo) per reading "
-                "and table set")
+  auto* at_defaults =
+      sub->add_flag("--at-defaults", o->at_defaults,
+                    "No fit: evaluate the engine's default vehicle and gust (Monte Carlo) per "
+                    "reading and table set")
+          ->excludes(spectrum_opt)
+          ->excludes(entry_opt);
+  sub->add_flag("--at-table3-fit", o->at_table3_fit,
+                "No fit: evaluate the Table-3-only calibration's environment (first-order gust "
+                "at 30 rad/s, the engine default before the joint calibration) likewise")
       ->excludes(spectrum_opt)
-      ->excludes(entry_opt);
+      ->excludes(entry_opt)
+      ->excludes(at_defaults);
   sub->add_flag("--drop-copies", o->drop_copies,
                 "Leave out Table 5's suspect copies (model 10's and model 9's low-pass and yaw)");
   sub->add_option("--mc-evaluations", o->mc_evaluations,
@@ -135,6 +143,8 @@ void add_calibrate(CLI::App& root) {
             const th::JointOptions opt = joint_options(*o, reading, spectrum, entry, tables);
             if (o->at_defaults) {
               fits.push_back(th::evaluate_joint(data, th::engine_default_params(), opt));
+            } else if (o->at_table3_fit) {
+              fits.push_back(th::evaluate_joint(data, th::table3_fit_params(), opt));
             } else {
               fits.push_back(th::calibrate_joint(data, opt));
             }

@@ -21,6 +21,7 @@ struct ReproduceCliOptions {
   std::string report;
   std::uint64_t seed = 1975;
   std::string rule = "equal_ratio";
+  std::string environment = "default";
   double corner_max = 30.0;
   bool no_profile = false;
   bool quiet = false;
@@ -51,8 +52,9 @@ void add_reproduce(CLI::App& root) {
   auto* sub = root.add_subcommand(
       "reproduce",
       "Reproduce Carson (1975): Table 2 from Table 1, the calibration of gain_scale and the gust\n"
-      "against Table 3, Phase 2 (thresholds, MS y_m) against Tables 4-5, and Table 6; prints\n"
-      "each thesis table beside drivepop's numbers (Markdown).");
+      "against Table 3, Phase 2 (thresholds, MS y_m) against Tables 4-5 in the engine's default\n"
+      "environment (or --environment table3), and Table 6; prints each thesis table beside\n"
+      "drivepop's numbers (Markdown).");
   sub->add_option("--out", o->out,
                   "HDF5 file (format drivepop.reproduce, docs/hdf5_layout.md); none if omitted");
   sub->add_option("--report", o->report, "Also write the report (Markdown) to this file");
@@ -64,6 +66,13 @@ void add_reproduce(CLI::App& root) {
                   "Phase-2 rule tying psi0 to y0: equal_ratio (psi0/sigma_psi = y0/sigma_y) or "
                   "thesis_ratio (psi0/y0 of Table 4)")
       ->check(CLI::IsMember({"equal_ratio", "thesis_ratio"}))
+      ->capture_default_str();
+  sub->add_option("--environment", o->environment,
+                  "Vehicle and gust of Phase 1's Monte Carlo and Phase 2: default (the engine's, "
+                  "fitted on Tables 3 and 5, low-pass read as filtered total steering) or table3 "
+                  "(this run's fit on Table 3 alone, low-pass read as delta_L; "
+                  "docs/calibration.md)")
+      ->check(CLI::IsMember({"default", "table3"}))
       ->capture_default_str();
   sub->add_option("--gust-corner-max", o->corner_max,
                   "Upper bound of the calibrated gust corner, rad/s (default 30; see "
@@ -78,6 +87,7 @@ void add_reproduce(CLI::App& root) {
     check_distinct_outputs("--out", o->out, "--report", o->report);
     analysis::thesis::ReproduceOptions opt;
     opt.seed = o->seed;
+    opt.environment = analysis::thesis::parse_reproduce_environment(o->environment);
     opt.phase2.rule = o->rule == "thesis_ratio" ? analysis::thesis::ThresholdRule::thesis_ratio
                                                 : analysis::thesis::ThresholdRule::equal_ratio;
     if (sub->get_option("--gust-corner-max")->count() > 0) {

@@ -144,8 +144,9 @@ std::vector<Case> config_cases() {
           "[gust]\nentry = \"lateral_force\"\nms_deg2 = 1.0\n",
           {"c.toml:3: gust.ms_deg2 = 1 violates: does nothing with gust.entry = \"lateral_force\" "
            "(its mean square is gust.ms_ft2_per_s4)"}),
-      cfg("config_gust_damping_under_first_order", "[gust]\ndamping = 0.5\n",
-          {"c.toml:2: gust.damping = 0.5 violates: does nothing with gust.spectrum = "
+      cfg("config_gust_damping_under_first_order",
+          "[gust]\nspectrum = \"first_order\"\ndamping = 0.5\n",
+          {"c.toml:3: gust.damping = 0.5 violates: does nothing with gust.spectrum = "
            "\"first_order\""}),
       cfg("config_gust_spectrum_under_step", "[gust]\nkind = \"step\"\nspectrum = \"band_pass\"\n",
           {"c.toml:3: gust.spectrum = \"band_pass\" violates: does nothing with gust.kind = "

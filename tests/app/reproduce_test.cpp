@@ -13,6 +13,7 @@
 #include <string>
 
 #include "drivepop/analysis/io/h5.hpp"
+#include "drivepop/engine/vehicle.hpp"
 
 #include "run_binary.hpp"
 
@@ -20,6 +21,7 @@ namespace fs = std::filesystem;
 using drivepop::test::Result;
 using drivepop::test::run;
 namespace h5 = drivepop::analysis::h5;
+namespace engine = drivepop::engine;
 
 namespace {
 
@@ -55,7 +57,7 @@ TEST(Reproduce, WritesTheDesignLayoutAndTheReport) {
   const h5::File f = h5::File::open(out);
   const h5::Group root = f.root();
   EXPECT_EQ(root.string_attribute("format"), "drivepop.reproduce");
-  EXPECT_EQ(root.attribute<std::int64_t>("format_version"), 1);
+  EXPECT_EQ(root.attribute<std::int64_t>("format_version"), 2);
   EXPECT_EQ(root.attribute<std::int64_t>("complete"), 1);
   EXPECT_EQ(root.attribute<std::int64_t>("seed"), 1975);
   const std::vector<hsize_t> ten = {10}, three = {3}, scalar = {};
@@ -80,16 +82,31 @@ TEST(Reproduce, WritesTheDesignLayoutAndTheReport) {
   for (const char* g : {"thesis", "drivepop"})
     for (const char* m : {"b", "r", "t", "p"})
       expect_shape_units_finite(root, std::string("table6/") + g + "/" + m, three, "1");
-  // The calibration in the file is the engine's default vehicle gain (rounded to 3 digits).
+  // The calibration in the file is section 2's fit on Table 3 (gain_scale 9.0e-4 to 3 digits);
+  // the environment of Phase 1's Monte Carlo and Phase 2 is the engine's default, written as
+  // such, and Phase 2 says which reading of the low-pass column it matched.
   EXPECT_NEAR(root.open_dataset("calibration/gain_scale").read<double>().data.at(0), 9.0e-4,
               0.005 * 9.0e-4);
+  const h5::Group env = root.open_group("environment");
+  EXPECT_EQ(env.string_attribute("name"), "default");
+  EXPECT_EQ(env.string_attribute("gust_spectrum"), "band_pass");
+  EXPECT_EQ(env.string_attribute("gust_entry"), "steering");
+  EXPECT_EQ(env.string_attribute("low_pass_reading"), "steer_lp");
+  EXPECT_EQ(root.open_group("phase2").string_attribute("low_pass_reading"), "steer_lp");
+  for (const auto& [m, u] :
+       {std::pair{"gain_scale", "1"}, std::pair{"gust_ms", "deg^2"},
+        std::pair{"gust_corner_rad_per_s", "rad/s"}, std::pair{"gust_damping", "1"}})
+    expect_shape_units_finite(root, std::string("environment/") + m, scalar, u);
+  EXPECT_DOUBLE_EQ(root.open_dataset("environment/gain_scale").read<double>().data.at(0),
+                   engine::CarsonParams{}.gain_scale);
 
   std::ifstream in(report);
   std::stringstream text;
   text << in.rdbuf();
   const std::string md = text.str();
-  for (const char* h : {"## Table 2", "## Calibration", "## Table 3", "## Table 4", "## Table 5",
-                        "## Table 6", "not identified"})
+  for (const char* h :
+       {"## Table 2", "## Calibration", "## Environment", "## Table 3", "## Table 4", "## Table 5",
+        "## Table 6", "not identified", "`--environment default`", "MS steer_lp"})
     EXPECT_NE(md.find(h), std::string::npos) << h;
   // No NaN or infinity printed anywhere (words, not substrings of other words).
   EXPECT_FALSE(std::regex_search(md, std::regex(R"(\b(nan|inf|infinity)\b)", std::regex::icase)));
@@ -108,5 +125,9 @@ TEST(Reproduce, RefusesABadOutputPathWithOneLine) {
   const Result r = run("reproduce --gust-corner-max 0");
   EXPECT_EQ(r.status, 2);
   EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
+  const Result e = run("reproduce --environment table5");
+  EXPECT_EQ(e.status, 2);
+  EXPECT_NE(e.out.find("--environment"), std::string::npos) << e.out;
+  EXPECT_EQ(std::count(e.out.begin(), e.out.end(), '\n'), 1) << e.out;
   fs::remove_all(dir);
 }

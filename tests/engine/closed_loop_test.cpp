@@ -71,6 +71,7 @@ TEST(ClosedLoop, StationaryCovarianceMatchesIndependentScipyReference) {
     p.k1 = v[8];
     Driver d{v[0], v[1], 0.0, 0.0, v[2], v[9], v[12]};
     Environment env;
+    env.gust.spectrum = GustSpectrum::kFirstOrder;  // the reference's w / (s + w) gust
     env.gust.ms = v[10];
     env.gust.corner_rad_per_s = v[11];
     env.drift.corner_rad_per_s = v[13];
@@ -92,6 +93,7 @@ TEST(ClosedLoop, StationaryCovarianceMatchesIndependentScipyReference) {
 TEST(ClosedLoop, NoiseFiltersAreScaledToTheirMeanSquares) {
   Driver d{0.5, 1.0, 0.0, 0.0, 0.5, 0.07, 0.2};
   Environment env;
+  env.gust.spectrum = GustSpectrum::kFirstOrder;  // one gust state, Pf(3, 3)
   env.gust.ms = 0.3;
   const ClosedLoop loop(thesis_vehicle(), d, env, SimulationOptions{});
   const Eigen::Index i = loop.i_make_work();
@@ -143,13 +145,19 @@ TEST(ClosedLoop, PerSourceNoiseFactorsAndTheirTruncation) {
     Driver d;
     Environment e;
   };
-  Environment slow_gust;
+  // First-order gusts (one gust state, unit_qd below): white-ish (the Table-3 fit's 30 rad/s)
+  // and slow.
+  Environment fast_gust;
+  fast_gust.gust.spectrum = GustSpectrum::kFirstOrder;
+  fast_gust.gust.ms = 2.59;
+  fast_gust.gust.corner_rad_per_s = 30.0;
+  Environment slow_gust = fast_gust;
   slow_gust.gust.ms = 0.3;
   slow_gust.gust.corner_rad_per_s = 1.0;
   const std::vector<C> cs = {
-      {thesis_vehicle(), Driver{0.54, 1.13, 0.0, 0.0, 0.5, 0.0552, 0.1847}, Environment{}},
+      {thesis_vehicle(), Driver{0.54, 1.13, 0.0, 0.0, 0.5, 0.0552, 0.1847}, fast_gust},
       {thesis_vehicle(), Driver{0.9, 1.4, 0.0, 0.0, 0.35, 0.1, 0.4}, slow_gust},
-      {Vehicle::bicycle(BicycleParams{}), Driver{0.3, 0.9, 0, 0, 0.4, 0.08, 0.1}, Environment{}},
+      {Vehicle::bicycle(BicycleParams{}), Driver{0.3, 0.9, 0, 0, 0.4, 0.08, 0.1}, fast_gust},
       {Vehicle::double_integrator({0.5, 1.17}), Driver{0.5, 0.8, 0, 0, 0.5, 0.03, 0.02},
        slow_gust}};
   for (const auto& c : cs) {

@@ -120,6 +120,10 @@ CalibrationParams engine_default_params() {
   return {engine::CarsonParams{}.gain_scale, g.ms, g.corner_rad_per_s, g.spectrum, g.entry};
 }
 
+CalibrationParams table3_fit_params() {
+  return {9.0e-4, 2.59, 30.0, engine::GustSpectrum::kFirstOrder, engine::GustEntry::kSteering};
+}
+
 engine::Environment thesis_environment(const CalibrationParams& p) {
   engine::Environment env;
   env.gust.kind = engine::GustKind::kNoise;
@@ -262,12 +266,25 @@ Table6 table6(const std::vector<MeanSquareRow>& subjects, const std::vector<doub
            compare_rms(model_yaw, s_yaw)}};
 }
 
+const char* to_string(ReproduceEnvironment e) {
+  return e == ReproduceEnvironment::table3_fit ? "table3" : "default";
+}
+
+ReproduceEnvironment parse_reproduce_environment(const std::string& s) {
+  if (s == "default") return ReproduceEnvironment::engine_default;
+  if (s == "table3") return ReproduceEnvironment::table3_fit;
+  throw std::invalid_argument("environment = \"" + s +
+                              "\" violates one of \"default\", \"table3\"");
+}
+
 Reproduction reproduce(ReproduceOptions opt) {
   using clock = std::chrono::steady_clock;
   const auto seconds = [](clock::time_point a, clock::time_point b) {
     return std::chrono::duration<double>(b - a).count();
   };
   opt.phase1_mc.seed = opt.phase2.search.seed = opt.phase2.final.seed = opt.seed;
+  const bool table3 = opt.environment == ReproduceEnvironment::table3_fit;
+  opt.phase2.reading = table3 ? LowPassReading::delta_l : LowPassReading::steer_lp;
   Reproduction r;
   r.options = opt;
   const auto t0 = clock::now();
@@ -277,7 +294,8 @@ Reproduction reproduce(ReproduceOptions opt) {
   r.calibration = calibrate(r.data, r.data.table2, opt.calibration);
   const auto t1 = clock::now();
 
-  const CalibrationParams& p = r.calibration.params;
+  r.environment = table3 ? r.calibration.params : engine_default_params();
+  const CalibrationParams& p = r.environment;
   const engine::Vehicle vehicle = thesis_vehicle(p);
   const engine::Environment env = thesis_environment(p);
   const std::vector<engine::Driver> drivers = phase1_drivers(r.data, r.data.table2);

@@ -1,5 +1,5 @@
 // The reproduction's side-by-side Markdown report and its HDF5 file ("drivepop.reproduce",
-// version 1; docs/hdf5_layout.md, docs/calibration.md).
+// version 2; docs/hdf5_layout.md, docs/calibration.md).
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
@@ -32,7 +32,8 @@ double log_err(double model, double thesis) {
 std::string config_text(const ReproduceOptions& o) {
   std::ostringstream s;
   s.precision(17);
-  s << "seed = " << o.seed << "\n[calibration]\nn_starts = " << o.calibration.n_starts
+  s << "seed = " << o.seed << "\nenvironment = \"" << to_string(o.environment)
+    << "\"\n[calibration]\nn_starts = " << o.calibration.n_starts
     << "\nmax_evaluations = " << o.calibration.max_evaluations << "\n";
   auto list = [&](const char* name, const std::vector<double>& v) {
     s << name << " = [";
@@ -50,7 +51,8 @@ std::string config_text(const ReproduceOptions& o) {
       << "\nduration_s = " << m.sim.duration_s << "\nreplicates = " << m.replicates << "\n";
   };
   mc("phase1_mc", o.phase1_mc);
-  s << "[phase2]\nrule = \"" << to_string(o.phase2.rule) << "\"\nscan_step = " << o.phase2.scan_step
+  s << "[phase2]\nrule = \"" << to_string(o.phase2.rule) << "\"\nreading = \""
+    << to_string(o.phase2.reading) << "\"\nscan_step = " << o.phase2.scan_step
     << "\nscan_max = " << o.phase2.scan_max << "\nbisection_steps = " << o.phase2.bisection_steps
     << "\n";
   mc("phase2.search", o.phase2.search);
@@ -113,9 +115,9 @@ std::string calibration_section(const Reproduction& r) {
            c.objective, c.evaluations);
   if (!id.free[2])
     o +=
-        fmt("The corner runs to its upper bound: Table 3 prefers a gust that is white relative "
-            "to the loop. Below %.3g rad/s the fit is worse at the 95 %% level; above it, only "
-            "the intensity matters. The engine's default gust uses the bound.\n\n",
+        fmt("The corner runs to its upper bound: Table 3 prefers a first-order gust that is "
+            "white relative to the loop. Below %.3g rad/s the fit is worse at the 95 %% level; "
+            "above it, only the intensity matters.\n\n",
             c.corner_lower_bound_rad_per_s);
   o += "Correlation of the ln-parameter estimates (free parameters):\n\n|";
   for (std::size_t a = 0; a < 3; ++a)
@@ -150,33 +152,64 @@ std::string calibration_section(const Reproduction& r) {
   return o;
 }
 
+// The low-pass column's model measure under the run's reading, for the tables' headers.
+const char* low_pass_name(const Reproduction& r) {
+  return r.options.phase2.reading == LowPassReading::steer_lp ? "MS steer_lp" : "MS dL";
+}
+
+std::string environment_section(const Reproduction& r) {
+  const CalibrationParams& p = r.environment;
+  const bool table3 = r.options.environment == ReproduceEnvironment::table3_fit;
+  std::string o;
+  o += "## Environment of Phase 1's Monte Carlo, Table 4's models and Phase 2\n\n";
+  o +=
+      fmt("`--environment %s`: %s gain_scale %.5g, %s gust at the %s, mean square %.5g %s, "
+          "corner %.4g rad/s (intensity %.4g %s s/rad). The low-pass column of Tables 1, 3 and "
+          "5 is read as %s.\n\n",
+          to_string(r.options.environment),
+          table3 ? "the calibration above (Table 3 alone):"
+                 : "the engine's defaults, the joint calibration on Tables 3 and 5 "
+                   "(docs/calibration.md section 5):",
+          p.gain_scale, engine::to_string(p.gust_spectrum), engine::to_string(p.gust_entry),
+          p.gust_ms, engine::ms_unit(p.gust_entry), p.gust_corner_rad_per_s, p.gust_intensity(),
+          engine::ms_unit(p.gust_entry),
+          table3 ? "MS delta_L, the lagged correction (the literal reading of the Phase-2 text)"
+                 : "MS steer_lp, eq. 28's 1/(1+s)-filtered total steering (the model analysed "
+                   "like the subjects)");
+  return o;
+}
+
 std::string table3_section(const Reproduction& r) {
   const ThesisData& d = r.data;
+  const LowPassReading reading = r.options.phase2.reading;
   std::string o;
-  o += "## Table 3: Phase-1 models (Lyapunov, continuous) beside the thesis\n\n";
-  o +=
-      "| # | MS dL thesis | drivepop | log | MS y thesis | drivepop | log | MS psi thesis | "
+  o += "## Table 3: Phase-1 models (Lyapunov, continuous) in that environment\n\n";
+  o += fmt(
+      "| # | MS low thesis | drivepop (%s) | log | MS y thesis | drivepop | log | MS psi thesis | "
       "drivepop | log | MS steer thesis | drivepop |\n|---|---|---|---|---|---|---|---|---|---|---|"
-      "---|\n";
+      "---|\n",
+      low_pass_name(r));
   for (std::size_t i = 0; i < kSubjects; ++i) {
     const auto& t = d.table3[i];
     const auto& m = r.phase1[i];
+    const double low = low_pass_measure(m, reading);
     o +=
         fmt("| %zu | %.4f | %.4f | %+.3f | %.4f | %.4f | %+.3f | %.4f | %.4f | %+.3f | %.4f | "
             "%.4f |\n",
-            i + 1, t.ms_low, m.ms_delta_l, log_err(m.ms_delta_l, t.ms_low), t.ms_lat, m.ms_lat,
+            i + 1, t.ms_low, low, log_err(low, t.ms_low), t.ms_lat, m.ms_lat,
             log_err(m.ms_lat, t.ms_lat), t.ms_yaw, m.ms_yaw, log_err(m.ms_yaw, t.ms_yaw),
             t.ms_steer, m.ms_steer);
   }
-  o += "\nResidual pattern and its structural cause. ratio = MS delta_L / (k_y^2 MS y + k_psi^2 "
-       "MS psi). In eqs. 1-5 with Psi = 1.17 s Y (eq. 27) and the gust at the steering input "
-       "(eq. 9), y and psi = 1.17 dy/dt are uncorrelated in a stationary loop, so the ratio is "
-       "the lag's attenuation 1/(1 + (tau w)^2) averaged over the spectrum of delta_L0; 0.5 needs "
-       "that power centred at 1/tau = 2 rad/s or above. drivepop's calibrated loops give about "
-       "0.8, the thesis's Table 3 about 0.5 (as if its y and psi were anti-correlated, or its "
-       "yaw faster). The fit cannot reconcile the two, hence drivepop's MS delta_L high and MS "
-       "y, MS psi low. This is a disagreement with the thesis, not tuned away "
-       "(docs/calibration.md).\n\n| # | ratio thesis (T3) | ratio drivepop |\n|---|---|---|\n";
+  o +=
+      "\nResidual pattern and its structural cause. ratio = MS delta_L / (k_y^2 MS y + k_psi^2 "
+      "MS psi). In eqs. 1-5 with Psi = 1.17 s Y (eq. 27) and the gust at the steering input "
+      "(eq. 9), y and psi = 1.17 dy/dt are uncorrelated in a stationary loop, so the ratio is "
+      "the lag's attenuation 1/(1 + (tau w)^2) averaged over the spectrum of delta_L0; 0.5 needs "
+      "that power centred at 1/tau = 2 rad/s or above. The thesis's Table 3 gives about 0.5 (as if "
+      "its y and psi were anti-correlated, or its yaw faster), read with its low-pass column as "
+      "MS delta_L; drivepop's loops give the ratios below. This is a disagreement with the "
+      "literal reading, not tuned away (docs/calibration.md).\n\n| # | ratio thesis (T3) | "
+      "ratio drivepop (MS delta_L) |\n|---|---|---|\n";
   for (std::size_t i = 0; i < kSubjects; ++i) {
     const auto& t = d.table3[i];
     const auto& m = r.phase1[i];
@@ -193,16 +226,21 @@ std::string table3_section(const Reproduction& r) {
           "s.e.\n\n",
           r.options.phase1_mc.replicates, r.options.phase1_mc.sim.duration_s,
           r.options.phase1_mc.sim.warmup_s, r.options.phase1_mc.sim.dt_s);
-  o += "| # | MS dL MC | +- | Lyap. | z | MS y MC | +- | Lyap. | z | MS psi MC | +- | Lyap. | z |\n"
-       "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  o +=
+      fmt("| # | %s MC | +- | Lyap. | z | MS y MC | +- | Lyap. | z | MS psi MC | +- | Lyap. | z |\n"
+          "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+          low_pass_name(r));
+  const bool lp = r.options.phase2.reading == LowPassReading::steer_lp;
   for (std::size_t i = 0; i < kSubjects; ++i) {
     const auto& mc = r.phase1_mc[i];
     const auto& ld = r.phase1_discrete[i];
+    const double low = lp ? mc.ms_steer_lp : mc.ms_delta_l,
+                 se = lp ? mc.se_steer_lp : mc.se_delta_l;
+    const double ref = low_pass_measure(ld, r.options.phase2.reading);
     o +=
         fmt("| %zu | %.4f | %.4f | %.4f | %+.1f | %.4f | %.4f | %.4f | %+.1f | %.4f | %.4f | %.4f "
             "| %+.1f |\n",
-            i + 1, mc.ms_delta_l, mc.se_delta_l, ld.ms_delta_l,
-            (mc.ms_delta_l - ld.ms_delta_l) / mc.se_delta_l, mc.ms_lat, mc.se_lat, ld.ms_lat,
+            i + 1, low, se, ref, (low - ref) / se, mc.ms_lat, mc.se_lat, ld.ms_lat,
             (mc.ms_lat - ld.ms_lat) / mc.se_lat, mc.ms_yaw, mc.se_yaw, ld.ms_yaw,
             (mc.ms_yaw - ld.ms_yaw) / mc.se_yaw);
   }
@@ -216,14 +254,18 @@ std::string table4_section(const Reproduction& r) {
   std::string o;
   o += fmt("## Table 4: Phase-2 parameters (rule %s) beside the thesis\n\n",
            to_string(r.options.phase2.rule));
-  o += "R = threshold / sigma of the Phase-1 loop; H = eq. 26's gain factor. `matched`: the "
-       "target MS delta_L (Table 1's low-pass MS) was bracketed by the scan of R_y and bisected; "
-       "otherwise (`no`) the R_y of the scan closest to it in ln is kept, and `min MS dL` shows "
-       "that no threshold brings the model's MS delta_L down to the target.\n\n";
   o +=
+      fmt("R = threshold / sigma of the Phase-1 loop; H = eq. 26's gain factor. `matched`: the "
+          "target (Table 1's low-pass MS, matched by the model's %s) was bracketed by the scan "
+          "of R_y and bisected; otherwise (`no`) the R_y of the scan closest to it in ln is "
+          "kept, and `min` shows that no threshold brings the model's measure down to the "
+          "target.\n\n",
+          low_pass_name(r));
+  o += fmt(
       "| # | k_y thesis | drivepop | k_psi thesis | drivepop | y0 thesis | drivepop | psi0 thesis "
-      "| drivepop | R_y | R_psi | MS y_m thesis | drivepop | target MS dL | min MS dL | matched |\n"
-      "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+      "| drivepop | R_y | R_psi | MS y_m thesis | drivepop | target %s | min %s | matched |\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+      low_pass_name(r), low_pass_name(r));
   for (std::size_t i = 0; i < kSubjects; ++i) {
     const auto& t = d.table4[i];
     const auto& p = r.phase2[i];
@@ -248,18 +290,21 @@ std::string table5_section(const Reproduction& r) {
       fmt("drivepop: Monte Carlo means of %zu replicates. `ln` = ln(drivepop / subject), the "
           "error both models aim to make 0; `ln T5` = ln(thesis model / subject).\n\n",
           r.options.phase2.final.replicates);
-  o += "| # | MS steer T1 | T5 | ln T5 | drivepop | ln | MS dL T1 (target) | T5 | ln T5 | drivepop "
-       "| ln | MS y T1 | T5 | ln T5 | drivepop | ln | MS psi T1 | T5 | ln T5 | drivepop | ln |\n"
-       "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  o += fmt(
+      "| # | MS steer T1 | T5 | ln T5 | drivepop | ln | MS low T1 (target) | T5 | ln T5 | drivepop "
+      "(%s) | ln | MS y T1 | T5 | ln T5 | drivepop | ln | MS psi T1 | T5 | ln T5 | drivepop | ln "
+      "|\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+      low_pass_name(r));
   std::array<double, 4> sum_t5{}, sum_dp{};
   for (std::size_t i = 0; i < kSubjects; ++i) {
     const auto& s = d.table1[i];
     const auto& t = d.table5[i];
     const auto& m = r.phase2[i].final;
-    const std::array<std::array<double, 3>, 4> v = {{{s.ms_steer, t.ms_steer, m.ms_steer},
-                                                     {s.ms_low, t.ms_low, m.ms_delta_l},
-                                                     {s.ms_lat, t.ms_lat, m.ms_lat},
-                                                     {s.ms_yaw, t.ms_yaw, m.ms_yaw}}};
+    const std::array<std::array<double, 3>, 4> v = {
+        {{s.ms_steer, t.ms_steer, m.ms_steer},
+         {s.ms_low, t.ms_low, low_pass_measure(m, r.options.phase2.reading)},
+         {s.ms_lat, t.ms_lat, m.ms_lat},
+         {s.ms_yaw, t.ms_yaw, m.ms_yaw}}};
     o += fmt("| %zu |", i + 1);
     for (std::size_t k = 0; k < 4; ++k) {
       const double lt = log_err(v[k][1], v[k][0]), ld = log_err(v[k][2], v[k][0]);
@@ -275,14 +320,15 @@ std::string table5_section(const Reproduction& r) {
   o += "\n";
   o +=
       fmt("\n### The thesis's own Phase-2 models (Table 4) run in drivepop\n\nTable 4's parameters "
-          "(tau = 0.5 s) on the calibrated vehicle and gust, %zu replicates; `ln` = "
-          "ln(drivepop / Table 5). Where these differ from Table 5, the difference is the "
-          "vehicle-and-gust disagreement of the calibration, independent of drivepop's Phase-2 "
-          "search.\n\n",
+          "(tau = 0.5 s) in the environment above, %zu replicates; `ln` = ln(drivepop / Table "
+          "5). Where these differ from Table 5, the difference is the vehicle-and-gust "
+          "disagreement of the calibration, independent of drivepop's Phase-2 search.\n\n",
           r.options.phase1_mc.replicates);
-  o += "| # | MS steer T5 | drivepop | ln | MS dL T5 | drivepop | ln | MS y T5 | drivepop | ln | "
-       "MS psi T5 | drivepop | ln | diverged |\n"
-       "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  o += fmt(
+      "| # | MS steer T5 | drivepop | ln | MS low T5 | drivepop (%s) | ln | MS y T5 | drivepop | "
+      "ln | MS psi T5 | drivepop | ln | diverged |\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+      low_pass_name(r));
   for (std::size_t i = 0; i < kSubjects; ++i) {
     const auto& t = d.table5[i];
     const auto& m = r.table4_models[i];
@@ -293,12 +339,13 @@ std::string table5_section(const Reproduction& r) {
           i + 1, t.ms_steer, t.ms_low, t.ms_lat, t.ms_yaw, m.diverged);
       continue;
     }
-    o +=
-        fmt("| %zu | %.4f | %.4f | %+.3f | %.4f | %.4f | %+.3f | %.4f | %.4f | %+.3f | %.4f | %.4f "
-            "| %+.3f | %zu |\n",
-            i + 1, t.ms_steer, m.ms_steer, log_err(m.ms_steer, t.ms_steer), t.ms_low, m.ms_delta_l,
-            log_err(m.ms_delta_l, t.ms_low), t.ms_lat, m.ms_lat, log_err(m.ms_lat, t.ms_lat),
-            t.ms_yaw, m.ms_yaw, log_err(m.ms_yaw, t.ms_yaw), m.diverged);
+    o += fmt(
+        "| %zu | %.4f | %.4f | %+.3f | %.4f | %.4f | %+.3f | %.4f | %.4f | %+.3f | %.4f | %.4f "
+        "| %+.3f | %zu |\n",
+        i + 1, t.ms_steer, m.ms_steer, log_err(m.ms_steer, t.ms_steer), t.ms_low,
+        low_pass_measure(m, r.options.phase2.reading),
+        log_err(low_pass_measure(m, r.options.phase2.reading), t.ms_low), t.ms_lat, m.ms_lat,
+        log_err(m.ms_lat, t.ms_lat), t.ms_yaw, m.ms_yaw, log_err(m.ms_yaw, t.ms_yaw), m.diverged);
   }
   return o;
 }
@@ -342,8 +389,9 @@ std::string report_markdown(const Reproduction& r) {
   o += "Units: steering deg^2 (wheel), lateral position ft^2, yaw deg^2; k_y deg/ft, k_psi "
        "deg/deg, y0 ft, psi0 deg. `diff` is drivepop - thesis; `log` is ln(drivepop/thesis).\n\n";
   using Section = std::string (*)(const Reproduction&);
-  for (const Section section : {&table2_section, &calibration_section, &table3_section,
-                                &table4_section, &table5_section, &table6_section, &runtime_line})
+  for (const Section section :
+       {&table2_section, &calibration_section, &environment_section, &table3_section,
+        &table4_section, &table5_section, &table6_section, &runtime_line})
     o += section(r);
   return o;
 }
@@ -388,6 +436,8 @@ void write_mc_means(h5::Group& g, const std::vector<McMeans>& m) {
       g, "ms_yaw", [&](std::size_t i) { return m[i].ms_yaw; }, "deg^2");
   column(
       g, "se_steer", [&](std::size_t i) { return m[i].se_steer; }, "deg^2");
+  column(
+      g, "se_steer_lp", [&](std::size_t i) { return m[i].se_steer_lp; }, "deg^2");
   column(
       g, "se_delta_l", [&](std::size_t i) { return m[i].se_delta_l; }, "deg^2");
   column(
@@ -462,6 +512,22 @@ void write_calibration(h5::Group& root, const Reproduction& r) {
   }
 }
 
+void write_environment(h5::Group& root, const Reproduction& r) {
+  const CalibrationParams& p = r.environment;
+  h5::Group env = root.create_group("environment");
+  env.set_attribute("description",
+                    "the vehicle and gust of phase1 (Lyapunov and Monte Carlo), table4_models and "
+                    "phase2, and the reading of the low-pass column they are matched with");
+  env.set_attribute("name", to_string(r.options.environment));
+  env.set_attribute("gust_spectrum", engine::to_string(p.gust_spectrum));
+  env.set_attribute("gust_entry", engine::to_string(p.gust_entry));
+  env.set_attribute("low_pass_reading", to_string(r.options.phase2.reading));
+  env.write_scalar("gain_scale", p.gain_scale, "1");
+  env.write_scalar("gust_ms", p.gust_ms, engine::ms_unit(p.gust_entry));
+  env.write_scalar("gust_corner_rad_per_s", p.gust_corner_rad_per_s, "rad/s");
+  env.write_scalar("gust_damping", engine::GustSpec{}.damping, "1");
+}
+
 void write_phase1(h5::Group& root, const Reproduction& r) {
   write_moments(root, "phase1", r.phase1,
                 "Phase-1 models, stationary, continuous Lyapunov equation");
@@ -474,7 +540,7 @@ void write_phase1(h5::Group& root, const Reproduction& r) {
 
   h5::Group t4 = root.create_group("table4_models");
   t4.set_attribute("description",
-                   "the thesis's Table 4 models (tau 0.5 s) on the calibrated vehicle and gust, "
+                   "the thesis's Table 4 models (tau 0.5 s) in /environment, "
                    "Monte Carlo means over replicates (compare with Table 5)");
   t4.set_attribute("replicates", static_cast<std::int64_t>(r.options.phase1_mc.replicates));
   write_mc_means(t4, r.table4_models);
@@ -486,6 +552,7 @@ void write_phase2(h5::Group& root, const Reproduction& r) {
                    "Phase-2 models (thresholds, H(R)-raised gains, MS y_m by eq. 30) and their "
                    "Monte Carlo means over replicates");
   p2.set_attribute("rule", to_string(r.options.phase2.rule));
+  p2.set_attribute("low_pass_reading", to_string(r.options.phase2.reading));
   p2.set_attribute("replicates", static_cast<std::int64_t>(r.options.phase2.final.replicates));
   const auto& q = r.phase2;
   column(
@@ -559,6 +626,7 @@ void write_reproduction(const std::string& path, const Reproduction& r,
     h5::Group root = file.root();
     write_table2(root, r);
     write_calibration(root, r);
+    write_environment(root, r);
     write_phase1(root, r);
     write_phase2(root, r);
     write_table6(root, r);

@@ -248,9 +248,14 @@ TEST(Config, GustSpectrumAndEntryRoundTripUnderTheEntrysKey) {
   EXPECT_NE(t.find("entry = \"side_slip\""), std::string::npos) << t;
   const Config b = parse_config(t, "b.toml");
   EXPECT_EQ(to_toml(b), t);
-  // The default gust writes neither a damping nor another entry's mean square.
+  // The default gust (band-pass at the steering) writes its damping and the steering's mean
+  // square, not another entry's; a first-order gust writes no damping.
   const std::string d = to_toml(Config{});
-  EXPECT_EQ(d.find("damping"), std::string::npos) << d;
+  EXPECT_NE(d.find("damping = "), std::string::npos) << d;
+  EXPECT_NE(d.find("spectrum = \"band_pass\""), std::string::npos) << d;
   EXPECT_NE(d.find("ms_deg2 = "), std::string::npos) << d;
   EXPECT_EQ(d.find("ms_ft2"), std::string::npos) << d;
+  Config f;
+  f.environment.gust.spectrum = drivepop::engine::GustSpectrum::kFirstOrder;
+  EXPECT_EQ(to_toml(f).find("damping"), std::string::npos) << to_toml(f);
 }

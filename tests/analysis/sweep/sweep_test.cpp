@@ -127,8 +127,10 @@ TEST(SweepVariants, BadSweepsAreRefusedByKeyName) {
   c.sweep_axes = {{"gust.ms_deg2", {1.0}}};
   refused(c,
           "does nothing with gust.entry = \"side_slip\" (its mean square is gust.ms_ft2_per_s2)");
+  c.environment.gust.spectrum = engine::GustSpectrum::kFirstOrder;
   c.sweep_axes = {{"gust.damping", {0.5}}};
   refused(c, "does nothing with gust.spectrum = \"first_order\"");
+  c.environment.gust.spectrum = engine::GustSpectrum::kBandPass;
   c.environment.gust.entry = engine::GustEntry::kSteering;
   c.origin.erase("gust.ms_ft2_per_s2");
   c.sweep_axes.clear();

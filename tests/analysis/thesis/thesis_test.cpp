@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <fstream>
 #include <numbers>
@@ -15,6 +16,7 @@
 
 #include <Eigen/Dense>
 
+#include "drivepop/analysis/thesis/joint.hpp"
 #include "drivepop/engine/closed_loop.hpp"
 #include "drivepop/engine/vehicle.hpp"
 #include "thesis_fixtures.hpp"
@@ -249,13 +251,13 @@ TEST(Thesis, Phase1ObjectiveEqualsIndependentLyapunov) {
   EXPECT_GE(th::phase1_objective({1.0, 0.1, 1.0}, drivers, d.table3), th::kUnstablePenalty);
 }
 
-// The calibration's optimum (golden values) and the engine's defaults. The Nelder-Mead runs stop
-// when the simplex spans < 1e-6 in theta and the objective spread < 1e-10 relative; with the
-// smallest curvature of the objective (2 J'J, eigenvalue ~10) that leaves the optimum uncertain
+// The calibration's optimum (golden values) and table3_fit_params(), its rounding. The Nelder-Mead
+// runs stop when the simplex spans < 1e-6 in theta and the objective spread < 1e-10 relative; with
+// the smallest curvature of the objective (2 J'J, eigenvalue ~10) that leaves the optimum uncertain
 // by ~1e-5 in ln: tolerances of 2e-3 (ln) on the parameters and 1e-4 on the rms log error are
 // two orders wider than the optimizer's error and far tighter than the identification (se ~5 %
 // and ~9 %). The profile is skipped here (report only).
-TEST(Thesis, CalibrationGoldenValuesAndEngineDefaults) {
+TEST(Thesis, CalibrationGoldenValuesAndTheTable3Environment) {
   const auto& d = data();
   th::CalibrationOptions opt;
   opt.profile_factors.clear();
@@ -310,11 +312,14 @@ TEST(Thesis, CalibrationGoldenValuesAndEngineDefaults) {
   EXPECT_GT(dl, 0.15);
   EXPECT_LT(lat, -0.05);
   EXPECT_LT(yaw, -0.05);
-  // The engine's default thesis vehicle and gust are this calibration (rounded to 3 digits).
-  const th::CalibrationParams e = engine_defaults();
+  // table3_fit_params() (the engine default before the joint calibration, `reproduce
+  // --environment table3`'s rounding) is this calibration rounded to 3 digits.
+  const th::CalibrationParams e = th::table3_fit_params();
   EXPECT_NEAR(std::log(e.gain_scale / c.params.gain_scale), 0.0, 0.005);
   EXPECT_NEAR(std::log(e.gust_ms / c.params.gust_ms), 0.0, 0.005);
   EXPECT_DOUBLE_EQ(e.gust_corner_rad_per_s, c.params.gust_corner_rad_per_s);
+  EXPECT_EQ(e.gust_spectrum, c.params.gust_spectrum);
+  EXPECT_EQ(e.gust_spectrum, engine::GustSpectrum::kFirstOrder);
   EXPECT_THROW(th::calibrate(d, d.table2,
                              [] {
                                th::CalibrationOptions o;
@@ -324,12 +329,11 @@ TEST(Thesis, CalibrationGoldenValuesAndEngineDefaults) {
                std::invalid_argument);
 }
 
-// Monte Carlo at the calibrated defaults against the sampled loop's discrete Lyapunov values:
-// 16 replicates of 250 s. z = (MC - Lyapunov) / se is Student-t-like with 15 df; each |z| < 4.5
-// (two-sided probability 4e-4 each, about 1 % for all 30) and sum z^2 within 30 + 4 sqrt(60).
-TEST(Thesis, MonteCarloConfirmsTheStationaryValues) {
+namespace {
+
+void check_monte_carlo_against_lyapunov(const th::CalibrationParams& c) {
+  SCOPED_TRACE(engine::to_string(c.gust_spectrum));
   const auto& d = data();
-  const th::CalibrationParams c = engine_defaults();
   const auto drivers = th::phase1_drivers(d, d.table2);
   th::McOptions mc;
   mc.replicates = 16;
@@ -343,25 +347,40 @@ TEST(Thesis, MonteCarloConfirmsTheStationaryValues) {
     EXPECT_EQ(m.diverged, 0u);
     for (const auto& [x, se, ref] :
          {std::tuple{m.ms_delta_l, m.se_delta_l, ld.ms_delta_l},
+          std::tuple{m.ms_steer_lp, m.se_steer_lp, ld.ms_steer_lp},
           std::tuple{m.ms_lat, m.se_lat, ld.ms_lat}, std::tuple{m.ms_yaw, m.se_yaw, ld.ms_yaw}}) {
       const double z = (x - ref) / se;
       EXPECT_LT(std::abs(z), 4.5) << "model " << i + 1;
       sum_z2 += z * z;
     }
-    // The sampled loop sits within 1 % of the continuous one at dt = 0.01 s (docs/model.md).
+    // The sampled loop sits 0.5-1 % above the continuous one at dt = 0.01 s with the Table-3
+    // fit's white-ish gust, up to 1.04 % with the default band-pass gust (docs/model.md).
     const engine::StationaryMoments lc = loop.stationary_continuous();
-    EXPECT_NEAR(ld.ms_lat / lc.ms_lat, 1.0, 0.01);
+    EXPECT_NEAR(ld.ms_lat / lc.ms_lat, 1.0,
+                c.gust_spectrum == engine::GustSpectrum::kFirstOrder ? 0.01 : 0.015);
   }
-  EXPECT_LT(sum_z2, 30.0 + 4.0 * std::sqrt(60.0));
+  EXPECT_LT(sum_z2, 40.0 + 4.0 * std::sqrt(80.0));
 }
 
-// The thesis's own Phase-2 models (Table 4) on the calibrated vehicle and gust steer more than
-// Table 5 says: ln(MS delta_L / Table 5) is +0.16 to +0.87 (report, 32 replicates); with 8
+}  // namespace
+
+// Monte Carlo in both environments (the engine's defaults and the Table-3 fit) against the
+// sampled loop's discrete Lyapunov values: 16 replicates of 250 s. z = (MC - Lyapunov) / se is
+// Student-t-like with 15 df; each |z| < 4.5 (two-sided probability 4e-4 each, about 1.5 % for
+// all 40: MS delta_L, MS steer_lp, MS y, MS psi) and sum z^2 within 40 + 4 sqrt(80).
+TEST(Thesis, MonteCarloConfirmsTheStationaryValues) {
+  for (const th::CalibrationParams& c : {engine_defaults(), th::table3_fit_params()})
+    check_monte_carlo_against_lyapunov(c);
+}
+
+// The thesis's own Phase-2 models (Table 4) in the Table-3 environment (`reproduce --environment
+// table3`) steer more than Table 5 says: ln(MS delta_L / Table 5) is +0.16 to +0.87 (report, 32
+// replicates); with 8
 // replicates (s.e. of the ln about 0.04) every one stays above +0.05. This pins the disagreement
 // of docs/calibration.md independently of drivepop's Phase-2 search.
 TEST(Thesis, ThesisPhase2ModelsSteerMoreThanTable5InDrivepop) {
   const auto& d = data();
-  const th::CalibrationParams c = engine_defaults();
+  const th::CalibrationParams c = th::table3_fit_params();
   th::McOptions mc;
   mc.replicates = 8;
   for (std::size_t i = 0; i < th::kSubjects; ++i) {
@@ -372,14 +391,14 @@ TEST(Thesis, ThesisPhase2ModelsSteerMoreThanTable5InDrivepop) {
   }
 }
 
-// Phase 2 at the calibrated defaults with the default rule (equal_ratio) and options (8 search
-// and 32 final replicates, as `drivepop reproduce` runs). Only subjects 4 and 6, whose Phase-1
-// MS delta_L lies below their Table 1 target, can be matched: for the other eight even the
-// smallest MS delta_L over the scan stays above the target by >= 6.7 %, while the search's
-// standard error is about 3 %. Matched searches end within 5 % of the target (bisection on
-// common random numbers). Eq. 30 then brings MS y near the subject's (the driver follows y_m
-// partly, so the mean squares do not add exactly). Its Monte Carlo spread is larger than the
-// 2.5 % once assumed here: over seeds 1975, 1, 2, 3 of the xoshiro streams, subject 10's
+// Phase 2 in the Table-3 environment, literal reading (`drivepop reproduce --environment
+// table3`), with the default rule (equal_ratio) and options (8 search and 32 final replicates).
+// Only subjects 4 and 6, whose Phase-1 MS delta_L lies below their Table 1 target, can be matched:
+// for the other eight even the smallest MS delta_L over the scan stays above the target by >= 6.7
+// %, while the search's standard error is about 3 %. Matched searches end within 5 % of the target
+// (bisection on common random numbers). Eq. 30 then brings MS y near the subject's (the driver
+// follows y_m partly, so the mean squares do not add exactly). Its Monte Carlo spread is larger
+// than the 2.5 % once assumed here: over seeds 1975, 1, 2, 3 of the xoshiro streams, subject 10's
 // ln(MS y / Table 1) is -0.139, -0.042, -0.078, -0.033 (s.d. 0.048; the y_m drift has few
 // correlation times in 250 s), so the bound is 0.15 (3 s.d. around the mean -0.07), not 0.1.
 // Golden values at seed 1975, re-derived when the streams changed from mt19937_64 + Boost
@@ -390,7 +409,7 @@ TEST(Thesis, ThesisPhase2ModelsSteerMoreThanTable5InDrivepop) {
 // this seed, not a statement about the population value.
 TEST(Thesis, Phase2GoldenResults) {
   const auto& d = data();
-  const auto p2 = th::fit_phase2(d, d.table2, engine_defaults());
+  const auto p2 = th::fit_phase2(d, d.table2, th::table3_fit_params());
   ASSERT_EQ(p2.size(), th::kSubjects);
   for (std::size_t i = 0; i < th::kSubjects; ++i) {
     const auto& s = p2[i];
@@ -418,4 +437,72 @@ TEST(Thesis, Phase2GoldenResults) {
   // documented values with `drivepop reproduce`, do not widen this.
   EXPECT_NEAR(p2[3].r_y, 1.00, 0.005 + 0.0016);
   EXPECT_NEAR(p2[5].r_y, 0.93, 0.005 + 0.0016);
+}
+
+// The engine's default vehicle and gust are the joint calibration docs/calibration.md section 5
+// adopts (band-pass gust at the steering near 1 rad/s, the low-pass column read as steer_lp),
+// and they meet its adoption rule: better than the Table-3 environment on both tables. Table 3
+// is exact (Lyapunov: 0.1337 against 0.1770); Table 5 is Monte Carlo with 32 replicates and the
+// fit's common random numbers (seed 1975: 0.1580 against 0.1679; at seed 2 0.1600 against
+// 0.1665, at 64 replicates 0.1598 against 0.1737). And they sit at the joint optimum: moving
+// any one parameter by its standard error at the 64-replicate fit (x/ 1.13 gain_scale, x/ 1.43
+// intensity, x/ 1.21 corner) raises the objective (in a least-squares fit such a move raises
+// the sum of squares by about s^2 = SSR / 57 = 0.023 or more; the defaults are the fit rounded
+// to 3 digits, 0.5 % or less in each parameter).
+TEST(Thesis, EngineDefaultsAreTheAdoptedJointEnvironment) {
+  const auto& d = data();
+  const th::CalibrationParams e = engine_defaults();
+  EXPECT_EQ(e.gust_spectrum, engine::GustSpectrum::kBandPass);
+  EXPECT_EQ(e.gust_entry, engine::GustEntry::kSteering);
+  th::JointOptions opt;
+  opt.reading = th::LowPassReading::steer_lp;
+  opt.mc.replicates = 32;
+  const th::JointFit now = th::evaluate_joint(d, e, opt);
+  const th::JointFit before = th::evaluate_joint(d, th::table3_fit_params(), opt);
+  EXPECT_LT(now.rms_table3, before.rms_table3 - 0.03);
+  EXPECT_LT(now.rms_table5, before.rms_table5);
+  const double best = th::joint_objective(e, d, opt, th::Table5Method::monte_carlo);
+  const std::array<double, 3> se = {1.13, 1.43, 1.21};
+  for (std::size_t k = 0; k < 3; ++k)
+    for (double f : {se[k], 1.0 / se[k]}) {
+      th::CalibrationParams q = e;
+      if (k == 0) q.gain_scale *= f;
+      if (k == 1) q.gust_ms *= f;  // intensity, the corner fixed
+      if (k == 2) {                // corner, the intensity fixed
+        q.gust_corner_rad_per_s *= f;
+        q.gust_ms *= f;
+      }
+      EXPECT_GT(th::joint_objective(q, d, opt, th::Table5Method::monte_carlo), best)
+          << th::kCalibrationParameters[k] << " x " << f;
+    }
+}
+
+// Phase 2 in the engine's default environment with the filtered-steering reading (`drivepop
+// reproduce`, seed 1975). Matched searches end within 5 % of the target; for each unmatched
+// subject no threshold brings the filtered steering down to the target (the scan's smallest
+// value stays above it: by 1.1 % for subject 8, within the search's ~3 % standard error, so it
+// is matched at seed 2; by 8 % or more for 1, 2, 5 and 10). Five subjects match here (3 4 6 7
+// 9; at seed 2: 3 4 6 8 9), against seven in the Table-3 environment under the same reading
+// (calibrate --at-table3-fit --phase2): a pin of drivepop's output at this seed, not a thesis
+// value. Eq. 30 brings MS y near the subject's as in the Table-3 environment.
+TEST(Thesis, Phase2InTheDefaultEnvironment) {
+  const auto& d = data();
+  th::Phase2Options opt;
+  opt.reading = th::LowPassReading::steer_lp;
+  const auto p2 = th::fit_phase2(d, d.table2, engine_defaults(), opt);
+  ASSERT_EQ(p2.size(), th::kSubjects);
+  std::vector<std::size_t> matched;
+  for (std::size_t i = 0; i < th::kSubjects; ++i) {
+    const auto& s = p2[i];
+    if (s.matched) {
+      matched.push_back(i + 1);
+      EXPECT_NEAR(std::log(s.search_ms_delta_l / s.target_ms_delta_l), 0.0, 0.05) << i + 1;
+      EXPECT_LE(s.min_ms_delta_l, s.target_ms_delta_l);
+    } else {
+      EXPECT_GT(s.min_ms_delta_l, (i == 7 ? 1.0 : 1.08) * s.target_ms_delta_l) << i + 1;
+    }
+    EXPECT_EQ(s.final.diverged, 0u);
+    EXPECT_NEAR(std::log(s.final.ms_lat / d.table1[i].ms_lat), 0.0, 0.15) << i + 1;
+  }
+  EXPECT_EQ(matched, (std::vector<std::size_t>{3, 4, 6, 7, 9}));
 }

@@ -44,10 +44,12 @@ const char* ms_key(GustEntry e);   // "gust.ms_deg2", "gust.ms_ft2_per_s4", "gus
 // Lateral gust n, added at the vehicle input its entry names.
 struct GustSpec {
   GustKind kind = GustKind::kNoise;
-  GustSpectrum spectrum = GustSpectrum::kFirstOrder;  // noise
-  GustEntry entry = GustEntry::kSteering;             // noise
-  double ms = 2.59;  // noise: mean square of n in ms_unit(entry) (docs/calibration.md)
-  double corner_rad_per_s = 30.0;       // noise: corner w_g (the calibration's bound)
+  // The defaults are the joint calibration on Tables 3 and 5 (docs/calibration.md section 5): a
+  // band-pass gust at the steering, centred at 1 rad/s, intensity ms / w_g = 0.339 deg^2 s/rad.
+  GustSpectrum spectrum = GustSpectrum::kBandPass;  // noise
+  GustEntry entry = GustEntry::kSteering;           // noise
+  double ms = 0.339;                                // noise: mean square of n in ms_unit(entry)
+  double corner_rad_per_s = 1.0;        // noise: the spectrum's w_g (its centre for band-pass)
   double damping = 0.7071067811865476;  // noise, second order and band-pass: zeta
   double step_deg = 0.0;                // step: amplitude
   double step_time_s = 0.0;             // step: onset time

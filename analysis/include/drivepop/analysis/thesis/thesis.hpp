@@ -30,7 +30,7 @@ namespace drivepop::analysis::thesis {
 
 inline constexpr std::size_t kSubjects = 10;
 inline constexpr std::string_view kReproduceFormat = "drivepop.reproduce";
-inline constexpr std::int64_t kReproduceFormatVersion = 1;
+inline constexpr std::int64_t kReproduceFormatVersion = 2;
 
 // One row of Tables 1, 3 or 5. For subjects, ms_low/ms_high are the 1/(1+s) low-pass and the
 // high-pass parts of the steering; for models, ms_low is MS(delta_L) and ms_high MS(delta_H).
@@ -84,8 +84,13 @@ struct CalibrationParams {
 // given noise gust (make-work and drift at the engine's defaults).
 engine::Vehicle thesis_vehicle(const CalibrationParams& p);
 // The engine's default thesis vehicle and gust (engine::CarsonParams, engine::GustSpec) as
-// calibration parameters.
+// calibration parameters: the joint fit on Tables 3 and 5 of docs/calibration.md section 5
+// (band-pass gust at the steering near 1 rad/s, low-pass column read as steer_lp).
 CalibrationParams engine_default_params();
+// Section 2's fit on Table 3 alone rounded to three digits (gain_scale 9.0e-4, a first-order gust
+// of 2.59 deg^2 at its 30 rad/s bound, at the steering): the engine default until the joint
+// calibration replaced it, kept so that both results can be reproduced side by side.
+CalibrationParams table3_fit_params();
 engine::Environment thesis_environment(const CalibrationParams& p);
 
 // The ten Phase-1 models: the given gains, y0 = psi0 = 0, tau = 0.5 s, ms_delta_h = the
@@ -263,8 +268,19 @@ Table6 table6(const std::vector<MeanSquareRow>& subjects, const std::vector<doub
 inline constexpr std::array<std::string_view, 3> kTable6Measures = {"steer", "lat", "yaw"};
 
 // ---- the whole pipeline ---------------------------------------------------------------------
+// The vehicle and gust in which Phase 1's Monte Carlo, the thesis's Table-4 models and Phase 2
+// run, with the reading of the low-pass column that goes with it:
+//   engine_default  the engine's defaults (the joint fit on Tables 3 and 5), read as steer_lp;
+//   table3_fit      this run's section-2 calibration on Table 3 alone, read as delta_l (the
+//                   pipeline before the joint calibration was adopted).
+enum class ReproduceEnvironment { engine_default, table3_fit };
+const char* to_string(ReproduceEnvironment e);
+ReproduceEnvironment parse_reproduce_environment(const std::string& s);  // "default" | "table3"
+
 struct ReproduceOptions {
   std::uint64_t seed = 1975;
+  // Sets phase2.reading (steer_lp for engine_default, delta_l for table3_fit) in reproduce().
+  ReproduceEnvironment environment = ReproduceEnvironment::engine_default;
   CalibrationOptions calibration{};
   McOptions phase1_mc{{}, 32, 1975};
   Phase2Options phase2{};
@@ -275,10 +291,11 @@ struct Reproduction {
   ThesisData data;
   std::vector<Gains> gains;  // estimated (Table 2 recomputed)
   CalibrationResult calibration;
+  CalibrationParams environment{};                         // the vehicle and gust of 3-4 below
   std::vector<engine::StationaryMoments> phase1;           // continuous Lyapunov
   std::vector<engine::StationaryMoments> phase1_discrete;  // sampled loop at phase1_mc dt
   std::vector<McMeans> phase1_mc;
-  // The thesis's own Phase-2 models (Table 4, tau = 0.5 s) run on the calibrated vehicle and gust
+  // The thesis's own Phase-2 models (Table 4, tau = 0.5 s) run in the environment
   // (phase1_mc's Monte Carlo options): how far Table 5 is from what drivepop makes of Table 4.
   std::vector<McMeans> table4_models;
   std::vector<Phase2Subject> phase2;
