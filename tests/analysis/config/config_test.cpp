@@ -259,3 +259,22 @@ TEST(Config, GustSpectrumAndEntryRoundTripUnderTheEntrysKey) {
   f.environment.gust.spectrum = drivepop::engine::GustSpectrum::kFirstOrder;
   EXPECT_EQ(to_toml(f).find("damping"), std::string::npos) << to_toml(f);
 }
+
+// Warnings (one line each, the run goes on): keys left in place from another population source,
+// and a gust sized without its spectrum (whose default changed from first_order to band_pass).
+TEST(Config, WarningsNameTheKeyAndTheReason) {
+  const Config a = parse_config("[gust]\ncorner_rad_per_s = 30.0\nms_deg2 = 2.59\n", "a.toml");
+  const auto wa = config_warnings(a);
+  ASSERT_EQ(wa.size(), 1u);
+  EXPECT_EQ(wa[0].rfind("a.toml:2: warning: gust.corner_rad_per_s is set without gust.spectrum", 0),
+            0u)
+      << wa[0];
+  EXPECT_NE(wa[0].find("\"band_pass\""), std::string::npos) << wa[0];
+  const Config b = parse_config(
+      "[gust]\nspectrum = \"first_order\"\ncorner_rad_per_s = 30.0\nms_deg2 = 2.59\n", "b.toml");
+  EXPECT_TRUE(config_warnings(b).empty());
+  EXPECT_TRUE(config_warnings(parse_config("[gust]\nkind = \"none\"\n", "c.toml")).empty());
+  EXPECT_TRUE(config_warnings(Config{}).empty());
+  // The configuration a results file stores names the spectrum: it parses back without warning.
+  EXPECT_TRUE(config_warnings(parse_config(to_toml(a), "d.toml")).empty());
+}
