@@ -2,10 +2,13 @@
 """An honest NumPy peer of drivepop's closed loop, vectorised across drivers.
 
 The same model as the engine (engine/src/closed_loop.cpp): thesis (Carson 1975) vehicle at its
-calibrated defaults, driver lag, make-work band-pass, reference drift, first-order noise gust,
-steering low-pass; exact zero-order-hold discretisation (scipy.linalg.expm) and the exact
+calibrated defaults, driver lag, make-work band-pass, reference drift, the default band-pass
+noise gust at the steering (0.339 deg^2 at 1 rad/s, docs/calibration.md section 5; with
+--former-default the first-order gust 2.59 deg^2 at 30 rad/s and gain_scale 9.0e-4 of the
+default until 21 Dec 2026), steering low-pass; exact zero-order-hold discretisation (scipy.linalg.expm) and the exact
 discrete noise covariance (Van Loan); eq. 5's gates; every measure of RunMeasures (mean squares,
-SDLP, max |y|, lane exceedance, steering reversals, divergence). Table 4 drivers, cycled.
+SDLP, max |y|, lane exceedance, steering reversals, divergence), not the measures added on
+15 Dec (TLC, filtered SRR, lane departures). Table 4 drivers, cycled.
 It prints driver-steps per second; bench/compare_numpy.sh runs it next to `drivepop bench`.
 """
 import argparse
@@ -27,12 +30,14 @@ def drivers_table4():
     return np.array(rows)
 
 
-def closed_loop(dt, tau=0.5, speed=80.67, gain_scale=9.0e-4, a=10.5, b=1.6, c=7.0, k1=1.17,
-                mw_low=1.0, mw_high=2.5, drift_corner=0.1, gust_ms=2.59, gust_corner=30.0):
+def closed_loop(dt, tau=0.5, speed=80.67, gain_scale=7.26e-4, a=10.5, b=1.6, c=7.0, k1=1.17,
+                mw_low=1.0, mw_high=2.5, drift_corner=0.1, gust_ms=0.339, gust_corner=1.0,
+                band_pass=True, damping=0.7071067811865476):
     K = 3.92 * speed * gain_scale
     nv = 4
-    n = nv + 6
+    n = nv + 6 + (1 if band_pass else 0)
     idl, imw, iym, ig, ilp = nv, nv + 1, nv + 3, nv + 4, nv + 5
+    ig2 = n - 1  # band-pass: the gust's second state, after the low-pass (as the engine)
     A = np.zeros((n, n))
     A[0, 1] = A[1, 2] = A[2, 3] = 1.0
     A[3, 2], A[3, 3] = -c, -b
@@ -47,8 +52,19 @@ def closed_loop(dt, tau=0.5, speed=80.67, gain_scale=9.0e-4, a=10.5, b=1.6, c=7.
     c_steer = np.zeros(n)
     c_steer[idl] = 1.0
     c_steer[imw + 1] = beta
+    # Unit-variance gust filters. First order: g' = -w g + xi, density 2w. Band-pass
+    # 2 zeta w s / (s^2 + 2 zeta w s + w^2): p' = q, q' = -w^2 p - 2 zeta w q + xi, n = 2 zeta w q;
+    # with density S var(q) = S / (4 zeta w), var(p) = S / (4 zeta w^3), var(n) = zeta w S: S =
+    # 1 / (zeta w).
     c_gust = np.zeros(n)
-    c_gust[ig] = 1.0
+    if band_pass:
+        c_gust[ig2] = 2.0 * damping * gust_corner
+        gust_state, gust_density = ig2, 1.0 / (damping * gust_corner)
+        gust_init = np.sqrt([gust_density / (4 * damping * gust_corner ** 3),
+                             gust_density / (4 * damping * gust_corner)])
+    else:
+        c_gust[ig] = 1.0
+        gust_state, gust_density, gust_init = ig, 2.0 * gust_corner, np.array([1.0])
     A[:nv, :] += np.outer(Bv, c_steer + c_gust)
     Bu = np.zeros((n, 1))
     A[idl, idl] = -1.0 / tau
@@ -57,7 +73,12 @@ def closed_loop(dt, tau=0.5, speed=80.67, gain_scale=9.0e-4, a=10.5, b=1.6, c=7.
     A[imw + 1, imw] = -w0sq
     A[imw + 1, imw + 1] = -beta
     A[iym, iym] = -drift_corner
-    A[ig, ig] = -gust_corner
+    if band_pass:
+        A[ig, ig2] = 1.0
+        A[ig2, ig] = -gust_corner ** 2
+        A[ig2, ig2] = -2.0 * damping * gust_corner
+    else:
+        A[ig, ig] = -gust_corner
     A[ilp, :] += c_steer
     A[ilp, ilp] -= 1.0
     # Exact discretisation: [[A, Bu], [0, 0]] for the held input.
@@ -75,14 +96,16 @@ def closed_loop(dt, tau=0.5, speed=80.67, gain_scale=9.0e-4, a=10.5, b=1.6, c=7.
         G = expm(V * dt)
         return G[n:, n:].T @ G[:n, n:]
     units = []
-    for i, dens in ((imw + 1, 2.0 / beta), (iym, 2.0 * drift_corner), (ig, 2.0 * gust_corner)):
+    for i, dens in ((imw + 1, 2.0 / beta), (iym, 2.0 * drift_corner), (gust_state, gust_density)):
         Q = np.zeros((n, n))
         Q[i, i] = dens
         Qd = van_loan(Q)
         units.append(0.5 * (Qd + Qd.T))
     # Stationary initial draw of the filters (unit make-work covariance: diag(1/(beta^2 w0^2), 1/beta^2)).
+    gust_states = [ig, ig2] if band_pass else [ig]
     return dict(n=n, Ad=Ad, Bd=Bd, units=units, c_lat=c_lat, c_yaw=c_yaw, idl=idl, imw=imw,
-                iym=iym, ig=ig, ilp=ilp, beta=beta, w0sq=w0sq, gust_ms=gust_ms)
+                iym=iym, ig=ig, ilp=ilp, beta=beta, w0sq=w0sq, gust_ms=gust_ms,
+                gust_states=gust_states, gust_init=gust_init)
 
 
 def dominant_factor(Q, keep):
@@ -90,8 +113,11 @@ def dominant_factor(Q, keep):
     return V[:, ::-1][:, :keep] * np.sqrt(np.clip(w[::-1][:keep], 0, None))
 
 
-def run(N, duration, warmup, dt, seed, bound=100.0, margin=3.0, gap=0.5):
-    L = closed_loop(dt)
+FORMER_DEFAULT = dict(gain_scale=9.0e-4, gust_ms=2.59, gust_corner=30.0, band_pass=False)
+
+
+def run(N, duration, warmup, dt, seed, bound=100.0, margin=3.0, gap=0.5, former_default=False):
+    L = closed_loop(dt, **(FORMER_DEFAULT if former_default else {}))
     D = drivers_table4()
     D = D[np.arange(N) % len(D)]
     k_y, k_psi, y0, psi0, ms_dh, ms_ym = D.T
@@ -107,7 +133,8 @@ def run(N, duration, warmup, dt, seed, bound=100.0, margin=3.0, gap=0.5):
     X[imw] = np.sqrt(ms_dh) / (L["beta"] * np.sqrt(L["w0sq"])) * rng.standard_normal(N)
     X[imw + 1] = np.sqrt(ms_dh) / L["beta"] * rng.standard_normal(N)
     X[iym] = np.sqrt(ms_ym) * rng.standard_normal(N)
-    X[ig] = np.sqrt(L["gust_ms"]) * rng.standard_normal(N)
+    for i, sd in zip(L["gust_states"], L["gust_init"]):
+        X[i] = np.sqrt(L["gust_ms"]) * sd * rng.standard_normal(N)
     Ad, bd = L["Ad"], L["Bd"]
     c_lat, c_yaw = L["c_lat"], L["c_yaw"]
     total = int(round((warmup + duration) / dt))
@@ -185,16 +212,19 @@ def main():
     ap.add_argument("--drivers", type=int, default=2000)
     ap.add_argument("--duration", type=float, default=60.0, help="simulated s per run (10 s warm-up)")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--former-default", action="store_true",
+                    help="gain_scale 9.0e-4 and the first-order gust 2.59 deg^2 at 30 rad/s")
     a = ap.parse_args()
     warmup = 10.0
     t0, c0 = time.perf_counter(), time.process_time()
-    total, res = run(a.drivers, a.duration - warmup, warmup, 0.01, a.seed)
+    total, res = run(a.drivers, a.duration - warmup, warmup, 0.01, a.seed,
+                     former_default=a.former_default)
     t, cpu = time.perf_counter() - t0, time.process_time() - c0
     steps = total * a.drivers
     print(f"numpy peer: {steps} driver-steps in {t:.3f} s = {steps / t:.3e} driver-steps/s "
           f"(cpu {cpu:.3f} s; numpy {np.__version__}, {a.drivers} drivers vectorised, one process; "
           f"{int(res['diverged'].sum())} diverged; mean SDLP {np.nanmean(res['sdlp']):.3f} ft, "
-          f"mean MS delta_L {np.nanmean(res['dl']):.4f} deg^2)")
+          f"mean MS delta_L {np.nanmean(res['dl']):.4f} deg^2, MS y {np.nanmean(res['y2']):.4f} ft^2)")
 
 
 if __name__ == "__main__":
