@@ -192,12 +192,14 @@ void add_stability(CLI::App& root) {
     w.finish();
     print_summary(map, variant_list, boundary ? &*boundary : nullptr);
     const auto secs = [](auto a, auto b) { return std::chrono::duration<double>(b - a).count(); };
+    char boundary_time[64] = "";
+    if (boundary)
+      std::snprintf(boundary_time, sizeof boundary_time, ", boundary in %.2f s", secs(t2, t3));
     std::printf(
         "%zu variants x %zu drivers = %zu pairs: margins and limit cycles in %.2f s%s "
         "(drivers and adaptation %.2f s); wrote %s\n",
-        map.variants, map.drivers, map.pairs.size(), secs(t1, t2),
-        boundary ? (", boundary in " + std::to_string(secs(t2, t3)) + " s").c_str() : "",
-        secs(t0, t1), o->out.c_str());
+        map.variants, map.drivers, map.pairs.size(), secs(t1, t2), boundary_time, secs(t0, t1),
+        o->out.c_str());
   });
 }
 

@@ -123,7 +123,7 @@ void add_sweep_options(CLI::App* sub, SweepCliOptions& o) {
                 "Replace an existing OUT (once this sweep completes) or discard OUT.part");
   sub->add_flag("--stability", o.stability,
                 "Also add /stability to OUT: the margins and limit cycles of every pair, "
-                "computed at the finish (docs/stability.md; about 80 us of CPU a pair, nearly "
+                "computed at the finish (docs/stability.md; about 250 us of CPU a pair, nearly "
                 "doubling the default study's time, and held in memory until written)");
 }
 

@@ -18,6 +18,16 @@ using namespace drivepop::engine;
 
 namespace {
 
+// The thesis vehicle at gain_scale 9e-4 (the Table-3 calibration, the engine default until 21 Dec
+// 2026): docs/stability.md's limit-cycle tables were measured on it, and the tests below pin
+// them. (The default vehicle, 7.26e-4, has the same cycles at a speed 1.24 times higher: eq. 27
+// depends on speed x gain_scale only.)
+Vehicle cycle_vehicle() {
+  CarsonParams p;
+  p.gain_scale = 9.0e-4;
+  return Vehicle::carson(p);
+}
+
 // First-harmonic Fourier coefficient of f(A sin t) over sin t, by the midpoint rule.
 double numerical_sine_df(double k, double e0, double A) {
   const int n = 400000;
@@ -49,7 +59,7 @@ Observed simulate(const Driver& d_in, double y_init, Waveform* wave = nullptr) {
   Driver d = d_in;
   d.ms_delta_h = 0;
   d.ms_y_m = 0;
-  const Vehicle v = thesis_vehicle();
+  const Vehicle v = cycle_vehicle();
   Environment env;
   env.gust.kind = GustKind::kNone;
   SimulationOptions opt;
@@ -198,7 +208,7 @@ TEST(DescribingFunction, GateHarmonicsOfMultiHarmonicInputMatchFourierIntegrals)
 // cycle (the loop is then homogeneous). The describing function is accurate here (the vehicle
 // filters y well): amplitude and frequency within 20 % of the simulated ones.
 TEST(LimitCycle, YawGateCyclePredictedAndFoundInSimulation) {
-  const LoopResponse r(thesis_vehicle());
+  const LoopResponse r(cycle_vehicle());
   for (double psi0 : {0.1, 0.3}) {
     const Driver d = driver(0.54, 1.13, 0.0, psi0);
     const std::vector<LimitCycle> cycles = predict_limit_cycles(r, d);
@@ -219,7 +229,7 @@ TEST(LimitCycle, YawGateCyclePredictedAndFoundInSimulation) {
 // eigenvalue pair on the imaginary axis at the cycle's frequency (an independent check of the
 // harmonic balance through the state-space loop).
 TEST(LimitCycle, HarmonicBalanceIsAnEigenvalueOnTheAxis) {
-  const Vehicle v = thesis_vehicle();
+  const Vehicle v = cycle_vehicle();
   const LoopResponse r(v);
   for (const Driver& d : {driver(0.54, 1.13, 0.0, 0.3), driver(0.54, 1.13, 0.59, 0.28),
                           driver(2.0, 1.13, 0.5, 0.0)}) {
@@ -242,8 +252,8 @@ TEST(LimitCycle, HarmonicBalanceIsAnEigenvalueOnTheAxis) {
 // unstable, a threshold: started below it the car settles inside the gate, above it diverges.
 TEST(LimitCycle, UnstableCycleSeparatesSettlingFromDivergence) {
   const Driver d = driver(2.0, 1.13, 0.5, 0.0);
-  ASSERT_GT(linear_stability(thesis_vehicle(), d).max_real, 0.0);
-  const std::vector<LimitCycle> cycles = predict_limit_cycles(LoopResponse(thesis_vehicle()), d);
+  ASSERT_GT(linear_stability(cycle_vehicle(), d).max_real, 0.0);
+  const std::vector<LimitCycle> cycles = predict_limit_cycles(LoopResponse(cycle_vehicle()), d);
   ASSERT_EQ(cycles.size(), 1u);
   EXPECT_FALSE(cycles[0].stable);
   const Observed below = simulate(d, 0.8 * cycles[0].amplitude_ft);
@@ -254,7 +264,7 @@ TEST(LimitCycle, UnstableCycleSeparatesSettlingFromDivergence) {
 
 // Neither predicted nor found: a linear driver and Table 4's model 8 (psi0 = 0) come to rest.
 TEST(LimitCycle, NoCyclePredictedAndNoneFound) {
-  const LoopResponse r(thesis_vehicle());
+  const LoopResponse r(cycle_vehicle());
   for (const Driver& d : {driver(0.56, 1.30, 0.0, 0.0), driver(0.72, 1.20, 0.40, 0.0)}) {
     EXPECT_TRUE(predict_limit_cycles(r, d).empty());
     const Observed o = simulate(d, 2.0);
@@ -270,7 +280,7 @@ TEST(LimitCycle, NoCyclePredictedAndNoneFound) {
 // up to 36 % in amplitude and 32 % in frequency (docs/stability.md), held at 40 % / 35 % so a
 // regression shows. The multi-harmonic balance (harmonics 1, 3, 5) meets the 20 % goal.
 TEST(LimitCycle, TableFourTwoGateDriversOscillateAsPredicted) {
-  const LoopResponse r(thesis_vehicle());
+  const LoopResponse r(cycle_vehicle());
   const double t4[][4] = {{0.54, 1.13, 0.59, 0.28}, {0.61, 1.06, 0.67, 0.36},
                           {0.83, 2.01, 0.17, 0.73}, {0.54, 1.28, 0.48, 0.47},
                           {0.63, 1.29, 0.71, 0.35}, {0.61, 1.28, 0.67, 0.36},
@@ -300,7 +310,7 @@ TEST(LimitCycle, TableFourTwoGateDriversOscillateAsPredicted) {
 // The multi-harmonic balance with the fundamental alone is the first-harmonic cycle: its gates
 // integrated over sampled waveforms, against the closed-form describing functions (to 0.2 %).
 TEST(LimitCycle, HarmonicBalanceWithOneHarmonicIsTheFirstHarmonicCycle) {
-  const LoopResponse r(thesis_vehicle());
+  const LoopResponse r(cycle_vehicle());
   for (const Driver& d : {driver(0.54, 1.13, 0.0, 0.3), driver(0.54, 1.28, 0.48, 0.47)}) {
     const std::vector<LimitCycle> cycles = predict_limit_cycles(r, d);
     ASSERT_EQ(cycles.size(), 1u);
@@ -323,7 +333,7 @@ TEST(LimitCycle, HarmonicBalanceWithOneHarmonicIsTheFirstHarmonicCycle) {
 // leading first harmonic. With the gates' first-harmonic gains taken from the simulated
 // waveforms instead, the harmonic balance 1 + L = 0 holds at the simulated frequency.
 TEST(LimitCycle, TwoGateMissIsTheYawGatesNonSinusoidalInput) {
-  const LoopResponse r(thesis_vehicle());
+  const LoopResponse r(cycle_vehicle());
   const double models[][4] = {{0.54, 1.13, 0.59, 0.28},   // Table 4 model 1
                               {0.61, 1.06, 0.67, 0.36},   // 3
                               {0.63, 1.29, 0.71, 0.35},   // 7

@@ -426,8 +426,9 @@ TEST(StabilityMap, RefinedLimitCyclesOfAPopulationMatchNoiseFreeSimulation) {
       refined, sampled, within, median_abs(err_first_a), worst(err_first_a),
       median_abs(err_first_w), worst(err_first_w), median_abs(err_ref_a), worst(err_ref_a),
       median_abs(err_ref_w), worst(err_ref_w));
-  // Measured (docs/stability.md): 18 of 30 refined, 16 of them within 20 % in both; the two
-  // misses are 23 and 30 % low in frequency (strongly pulsed steering at 0.5 u, 2.5 g).
+  // Measured (docs/stability.md, default gain_scale 7.26e-4): 20 of 30 refined, 17 of them
+  // within 20 % in both; the three misses are on variants 16, 24 and 13. (At the former default
+  // 9e-4: 18 refined, 16 within, two misses 23 and 30 % low in frequency at 0.5 u, 2.5 g.)
   EXPECT_GE(refined, 15);  // the refinement is used, not only attempted
   EXPECT_GE(within, refined * 8 / 10);
   EXPECT_LT(median_abs(err_ref_w), 0.5 * median_abs(err_first_w));  // it does improve on w
