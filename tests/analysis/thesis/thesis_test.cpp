@@ -394,13 +394,13 @@ TEST(Thesis, ThesisPhase2ModelsSteerMoreThanTable5InDrivepop) {
 // Phase 2 in the Table-3 environment, literal reading (`drivepop reproduce --environment
 // table3`), with the default rule (equal_ratio) and options (8 search and 32 final replicates).
 // Only subjects 4 and 6, whose Phase-1 MS delta_L lies below their Table 1 target, can be matched:
-// for the other eight even the smallest MS delta_L over the scan stays above the target by >= 6.7
-// %, while the search's standard error is about 3 %. Matched searches end within 5 % of the target
-// (bisection on common random numbers). Eq. 30 then brings MS y near the subject's (the driver
-// follows y_m partly, so the mean squares do not add exactly). Its Monte Carlo spread is larger
-// than the 2.5 % once assumed here: over seeds 1975, 1, 2, 3 of the xoshiro streams, subject 10's
-// ln(MS y / Table 1) is -0.139, -0.042, -0.078, -0.033 (s.d. 0.048; the y_m drift has few
-// correlation times in 250 s), so the bound is 0.15 (3 s.d. around the mean -0.07), not 0.1.
+// for the other eight even the smallest MS delta_L over the scan stays 6.7 % or more above the
+// target, while the search's standard error is about 3 %. Matched searches end within 5 % of the
+// target (bisection on common random numbers). Eq. 30 then brings MS y near the subject's (the
+// driver follows y_m partly, so the mean squares do not add exactly). Its Monte Carlo spread is
+// larger than the 2.5 % once assumed here: over seeds 1975, 1, 2, 3 of the xoshiro streams,
+// ln(MS y / Table 1) of subject 10 is -0.139, -0.042, -0.078, -0.033 (s.d. 0.048; the y_m drift has
+// few correlation times in 250 s), so the bound is 0.15 (3 s.d. around the mean -0.07), not 0.1.
 // Golden values at seed 1975, re-derived when the streams changed from mt19937_64 + Boost
 // normal to xoshiro256+ with polynomial Box-Muller: R_y of subject 4 moved 0.81 -> 1.00, of
 // subject 6 0.80 -> 0.93. R_y is poorly determined by 8 search replicates (MS delta_L is flat
