@@ -162,20 +162,20 @@ std::string environment_section(const Reproduction& r) {
   const bool table3 = r.options.environment == ReproduceEnvironment::table3_fit;
   std::string o;
   o += "## Environment of Phase 1's Monte Carlo, Table 4's models and Phase 2\n\n";
+  o += fmt("`--environment %s`: %s ", to_string(r.options.environment),
+           table3 ? "the calibration above (Table 3 alone):"
+                  : "the engine's defaults, the joint calibration on Tables 3 and 5 "
+                    "(docs/calibration.md section 5):");
   o +=
-      fmt("`--environment %s`: %s gain_scale %.5g, %s gust at the %s, mean square %.5g %s, "
-          "corner %.4g rad/s (intensity %.4g %s s/rad). The low-pass column of Tables 1, 3 and "
-          "5 is read as %s.\n\n",
-          to_string(r.options.environment),
-          table3 ? "the calibration above (Table 3 alone):"
-                 : "the engine's defaults, the joint calibration on Tables 3 and 5 "
-                   "(docs/calibration.md section 5):",
+      fmt("gain_scale %.5g, %s gust at the %s, mean square %.5g %s, corner %.4g rad/s "
+          "(intensity %.4g %s s/rad). ",
           p.gain_scale, engine::to_string(p.gust_spectrum), engine::to_string(p.gust_entry),
           p.gust_ms, engine::ms_unit(p.gust_entry), p.gust_corner_rad_per_s, p.gust_intensity(),
-          engine::ms_unit(p.gust_entry),
-          table3 ? "MS delta_L, the lagged correction (the literal reading of the Phase-2 text)"
-                 : "MS steer_lp, eq. 28's 1/(1+s)-filtered total steering (the model analysed "
-                   "like the subjects)");
+          engine::ms_unit(p.gust_entry));
+  o += fmt("The low-pass column of Tables 1, 3 and 5 is read as %s.\n\n",
+           table3 ? "MS delta_L, the lagged correction (the literal reading of the Phase-2 text)"
+                  : "MS steer_lp, eq. 28's 1/(1+s)-filtered total steering (the model analysed "
+                    "like the subjects)");
   return o;
 }
 
@@ -230,13 +230,11 @@ std::string table3_section(const Reproduction& r) {
       fmt("| # | %s MC | +- | Lyap. | z | MS y MC | +- | Lyap. | z | MS psi MC | +- | Lyap. | z |\n"
           "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
           low_pass_name(r));
-  const bool lp = r.options.phase2.reading == LowPassReading::steer_lp;
   for (std::size_t i = 0; i < kSubjects; ++i) {
     const auto& mc = r.phase1_mc[i];
     const auto& ld = r.phase1_discrete[i];
-    const double low = lp ? mc.ms_steer_lp : mc.ms_delta_l,
-                 se = lp ? mc.se_steer_lp : mc.se_delta_l;
-    const double ref = low_pass_measure(ld, r.options.phase2.reading);
+    const double low = low_pass_measure(mc, reading), ref = low_pass_measure(ld, reading);
+    const double se = reading == LowPassReading::steer_lp ? mc.se_steer_lp : mc.se_delta_l;
     o +=
         fmt("| %zu | %.4f | %.4f | %.4f | %+.1f | %.4f | %.4f | %.4f | %+.1f | %.4f | %.4f | %.4f "
             "| %+.1f |\n",
@@ -339,13 +337,13 @@ std::string table5_section(const Reproduction& r) {
           i + 1, t.ms_steer, t.ms_low, t.ms_lat, t.ms_yaw, m.diverged);
       continue;
     }
-    o += fmt(
-        "| %zu | %.4f | %.4f | %+.3f | %.4f | %.4f | %+.3f | %.4f | %.4f | %+.3f | %.4f | %.4f "
-        "| %+.3f | %zu |\n",
-        i + 1, t.ms_steer, m.ms_steer, log_err(m.ms_steer, t.ms_steer), t.ms_low,
-        low_pass_measure(m, r.options.phase2.reading),
-        log_err(low_pass_measure(m, r.options.phase2.reading), t.ms_low), t.ms_lat, m.ms_lat,
-        log_err(m.ms_lat, t.ms_lat), t.ms_yaw, m.ms_yaw, log_err(m.ms_yaw, t.ms_yaw), m.diverged);
+    const double low = low_pass_measure(m, r.options.phase2.reading);
+    o +=
+        fmt("| %zu | %.4f | %.4f | %+.3f | %.4f | %.4f | %+.3f | %.4f | %.4f | %+.3f | %.4f | %.4f "
+            "| %+.3f | %zu |\n",
+            i + 1, t.ms_steer, m.ms_steer, log_err(m.ms_steer, t.ms_steer), t.ms_low, low,
+            log_err(low, t.ms_low), t.ms_lat, m.ms_lat, log_err(m.ms_lat, t.ms_lat), t.ms_yaw,
+            m.ms_yaw, log_err(m.ms_yaw, t.ms_yaw), m.diverged);
   }
   return o;
 }
@@ -462,15 +460,20 @@ void write_table2(h5::Group& root, const Reproduction& r) {
       t2, "thesis_k_psi", [&](std::size_t i) { return r.data.table2[i].k_psi; }, "deg/deg");
 }
 
+// gain_scale, gust_ms (in its entry's unit) and gust_corner_rad_per_s of p.
+void write_params(h5::Group& g, const CalibrationParams& p) {
+  g.write_scalar("gain_scale", p.gain_scale, "1");
+  g.write_scalar("gust_ms", p.gust_ms, engine::ms_unit(p.gust_entry));
+  g.write_scalar("gust_corner_rad_per_s", p.gust_corner_rad_per_s, "rad/s");
+}
+
 void write_calibration(h5::Group& root, const Reproduction& r) {
   const CalibrationResult& c = r.calibration;
   h5::Group cal = root.create_group("calibration");
   cal.set_attribute("description",
                     "least squares on ln of Table 3's MS delta_L, MS y, MS psi (continuous "
                     "Lyapunov); se_log: standard errors of the ln-parameters");
-  cal.write_scalar("gain_scale", c.params.gain_scale, "1");
-  cal.write_scalar("gust_ms", c.params.gust_ms, "deg^2");
-  cal.write_scalar("gust_corner_rad_per_s", c.params.gust_corner_rad_per_s, "rad/s");
+  write_params(cal, c.params);
   cal.write_scalar("gust_intensity", c.params.gust_intensity(), "deg^2 s/rad");
   cal.write_scalar("rms_log_error", c.rms_log_error, "1");
   cal.write_scalar("objective", c.objective, "1");
@@ -522,10 +525,9 @@ void write_environment(h5::Group& root, const Reproduction& r) {
   env.set_attribute("gust_spectrum", engine::to_string(p.gust_spectrum));
   env.set_attribute("gust_entry", engine::to_string(p.gust_entry));
   env.set_attribute("low_pass_reading", to_string(r.options.phase2.reading));
-  env.write_scalar("gain_scale", p.gain_scale, "1");
-  env.write_scalar("gust_ms", p.gust_ms, engine::ms_unit(p.gust_entry));
-  env.write_scalar("gust_corner_rad_per_s", p.gust_corner_rad_per_s, "rad/s");
-  env.write_scalar("gust_damping", engine::GustSpec{}.damping, "1");
+  write_params(env, p);
+  // The damping of the environment the runs used (CalibrationParams does not carry it).
+  env.write_scalar("gust_damping", thesis_environment(p).gust.damping, "1");
 }
 
 void write_phase1(h5::Group& root, const Reproduction& r) {

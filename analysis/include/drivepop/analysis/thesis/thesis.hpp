@@ -291,7 +291,7 @@ struct Reproduction {
   ThesisData data;
   std::vector<Gains> gains;  // estimated (Table 2 recomputed)
   CalibrationResult calibration;
-  CalibrationParams environment{};                         // the vehicle and gust of 3-4 below
+  CalibrationParams environment{};  // the vehicle and gust of phase1*, table4_models, phase2
   std::vector<engine::StationaryMoments> phase1;           // continuous Lyapunov
   std::vector<engine::StationaryMoments> phase1_discrete;  // sampled loop at phase1_mc dt
   std::vector<McMeans> phase1_mc;
