@@ -14,6 +14,8 @@
 
 #include <gtest/gtest.h>
 
+#include "part_progress.hpp"
+
 namespace fs = std::filesystem;
 
 TEST(Interrupt, SecondCtrlCEndsAtOnce) {
@@ -21,11 +23,13 @@ TEST(Interrupt, SecondCtrlCEndsAtOnce) {
       fs::temp_directory_path() / ("drivepop_interrupt_twice_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
-  // Blocks of 5000 drivers x 300 s (1.5e8 steps): each block takes seconds even for the batched
+  // Blocks of 10000 drivers x 300 s (3e8 steps): each takes seconds even for the batched
   // kernel, so a clean stop after the first SIGINT (which waits for the blocks in flight) would
-  // take far longer than the bound below.
+  // take far longer than the bound below. The signals follow the sweep's own state, not the
+  // clock: the first once the .part exists (the first blocks are in flight) and the process
+  // catches SIGINT, the second once its handler has run (it resets SIGINT to the default).
   std::ofstream(dir / "c.toml")
-      << "[population]\nn = 10000\n[[sweep.axis]]\n"
+      << "[population]\nn = 20000\n[[sweep.axis]]\n"
          "parameter = \"vehicle.speed_ft_per_s\"\nvalues = [60.0, 80.0]\n";
   const std::string out = (dir / "r.h5").string(), cfg = (dir / "c.toml").string();
   const std::string part = out + ".part";  // the sweep writes OUT.part until it completes
@@ -35,16 +39,19 @@ TEST(Interrupt, SecondCtrlCEndsAtOnce) {
     ::freopen("/dev/null", "w", stderr);
     ::freopen("/dev/null", "w", stdout);
     ::execl(DRIVEPOP_BINARY, DRIVEPOP_BINARY, "sweep", cfg.c_str(), "--out", out.c_str(),
-            "--block-drivers", "5000", static_cast<char*>(nullptr));
+            "--block-drivers", "10000", "--threads", "2", static_cast<char*>(nullptr));
     ::_exit(127);
   }
   const auto t0 = std::chrono::steady_clock::now();
-  while (!fs::exists(part) && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(60))
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  ASSERT_TRUE(fs::exists(part)) << "the sweep never started";
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // inside the first blocks
+  while (!fs::exists(part) && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(120))
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  if (!fs::exists(part) || !drivepop::test::wait_until_catches(pid, SIGINT, true)) {
+    ::kill(pid, SIGKILL);
+    ::waitpid(pid, nullptr, 0);
+    FAIL() << "the sweep never started its blocks";
+  }
   ::kill(pid, SIGINT);
-  std::this_thread::sleep_for(std::chrono::milliseconds(100));  // the handler has run
+  ASSERT_TRUE(drivepop::test::wait_until_catches(pid, SIGINT, false)) << "the handler never ran";
   const auto t_second = std::chrono::steady_clock::now();
   ::kill(pid, SIGINT);
   int status = 0;

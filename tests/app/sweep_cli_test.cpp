@@ -19,9 +19,12 @@
 #include <thread>
 #include <vector>
 
+#include "drivepop/analysis/io/checkpoint.hpp"
+#include "drivepop/analysis/io/h5.hpp"
 #include "drivepop/analysis/io/results.hpp"
 #include "drivepop/engine/measures.hpp"
 
+#include "part_progress.hpp"
 #include "run_binary.hpp"
 #include "same_bits.hpp"
 #include "stability_bits.hpp"
@@ -106,9 +109,9 @@ TEST_F(SweepCli, ThreadCountDoesNotChangeTheResults) {
 }
 
 TEST_F(SweepCli, InterruptLeavesAValidIncompletePartFileAndExits130) {
-  // 10000 drivers x 8 variants of 300 s (2.4e9 steps: over 10 s on two cores even for the
-  // batched kernel's 1.5e8 steps/s, far longer than the test waits): SIGINT a second after the
-  // file appears.
+  // 10000 drivers x 8 variants of 300 s (2.4e9 steps in 800 blocks; over 10 s on two cores),
+  // two threads, a checkpoint after every block (the test-only hook): SIGINT once the file
+  // marks 4 blocks done, so finished and unfinished blocks are both in it on any machine.
   file("c.toml",
        "[population]\nn = 10000\n[[sweep.axis]]\nparameter = \"vehicle.speed_ft_per_s\"\n"
        "start = 40.0\nstop = 120.0\ncount = 8\n");
@@ -118,14 +121,17 @@ TEST_F(SweepCli, InterruptLeavesAValidIncompletePartFileAndExits130) {
   if (pid == 0) {
     ::freopen("/dev/null", "w", stderr);
     ::freopen("/dev/null", "w", stdout);
+    ::setenv("DRIVEPOP_TEST_CHECKPOINT_EVERY_BLOCK", "1", 1);
     ::execl(DRIVEPOP_BINARY, DRIVEPOP_BINARY, "sweep", path("c.toml").c_str(), "--out", out.c_str(),
-            "--block-drivers", "10", static_cast<char*>(nullptr));
+            "--block-drivers", "10", "--threads", "2", static_cast<char*>(nullptr));
     ::_exit(127);
   }
-  const auto t0 = std::chrono::steady_clock::now();
-  while (!fs::exists(part) && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(30))
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  std::this_thread::sleep_for(std::chrono::milliseconds(1000));  // some blocks are written
+  int early = 0;
+  if (drivepop::test::wait_for_blocks(pid, part, 4, &early, true) < 4) {
+    ::kill(pid, SIGKILL);
+    ::waitpid(pid, nullptr, 0);
+    FAIL() << "the sweep ended (status " << early << ") before 4 blocks were marked done";
+  }
   ::kill(pid, SIGINT);
   int status = 0;
   ASSERT_EQ(::waitpid(pid, &status, 0), pid);
@@ -159,24 +165,35 @@ pid_t spawn_sweep(const std::vector<std::string>& args) {
   return pid;
 }
 
-// Waits for `file`, lets the sweep run `after`, sends sig; returns the wait status.
-int interrupt(pid_t pid, const std::string& file, std::chrono::milliseconds after, int sig) {
-  const auto t0 = std::chrono::steady_clock::now();
-  while (!fs::exists(file) && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(30))
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  std::this_thread::sleep_for(after);
-  ::kill(pid, sig);
+// Once the sweep has marked `more` blocks done beyond those done when its .part was first seen,
+// sends sig; returns the wait status, and in *done the blocks done at the signal (-1: the sweep
+// ended first, or did not get there within the limit, and is killed).
+int interrupt(pid_t pid, const std::string& part, int more, int sig, int* done) {
   int status = 0;
+  *done = drivepop::test::wait_for_blocks(pid, part, more, &status);
+  if (*done < 0) {
+    if (status == -1) ::kill(pid, SIGKILL), ::waitpid(pid, &status, 0);
+    return status;
+  }
+  ::kill(pid, sig);
   ::waitpid(pid, &status, 0);
   return status;
+}
+
+// The blocks marked done in a .part that no process writes.
+int blocks_done(const std::string& part) {
+  const auto f = drivepop::analysis::h5::File::open(part);
+  const auto marks = drivepop::analysis::Checkpoint::open(f).read_done();
+  return static_cast<int>(std::count(marks.begin(), marks.end(), std::uint8_t{1}));
 }
 
 }  // namespace
 
 TEST_F(SweepCli, SweepKilledAtSeveralPointsAndResumedEqualsTheUninterruptedOne) {
-  // 300 drivers x 6 variants x 3000 s (5.4e8 steps, blocks of 10 drivers): about 2 s on two
-  // quiet cores with the float kernel (2.5e8 steps/s), longer than the three sessions it is
-  // interrupted in (0.15 + 0.6 + 0.4 s); at 400 s the sweep finished before the second kill.
+  // 300 drivers x 6 variants x 3000 s (5.4e8 steps) in 180 blocks of 10 drivers, two threads, a
+  // checkpoint after every block (the test-only hook): three sessions stopped by what the file
+  // shows done, not by the clock, so each leaves partial progress on a fast machine and a slow
+  // one alike.
   const std::string cfg =
       file("k.toml",
            "seed = 3\n[simulation]\nwarmup_s = 5.0\nduration_s = 2995.0\n[population]\nn = 300\n"
@@ -184,13 +201,18 @@ TEST_F(SweepCli, SweepKilledAtSeveralPointsAndResumedEqualsTheUninterruptedOne) 
            "count = 6\n");
   const std::string ref = path("ref.h5"), out = path("k.h5"), part = out + ".part";
   ASSERT_EQ(run("sweep -q --stability " + cfg + " --out " + ref).status, 0);
-  const std::vector<std::string> args = {cfg, "-q", "--stability", "--out", out, "--block-drivers",
-                                         "10"};
+  const std::vector<std::string> args = {
+      cfg, "-q", "--stability", "--out", out, "--block-drivers", "10", "--threads", "2"};
   std::vector<std::string> resume = args;
   resume.push_back("--resume");
-  // SIGKILL early (during the first blocks), SIGKILL later, SIGTERM (clean stop, exit 143).
-  int st = interrupt(spawn_sweep(args), part, std::chrono::milliseconds(150), SIGKILL);
-  ASSERT_TRUE(WIFSIGNALED(st));
+  ::setenv("DRIVEPOP_TEST_CHECKPOINT_EVERY_BLOCK", "1", 1);  // inherited by the sessions below
+  // SIGKILL after 5 blocks, SIGKILL 40 blocks later, SIGTERM (clean stop, exit 143) 40 later.
+  int at = 0;
+  int st = interrupt(spawn_sweep(args), part, 5, SIGKILL, &at);
+  ASSERT_TRUE(at >= 0 && WIFSIGNALED(st)) << "the first session ended before its kill";
+  const int first = blocks_done(part);
+  EXPECT_GE(first, 5);
+  EXPECT_LT(first, 180);
   // A different seed or a fresh start are refused with one line; the .part stays.
   // README "Exit status": an --out that cannot be used with these flags is a bad command line.
   Result r = run("sweep -q " + cfg + " --out " + out + " --seed 4 --resume");
@@ -200,12 +222,19 @@ TEST_F(SweepCli, SweepKilledAtSeveralPointsAndResumedEqualsTheUninterruptedOne) 
   r = run("sweep -q " + cfg + " --out " + out);
   EXPECT_EQ(r.status, 2) << r.out;
   EXPECT_NE(r.out.find("--resume continues it"), std::string::npos) << r.out;
-  st = interrupt(spawn_sweep(resume), part, std::chrono::milliseconds(600), SIGKILL);
-  ASSERT_TRUE(WIFSIGNALED(st));
-  st = interrupt(spawn_sweep(resume), part, std::chrono::milliseconds(400), SIGTERM);
-  ASSERT_TRUE(WIFEXITED(st));
+  st = interrupt(spawn_sweep(resume), part, 40, SIGKILL, &at);
+  ASSERT_TRUE(at >= 0 && WIFSIGNALED(st)) << "the second session ended before its kill";
+  const int second = blocks_done(part);
+  EXPECT_GE(second, first + 40);
+  EXPECT_LT(second, 180);
+  st = interrupt(spawn_sweep(resume), part, 40, SIGTERM, &at);
+  ASSERT_TRUE(at >= 0 && WIFEXITED(st)) << "the third session was not stopped by its SIGTERM";
   EXPECT_EQ(WEXITSTATUS(st), 143);
   EXPECT_FALSE(fs::exists(out));
+  const int third = blocks_done(part);
+  EXPECT_GE(third, second + 40);
+  EXPECT_LT(third, 180);
+  ::unsetenv("DRIVEPOP_TEST_CHECKPOINT_EVERY_BLOCK");
   r = run("sweep -q --stability " + cfg + " --out " + out + " --resume");
   ASSERT_EQ(r.status, 0) << r.out;
   EXPECT_FALSE(fs::exists(part));

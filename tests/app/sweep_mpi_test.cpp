@@ -52,8 +52,8 @@ Result run_mpi(int ranks, const std::string& args) {
   std::string out;
   char buf[4096];
   while (std::size_t n = fread(buf, 1, sizeof buf, p)) out.append(buf, n);
-  const int st = pclose(p);
-  return {WEXITSTATUS(st), out};
+  // A rank or mpirun killed by a signal is 128 + signal and flagged, never a clean exit.
+  return drivepop::test::decode_wait_status(pclose(p), std::move(out));
 }
 
 // Whether a process of this machine has `needle` in its command line (the ranks of a killed
