@@ -61,8 +61,7 @@ target_compile_options(drivepop_warnings INTERFACE
 # Sanitizer findings stop the program (-fno-sanitize-recover): a test cannot pass over one.
 if(DRIVEPOP_SANITIZE)
   target_compile_options(drivepop_warnings INTERFACE -fsanitize=address,undefined
-                         -fno-sanitize-recover=all -fno-omit-frame-pointer
-                         $<$<BOOL:${DRIVEPOP_FUZZ}>:-fsanitize=fuzzer-no-link>)
+                         -fno-sanitize-recover=all -fno-omit-frame-pointer)
   target_link_options(drivepop_warnings INTERFACE -fsanitize=address,undefined)
 endif()
 if(DRIVEPOP_SANITIZE_THREAD)
@@ -75,6 +74,23 @@ add_subdirectory(engine)
 add_subdirectory(population)
 add_subdirectory(analysis)
 add_subdirectory(app)
+
+# libFuzzer's coverage instrumentation only where the fuzz targets' inputs are parsed and
+# checked (the configuration, the CSV tables, the model file, the driver's and the loop's
+# validation): the rest of the sanitizer build, whose whole suite the asan stage runs, stays
+# free of its cost.
+if(DRIVEPOP_FUZZ)
+  file(GLOB DRIVEPOP_FUZZED_ANALYSIS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/analysis/src/config/*.cpp)
+  set_source_files_properties(${DRIVEPOP_FUZZED_ANALYSIS}
+    DIRECTORY ${PROJECT_SOURCE_DIR}/analysis PROPERTIES COMPILE_OPTIONS -fsanitize=fuzzer-no-link)
+  set_source_files_properties(
+    ${PROJECT_SOURCE_DIR}/population/src/tables.cpp ${PROJECT_SOURCE_DIR}/population/src/model_file.cpp
+    ${PROJECT_SOURCE_DIR}/population/src/model.cpp
+    DIRECTORY ${PROJECT_SOURCE_DIR}/population PROPERTIES COMPILE_OPTIONS -fsanitize=fuzzer-no-link)
+  set_source_files_properties(${PROJECT_SOURCE_DIR}/engine/src/driver.cpp
+    ${PROJECT_SOURCE_DIR}/engine/src/closed_loop.cpp
+    DIRECTORY ${PROJECT_SOURCE_DIR}/engine PROPERTIES COMPILE_OPTIONS -fsanitize=fuzzer-no-link)
+endif()
 
 if(DRIVEPOP_BUILD_TESTS)
   enable_testing()

@@ -5,6 +5,9 @@
 # `mpirun -np 2|3 --oversubscribe` with the serial sweep bit for bit, plus the serial resume
 # and kill tests (the kill torture too) in that build.
 #   scripts/test-mpi.sh [BUILD_DIR]     (default: build-mpi)
+# DRIVEPOP_MPI_CMAKE_ARGS adds configure options (scripts/test.sh's mpiasan stage: a clang
+# AddressSanitizer build); DRIVEPOP_MPI_TARGETS and DRIVEPOP_MPI_TEST_FILTER replace the
+# targets built and the tests' regex.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build-mpi}
@@ -12,10 +15,12 @@ build=${1:-build-mpi}
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_btl=self,vader
 launcher=()
 command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+read -r -a extra <<<"${DRIVEPOP_MPI_CMAKE_ARGS:-}"
 cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DDRIVEPOP_MPI=ON -DDRIVEPOP_WERROR=ON \
-  -DDRIVEPOP_BUILD_BENCH=OFF "${launcher[@]}"
+  -DDRIVEPOP_BUILD_BENCH=OFF "${launcher[@]}" "${extra[@]}"
 # (CMakeLists.txt fails the configure without a parallel HDF5; this says which one it took.)
 grep '^HDF5_C_LIBRARY_hdf5:' "$build/CMakeCache.txt"
-nice cmake --build "$build" -j2 --target drivepop drivepop_app_tests drivepop_analysis_tests
-ctest --test-dir "$build" -R 'SweepMpi|SweepCli|Sweep\.|SweepWriterCrash|SweepTorture|Reduce|Plan' \
-  --output-on-failure
+read -r -a targets <<<"${DRIVEPOP_MPI_TARGETS:-drivepop drivepop_app_tests drivepop_analysis_tests}"
+nice cmake --build "$build" -j2 --target "${targets[@]}"
+filter=${DRIVEPOP_MPI_TEST_FILTER:-'SweepMpi|SweepCli|Sweep\.|SweepWriterCrash|SweepTorture|Reduce|Plan'}
+ctest --test-dir "$build" -R "$filter" --output-on-failure --timeout 900

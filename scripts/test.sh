@@ -1,29 +1,42 @@
 #!/usr/bin/env bash
-# Installs what is missing, then runs the CI stages, each timed (README "Development"):
-#   release  Release build (GCC, warnings as errors) and the whole suite
+# The README's test command: installs what is missing, then runs the test stages, each timed
+# (docs/development.md has their measured times):
+#   release  Release build (GCC, warnings as errors) and the whole suite, longest tests first
+#   mpi      a -DDRIVEPOP_MPI=ON build (OpenMPI, parallel HDF5) and the distributed sweep's
+#            tests, mpirun -np 2|3 against the serial sweep (scripts/test-mpi.sh)
+# .ci/run runs this and then the stages that need clang's sanitizers or take longer:
 #   asan     clang-14 build with AddressSanitizer + UndefinedBehaviorSanitizer (findings abort)
-#            and the libFuzzer targets; the whole suite except the installed-package consumer
-#   tsan     clang-14 build with ThreadSanitizer; the parallel tests (regex below). oneTBB's
-#            hand-offs are annotated (engine/parallel.hpp), its internals suppressed by top frame
-#            (tests/sanitizers/tsan.supp); any other report fails the test
+#            and the libFuzzer targets; the whole suite but the installed-package consumer and
+#            the tests labelled slow_in_sanitizers (tests/test_schedule.cmake names the faster
+#            test that runs the same code under the sanitizers)
+#   mpiasan  the MPI build under AddressSanitizer (clang-14): one 2-rank sweep against the
+#            serial one
+#   tsan     clang-14 build with ThreadSanitizer; the tests of every parallel loop (regex below).
+#            oneTBB's hand-offs are annotated (engine/parallel.hpp), its internals suppressed by
+#            top frame (tests/sanitizers/tsan.supp); any other report fails the test
 #   fuzz     every libFuzzer target for DRIVEPOP_FUZZ_RUNS inputs (default 200000) on its
 #            committed corpus after replaying its regressions (scripts/fuzz.sh; the asan build)
 #   tidy     clang-tidy-14 with the committed .clang-tidy on every library and app source; any
-#            finding fails the stage
-#   mpi      a -DDRIVEPOP_MPI=ON build (OpenMPI, parallel HDF5: install-deps.sh --mpi) and the
-#            distributed sweep's tests, mpirun -np 2|3 against the serial sweep (scripts/test-mpi.sh)
-# DRIVEPOP_CI_STAGES selects stages (default: release mpi asan fuzz tsan tidy). Measured
-# 2026-12-15 from a fresh clone on the 2-core machine, ccache warm but for the MPI build:
-# release 207 s, mpi 508 s, asan 832 s, fuzz 122 s, tsan 394 s, tidy 503 s (~43 min); CI's
-# run of that commit took 2407 s of its 90 min. ccache is used when present.
+#            finding fails the stage (scripts/tidy.py: a unit whose preprocessed text was found
+#            clean before is not checked again)
+# DRIVEPOP_CI_STAGES selects stages (default: release mpi). Every ctest call has a --timeout,
+# and every stage's failure ends the script with a non-zero status. ccache is used when present.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/install-deps.sh
+stages=${DRIVEPOP_CI_STAGES:-"release mpi"}
+case " $stages " in
+  *" mpi "* | *" mpiasan "*) bash scripts/install-deps.sh --mpi ;;
+  *) bash scripts/install-deps.sh ;;
+esac
 
-stages=${DRIVEPOP_CI_STAGES:-"release mpi asan fuzz tsan tidy"}
 jobs=$(nproc)
 launcher=()
-if command -v ccache >/dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
+if command -v ccache >/dev/null; then
+  launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+  # Hits across clones in other folders: paths relative to the clone, and the debug builds'
+  # working directory left out of the hash.
+  export CCACHE_BASEDIR=$PWD CCACHE_NOHASHDIR=1
+fi
 clang=(-DCMAKE_C_COMPILER=clang-14 -DCMAKE_CXX_COMPILER=clang++-14)
 no_bench=(-DDRIVEPOP_BUILD_BENCH=OFF)
 timings=()
@@ -40,18 +53,32 @@ timed() {  # timed NAME COMMAND...: runs it, records the wall time
 stage_release() {
   cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DDRIVEPOP_WERROR=ON "${launcher[@]}"
   cmake --build build -j"$jobs"
-  ctest --test-dir build --output-on-failure -j"$jobs"
+  ctest --test-dir build --output-on-failure -j"$jobs" --timeout 900
+}
+
+configure_asan() {
+  cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DDRIVEPOP_WERROR=ON \
+    -DDRIVEPOP_FUZZ=ON "${clang[@]}" "${no_bench[@]}" "${launcher[@]}"
 }
 
 stage_asan() {
-  cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DDRIVEPOP_WERROR=ON \
-    -DDRIVEPOP_FUZZ=ON "${clang[@]}" "${no_bench[@]}" "${launcher[@]}"
+  configure_asan
   cmake --build build-asan -j"$jobs"
   # HDF5 keeps free lists until exit (not leaks of ours): tests/sanitizers/lsan.supp.
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1 \
     UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     LSAN_OPTIONS=suppressions=$PWD/tests/sanitizers/lsan.supp \
-    ctest --test-dir build-asan --output-on-failure -j"$jobs" -LE package --timeout 1500
+    ctest --test-dir build-asan --output-on-failure -j"$jobs" -LE 'package|slow_in_sanitizers' \
+    --timeout 1500
+}
+
+stage_mpiasan() {
+  OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_btl=self,vader \
+    ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+    DRIVEPOP_MPI_TEST_FILTER='SweepMpi.RanksWriteTheSameBitsAsTheSerialSweep' \
+    DRIVEPOP_MPI_TARGETS="drivepop drivepop_app_tests" \
+    DRIVEPOP_MPI_CMAKE_ARGS="-DCMAKE_BUILD_TYPE=RelWithDebInfo -DDRIVEPOP_SANITIZE=ON ${clang[*]}" \
+    bash scripts/test-mpi.sh build-mpi-asan
 }
 
 stage_tsan() {
@@ -59,20 +86,19 @@ stage_tsan() {
     -DDRIVEPOP_SANITIZE_THREAD=ON "${clang[@]}" "${no_bench[@]}" "${launcher[@]}"
   cmake --build build-tsan -j"$jobs" --target drivepop drivepop_analysis_tests drivepop_app_tests \
     drivepop_engine_tests drivepop_population_tests
-  # The parallel paths: the sweep (threads, blocks, cancellation, results independent of the
-  # thread count), the kernel on one and two threads, the threaded fit and sampler, the CLI
+  # The tests of every parallel loop (each engine::parallel_loop call site has one whose name
+  # says it runs on one and two threads or at any thread count): the sweep (threads, blocks,
+  # cancellation, resume), the kernel, the fit's bootstrap, the sampler, the predictive check,
+  # simulate, the stability map and boundary, the sensitivity study and its indices, the CLI
   # sweeps and Ctrl-C (the thesis reproduction is left out: ~10x slower under TSan, same
   # parallel code).
-  # Left out: the two CLI tests that stop a sweep at fixed delays (SIGINT 1 s after the part
-  # file appears; SIGKILL at 150 and 600 ms): under TSan's slowdown the stop comes before the
-  # first block is written and they fail on timing, not on a race. The same stop and resume code
-  # runs under TSan in Sweep.Cancelled*, Sweep.Resumed* and Interrupt.SecondCtrlCEndsAtOnce.
-  # Also left out: SweepTorture (SIGKILLs timed by the file's progress; a test of crash
-  # consistency, not of threads, run by the release and asan stages).
+  # Left out: SweepTorture and SweepCli.SweepKilledAtSeveralPoints (SIGKILLs timed by the
+  # file's progress: tests of crash consistency, not of threads, run by the release and asan
+  # stages).
   TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 suppressions=$PWD/tests/sanitizers/tsan.supp" \
     ctest --test-dir build-tsan --output-on-failure -j"$jobs" --timeout 1500 \
-    -R 'Sweep|Threads|SameSeedSameBits|Interrupt' \
-    -E 'SweepCli\.(InterruptLeaves|SweepKilledAtSeveralPoints)|SweepTorture'
+    -R 'Sweep|Thread|SameSeedSameBits|Interrupt|Cli\.Simulate' \
+    -E 'SweepCli\.SweepKilledAtSeveralPoints|SweepTorture'
 }
 
 stage_fuzz() {
@@ -81,16 +107,11 @@ stage_fuzz() {
 }
 
 stage_tidy() {
-  [ -f build-asan/compile_commands.json ] || cmake -S . -B build-asan -DDRIVEPOP_FUZZ=ON "${clang[@]}" "${no_bench[@]}"
-  # Every finding is an error (.clang-tidy: WarningsAsErrors '*'): clang-tidy exits non-zero,
-  # xargs with 123, and the stage fails.
-  find engine/src population/src analysis/src app -name '*.cpp' -print0 |
-    xargs -0 -n 1 -P "$jobs" clang-tidy-14 -p build-asan --quiet \
-      --extra-arg=-Wno-unknown-warning-option
+  [ -f build-asan/compile_commands.json ] || configure_asan
+  python3 scripts/tidy.py build-asan "$jobs"
 }
 
 stage_mpi() {
-  bash scripts/install-deps.sh --mpi
   bash scripts/test-mpi.sh build-mpi
 }
 

@@ -26,6 +26,18 @@ drivepop_test_folder(population drivepop_population)
 drivepop_test_folder(analysis drivepop_analysis)
 drivepop_test_folder(app drivepop_analysis)
 
+# Scheduling and stage labels of the slow discovered tests (test_schedule.cmake), included by
+# ctest after the discovery files; the executables' paths tell it which were built.
+set(schedule_paths "")
+foreach(folder engine population analysis app)
+  if(TARGET drivepop_${folder}_tests)
+    string(APPEND schedule_paths "set(${folder}_tests \"$<TARGET_FILE:drivepop_${folder}_tests>\")\n")
+  endif()
+endforeach()
+file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/test_schedule_paths.cmake CONTENT "${schedule_paths}")
+set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES
+  ${CMAKE_CURRENT_BINARY_DIR}/test_schedule_paths.cmake ${CMAKE_CURRENT_SOURCE_DIR}/test_schedule.cmake)
+
 # The batched kernel's AVX2 unit shares no inline or template definition with generic code.
 # Not in sanitizer builds: clang's UBSan (-fsanitize=function) emits a weak typeinfo of the
 # entry point's function type in every unit that takes its address, which this check would
@@ -47,7 +59,7 @@ add_test(NAME package.find_package_consumer
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBUILD_DIR=${PROJECT_BINARY_DIR}
           -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/package_consumer
           -P ${CMAKE_CURRENT_SOURCE_DIR}/package/run_consumer.cmake)
-set_tests_properties(package.find_package_consumer PROPERTIES LABELS package TIMEOUT 600)
+set_tests_properties(package.find_package_consumer PROPERTIES LABELS package TIMEOUT 600 COST 4.8)
 
 # Each example study runs at small size and its plotting script renders non-trivial PNG maps.
 # Debian's python3 (python3-h5py, python3-matplotlib), not whatever python3 comes first on PATH.
@@ -63,7 +75,10 @@ foreach(example population_stability vehicle_design_whatif)
             -DCHECK=${CMAKE_CURRENT_SOURCE_DIR}/examples/check_pngs.py
             -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/examples/${example}
             -P ${CMAKE_CURRENT_SOURCE_DIR}/examples/run_example.cmake)
-  set_tests_properties(examples.${example} PROPERTIES LABELS examples TIMEOUT 600)
+  # The sweep and the plots of an example study; under the sanitizers the same sweep, stability
+  # and writer code runs in SweepCli.* and StabilityMap.*.
+  set_tests_properties(examples.${example} PROPERTIES LABELS "examples;slow_in_sanitizers"
+                       TIMEOUT 600 COST 30)
 endforeach()
 
 # The stability example at small size: the command with a boundary, then its plots exist; and
@@ -73,7 +88,7 @@ add_test(NAME examples.stability_boundary
           sh ${CMAKE_CURRENT_BINARY_DIR}/examples/stability_boundary $<TARGET_FILE:drivepop>
           ${PROJECT_SOURCE_DIR}/examples/stability_boundary.toml ${DRIVEPOP_PYTHON3}
           ${PROJECT_SOURCE_DIR}/examples/plot_stability_boundary.py)
-set_tests_properties(examples.stability_boundary PROPERTIES LABELS examples TIMEOUT 300)
+set_tests_properties(examples.stability_boundary PROPERTIES LABELS examples TIMEOUT 300 COST 6.4)
 
 # The sensitivity example at small size: the command, then one bar chart per output, each a
 # non-trivial PNG.
@@ -83,7 +98,7 @@ add_test(NAME examples.sensitivity
           ${PROJECT_SOURCE_DIR}/examples/sensitivity_default.toml ${DRIVEPOP_PYTHON3}
           ${PROJECT_SOURCE_DIR}/examples/plot_sensitivity.py
           ${CMAKE_CURRENT_SOURCE_DIR}/examples/check_sensitivity.py)
-set_tests_properties(examples.sensitivity PROPERTIES LABELS examples TIMEOUT 300)
+set_tests_properties(examples.sensitivity PROPERTIES LABELS examples TIMEOUT 300 COST 11)
 
 # Results files as labelled arrays (xarray + h5netcdf), the plot script on edge-case files, and
 # the MATLAB snippet checked against a real file by h5dump (Octave has no h5read).
@@ -102,7 +117,9 @@ add_test(NAME examples.matlab_snippet
           ${DRIVEPOP_EXAMPLES_WORK}/xarray/grid.h5)
 set_tests_properties(examples.xarray_labelled_arrays examples.plot_edge_cases
   PROPERTIES LABELS examples TIMEOUT 300)
-set_tests_properties(examples.xarray_labelled_arrays PROPERTIES FIXTURES_SETUP factorial_grid_file)
+set_tests_properties(examples.xarray_labelled_arrays PROPERTIES FIXTURES_SETUP factorial_grid_file
+  COST 4.9)
+set_tests_properties(examples.plot_edge_cases PROPERTIES COST 8)
 set_tests_properties(examples.matlab_snippet PROPERTIES LABELS examples TIMEOUT 60
   FIXTURES_REQUIRED factorial_grid_file)
 # tests/engine/reference_linear_loop.csv (the engine's independent reference) is what the
