@@ -1,7 +1,7 @@
 // drivepop sensitivity: Shapley effects of the driver population's parameters and of vehicle
 // or gust ranges on the study's outputs, Sobol indices of the vehicle inputs as the cross-check
-// (docs/sensitivity.md); batches until the intervals are narrow enough or the run budget is
-// spent; written atomically as a "drivepop.sensitivity" file (docs/hdf5_layout.md).
+// (docs/science/sensitivity.md); batches until the intervals are narrow enough or the run budget is
+// spent; written atomically as a "drivepop.sensitivity" file (docs/guide/results-format.md).
 #include <chrono>
 #include <cstdio>
 #include <memory>

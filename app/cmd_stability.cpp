@@ -1,6 +1,6 @@
 // drivepop stability: margins, describing-function limit cycles and (with --boundary) the
 // population's stability boundary of every (variant, driver) pair, without Monte Carlo
-// (docs/stability.md); /drivers, /variants and /stability to HDF5, written atomically.
+// (docs/science/stability.md); /drivers, /variants and /stability to HDF5, written atomically.
 #include <chrono>
 #include <cstdio>
 #include <filesystem>

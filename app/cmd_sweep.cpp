@@ -1,5 +1,5 @@
 // drivepop sweep: drivers x vehicle variants x replicates into an HDF5 results file
-// (docs/sweeps.md), written as OUT.part with checkpoints and renamed to OUT when complete.
+// (docs/guide/sweeps.md), written as OUT.part with checkpoints and renamed to OUT when complete.
 // Without a configuration: the built-in default study. Ctrl-C or SIGTERM stops cleanly: the
 // blocks in flight are written and checkpointed, OUT.part keeps complete = 0 (--resume
 // continues it), the exit status is 130 (SIGINT) or 143 (SIGTERM).
@@ -231,8 +231,8 @@ void report_outcome(const analysis::SweepReport& rep, const std::string& out, do
       rep.unadapted, stability, out.c_str());
 }
 
-// /stability of the finished file (docs/stability.md): the margins and limit cycles of every
-// (variant, driver) pair, computed at the finish on the writing rank from the configuration
+// /stability of the finished file (docs/science/stability.md): the margins and limit cycles of
+// every (variant, driver) pair, computed at the finish on the writing rank from the configuration
 // and the drivers alone (so a resumed sweep writes the same bits), exactly as
 // `drivepop stability` computes them. Records the seconds it took.
 std::function<void(analysis::h5::Group&)> stability_writer(const Study& s,

@@ -82,8 +82,8 @@ BENCHMARK_CAPTURE(
     ->Args({16, 10000})
     ->Args({64, 100})
     ->Unit(benchmark::kMillisecond);
-// Another gust (docs/model.md "Other noise gusts"): a band-pass spectrum (two gust states: the
-// general step) and a first-order side slip (the thesis structure does not fit: TLC's lateral
+// Another gust (docs/science/model.md "Other noise gusts"): a band-pass spectrum (two gust states:
+// the general step) and a first-order side slip (the thesis structure does not fit: TLC's lateral
 // velocity reads the gust state).
 static Environment gust_env(GustSpectrum s, GustEntry e) {
   Environment env;

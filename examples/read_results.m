@@ -1,4 +1,4 @@
-% Reads a drivepop results file (format_version 2, docs/hdf5_layout.md) with MATLAB's h5read
+% Reads a drivepop results file (format_version 2, docs/guide/results-format.md) with MATLAB's h5read
 % and h5readatt: the stable-fraction map of a factorial sweep and one variant's SDLP values.
 %   f = 'results.h5'; read_results        (in MATLAB, from the examples folder)
 % MATLAB is column-major: it shows HDF5 shapes reversed, (V, N, R) as R-by-N-by-V.

@@ -3,7 +3,7 @@
 # Idempotent: installs only what is missing; safe to run again. Needs root (or sudo).
 #   scripts/install-deps.sh          the serial build (the default, MPI-free)
 #   scripts/install-deps.sh --mpi    also OpenMPI and Debian's parallel HDF5 for
-#                                    -DDRIVEPOP_MPI=ON (docs/distributed.md)
+#                                    -DDRIVEPOP_MPI=ON (docs/guide/distributed.md)
 set -euo pipefail
 
 with_mpi=0

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The distributed sweep's tests (docs/distributed.md): configures a separate build directory
+# The distributed sweep's tests (docs/guide/distributed.md): configures a separate build directory
 # with -DDRIVEPOP_MPI=ON (OpenMPI + Debian's parallel HDF5, scripts/install-deps.sh --mpi),
 # builds drivepop and the command-line tests, and runs the sweep tests that compare
 # `mpirun -np 2|3 --oversubscribe` with the serial sweep bit for bit, plus the serial resume

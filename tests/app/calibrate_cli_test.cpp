@@ -1,6 +1,6 @@
 // `drivepop calibrate --joint`: a reduced run prints the fit's row and residual tables (Table 3
 // alone, literal reading, first-order gust: the Table-3-only calibration's rms log error,
-// 0.2142, as docs/calibration.md gives it), and bad arguments are refused with one line.
+// 0.2142, as docs/science/calibration.md gives it), and bad arguments are refused with one line.
 #include <gtest/gtest.h>
 
 #include <string>
@@ -25,7 +25,7 @@ TEST(CalibrateCli, QuickTable3FitReproducesTheTable3Calibration) {
 }
 
 // --at-defaults: no search, the engine's default environment evaluated; on Table 3 (exact,
-// Lyapunov) under the default reading steer_lp its rms log error is docs/calibration.md's
+// Lyapunov) under the default reading steer_lp its rms log error is docs/science/calibration.md's
 // 0.1337. --at-table3-fit evaluates the Table-3-only calibration's environment: under the
 // literal reading it is that calibration rounded to three digits (rms 0.2142).
 TEST(CalibrateCli, AtDefaultsEvaluatesTheEngineDefaultsWithoutAFit) {

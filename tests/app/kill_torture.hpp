@@ -1,5 +1,5 @@
 #pragma once
-// The kill torture of a sweep (docs/distributed.md, "Crash consistency"): sessions of one
+// The kill torture of a sweep (docs/guide/distributed.md, "Crash consistency"): sessions of one
 // sweep are started and SIGKILLed after delays chosen by the caller from what the kills so far
 // left, each resuming the previous one, until the caller stops; a last session runs to the end.
 // After every kill the files are checked: a ".part" opens and its HDF5 metadata are byte for byte

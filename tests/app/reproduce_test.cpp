@@ -1,6 +1,6 @@
-// `drivepop reproduce`: the HDF5 file has the layout of docs/hdf5_layout.md (shapes, units, no
-// NaN anywhere), the report prints every thesis table, and a bad output path is refused with
-// one line before any work is done.
+// `drivepop reproduce`: the HDF5 file has the layout of docs/guide/results-format.md (shapes,
+// units, no NaN anywhere), the report prints every thesis table, and a bad output path is refused
+// with one line before any work is done.
 #include <unistd.h>
 
 #include <gtest/gtest.h>

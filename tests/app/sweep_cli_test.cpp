@@ -249,7 +249,7 @@ TEST_F(SweepCli, SweepFileStabilityIsTheStabilityCommandsBitForBit) {
   EXPECT_TRUE(gm.is_attached(st.open_dataset("driver"), 1));
   EXPECT_EQ(gm.units(), "dB");
   // The drivers are adapted: on the carson vehicle speed and gain_scale only scale the loop,
-  // and the crossover rule undoes that scale (docs/sweeps.md), so every variant has the
+  // and the crossover rule undoes that scale (docs/guide/sweeps.md), so every variant has the
   // reference loop's margins and cycles (unadapted, the margins would move by 20 log10 4 dB).
   for (const char* name : {"gain_margin_db", "phase_margin_deg", "limit_cycle_amplitude_ft"}) {
     const auto x = st.read<double>(name).data;

@@ -1,5 +1,5 @@
 // The closed loop's stationary covariance against an independent SciPy computation
-// (tests/engine/reference_linear_loop.csv, see docs/model.md).
+// (tests/engine/reference_linear_loop.csv, see docs/science/model.md).
 #include "drivepop/engine/closed_loop.hpp"
 
 #include <gtest/gtest.h>
@@ -106,7 +106,7 @@ TEST(ClosedLoop, NoiseFiltersAreScaledToTheirMeanSquares) {
 }
 
 TEST(ClosedLoop, SampledLoopSitsSlightlyAboveContinuous) {
-  // Holding delta_L0 over a step adds about dt/2 of delay (docs/model.md): at dt = 0.01 s
+  // Holding delta_L0 over a step adds about dt/2 of delay (docs/science/model.md): at dt = 0.01 s
   // the sampled loop's mean squares are within a few percent above the continuous ones.
   Driver d{0.48, 1.0, 0.0, 0.0, 0.5, 0.0552, 0.0};
   const ClosedLoop loop(thesis_vehicle(), d, Environment{}, SimulationOptions{});
@@ -265,8 +265,8 @@ TEST(ClosedLoop, GustSpectraHaveTheirShapeAndMeanSquare) {
 
 // Eq. 27's psi = k1 dy/dt makes y and psi uncorrelated for a gust at the steering or as a
 // lateral force (the heading follows the path); a side slip moves the path without turning the
-// car, so the gust part breaks it (docs/calibration.md, Disagreement 1): rho = -0.55 here, the
-// bound 0.05 only says "clearly not zero".
+// car, so the gust part breaks it (docs/science/calibration.md, Disagreement 1): rho = -0.55 here,
+// the bound 0.05 only says "clearly not zero".
 TEST(ClosedLoop, OnlyASideSlipGustCorrelatesLateralPositionAndYaw) {
   const Driver d{0.5, 1.0, 0.0, 0.0, 0.5, 0.07, 0.0};
   for (GustEntry e : {GustEntry::kSteering, GustEntry::kLateralForce, GustEntry::kSideSlip}) {

@@ -19,8 +19,8 @@ using namespace drivepop::engine;
 namespace {
 
 // The thesis vehicle at gain_scale 9e-4 (the Table-3 calibration, the engine default until 21 Dec
-// 2026): docs/stability.md's limit-cycle tables were measured on it, and the tests below pin
-// them. (The default vehicle, 7.26e-4, has the same cycles at a speed 1.24 times higher: eq. 27
+// 2026): docs/science/stability.md's limit-cycle tables were measured on it, and the tests below
+// pin them. (The default vehicle, 7.26e-4, has the same cycles at a speed 1.24 times higher: eq. 27
 // depends on speed x gain_scale only.)
 Vehicle cycle_vehicle() {
   CarsonParams p;
@@ -277,8 +277,8 @@ TEST(LimitCycle, NoCyclePredictedAndNoneFound) {
 // Table 4's threshold drivers (both gates), and the yaw gate with a large k_psi: every stable
 // cycle predicted is a sustained oscillation in simulation. The first-harmonic balance is
 // coarse here (the yaw cycle sits at its gate, psi is far from sinusoidal: see the next test):
-// up to 36 % in amplitude and 32 % in frequency (docs/stability.md), held at 40 % / 35 % so a
-// regression shows. The multi-harmonic balance (harmonics 1, 3, 5) meets the 20 % goal.
+// up to 36 % in amplitude and 32 % in frequency (docs/science/stability.md), held at 40 % / 35 % so
+// a regression shows. The multi-harmonic balance (harmonics 1, 3, 5) meets the 20 % goal.
 TEST(LimitCycle, TableFourTwoGateDriversOscillateAsPredicted) {
   const LoopResponse r(cycle_vehicle());
   const double t4[][4] = {{0.54, 1.13, 0.59, 0.28}, {0.61, 1.06, 0.67, 0.36},
@@ -323,8 +323,8 @@ TEST(LimitCycle, HarmonicBalanceWithOneHarmonicIsTheFirstHarmonicCycle) {
                std::invalid_argument);
 }
 
-// Why the two-gate cycles of Table 4 miss by 17-32 % in frequency (docs/stability.md §3): not
-// the simulation's measurement, not the amplitude ratio or the phase between the two gates'
+// Why the two-gate cycles of Table 4 miss by 17-32 % in frequency (docs/science/stability.md §3):
+// not the simulation's measurement, not the amplitude ratio or the phase between the two gates'
 // inputs, but the sinusoidal-input assumption at the yaw gate. Measured on the simulated cycle:
 // psi's fundamental is the vehicle's Gpsi/Gy times y's (both gates' inputs in the linear
 // ratio and phase), psi carries a large third harmonic (psi ~ dy/dt triples y's), its

@@ -48,9 +48,10 @@ TEST(QuasiLinear, FixedPointIsSelfConsistent) {
 // against Monte Carlo (batched kernel, double, 32 replicates of 250 s after 50 s, per driver).
 // Tolerance on |ln(QL / MC)| of each mean square: 0.09 + 3 MC standard errors (of ln). 0.09 is
 // the closure's approximation error as measured with 128 replicates (the first 32 are these;
-// largest |ln| 0.079, model 5's MS y; docs/calibration.md), the continuous-vs-sampled loop's 0.5-1
-// % included. Plain linearisation (no remnant) is the known failure: it falls 5-52 % below Monte
-// Carlo on MS delta_L; the test also asserts that the closure is better on every gated model.
+// largest |ln| 0.079, model 5's MS y; docs/science/calibration.md), the continuous-vs-sampled
+// loop's 0.5-1 % included. Plain linearisation (no remnant) is the known failure: it falls 5-52 %
+// below Monte Carlo on MS delta_L; the test also asserts that the closure is better on every gated
+// model.
 TEST(QuasiLinear, AgreesWithMonteCarloForTable4Drivers) {
   const std::vector<Driver> ds = table4_drivers();
   const Vehicle v = Vehicle::carson({});

@@ -87,7 +87,7 @@ Stat over_replicates(const std::vector<RunMeasures>& runs, F f) {
 
 }  // namespace
 
-// docs/model.md: for a linear driver the Monte Carlo mean squares agree with the discrete
+// docs/science/model.md: for a linear driver the Monte Carlo mean squares agree with the discrete
 // Lyapunov equation of the sampled loop (their exact reference) within 3 standard errors, and
 // with the continuous Lyapunov steady state within 5 % (the sampling's own bias is < 3 %); for
 // the scalar reference kernel and the default (batched) kernel alike.

@@ -38,7 +38,7 @@ def main():
     for obj, name in attributes:
         h5dump(["-a", (obj.rstrip("/") + "/" + name)], results)
     # MATLAB's view of the V vector, reshape(stable, fliplr(shape)) in column-major order, then
-    # permute(..., k:-1:1), against the row-major grid of docs/hdf5_layout.md.
+    # permute(..., k:-1:1), against the row-major grid of docs/guide/results-format.md.
     matlab = np.reshape(stable, shape[::-1], order="F").transpose(range(len(shape))[::-1])
     grid = stable.reshape(shape)
     if not np.array_equal(matlab, grid):

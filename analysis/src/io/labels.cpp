@@ -75,8 +75,8 @@ std::vector<std::string> datasets_of(const h5::Group& g) {
   return out;
 }
 
-// The descriptions of the documented datasets (docs/hdf5_layout.md) that other writers add to
-// a labelled group through ResultsWriter::file(); given where a writer set none.
+// The descriptions of the documented datasets (docs/guide/results-format.md) that other writers add
+// to a labelled group through ResultsWriter::file(); given where a writer set none.
 struct KnownDescription {
   std::string_view path, description;
 };

@@ -1,8 +1,8 @@
 #pragma once
 // Private to analysis/src/io: what makes a results file a set of labelled arrays (format
-// version 2, docs/hdf5_layout.md "Dimensions and coordinates"): the dimension scales variant,
-// driver and replicate, the per-variant coordinates copied beside the data that uses them, the
-// factorial grid's axes and shape, the base parameters, and the check that no dataset of a
+// version 2, docs/guide/results-format.md "Dimensions and coordinates"): the dimension scales
+// variant, driver and replicate, the per-variant coordinates copied beside the data that uses them,
+// the factorial grid's axes and shape, the base parameters, and the check that no dataset of a
 // labelled group lacks a description or a scale.
 
 #include <cstddef>

@@ -1,5 +1,5 @@
-// The "drivepop.sensitivity" file (docs/hdf5_layout.md): labelled arrays (output, input) and
-// (output, sobol_input) with dimension scales, a description on every dataset.
+// The "drivepop.sensitivity" file (docs/guide/results-format.md): labelled arrays (output, input)
+// and (output, sobol_input) with dimension scales, a description on every dataset.
 
 #include "drivepop/analysis/io/h5.hpp"
 #include "drivepop/analysis/io/results.hpp"

@@ -1,5 +1,5 @@
-// /stability in a results file (docs/hdf5_layout.md): labelled (V, N) arrays of the map and the
-// boundary group.
+// /stability in a results file (docs/guide/results-format.md): labelled (V, N) arrays of the map
+// and the boundary group.
 #include <tuple>
 
 #include "drivepop/analysis/stability/stability.hpp"

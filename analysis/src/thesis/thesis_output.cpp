@@ -1,5 +1,5 @@
 // The reproduction's side-by-side Markdown report and its HDF5 file ("drivepop.reproduce",
-// version 2; docs/hdf5_layout.md, docs/calibration.md).
+// version 2; docs/guide/results-format.md, docs/science/calibration.md).
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>

@@ -1,4 +1,4 @@
-// Tests of the results file (analysis/src/results.cpp): layout of docs/hdf5_layout.md,
+// Tests of the results file (analysis/src/results.cpp): layout of docs/guide/results-format.md,
 // round trips, units, the complete flag, atomic output, format checks, and that h5py and
 // h5dump read what we write.
 

@@ -364,7 +364,7 @@ TEST(StabilityWrite, LabelledStabilityGroup) {
 // noise-free on its variant's vehicle from y(0) = 1.5 A (or midway to the unstable cycle
 // above, when there is one nearer). Where the multi-harmonic balance refined the cycle, the
 // simulated dominant frequency and amplitude are within 20 % of the refined prediction; the
-// first-harmonic errors of the same pairs are printed beside (docs/stability.md §3,
+// first-harmonic errors of the same pairs are printed beside (docs/science/stability.md §3,
 // "On a population").
 TEST(StabilityMap, RefinedLimitCyclesOfAPopulationMatchNoiseFreeSimulation) {
   Config cfg = default_study_config();
@@ -426,7 +426,7 @@ TEST(StabilityMap, RefinedLimitCyclesOfAPopulationMatchNoiseFreeSimulation) {
       refined, sampled, within, median_abs(err_first_a), worst(err_first_a),
       median_abs(err_first_w), worst(err_first_w), median_abs(err_ref_a), worst(err_ref_a),
       median_abs(err_ref_w), worst(err_ref_w));
-  // Measured (docs/stability.md, default gain_scale 7.26e-4): 20 of 30 refined, 17 of them
+  // Measured (docs/science/stability.md, default gain_scale 7.26e-4): 20 of 30 refined, 17 of them
   // within 20 % in both; the three misses are on variants 16, 24 and 13. (At the former default
   // 9e-4: 18 refined, 16 within, two misses 23 and 30 % low in frequency at 0.5 u, 2.5 g.)
   EXPECT_GE(refined, 15);  // the refinement is used, not only attempted

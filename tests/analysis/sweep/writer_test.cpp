@@ -1,4 +1,4 @@
-// The sweep writer's crash consistency (docs/distributed.md, "Crash consistency"): once a
+// The sweep writer's crash consistency (docs/guide/distributed.md, "Crash consistency"): once a
 // sweep's .part exists, a session writes nothing to it but the raw data of the datasets it
 // fills (cells, adaptation, checkpoint) and HDF5's superblock, whose only change is the
 // "open for writing" flag; a kill while the file is created or finished leaves nothing a resume

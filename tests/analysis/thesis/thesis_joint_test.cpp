@@ -162,9 +162,9 @@ TEST(ThesisJoint, RecoversKnownParametersFromSyntheticTables) {
 
 // The fit tells gusts apart: tables generated with a band-pass gust at the steering are fitted
 // to the noise floor by a band-pass gust and leave a first-order one far off (the spectrum is
-// identifiable from Tables 3 and 5, which is what docs/calibration.md section 5 relies on).
+// identifiable from Tables 3 and 5, which is what docs/science/calibration.md section 5 relies on).
 // Measured: 2.7e-8 against 0.070; 0.03 is the order of the real fits' differences between
-// spectra (docs/calibration.md section 5), half the measured gap.
+// spectra (docs/science/calibration.md section 5), half the measured gap.
 TEST(ThesisJoint, AMisSpecifiedGustSpectrumFitsSyntheticTablesWorse) {
   const th::CalibrationParams truth{7.5e-4, 0.3 * 1.0, 1.0, engine::GustSpectrum::kBandPass};
   const th::ThesisData d = synthetic_tables(truth);

@@ -161,7 +161,7 @@ TEST(Thesis, Table6FromTheThesisTablesAndTheRegressionDirection) {
   EXPECT_LE(std::abs(lt.r - d.table6_r[1]), 0.005);
 
   // 1.021, 0.996, 0.139 (and 0.7854, 0.983 above) are pins of drivepop's own output
-  // (docs/calibration.md's Table 6), not thesis values; the independent check follows.
+  // (docs/science/calibration.md's Table 6), not thesis values; the independent check follows.
   const auto& s = t.measures[0];
   EXPECT_NEAR(s.b, 1.021, 5e-4);
   EXPECT_NEAR(s.r, 0.996, 5e-4);
@@ -244,7 +244,7 @@ TEST(Thesis, Phase1ObjectiveEqualsIndependentLyapunov) {
   EXPECT_NEAR(std::exp(res[1]), ms_lat, 1e-9 * ms_lat);
   EXPECT_NEAR(std::exp(res[2]), ms_yaw, 1e-9 * ms_yaw);
   // psi = k1 dy/dt: y and psi are uncorrelated in the stationary loop (the structural reason
-  // for the Table 3 residual pattern, docs/calibration.md).
+  // for the Table 3 residual pattern, docs/science/calibration.md).
   EXPECT_LT(std::abs(cross), 1e-9 * std::sqrt(ms_lat * ms_yaw));
 
   // An unstable loop (the literal eq. 27, gain_scale 1) is penalised, never thrown.
@@ -270,10 +270,11 @@ TEST(Thesis, CalibrationGoldenValuesAndTheTable3Environment) {
   EXPECT_LE(c.rms_log_error, 0.25);
   EXPECT_TRUE(c.corner_at_bound);
   EXPECT_DOUBLE_EQ(c.params.gust_corner_rad_per_s, opt.corner_max_rad_per_s);
-  // 95 % profile-likelihood lower bound of the corner, bisected to 2 %: docs/calibration.md's
-  // 1.13 rad/s within the bisection's 2 % (and the rounding of its last digit).
+  // 95 % profile-likelihood lower bound of the corner, bisected to 2 %:
+  // docs/science/calibration.md's 1.13 rad/s within the bisection's 2 % (and the rounding of its
+  // last digit).
   EXPECT_NEAR(c.corner_lower_bound_rad_per_s, 1.13, 0.025 * 1.13);
-  // Identification of the two free parameters, as docs/calibration.md states them to three
+  // Identification of the two free parameters, as docs/science/calibration.md states them to three
   // digits (s.e. of ln 0.049 and 0.090, correlation -0.83): deterministic (analytic objective),
   // so the tolerance is half a unit of the last printed digit plus the optimizer's ~1e-5.
   const auto& id = c.identification;
@@ -354,7 +355,7 @@ void check_monte_carlo_against_lyapunov(const th::CalibrationParams& c) {
       sum_z2 += z * z;
     }
     // The sampled loop sits 0.5-1 % above the continuous one at dt = 0.01 s with the Table-3
-    // fit's white-ish gust, up to 1.04 % with the default band-pass gust (docs/model.md).
+    // fit's white-ish gust, up to 1.04 % with the default band-pass gust (docs/science/model.md).
     const engine::StationaryMoments lc = loop.stationary_continuous();
     EXPECT_NEAR(ld.ms_lat / lc.ms_lat, 1.0,
                 c.gust_spectrum == engine::GustSpectrum::kFirstOrder ? 0.01 : 0.015);
@@ -377,7 +378,7 @@ TEST(Thesis, MonteCarloConfirmsTheStationaryValues) {
 // table3`) steer more than Table 5 says: ln(MS delta_L / Table 5) is +0.16 to +0.87 (report, 32
 // replicates); with 8
 // replicates (s.e. of the ln about 0.04) every one stays above +0.05. This pins the disagreement
-// of docs/calibration.md independently of drivepop's Phase-2 search.
+// of docs/science/calibration.md independently of drivepop's Phase-2 search.
 TEST(Thesis, ThesisPhase2ModelsSteerMoreThanTable5InDrivepop) {
   const auto& d = data();
   const th::CalibrationParams c = th::table3_fit_params();
@@ -429,8 +430,8 @@ TEST(Thesis, Phase2GoldenResults) {
     EXPECT_NEAR(s.driver.y0, s.r_y * s.sigma_y, 1e-12);
     EXPECT_DOUBLE_EQ(s.r_psi, s.r_y);  // equal_ratio
   }
-  // A pin of drivepop's own output (docs/calibration.md: R = 1.00 and 0.93), not a thesis value;
-  // the independent checks are beside it (the matched search ends within 5 % of Table 1's
+  // A pin of drivepop's own output (docs/science/calibration.md: R = 1.00 and 0.93), not a thesis
+  // value; the independent checks are beside it (the matched search ends within 5 % of Table 1's
   // target, eq. 30 brings MS y within 10 % of the subject's). Tolerance: half a unit of the
   // documented second digit plus the bisection's resolution (0.2 / 2^7 = 0.0016). A change of
   // the random streams (batched kernel) moves it by its Monte Carlo error; then re-derive the
@@ -439,11 +440,11 @@ TEST(Thesis, Phase2GoldenResults) {
   EXPECT_NEAR(p2[5].r_y, 0.93, 0.005 + 0.0016);
 }
 
-// The engine's default vehicle and gust are the joint calibration docs/calibration.md section 5
-// adopts (band-pass gust at the steering near 1 rad/s, the low-pass column read as steer_lp),
-// and they meet its adoption rule: better than the Table-3 environment on both tables. Table 3
-// is exact (Lyapunov: 0.1337 against 0.1770); Table 5 is Monte Carlo with 32 replicates and the
-// fit's common random numbers (seed 1975: 0.1580 against 0.1679; at seed 2 0.1600 against
+// The engine's default vehicle and gust are the joint calibration docs/science/calibration.md
+// section 5 adopts (band-pass gust at the steering near 1 rad/s, the low-pass column read as
+// steer_lp), and they meet its adoption rule: better than the Table-3 environment on both tables.
+// Table 3 is exact (Lyapunov: 0.1337 against 0.1770); Table 5 is Monte Carlo with 32 replicates and
+// the fit's common random numbers (seed 1975: 0.1580 against 0.1679; at seed 2 0.1600 against
 // 0.1665, at 64 replicates 0.1598 against 0.1737). And they sit at the joint optimum: moving
 // any one parameter by its standard error at the 64-replicate fit (x/ 1.13 gain_scale, x/ 1.43
 // intensity, x/ 1.21 corner) raises the objective (in a least-squares fit such a move raises

@@ -44,8 +44,9 @@ const char* ms_key(GustEntry e);   // "gust.ms_deg2", "gust.ms_ft2_per_s4", "gus
 // Lateral gust n, added at the vehicle input its entry names.
 struct GustSpec {
   GustKind kind = GustKind::kNoise;
-  // The defaults are the joint calibration on Tables 3 and 5 (docs/calibration.md section 5): a
-  // band-pass gust at the steering, centred at 1 rad/s, intensity ms / w_g = 0.339 deg^2 s/rad.
+  // The defaults are the joint calibration on Tables 3 and 5 (docs/science/calibration.md section
+  // 5): a band-pass gust at the steering, centred at 1 rad/s, intensity ms / w_g = 0.339 deg^2
+  // s/rad.
   GustSpectrum spectrum = GustSpectrum::kBandPass;  // noise
   GustEntry entry = GustEntry::kSteering;           // noise
   double ms = 0.339;                                // noise: mean square of n in ms_unit(entry)

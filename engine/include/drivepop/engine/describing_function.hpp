@@ -1,6 +1,6 @@
 #pragma once
 // Describing functions of the driver's gated gain f(e) = k e [|e| >= e0] (eq. 5) and the
-// limit cycles they predict for the two-gate loop (docs/stability.md has the derivations).
+// limit cycles they predict for the two-gate loop (docs/science/stability.md has the derivations).
 //
 // Sinusoidal input e = A sin(theta), first harmonic (r = e0 / A):
 //   N(A) = 0 for A < e0,   N(A) = k [1 - (2/pi) (asin r - r sqrt(1 - r^2))] for A >= e0,
@@ -64,7 +64,7 @@ inline constexpr int kGateSearchPoints = 64;
 std::vector<std::complex<double>> gated_gain_harmonics(double k, double e0,
                                                        const std::vector<std::complex<double>>& x);
 
-// Multi-harmonic balance of the two-gate loop (docs/stability.md §3, "Beyond the first
+// Multi-harmonic balance of the two-gate loop (docs/science/stability.md §3, "Beyond the first
 // harmonic"): the steering of the cycle is taken as its odd harmonics 1, 3, ..., max_harmonic
 // (half-wave symmetric), D(t) = Re sum_k D_k e^{jkwt} with D_1 real > 0; y and psi follow from
 // the vehicle's response at each kw; each gate acts on its true (non-sinusoidal) input

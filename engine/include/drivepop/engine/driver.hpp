@@ -19,7 +19,8 @@ struct Driver {
   double ms_y_m = 0.0;      // mean square of the reference drift y_m, ft^2
 };
 
-// Column names of a driver file and of /drivers, in this order (docs/hdf5_layout.md, /drivers).
+// Column names of a driver file and of /drivers, in this order (docs/guide/results-format.md,
+// /drivers).
 inline constexpr std::array<std::string_view, 7> kDriverColumns = {
     "k_y", "k_psi", "y0", "psi0", "tau", "ms_delta_h", "ms_y_m"};
 inline constexpr std::array<std::string_view, 7> kDriverUnits = {"deg/ft", "deg/deg", "ft",  "deg",

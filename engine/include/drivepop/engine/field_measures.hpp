@@ -1,5 +1,5 @@
 #pragma once
-// Lane-keeping measures as driving research defines them (docs/model.md, "Measures"): the
+// Lane-keeping measures as driving research defines them (docs/science/model.md, "Measures"): the
 // steering reversal rate of SAE J2944 / Markkula & Engstrom (2006) with its Butterworth
 // pre-filter, time to line crossing (Godthelp 1984) in a fixed log-spaced histogram, and lane
 // departures. Streaming (one sample at a time, O(1) state per run) so the kernels can fold them
@@ -49,7 +49,8 @@ struct Butterworth2 {
 // The reversal pre-filter: the Butterworth section applied twice (causal). The reference
 // implementation filters offline forward and backward (filtfilt), whose magnitude response is
 // |H|^2; two causal passes have the same magnitude (they differ in phase only), which a
-// streaming counter can realise (docs/model.md gives the comparison on Markkula's sequences).
+// streaming counter can realise (docs/science/model.md gives the comparison on Markkula's
+// sequences).
 struct ReversalPrefilter {
   Butterworth2 first, second;
   ReversalPrefilter(double cutoff_hz, double dt_s)

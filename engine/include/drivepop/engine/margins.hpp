@@ -1,13 +1,14 @@
 #pragma once
-// The linear loop broken at the steering input and its stability margins (docs/stability.md).
+// The linear loop broken at the steering input and its stability margins
+// (docs/science/stability.md).
 //
 // Open loop, input the total steering D, output the driver's lagged correction:
 //   L(s) = (k_y Gy(s) + k_psi Gpsi(s)) / (tau s + 1),   Gy = c_lat (sI - A)^-1 B,
 //   Gpsi = c_yaw (sI - A)^-1 B,
 // so that the closed loop delta = -L-output has the characteristic equation 1 + L(s) = 0 and the
 // eigenvalues of linear_loop_matrix(). For the carson and double-integrator vehicles
-// Gpsi = k1 s Gy, so L(s) = (k_y + k_psi k1 s) Gy(s) / (tau s + 1) (docs/stability.md); for the
-// bicycle model the yaw output is used as it is.
+// Gpsi = k1 s Gy, so L(s) = (k_y + k_psi k1 s) Gy(s) / (tau s + 1) (docs/science/stability.md); for
+// the bicycle model the yaw output is used as it is.
 
 #include <complex>
 #include <functional>

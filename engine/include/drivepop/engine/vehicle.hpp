@@ -13,7 +13,7 @@ namespace drivepop::engine {
 // (1.96 u (2 s + 21) = 3.92 u (s + 10.5).) gain_scale is the calibrated analog scaling.
 struct CarsonParams {
   double speed_ft_per_s = 80.67;  // 55 mph
-  double gain_scale = 7.26e-4;    // calibrated on Tables 3 and 5 (docs/calibration.md, 5)
+  double gain_scale = 7.26e-4;    // calibrated on Tables 3 and 5 (docs/science/calibration.md, 5)
   double a = 10.5;                // 1/s
   double b = 1.6;                 // 1/s
   double c = 7.0;                 // 1/s^2

@@ -1,9 +1,9 @@
 #pragma once
 // The population model file: human-readable TOML (format "drivepop.population", version 1;
-// docs/population.md lists every key). Doubles are written in their shortest round-trip form
-// (std::to_chars, at most 17 significant digits), so a model read back samples bitwise the same
-// drivers as the model in memory. Unknown keys, a wrong format or version, and out-of-domain values
-// are refused with the file, line and key.
+// docs/science/population.md lists every key). Doubles are written in their shortest round-trip
+// form (std::to_chars, at most 17 significant digits), so a model read back samples bitwise the
+// same drivers as the model in memory. Unknown keys, a wrong format or version, and out-of-domain
+// values are refused with the file, line and key.
 
 #include <string>
 #include <string_view>

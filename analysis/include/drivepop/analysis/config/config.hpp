@@ -1,6 +1,6 @@
 #pragma once
-// The study configuration (TOML, docs/configuration.md): a plain struct with defaults, loaded and
-// saved through one key registry, so every key is documented once, unknown keys are rejected by
+// The study configuration (TOML, docs/guide/configuration.md): a plain struct with defaults, loaded
+// and saved through one key registry, so every key is documented once, unknown keys are rejected by
 // name, and a sweep can set any numeric key by its dotted name.
 
 #include <cstdint>
@@ -39,7 +39,7 @@ struct SweepAxis {
 };
 
 // A study's simulation options: the engine's, but float state by default (simulation.precision;
-// docs/configuration.md says why).
+// docs/guide/configuration.md says why).
 inline engine::SimulationOptions study_simulation_defaults() {
   engine::SimulationOptions o;
   o.precision = engine::Precision::kFloat;
@@ -58,8 +58,8 @@ struct SensitivityInput {
 std::vector<std::string_view> sensitivity_output_names();
 std::vector<std::string_view> sensitivity_driver_names();
 
-// The [sensitivity] section (docs/configuration.md, docs/sensitivity.md): what `drivepop
-// sensitivity` estimates and how long it runs. Written back by to_toml only when the
+// The [sensitivity] section (docs/guide/configuration.md, docs/science/sensitivity.md): what
+// `drivepop sensitivity` estimates and how long it runs. Written back by to_toml only when the
 // configuration has the section (`given`).
 struct SensitivityConfig {
   bool given = false;
@@ -123,7 +123,7 @@ std::string_view numeric_key_units(std::string_view key);
 // Validates every value; throws std::invalid_argument "<where>: <key> = <value> violates
 // <rule>", <where> being the key's origin (file:line or option), else the file. Refuses keys
 // given explicitly that do nothing in this configuration (key_is_active); see
-// docs/configuration.md "Keys that do nothing".
+// docs/guide/configuration.md "Keys that do nothing".
 void validate(const Config& c);
 
 // Sets a key from the command line: the value, and the option as its origin.

@@ -1,5 +1,5 @@
 #pragma once
-// The few collective operations a distributed sweep needs (docs/distributed.md), behind an
+// The few collective operations a distributed sweep needs (docs/guide/distributed.md), behind an
 // interface so that the default build has no MPI at all: serial_comm() is one rank; with
 // -DDRIVEPOP_MPI=ON, MpiSession (mpi_comm.hpp) provides MPI_COMM_WORLD. Every call is
 // collective: all ranks make the same calls in the same order, from one thread at a time.

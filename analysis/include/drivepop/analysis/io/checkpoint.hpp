@@ -1,6 +1,6 @@
 #pragma once
-// /checkpoint of a sweep's results file (docs/hdf5_layout.md, "Checkpoints"): which blocks of
-// the sweep plan are on disk, each block's integer summary partials, and what the sweep was
+// /checkpoint of a sweep's results file (docs/guide/results-format.md, "Checkpoints"): which blocks
+// of the sweep plan are on disk, each block's integer summary partials, and what the sweep was
 // (seed, software version, configuration, drivers, block size) so that a resume can refuse a
 // different sweep. A block is marked done only after a flush that follows the write of its
 // cells, so a done flag on disk never points at cells that are not.

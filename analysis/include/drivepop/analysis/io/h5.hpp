@@ -25,7 +25,7 @@
 // values; Dataset::attach_scale() ties one axis of another dataset to it.
 //
 // Fixed storage (create_fixed_dataset(), for files that are checkpointed while written, see
-// docs/distributed.md "Crash consistency"): contiguous, unfiltered, allocated and filled at
+// docs/guide/distributed.md "Crash consistency"): contiguous, unfiltered, allocated and filled at
 // creation, no object times; a later write_slab() of such a dataset writes raw bytes at a
 // fixed file address and changes no HDF5 metadata.
 //

@@ -1,6 +1,6 @@
 #pragma once
-// The drivepop results file (docs/hdf5_layout.md): format "drivepop.results", format_version 2
-// (version 1 files are still read), and the drivers-only file "drivepop.drivers",
+// The drivepop results file (docs/guide/results-format.md): format "drivepop.results",
+// format_version 2 (version 1 files are still read), and the drivers-only file "drivepop.drivers",
 // format_version 1. Written and read through the one thin HDF5 layer (h5.hpp).
 //
 // Version 2 files are labelled arrays: every dataset of /drivers, /variants, /runs, /summary and
@@ -16,7 +16,7 @@
 // * Mode::in_place writes under the output name: the root attribute `complete` is 0 while the
 //   file is written and becomes 1 in finish(); an interrupted write leaves a readable file
 //   with complete = 0, its unwritten run cells at their fill values (NaN, samples = -1).
-// * the long sweep writes with checkpoints (Mode::checkpointed, docs/distributed.md): like
+// * the long sweep writes with checkpoints (Mode::checkpointed, docs/guide/distributed.md): like
 //   atomic it writes "<path>.part" and renames it in finish(), but an unfinished .part is kept
 //   (complete = 0, /checkpoint says which blocks are done) so that `--resume` can reopen it
 //   (the ResumeTag constructor). An earlier complete file under <path> stays untouched until
@@ -194,7 +194,7 @@ class ResultsWriter {
   // samples -1) so that unwritten cells are recognisable, and the dimension scales of
   // /drivers, /variants and /runs. Mode::checkpointed: fixed storage (h5.hpp,
   // create_fixed_dataset: contiguous, unfiltered, allocated at creation), so that writing
-  // cells later changes no HDF5 metadata (docs/distributed.md, "Crash consistency");
+  // cells later changes no HDF5 metadata (docs/guide/distributed.md, "Crash consistency");
   // chunk_drivers is then ignored. Otherwise chunked and compressed from the layer's threshold:
   // chunk_drivers > 0: chunks of (1, chunk_drivers, R), one per block of (one variant,
   // chunk_drivers drivers, every replicate); 0: the layer's default chunks.

@@ -1,5 +1,5 @@
 #pragma once
-// Global sensitivity indices of a model output to its inputs (docs/sensitivity.md):
+// Global sensitivity indices of a model output to its inputs (docs/science/sensitivity.md):
 //   - Shapley effects for inputs joined by a Gaussian copula (the population model's structure),
 //     by the random-permutation estimator of Song, Nelson & Staum (2016) with the exact
 //     conditional sampling a Gaussian copula allows; they are non-negative, sum to the output's

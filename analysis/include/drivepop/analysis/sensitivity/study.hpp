@@ -1,6 +1,6 @@
 #pragma once
 // A global sensitivity study of the driver population and the vehicle (`drivepop sensitivity`,
-// docs/sensitivity.md): the configuration's [sensitivity] section says which outputs, which
+// docs/science/sensitivity.md): the configuration's [sensitivity] section says which outputs, which
 // driver parameters (from the fitted population model: hurdle marginals joined by a Gaussian
 // copula) and which vehicle or gust keys (uniform on their ranges, independent of the drivers).
 //
@@ -96,8 +96,8 @@ StudyResult run_study(const Config& cfg, const population::PopulationModel& mode
 std::size_t runs_per_batch(const Config& cfg);
 
 // /inputs, /outputs, /shapley, /sobol (with vehicle inputs) and the root attributes of a
-// "drivepop.sensitivity" file (docs/hdf5_layout.md), written as "<path>.part" and renamed when
-// complete.
+// "drivepop.sensitivity" file (docs/guide/results-format.md), written as "<path>.part" and renamed
+// when complete.
 inline constexpr std::string_view kSensitivityFormat = "drivepop.sensitivity";
 inline constexpr std::int64_t kSensitivityFormatVersion = 1;
 void write_study(const std::string& path, const Config& cfg, const StudyResult& result,

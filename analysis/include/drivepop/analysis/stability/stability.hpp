@@ -1,9 +1,10 @@
 #pragma once
 // Stability beyond eigenvalues, per (variant, driver) pair and per population
-// (docs/stability.md): the linear loop's eigenvalues and margins (engine/margins.hpp), the
+// (docs/science/stability.md): the linear loop's eigenvalues and margins (engine/margins.hpp), the
 // limit cycles the describing functions predict (engine/describing_function.hpp), and the
 // stability boundary along one vehicle parameter. `drivepop stability` writes them as
-// /stability (docs/hdf5_layout.md); write() is the one function a sweep file calls to add them.
+// /stability (docs/guide/results-format.md); write() is the one function a sweep file calls to add
+// them.
 //
 // Reproducibility: every pair is a pure function of its vehicle and driver, computed into its
 // own cell (oneTBB over pairs), so the map is the same bits whatever the thread count. The
@@ -136,7 +137,7 @@ void add_population_uncertainty(Boundary& b, const Config& cfg,
 // ---- writing -------------------------------------------------------------------------------
 
 // Writes `parent`/stability: the map's (V, N) datasets and, when boundary is given,
-// /stability/boundary (docs/hdf5_layout.md), each with units and a description, and the
+// /stability/boundary (docs/guide/results-format.md), each with units and a description, and the
 // dimension scales stability/variant, stability/driver (and boundary/fraction, boundary/grid)
 // attached, so netCDF-4 readers open the group as labelled arrays.
 void write(h5::Group& parent, const StabilityMap& map, const Boundary* boundary = nullptr);

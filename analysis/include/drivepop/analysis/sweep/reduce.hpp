@@ -1,5 +1,5 @@
 #pragma once
-// The reduction of a sweep to its per-variant summary (docs/sweeps.md), in bounded memory:
+// The reduction of a sweep to its per-variant summary (docs/guide/sweeps.md), in bounded memory:
 // * counts (drivers, runs, stable, diverged, lane exceedances, SDLP runs) are integer partials
 //   of a block of cells; they merge exactly, associatively and commutatively (operator+=), so
 //   blocks reduced by any thread or MPI rank in any order give the same totals;

@@ -1,5 +1,5 @@
 #pragma once
-// Per-variant aggregates of a sweep (/summary, docs/sweeps.md): fractions with Wilson score
+// Per-variant aggregates of a sweep (/summary, docs/guide/sweeps.md): fractions with Wilson score
 // intervals, SDLP percentiles with distribution-free order-statistic intervals. Every value is
 // finite: a variant whose runs all diverged has its SDLP percentiles (and their bounds) set to
 // the divergence bound, a censored value, and sdlp_runs = 0 says so. Deterministic: the result
@@ -72,7 +72,7 @@ struct VariantSummary {
          lane_departure_mean_s_p50 = 0;
 };
 
-// The per-run field measures (SAE J2944, docs/model.md) whose median over a variant's
+// The per-run field measures (SAE J2944, docs/science/model.md) whose median over a variant's
 // non-diverged runs /summary gives, as <name>_p50.
 struct FieldMedian {
   const char* name;  // the /runs dataset

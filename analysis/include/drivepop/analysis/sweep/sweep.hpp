@@ -1,8 +1,8 @@
 #pragma once
-// The sweep runner (`drivepop sweep`, docs/sweeps.md): drivers x vehicle (or condition)
+// The sweep runner (`drivepop sweep`, docs/guide/sweeps.md): drivers x vehicle (or condition)
 // variants x replicates, in parallel with oneTBB over blocks of runs, written block by block to
-// a checkpointed results file (OUT.part, renamed when complete; docs/hdf5_layout.md),
-// summarised per variant at the end; on one process or on MPI ranks (docs/distributed.md).
+// a checkpointed results file (OUT.part, renamed when complete; docs/guide/results-format.md),
+// summarised per variant at the end; on one process or on MPI ranks (docs/guide/distributed.md).
 //
 // Reproducibility: run (v, n, r) is engine::simulate_run(ClosedLoop(variant v's vehicle, driver
 // n adapted to it, variant v's environment and options), RunKey{seed, v, n, r}): the same bits
@@ -67,7 +67,7 @@ std::vector<engine::Driver> study_drivers(const Config& cfg, const std::string& 
 population::PopulationModel study_population_model(const Config& cfg);
 population::SampleOptions study_sample_options(const Config& cfg);
 
-// The built-in default study of `drivepop sweep` without a configuration (docs/sweeps.md):
+// The built-in default study of `drivepop sweep` without a configuration (docs/guide/sweeps.md):
 // seed 1, 1000 drivers fitted and sampled (mc), the thesis vehicle (carson) at the default
 // options, speed_ft_per_s x gain_scale = {0.5, 0.75, 1, 1.25, 1.5} x 80.67 ft/s by
 // {0.5, 1, 1.5, 2, 2.5} x the default gain_scale, factorial: 25 variants.
@@ -88,11 +88,11 @@ struct SweepOptions {
   bool resume = false;
   // Replace a complete <path> (when this sweep completes) or discard "<path>.part".
   bool force = false;
-  // The ranks sharing the sweep (docs/distributed.md); nullptr: this process alone. Every
+  // The ranks sharing the sweep (docs/guide/distributed.md); nullptr: this process alone. Every
   // rank calls run_sweep with the same arguments; blocks go to ranks by block_owner().
   Comm* comm = nullptr;
   // Further groups of the finished file, written on rank 0 into the finishing copy (never into
-  // OUT.part, whose metadata do not change mid-run: docs/distributed.md) just before it is
+  // OUT.part, whose metadata do not change mid-run: docs/guide/distributed.md) just before it is
   // marked complete: `drivepop sweep` writes /stability there (app/cmd_sweep.cpp). It must be
   // a pure function of the configuration and the drivers, so that a resumed sweep writes the
   // same bits as an uninterrupted one.
@@ -114,10 +114,10 @@ struct SweepReport {
   std::vector<VariantSummary> summaries;  // per variant, only when complete
 };
 
-// Runs the sweep of cfg over drivers into `path` (docs/hdf5_layout.md and docs/sweeps.md):
-// written as "<path>.part" with checkpoints, renamed to `path` when complete (writer.hpp).
-// Throws on bad configuration (before the file is created), SweepFileError when the output
-// cannot be written as asked (exists, nothing to resume, another sweep), and on I/O errors.
+// Runs the sweep of cfg over drivers into `path` (docs/guide/results-format.md and
+// docs/guide/sweeps.md): written as "<path>.part" with checkpoints, renamed to `path` when complete
+// (writer.hpp). Throws on bad configuration (before the file is created), SweepFileError when the
+// output cannot be written as asked (exists, nothing to resume, another sweep), and on I/O errors.
 SweepReport run_sweep(const Config& cfg, const std::vector<engine::Driver>& drivers,
                       const std::string& path, const SweepOptions& options = {});
 

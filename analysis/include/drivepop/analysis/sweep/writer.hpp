@@ -1,11 +1,11 @@
 #pragma once
-// Writing a sweep: the file's lifecycle (docs/sweeps.md, "Interruptions and resume"), its
-// layout (docs/hdf5_layout.md) and the checkpoints.
+// Writing a sweep: the file's lifecycle (docs/guide/sweeps.md, "Interruptions and resume"), its
+// layout (docs/guide/results-format.md) and the checkpoints.
 //
 // * A sweep creates "<out>.part.new" (every group, dataset and attribute it will write during
 //   the run, at full size, with fixed storage), closes it and renames it to "<out>.part": a
 //   "<out>.part" always has complete metadata, and nothing writes HDF5 metadata to it after
-//   that (docs/distributed.md, "Crash consistency"). A kill while creating leaves only the
+//   that (docs/guide/distributed.md, "Crash consistency"). A kill while creating leaves only the
 //   ".part.new", which is never resumed.
 // * When every block is done, the summary is computed from "<out>.part" (read only), which is
 //   copied to "<out>.part.finish"; /summary, the labels and complete = 1 are written to the

@@ -1,6 +1,6 @@
 #pragma once
-// Joint calibration on Tables 3 and 5 (issue 14, part A; docs/calibration.md section 5): the
-// thesis vehicle's gain_scale and the gust's intensity and corner by least squares on the
+// Joint calibration on Tables 3 and 5 (issue 14, part A; docs/science/calibration.md section 5):
+// the thesis vehicle's gain_scale and the gust's intensity and corner by least squares on the
 // logarithms of up to 60 values, Table 3's Phase-1 linear models (Table 2's gains, continuous
 // Lyapunov equation, as calibrate()) and Table 5's Phase-2 threshold models (Table 4's
 // parameters, tau = 0.5 s) run in the same environment. The threshold models' mean squares come
@@ -21,7 +21,7 @@ namespace drivepop::analysis::thesis {
 enum class Table5Method { quasi_linear, monte_carlo };
 const char* to_string(Table5Method m);
 
-// Which of the 60 values enter. Table 5 repeats numbers (docs/calibration.md): model 10's
+// Which of the 60 values enter. Table 5 repeats numbers (docs/science/calibration.md): model 10's
 // steering and yaw equal Table 3's model 10 (only its lateral position differs, though Table 4
 // gives it a drift y_m that must change its steering), and models 3 and 9 share their low-pass
 // steering (0.1821) and yaw (0.1514) to four digits although Table 4 gives them different k_psi,

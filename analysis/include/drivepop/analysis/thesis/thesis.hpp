@@ -1,14 +1,16 @@
 #pragma once
-// The thesis pipeline of Carson (1975), automated (issue 3; docs/model.md, docs/calibration.md):
+// The thesis pipeline of Carson (1975), automated (issue 3; docs/science/model.md,
+// docs/science/calibration.md):
 //   1. gain estimation (eqs. 12-13) from Table 1 -> Table 2;
 //   2. calibration of what the thesis left unspecified (the vehicle's gain_scale, the gust's
 //      intensity and corner, the corner bounded above) by least squares on the logarithms of
 //      Table 3's 30 Phase-1 values, with the stationary (Lyapunov) covariance in the inner loop
-//      and a Monte Carlo check (docs/calibration.md);
+//      and a Monte Carlo check (docs/science/calibration.md);
 //   3. Phase 2: thresholds y0, psi0 (gains raised by H(R), eq. 26) so that the model's MS
 //      delta_L matches the subject's low-pass MS, then MS y_m from eq. 30, by Monte Carlo;
 //   4. Table 6: regression slope, correlation and paired t-tests of model vs subject RMS.
-// reproduce() runs all of it; write_reproduction() writes the HDF5 file of docs/hdf5_layout.md
+// reproduce() runs all of it; write_reproduction() writes the HDF5 file of
+// docs/guide/results-format.md
 // ("drivepop.reproduce", version 1) and report_markdown() the side-by-side report.
 //
 // Units as in the thesis: steering deg^2 (wheel), lateral position ft^2, yaw deg^2, k_y deg/ft,
@@ -84,7 +86,7 @@ struct CalibrationParams {
 // given noise gust (make-work and drift at the engine's defaults).
 engine::Vehicle thesis_vehicle(const CalibrationParams& p);
 // The engine's default thesis vehicle and gust (engine::CarsonParams, engine::GustSpec) as
-// calibration parameters: the joint fit on Tables 3 and 5 of docs/calibration.md section 5
+// calibration parameters: the joint fit on Tables 3 and 5 of docs/science/calibration.md section 5
 // (band-pass gust at the steering near 1 rad/s, low-pass column read as steer_lp).
 CalibrationParams engine_default_params();
 // Section 2's fit on Table 3 alone rounded to three digits (gain_scale 9.0e-4, a first-order gust
@@ -123,7 +125,7 @@ struct CalibrationOptions {
   // 10 rad/s, 0.2142 at 30, 0.2141 at 1000). 30 rad/s is more than ten times every time scale
   // of the loop (the vehicle's resonance sqrt(c) = 2.65 rad/s, the driver's lag 1/tau = 2 rad/s,
   // the make-work band 1-2.5 rad/s) and a tenth of the Nyquist frequency at dt = 0.01 s
-  // (314 rad/s). See docs/calibration.md.
+  // (314 rad/s). See docs/science/calibration.md.
   double corner_max_rad_per_s = 30.0;
   std::size_t n_starts = 3;
   std::size_t max_evaluations = 2000;  // per Nelder-Mead run
@@ -310,7 +312,7 @@ Reproduction reproduce(ReproduceOptions opt = {});
 // The side-by-side report (Markdown): each thesis table beside drivepop's numbers.
 std::string report_markdown(const Reproduction& r);
 
-// The HDF5 file of docs/hdf5_layout.md, written atomically (path.part, then renamed).
+// The HDF5 file of docs/guide/results-format.md, written atomically (path.part, then renamed).
 void write_reproduction(const std::string& path, const Reproduction& r, const std::string& command);
 
 }  // namespace drivepop::analysis::thesis
