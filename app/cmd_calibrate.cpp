@@ -1,5 +1,5 @@
 // drivepop calibrate --joint: the thesis vehicle's gain_scale and the gust's intensity and corner
-// fitted on Tables 3 and 5 together (issue 14; docs/science/calibration.md section 5), under either
+// fitted on Tables 3 and 5 together (docs/science/calibration.md section 5), under either
 // reading of the "low-pass" column, optionally on one table alone, with Phase 2 redone at the
 // optimum; prints the comparison (Markdown). --spectrum and --entry fit other gusts (a fit per
 // combination of reading, spectrum, entry and table set).

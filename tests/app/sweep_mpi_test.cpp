@@ -148,7 +148,7 @@ TEST_F(SweepMpi, KilledDistributedSweepResumesToTheSameBits) {
   drivepop::test::expect_same_stability(out, path("serial.h5"));
 }
 
-// DISABLED (15 Dec 2026): on a quiet machine the 2-rank sweep finished after 3 kills, before any
+// DISABLED: on a quiet machine the 2-rank sweep finished after 3 kills, before any
 // kill landed in the run (3.1 s; it passed under load, 35 s). Its kill schedule must wait for
 // progress the way the serial torture does before it can gate CI; run it by hand with
 // --gtest_also_run_disabled_tests. SweepMpi.KilledDistributedSweepResumesToTheSameBits still

@@ -102,7 +102,7 @@ TEST(SweepTorture, KilledAtManyMomentsItResumesToTheSameBits) {
   EXPECT_GE(t.while_running, 10);
   EXPECT_GE(t.before_any_file + t.while_creating, 1);  // the start was hit
   // A kill inside the finish (summary, copy, rename) is attempted but not guaranteed: on a quiet
-  // machine the finish can end before the kill lands (measured 15 Dec: 1 run in 2 missed it).
+  // machine the finish can end before the kill lands (measured: 1 run in 2 missed it).
   // The count is printed above; making it certain needs a pause hook inside the finish.
   if (t.while_finishing == 0) std::printf("no kill landed inside the finish this time\n");
   EXPECT_FALSE(fs::exists(drivepop::analysis::part_path(out)));

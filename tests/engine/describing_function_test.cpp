@@ -18,8 +18,8 @@ using namespace drivepop::engine;
 
 namespace {
 
-// The thesis vehicle at gain_scale 9e-4 (the Table-3 calibration, the engine default until 21 Dec
-// 2026): docs/science/stability.md's limit-cycle tables were measured on it, and the tests below
+// The thesis vehicle at gain_scale 9e-4 (the Table-3 calibration, the former engine
+// default): docs/science/stability.md's limit-cycle tables were measured on it, and the tests below
 // pin them. (The default vehicle, 7.26e-4, has the same cycles at a speed 1.24 times higher: eq. 27
 // depends on speed x gain_scale only.)
 Vehicle cycle_vehicle() {

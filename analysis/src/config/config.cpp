@@ -815,7 +815,7 @@ std::vector<std::string> config_warnings(const Config& c) {
       out.push_back(origin_of(c, key) + ": warning: " + key +
                     " does nothing with population.source = \"file\" (every row of " +
                     c.population.file + " is simulated)");
-  // The default noise gust's spectrum changed (first_order -> band_pass, 21 Dec 2026): a file
+  // The default noise gust's spectrum changed (first_order -> band_pass): a file
   // that sizes the gust without naming its spectrum may mean the former shape.
   if (c.environment.gust.kind == engine::GustKind::kNoise && !c.origin.count("gust.spectrum"))
     for (const char* key : {"gust.corner_rad_per_s", "gust.ms_deg2"})

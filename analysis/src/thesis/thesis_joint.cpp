@@ -1,4 +1,4 @@
-// Joint calibration on Tables 3 and 5 (issue 14, part A): log least squares over the Phase-1
+// Joint calibration on Tables 3 and 5: log least squares over the Phase-1
 // linear models (Lyapunov) and the Phase-2 threshold models (quasi-linear closure for the grid
 // and first descent, then Monte Carlo with common random numbers), with the profile over the
 // corner and Gauss-Newton standard errors as in calibrate().

@@ -4,7 +4,7 @@
 // Debian's libtbb is not built with -fsanitize=thread: the synchronisation by which its
 // scheduler hands a task to a worker thread and back happens inside the library, where TSan
 // does not see it, so TSan reports every access to data shared between the caller and a task as
-// a race (793 reports in the sweep tests alone, 2026-12-15). In a ThreadSanitizer build these
+// a race (793 reports in the sweep tests alone). In a ThreadSanitizer build these
 // wrappers tell TSan the happens-before edges oneTBB guarantees, and no other: everything before
 // the call happens before each body, and each body before the return. Bodies stay unordered
 // among themselves, so a race between two of them (two tasks writing one cell, say) is still

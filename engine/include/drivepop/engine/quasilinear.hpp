@@ -1,6 +1,6 @@
 #pragma once
 // Statistical linearisation of the driver's gates (eq. 5) in the stationary random loop: the fast
-// approximation of a threshold driver's mean squares (issue 14; docs/science/calibration.md).
+// approximation of a threshold driver's mean squares (docs/science/calibration.md).
 //
 // Each gate f(e) = k e [|e| >= e0] is replaced by its random-input describing function
 // N = k / H(R)^2 at R = e0 / sigma_e (Booton; describing_function.hpp), sigma_e the rms of the

@@ -1,5 +1,5 @@
 #pragma once
-// Joint calibration on Tables 3 and 5 (issue 14, part A; docs/science/calibration.md section 5):
+// Joint calibration on Tables 3 and 5 (docs/science/calibration.md section 5):
 // the thesis vehicle's gain_scale and the gust's intensity and corner by least squares on the
 // logarithms of up to 60 values, Table 3's Phase-1 linear models (Table 2's gains, continuous
 // Lyapunov equation, as calibrate()) and Table 5's Phase-2 threshold models (Table 4's

@@ -1,5 +1,5 @@
 #pragma once
-// The thesis pipeline of Carson (1975), automated (issue 3; docs/science/model.md,
+// The thesis pipeline of Carson (1975), automated (docs/science/model.md,
 // docs/science/calibration.md):
 //   1. gain estimation (eqs. 12-13) from Table 1 -> Table 2;
 //   2. calibration of what the thesis left unspecified (the vehicle's gain_scale, the gust's
@@ -11,7 +11,8 @@
 //   4. Table 6: regression slope, correlation and paired t-tests of model vs subject RMS.
 // reproduce() runs all of it; write_reproduction() writes the HDF5 file of
 // docs/guide/results-format.md
-// ("drivepop.reproduce", version 1) and report_markdown() the side-by-side report.
+// ("drivepop.reproduce", kReproduceFormatVersion below) and report_markdown() the side-by-side
+// report.
 //
 // Units as in the thesis: steering deg^2 (wheel), lateral position ft^2, yaw deg^2, k_y deg/ft,
 // k_psi deg/deg, y0 ft, psi0 deg, gust mean square deg^2 (steering-equivalent), corner rad/s.
@@ -193,7 +194,7 @@ McMeans monte_carlo(const engine::Vehicle& vehicle, const engine::Driver& driver
                     const engine::Environment& env, const McOptions& opt, std::uint64_t variant,
                     std::uint64_t subject);
 
-// What the "low-pass" column of Tables 1, 3 and 5 is read as for a model (issue 14): MS of the
+// What the "low-pass" column of Tables 1, 3 and 5 is read as for a model: MS of the
 // lagged correction delta_L (the literal reading of the Phase-2 text; the default, and what the
 // Table-3-only calibration uses), or MS of eq. 28's 1/(1+s)-filtered total steering, the way the
 // subjects' steering was analysed (ms_steer_lp).
