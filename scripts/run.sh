@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs what is missing, builds Release and runs the main job on its built-in default: the
-# default population-stability study (docs/guide/sweeps.md) into out/results.h5, and its PNG stability
-# maps into out/maps/.
+# default population-stability study (docs/guide/sweeps.md) into out/results.h5, and its PNG
+# stability maps into out/maps/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh

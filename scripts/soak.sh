@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Soak test (not part of CI; full size: see README "Development" for the measured times).
+# Soak test (not part of CI; full size: see docs/development.md, "Soak test", for the measured times).
 # Two parts, each can be run alone (SOAK_PARTS="sweep resume"):
 #   sweep   a sweep of SOAK_RUNS runs (default 100000 = 5 x 5 variants x 2000 drivers x 2
 #           replicates; the driver count is SOAK_RUNS / 50) with the ASan+UBSan build

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Installs what is missing, then runs the CI stages, each timed (README "Development"):
+# Installs what is missing, then runs the CI stages, each timed (docs/development.md):
 #   release  Release build (GCC, warnings as errors) and the whole suite
 #   asan     clang-14 build with AddressSanitizer + UndefinedBehaviorSanitizer (findings abort)
 #            and the libFuzzer targets; the whole suite except the installed-package consumer
@@ -12,10 +12,8 @@
 #            finding fails the stage
 #   mpi      a -DDRIVEPOP_MPI=ON build (OpenMPI, parallel HDF5: install-deps.sh --mpi) and the
 #            distributed sweep's tests, mpirun -np 2|3 against the serial sweep (scripts/test-mpi.sh)
-# DRIVEPOP_CI_STAGES selects stages (default: release mpi asan fuzz tsan tidy). Measured
-# 2026-12-15 from a fresh clone on the 2-core machine, ccache warm but for the MPI build:
-# release 207 s, mpi 508 s, asan 832 s, fuzz 122 s, tsan 394 s, tidy 503 s (~43 min); CI's
-# run of that commit took 2407 s of its 90 min. ccache is used when present.
+# DRIVEPOP_CI_STAGES selects stages (default: release mpi asan fuzz tsan tidy); each stage's
+# measured time is in docs/development.md, "Stage times". ccache is used when present.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
