@@ -12,7 +12,7 @@
 #include "common.hpp"
 #include "drivepop/analysis/config/config.hpp"
 #include "drivepop/analysis/sensitivity/study.hpp"
-#include "drivepop/analysis/sweep/sweep.hpp"
+#include "drivepop/analysis/study/study.hpp"
 
 namespace drivepop::app {
 
@@ -87,7 +87,7 @@ void add_sensitivity(CLI::App& root) {
     for (const auto& w : analysis::config_warnings(cfg)) std::fprintf(stderr, "%s\n", w.c_str());
 
     const auto t0 = std::chrono::steady_clock::now();
-    const population::PopulationModel model = analysis::study_population_model(cfg);
+    const population::PopulationModel model = analysis::study::population_model(cfg);
     analysis::sensitivity::StudyOptions so;
     if (!o->quiet)
       so.progress = [t0](const analysis::sensitivity::StudyProgress& p) {

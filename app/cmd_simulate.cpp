@@ -12,6 +12,7 @@
 
 #include "commands.hpp"
 #include "common.hpp"
+#include "drivepop/analysis/study/study.hpp"
 #include "drivepop/analysis/sweep/simulate.hpp"
 #include "drivepop/population/tables.hpp"
 
@@ -101,7 +102,7 @@ void add_simulate(CLI::App& root) {
     const std::vector<engine::Driver> drivers = thesis
                                                     ? population::carson1975_phase2_drivers()
                                                     : population::read_driver_csv(o->drivers_csv);
-    analysis::check_time_step(cfg, drivers);
+    analysis::study::check_time_step(cfg, drivers);
     const double steps = (cfg.simulation.warmup_s + cfg.simulation.duration_s) /
                          cfg.simulation.dt_s * static_cast<double>(cfg.replicates);
     const double bytes =

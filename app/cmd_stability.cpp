@@ -12,7 +12,7 @@
 #include "common.hpp"
 #include "drivepop/analysis/io/results.hpp"
 #include "drivepop/analysis/stability/stability.hpp"
-#include "drivepop/analysis/sweep/sweep.hpp"
+#include "drivepop/analysis/study/study.hpp"
 
 namespace drivepop::app {
 
@@ -55,7 +55,7 @@ analysis::stability::BoundaryOptions boundary_options(const StabilityCliOptions&
 }
 
 void print_summary(const analysis::stability::StabilityMap& map,
-                   const std::vector<analysis::SweepVariant>& variants,
+                   const std::vector<analysis::study::Variant>& variants,
                    const analysis::stability::Boundary* b) {
   std::printf("%-40s | %8s | %8s | %s\n", "variant", "stable", "cycling", "median GM dB / PM deg");
   for (std::size_t v = 0; v < map.variants; ++v) {
@@ -94,6 +94,106 @@ void print_summary(const analysis::stability::StabilityMap& map,
   }
 }
 
+// The option checks of --populations and --boundary against the study, before any work; the
+// boundary's options when --boundary is given.
+std::optional<analysis::stability::BoundaryOptions> check_options(const StabilityCliOptions& o,
+                                                                  const analysis::study::Study& s) {
+  if (o.populations > 0 && o.boundary.empty())
+    throw std::invalid_argument("--populations needs --boundary KEY");
+  if (o.populations == 1)
+    throw std::invalid_argument("--populations = 1 violates: >= 2 (an interval needs several)");
+  if (o.populations > 0 && s.config.population.source != "fit")
+    throw std::invalid_argument(
+        "--populations needs population.source = \"fit\" (the model is refitted to "
+        "resamples of the subjects); the study has \"" +
+        s.config.population.source + "\"");
+  if (o.boundary.empty()) return std::nullopt;
+  analysis::stability::BoundaryOptions b = boundary_options(o, s.config);
+  for (const auto& v : s.variants) analysis::stability::validate_boundary(v.config, b);
+  return b;
+}
+
+using Clock = std::chrono::steady_clock;
+
+// What `drivepop stability` computes, with the times of its stages: t[0] before the drivers are
+// drawn, t[1] after their adaptation, t[2] after the map, t[3] after the boundary.
+struct StabilityRun {
+  analysis::stability::StabilityMap map;
+  std::optional<analysis::stability::Boundary> boundary;
+  Clock::time_point t[4];
+};
+
+// The map of the study and, with boundary options, its boundary (and the refitted populations'
+// intervals with --populations).
+void run_stability(const StabilityCliOptions& o, const analysis::study::Study& s,
+                   const std::optional<analysis::stability::BoundaryOptions>& bopt,
+                   StabilityRun& run) {
+  std::vector<analysis::Config> configs;
+  configs.reserve(s.variants.size());
+  for (const auto& v : s.variants) configs.push_back(v.config);
+  const analysis::stability::StudyPairs pairs = analysis::stability::study_pairs(s);
+  run.t[1] = Clock::now();
+  run.map = analysis::stability::analyse(pairs.vehicles, pairs.drivers);
+  run.t[2] = Clock::now();
+  if (bopt) run.boundary = analysis::stability::stability_boundary(configs, pairs.drivers, *bopt);
+  if (run.boundary && o.populations > 0)
+    analysis::stability::add_population_uncertainty(*run.boundary, s.config, configs,
+                                                    o.populations);
+  run.t[3] = Clock::now();
+}
+
+// /drivers, /variants and /stability, written atomically.
+void write_stability(const std::string& out, const analysis::study::Study& s,
+                     const StabilityRun& run, const std::string& command) {
+  analysis::ResultsHeader header;
+  header.seed = s.config.seed;
+  header.config_text = analysis::to_toml(s.config);
+  header.command = command;
+  analysis::ResultsWriter w(out, header, analysis::ResultsWriter::Mode::atomic);
+  w.write_drivers(s.drivers);
+  w.write_variants(analysis::study::variants_table(s.config, s.variants));
+  analysis::h5::Group file_root = w.file().root();
+  analysis::stability::write(file_root, run.map, run.boundary ? &*run.boundary : nullptr);
+  w.finish();
+}
+
+void run_stability_command(const StabilityCliOptions& o, const CLI::App* sub) {
+  const auto gc = thread_limit(o.threads);
+  const bool default_study = o.config_toml.empty();
+  analysis::Config cfg =
+      default_study ? analysis::study::default_config() : analysis::load_config(o.config_toml);
+  if (o.seed) cfg.seed = *o.seed, analysis::set_override_origin(cfg, "seed", "--seed");
+  if (o.n) cfg.population.n = *o.n, analysis::set_override_origin(cfg, "population.n", "--n");
+  std::optional<analysis::stability::BoundaryOptions> bopt;
+  StabilityRun run;
+  analysis::study::ResolveOptions ro;
+  ro.time_step = false;  // nothing is simulated
+  ro.before_drivers = [&](const analysis::study::Study& s) {
+    check_output_path("--out", o.out, {o.config_toml, s.population_file}, o.force);
+    for (const auto& w : analysis::config_warnings(s.config))
+      std::fprintf(stderr, "%s\n", w.c_str());
+    bopt = check_options(o, s);
+    run.t[0] = Clock::now();
+  };
+  const std::string base_dir =
+      default_study ? "" : std::filesystem::path(o.config_toml).parent_path().string();
+  const analysis::study::Study s = analysis::study::resolve_study(std::move(cfg), base_dir, ro);
+  run_stability(o, s, bopt, run);
+  write_stability(o.out, s, run, command_line(sub));
+  print_summary(run.map, s.variants, run.boundary ? &*run.boundary : nullptr);
+  const auto secs = [&](int a, int b) {
+    return std::chrono::duration<double>(run.t[b] - run.t[a]).count();
+  };
+  char boundary_time[64] = "";
+  if (run.boundary)
+    std::snprintf(boundary_time, sizeof boundary_time, ", boundary in %.2f s", secs(2, 3));
+  std::printf(
+      "%zu variants x %zu drivers = %zu pairs: margins and limit cycles in %.2f s%s "
+      "(drivers and adaptation %.2f s); wrote %s\n",
+      run.map.variants, run.map.drivers, run.map.pairs.size(), secs(1, 2), boundary_time,
+      secs(0, 1), o.out.c_str());
+}
+
 }  // namespace
 
 void add_stability(CLI::App& root) {
@@ -127,80 +227,7 @@ void add_stability(CLI::App& root) {
                   "With --boundary: P >= 2 refits of the population model to bootstrap "
                   "resamples of the subjects, each with its own drivers; adds intervals over "
                   "the model's uncertainty and the drivers (population.source = \"fit\")");
-  sub->callback([o, sub] {
-    const auto gc = thread_limit(o->threads);
-    const bool default_study = o->config_toml.empty();
-    analysis::Config cfg =
-        default_study ? analysis::default_study_config() : analysis::load_config(o->config_toml);
-    if (o->seed) cfg.seed = *o->seed, analysis::set_override_origin(cfg, "seed", "--seed");
-    if (o->n) cfg.population.n = *o->n, analysis::set_override_origin(cfg, "population.n", "--n");
-    std::vector<analysis::SweepVariant> variant_list;
-    try {
-      variant_list = analysis::expand_variants(cfg);
-    } catch (const std::invalid_argument& e) {
-      throw std::invalid_argument(analysis::locate(cfg, e.what()));
-    }
-    const std::string base_dir =
-        default_study ? "" : std::filesystem::path(o->config_toml).parent_path().string();
-    const std::string population_file =
-        cfg.population.source == "file"
-            ? (std::filesystem::path(base_dir) / cfg.population.file).string()
-            : std::string();
-    check_output_path("--out", o->out, {o->config_toml, population_file}, o->force);
-    for (const auto& w : analysis::config_warnings(cfg)) std::fprintf(stderr, "%s\n", w.c_str());
-    std::optional<analysis::stability::BoundaryOptions> bopt;
-    if (o->populations > 0 && o->boundary.empty())
-      throw std::invalid_argument("--populations needs --boundary KEY");
-    if (o->populations == 1)
-      throw std::invalid_argument("--populations = 1 violates: >= 2 (an interval needs several)");
-    if (o->populations > 0 && cfg.population.source != "fit")
-      throw std::invalid_argument(
-          "--populations needs population.source = \"fit\" (the model is refitted to "
-          "resamples of the subjects); the study has \"" +
-          cfg.population.source + "\"");
-    if (!o->boundary.empty()) {
-      bopt = boundary_options(*o, cfg);
-      for (const auto& v : variant_list) analysis::stability::validate_boundary(v.config, *bopt);
-    }
-
-    const auto t0 = std::chrono::steady_clock::now();
-    const std::vector<engine::Driver> drivers = analysis::study_drivers(cfg, base_dir);
-    std::vector<analysis::Config> configs;
-    configs.reserve(variant_list.size());
-    for (const auto& v : variant_list) configs.push_back(v.config);
-    const analysis::stability::StudyPairs pairs =
-        analysis::stability::study_pairs(cfg, configs, drivers);
-    const auto t1 = std::chrono::steady_clock::now();
-    const analysis::stability::StabilityMap map =
-        analysis::stability::analyse(pairs.vehicles, pairs.drivers);
-    const auto t2 = std::chrono::steady_clock::now();
-    std::optional<analysis::stability::Boundary> boundary;
-    if (bopt) boundary = analysis::stability::stability_boundary(configs, pairs.drivers, *bopt);
-    if (boundary && o->populations > 0)
-      analysis::stability::add_population_uncertainty(*boundary, cfg, configs, o->populations);
-    const auto t3 = std::chrono::steady_clock::now();
-
-    analysis::ResultsHeader header;
-    header.seed = cfg.seed;
-    header.config_text = analysis::to_toml(cfg);
-    header.command = command_line(sub);
-    analysis::ResultsWriter w(o->out, header, analysis::ResultsWriter::Mode::atomic);
-    w.write_drivers(drivers);
-    w.write_variants(analysis::variants_table(cfg, variant_list));
-    analysis::h5::Group file_root = w.file().root();
-    analysis::stability::write(file_root, map, boundary ? &*boundary : nullptr);
-    w.finish();
-    print_summary(map, variant_list, boundary ? &*boundary : nullptr);
-    const auto secs = [](auto a, auto b) { return std::chrono::duration<double>(b - a).count(); };
-    char boundary_time[64] = "";
-    if (boundary)
-      std::snprintf(boundary_time, sizeof boundary_time, ", boundary in %.2f s", secs(t2, t3));
-    std::printf(
-        "%zu variants x %zu drivers = %zu pairs: margins and limit cycles in %.2f s%s "
-        "(drivers and adaptation %.2f s); wrote %s\n",
-        map.variants, map.drivers, map.pairs.size(), secs(t1, t2), boundary_time, secs(t0, t1),
-        o->out.c_str());
-  });
+  sub->callback([o, sub] { run_stability_command(*o, sub); });
 }
 
 }  // namespace drivepop::app

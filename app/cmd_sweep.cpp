@@ -24,7 +24,7 @@
 #include "common.hpp"
 #include "drivepop/analysis/distributed/mpi_comm.hpp"
 #include "drivepop/analysis/stability/stability.hpp"
-#include "drivepop/analysis/sweep/adaptation.hpp"
+#include "drivepop/analysis/study/study.hpp"
 #include "drivepop/analysis/sweep/progress.hpp"
 #include "drivepop/analysis/sweep/sweep.hpp"
 #include "drivepop/analysis/sweep/writer.hpp"
@@ -136,61 +136,58 @@ void install_stop_handlers() {
   ::sigaction(SIGTERM, &sa, nullptr);
 }
 
-// The study as resolved from the configuration and the options, before any driver is drawn.
-struct Study {
-  analysis::Config cfg;
-  std::vector<analysis::SweepVariant> variants;
-  std::string base_dir;         // relative paths in the configuration are relative to it
-  std::string population_file;  // resolved, or empty
-  bool default_study = false;
-};
-
-Study resolve_study(const SweepCliOptions& o) {
-  Study s;
-  s.default_study = o.config_toml.empty();
-  s.cfg = s.default_study ? analysis::default_study_config() : analysis::load_config(o.config_toml);
-  apply_overrides(o, s.cfg);
-  // Every error names its origin (file:line, or the option): analysis::validate, and
-  // analysis::locate for the sweep's own checks.
-  try {
-    s.variants = analysis::expand_variants(s.cfg);
-  } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument(analysis::locate(s.cfg, e.what()));
-  }
-  s.base_dir = s.default_study ? "" : std::filesystem::path(o.config_toml).parent_path().string();
-  if (s.cfg.population.source == "file")
-    s.population_file = (std::filesystem::path(s.base_dir) / s.cfg.population.file).string();
-  return s;
+// The configuration of the study: the file's (or the default study's) with the options applied.
+analysis::Config study_config(const SweepCliOptions& o) {
+  analysis::Config cfg = o.config_toml.empty() ? analysis::study::default_config()
+                                               : analysis::load_config(o.config_toml);
+  apply_overrides(o, cfg);
+  return cfg;
 }
 
 // Size pre-flight. Per run: the measures and linear stability rows (about 40 doubles) on disk,
 // a few doubles in memory; the drivers themselves in memory.
-void check_study_size(const Study& s, double n_drivers, const std::string& out) {
+void check_study_size(const analysis::study::Study& s, double n_drivers, const std::string& out) {
   const double runs =
-      static_cast<double>(s.variants.size()) * n_drivers * static_cast<double>(s.cfg.replicates);
+      static_cast<double>(s.variants.size()) * n_drivers * static_cast<double>(s.config.replicates);
   check_size("sweep: " + std::to_string(s.variants.size()) + " variants x " +
                  std::to_string(static_cast<long long>(n_drivers)) + " drivers x " +
-                 std::to_string(s.cfg.replicates) + " replicates",
+                 std::to_string(s.config.replicates) + " replicates",
              runs * 64.0 + n_drivers * 7.0 * 8.0, runs * 320.0, out);
 }
 
-// dt against the loop's fastest time constant, every variant; at most ~1e5 loops checked
-// (drivers strided evenly when variants x drivers is larger).
-void check_time_steps(const Study& s, const std::vector<engine::Driver>& drivers) {
-  const std::size_t stride = std::max<std::size_t>(1, s.variants.size() * drivers.size() / 100000);
-  std::vector<engine::Driver> checked;
-  for (std::size_t i = 0; i < drivers.size(); i += stride) checked.push_back(drivers[i]);
-  for (const auto& v : s.variants) analysis::check_time_step(v.config, checked);
+// The study, checked before any work: the configuration and its variants, then (before the
+// drivers are drawn) the output paths and the size from population.n, then the drivers, the
+// size with them and the time step.
+analysis::study::Study resolve(const SweepCliOptions& o, bool distributed) {
+  analysis::study::ResolveOptions ro;
+  ro.before_drivers = [&](const analysis::study::Study& s) {
+    // Inputs are never outputs; an existing OUT or OUT.part is the sweep's own rule (--force,
+    // --resume), checked here before the drivers are sampled and again by run_sweep.
+    check_output_path("--out", o.out, {o.config_toml, s.population_file});
+    if (!o.force && !distributed)
+      analysis::check_output(
+          o.out, o.resume ? analysis::StartMode::resume : analysis::StartMode::fresh, false);
+    for (const auto& w : analysis::config_warnings(s.config))
+      std::fprintf(stderr, "%s\n", w.c_str());
+    if (s.config.population.source == "fit")
+      check_study_size(s, static_cast<double>(s.config.population.n), o.out);
+  };
+  ro.with_drivers = [&](const analysis::study::Study& s) {
+    check_study_size(s, static_cast<double>(s.drivers.size()), o.out);
+  };
+  const std::string base_dir =
+      o.config_toml.empty() ? "" : std::filesystem::path(o.config_toml).parent_path().string();
+  return analysis::study::resolve_study(study_config(o), base_dir, ro);
 }
 
 // run_sweep under MPI: an error every rank shares is reported once, by rank 0; an error of one
 // rank alone aborts the job, which would otherwise wait in a collective call.
-analysis::SweepReport run_ranked(const Study& s, const std::vector<engine::Driver>& drivers,
-                                 const std::string& out, const analysis::SweepOptions& so,
+analysis::SweepReport run_ranked(const analysis::study::Study& s, const std::string& out,
+                                 const analysis::SweepOptions& so,
                                  std::unique_ptr<analysis::MpiSession>& mpi) {
   analysis::Comm* comm = so.comm;
   try {
-    return analysis::run_sweep(s.cfg, drivers, out, so);
+    return analysis::run_sweep(s, out, so);
   } catch (const analysis::SweepFileError&) {
     if (!comm) throw;
     // Every rank has the same error (rank 0's, broadcast before any work).
@@ -235,15 +232,11 @@ void report_outcome(const analysis::SweepReport& rep, const std::string& out, do
 // (variant, driver) pair, computed at the finish on the writing rank from the configuration
 // and the drivers alone (so a resumed sweep writes the same bits), exactly as
 // `drivepop stability` computes them. Records the seconds it took.
-std::function<void(analysis::h5::Group&)> stability_writer(const Study& s,
-                                                           const std::vector<engine::Driver>& d,
+std::function<void(analysis::h5::Group&)> stability_writer(const analysis::study::Study& s,
                                                            double& seconds) {
-  return [&s, &d, &seconds](analysis::h5::Group& root) {
+  return [&s, &seconds](analysis::h5::Group& root) {
     const auto t0 = std::chrono::steady_clock::now();
-    std::vector<analysis::Config> configs;
-    configs.reserve(s.variants.size());
-    for (const auto& v : s.variants) configs.push_back(v.config);
-    analysis::stability::write(root, analysis::stability::analyse_study(s.cfg, configs, d));
+    analysis::stability::write(root, analysis::stability::analyse_study(s));
     seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   };
 }
@@ -258,23 +251,12 @@ void run_sweep_command(SweepCliOptions& o, const CLI::App* sub) {
   install_stop_handlers();
   if (o.resume && o.force) throw std::invalid_argument("--resume and --force exclude each other");
 
-  const Study s = resolve_study(o);
-  // Inputs are never outputs; an existing OUT or OUT.part is the sweep's own rule (--force,
-  // --resume), checked here before the drivers are sampled and again by run_sweep.
-  check_output_path("--out", o.out, {o.config_toml, s.population_file});
-  if (!o.force && !comm)
-    analysis::check_output(
-        o.out, o.resume ? analysis::StartMode::resume : analysis::StartMode::fresh, false);
-  for (const auto& w : analysis::config_warnings(s.cfg)) std::fprintf(stderr, "%s\n", w.c_str());
-  if (s.cfg.population.source == "fit")
-    check_study_size(s, static_cast<double>(s.cfg.population.n), o.out);
-  const std::vector<engine::Driver> drivers = analysis::study_drivers(s.cfg, s.base_dir);
-  check_study_size(s, static_cast<double>(drivers.size()), o.out);
-  check_time_steps(s, drivers);
+  const analysis::study::Study s = resolve(o, comm != nullptr);
+  const std::vector<engine::Driver>& drivers = s.drivers;
 
   const bool tty = ::isatty(STDERR_FILENO) == 1;
   const std::size_t total =
-      s.variants.size() * drivers.size() * static_cast<std::size_t>(s.cfg.replicates);
+      s.variants.size() * drivers.size() * static_cast<std::size_t>(s.config.replicates);
   analysis::ProgressReporter progress(std::cerr, tty, total);
   analysis::SweepOptions so;
   so.comm = comm;
@@ -284,18 +266,18 @@ void run_sweep_command(SweepCliOptions& o, const CLI::App* sub) {
   so.resume = o.resume;
   so.force = o.force;
   double stability_s = -1.0;  // stays < 0 without /stability
-  if (o.stability) so.finish_groups = stability_writer(s, drivers, stability_s);
+  if (o.stability) so.finish_groups = stability_writer(s, stability_s);
   if (!o.quiet) {
     std::fprintf(stderr,
                  "drivepop sweep: %s: %zu variants x %zu drivers x %lld replicates = %zu runs, "
                  "adaptation %s, %d threads x %d ranks%s\n",
-                 s.default_study ? "default study" : o.config_toml.c_str(), s.variants.size(),
-                 drivers.size(), static_cast<long long>(s.cfg.replicates), total,
-                 s.cfg.population.adaptation.c_str(), tbb::this_task_arena::max_concurrency(),
+                 o.config_toml.empty() ? "default study" : o.config_toml.c_str(), s.variants.size(),
+                 drivers.size(), static_cast<long long>(s.config.replicates), total,
+                 s.config.population.adaptation.c_str(), tbb::this_task_arena::max_concurrency(),
                  comm ? comm->size() : 1, o.resume ? ", resuming" : "");
     so.progress = [&](std::size_t done, std::size_t) { progress.update(done); };
   }
-  const analysis::SweepReport rep = run_ranked(s, drivers, o.out, so, mpi);
+  const analysis::SweepReport rep = run_ranked(s, o.out, so, mpi);
   if (!o.quiet) progress.finish(rep.runs_done);
   mpi.reset();  // MPI_Finalize before any exit
   if (lead) report_outcome(rep, o.out, stability_s);

@@ -11,11 +11,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include <Eigen/Dense>
-
 #include <toml++/toml.h>
-
-#include "drivepop/engine/stability.hpp"
 
 namespace drivepop::analysis {
 
@@ -826,31 +822,6 @@ std::vector<std::string> config_warnings(const Config& c) {
         break;
       }
   return out;
-}
-
-TimeConstant fastest_time_constant(const Config& c, const std::vector<engine::Driver>& drivers) {
-  const engine::Vehicle v = make_vehicle(c.vehicle);
-  TimeConstant best{std::numeric_limits<double>::infinity(), 0};
-  for (std::size_t i = 0; i < drivers.size(); ++i) {
-    const Eigen::MatrixXd loop =
-        engine::linear_loop_matrix(v, drivers[i].k_y, drivers[i].k_psi, drivers[i].tau);
-    const double fastest = loop.eigenvalues().cwiseAbs().maxCoeff();
-    if (fastest > 0.0 && 1.0 / fastest < best.seconds) best = {1.0 / fastest, i};
-  }
-  return best;
-}
-
-void check_time_step(const Config& c, const std::vector<engine::Driver>& drivers) {
-  if (c.allow_coarse_dt || drivers.empty()) return;
-  const TimeConstant t = fastest_time_constant(c, drivers);
-  if (c.simulation.dt_s <= 0.1 * t.seconds) return;
-  std::ostringstream os;
-  os << origin_of(c, "simulation.dt_s") << ": simulation.dt_s = " << c.simulation.dt_s
-     << " violates dt_s <= T/10 = " << std::setprecision(3) << 0.1 * t.seconds
-     << " s, T = " << t.seconds << " s being the loop's fastest time constant (driver "
-     << t.driver + 1 << " on vehicle.model = \"" << to_string(c.vehicle.model)
-     << "\"); set simulation.allow_coarse_dt = true to run anyway";
-  throw std::invalid_argument(os.str());
 }
 
 std::string to_toml(const Config& c) {

@@ -9,7 +9,7 @@
 #include <sstream>
 
 #include "drivepop/analysis/stability/stability.hpp"
-#include "drivepop/analysis/sweep/sweep.hpp"
+#include "drivepop/analysis/study/study.hpp"
 #include "drivepop/engine/parallel.hpp"
 #include "drivepop/engine/rng.hpp"
 #include "drivepop/engine/stability.hpp"
@@ -187,9 +187,9 @@ std::vector<std::vector<engine::Driver>> refitted_populations(const Config& cfg,
                                 " violates: needs population.source = \"fit\" (the model is "
                                 "refitted to resamples of the subjects; this study has \"" +
                                 cfg.population.source + "\")");
-  population::SampleOptions so = study_sample_options(cfg);
+  population::SampleOptions so = study::sample_options(cfg);
   so.populations = populations;
-  population::SampleResult r = population::sample_population(study_population_model(cfg), so);
+  population::SampleResult r = population::sample_population(study::population_model(cfg), so);
   if (r.report.unresolved > 0)
     throw std::runtime_error("--populations: " + std::to_string(r.report.unresolved) +
                              " drivers could not be drawn");

@@ -5,7 +5,7 @@
 
 #include <cmath>
 
-#include "drivepop/analysis/sweep/adaptation.hpp"
+#include "drivepop/analysis/study/adaptation.hpp"
 #include "drivepop/engine/describing_function.hpp"
 #include "drivepop/engine/parallel.hpp"
 #include "drivepop/engine/stability.hpp"
@@ -64,31 +64,50 @@ StabilityMap analyse(const std::vector<engine::Vehicle>& vehicles,
   return map;
 }
 
-StudyPairs study_pairs(const Config& cfg, const std::vector<Config>& variant_configs,
-                       const std::vector<engine::Driver>& drivers) {
+namespace {
+
+// The drivers of every variant vehicle, adapted by the rule from the reference vehicle.
+StudyPairs adapted_pairs(const Config& cfg, std::vector<engine::Vehicle> vehicles,
+                         const std::vector<engine::Driver>& drivers) {
   StudyPairs out;
-  const AdaptationRule rule = parse_adaptation(cfg.population.adaptation);
+  const study::AdaptationRule rule = study::parse_adaptation(cfg.population.adaptation);
   const engine::Vehicle reference = make_vehicle(cfg.vehicle);
-  std::vector<double> characteristic(drivers.size(), kNaN);
-  if (rule != AdaptationRule::kFixed)
-    engine::parallel_loop(std::size_t{0}, drivers.size(), [&](std::size_t n) {
-      characteristic[n] = adaptation_characteristic(rule, reference, drivers[n]);
-    });
-  for (const Config& c : variant_configs) {
-    out.vehicles.push_back(make_vehicle(c.vehicle));
+  const std::vector<double> characteristic =
+      study::reference_characteristics(rule, reference, drivers);
+  out.vehicles = std::move(vehicles);
+  for (const engine::Vehicle& v : out.vehicles) {
     std::vector<engine::Driver> list(drivers.size());
-    const engine::Vehicle& v = out.vehicles.back();
     engine::parallel_loop(std::size_t{0}, drivers.size(), [&](std::size_t n) {
-      list[n] = adapt_driver(rule, reference, v, drivers[n], characteristic[n]).driver;
+      list[n] = study::adapt_driver(rule, reference, v, drivers[n], characteristic[n]).driver;
     });
     out.drivers.push_back(std::move(list));
   }
   return out;
 }
 
+}  // namespace
+
+StudyPairs study_pairs(const Config& cfg, const std::vector<Config>& variant_configs,
+                       const std::vector<engine::Driver>& drivers) {
+  std::vector<engine::Vehicle> vehicles;
+  for (const Config& c : variant_configs) vehicles.push_back(make_vehicle(c.vehicle));
+  return adapted_pairs(cfg, std::move(vehicles), drivers);
+}
+
+StudyPairs study_pairs(const study::Study& s) {
+  std::vector<engine::Vehicle> vehicles;
+  for (const study::Variant& v : s.variants) vehicles.push_back(v.vehicle);
+  return adapted_pairs(s.config, std::move(vehicles), s.drivers);
+}
+
 StabilityMap analyse_study(const Config& cfg, const std::vector<Config>& variant_configs,
                            const std::vector<engine::Driver>& drivers) {
   const StudyPairs pairs = study_pairs(cfg, variant_configs, drivers);
+  return analyse(pairs.vehicles, pairs.drivers);
+}
+
+StabilityMap analyse_study(const study::Study& s) {
+  const StudyPairs pairs = study_pairs(s);
   return analyse(pairs.vehicles, pairs.drivers);
 }
 

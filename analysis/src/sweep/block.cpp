@@ -4,28 +4,23 @@
 #include <cmath>
 #include <limits>
 
-#include "drivepop/analysis/sweep/sweep.hpp"
 #include "drivepop/engine/closed_loop.hpp"
 #include "drivepop/engine/parallel.hpp"
 #include "drivepop/engine/stability.hpp"
 
 namespace drivepop::analysis {
 
-SweepContext make_context(const Config& cfg, const std::vector<SweepVariant>& variants,
+SweepContext make_context(const Config& cfg, const std::vector<study::Variant>& variants,
                           const std::vector<engine::Driver>& drivers,
                           const engine::Kernel* kernel) {
   SweepContext c;
   c.seed = cfg.seed;
-  c.rule = parse_adaptation(cfg.population.adaptation);
+  c.rule = study::parse_adaptation(cfg.population.adaptation);
   c.variants = &variants;
   c.drivers = &drivers;
   c.reference.emplace(make_vehicle(cfg.vehicle));
   for (const auto& v : variants) c.vehicles.push_back(make_vehicle(v.config.vehicle));
-  c.characteristic.assign(drivers.size(), std::numeric_limits<double>::quiet_NaN());
-  if (c.rule != AdaptationRule::kFixed)
-    engine::parallel_loop(std::size_t{0}, drivers.size(), [&](std::size_t i) {
-      c.characteristic[i] = adaptation_characteristic(c.rule, *c.reference, drivers[i]);
-    });
+  c.characteristic = study::reference_characteristics(c.rule, *c.reference, drivers);
   c.kernel = kernel ? kernel : &engine::default_kernel();
   return c;
 }
@@ -58,8 +53,8 @@ BlockResult run_block(const SweepContext& ctx, const BlockSpan& span, std::size_
   std::vector<engine::RunKey> keys(nd * R);
   engine::parallel_loop(std::size_t{0}, nd, [&](std::size_t j) {
     const std::size_t n = span.driver_begin + j;
-    const Adapted a = adapt_driver(ctx.rule, *ctx.reference, ctx.vehicles[v], (*ctx.drivers)[n],
-                                   ctx.characteristic[n]);
+    const study::Adapted a = study::adapt_driver(ctx.rule, *ctx.reference, ctx.vehicles[v],
+                                                 (*ctx.drivers)[n], ctx.characteristic[n]);
     const engine::LinearStability s = engine::linear_stability(ctx.vehicles[v], a.driver);
     b.linear[j] = {s.max_real, s.damping, s.freq_rad_per_s};
     b.gain_factor[j] = a.gain_factor;

@@ -6,9 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <filesystem>
 #include <memory>
-#include <set>
 #include <sstream>
 #include <stdexcept>
 
@@ -24,9 +22,6 @@
 #include "drivepop/engine/closed_loop.hpp"
 #include "drivepop/engine/parallel.hpp"
 #include "drivepop/engine/stability.hpp"
-#include "drivepop/population/model.hpp"
-#include "drivepop/population/sampler.hpp"
-#include "drivepop/population/tables.hpp"
 
 namespace drivepop::analysis {
 namespace {
@@ -49,161 +44,6 @@ std::string num(double v) {
   return buf;
 }
 
-std::string short_name(const std::string& key) {
-  return key.rfind("vehicle.", 0) == 0 ? key.substr(8) : key;
-}
-
-bool starts_with(const std::string& s, std::string_view p) {
-  return s.rfind(p, 0) == 0;
-}
-
-// Which gust kind an axis of the gust section acts in ("" for any).
-std::string_view gust_kind_of(const std::string& key) {
-  if (starts_with(key, "gust.ms_") || key == "gust.corner_rad_per_s" || key == "gust.damping")
-    return "noise";
-  if (starts_with(key, "gust.step_")) return "step";
-  if (starts_with(key, "gust.sine_")) return "sine";
-  return "";
-}
-
-}  // namespace
-
-void validate_sweep(const Config& base) {
-  validate(base);  // includes sweep.combine and the zipped axes' lengths
-  (void)parse_adaptation(base.population.adaptation);
-  const std::vector<std::string> vkeys = vehicle_keys(base.vehicle.model);
-  const std::vector<std::string> all = numeric_keys();
-  std::set<std::string> seen;
-  for (const auto& a : base.sweep_axes) {
-    const std::string where = "sweep.axis '" + a.parameter + "' violates: ";
-    if (std::find(all.begin(), all.end(), a.parameter) == all.end())
-      throw std::invalid_argument(where + "not a numeric configuration key");
-    if (!seen.insert(a.parameter).second)
-      throw std::invalid_argument(where + "the key is swept by two axes");
-    if (a.values.empty()) throw std::invalid_argument(where + "no values");
-    for (double v : a.values)
-      if (!std::isfinite(v))
-        throw std::invalid_argument(where + "value " + num(v) + " is not finite");
-    if (starts_with(a.parameter, "vehicle.") &&
-        std::find(vkeys.begin(), vkeys.end(), a.parameter) == vkeys.end()) {
-      std::string keys;
-      for (const auto& k : vkeys) keys += (keys.empty() ? "" : ", ") + k;
-      throw std::invalid_argument(where + "not a parameter of vehicle.model = \"" +
-                                  std::string(to_string(base.vehicle.model)) +
-                                  "\" (its keys: " + keys + ")");
-    }
-    const std::string_view kind = gust_kind_of(a.parameter);
-    if (!kind.empty() && kind != engine::to_string(base.environment.gust.kind))
-      throw std::invalid_argument(where + "acts only with gust.kind = \"" + std::string(kind) +
-                                  "\" (the configuration has \"" +
-                                  engine::to_string(base.environment.gust.kind) + "\")");
-    if (starts_with(a.parameter, "gust.") && !key_is_active(base, a.parameter))
-      throw std::invalid_argument(where + inactive_rule(base, a.parameter));
-  }
-}
-
-std::vector<SweepVariant> expand_variants(const Config& base) {
-  validate_sweep(base);
-  const auto& axes = base.sweep_axes;
-  std::size_t count = 1;
-  if (axes.empty())
-    count = 1;
-  else if (base.sweep_combine == "zip")
-    count = axes.front().values.size();
-  else
-    for (const auto& a : axes) count *= a.values.size();
-  std::vector<SweepVariant> out;
-  out.reserve(count);
-  for (std::size_t i = 0; i < count; ++i) {
-    SweepVariant v;
-    v.config = base;
-    std::size_t rest = i;
-    v.values.resize(axes.size());
-    for (std::size_t k = axes.size(); k-- > 0;) {  // last axis fastest
-      const auto& vals = axes[k].values;
-      if (base.sweep_combine == "zip") {
-        v.values[k] = vals[i];
-      } else {
-        v.values[k] = vals[rest % vals.size()];
-        rest /= vals.size();
-      }
-    }
-    std::string desc;
-    for (std::size_t k = 0; k < axes.size(); ++k) {
-      set_numeric(v.config, axes[k].parameter, v.values[k]);
-      v.label += (k ? " " : "") + short_name(axes[k].parameter) + "=" + num(v.values[k]);
-      desc += (k ? ", " : "") + axes[k].parameter + " = " + num(v.values[k]);
-    }
-    if (axes.empty()) v.label = "base";
-    try {
-      validate(v.config);
-    } catch (const std::invalid_argument& e) {
-      throw std::invalid_argument("sweep variant " + std::to_string(i) + " (" + desc +
-                                  "): " + e.what());
-    }
-    out.push_back(std::move(v));
-  }
-  return out;
-}
-
-Variants variants_table(const Config& base, const std::vector<SweepVariant>& variants) {
-  Variants t;
-  for (std::size_t k = 0; k < base.sweep_axes.size(); ++k) {
-    VariantParameter p{base.sweep_axes[k].parameter,
-                       {},
-                       std::string(numeric_key_units(base.sweep_axes[k].parameter))};
-    for (const auto& v : variants) p.values.push_back(v.values[k]);
-    t.parameters.push_back(std::move(p));
-  }
-  for (const auto& v : variants) t.labels.push_back(v.label);
-  return t;
-}
-
-std::vector<engine::Driver> study_drivers(const Config& cfg, const std::string& base_dir) {
-  if (cfg.population.source == "file") {
-    std::filesystem::path p(cfg.population.file);
-    if (p.is_relative() && !base_dir.empty()) p = std::filesystem::path(base_dir) / p;
-    return population::read_driver_csv(p.string());
-  }
-  if (cfg.population.source != "fit")
-    throw std::invalid_argument("population.source = \"" + cfg.population.source +
-                                "\" violates one of \"fit\" \"file\"");
-  return population::sample_drivers(study_population_model(cfg), study_sample_options(cfg));
-}
-
-population::PopulationModel study_population_model(const Config& cfg) {
-  population::FitOptions fo;
-  fo.seed = cfg.seed;
-  fo.bootstrap_resamples = 0;
-  return population::fit_population(population::carson1975_subjects(), fo);
-}
-
-population::SampleOptions study_sample_options(const Config& cfg) {
-  population::SampleOptions so;
-  so.n = static_cast<std::size_t>(cfg.population.n);
-  so.seed = cfg.seed;
-  so.method = population::sample_method_from_name(cfg.population.method);
-  return so;
-}
-
-Config default_study_config() {
-  Config c;
-  c.seed = 1;
-  c.population.source = "fit";
-  c.population.n = 1000;
-  c.population.method = "mc";
-  c.population.adaptation = "fixed";
-  const double u = c.vehicle.speed_ft_per_s, g = c.vehicle.carson.gain_scale;
-  SweepAxis speed{"vehicle.speed_ft_per_s", {}}, gain{"vehicle.gain_scale", {}};
-  for (double f : {0.5, 0.75, 1.0, 1.25, 1.5}) speed.values.push_back(f * u);
-  for (double f : {0.5, 1.0, 1.5, 2.0, 2.5}) gain.values.push_back(f * g);
-  c.sweep_axes = {speed, gain};
-  c.sweep_combine = "factorial";
-  return c;
-}
-
-namespace {
-
 void validate_drivers(const std::vector<engine::Driver>& drivers) {
   if (drivers.empty()) throw std::invalid_argument("sweep: no drivers");
   for (std::size_t i = 0; i < drivers.size(); ++i) {
@@ -215,7 +55,7 @@ void validate_drivers(const std::vector<engine::Driver>& drivers) {
   }
 }
 
-SweepPlan plan_of(const Config& cfg, const std::vector<SweepVariant>& variants, std::size_t N,
+SweepPlan plan_of(const Config& cfg, const std::vector<study::Variant>& variants, std::size_t N,
                   std::size_t block_drivers) {
   std::int64_t max_steps = 1;
   for (const auto& v : variants)
@@ -396,12 +236,12 @@ Prepared prepare(const Config& cfg, const std::vector<engine::Driver>& drivers,
   return p;
 }
 
-}  // namespace
-
-SweepReport run_sweep(const Config& cfg, const std::vector<engine::Driver>& drivers,
-                      const std::string& path, const SweepOptions& opt) {
+// The sweep of cfg's variants (already expanded and checked) over drivers.
+SweepReport run_variants(const Config& cfg, std::vector<study::Variant> variants,
+                         const std::vector<engine::Driver>& drivers, const std::string& path,
+                         const SweepOptions& opt) {
   SweepReport rep;
-  rep.variant_list = expand_variants(cfg);
+  rep.variant_list = std::move(variants);
   validate_drivers(drivers);
   Comm& comm = opt.comm ? *opt.comm : serial_comm();
   rep.rank = comm.rank();
@@ -448,6 +288,17 @@ SweepReport run_sweep(const Config& cfg, const std::vector<engine::Driver>& driv
   comm.barrier();
   rep.complete = true;
   return rep;
+}
+
+}  // namespace
+
+SweepReport run_sweep(const Config& cfg, const std::vector<engine::Driver>& drivers,
+                      const std::string& path, const SweepOptions& opt) {
+  return run_variants(cfg, study::expand_variants(cfg), drivers, path, opt);
+}
+
+SweepReport run_sweep(const study::Study& s, const std::string& path, const SweepOptions& opt) {
+  return run_variants(s.config, s.variants, s.drivers, path, opt);
 }
 
 std::string format_stability_map(const SweepReport& rep) {

@@ -15,7 +15,7 @@ namespace fs = std::filesystem;
 constexpr std::size_t kCountRowsPerRead = 1 << 14;  // block_counts rows per read
 constexpr std::size_t kSdlpCellsPerRead = 1 << 16;  // /runs cells per read of a pass
 
-void write_adaptation_group(h5::Group& root, AdaptationRule rule,
+void write_adaptation_group(h5::Group& root, study::AdaptationRule rule,
                             const std::vector<double>& characteristic, std::size_t V,
                             std::size_t N) {
   h5::Group ag = root.create_group("adaptation");
@@ -26,7 +26,7 @@ void write_adaptation_group(h5::Group& root, AdaptationRule rule,
                    "reference (un-swept) vehicle; adapted = 0: the rule could not be met and "
                    "the sampled gains were used (docs/sweeps.md)");
   ag.write("reference_characteristic", std::span<const double>(characteristic), {}, "rad/s")
-      .set_attribute("description", rule == AdaptationRule::kCrossover
+      .set_attribute("description", rule == study::AdaptationRule::kCrossover
                                         ? "gain crossover frequency of the driver's loop"
                                         : "natural frequency of the least damped mode");
   // Written block by block during the sweep: fixed storage, like /runs.
@@ -34,7 +34,7 @@ void write_adaptation_group(h5::Group& root, AdaptationRule rule,
   (void)ag.create_fixed_dataset<std::uint8_t>("adapted", {V, N}, {}, std::uint8_t{0});
 }
 
-void write_variants_attributes(h5::Group& root, const Config& cfg, AdaptationRule rule) {
+void write_variants_attributes(h5::Group& root, const Config& cfg, study::AdaptationRule rule) {
   root.set_attribute("adaptation", to_string(rule));
   root.set_attribute("sweep_combine", cfg.sweep_combine);
   h5::Group vg = root.open_group("variants");
@@ -164,7 +164,7 @@ void remove_leftovers(const std::string& path) {
 }
 
 void SweepWriter::create(const std::string& path, const ResultsHeader& header, const Config& cfg,
-                         const std::vector<SweepVariant>& variants, const SweepContext& ctx,
+                         const std::vector<study::Variant>& variants, const SweepContext& ctx,
                          const SweepPlan& plan, const CheckpointIdentity& id) {
   try {
     SweepWriter w(path, header, cfg, variants, ctx, plan, id);
@@ -182,7 +182,7 @@ void SweepWriter::create(const std::string& path, const ResultsHeader& header, c
 }
 
 SweepWriter::SweepWriter(const std::string& path, const ResultsHeader& header, const Config& cfg,
-                         const std::vector<SweepVariant>& variants, const SweepContext& ctx,
+                         const std::vector<study::Variant>& variants, const SweepContext& ctx,
                          const SweepPlan& plan, const CheckpointIdentity& id)
     : w_(path, header, ResultsWriter::Mode::checkpointed, creating_path(path)), plan_(plan) {
   h5::Group root = w_.file().root();
@@ -190,10 +190,10 @@ SweepWriter::SweepWriter(const std::string& path, const ResultsHeader& header, c
   w_.write_variants(variants_table(cfg, variants));
   write_variants_attributes(root, cfg, ctx.rule);
   w_.create_runs(plan.variants, plan.drivers, plan.replicates, plan.block_drivers);
-  if (ctx.rule != AdaptationRule::kFixed)
+  if (ctx.rule != study::AdaptationRule::kFixed)
     write_adaptation_group(root, ctx.rule, ctx.characteristic, plan.variants, plan.drivers);
   cp_.emplace(Checkpoint::create(w_.file(), id, VariantCounts::kFields));
-  if (ctx.rule != AdaptationRule::kFixed) {
+  if (ctx.rule != study::AdaptationRule::kFixed) {
     factor_set_ = root.open_dataset("adaptation/gain_factor");
     adapted_set_ = root.open_dataset("adaptation/adapted");
   }
@@ -268,7 +268,7 @@ namespace {
 // per-variant summaries.
 FinishedSweep summarize_part(const std::string& path, const SweepPlan& plan,
                              const CheckpointIdentity& id,
-                             const std::vector<SweepVariant>& variants) {
+                             const std::vector<study::Variant>& variants) {
   const std::string part = part_path(path);
   const h5::File file = h5::File::open(part);
   const Checkpoint cp = Checkpoint::open(file);
@@ -296,7 +296,8 @@ FinishedSweep summarize_part(const std::string& path, const SweepPlan& plan,
 }  // namespace
 
 FinishedSweep finish_sweep(const std::string& path, const SweepPlan& plan,
-                           const CheckpointIdentity& id, const std::vector<SweepVariant>& variants,
+                           const CheckpointIdentity& id,
+                           const std::vector<study::Variant>& variants,
                            const std::function<void(h5::Group&)>& extra_groups) {
   FinishedSweep out = summarize_part(path, plan, id, variants);
   const std::string copy = finishing_path(path);

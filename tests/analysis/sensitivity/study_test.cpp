@@ -14,7 +14,7 @@
 #include <tbb/global_control.h>
 
 #include "drivepop/analysis/io/h5.hpp"
-#include "drivepop/analysis/sweep/sweep.hpp"
+#include "drivepop/analysis/study/study.hpp"
 
 using namespace drivepop::analysis;
 using namespace drivepop::analysis::sensitivity;
@@ -39,7 +39,7 @@ Config small_study(const std::string& outputs, double target = 1e-6, int max_run
 
 const drivepop::population::PopulationModel& model() {
   static const auto m =
-      drivepop::analysis::study_population_model(parse_config("seed = 5\n", "seed.toml"));
+      drivepop::analysis::study::population_model(parse_config("seed = 5\n", "seed.toml"));
   return m;
 }
 

@@ -15,7 +15,7 @@
 #include <filesystem>
 #include <random>
 
-#include "drivepop/analysis/sweep/sweep.hpp"
+#include "drivepop/analysis/study/study.hpp"
 #include "drivepop/engine/closed_loop.hpp"
 #include "drivepop/engine/stability.hpp"
 #include "drivepop/engine/stepper.hpp"
@@ -244,7 +244,7 @@ TEST(StabilityBoundary, PopulationIntervalsCoverModelUncertaintyAndAreThreadInde
   cfg.seed = 3;
   cfg.population.n = 300;
   const std::vector<Config> configs = {cfg};
-  const std::vector<engine::Driver> drivers = study_drivers(cfg);
+  const std::vector<engine::Driver> drivers = study::make_drivers(cfg);
   BoundaryOptions bo;
   bo.parameter = "vehicle.speed_ft_per_s";
   bo.low = 20;
@@ -367,11 +367,11 @@ TEST(StabilityWrite, LabelledStabilityGroup) {
 // first-harmonic errors of the same pairs are printed beside (docs/stability.md §3,
 // "On a population").
 TEST(StabilityMap, RefinedLimitCyclesOfAPopulationMatchNoiseFreeSimulation) {
-  Config cfg = default_study_config();
+  Config cfg = study::default_config();
   cfg.population.n = 200;
   std::vector<Config> configs;
-  for (const auto& v : expand_variants(cfg)) configs.push_back(v.config);
-  const StudyPairs pairs = study_pairs(cfg, configs, study_drivers(cfg, ""));
+  for (const auto& v : study::expand_variants(cfg)) configs.push_back(v.config);
+  const StudyPairs pairs = study_pairs(cfg, configs, study::make_drivers(cfg, ""));
   std::vector<engine::LoopResponse> responses;
   for (const auto& v : pairs.vehicles) responses.emplace_back(v);
   std::mt19937_64 rng(20261215);

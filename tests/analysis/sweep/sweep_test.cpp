@@ -73,7 +73,7 @@ bool stable_by_eigenvalues(const engine::Vehicle& v, const engine::Driver& d) {
 TEST(SweepVariants, FactorialHasTheLastAxisFastestAndZipPairsValues) {
   analysis::Config c;
   c.sweep_axes = {{"vehicle.speed_ft_per_s", {60.0, 80.0}}, {"vehicle.k1", {1.0, 2.0, 3.0}}};
-  auto v = analysis::expand_variants(c);
+  auto v = analysis::study::expand_variants(c);
   ASSERT_EQ(v.size(), 6u);
   EXPECT_EQ(v[1].values, (std::vector<double>{60.0, 2.0}));
   EXPECT_EQ(v[3].values, (std::vector<double>{80.0, 1.0}));
@@ -84,13 +84,13 @@ TEST(SweepVariants, FactorialHasTheLastAxisFastestAndZipPairsValues) {
   c.sweep_axes = {{"vehicle.speed_ft_per_s", {60.0, 80.0, 100.0}},
                   {"vehicle.gain_scale", {1e-3, 2e-3, 3e-3}}};
   c.sweep_combine = "zip";
-  v = analysis::expand_variants(c);
+  v = analysis::study::expand_variants(c);
   ASSERT_EQ(v.size(), 3u);
   EXPECT_EQ(v[2].values, (std::vector<double>{100.0, 3e-3}));
   EXPECT_EQ(v[2].config.vehicle.carson.gain_scale, 3e-3);
 
   c.sweep_axes.clear();
-  v = analysis::expand_variants(c);
+  v = analysis::study::expand_variants(c);
   ASSERT_EQ(v.size(), 1u);
   EXPECT_EQ(v[0].label, "base");
 }
@@ -98,7 +98,7 @@ TEST(SweepVariants, FactorialHasTheLastAxisFastestAndZipPairsValues) {
 TEST(SweepVariants, BadSweepsAreRefusedByKeyName) {
   auto refused = [](analysis::Config c, const std::string& needle) {
     try {
-      (void)analysis::expand_variants(c);
+      (void)analysis::study::expand_variants(c);
       ADD_FAILURE() << "accepted; expected: " << needle;
     } catch (const std::invalid_argument& e) {
       EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
@@ -142,7 +142,7 @@ class Sweep : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     cfg_ = new analysis::Config(small_study());
-    drivers_ = new std::vector<engine::Driver>(analysis::study_drivers(*cfg_));
+    drivers_ = new std::vector<engine::Driver>(analysis::study::make_drivers(*cfg_));
     path_ = new std::string(temp_path("reference.h5"));
     report_ = new analysis::SweepReport(analysis::run_sweep(*cfg_, *drivers_, *path_));
   }
@@ -397,7 +397,7 @@ TEST(SweepAdaptation, CrossoverRuleIsRecordedAndKeepsTheReferenceVariantUntouche
   c.population.adaptation = "crossover";
   const double g = c.vehicle.carson.gain_scale;
   c.sweep_axes = {{"vehicle.gain_scale", {g, 2.0 * g}}};
-  const auto drivers = analysis::study_drivers(c);
+  const auto drivers = analysis::study::make_drivers(c);
   const std::string p = temp_path("adapted.h5");
   const analysis::SweepReport rep = analysis::run_sweep(c, drivers, p);
   ASSERT_TRUE(rep.complete);

@@ -133,7 +133,7 @@ class SweepWriterCrash : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     cfg_ = new analysis::Config(study());
-    drivers_ = new std::vector<engine::Driver>(analysis::study_drivers(*cfg_));
+    drivers_ = new std::vector<engine::Driver>(analysis::study::make_drivers(*cfg_));
     ref_ = new std::string((temp_dir() / "ref.h5").string());
     fs::remove(*ref_);
     analysis::SweepOptions o;

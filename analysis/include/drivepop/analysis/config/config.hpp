@@ -93,7 +93,7 @@ struct Config {
   std::string sweep_combine = "factorial";  // "factorial" | "zip"
   SensitivityConfig sensitivity;
   // simulation.allow_coarse_dt: run although dt_s exceeds a tenth of the loop's fastest time
-  // constant (check_time_step).
+  // constant (study::check_time_step).
   bool allow_coarse_dt = false;
 
   // Provenance, for messages: where each explicitly given key came from, "<file>:<line>" or a
@@ -145,17 +145,6 @@ std::string inactive_rule(const Config& c, std::string_view key);
 // One line per key given explicitly that does nothing but that a user may reasonably leave in
 // place (population.n / population.method with source = "file"): warned about, not refused.
 std::vector<std::string> config_warnings(const Config& c);
-
-// The loop's fastest time constant, 1 / max |lambda| over the linear loops (vehicle + driver
-// lag) of the given drivers on the configured vehicle, and which driver (index) gives it.
-struct TimeConstant {
-  double seconds;
-  std::size_t driver;
-};
-TimeConstant fastest_time_constant(const Config& c, const std::vector<engine::Driver>& drivers);
-// Refuses (std::invalid_argument naming simulation.dt_s's origin, dt and the time constant)
-// dt_s > T / 10, unless simulation.allow_coarse_dt = true.
-void check_time_step(const Config& c, const std::vector<engine::Driver>& drivers);
 
 engine::Vehicle make_vehicle(const VehicleConfig& v);
 // The numeric keys that parameterise the given vehicle model.

@@ -18,6 +18,7 @@
 
 #include "drivepop/analysis/config/config.hpp"
 #include "drivepop/analysis/io/h5.hpp"
+#include "drivepop/analysis/study/study.hpp"
 #include "drivepop/engine/describing_function.hpp"
 #include "drivepop/engine/driver.hpp"
 #include "drivepop/engine/margins.hpp"
@@ -68,12 +69,15 @@ struct StudyPairs {
 };
 StudyPairs study_pairs(const Config& cfg, const std::vector<Config>& variant_configs,
                        const std::vector<engine::Driver>& drivers);
+// The same for a resolved study: its variants' vehicles and its drivers.
+StudyPairs study_pairs(const study::Study& study);
 
 // The map of a study: study_pairs then analyse. `drivepop stability` and the /stability of a
 // `drivepop sweep` file both come from here, so they are the same bits for the same
 // configuration, seed and drivers.
 StabilityMap analyse_study(const Config& cfg, const std::vector<Config>& variant_configs,
                            const std::vector<engine::Driver>& drivers);
+StabilityMap analyse_study(const study::Study& study);
 
 // ---- stability boundary along one vehicle parameter ----------------------------------------
 

@@ -10,7 +10,8 @@
 
 #include "drivepop/analysis/config/config.hpp"
 #include "drivepop/analysis/io/results.hpp"
-#include "drivepop/analysis/sweep/adaptation.hpp"
+#include "drivepop/analysis/study/adaptation.hpp"
+#include "drivepop/analysis/study/study.hpp"
 #include "drivepop/analysis/sweep/plan.hpp"
 #include "drivepop/analysis/sweep/reduce.hpp"
 #include "drivepop/engine/driver.hpp"
@@ -19,12 +20,10 @@
 
 namespace drivepop::analysis {
 
-struct SweepVariant;
-
 struct SweepContext {
   std::uint64_t seed = 0;
-  AdaptationRule rule = AdaptationRule::kFixed;
-  const std::vector<SweepVariant>* variants = nullptr;
+  study::AdaptationRule rule = study::AdaptationRule::kFixed;
+  const std::vector<study::Variant>* variants = nullptr;
   const std::vector<engine::Driver>* drivers = nullptr;
   std::optional<engine::Vehicle> reference;  // the un-swept vehicle the rule refers to
   std::vector<engine::Vehicle> vehicles;     // per variant
@@ -33,7 +32,7 @@ struct SweepContext {
 };
 
 // Builds the context (vehicles, the rule's per-driver characteristic, in parallel).
-SweepContext make_context(const Config& cfg, const std::vector<SweepVariant>& variants,
+SweepContext make_context(const Config& cfg, const std::vector<study::Variant>& variants,
                           const std::vector<engine::Driver>& drivers, const engine::Kernel* kernel);
 
 struct BlockResult {

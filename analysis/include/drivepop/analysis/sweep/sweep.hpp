@@ -25,53 +25,12 @@
 #include "drivepop/analysis/distributed/comm.hpp"
 #include "drivepop/analysis/io/h5.hpp"
 #include "drivepop/analysis/io/results.hpp"
-#include "drivepop/analysis/sweep/adaptation.hpp"
+#include "drivepop/analysis/study/study.hpp"
 #include "drivepop/analysis/sweep/summary.hpp"
 #include "drivepop/engine/driver.hpp"
 #include "drivepop/engine/stepper.hpp"
-#include "drivepop/population/model.hpp"
-#include "drivepop/population/sampler.hpp"
 
 namespace drivepop::analysis {
-
-// One variant: the axis values (in axis order), its label and the full configuration.
-struct SweepVariant {
-  std::vector<double> values;
-  std::string label;  // e.g. "speed_ft_per_s=80.67 gain_scale=0.001"
-  Config config;
-};
-
-// Checks a sweep's configuration: validate(base) (which covers sweep.combine and the zipped
-// axes' lengths), then that population.adaptation names a rule, every axis key
-// is a numeric key that acts in this configuration (a vehicle key of the configured model),
-// no key is swept twice, axis values are finite. Throws std::invalid_argument naming the key.
-void validate_sweep(const Config& base);
-
-// The variants: the full factorial of the axes (last axis fastest) or, with sweep.combine =
-// "zip", the i-th value of every axis. No axis: one variant, the base configuration (label
-// "base"). Every variant's configuration is validated; the error names the variant's values:
-// "sweep variant 3 (vehicle.speed_ft_per_s = -1): vehicle.speed_ft_per_s = -1 violates ...".
-std::vector<SweepVariant> expand_variants(const Config& base);
-
-// /variants: one parameter per axis (its units from the key registry) and the labels.
-Variants variants_table(const Config& base, const std::vector<SweepVariant>& variants);
-
-// The drivers of a study: population.source = "fit" fits the population model to the ten
-// subjects of Table 4 (no bootstrap) and samples population.n drivers with population.method
-// and the configuration's seed; "file" reads the driver CSV population.file (every row;
-// population.n is ignored), a relative name being taken relative to base_dir when given.
-std::vector<engine::Driver> study_drivers(const Config& cfg, const std::string& base_dir = "");
-// The two halves of study_drivers' "fit" source, for analyses that need them apart: the model
-// fitted to Table 4's subjects (the configuration's seed, no bootstrap), and the sampling
-// options (population.n, population.method, the seed).
-population::PopulationModel study_population_model(const Config& cfg);
-population::SampleOptions study_sample_options(const Config& cfg);
-
-// The built-in default study of `drivepop sweep` without a configuration (docs/sweeps.md):
-// seed 1, 1000 drivers fitted and sampled (mc), the thesis vehicle (carson) at the default
-// options, speed_ft_per_s x gain_scale = {0.5, 0.75, 1, 1.25, 1.5} x 80.67 ft/s by
-// {0.5, 1, 1.5, 2, 2.5} x the default gain_scale, factorial: 25 variants.
-Config default_study_config();
 
 struct SweepOptions {
   std::string command;            // the results file's `command` attribute
@@ -110,7 +69,7 @@ struct SweepReport {
   double seconds = 0.0;       // wall time of the runs
   std::uint64_t steps = 0;    // steps taken in this session, all ranks (a diverged run stops at
                               // its divergence)
-  std::vector<SweepVariant> variant_list;
+  std::vector<study::Variant> variant_list;
   std::vector<VariantSummary> summaries;  // per variant, only when complete
 };
 
@@ -120,6 +79,9 @@ struct SweepReport {
 // cannot be written as asked (exists, nothing to resume, another sweep), and on I/O errors.
 SweepReport run_sweep(const Config& cfg, const std::vector<engine::Driver>& drivers,
                       const std::string& path, const SweepOptions& options = {});
+// The same for a resolved study (study::resolve_study): its variants and drivers as they are.
+SweepReport run_sweep(const study::Study& study, const std::string& path,
+                      const SweepOptions& options = {});
 
 // The stability map as text: a per-variant table and, for a two-axis factorial sweep, a grid
 // of the stable fraction (rows: first axis, columns: second axis).

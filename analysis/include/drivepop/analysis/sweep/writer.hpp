@@ -61,7 +61,7 @@ class SweepWriter {
   // A fresh file <path>.part: root attributes, /drivers, /variants, /runs, /adaptation,
   // /checkpoint (identity `id`), written as <path>.part.new, closed and renamed.
   static void create(const std::string& path, const ResultsHeader& header, const Config& cfg,
-                     const std::vector<SweepVariant>& variants, const SweepContext& ctx,
+                     const std::vector<study::Variant>& variants, const SweepContext& ctx,
                      const SweepPlan& plan, const CheckpointIdentity& id);
   // Reopens <path>.part and checks that it is the same sweep as `id` (SweepFileError naming
   // what differs, or that the file cannot be opened). With mpi_comm (a pointer to an
@@ -82,7 +82,7 @@ class SweepWriter {
 
  private:
   SweepWriter(const std::string& path, const ResultsHeader& header, const Config& cfg,
-              const std::vector<SweepVariant>& variants, const SweepContext& ctx,
+              const std::vector<study::Variant>& variants, const SweepContext& ctx,
               const SweepPlan& plan, const CheckpointIdentity& id);
   ResultsWriter w_;
   SweepPlan plan_;
@@ -105,7 +105,8 @@ struct FinishedSweep {
 // /stability); it is never called on <path>.part, and an exception from it leaves <path>.part
 // whole (the copy is removed), so a later --resume finishes again.
 FinishedSweep finish_sweep(const std::string& path, const SweepPlan& plan,
-                           const CheckpointIdentity& id, const std::vector<SweepVariant>& variants,
+                           const CheckpointIdentity& id,
+                           const std::vector<study::Variant>& variants,
                            const std::function<void(h5::Group&)>& extra_groups = {});
 
 }  // namespace drivepop::analysis

@@ -24,7 +24,7 @@
 #include "drivepop/engine/driver.hpp"
 #include "drivepop/engine/vehicle.hpp"
 
-namespace drivepop::analysis {
+namespace drivepop::analysis::study {
 
 enum class AdaptationRule { kFixed, kCrossover, kNaturalFrequency };
 
@@ -47,6 +47,11 @@ double crossover_frequency(const engine::Vehicle& v, const engine::Driver& d);
 double adaptation_characteristic(AdaptationRule rule, const engine::Vehicle& v,
                                  const engine::Driver& d);
 
+// adaptation_characteristic of every driver on the reference vehicle, in parallel (all NaN with
+// the fixed rule, which keeps nothing).
+std::vector<double> reference_characteristics(AdaptationRule rule, const engine::Vehicle& reference,
+                                              const std::vector<engine::Driver>& drivers);
+
 struct Adapted {
   engine::Driver driver;  // k_y, k_psi scaled by gain_factor (the sampled driver if !adapted)
   double gain_factor = 1.0;
@@ -60,4 +65,4 @@ Adapted adapt_driver(AdaptationRule rule, const engine::Vehicle& reference,
                      const engine::Vehicle& variant, const engine::Driver& d,
                      double reference_characteristic);
 
-}  // namespace drivepop::analysis
+}  // namespace drivepop::analysis::study

@@ -1,6 +1,6 @@
 // Driver adaptation rules: the kept characteristic is met, fixed and the reference vehicle
 // leave the driver untouched, an unadaptable driver is flagged and kept.
-#include "drivepop/analysis/sweep/adaptation.hpp"
+#include "drivepop/analysis/study/adaptation.hpp"
 
 #include <gtest/gtest.h>
 
@@ -11,7 +11,7 @@
 #include "drivepop/engine/stability.hpp"
 
 using namespace drivepop;
-using analysis::AdaptationRule;
+using analysis::study::AdaptationRule;
 
 namespace {
 
@@ -29,13 +29,14 @@ engine::Vehicle carson(double gain_scale, double speed = 80.67) {
 }  // namespace
 
 TEST(Adaptation, ParsesRuleNamesAndRefusesOthersByKey) {
-  EXPECT_EQ(analysis::parse_adaptation("fixed"), AdaptationRule::kFixed);
-  EXPECT_EQ(analysis::parse_adaptation("crossover"), AdaptationRule::kCrossover);
-  EXPECT_EQ(analysis::parse_adaptation("natural_frequency"), AdaptationRule::kNaturalFrequency);
-  for (const auto& name : analysis::adaptation_rule_names())
-    EXPECT_EQ(analysis::to_string(analysis::parse_adaptation(name)), name);
+  EXPECT_EQ(analysis::study::parse_adaptation("fixed"), AdaptationRule::kFixed);
+  EXPECT_EQ(analysis::study::parse_adaptation("crossover"), AdaptationRule::kCrossover);
+  EXPECT_EQ(analysis::study::parse_adaptation("natural_frequency"),
+            AdaptationRule::kNaturalFrequency);
+  for (const auto& name : analysis::study::adaptation_rule_names())
+    EXPECT_EQ(analysis::study::to_string(analysis::study::parse_adaptation(name)), name);
   try {
-    (void)analysis::parse_adaptation("retune");
+    (void)analysis::study::parse_adaptation("retune");
     FAIL();
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("population.adaptation = \"retune\""), std::string::npos);
@@ -45,11 +46,11 @@ TEST(Adaptation, ParsesRuleNamesAndRefusesOthersByKey) {
 
 TEST(Adaptation, CrossoverIsWhereTheLoopGainIsOne) {
   const engine::Vehicle v = carson(1e-3);
-  const double wc = analysis::crossover_frequency(v, subject1());
+  const double wc = analysis::study::crossover_frequency(v, subject1());
   ASSERT_TRUE(std::isfinite(wc));
-  EXPECT_NEAR(analysis::loop_gain_magnitude(v, subject1(), wc), 1.0, 1e-9);
-  EXPECT_LT(analysis::loop_gain_magnitude(v, subject1(), 1.1 * wc), 1.0);
-  EXPECT_GT(analysis::loop_gain_magnitude(v, subject1(), 0.9 * wc), 1.0);
+  EXPECT_NEAR(analysis::study::loop_gain_magnitude(v, subject1(), wc), 1.0, 1e-9);
+  EXPECT_LT(analysis::study::loop_gain_magnitude(v, subject1(), 1.1 * wc), 1.0);
+  EXPECT_GT(analysis::study::loop_gain_magnitude(v, subject1(), 0.9 * wc), 1.0);
 }
 
 TEST(Adaptation, CrossoverOnAPlantTwiceAsSensitiveHalvesTheGains) {
@@ -59,15 +60,16 @@ TEST(Adaptation, CrossoverOnAPlantTwiceAsSensitiveHalvesTheGains) {
   p.k_ft_per_s2_per_deg *= 2.0;
   const engine::Vehicle var = engine::Vehicle::double_integrator(p);
   const engine::Driver d = subject1();
-  const double wc = analysis::adaptation_characteristic(AdaptationRule::kCrossover, ref, d);
-  const analysis::Adapted a = analysis::adapt_driver(AdaptationRule::kCrossover, ref, var, d, wc);
+  const double wc = analysis::study::adaptation_characteristic(AdaptationRule::kCrossover, ref, d);
+  const analysis::study::Adapted a =
+      analysis::study::adapt_driver(AdaptationRule::kCrossover, ref, var, d, wc);
   ASSERT_TRUE(a.adapted);
   EXPECT_NEAR(a.gain_factor, 0.5, 1e-9);
   EXPECT_DOUBLE_EQ(a.driver.k_y, d.k_y * a.gain_factor);
   EXPECT_DOUBLE_EQ(a.driver.k_psi, d.k_psi * a.gain_factor);
   EXPECT_EQ(a.driver.y0, d.y0);
   EXPECT_EQ(a.driver.tau, d.tau);
-  EXPECT_NEAR(analysis::crossover_frequency(var, a.driver), wc, 1e-9 * wc);
+  EXPECT_NEAR(analysis::study::crossover_frequency(var, a.driver), wc, 1e-9 * wc);
 }
 
 TEST(Adaptation, CrossoverKeptOnTheThesisVehicleAtHigherGain) {
@@ -85,11 +87,12 @@ TEST(Adaptation, CrossoverKeptOnTheThesisVehicleAtHigherGain) {
     }
   ASSERT_GT(gs, 0.0) << "subject 1 stays stable up to 25x the reference gain";
   const engine::Vehicle var = carson(gs);
-  const double wc = analysis::crossover_frequency(ref, d);
-  const analysis::Adapted a = analysis::adapt_driver(AdaptationRule::kCrossover, ref, var, d, wc);
+  const double wc = analysis::study::crossover_frequency(ref, d);
+  const analysis::study::Adapted a =
+      analysis::study::adapt_driver(AdaptationRule::kCrossover, ref, var, d, wc);
   ASSERT_TRUE(a.adapted);
   EXPECT_NEAR(a.gain_factor, 1e-3 / gs, 1e-9);
-  EXPECT_NEAR(analysis::crossover_frequency(var, a.driver), wc, 1e-8 * wc);
+  EXPECT_NEAR(analysis::study::crossover_frequency(var, a.driver), wc, 1e-8 * wc);
   EXPECT_NEAR(engine::linear_stability(var, a.driver).max_real,
               engine::linear_stability(ref, d).max_real, 1e-8);
   EXPECT_LT(engine::linear_stability(var, a.driver).max_real, 0.0);
@@ -98,10 +101,11 @@ TEST(Adaptation, CrossoverKeptOnTheThesisVehicleAtHigherGain) {
 TEST(Adaptation, NaturalFrequencyIsKept) {
   const engine::Vehicle ref = carson(1e-3), var = carson(1e-3, 120.0);
   const engine::Driver d = subject1();
-  const double wn = analysis::adaptation_characteristic(AdaptationRule::kNaturalFrequency, ref, d);
+  const double wn =
+      analysis::study::adaptation_characteristic(AdaptationRule::kNaturalFrequency, ref, d);
   EXPECT_DOUBLE_EQ(wn, engine::linear_stability(ref, d).freq_rad_per_s);
-  const analysis::Adapted a =
-      analysis::adapt_driver(AdaptationRule::kNaturalFrequency, ref, var, d, wn);
+  const analysis::study::Adapted a =
+      analysis::study::adapt_driver(AdaptationRule::kNaturalFrequency, ref, var, d, wn);
   ASSERT_TRUE(a.adapted);
   EXPECT_NE(a.gain_factor, 1.0);
   EXPECT_NEAR(engine::linear_stability(var, a.driver).freq_rad_per_s, wn, 1e-5 * wn);
@@ -111,13 +115,14 @@ TEST(Adaptation, FixedAndTheReferenceVehicleKeepTheSampledDriverExactly) {
   const engine::Vehicle ref = carson(1e-3), same = carson(1e-3), var = carson(2e-3);
   const engine::Driver d = subject1();
   for (AdaptationRule r : {AdaptationRule::kCrossover, AdaptationRule::kNaturalFrequency}) {
-    const double c = analysis::adaptation_characteristic(r, ref, d);
-    const analysis::Adapted a = analysis::adapt_driver(r, ref, same, d, c);
+    const double c = analysis::study::adaptation_characteristic(r, ref, d);
+    const analysis::study::Adapted a = analysis::study::adapt_driver(r, ref, same, d, c);
     EXPECT_TRUE(a.adapted);
     EXPECT_EQ(a.gain_factor, 1.0);
     EXPECT_EQ(a.driver.k_y, d.k_y);
   }
-  const analysis::Adapted f = analysis::adapt_driver(AdaptationRule::kFixed, ref, var, d, NAN);
+  const analysis::study::Adapted f =
+      analysis::study::adapt_driver(AdaptationRule::kFixed, ref, var, d, NAN);
   EXPECT_TRUE(f.adapted);
   EXPECT_EQ(f.gain_factor, 1.0);
   EXPECT_EQ(f.driver.k_psi, d.k_psi);
@@ -127,9 +132,10 @@ TEST(Adaptation, ADriverWithoutFeedbackIsFlaggedAndKept) {
   const engine::Vehicle ref = carson(1e-3), var = carson(2e-3);
   engine::Driver d = subject1();
   d.k_y = d.k_psi = 0.0;
-  const double wc = analysis::crossover_frequency(ref, d);
+  const double wc = analysis::study::crossover_frequency(ref, d);
   EXPECT_TRUE(std::isnan(wc));
-  const analysis::Adapted a = analysis::adapt_driver(AdaptationRule::kCrossover, ref, var, d, wc);
+  const analysis::study::Adapted a =
+      analysis::study::adapt_driver(AdaptationRule::kCrossover, ref, var, d, wc);
   EXPECT_FALSE(a.adapted);
   EXPECT_EQ(a.gain_factor, 1.0);
   EXPECT_EQ(a.driver.k_y, 0.0);

@@ -1,4 +1,4 @@
-#include "drivepop/analysis/sweep/adaptation.hpp"
+#include "drivepop/analysis/study/adaptation.hpp"
 
 #include <cmath>
 #include <complex>
@@ -7,9 +7,10 @@
 
 #include <Eigen/Dense>
 
+#include "drivepop/engine/parallel.hpp"
 #include "drivepop/engine/stability.hpp"
 
-namespace drivepop::analysis {
+namespace drivepop::analysis::study {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -112,6 +113,16 @@ double adaptation_characteristic(AdaptationRule rule, const engine::Vehicle& v,
   return kNaN;
 }
 
+std::vector<double> reference_characteristics(AdaptationRule rule, const engine::Vehicle& reference,
+                                              const std::vector<engine::Driver>& drivers) {
+  std::vector<double> out(drivers.size(), kNaN);
+  if (rule != AdaptationRule::kFixed)
+    engine::parallel_loop(std::size_t{0}, drivers.size(), [&](std::size_t n) {
+      out[n] = adaptation_characteristic(rule, reference, drivers[n]);
+    });
+  return out;
+}
+
 Adapted adapt_driver(AdaptationRule rule, const engine::Vehicle& reference,
                      const engine::Vehicle& variant, const engine::Driver& d,
                      double reference_characteristic) {
@@ -178,4 +189,4 @@ Adapted adapt_driver(AdaptationRule rule, const engine::Vehicle& reference,
   return out;
 }
 
-}  // namespace drivepop::analysis
+}  // namespace drivepop::analysis::study

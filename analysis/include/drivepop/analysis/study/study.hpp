@@ -1,0 +1,106 @@
+#pragma once
+// A study: the base configuration, its variants (the sweep axes expanded), its drivers and the
+// folder its relative paths resolve in, resolved once and checked as a whole before any work.
+// sweep/, stability/ and sensitivity/ run studies; they stand above this folder and include
+// nothing of each other. A command reads: parse options -> resolve_study -> run -> print.
+//
+// The checks, in order: validate_sweep (the configuration, the adaptation rule, every axis as
+// a grid axis), every variant's configuration (expand_variants), the caller's pre-flight, the
+// drivers (make_drivers), the caller's second pre-flight, the time-step check
+// (check_time_steps). Messages name their origin (file:line, or the option).
+
+#include <cstddef>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "drivepop/analysis/config/config.hpp"
+#include "drivepop/analysis/io/results.hpp"
+#include "drivepop/engine/closed_loop.hpp"
+#include "drivepop/engine/driver.hpp"
+#include "drivepop/engine/vehicle.hpp"
+#include "drivepop/population/model.hpp"
+#include "drivepop/population/sampler.hpp"
+
+namespace drivepop::analysis::study {
+
+// One variant: the axis values (in axis order), its label, its configuration (the base with
+// the axis values set) and the vehicle and environment built from it.
+struct Variant {
+  std::vector<double> values;
+  std::string label;  // e.g. "speed_ft_per_s=80.67 gain_scale=0.001"
+  Config config;
+  engine::Vehicle vehicle;
+  engine::Environment environment;
+};
+
+// Checks a sweep's configuration: validate(base) (which covers sweep.combine and the zipped
+// axes' lengths), then that population.adaptation names a rule, every axis key is a numeric
+// key that acts in this configuration (a vehicle key of the configured model), no key is
+// swept twice, axis values are finite. Throws std::invalid_argument "sweep.axis '<key>' violates:
+// <rule>".
+void validate_sweep(const Config& base);
+
+// The variants: the full factorial of the axes (last axis fastest) or, with sweep.combine =
+// "zip", the i-th value of every axis. No axis: one variant, the base configuration (label
+// "base"). Every variant's configuration is validated; the error names the variant's values:
+// "sweep variant 3 (vehicle.speed_ft_per_s = -1): vehicle.speed_ft_per_s = -1 violates ...".
+std::vector<Variant> expand_variants(const Config& base);
+
+// /variants: one parameter per axis (its units from the key registry) and the labels.
+Variants variants_table(const Config& base, const std::vector<Variant>& variants);
+
+// The drivers of a study: population.source = "fit" fits the population model to the ten
+// subjects of Table 4 (no bootstrap) and samples population.n drivers with population.method
+// and the configuration's seed; "file" reads the driver CSV population.file (every row;
+// population.n is ignored), a relative name being taken relative to base_dir when given.
+std::vector<engine::Driver> make_drivers(const Config& cfg, const std::string& base_dir = "");
+// The two halves of make_drivers' "fit" source, for analyses that need them apart: the model
+// fitted to Table 4's subjects (the configuration's seed, no bootstrap), and the sampling
+// options (population.n, population.method, the seed).
+population::PopulationModel population_model(const Config& cfg);
+population::SampleOptions sample_options(const Config& cfg);
+
+// The built-in default study of `drivepop sweep` without a configuration (docs/sweeps.md):
+// seed 1, 1000 drivers fitted and sampled (mc), the thesis vehicle (carson) at the default
+// options, speed_ft_per_s x gain_scale = {0.5, 0.75, 1, 1.25, 1.5} x 80.67 ft/s by
+// {0.5, 1, 1.5, 2, 2.5} x the default gain_scale, factorial: 25 variants.
+Config default_config();
+
+// The loop's fastest time constant, 1 / max |lambda| over the linear loops (vehicle + driver
+// lag) of the given drivers on the configured vehicle, and which driver (index) gives it.
+struct TimeConstant {
+  double seconds;
+  std::size_t driver;
+};
+TimeConstant fastest_time_constant(const Config& c, const std::vector<engine::Driver>& drivers);
+// Refuses (std::invalid_argument naming simulation.dt_s's origin, dt and the time constant)
+// dt_s > T / 10, unless simulation.allow_coarse_dt = true.
+void check_time_step(const Config& c, const std::vector<engine::Driver>& drivers);
+
+struct Study {
+  Config config;  // the base configuration (overrides applied)
+  std::vector<Variant> variants;
+  std::vector<engine::Driver> drivers;
+  std::string base_dir;         // relative paths in the configuration are relative to it
+  std::string population_file;  // population.file resolved against base_dir, or empty
+};
+
+// check_time_step on every variant, at most ~1e5 loops checked (the drivers strided evenly
+// when variants x drivers is larger).
+void check_time_steps(const Study& s);
+
+struct ResolveOptions {
+  // Called once the configuration and the variants are checked, before the drivers are drawn
+  // (output paths, a size estimate from population.n), then with the drivers.
+  std::function<void(const Study&)> before_drivers, with_drivers;
+  // The time-step check, for studies that simulate (a stability map does not).
+  bool time_step = true;
+};
+
+// Resolves the study of `config` (its overrides applied; base_dir: where population.file and
+// other relative names resolve, "" for the working directory): validation and the variants,
+// the drivers, the time-step check, in that order, every message located (locate()).
+Study resolve_study(Config config, std::string base_dir, const ResolveOptions& options = {});
+
+}  // namespace drivepop::analysis::study

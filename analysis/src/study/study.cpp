@@ -1,0 +1,251 @@
+#include "drivepop/analysis/study/study.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iomanip>
+#include <limits>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+#include <Eigen/Dense>
+
+#include "drivepop/analysis/study/adaptation.hpp"
+#include "drivepop/engine/stability.hpp"
+#include "drivepop/population/tables.hpp"
+
+namespace drivepop::analysis::study {
+namespace {
+
+std::string num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
+
+std::string short_name(const std::string& key) {
+  return key.rfind("vehicle.", 0) == 0 ? key.substr(8) : key;
+}
+
+bool starts_with(const std::string& s, std::string_view p) {
+  return s.rfind(p, 0) == 0;
+}
+
+// Which gust kind an axis of the gust section acts in ("" for any).
+std::string_view gust_kind_of(const std::string& key) {
+  if (starts_with(key, "gust.ms_") || key == "gust.corner_rad_per_s" || key == "gust.damping")
+    return "noise";
+  if (starts_with(key, "gust.step_")) return "step";
+  if (starts_with(key, "gust.sine_")) return "sine";
+  return "";
+}
+
+// Where an axis acts: a vehicle key of the configured model, a gust key of its kind.
+void check_axis_acts(const Config& base, const SweepAxis& a, const std::string& where) {
+  const std::vector<std::string> vkeys = vehicle_keys(base.vehicle.model);
+  if (starts_with(a.parameter, "vehicle.") &&
+      std::find(vkeys.begin(), vkeys.end(), a.parameter) == vkeys.end()) {
+    std::string keys;
+    for (const auto& k : vkeys) keys += (keys.empty() ? "" : ", ") + k;
+    throw std::invalid_argument(where + "not a parameter of vehicle.model = \"" +
+                                std::string(to_string(base.vehicle.model)) +
+                                "\" (its keys: " + keys + ")");
+  }
+  const std::string_view kind = gust_kind_of(a.parameter);
+  if (!kind.empty() && kind != engine::to_string(base.environment.gust.kind))
+    throw std::invalid_argument(where + "acts only with gust.kind = \"" + std::string(kind) +
+                                "\" (the configuration has \"" +
+                                engine::to_string(base.environment.gust.kind) + "\")");
+  if (starts_with(a.parameter, "gust.") && !key_is_active(base, a.parameter))
+    throw std::invalid_argument(where + inactive_rule(base, a.parameter));
+}
+
+std::size_t variant_count(const Config& base) {
+  const auto& axes = base.sweep_axes;
+  if (axes.empty()) return 1;
+  if (base.sweep_combine == "zip") return axes.front().values.size();
+  std::size_t count = 1;
+  for (const auto& a : axes) count *= a.values.size();
+  return count;
+}
+
+// Variant i's axis values: the i-th of every axis (zip) or its digits, last axis fastest.
+std::vector<double> variant_values(const Config& base, std::size_t i) {
+  const auto& axes = base.sweep_axes;
+  std::vector<double> values(axes.size());
+  std::size_t rest = i;
+  for (std::size_t k = axes.size(); k-- > 0;) {
+    const auto& vals = axes[k].values;
+    if (base.sweep_combine == "zip") {
+      values[k] = vals[i];
+    } else {
+      values[k] = vals[rest % vals.size()];
+      rest /= vals.size();
+    }
+  }
+  return values;
+}
+
+Variant make_variant(const Config& base, std::size_t i) {
+  const auto& axes = base.sweep_axes;
+  std::vector<double> values = variant_values(base, i);
+  Config config = base;
+  std::string label, desc;
+  for (std::size_t k = 0; k < axes.size(); ++k) {
+    set_numeric(config, axes[k].parameter, values[k]);
+    label += (k ? " " : "") + short_name(axes[k].parameter) + "=" + num(values[k]);
+    desc += (k ? ", " : "") + axes[k].parameter + " = " + num(values[k]);
+  }
+  if (axes.empty()) label = "base";
+  try {
+    validate(config);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument("sweep variant " + std::to_string(i) + " (" + desc +
+                                "): " + e.what());
+  }
+  engine::Vehicle vehicle = make_vehicle(config.vehicle);
+  engine::Environment environment = config.environment;
+  return Variant{std::move(values), std::move(label), std::move(config), std::move(vehicle),
+                 std::move(environment)};
+}
+
+}  // namespace
+
+void validate_sweep(const Config& base) {
+  validate(base);  // includes sweep.combine and the zipped axes' lengths
+  (void)parse_adaptation(base.population.adaptation);
+  const std::vector<std::string> all = numeric_keys();
+  std::set<std::string> seen;
+  for (const auto& a : base.sweep_axes) {
+    const std::string where = "sweep.axis '" + a.parameter + "' violates: ";
+    if (std::find(all.begin(), all.end(), a.parameter) == all.end())
+      throw std::invalid_argument(where + "not a numeric configuration key");
+    if (!seen.insert(a.parameter).second)
+      throw std::invalid_argument(where + "the key is swept by two axes");
+    if (a.values.empty()) throw std::invalid_argument(where + "no values");
+    for (double v : a.values)
+      if (!std::isfinite(v))
+        throw std::invalid_argument(where + "value " + num(v) + " is not finite");
+    check_axis_acts(base, a, where);
+  }
+}
+
+std::vector<Variant> expand_variants(const Config& base) {
+  validate_sweep(base);
+  const std::size_t count = variant_count(base);
+  std::vector<Variant> out;
+  out.reserve(count);
+  for (std::size_t i = 0; i < count; ++i) out.push_back(make_variant(base, i));
+  return out;
+}
+
+Variants variants_table(const Config& base, const std::vector<Variant>& variants) {
+  Variants t;
+  for (std::size_t k = 0; k < base.sweep_axes.size(); ++k) {
+    VariantParameter p{base.sweep_axes[k].parameter,
+                       {},
+                       std::string(numeric_key_units(base.sweep_axes[k].parameter))};
+    for (const auto& v : variants) p.values.push_back(v.values[k]);
+    t.parameters.push_back(std::move(p));
+  }
+  for (const auto& v : variants) t.labels.push_back(v.label);
+  return t;
+}
+
+std::vector<engine::Driver> make_drivers(const Config& cfg, const std::string& base_dir) {
+  if (cfg.population.source == "file") {
+    std::filesystem::path p(cfg.population.file);
+    if (p.is_relative() && !base_dir.empty()) p = std::filesystem::path(base_dir) / p;
+    return population::read_driver_csv(p.string());
+  }
+  if (cfg.population.source != "fit")
+    throw std::invalid_argument("population.source = \"" + cfg.population.source +
+                                "\" violates one of \"fit\" \"file\"");
+  return population::sample_drivers(population_model(cfg), sample_options(cfg));
+}
+
+population::PopulationModel population_model(const Config& cfg) {
+  population::FitOptions fo;
+  fo.seed = cfg.seed;
+  fo.bootstrap_resamples = 0;
+  return population::fit_population(population::carson1975_subjects(), fo);
+}
+
+population::SampleOptions sample_options(const Config& cfg) {
+  population::SampleOptions so;
+  so.n = static_cast<std::size_t>(cfg.population.n);
+  so.seed = cfg.seed;
+  so.method = population::sample_method_from_name(cfg.population.method);
+  return so;
+}
+
+Config default_config() {
+  Config c;
+  c.seed = 1;
+  c.population.source = "fit";
+  c.population.n = 1000;
+  c.population.method = "mc";
+  c.population.adaptation = "fixed";
+  const double u = c.vehicle.speed_ft_per_s, g = c.vehicle.carson.gain_scale;
+  SweepAxis speed{"vehicle.speed_ft_per_s", {}}, gain{"vehicle.gain_scale", {}};
+  for (double f : {0.5, 0.75, 1.0, 1.25, 1.5}) speed.values.push_back(f * u);
+  for (double f : {0.5, 1.0, 1.5, 2.0, 2.5}) gain.values.push_back(f * g);
+  c.sweep_axes = {speed, gain};
+  c.sweep_combine = "factorial";
+  return c;
+}
+
+TimeConstant fastest_time_constant(const Config& c, const std::vector<engine::Driver>& drivers) {
+  const engine::Vehicle v = make_vehicle(c.vehicle);
+  TimeConstant best{std::numeric_limits<double>::infinity(), 0};
+  for (std::size_t i = 0; i < drivers.size(); ++i) {
+    const Eigen::MatrixXd loop =
+        engine::linear_loop_matrix(v, drivers[i].k_y, drivers[i].k_psi, drivers[i].tau);
+    const double fastest = loop.eigenvalues().cwiseAbs().maxCoeff();
+    if (fastest > 0.0 && 1.0 / fastest < best.seconds) best = {1.0 / fastest, i};
+  }
+  return best;
+}
+
+void check_time_step(const Config& c, const std::vector<engine::Driver>& drivers) {
+  if (c.allow_coarse_dt || drivers.empty()) return;
+  const TimeConstant t = fastest_time_constant(c, drivers);
+  if (c.simulation.dt_s <= 0.1 * t.seconds) return;
+  std::ostringstream os;
+  os << origin_of(c, "simulation.dt_s") << ": simulation.dt_s = " << c.simulation.dt_s
+     << " violates dt_s <= T/10 = " << std::setprecision(3) << 0.1 * t.seconds
+     << " s, T = " << t.seconds << " s being the loop's fastest time constant (driver "
+     << t.driver + 1 << " on vehicle.model = \"" << to_string(c.vehicle.model)
+     << "\"); set simulation.allow_coarse_dt = true to run anyway";
+  throw std::invalid_argument(os.str());
+}
+
+void check_time_steps(const Study& s) {
+  const std::size_t stride =
+      std::max<std::size_t>(1, s.variants.size() * s.drivers.size() / 100000);
+  std::vector<engine::Driver> checked;
+  for (std::size_t i = 0; i < s.drivers.size(); i += stride) checked.push_back(s.drivers[i]);
+  for (const auto& v : s.variants) check_time_step(v.config, checked);
+}
+
+Study resolve_study(Config config, std::string base_dir, const ResolveOptions& options) {
+  Study s;
+  s.config = std::move(config);
+  try {
+    s.variants = expand_variants(s.config);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(locate(s.config, e.what()));
+  }
+  s.base_dir = std::move(base_dir);
+  if (s.config.population.source == "file")
+    s.population_file = (std::filesystem::path(s.base_dir) / s.config.population.file).string();
+  if (options.before_drivers) options.before_drivers(s);
+  s.drivers = make_drivers(s.config, s.base_dir);
+  if (options.with_drivers) options.with_drivers(s);
+  if (options.time_step) check_time_steps(s);
+  return s;
+}
+
+}  // namespace drivepop::analysis::study

@@ -1,0 +1,65 @@
+// The study layer: resolve_study runs its checks in order and gives the variants their
+// vehicles.
+#include "drivepop/analysis/study/study.hpp"
+
+#include <gtest/gtest.h>
+
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "drivepop/engine/vehicle.hpp"
+
+using namespace drivepop;
+namespace study = drivepop::analysis::study;
+
+TEST(ResolveStudy, ChecksBeforeTheDriversThenDrawsThemThenChecksTheTimeStep) {
+  analysis::Config c = study::default_config();
+  c.population.n = 4;
+  std::vector<std::string> calls;
+  study::ResolveOptions ro;
+  ro.before_drivers = [&](const study::Study& s) {
+    EXPECT_EQ(s.variants.size(), 25u);
+    EXPECT_TRUE(s.drivers.empty());
+    calls.push_back("before");
+  };
+  ro.with_drivers = [&](const study::Study& s) {
+    EXPECT_EQ(s.drivers.size(), 4u);
+    calls.push_back("with");
+  };
+  const study::Study s = study::resolve_study(c, "", ro);
+  EXPECT_EQ(calls, (std::vector<std::string>{"before", "with"}));
+  ASSERT_EQ(s.variants.size(), 25u);
+  // Every variant's vehicle is the one its configuration builds.
+  for (const auto& v : s.variants) {
+    const engine::Vehicle expect = analysis::make_vehicle(v.config.vehicle);
+    EXPECT_EQ(v.vehicle.A(), expect.A()) << v.label;
+    EXPECT_EQ(v.vehicle.B(), expect.B()) << v.label;
+  }
+  EXPECT_EQ(s.variants[7].config.vehicle.speed_ft_per_s, c.sweep_axes[0].values[1]);
+
+  // A step coarser than a tenth of the fastest time constant is refused after the drivers.
+  c.simulation.dt_s = 0.5;
+  calls.clear();
+  try {
+    (void)study::resolve_study(c, "", ro);
+    ADD_FAILURE() << "dt_s = 0.5 accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("simulation.dt_s = 0.5 violates dt_s <= T/10"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_EQ(calls, (std::vector<std::string>{"before", "with"}));
+  ro.time_step = false;  // a study that simulates nothing skips it
+  EXPECT_NO_THROW((void)study::resolve_study(c, "", ro));
+}
+
+TEST(ResolveStudy, ABadAxisIsRefusedBeforeAnyHook) {
+  analysis::Config c = study::default_config();
+  c.sweep_axes[0].values = {-1.0};
+  bool called = false;
+  study::ResolveOptions ro;
+  ro.before_drivers = [&](const study::Study&) { called = true; };
+  EXPECT_THROW((void)study::resolve_study(c, "", ro), std::invalid_argument);
+  EXPECT_FALSE(called);
+}
