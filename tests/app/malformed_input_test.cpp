@@ -448,6 +448,31 @@ std::vector<Case> option_cases() {
        "reproduce --gust-corner-max 0.01 --out {d}/out.h5",
        kBadCommandLine,
        {"--gust-corner-max", "violates 0.2 <= corner <= 1000"}},
+      // grids: a factorial axis lists each value once, refused before any file is made
+      {"sweep_axis_repeated_value",
+       {{"c.toml",
+         "[population]\nn = 3\n[[sweep.axis]]\nparameter = \"vehicle.speed_ft_per_s\"\n"
+         "values = [60.0, 60.0]\n"}},
+       "sweep -q {d}/c.toml --out {d}/out.h5",
+       kBadInput,
+       {"c.toml:3: sweep.axis 'vehicle.speed_ft_per_s' violates: value 60 is repeated",
+        "lists each value once"}},
+      {"sweep_axis_range_start_equals_stop",
+       {{"c.toml",
+         "[population]\nn = 3\n[[sweep.axis]]\nparameter = \"vehicle.gain_scale\"\n"
+         "start = 0.001\nstop = 0.001\ncount = 3\n"}},
+       "sweep -q {d}/c.toml --out {d}/out.h5",
+       kBadInput,
+       {"c.toml:3: sweep.axis 'vehicle.gain_scale' violates: value 0.001 is repeated",
+        "start = stop needs count = 1"}},
+      {"stability_axis_repeated_value",
+       {{"c.toml",
+         "[population]\nn = 3\n[[sweep.axis]]\nparameter = \"vehicle.speed_ft_per_s\"\n"
+         "values = [60.0, 70.0, 60.0]\n"}},
+       "stability {d}/c.toml --out {d}/out.h5",
+       kBadInput,
+       {"c.toml:3: sweep.axis 'vehicle.speed_ft_per_s' violates: value 60 is repeated"}},
+      // end of grids
   };
 }
 

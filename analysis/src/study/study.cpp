@@ -42,6 +42,18 @@ std::string_view gust_kind_of(const std::string& key) {
   return "";
 }
 
+// A factorial axis lists each value once: a repeated value would make variants that are not a
+// grid.
+void check_axis_distinct(const SweepAxis& a, const std::string& where) {
+  for (std::size_t i = 1; i < a.values.size(); ++i) {
+    const auto end = a.values.begin() + static_cast<std::ptrdiff_t>(i);
+    if (std::find(a.values.begin(), end, a.values[i]) != end)
+      throw std::invalid_argument(where + "value " + num(a.values[i]) +
+                                  " is repeated (a factorial axis lists each value once; "
+                                  "start = stop needs count = 1)");
+  }
+}
+
 // Where an axis acts: a vehicle key of the configured model, a gust key of its kind.
 void check_axis_acts(const Config& base, const SweepAxis& a, const std::string& where) {
   const std::vector<std::string> vkeys = vehicle_keys(base.vehicle.model);
@@ -130,6 +142,9 @@ void validate_sweep(const Config& base) {
         throw std::invalid_argument(where + "value " + num(v) + " is not finite");
     check_axis_acts(base, a, where);
   }
+  if (base.sweep_combine != "zip")
+    for (const auto& a : base.sweep_axes)
+      check_axis_distinct(a, "sweep.axis '" + a.parameter + "' violates: ");
 }
 
 std::vector<Variant> expand_variants(const Config& base) {

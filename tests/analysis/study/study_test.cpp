@@ -1,5 +1,6 @@
-// The study layer: resolve_study runs its checks in order and gives the variants their
-// vehicles.
+// The study layer: a factorial axis is refused when a value repeats (the variants would not
+// form a grid), naming the axis and its origin; resolve_study runs its checks in order and
+// gives the variants their vehicles.
 #include "drivepop/analysis/study/study.hpp"
 
 #include <gtest/gtest.h>
@@ -12,6 +13,50 @@
 
 using namespace drivepop;
 namespace study = drivepop::analysis::study;
+
+namespace {
+
+std::string refusal(const analysis::Config& c) {
+  try {
+    (void)study::resolve_study(c, "");
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "accepted";
+}
+
+analysis::Config with_axis(const std::string& values) {
+  return analysis::parse_config(
+      "[population]\nn = 3\n\n[[sweep.axis]]\nparameter = \"vehicle.speed_ft_per_s\"\n" + values +
+          "\n",
+      "g.toml");
+}
+
+}  // namespace
+
+TEST(StudyGrid, ARepeatedFactorialValueIsRefusedNamingTheAxisAndItsLine) {
+  const std::string listed = refusal(with_axis("values = [60.0, 70.0, 60.0]"));
+  EXPECT_EQ(listed.rfind("g.toml:4: sweep.axis 'vehicle.speed_ft_per_s' violates: value 60 is "
+                         "repeated",
+                         0),
+            0u)
+      << listed;
+  const std::string range = refusal(with_axis("start = 60.0\nstop = 60.0\ncount = 3"));
+  EXPECT_NE(range.find("sweep.axis 'vehicle.speed_ft_per_s' violates: value 60 is repeated"),
+            std::string::npos)
+      << range;
+  EXPECT_EQ(range.rfind("g.toml:4: ", 0), 0u) << range;
+  EXPECT_EQ(refusal(with_axis("start = 60.0\nstop = 60.0\ncount = 1")), "accepted");
+  EXPECT_EQ(refusal(with_axis("values = [60.0, 70.0]")), "accepted");
+}
+
+TEST(StudyGrid, ZippedAxesMayRepeatAValue) {
+  analysis::Config c;
+  c.population.n = 3;
+  c.sweep_combine = "zip";
+  c.sweep_axes = {{"vehicle.speed_ft_per_s", {60.0, 60.0}}, {"vehicle.gain_scale", {1e-3, 2e-3}}};
+  EXPECT_EQ(refusal(c), "accepted");
+}
 
 TEST(ResolveStudy, ChecksBeforeTheDriversThenDrawsThemThenChecksTheTimeStep) {
   analysis::Config c = study::default_config();

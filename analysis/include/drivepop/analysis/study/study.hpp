@@ -37,8 +37,8 @@ struct Variant {
 // Checks a sweep's configuration: validate(base) (which covers sweep.combine and the zipped
 // axes' lengths), then that population.adaptation names a rule, every axis key is a numeric
 // key that acts in this configuration (a vehicle key of the configured model), no key is
-// swept twice, axis values are finite. Throws std::invalid_argument "sweep.axis '<key>' violates:
-// <rule>".
+// swept twice, axis values are finite and, in a factorial sweep, distinct (the variants form a
+// grid). Throws std::invalid_argument "sweep.axis '<key>' violates: <rule>".
 void validate_sweep(const Config& base);
 
 // The variants: the full factorial of the axes (last axis fastest) or, with sweep.combine =
