@@ -61,7 +61,7 @@ std::vector<engine::Driver> make_drivers(const Config& cfg, const std::string& b
 population::PopulationModel population_model(const Config& cfg);
 population::SampleOptions sample_options(const Config& cfg);
 
-// The built-in default study of `drivepop sweep` without a configuration (docs/sweeps.md):
+// The built-in default study of `drivepop sweep` without a configuration (docs/guide/sweeps.md):
 // seed 1, 1000 drivers fitted and sampled (mc), the thesis vehicle (carson) at the default
 // options, speed_ft_per_s x gain_scale = {0.5, 0.75, 1, 1.25, 1.5} x 80.67 ft/s by
 // {0.5, 1, 1.5, 2, 2.5} x the default gain_scale, factorial: 25 variants.
