@@ -119,6 +119,7 @@ void add_calibrate(CLI::App& root) {
                 "Leave out Table 5's suspect copies (model 10's and model 9's low-pass and yaw)");
   sub->add_option("--mc-evaluations", o->mc_evaluations,
                   "Nelder-Mead evaluations of the Monte Carlo refinement (0: quasi-linear only)")
+      ->check(count_value(false))
       ->capture_default_str();
   sub->add_option("--replicates", o->replicates, "Monte Carlo replicates per model (250 s each)")
       ->check(CLI::Range(2, 256))

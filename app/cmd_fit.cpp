@@ -16,6 +16,13 @@
 namespace drivepop::app {
 
 namespace {
+
+std::vector<std::string> family_names() {
+  std::vector<std::string> out;
+  for (auto f : population::kAllFamilies) out.emplace_back(population::family_name(f));
+  return out;
+}
+
 struct FitCommand {
   std::string subjects;
   std::string out;
@@ -59,8 +66,11 @@ population::FitOptions fit_options(const FitCommand& o, bool fixed_intensity) {
     if (j == population::kNumFree)
       throw std::invalid_argument("--force: unknown parameter '" + name +
                                   "' (known: k_y, k_psi, y0, psi0, ms_delta_h, ms_y_m)");
+    const std::string family = s.substr(eq + 1);
+    const std::string why = one_of(family_names())(std::string(family));
+    if (!why.empty()) throw std::invalid_argument("--force: '" + s + "': family " + why);
     f.force[j] = true;
-    f.forced[j] = population::family_from_name(s.substr(eq + 1));
+    f.forced[j] = population::family_from_name(family);
   }
   return f;
 }
@@ -108,25 +118,34 @@ void add_fit(CLI::App& root) {
   sub->add_flag("--overwrite", o->overwrite,
                 "Replace --out if it exists (fit's --force chooses families)");
   sub->add_option("--bootstrap", o->bootstrap, "Bootstrap resamples (0: none)")
+      ->check(count_value(false, 10'000'000))
       ->capture_default_str();
   sub->add_option("--ci-level", o->ci_level, "Level of the percentile intervals")
+      ->check(real_in(0.0, 1.0, true, true, "level"))
       ->capture_default_str();
-  sub->add_option("--copula", o->copula, "gaussian | independence")->capture_default_str();
+  sub->add_option("--copula", o->copula, "gaussian | independence")
+      ->check(one_of({"gaussian", "independence"}))
+      ->capture_default_str();
   sub->add_option("--shrinkage", o->shrinkage,
                   "Shrinkage intensity method: schafer_strimmer | loo_cv | fixed")
+      ->check(one_of({"schafer_strimmer", "loo_cv", "fixed"}))
       ->capture_default_str();
   sub->add_option("--shrinkage-intensity", o->intensity,
-                  "Fixed intensity in [0, 1] (implies --shrinkage fixed)");
+                  "Fixed intensity in [0, 1] (implies --shrinkage fixed)")
+      ->check(real_in(0.0, 1.0, false, false, "intensity"));
   sub->add_option("--families", o->families,
                   "Candidate families (default all: lognormal gamma weibull truncated_normal "
-                  "lognormal3)");
+                  "lognormal3)")
+      ->check(one_of(family_names()));
   sub->add_option("--force", o->force,
                   "PARAM=FAMILY: use this family for PARAM instead of the AICc choice");
-  sub->add_option("--threads", o->threads, "Worker threads (0: all cores)")->capture_default_str();
+  sub->add_option("--threads", o->threads, "Worker threads (0: all cores)")
+      ->check(non_negative())
+      ->capture_default_str();
   sub->callback([o, sub] {
     const auto gc = thread_limit(o->threads);
     if (!o->loso || !o->out.empty())
-      check_output_path("--out", o->out, {o->subjects}, o->overwrite);
+      check_output_path("--out", o->out, {o->subjects}, o->overwrite, "--overwrite");
     const population::FitOptions f = fit_options(*o, sub->count("--shrinkage-intensity") > 0);
     run_fit(*o, f);
   });

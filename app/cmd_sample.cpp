@@ -50,21 +50,28 @@ void add_sample_options(CLI::App* sub, SampleCommand& o) {
   sub->add_option("--model", o.model, "Population model file (TOML)")->required();
   sub->add_option("--out", o.out, "Driver file to write: .csv or .h5")->required();
   sub->add_option("--n", o.n, "Number of drivers (per population with --populations)")
+      ->check(count_value(true))
       ->capture_default_str();
   sub->add_option("--seed", o.seed, "Sampling seed")->check(seed_value())->capture_default_str();
   sub->add_flag("--force", o.force, "Replace --out if it exists");
-  sub->add_option("--method", o.method, "mc | lhs | sobol")->capture_default_str();
+  sub->add_option("--method", o.method, "mc | lhs | sobol")
+      ->check(one_of({"mc", "lhs", "sobol"}))
+      ->capture_default_str();
   sub->add_option("--populations", o.populations,
                   "P > 0: P populations of N drivers, each from the model refitted to a "
                   "bootstrap resample of the subjects (parameter uncertainty)")
+      ->check(count_value(false, 100000))
       ->capture_default_str();
   sub->add_flag("--reject-unstable", o.reject_unstable,
                 "Redraw drivers whose linear loop (y0 = psi0 = 0) on the reference vehicle "
                 "(engine::thesis_vehicle) has max Re(lambda) >= 0");
   sub->add_option("--max-attempts", o.max_attempts,
                   "Draws per driver before it is flagged unresolved (an error)")
+      ->check(count_value(true, 4294967295u))
       ->capture_default_str();
-  sub->add_option("--threads", o.threads, "Worker threads (0: all cores)")->capture_default_str();
+  sub->add_option("--threads", o.threads, "Worker threads (0: all cores)")
+      ->check(non_negative())
+      ->capture_default_str();
 }
 
 // The request checked before any work: the output's name and location, n, and the size.

@@ -15,5 +15,6 @@ void add_sweep(CLI::App& root);
 void add_bench(CLI::App& root);
 void add_stability(CLI::App& root);
 void add_sensitivity(CLI::App& root);
+void add_check(CLI::App& root);
 
 }  // namespace drivepop::app

@@ -1,5 +1,7 @@
 #include "common.hpp"
 
+#include <sys/statfs.h>
+#include <sys/statvfs.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -26,6 +28,43 @@ namespace {
   throw std::invalid_argument(option + " = \"" + path + "\" violates: " + why);
 }
 
+// What kind of special file `p` is ("" for a regular file, a missing one or a directory).
+std::string special_kind(const fs::path& p) {
+  std::error_code ec;
+  switch (fs::status(p, ec).type()) {
+    case fs::file_type::fifo:
+      return "a FIFO";
+    case fs::file_type::character:
+      return "a character device";
+    case fs::file_type::block:
+      return "a block device";
+    case fs::file_type::socket:
+      return "a socket";
+    case fs::file_type::unknown:
+      return "a special file";
+    default:
+      return "";
+  }
+}
+
+// Why files cannot be created in `dir` although access() may allow it (root, or a kernel file
+// system such as /proc that refuses new files), or "".
+std::string not_creatable(const fs::path& dir) {
+  struct statvfs vs {};
+  if (::statvfs(dir.c_str(), &vs) == 0 && (vs.f_flag & ST_RDONLY) != 0)
+    return "a read-only file system";
+  struct statfs fsinfo {};
+  if (::statfs(dir.c_str(), &fsinfo) != 0) return "";
+  // proc, sysfs, devpts, cgroup, cgroup2, debugfs, tracefs, securityfs, configfs, bpf, pstore
+  constexpr long kPseudo[] = {
+      0x9fa0,     0x62656572, 0x1cd1,     0x27e0eb,   0x63677270,
+      0x64626720, 0x74726163, 0x73636673, 0x62656570, static_cast<long>(0xcafe4a11),
+      0x6165676c};
+  for (long magic : kPseudo)
+    if (static_cast<long>(fsinfo.f_type) == magic) return "a kernel pseudo file system";
+  return "";
+}
+
 bool same_file(const fs::path& a, const fs::path& b) {
   std::error_code ec;
   if (fs::exists(a, ec) && fs::exists(b, ec)) return fs::equivalent(a, b, ec);
@@ -35,7 +74,8 @@ bool same_file(const fs::path& a, const fs::path& b) {
 }  // namespace
 
 void check_output_path(const std::string& option, const std::string& path,
-                       const std::vector<std::string>& inputs, bool replace) {
+                       const std::vector<std::string>& inputs, bool replace,
+                       const std::string& replace_flag) {
   if (path.empty()) refuse(option, path, "a file name is required");
   const fs::path p(path);
   const fs::path dir = p.parent_path().empty() ? fs::path(".") : p.parent_path();
@@ -44,11 +84,19 @@ void check_output_path(const std::string& option, const std::string& path,
   if (fs::is_directory(p)) refuse(option, path, "is a directory");
   if (::access(dir.c_str(), W_OK | X_OK) != 0)
     refuse(option, path, "directory '" + dir.string() + "' is not writable");
+  if (const std::string why = not_creatable(dir); !why.empty())
+    refuse(option, path, "directory '" + dir.string() + "' is not writable (" + why + ")");
+  for (const fs::path& f : {p, fs::path(path + ".part")})
+    if (const std::string kind = special_kind(f); !kind.empty())
+      refuse(option, path,
+             "'" + f.string() + "' is " + kind +
+                 ", not a regular file (an output is never written over a special file, "
+                 "--force or not)");
   for (const auto& in : inputs)
     if (!in.empty() && same_file(p, in))
       refuse(option, path, "is the input file '" + in + "' (an output never overwrites an input)");
   if (!replace && fs::exists(p))
-    refuse(option, path, "the file exists (pass --force to replace it)");
+    refuse(option, path, "the file exists (pass " + replace_flag + " to replace it)");
 }
 
 void check_distinct_outputs(const std::string& option_a, const std::string& a,
@@ -122,6 +170,63 @@ CLI::Validator positive() {
 }
 CLI::Validator non_negative() {
   return bound_check(false);
+}
+
+CLI::Validator count_value(bool strict, std::uint64_t max) {
+  const std::string rule =
+      std::string(strict ? "> 0" : ">= 0") + (max > 0 ? " and <= " + std::to_string(max) : "");
+  return CLI::Validator(
+      [strict, max, rule](std::string& text) -> std::string {
+        if (text.empty() || text.size() > 19 ||
+            text.find_first_not_of("0123456789") != std::string::npos)
+          return text + " violates " + rule + " (a whole number)";
+        const unsigned long long v = std::stoull(text);
+        if ((strict && v == 0) || (max > 0 && v > max)) return text + " violates " + rule;
+        return {};
+      },
+      rule, strict ? "COUNT" : "COUNT0");
+}
+
+namespace {
+
+std::string num_text(double v) {
+  std::ostringstream os;
+  os << v;
+  return os.str();
+}
+
+}  // namespace
+
+CLI::Validator real_in(double lo, double hi, bool lo_open, bool hi_open, const std::string& name) {
+  const std::string rule =
+      num_text(lo) + (lo_open ? " < " : " <= ") + name + (hi_open ? " < " : " <= ") + num_text(hi);
+  return CLI::Validator(
+      [=](std::string& text) -> std::string {
+        double v = 0.0;
+        std::size_t used = 0;
+        try {
+          v = std::stod(text, &used);
+        } catch (const std::exception&) {
+          return text + " violates " + rule + " (not a number)";
+        }
+        if (used != text.size() || !std::isfinite(v))
+          return text + " violates " + rule + " (not a number)";
+        const bool ok = (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi);
+        return ok ? std::string() : text + " violates " + rule;
+      },
+      rule, "NUMBER");
+}
+
+CLI::Validator one_of(const std::vector<std::string>& words) {
+  std::string list;
+  for (const auto& w : words) list += (list.empty() ? "" : ", ") + w;
+  return CLI::Validator(
+      [words, list](std::string& text) -> std::string {
+        for (const auto& w : words)
+          if (text == w) return {};
+        return text + " violates: one of " + list;
+      },
+      "one of " + list, "WORD");
 }
 
 CLI::Validator seed_value() {

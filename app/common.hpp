@@ -2,6 +2,7 @@
 // Small helpers shared by the subcommands: exit codes, output-path checks, size pre-flight,
 // option validators. (Writing through "<out>.part" + rename: analysis::write_atomically.)
 
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <stdexcept>
@@ -31,10 +32,13 @@ std::unique_ptr<tbb::global_control> thread_limit(int n);
 
 // Checks an output location before any work, throwing std::invalid_argument "<option> = "<path>"
 // violates: ...": empty name, missing directory, a directory, a directory not writable, the
-// same file as one of `inputs` (empty entries are skipped), or an existing file unless
-// `replace` (the command's --force). Call it before computing anything.
+// same file as one of `inputs` (empty entries are skipped), a directory where files cannot be
+// created (read-only or a kernel file system such as /proc, even for root), a special file
+// (FIFO, device, socket) under the path or its ".part" whatever `replace`, or an existing file
+// unless `replace` (the command's replace_flag, --force). Call it before computing anything.
 void check_output_path(const std::string& option, const std::string& path,
-                       const std::vector<std::string>& inputs = {}, bool replace = true);
+                       const std::vector<std::string>& inputs = {}, bool replace = true,
+                       const std::string& replace_flag = "--force");
 // Two outputs of one command must differ.
 void check_distinct_outputs(const std::string& option_a, const std::string& a,
                             const std::string& option_b, const std::string& b);
@@ -53,6 +57,15 @@ std::string command_line(const CLI::App* sub);
 // PositiveNumber / NonNegativeNumber, whose messages print the range up to DBL_MAX.
 CLI::Validator positive();
 CLI::Validator non_negative();
+// A whole number from decimal digits only (> 0 when strict, else >= 0; <= max when max > 0), so
+// that "-5" is refused ("-5 violates > 0 (a whole number)") instead of wrapping to
+// 18446744073709551611.
+CLI::Validator count_value(bool strict, std::uint64_t max = 0);
+// A real number in [lo, hi], an end excluded when open: "1.5 violates 0 < level < 1", with
+// `name` the quantity's name in the rule.
+CLI::Validator real_in(double lo, double hi, bool lo_open, bool hi_open, const std::string& name);
+// One word of a list: "bogus violates: one of mc, lhs, sobol".
+CLI::Validator one_of(const std::vector<std::string>& words);
 // A seed: decimal digits only, 0 <= seed < 2^63 (what a TOML integer can store), so that "-3"
 // is refused instead of wrapping to 18446744073709551613.
 CLI::Validator seed_value();

@@ -41,6 +41,7 @@ int main(int argc, char** argv) {
   add_bench(root);
   add_stability(root);
   add_sensitivity(root);
+  add_check(root);
   // A mistyped command would otherwise be reported as "A subcommand is required".
   if (argc > 1 && argv[1][0] != '-') {
     bool known = false;
@@ -66,6 +67,10 @@ int main(int argc, char** argv) {
     std::cerr << "drivepop: error: " << running(root)
               << " ran out of memory (std::bad_alloc); reduce the study's size\n";
     return kExitIoFailure;
+  } catch (const drivepop::analysis::DamagedPartError& e) {
+    // The interrupted sweep's file is damaged: its content is at fault (--force starts again).
+    std::cerr << "drivepop: error: --out: " << e.what() << "\n";
+    return kExitBadInput;
   } catch (const drivepop::analysis::SweepFileError& e) {
     // --out as given cannot be used with these flags (exists, nothing to resume, another sweep).
     std::cerr << "drivepop: error: --out: " << e.what() << "\n";

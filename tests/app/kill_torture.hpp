@@ -78,7 +78,8 @@ inline std::string bytes_of(const std::string& path) {
 // The raw-data extents of the datasets a sweep writes while it runs.
 inline std::vector<Extent> written_extents(const h5::File& f) {
   const h5::Group root = f.root();
-  std::vector<std::string> names = {"checkpoint/block_done", "checkpoint/block_counts"};
+  std::vector<std::string> names = {"checkpoint/block_done", "checkpoint/block_counts",
+                                    "checkpoint/block_fnv1a64"};
   if (root.is_group("adaptation"))
     names.insert(names.end(), {"adaptation/gain_factor", "adaptation/adapted"});
   for (const auto& n : root.open_group("runs").children())

@@ -6,15 +6,19 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <regex>
 #include <set>
+#include <span>
 #include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "drivepop/analysis/io/h5.hpp"
 #include "run_binary.hpp"
 
 namespace fs = std::filesystem;
@@ -386,7 +390,7 @@ std::vector<Case> option_cases() {
        {{"m.toml", model_text()}},
        "sample --model {d}/m.toml --n 0 --out {d}/out.csv",
        kBadCommandLine,
-       {"--n = 0 violates n > 0"},
+       {"--n: 0 violates > 0"},
        "out.csv"},
       {"sample_size_preflight",
        {{"m.toml", model_text()}},
@@ -451,6 +455,208 @@ std::vector<Case> option_cases() {
   };
 }
 
+// integrity, paths, options: sweep files made once and damaged case by case (a 25-variant
+// study of 8 drivers, one block per variant: block b is variant b, drivers [0, 8)).
+enum class SweepFile { complete, part, part_finite, part_nan, part_bytes, part_unsummed, damaged };
+
+std::string sweep_file(SweepFile kind) {
+  namespace h5 = drivepop::analysis::h5;
+  static const fs::path dir =
+      fs::temp_directory_path() / ("drivepop_malformed_sweep_" + std::to_string(::getpid()));
+  static const std::string complete = [] {
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    const Result r =
+        run("sweep -q --n 8 --replicates 1 --duration 20 --out " + (dir / "c.h5").string());
+    return r.status == 0 ? slurp(dir / "c.h5") : "sweep failed: " + r.out;
+  }();
+  if (kind == SweepFile::complete) return complete;
+  const fs::path f = dir / "x.h5";
+  std::ofstream(f, std::ios::binary) << complete;
+  {
+    h5::File file = h5::File::open(f.string(), h5::Access::read_write);
+    h5::Group root = file.root();
+    if (kind != SweepFile::damaged) root.set_attribute("complete", std::int64_t{0});
+    h5::Dataset sdlp = root.open_dataset("runs/sdlp");
+    const double finite = 1e6, nan = std::nan("");
+    if (kind == SweepFile::part_finite || kind == SweepFile::damaged)
+      sdlp.write_slab(std::span<const double>(&finite, 1), {0, 3, 0}, {1, 1, 1});
+    if (kind == SweepFile::part_nan)
+      sdlp.write_slab(std::span<const double>(&nan, 1), {0, 3, 0}, {1, 1, 1});
+    if (kind == SweepFile::part_unsummed)
+      (void)H5Ldelete(file.id(), "checkpoint/block_fnv1a64", H5P_DEFAULT);
+    file.close();
+  }
+  std::string bytes = slurp(f);
+  if (kind == SweepFile::part_bytes) {  // three bytes of cell (0, 5, 0) of /runs/lin_max_real
+    const h5::File file = h5::File::open(f.string());
+    const auto off = file.root().open_dataset("runs/lin_max_real").raw_extent().first;
+    bytes.replace(off + 5 * 8 + 2, 3, "\x5a\xa5\x3c");
+  }
+  return bytes;
+}
+
+std::vector<Case> integrity_path_option_cases() {
+  const std::string sweep_resume = "sweep -q --n 8 --replicates 1 --duration 20 --resume --out ";
+  const std::string block0 = "block 0 (variant 0, drivers [0, 8))";
+  const std::string proc = "--out = \"/proc/x.h5\" violates: directory '/proc' is not writable";
+  auto resume = [&](std::string name, SweepFile kind, int status,
+                    std::vector<std::string> needles) {
+    return Case{std::move(name),
+                {{"out.h5.part", sweep_file(kind)}},
+                sweep_resume + "{d}/out.h5",
+                status,
+                std::move(needles),
+                "out.h5.part.new"};  // out.h5.part is the case's input: left as it was
+  };
+  auto check = [&](std::string name, std::string text, int status,
+                   std::vector<std::string> needles) {
+    return Case{
+        std::move(name), {{"r.h5", std::move(text)}}, "check {d}/r.h5", status, std::move(needles)};
+  };
+  return {
+      // integrity, paths, options
+      {"resume_part_empty",
+       {{"out.h5.part", ""}},
+       sweep_resume + "{d}/out.h5",
+       kBadInput,
+       {"'{d}/out.h5.part' cannot be opened (damaged: it is empty)", "--force starts again"},
+       "out.h5.part.new"},
+      resume("resume_part_complete_file", SweepFile::complete, kBadCommandLine,
+             {"{d}/out.h5.part' is a complete results file", "--force"}),
+      resume("resume_part_finite_garbage", SweepFile::part_finite, kBadInput,
+             {"{d}/out.h5.part': damaged: " + block0, "--force"}),
+      resume("resume_part_nan_in_cell", SweepFile::part_nan, kBadInput,
+             {"{d}/out.h5.part': damaged: " + block0, "--force"}),
+      resume("resume_part_random_bytes", SweepFile::part_bytes, kBadInput,
+             {"{d}/out.h5.part': damaged: " + block0, "--force"}),
+      resume("resume_part_without_checksums", SweepFile::part_unsummed, kBadCommandLine,
+             {"{d}/out.h5.part': it has no block checksums", "earlier drivepop", "--force"}),
+      check("check_damaged_complete_file", sweep_file(SweepFile::damaged), kBadInput,
+            {"check: '{d}/r.h5' is damaged: " + block0 + " does not match its checksum"}),
+      check("check_damaged_part", sweep_file(SweepFile::part_finite), kBadInput,
+            {"check: '{d}/r.h5' is damaged: " + block0}),
+      check("check_without_checksums", sweep_file(SweepFile::part_unsummed), kBadInput,
+            {"check: cannot verify '{d}/r.h5'", "no block checksums"}),
+      check("check_empty_file", "", kBadInput,
+            {"check: '{d}/r.h5' is damaged: it cannot be opened as HDF5"}),
+      check("check_not_hdf5", "k_y,k_psi\n1,2\n", kBadInput,
+            {"check: '{d}/r.h5' is damaged: it cannot be opened as HDF5"}),
+      {"check_missing_file", {}, "check {d}/none.h5", kBadCommandLine, {"FILE", "none.h5"}},
+      {"check_no_file", {}, "check", kBadCommandLine, {"FILE is required"}},
+      {"check_two_files", {{"r.h5", ""}}, "check {d}/r.h5 {d}/r.h5", kBadCommandLine, {}},
+      {"out_proc_sweep", {}, "sweep -q --n 8 --out /proc/x.h5", kBadCommandLine, {proc}},
+      {"out_proc_simulate", {}, "simulate --out /proc/x.h5", kBadCommandLine, {proc}},
+      {"out_proc_stability", {}, "stability --n 8 --out /proc/x.h5", kBadCommandLine, {proc}},
+      {"out_proc_sensitivity",
+       {{"c.toml",
+         "[sensitivity]\noutputs = [\"sdlp\"]\ndrivers = [\"k_y\"]\n"
+         "[[sensitivity.input]]\nparameter = \"vehicle.speed_ft_per_s\"\nlow = 60\n"
+         "high = 100\n"}},
+       "sensitivity {d}/c.toml --out /proc/x.h5",
+       kBadCommandLine,
+       {proc}},
+      {"out_proc_reproduce", {}, "reproduce --out /proc/x.h5", kBadCommandLine, {proc}},
+      {"out_proc_sample",
+       {{"m.toml", model_text()}},
+       "sample --model {d}/m.toml --out /proc/x.csv",
+       kBadCommandLine,
+       {"--out = \"/proc/x.csv\" violates: directory '/proc' is not writable"}},
+      {"out_proc_fit",
+       {},
+       "fit --bootstrap 0 --out /proc/m.toml",
+       kBadCommandLine,
+       {"--out = \"/proc/m.toml\" violates: directory '/proc' is not writable"}},
+      {"out_device_force",
+       {},
+       "simulate --force --out /dev/null",
+       kBadCommandLine,
+       {"'/dev/null' is a character device, not a regular file"}},
+      {"out_device_sweep_force",
+       {},
+       "sweep -q --n 8 --force --out /dev/null",
+       kBadCommandLine,
+       {"'/dev/null' is a character device, not a regular file"}},
+      {"fit_shrinkage_intensity_above_one",
+       {},
+       "fit --shrinkage-intensity 2 --out {d}/m.toml",
+       kBadCommandLine,
+       {"--shrinkage-intensity: 2 violates 0 <= intensity <= 1"},
+       "m.toml"},
+      {"fit_ci_level_above_one",
+       {},
+       "fit --ci-level 1.5 --out {d}/m.toml",
+       kBadCommandLine,
+       {"--ci-level: 1.5 violates 0 < level < 1"},
+       "m.toml"},
+      {"fit_families_unknown",
+       {},
+       "fit --families bogus --out {d}/m.toml",
+       kBadCommandLine,
+       {"--families: bogus violates: one of lognormal, gamma"},
+       "m.toml"},
+      {"fit_copula_unknown",
+       {},
+       "fit --copula t --out {d}/m.toml",
+       kBadCommandLine,
+       {"--copula: t violates: one of gaussian, independence"},
+       "m.toml"},
+      {"fit_shrinkage_unknown",
+       {},
+       "fit --shrinkage most --out {d}/m.toml",
+       kBadCommandLine,
+       {"--shrinkage: most violates: one of schafer_strimmer, loo_cv, fixed"},
+       "m.toml"},
+      {"fit_bootstrap_negative",
+       {},
+       "fit --bootstrap -1 --out {d}/m.toml",
+       kBadCommandLine,
+       {"--bootstrap: -1 violates >= 0"},
+       "m.toml"},
+      {"fit_force_unknown_family",
+       {},
+       "fit --force k_y=bogus --out {d}/m.toml",
+       kBadCommandLine,
+       {"--force: 'k_y=bogus': family bogus violates: one of lognormal"},
+       "m.toml"},
+      {"fit_exists_names_overwrite",
+       {{"m.toml", "kept\n"}},
+       "fit --bootstrap 0 --out {d}/m.toml",
+       kBadCommandLine,
+       {"the file exists (pass --overwrite to replace it)"},
+       "m2.toml"},
+      {"sample_method_unknown",
+       {{"m.toml", model_text()}},
+       "sample --model {d}/m.toml --method bogus --out {d}/out.csv",
+       kBadCommandLine,
+       {"--method: bogus violates: one of mc, lhs, sobol"},
+       "out.csv"},
+      {"sample_n_negative",
+       {{"m.toml", model_text()}},
+       "sample --model {d}/m.toml --n -5 --out {d}/out.csv",
+       kBadCommandLine,
+       {"--n: -5 violates > 0 (a whole number)"},
+       "out.csv"},
+      {"sample_populations_negative",
+       {{"m.toml", model_text()}},
+       "sample --model {d}/m.toml --populations -1 --out {d}/out.csv",
+       kBadCommandLine,
+       {"--populations: -1 violates >= 0"},
+       "out.csv"},
+      {"sample_max_attempts_zero",
+       {{"m.toml", model_text()}},
+       "sample --model {d}/m.toml --max-attempts 0 --out {d}/out.csv",
+       kBadCommandLine,
+       {"--max-attempts: 0 violates > 0"},
+       "out.csv"},
+      {"calibrate_mc_evaluations_negative",
+       {},
+       "calibrate --mc-evaluations -1",
+       kBadCommandLine,
+       {"--mc-evaluations: -1 violates >= 0 (a whole number)"}},
+  };
+}
+
 std::string expand(std::string s, const fs::path& d) {
   return replace_all(std::move(s), "{d}", d.string());
 }
@@ -458,7 +664,7 @@ std::string expand(std::string s, const fs::path& d) {
 std::vector<Case> all_cases() {
   std::vector<Case> all;
   for (auto part : {config_cases(), driver_csv_cases(), subject_csv_cases(), model_file_cases(),
-                    option_cases()})
+                    option_cases(), integrity_path_option_cases()})
     for (auto& c : part) all.push_back(std::move(c));
   return all;
 }

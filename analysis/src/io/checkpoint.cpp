@@ -1,7 +1,10 @@
 #include "drivepop/analysis/io/checkpoint.hpp"
 
+#include <algorithm>
 #include <bit>
 #include <sstream>
+#include <stdexcept>
+#include <type_traits>
 
 #include "drivepop/analysis/io/results.hpp"
 
@@ -43,6 +46,45 @@ std::uint64_t drivers_hash(const std::vector<engine::Driver>& drivers) {
   return h;
 }
 
+namespace {
+
+template <class T>
+void add_le(std::uint64_t& h, std::span<const T> values) {
+  for (T v : values) {
+    std::uint64_t bits;
+    if constexpr (std::is_same_v<T, double>)
+      bits = std::bit_cast<std::uint64_t>(v);
+    else
+      bits = static_cast<std::uint64_t>(v);
+    unsigned char b[sizeof(T)];
+    for (std::size_t i = 0; i < sizeof(T); ++i) b[i] = static_cast<unsigned char>(bits >> (8 * i));
+    h = fnv1a64(b, h);
+  }
+}
+
+constexpr const char* kChecksums = "block_fnv1a64";
+constexpr const char* kCounts = "checkpoint/block_counts";
+
+std::vector<std::string> split_covers(const std::string& text) {
+  std::vector<std::string> out;
+  std::istringstream is(text);
+  for (std::string name; std::getline(is, name, ',');)
+    if (!name.empty()) out.push_back(name);
+  return out;
+}
+
+}  // namespace
+
+void BlockHash::add(std::span<const double> values) {
+  add_le(h_, values);
+}
+void BlockHash::add(std::span<const std::int64_t> values) {
+  add_le(h_, values);
+}
+void BlockHash::add(std::span<const std::uint8_t> values) {
+  add_le(h_, values);
+}
+
 std::string identity_difference(const CheckpointIdentity& f, const CheckpointIdentity& n) {
   if (f.software_version != n.software_version)
     return "software version: the file was written by drivepop " + f.software_version +
@@ -70,7 +112,8 @@ std::string identity_difference(const CheckpointIdentity& f, const CheckpointIde
   return "";
 }
 
-Checkpoint Checkpoint::create(h5::File& file, const CheckpointIdentity& id, std::size_t fields) {
+Checkpoint Checkpoint::create(h5::File& file, const CheckpointIdentity& id, std::size_t fields,
+                              const std::vector<std::string>& covers) {
   h5::Group g = file.root().create_group("checkpoint");
   g.set_attribute("description",
                   "sweep progress: block b of the plan (docs/sweeps.md) is on disk when "
@@ -93,7 +136,17 @@ Checkpoint Checkpoint::create(h5::File& file, const CheckpointIdentity& id, std:
       "description",
       "per block: drivers, runs, stable, diverged, sdlp_runs, lane_exceed, unadapted "
       "(-1: not written)");
-  return Checkpoint(std::move(done), std::move(counts), id, fields);
+  h5::Dataset sums =
+      g.create_fixed_dataset<std::uint64_t>(kChecksums, {blocks}, {}, std::uint64_t{0});
+  std::string list;
+  for (const auto& c : covers) list += (list.empty() ? "" : ",") + c;
+  sums.set_attribute("covers", list);
+  sums.set_attribute(
+      "description",
+      "per block: 64-bit FNV-1a of the little-endian bytes of the block's elements of each "
+      "dataset in 'covers', in that order (/runs and /adaptation: variant v, drivers [d0, d1), "
+      "all replicates, row-major; block_counts: row b); valid where block_done = 1");
+  return Checkpoint(std::move(done), std::move(counts), std::move(sums), id, fields);
 }
 
 Checkpoint Checkpoint::open(const h5::File& file) {
@@ -112,7 +165,13 @@ Checkpoint Checkpoint::open(const h5::File& file) {
   const auto dims = counts.dims();
   if (done.dims() != std::vector<hsize_t>{id.blocks} || dims.size() != 2 || dims[0] != id.blocks)
     throw FormatError("'" + file.path() + "': /checkpoint datasets do not match its blocks");
-  return Checkpoint(std::move(done), std::move(counts), std::move(id), dims[1]);
+  std::optional<h5::Dataset> sums;
+  if (g.exists(kChecksums)) {
+    sums = g.open_dataset(kChecksums);
+    if (sums->dims() != std::vector<hsize_t>{id.blocks})
+      throw FormatError("'" + file.path() + "': /checkpoint datasets do not match its blocks");
+  }
+  return Checkpoint(std::move(done), std::move(counts), std::move(sums), std::move(id), dims[1]);
 }
 
 std::vector<std::uint8_t> Checkpoint::read_done() const {
@@ -128,8 +187,113 @@ void Checkpoint::write_counts(std::size_t block, std::span<const std::int64_t> c
   counts_.write_slab(counts, {block, 0}, {1, fields_});
 }
 
+void Checkpoint::write_checksum(std::size_t block, std::uint64_t checksum) {
+  if (!sums_) throw std::logic_error("Checkpoint::write_checksum: the file has no checksums");
+  sums_->write_slab(std::span<const std::uint64_t>(&checksum, 1), {block}, {1});
+}
+
 void Checkpoint::write_no_counts() {
   counts_.write_nothing();
+  if (sums_) sums_->write_nothing();
+}
+
+namespace {
+
+struct BlockGeometry {
+  std::uint64_t variants = 0, drivers = 0, block_drivers = 0;
+  std::string where(std::uint64_t b) const {
+    const std::uint64_t d0 = (b / variants) * block_drivers;
+    return "block " + std::to_string(b) + " (variant " + std::to_string(b % variants) +
+           ", drivers [" + std::to_string(d0) + ", " +
+           std::to_string(std::min(drivers, d0 + block_drivers)) + "))";
+  }
+};
+
+BlockVerdict verdict(BlockVerdict::Status status, std::string reason, std::uint64_t blocks) {
+  BlockVerdict v;
+  v.status = status;
+  v.reason = std::move(reason);
+  v.blocks = blocks;
+  return v;
+}
+
+// The checksum of block b recomputed from the file: each covered dataset's elements of the block.
+std::uint64_t block_checksum(const std::vector<std::string>& covers,
+                             const std::vector<h5::Dataset>& sets, const BlockGeometry& g,
+                             std::uint64_t b) {
+  BlockHash h;
+  const std::uint64_t v = b % g.variants, d0 = (b / g.variants) * g.block_drivers;
+  const std::uint64_t nd = std::min(g.drivers, d0 + g.block_drivers) - d0;
+  for (std::size_t i = 0; i < sets.size(); ++i) {
+    const h5::Dataset& ds = sets[i];
+    const auto dims = ds.dims();
+    std::vector<hsize_t> off, cnt;
+    if (covers[i] == kCounts)
+      off = {b, 0}, cnt = {1, dims.at(1)};
+    else {
+      off = {v, d0}, cnt = {1, nd};
+      for (std::size_t k = 2; k < dims.size(); ++k) off.push_back(0), cnt.push_back(dims[k]);
+    }
+    h.add_bytes(ds.read_slab_le_bytes(off, cnt));
+  }
+  return h.value();
+}
+
+}  // namespace
+
+BlockVerdict verify_blocks(const h5::File& file) {
+  using S = BlockVerdict::Status;
+  const h5::Group root = file.root();
+  if (!root.is_group("checkpoint"))
+    return verdict(S::unverifiable, "it has no /checkpoint: it is not a sweep's results file", 0);
+  const Checkpoint cp = Checkpoint::open(file);
+  const std::uint64_t blocks = cp.identity().blocks;
+  if (!cp.has_checksums())
+    return verdict(S::unverifiable,
+                   "it has no block checksums (/checkpoint/block_fnv1a64): it was written by an "
+                   "earlier drivepop",
+                   blocks);
+  const std::vector<std::string> covers = split_covers(
+      root.open_group("checkpoint").open_dataset(kChecksums).string_attribute("covers"));
+  std::vector<h5::Dataset> sets;
+  for (const auto& c : covers) {
+    if (!root.exists(c))
+      return verdict(S::damaged, "/" + c + ", which the block checksums cover, is missing", blocks);
+    sets.push_back(root.open_dataset(c));
+  }
+  BlockGeometry g;
+  g.block_drivers = cp.identity().block_drivers;
+  std::optional<std::size_t> first;  // a dataset over (variant, driver, ...)
+  for (std::size_t i = 0; i < sets.size() && !first; ++i)
+    if (covers[i] != kCounts && sets[i].dims().size() >= 2) first = i;
+  if (first) g.variants = sets[*first].dims()[0], g.drivers = sets[*first].dims()[1];
+  const std::uint64_t per_variant =
+      g.block_drivers == 0 ? 0 : (g.drivers + g.block_drivers - 1) / g.block_drivers;
+  if (!first || g.variants * per_variant != blocks)
+    return verdict(S::damaged,
+                   "its /checkpoint (" + std::to_string(blocks) + " blocks of " +
+                       std::to_string(g.block_drivers) + " drivers) does not match /runs",
+                   blocks);
+  const std::vector<std::uint8_t> done = cp.read_done();
+  const std::vector<std::uint64_t> sums =
+      root.open_group("checkpoint").open_dataset(kChecksums).read<std::uint64_t>().data;
+  BlockVerdict out = verdict(S::intact, "", blocks);
+  for (std::uint64_t b = 0; b < blocks; ++b) {
+    if (done[b] > 1) {
+      out = verdict(S::damaged, g.where(b) + " has a done flag of " + std::to_string(done[b]),
+                    blocks);
+      out.first_bad = b;
+      return out;
+    }
+    if (done[b] == 0) continue;
+    if (block_checksum(covers, sets, g, b) != sums[b]) {
+      out = verdict(S::damaged, g.where(b) + " does not match its checksum", blocks);
+      out.first_bad = b;
+      return out;
+    }
+    ++out.done;
+  }
+  return out;
 }
 
 void Checkpoint::mark_done(std::span<const std::size_t> blocks) {

@@ -454,6 +454,24 @@ std::vector<T> Dataset::read_slab(const std::vector<hsize_t>& offset,
   return out;
 }
 
+std::vector<unsigned char> Dataset::read_slab_le_bytes(const std::vector<hsize_t>& offset,
+                                                       const std::vector<hsize_t>& count) const {
+  DatatypeHandle file_type(call("H5Dget_type", where(), H5Dget_type, id()));
+  const H5T_class_t cls = call("H5Tget_class", where(), H5Tget_class, file_type.get());
+  if (cls != H5T_INTEGER && cls != H5T_FLOAT)
+    throw std::invalid_argument("h5: " + where() + " is not a numeric dataset");
+  DatatypeHandle le(call("H5Tcopy", where(), H5Tcopy, file_type.get()));
+  call("H5Tset_order", where(), H5Tset_order, le.get(), H5T_ORDER_LE);
+  const std::size_t size = H5Tget_size(le.get());
+  DataspaceHandle file_space = select_slab(*this, offset, count);
+  std::vector<unsigned char> out(element_count(count) * size);
+  if (out.empty()) return out;
+  Dataspace mem = Dataspace::simple(count);
+  call("H5Dread", where(), H5Dread, id(), le.get(), mem.id(), file_space.get(), H5P_DEFAULT,
+       static_cast<void*>(out.data()));
+  return out;
+}
+
 std::vector<std::string> Dataset::read_strings() const {
   DatatypeHandle type(call("H5Dget_type", where(), H5Dget_type, id()));
   DataspaceHandle space(call("H5Dget_space", where(), H5Dget_space, id()));

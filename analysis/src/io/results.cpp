@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <system_error>
 
+#include "drivepop/analysis/io/checkpoint.hpp"
 #include "labels.hpp"
 
 #ifndef DRIVEPOP_VERSION
@@ -382,8 +383,14 @@ labels::Extents ResultsWriter::extents() const {
   return e;
 }
 
+std::vector<std::string> ResultsWriter::run_dataset_paths() const {
+  std::vector<std::string> out;
+  for (const auto& ds : run_sets_) out.push_back(ds.path().substr(1));
+  return out;
+}
+
 void ResultsWriter::write_runs(const RunBlock& b, std::span<const engine::RunMeasures> measures,
-                               std::span<const LinearStabilityRow> linear) {
+                               std::span<const LinearStabilityRow> linear, BlockHash* hash) {
   if (!runs_created_) throw std::logic_error("ResultsWriter::write_runs before create_runs");
   const std::string where = "ResultsWriter::write_runs: ";
   if (b.variant >= *n_variants_)
@@ -405,6 +412,8 @@ void ResultsWriter::write_runs(const RunBlock& b, std::span<const engine::RunMea
   if (!linear.empty() && linear.size() != nd)
     throw std::invalid_argument(where + "linear.size() " + sizes(linear.size(), nd) +
                                 " = drivers of the block");
+  if (hash && linear.empty())
+    throw std::invalid_argument(where + "a block's checksum needs its linear rows");
   if (measures.empty()) return;
 
   const std::vector<hsize_t> offset = {b.variant, b.driver_begin, b.replicate_begin};
@@ -413,6 +422,7 @@ void ResultsWriter::write_runs(const RunBlock& b, std::span<const engine::RunMea
   for (std::size_t f = 0; f < kRunFields.size(); ++f) {
     for (std::size_t i = 0; i < measures.size(); ++i) column[i] = measures[i].*kRunFields[f].member;
     run_sets_[f].write_slab(std::span<const double>(column), offset, count);
+    if (hash) hash->add(std::span<const double>(column));
   }
   std::vector<std::uint8_t> diverged(measures.size());
   std::vector<std::int64_t> samples(measures.size());
@@ -422,11 +432,16 @@ void ResultsWriter::write_runs(const RunBlock& b, std::span<const engine::RunMea
   }
   run_sets_[kDivergedSet].write_slab(std::span<const std::uint8_t>(diverged), offset, count);
   run_sets_[kSamplesSet].write_slab(std::span<const std::int64_t>(samples), offset, count);
+  if (hash) {
+    hash->add(std::span<const std::uint8_t>(diverged));
+    hash->add(std::span<const std::int64_t>(samples));
+  }
   if (linear.empty()) return;
   for (std::size_t f = 0; f < kLinFields.size(); ++f) {
     for (std::size_t d = 0; d < nd; ++d)
       for (std::size_t r = 0; r < nr; ++r) column[d * nr + r] = linear[d].*kLinFields[f].member;
     run_sets_[kLinSet0 + f].write_slab(std::span<const double>(column), offset, count);
+    if (hash) hash->add(std::span<const double>(column));
   }
 }
 

@@ -355,12 +355,14 @@ Prepared prepare(const Config& cfg, const std::vector<engine::Driver>& drivers,
           p.plan.blocks(), p.plan.block_drivers};
   StartMode mode = opt.resume ? StartMode::resume : StartMode::fresh;
   std::string error;
+  bool damaged = false;
   std::uint64_t block_drivers = p.plan.block_drivers;
   if (comm.rank() == 0) {
     try {
       mode = check_output(path, mode, opt.force);
       remove_leftovers(path);
       if (mode == StartMode::resume) {  // the file's block size (results do not depend on it)
+        verify_resumable(path);
         std::uint64_t stored = 0;
         try {
           stored = Checkpoint::open(h5::File::open(part_path(path))).identity().block_drivers;
@@ -380,11 +382,13 @@ Prepared prepare(const Config& cfg, const std::vector<engine::Driver>& drivers,
       block_drivers = p.plan.block_drivers;
     } catch (const std::exception& e) {
       error = e.what();
+      damaged = dynamic_cast<const DamagedPartError*>(&e) != nullptr;
       if (!comm.distributed()) throw;
     }
   }
   if (!comm.distributed()) return p;
   error = comm.broadcast_string(error, 0);
+  if (comm.max(damaged ? 1u : 0u) > 0) throw DamagedPartError(error);
   if (!error.empty()) throw SweepFileError(error);
   std::vector<unsigned char> bytes(p.done.begin(), p.done.end());
   comm.broadcast(bytes, 0);

@@ -158,6 +158,37 @@ StartMode check_output(const std::string& path, StartMode mode, bool force) {
   return StartMode::fresh;
 }
 
+void verify_resumable(const std::string& path) {
+  const std::string part = part_path(path), force = "; --force starts again";
+  std::optional<h5::File> file;
+  try {
+    file.emplace(h5::File::open(part));
+  } catch (const h5::Error& e) {
+    std::error_code ec;
+    const bool empty = fs::file_size(part, ec) == 0 && !ec;
+    throw DamagedPartError("cannot resume: '" + part + "' cannot be opened (damaged" +
+                           (empty ? ": it is empty" : " by the interruption?") +
+                           "): " + e.operation() + " failed" + force);
+  }
+  try {
+    const h5::Group root = file->root();
+    if (root.has_attribute("complete") && root.attribute<std::int64_t>("complete") == 1)
+      throw SweepFileError(
+          "cannot resume: '" + part +
+          "' is a complete results file, not an interrupted sweep (rename it to '" + path +
+          "' to keep it)" + force);
+    const BlockVerdict v = verify_blocks(*file);
+    if (v.status == BlockVerdict::Status::unverifiable)
+      throw SweepFileError("cannot resume '" + part + "': " + v.reason + force);
+    if (v.status == BlockVerdict::Status::damaged)
+      throw DamagedPartError("cannot resume '" + part + "': damaged: " + v.reason + force);
+  } catch (const SweepFileError&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw DamagedPartError("cannot resume '" + part + "': damaged: " + e.what() + force);
+  }
+}
+
 void remove_leftovers(const std::string& path) {
   fs::remove(creating_path(path));   // a kill while creating: nothing computed yet
   fs::remove(finishing_path(path));  // a kill while finishing: the .part is still whole
@@ -192,7 +223,11 @@ SweepWriter::SweepWriter(const std::string& path, const ResultsHeader& header, c
   w_.create_runs(plan.variants, plan.drivers, plan.replicates, plan.block_drivers);
   if (ctx.rule != AdaptationRule::kFixed)
     write_adaptation_group(root, ctx.rule, ctx.characteristic, plan.variants, plan.drivers);
-  cp_.emplace(Checkpoint::create(w_.file(), id, VariantCounts::kFields));
+  std::vector<std::string> covers = w_.run_dataset_paths();
+  if (ctx.rule != AdaptationRule::kFixed)
+    covers.insert(covers.end(), {"adaptation/gain_factor", "adaptation/adapted"});
+  covers.emplace_back("checkpoint/block_counts");
+  cp_.emplace(Checkpoint::create(w_.file(), id, VariantCounts::kFields, covers));
   if (ctx.rule != AdaptationRule::kFixed) {
     factor_set_ = root.open_dataset("adaptation/gain_factor");
     adapted_set_ = root.open_dataset("adaptation/adapted");
@@ -204,9 +239,9 @@ namespace {
 ResultsWriter reopen(const std::string& path, const void* mpi_comm) try {
   return ResultsWriter(path, ResultsWriter::ResumeTag{}, mpi_comm);
 } catch (const h5::Error& e) {
-  throw SweepFileError("cannot resume: '" + part_path(path) +
-                       "' cannot be opened (damaged by the interruption?): " + e.what() +
-                       "; --force starts again");
+  throw DamagedPartError("cannot resume: '" + part_path(path) +
+                         "' cannot be opened (damaged by the interruption?): " + e.what() +
+                         "; --force starts again");
 }
 }  // namespace
 
@@ -235,15 +270,20 @@ SweepWriter::SweepWriter(const std::string& path, const SweepPlan& plan,
 
 void SweepWriter::write(const BlockResult& b) {
   const BlockSpan& s = b.span;
+  BlockHash hash;  // over what is written, in the order of block_fnv1a64's "covers"
   w_.write_runs(RunBlock{s.variant, s.driver_begin, s.driver_end, 0, plan_.replicates}, b.runs,
-                b.linear);
+                b.linear, &hash);
   if (factor_set_) {
     const std::vector<hsize_t> off = {s.variant, s.driver_begin}, cnt = {1, s.drivers()};
     factor_set_->write_slab(std::span<const double>(b.gain_factor), off, cnt);
     adapted_set_->write_slab(std::span<const std::uint8_t>(b.adapted), off, cnt);
+    hash.add(std::span<const double>(b.gain_factor));
+    hash.add(std::span<const std::uint8_t>(b.adapted));
   }
   const auto row = b.counts.to_array();
   cp_->write_counts(s.index, row);
+  hash.add(std::span<const std::int64_t>(row));
+  cp_->write_checksum(s.index, hash.value());
   pending_.push_back(s.index);
 }
 

@@ -14,6 +14,9 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <limits>
+#include <memory>
+#include <span>
 #include <sstream>
 #include <string>
 #include <utility>
@@ -22,6 +25,7 @@
 #include <unistd.h>
 
 #include "drivepop/analysis/config/config.hpp"
+#include "drivepop/analysis/io/checkpoint.hpp"
 #include "drivepop/analysis/io/h5.hpp"
 #include "drivepop/analysis/io/results.hpp"
 #include "drivepop/analysis/sweep/sweep.hpp"
@@ -61,7 +65,8 @@ std::vector<Extent> written_extents(const std::string& path) {
   const h5::File f = h5::File::open(path);
   const h5::Group root = f.root();
   std::vector<std::string> names = {"checkpoint/block_done", "checkpoint/block_counts",
-                                    "adaptation/gain_factor", "adaptation/adapted"};
+                                    "checkpoint/block_fnv1a64", "adaptation/gain_factor",
+                                    "adaptation/adapted"};
   for (const auto& n : root.open_group("runs").children())
     if (root.open_dataset("runs/" + n).dims().size() == 3) names.push_back("runs/" + n);
   std::vector<Extent> out;
@@ -242,4 +247,194 @@ TEST_F(SweepWriterCrash, ALeftoverFinishingCopyIsDiscardedAndTheResumeFinishes) 
   EXPECT_FALSE(fs::exists(copy));
   EXPECT_FALSE(fs::exists(part));
   expect_same_results(out, *ref_);
+}
+
+namespace {
+
+// A .part of the study with some blocks done: a session stopped after three polls.
+std::string partial_part(const std::string& name) {
+  const std::string out = (temp_dir() / name).string();
+  analysis::SweepOptions o;
+  o.block_drivers = 4;
+  auto polls = std::make_shared<std::atomic<int>>(0);
+  o.cancelled = [polls] { return ++*polls > 3; };
+  EXPECT_FALSE(analysis::run_sweep(study(), analysis::study_drivers(study()), out, o).complete);
+  return out;
+}
+
+// The last block marked done in the file's /checkpoint/block_done.
+std::size_t last_done_block(const std::string& path) {
+  const h5::File f = h5::File::open(path);
+  const auto done = f.root().open_dataset("checkpoint/block_done").read<std::uint8_t>().data;
+  std::size_t last = done.size();
+  for (std::size_t b = 0; b < done.size(); ++b)
+    if (done[b] == 1) last = b;
+  EXPECT_LT(last, done.size()) << "no block done";
+  return last;
+}
+
+// Variant and first driver of block b of the study (3 variants, blocks of 4 drivers).
+std::pair<hsize_t, hsize_t> block_origin(std::size_t b) {
+  return {b % 3, (b / 3) * 4};
+}
+
+void overwrite_sdlp(const std::string& path, std::size_t block, double value) {
+  h5::File f = h5::File::open(path, h5::Access::read_write);
+  h5::Dataset ds = f.root().open_dataset("runs/sdlp");
+  const auto [v, d] = block_origin(block);
+  ds.write_slab(std::span<const double>(&value, 1), {v, d + 1, 1}, {1, 1, 1});
+  f.close();
+}
+
+std::string block_name(std::size_t b) {
+  const auto [v, d] = block_origin(b);
+  return "block " + std::to_string(b) + " (variant " + std::to_string(v) + ", drivers [" +
+         std::to_string(d) + ", " + std::to_string(std::min<hsize_t>(30, d + 4)) + "))";
+}
+
+void expect_damaged_at(const std::string& part, std::size_t block) {
+  {
+    const analysis::BlockVerdict v = analysis::verify_blocks(h5::File::open(part));
+    EXPECT_EQ(v.status, analysis::BlockVerdict::Status::damaged) << v.reason;
+    EXPECT_EQ(v.first_bad, block) << v.reason;
+    EXPECT_NE(v.reason.find(block_name(block)), std::string::npos) << v.reason;
+  }
+  const std::string out = part.substr(0, part.size() - 5), before = bytes_of(part);
+  try {
+    analysis::verify_resumable(out);
+    ADD_FAILURE() << "a damaged block was not refused";
+  } catch (const analysis::DamagedPartError& e) {
+    EXPECT_NE(std::string(e.what()).find(block_name(block)), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("--force"), std::string::npos) << e.what();
+  }
+  // The sweep itself refuses before any work and leaves the file as it was.
+  analysis::SweepOptions o;
+  o.block_drivers = 4;
+  o.resume = true;
+  EXPECT_THROW((void)analysis::run_sweep(study(), analysis::study_drivers(study()), out, o),
+               analysis::DamagedPartError);
+  EXPECT_EQ(bytes_of(part), before);
+  EXPECT_FALSE(fs::exists(out));
+}
+
+}  // namespace
+
+TEST_F(SweepWriterCrash, EveryFinishedBlockOfAPartAndOfACompleteFileMatchesItsChecksum) {
+  const std::string part = analysis::part_path(partial_part("intact.h5"));
+  const analysis::BlockVerdict v = analysis::verify_blocks(h5::File::open(part));
+  EXPECT_EQ(v.status, analysis::BlockVerdict::Status::intact) << v.reason;
+  EXPECT_GT(v.done, 0u);
+  EXPECT_LT(v.done, v.blocks);
+  EXPECT_EQ(v.blocks, 3u * 8u);  // 3 variants x ceil(30 / 4) blocks
+  EXPECT_NO_THROW(analysis::verify_resumable(part.substr(0, part.size() - 5)));
+  const analysis::BlockVerdict c = analysis::verify_blocks(h5::File::open(*ref_));
+  EXPECT_EQ(c.status, analysis::BlockVerdict::Status::intact) << c.reason;
+  EXPECT_EQ(c.done, c.blocks);
+}
+
+TEST_F(SweepWriterCrash, TheChecksumIsFnv1aOverTheCoveredDatasetsAsStored) {
+  // Recomputed here from the definition (docs: "covers" order, little-endian bytes, the
+  // block's rows), not through verify_blocks.
+  const h5::File f = h5::File::open(*ref_);
+  const h5::Group root = f.root();
+  const h5::Dataset sums = root.open_dataset("checkpoint/block_fnv1a64");
+  std::string covers = sums.string_attribute("covers");
+  EXPECT_EQ(covers.rfind("runs/", 0), 0u) << covers;
+  EXPECT_NE(covers.find("adaptation/gain_factor,adaptation/adapted,checkpoint/block_counts"),
+            std::string::npos)
+      << covers;
+  const std::size_t b = 7;  // variant 1, drivers [8, 12)
+  std::uint64_t h = 14695981039346656037ull;
+  auto feed = [&h](const unsigned char* p, std::size_t n) {
+    for (std::size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ull;
+  };
+  std::stringstream names(covers);
+  for (std::string n; std::getline(names, n, ',');) {
+    const h5::Dataset ds = root.open_dataset(n);
+    if (n == "checkpoint/block_counts") {
+      const auto row = ds.read_slab<std::int64_t>({b, 0}, {1, 7});
+      feed(reinterpret_cast<const unsigned char*>(row.data()), row.size() * 8);
+    } else if (n == "adaptation/adapted") {
+      const auto x = ds.read_slab<std::uint8_t>({1, 8}, {1, 4});
+      feed(x.data(), x.size());
+    } else if (n == "runs/diverged") {
+      const auto x = ds.read_slab<std::uint8_t>({1, 8, 0}, {1, 4, 2});
+      feed(x.data(), x.size());
+    } else if (n == "runs/samples") {
+      const auto x = ds.read_slab<std::int64_t>({1, 8, 0}, {1, 4, 2});
+      feed(reinterpret_cast<const unsigned char*>(x.data()), x.size() * 8);
+    } else if (n == "adaptation/gain_factor") {
+      const auto x = ds.read_slab<double>({1, 8}, {1, 4});
+      feed(reinterpret_cast<const unsigned char*>(x.data()), x.size() * 8);
+    } else {
+      const auto x = ds.read_slab<double>({1, 8, 0}, {1, 4, 2});
+      feed(reinterpret_cast<const unsigned char*>(x.data()), x.size() * 8);
+    }
+  }
+  EXPECT_EQ(sums.read<std::uint64_t>().data.at(b), h);  // little-endian host assumed here
+}
+
+TEST_F(SweepWriterCrash, AFiniteValueInAFinishedCellIsDetectedAndTheResumeRefused) {
+  const std::string part = analysis::part_path(partial_part("finite.h5"));
+  const std::size_t b = last_done_block(part);
+  overwrite_sdlp(part, b, 1e6);
+  expect_damaged_at(part, b);
+}
+
+TEST_F(SweepWriterCrash, ANaNInAFinishedCellIsDetected) {
+  const std::string part = analysis::part_path(partial_part("nan.h5"));
+  const std::size_t b = last_done_block(part);
+  overwrite_sdlp(part, b, std::numeric_limits<double>::quiet_NaN());
+  expect_damaged_at(part, b);
+}
+
+TEST_F(SweepWriterCrash, RandomBytesInAFinishedCellAreDetected) {
+  const std::string part = analysis::part_path(partial_part("bytes.h5"));
+  const std::size_t b = last_done_block(part);
+  std::uint64_t offset = 0;
+  {
+    const h5::File f = h5::File::open(part);
+    offset = f.root().open_dataset("runs/lin_max_real").raw_extent().first;
+  }
+  const auto [v, d] = block_origin(b);
+  const std::uint64_t cell = (v * 30 + d) * 2;  // (variant, driver d, replicate 0)
+  std::fstream io(part, std::ios::in | std::ios::out | std::ios::binary);
+  io.seekp(static_cast<std::streamoff>(offset + cell * 8 + 3));
+  io.write("\x5a\xa5\x3c", 3);
+  io.close();
+  expect_damaged_at(part, b);
+}
+
+TEST_F(SweepWriterCrash, ADamagedCountsRowIsDetected) {
+  const std::string part = analysis::part_path(partial_part("counts.h5"));
+  const std::size_t b = last_done_block(part);
+  {
+    h5::File f = h5::File::open(part, h5::Access::read_write);
+    h5::Dataset ds = f.root().open_dataset("checkpoint/block_counts");
+    const std::int64_t stable = 0;
+    ds.write_slab(std::span<const std::int64_t>(&stable, 1), {b, 2}, {1, 1});
+    f.close();
+  }
+  expect_damaged_at(part, b);
+}
+
+TEST_F(SweepWriterCrash, AFileWithoutChecksumsCannotBeVerifiedNorResumed) {
+  const std::string out = partial_part("older.h5"), part = analysis::part_path(out);
+  {
+    h5::File f = h5::File::open(part, h5::Access::read_write);
+    ASSERT_GE(H5Ldelete(f.id(), "checkpoint/block_fnv1a64", H5P_DEFAULT), 0);
+    f.close();
+  }
+  const analysis::BlockVerdict v = analysis::verify_blocks(h5::File::open(part));
+  EXPECT_EQ(v.status, analysis::BlockVerdict::Status::unverifiable);
+  EXPECT_NE(v.reason.find("no block checksums"), std::string::npos) << v.reason;
+  try {
+    analysis::verify_resumable(out);
+    ADD_FAILURE() << "a file without checksums was resumed";
+  } catch (const analysis::DamagedPartError& e) {
+    ADD_FAILURE() << "not damaged: " << e.what();
+  } catch (const analysis::SweepFileError& e) {
+    EXPECT_NE(std::string(e.what()).find("earlier drivepop"), std::string::npos) << e.what();
+  }
 }

@@ -280,6 +280,11 @@ class Dataset final : public Object {
   std::vector<T> read_slab(const std::vector<hsize_t>& offset,
                            const std::vector<hsize_t>& count) const;
   std::vector<std::string> read_strings() const;
+  // The hyperslab's elements as little-endian bytes of the dataset's own type (an integer or
+  // floating-point dataset; std::invalid_argument for another class), row-major: what a
+  // checksum of the values as stored is computed over, independent of the host's byte order.
+  std::vector<unsigned char> read_slab_le_bytes(const std::vector<hsize_t>& offset,
+                                                const std::vector<hsize_t>& count) const;
 
   // ---- dimension scales (H5DS) ----
   // Makes this 1-D dataset the dimension scale (coordinate variable) of dimension `name`.

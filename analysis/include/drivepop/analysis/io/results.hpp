@@ -38,6 +38,8 @@
 
 namespace drivepop::analysis {
 
+class BlockHash;  // checkpoint.hpp
+
 namespace labels {
 struct Extents;
 }
@@ -203,8 +205,12 @@ class ResultsWriter {
   // Writes one block of cells (see RunBlock). linear has one row per driver of the block (it
   // does not depend on the replicate and is written to every replicate of the block) or is
   // empty (lin_* stay NaN). Throws std::invalid_argument on sizes or ranges out of /runs.
+  // With hash: every dataset's elements of the block are added to it as written, in the order
+  // of run_dataset_paths() (linear must then be given).
   void write_runs(const RunBlock& block, std::span<const engine::RunMeasures> measures,
-                  std::span<const LinearStabilityRow> linear = {});
+                  std::span<const LinearStabilityRow> linear = {}, BlockHash* hash = nullptr);
+  // The /runs datasets write_runs writes, in its order, as paths from the root ("runs/sdlp").
+  std::vector<std::string> run_dataset_paths() const;
   // Takes part in the collective writes of a write_runs() with nothing of its own (parallel
   // HDF5: the same calls as a block with linear rows).
   void write_no_runs();

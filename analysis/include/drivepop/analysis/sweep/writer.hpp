@@ -40,6 +40,13 @@ class SweepFileError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// The interrupted sweep's file is damaged (cannot be opened, or a finished block does not
+// match its checksum): a file's content, not the command line, is at fault.
+class DamagedPartError : public SweepFileError {
+ public:
+  using SweepFileError::SweepFileError;
+};
+
 enum class StartMode { fresh, resume };
 
 // The sweep's files besides <path> and part_path(path): the one being created (renamed to the
@@ -52,6 +59,12 @@ std::string finishing_path(const std::string& path);  // path + ".part.finish"
 // start removes <path>.part. Returns how to start: resume, or fresh (also for a resume of a
 // sweep killed while creating its file, which had done nothing yet).
 StartMode check_output(const std::string& path, StartMode mode, bool force);
+// Before a resume, reading <path>.part without writing it: refuses (SweepFileError) a complete
+// results file under the .part name and a file without block checksums (an earlier drivepop),
+// and (DamagedPartError) one that cannot be opened or whose finished blocks do not all match
+// their checksums (verify_blocks), naming the first bad block. Every message ends in the
+// --force advice.
+void verify_resumable(const std::string& path);
 // Removes what a kill can leave besides the .part: <path>.part.new and <path>.part.finish
 // (never results; run_sweep calls it after check_output).
 void remove_leftovers(const std::string& path);
