@@ -11,13 +11,16 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdint>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <string>
 #include <thread>
+#include <vector>
 
+#include "drivepop/analysis/io/h5.hpp"
 #include "drivepop/analysis/io/results.hpp"
 
 #include "kill_torture.hpp"
@@ -69,6 +72,11 @@ bool process_with(const std::string& needle) {
   return false;
 }
 
+std::vector<std::uint64_t> block_checksums(const std::string& file) {
+  const drivepop::analysis::h5::File f = drivepop::analysis::h5::File::open(file);
+  return f.root().open_dataset("checkpoint/block_fnv1a64").read<std::uint64_t>().data;
+}
+
 class SweepMpi : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -108,6 +116,10 @@ TEST_F(SweepMpi, RanksWriteTheSameBitsAsTheSerialSweep) {
     ASSERT_EQ(r.status, 0) << r.out;
     EXPECT_NE(r.out.find("stable % [95% CI]"), std::string::npos) << r.out;  // rank 0 prints
     expect_same_bits(path(out), path("serial.h5"));
+    // Each rank wrote its own blocks' checksums: the serial ones, and `check` finds them intact.
+    EXPECT_EQ(block_checksums(path(out)), block_checksums(path("serial.h5")));
+    const Result c = run("check " + path(out));
+    EXPECT_EQ(c.status, 0) << c.out;
     // /stability is written at the finish by the writing rank alone, the serial bits.
     drivepop::test::expect_same_stability(path(out), path("serial.h5"));
   }
@@ -141,6 +153,9 @@ TEST_F(SweepMpi, KilledDistributedSweepResumesToTheSameBits) {
   ASSERT_FALSE(process_with(out)) << "ranks of the killed sweep still run";
   ASSERT_TRUE(fs::exists(part)) << "the sweep finished before it was killed";
   ASSERT_FALSE(fs::exists(out));
+  // What the killed ranks left checks intact (the resume verifies it too, on rank 0).
+  const Result c = run("check " + part);
+  EXPECT_EQ(c.status, 0) << c.out;
   // Resume with 3 ranks: the blocks not done are split anew.
   const Result r = run_mpi(3, args("k.h5", "--duration 4000 --resume"));
   ASSERT_EQ(r.status, 0) << r.out;
