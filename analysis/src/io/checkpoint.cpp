@@ -239,6 +239,23 @@ std::uint64_t block_checksum(const std::vector<std::string>& covers,
   return h.value();
 }
 
+// The plan's geometry from the first covered dataset over (variant, driver, ...) and the
+// block size; nullopt when it does not give the checkpoint's number of blocks.
+std::optional<BlockGeometry> geometry_of(const std::vector<std::string>& covers,
+                                         const std::vector<h5::Dataset>& sets,
+                                         const CheckpointIdentity& id) {
+  for (std::size_t i = 0; i < sets.size(); ++i) {
+    const auto dims = sets[i].dims();
+    if (covers[i] == kCounts || dims.size() < 2) continue;
+    const BlockGeometry g{dims[0], dims[1], id.block_drivers};
+    if (g.block_drivers == 0 ||
+        g.variants * ((g.drivers + g.block_drivers - 1) / g.block_drivers) != id.blocks)
+      return std::nullopt;
+    return g;
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
 BlockVerdict verify_blocks(const h5::File& file) {
@@ -261,18 +278,12 @@ BlockVerdict verify_blocks(const h5::File& file) {
       return verdict(S::damaged, "/" + c + ", which the block checksums cover, is missing", blocks);
     sets.push_back(root.open_dataset(c));
   }
-  BlockGeometry g;
-  g.block_drivers = cp.identity().block_drivers;
-  std::optional<std::size_t> first;  // a dataset over (variant, driver, ...)
-  for (std::size_t i = 0; i < sets.size() && !first; ++i)
-    if (covers[i] != kCounts && sets[i].dims().size() >= 2) first = i;
-  if (first) g.variants = sets[*first].dims()[0], g.drivers = sets[*first].dims()[1];
-  const std::uint64_t per_variant =
-      g.block_drivers == 0 ? 0 : (g.drivers + g.block_drivers - 1) / g.block_drivers;
-  if (!first || g.variants * per_variant != blocks)
+  const std::optional<BlockGeometry> g = geometry_of(covers, sets, cp.identity());
+  if (!g)
     return verdict(S::damaged,
                    "its /checkpoint (" + std::to_string(blocks) + " blocks of " +
-                       std::to_string(g.block_drivers) + " drivers) does not match /runs",
+                       std::to_string(cp.identity().block_drivers) +
+                       " drivers) does not match /runs",
                    blocks);
   const std::vector<std::uint8_t> done = cp.read_done();
   const std::vector<std::uint64_t> sums =
@@ -280,14 +291,14 @@ BlockVerdict verify_blocks(const h5::File& file) {
   BlockVerdict out = verdict(S::intact, "", blocks);
   for (std::uint64_t b = 0; b < blocks; ++b) {
     if (done[b] > 1) {
-      out = verdict(S::damaged, g.where(b) + " has a done flag of " + std::to_string(done[b]),
+      out = verdict(S::damaged, g->where(b) + " has a done flag of " + std::to_string(done[b]),
                     blocks);
       out.first_bad = b;
       return out;
     }
     if (done[b] == 0) continue;
-    if (block_checksum(covers, sets, g, b) != sums[b]) {
-      out = verdict(S::damaged, g.where(b) + " does not match its checksum", blocks);
+    if (block_checksum(covers, sets, *g, b) != sums[b]) {
+      out = verdict(S::damaged, g->where(b) + " does not match its checksum", blocks);
       out.first_bad = b;
       return out;
     }
