@@ -34,6 +34,8 @@ void check_file(const std::string& path) {
     const analysis::h5::Group root = file->root();
     complete = root.has_attribute("complete") && root.attribute<std::int64_t>("complete") == 1;
     v = analysis::verify_blocks(*file);
+  } catch (const analysis::h5::Error& e) {
+    throw FormatError("check: '" + path + "' is damaged: " + e.brief());
   } catch (const std::exception& e) {
     throw FormatError("check: '" + path + "' is damaged: " + e.what());
   }

@@ -457,7 +457,15 @@ std::vector<Case> option_cases() {
 
 // integrity, paths, options: sweep files made once and damaged case by case (a 25-variant
 // study of 8 drivers, one block per variant: block b is variant b, drivers [0, 8)).
-enum class SweepFile { complete, part, part_finite, part_nan, part_bytes, part_unsummed, damaged };
+enum class SweepFile {
+  complete,
+  part_finite,
+  part_nan,
+  part_bytes,
+  part_unsummed,
+  part_truncated,
+  damaged
+};
 
 std::string sweep_file(SweepFile kind) {
   namespace h5 = drivepop::analysis::h5;
@@ -493,6 +501,7 @@ std::string sweep_file(SweepFile kind) {
     const auto off = file.root().open_dataset("runs/lin_max_real").raw_extent().first;
     bytes.replace(off + 5 * 8 + 2, 3, "\x5a\xa5\x3c");
   }
+  if (kind == SweepFile::part_truncated) bytes.resize(bytes.size() / 3);  // a full disk
   return bytes;
 }
 
@@ -530,6 +539,10 @@ std::vector<Case> integrity_path_option_cases() {
              {"{d}/out.h5.part': damaged: " + block0, "--force"}),
       resume("resume_part_random_bytes", SweepFile::part_bytes, kBadInput,
              {"{d}/out.h5.part': damaged: " + block0, "--force"}),
+      resume("resume_part_truncated", SweepFile::part_truncated, kBadInput,
+             {"cannot resume", "{d}/out.h5.part", "--force starts again"}),
+      check("check_truncated_file", sweep_file(SweepFile::part_truncated), kBadInput,
+            {"check: '{d}/r.h5' is damaged"}),
       resume("resume_part_without_checksums", SweepFile::part_unsummed, kBadCommandLine,
              {"{d}/out.h5.part': it has no block checksums", "earlier drivepop", "--force"}),
       check("check_damaged_complete_file", sweep_file(SweepFile::damaged), kBadInput,

@@ -184,6 +184,8 @@ void verify_resumable(const std::string& path) {
       throw DamagedPartError("cannot resume '" + part + "': damaged: " + v.reason + force);
   } catch (const SweepFileError&) {
     throw;
+  } catch (const h5::Error& e) {
+    throw DamagedPartError("cannot resume '" + part + "': damaged: " + e.brief() + force);
   } catch (const std::exception& e) {
     throw DamagedPartError("cannot resume '" + part + "': damaged: " + e.what() + force);
   }
@@ -240,7 +242,7 @@ ResultsWriter reopen(const std::string& path, const void* mpi_comm) try {
   return ResultsWriter(path, ResultsWriter::ResumeTag{}, mpi_comm);
 } catch (const h5::Error& e) {
   throw DamagedPartError("cannot resume: '" + part_path(path) +
-                         "' cannot be opened (damaged by the interruption?): " + e.what() +
+                         "' cannot be opened (damaged by the interruption?): " + e.brief() +
                          "; --force starts again");
 }
 }  // namespace

@@ -65,6 +65,8 @@ class Error : public std::runtime_error {
   // HDF5's error stack, innermost cause last: "#000 H5Fopen(): unable to open file (File
   // accessibility: Unable to open file); #001 ...".
   const std::string& stack() const noexcept { return stack_; }
+  // "<operation> failed on '<object>'", without the stack: for a one-line message to a user.
+  std::string brief() const { return operation_ + " failed on '" + object_ + "'"; }
 
  private:
   std::string operation_;
