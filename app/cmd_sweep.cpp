@@ -191,13 +191,14 @@ analysis::SweepReport run_ranked(const Study& s, const std::vector<engine::Drive
   analysis::Comm* comm = so.comm;
   try {
     return analysis::run_sweep(s.cfg, drivers, out, so);
-  } catch (const analysis::SweepFileError&) {
+  } catch (const analysis::SweepFileError& e) {
     if (!comm) throw;
-    // Every rank has the same error (rank 0's, broadcast before any work).
+    // Every rank has the same error (rank 0's, broadcast before any work) and main()'s status.
     const bool lead = comm->rank() == 0;
     mpi.reset();
     if (lead) throw;
-    std::exit(1);
+    std::exit(dynamic_cast<const analysis::DamagedPartError*>(&e) ? kExitBadInput
+                                                                  : kExitBadCommandLine);
   } catch (const std::exception& e) {
     if (!comm) throw;
     std::fprintf(stderr, "drivepop: rank %d: %s\n", comm->rank(), e.what());
