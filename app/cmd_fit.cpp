@@ -1,5 +1,6 @@
 // drivepop fit: the population model (hurdle marginals chosen by AICc, a shrunk Gaussian copula,
 // bootstrap intervals) from subject parameters; prints every candidate and writes model.toml.
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -67,8 +68,10 @@ population::FitOptions fit_options(const FitCommand& o, bool fixed_intensity) {
       throw std::invalid_argument("--force: unknown parameter '" + name +
                                   "' (known: k_y, k_psi, y0, psi0, ms_delta_h, ms_y_m)");
     const std::string family = s.substr(eq + 1);
-    const std::string why = one_of(family_names())(std::string(family));
-    if (!why.empty()) throw std::invalid_argument("--force: '" + s + "': family " + why);
+    const std::vector<std::string> known = family_names();
+    if (std::find(known.begin(), known.end(), family) == known.end())
+      throw std::invalid_argument("--force: '" + s + "': family " + family + " not in {" +
+                                  CLI::detail::join(known) + "}");
     f.force[j] = true;
     f.forced[j] = population::family_from_name(family);
   }
@@ -124,11 +127,11 @@ void add_fit(CLI::App& root) {
       ->check(real_in(0.0, 1.0, true, true, "level"))
       ->capture_default_str();
   sub->add_option("--copula", o->copula, "gaussian | independence")
-      ->check(one_of({"gaussian", "independence"}))
+      ->check(CLI::IsMember({"gaussian", "independence"}))
       ->capture_default_str();
   sub->add_option("--shrinkage", o->shrinkage,
                   "Shrinkage intensity method: schafer_strimmer | loo_cv | fixed")
-      ->check(one_of({"schafer_strimmer", "loo_cv", "fixed"}))
+      ->check(CLI::IsMember({"schafer_strimmer", "loo_cv", "fixed"}))
       ->capture_default_str();
   sub->add_option("--shrinkage-intensity", o->intensity,
                   "Fixed intensity in [0, 1] (implies --shrinkage fixed)")
@@ -136,7 +139,7 @@ void add_fit(CLI::App& root) {
   sub->add_option("--families", o->families,
                   "Candidate families (default all: lognormal gamma weibull truncated_normal "
                   "lognormal3)")
-      ->check(one_of(family_names()));
+      ->check(CLI::IsMember(family_names()));
   sub->add_option("--force", o->force,
                   "PARAM=FAMILY: use this family for PARAM instead of the AICc choice");
   sub->add_option("--threads", o->threads, "Worker threads (0: all cores)")

@@ -55,7 +55,7 @@ void add_sample_options(CLI::App* sub, SampleCommand& o) {
   sub->add_option("--seed", o.seed, "Sampling seed")->check(seed_value())->capture_default_str();
   sub->add_flag("--force", o.force, "Replace --out if it exists");
   sub->add_option("--method", o.method, "mc | lhs | sobol")
-      ->check(one_of({"mc", "lhs", "sobol"}))
+      ->check(CLI::IsMember({"mc", "lhs", "sobol"}))
       ->capture_default_str();
   sub->add_option("--populations", o.populations,
                   "P > 0: P populations of N drivers, each from the model refitted to a "

@@ -217,18 +217,6 @@ CLI::Validator real_in(double lo, double hi, bool lo_open, bool hi_open, const s
       rule, "NUMBER");
 }
 
-CLI::Validator one_of(const std::vector<std::string>& words) {
-  std::string list;
-  for (const auto& w : words) list += (list.empty() ? "" : ", ") + w;
-  return CLI::Validator(
-      [words, list](std::string& text) -> std::string {
-        for (const auto& w : words)
-          if (text == w) return {};
-        return text + " violates: one of " + list;
-      },
-      "one of " + list, "WORD");
-}
-
 CLI::Validator seed_value() {
   return CLI::Validator(
       [](std::string& text) -> std::string {

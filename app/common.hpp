@@ -54,7 +54,9 @@ double physical_memory_bytes();
 std::string command_line(const CLI::App* sub);
 
 // Option checks with one-line messages ("--runs: 0 violates > 0"), unlike CLI11's
-// PositiveNumber / NonNegativeNumber, whose messages print the range up to DBL_MAX.
+// PositiveNumber / NonNegativeNumber, whose messages print the range up to DBL_MAX; every
+// command checks its numbers through these and its words with CLI::IsMember ("--method: bogus
+// not in {mc,lhs,sobol}"), before any work.
 CLI::Validator positive();
 CLI::Validator non_negative();
 // A whole number from decimal digits only (> 0 when strict, else >= 0; <= max when max > 0), so
@@ -64,8 +66,6 @@ CLI::Validator count_value(bool strict, std::uint64_t max = 0);
 // A real number in [lo, hi], an end excluded when open: "1.5 violates 0 < level < 1", with
 // `name` the quantity's name in the rule.
 CLI::Validator real_in(double lo, double hi, bool lo_open, bool hi_open, const std::string& name);
-// One word of a list: "bogus violates: one of mc, lhs, sobol".
-CLI::Validator one_of(const std::vector<std::string>& words);
 // A seed: decimal digits only, 0 <= seed < 2^63 (what a TOML integer can store), so that "-3"
 // is refused instead of wrapping to 18446744073709551613.
 CLI::Validator seed_value();
