@@ -438,3 +438,39 @@ TEST_F(SweepWriterCrash, AFileWithoutChecksumsCannotBeVerifiedNorResumed) {
     EXPECT_NE(std::string(e.what()).find("earlier drivepop"), std::string::npos) << e.what();
   }
 }
+
+TEST_F(SweepWriterCrash, ADoneFlagOtherThanZeroOrOneIsDamage) {
+  const std::string part = analysis::part_path(partial_part("flag.h5"));
+  std::size_t b = 0;  // the first block not done: a flag set on cells never written
+  {
+    h5::File f = h5::File::open(part, h5::Access::read_write);
+    h5::Dataset done = f.root().open_dataset("checkpoint/block_done");
+    const auto flags = done.read<std::uint8_t>().data;
+    while (b < flags.size() && flags[b] == 1) ++b;
+    ASSERT_LT(b, flags.size());
+    const std::uint8_t seven = 7;
+    done.write_slab(std::span<const std::uint8_t>(&seven, 1), {b}, {1});
+    f.close();
+  }
+  const analysis::BlockVerdict v = analysis::verify_blocks(h5::File::open(part));
+  EXPECT_EQ(v.status, analysis::BlockVerdict::Status::damaged);
+  EXPECT_NE(v.reason.find(block_name(b) + " has a done flag of 7"), std::string::npos) << v.reason;
+}
+
+TEST_F(SweepWriterCrash, AFlagSetOnAnUnwrittenBlockIsDamage) {
+  // A done flag that points at cells never written: their fill values do not match the
+  // checksum (0 where nothing was written), so the flag is not trusted.
+  const std::string part = analysis::part_path(partial_part("unwritten.h5"));
+  std::size_t b = 0;
+  {
+    h5::File f = h5::File::open(part, h5::Access::read_write);
+    h5::Dataset done = f.root().open_dataset("checkpoint/block_done");
+    const auto flags = done.read<std::uint8_t>().data;
+    b = flags.size() - 1;
+    ASSERT_EQ(flags[b], 0);
+    const std::uint8_t one = 1;
+    done.write_slab(std::span<const std::uint8_t>(&one, 1), {b}, {1});
+    f.close();
+  }
+  expect_damaged_at(part, b);
+}
