@@ -135,3 +135,14 @@ TEST_F(CheckCli, AFifoIsNeverReplaced) {
   EXPECT_NE(r.out.find("g.h5.part' is a FIFO"), std::string::npos) << r.out;
   EXPECT_TRUE(fs::is_fifo(path("g.h5.part")));
 }
+
+TEST_F(CheckCli, AResumeOfAnotherSweepLeavesThePartAsItWas) {
+  make_files();
+  const std::string before = bytes_of(path("p.h5.part"));
+  const Result r = run(sweep("p.h5", "--resume --seed 5"));
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("it is another sweep (seed: the file has 4, this sweep 5)"),
+            std::string::npos)
+      << r.out;
+  EXPECT_EQ(bytes_of(path("p.h5.part")), before);
+}
