@@ -128,3 +128,11 @@ add_test(NAME engine.reference_linear_loop_regenerates
   COMMAND ${DRIVEPOP_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/engine/reference/check_reference_linear_loop.py
           ${CMAKE_CURRENT_SOURCE_DIR}/engine/reference_linear_loop.csv)
 set_tests_properties(engine.reference_linear_loop_regenerates PROPERTIES LABELS engine TIMEOUT 120)
+
+# independent oracle of the Table-3 optimum: tests/analysis/thesis/reference_table3_optimum.csv
+# (what Thesis.CalibrationGoldenValuesAndTheTable3Environment compares drivepop's calibration
+# with) is what SciPy's optimisers find on the independent reference model, to its digits.
+add_test(NAME analysis.reference_table3_optimum_regenerates
+  COMMAND ${DRIVEPOP_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/analysis/thesis/make_reference_table3_optimum.py
+          --check ${CMAKE_CURRENT_SOURCE_DIR}/analysis/thesis/reference_table3_optimum.csv)
+set_tests_properties(analysis.reference_table3_optimum_regenerates PROPERTIES LABELS analysis TIMEOUT 120)

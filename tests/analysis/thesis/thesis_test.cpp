@@ -6,11 +6,16 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <fstream>
+#include <map>
 #include <numbers>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -33,6 +38,22 @@ using test::engine_defaults;
 
 double round2(double x) {
   return std::round(x * 100.0) / 100.0;
+}
+
+// tests/analysis/thesis/reference_table3_optimum.csv ("quantity,value"): the Table-3 optimum as
+// SciPy computes it (make_reference_table3_optimum.py; the ctest
+// analysis.reference_table3_optimum_regenerates recomputes it).
+std::map<std::string, double> reference_table3_optimum() {
+  std::ifstream f(std::string(DRIVEPOP_TEST_DATA_DIR) + "/thesis/reference_table3_optimum.csv");
+  if (!f) throw std::runtime_error("reference_table3_optimum.csv: cannot open");
+  std::map<std::string, double> v;
+  std::string line;
+  while (std::getline(f, line)) {
+    if (line.empty() || line[0] == '#' || line.rfind("quantity,", 0) == 0) continue;
+    const auto comma = line.find(',');
+    v[line.substr(0, comma)] = std::stod(line.substr(comma + 1));
+  }
+  return v;
 }
 
 }  // namespace
@@ -251,46 +272,55 @@ TEST(Thesis, Phase1ObjectiveEqualsIndependentLyapunov) {
   EXPECT_GE(th::phase1_objective({1.0, 0.1, 1.0}, drivers, d.table3), th::kUnstablePenalty);
 }
 
-// The calibration's optimum (golden values) and table3_fit_params(), its rounding. The Nelder-Mead
-// runs stop when the simplex spans < 1e-6 in theta and the objective spread < 1e-10 relative; with
-// the smallest curvature of the objective (2 J'J, eigenvalue ~10) that leaves the optimum uncertain
-// by ~1e-5 in ln: tolerances of 2e-3 (ln) on the parameters and 1e-4 on the rms log error are
-// two orders wider than the optimizer's error and far tighter than the identification (se ~5 %
-// and ~9 %). The profile is skipped here (report only).
+// The calibration's optimum ("golden values") against an independent oracle: the same
+// least-squares problem solved by SciPy on reference_model.py's Lyapunov mean squares
+// (reference_table3_optimum.csv), and table3_fit_params(), its rounding. Tolerances from the two
+// optimisers' errors: drivepop's Nelder-Mead stops when the objective spreads < 1e-10 over the
+// simplex; with the smallest curvature of the objective at the optimum (eigenvalue 10.0 of
+// 2 J'J) that leaves theta uncertain by sqrt(2e-10 / 10) = 4.5e-6 in ln, SciPy's least squares
+// (xtol 1e-15, confirmed by a second optimiser to 1e-6) far less: 2e-5 in ln on the parameters
+// (four times that; they agree to 2.4e-7), 1e-8 relative on the objective (whose error is second
+// order, 1e-10; 12 digits in the file). The identification is central differences at the two
+// optima (steps 1e-4 and 1e-5): 1e-3 relative. The profile is skipped here (report only).
 TEST(Thesis, CalibrationGoldenValuesAndTheTable3Environment) {
   const auto& d = data();
+  const auto ref = reference_table3_optimum();
   th::CalibrationOptions opt;
   opt.profile_factors.clear();
   opt.profile_corners.clear();
   const th::CalibrationResult c = th::calibrate(d, d.table2, opt);
-  EXPECT_NEAR(std::log(c.params.gain_scale / 8.9965e-4), 0.0, 2e-3);
-  EXPECT_NEAR(std::log(c.params.gust_intensity() / 0.086275), 0.0, 2e-3);
-  EXPECT_NEAR(c.rms_log_error, 0.2142, 1e-4);
-  EXPECT_GE(c.rms_log_error, 0.2);
-  EXPECT_LE(c.rms_log_error, 0.25);
+  EXPECT_NEAR(std::log(c.params.gain_scale / ref.at("gain_scale")), 0.0, 2e-5);
+  EXPECT_NEAR(std::log(c.params.gust_intensity() / ref.at("gust_intensity_deg2_s_per_rad")), 0.0,
+              2e-5);
+  EXPECT_NEAR(std::log(c.params.gust_ms / ref.at("gust_ms_deg2")), 0.0, 2e-5);
+  EXPECT_NEAR(c.objective / ref.at("objective"), 1.0, 1e-8);
+  EXPECT_NEAR(c.rms_log_error / ref.at("rms_log_error"), 1.0, 1e-8);
   EXPECT_TRUE(c.corner_at_bound);
   EXPECT_DOUBLE_EQ(c.params.gust_corner_rad_per_s, opt.corner_max_rad_per_s);
-  // 95 % profile-likelihood lower bound of the corner, bisected to 2 %: docs/calibration.md's
-  // 1.13 rad/s within the bisection's 2 % (and the rounding of its last digit).
-  EXPECT_NEAR(c.corner_lower_bound_rad_per_s, 1.13, 0.025 * 1.13);
-  // Identification of the two free parameters, as docs/calibration.md states them to three
-  // digits (s.e. of ln 0.049 and 0.090, correlation -0.83): deterministic (analytic objective),
-  // so the tolerance is half a unit of the last printed digit plus the optimizer's ~1e-5.
+  EXPECT_DOUBLE_EQ(ref.at("gust_corner_rad_per_s"), opt.corner_max_rad_per_s);
+  // 95 % profile-likelihood lower bound of the corner: drivepop bisects ln(corner) over
+  // [ln 0.1, ln 30] in 8 steps and reports the bracket's upper end, so it lies between SciPy's
+  // root and 5.70 / 2^8 = 0.0223 above it in ln (0.005 either side for the profiles' own
+  // optimiser tolerance of 1e-8).
+  const double ln_lower =
+      std::log(c.corner_lower_bound_rad_per_s / ref.at("corner_lower_bound_rad_per_s"));
+  EXPECT_GE(ln_lower, -0.005);
+  EXPECT_LE(ln_lower, 0.0223 + 0.005);
+  // Identification of the two free parameters (docs/calibration.md: s.e. of ln 0.049 and 0.090,
+  // correlation -0.83).
   const auto& id = c.identification;
   EXPECT_EQ(id.n_free, 2u);
   EXPECT_FALSE(id.free[2]);
-  EXPECT_NEAR(id.se_log[0], 0.049, 0.0005 + 1e-5);
-  EXPECT_NEAR(id.se_log[1], 0.090, 0.0005 + 1e-5);
-  EXPECT_NEAR(id.corr[0][1], -0.83,
-              0.005 + 1e-4);  // a stiffer vehicle trades against a weaker gust
+  EXPECT_NEAR(id.se_log[0] / ref.at("se_log_gain_scale"), 1.0, 1e-3);
+  EXPECT_NEAR(id.se_log[1] / ref.at("se_log_gust_intensity"), 1.0, 1e-3);
+  // A stiffer vehicle trades against a weaker gust.
+  EXPECT_NEAR(id.corr[0][1] / ref.at("corr_log_gain_scale_log_gust_intensity"), 1.0, 1e-3);
   EXPECT_DOUBLE_EQ(id.corr[0][1], id.corr[1][0]);
-  // The optimum is an optimum: moving either free parameter by +-1 % (twenty times the
-  // tolerance above) raises the objective, and the objective at the optimum is the documented
-  // 1.376 (30 x 0.2142^2: the sum of the 30 squared log errors).
+  // The optimum is an optimum: moving either free parameter by +-1 % (500 times the
+  // tolerance above) raises the objective.
   {
     const auto drivers = th::phase1_drivers(d, d.table2);
     const double best = th::phase1_objective(c.params, drivers, d.table3);
-    EXPECT_NEAR(best, 1.376, 0.0005);
     for (int which = 0; which < 2; ++which)
       for (double f : {0.99, 1.01}) {
         th::CalibrationParams q = c.params;
@@ -505,4 +535,66 @@ TEST(Thesis, Phase2InTheDefaultEnvironment) {
     EXPECT_NEAR(std::log(s.final.ms_lat / d.table1[i].ms_lat), 0.0, 0.15) << i + 1;
   }
   EXPECT_EQ(matched, (std::vector<std::size_t>{3, 4, 6, 7, 9}));
+}
+
+namespace {
+
+// Phase 2 at seeds 1975, 1, ..., n - 1 (search and final Monte Carlo alike), per subject: how
+// often it is matched and MS(y_m) clipped, and the mean and sample s.d. over seeds of R_y
+// (matched seeds only), ln(MS y / Table 1) and min MS delta_L / target; then seed 1975's values.
+void print_phase2_seed_spread(const char* name, const th::CalibrationParams& env,
+                              th::LowPassReading reading, std::size_t n) {
+  const auto& d = data();
+  std::array<std::vector<double>, th::kSubjects> r_y, ln_lat, min_ratio;
+  std::array<std::size_t, th::kSubjects> clipped{};
+  std::vector<th::Phase2Subject> at_1975;
+  for (std::size_t k = 0; k < n; ++k) {
+    th::Phase2Options opt;
+    opt.reading = reading;
+    opt.search.seed = opt.final.seed = k == 0 ? 1975 : k;
+    const auto p2 = th::fit_phase2(d, d.table2, env, opt);
+    if (k == 0) at_1975 = p2;
+    for (std::size_t i = 0; i < th::kSubjects; ++i) {
+      ASSERT_EQ(p2[i].final.diverged, 0u);
+      if (p2[i].matched) r_y[i].push_back(p2[i].r_y);
+      if (p2[i].y_m_clipped) ++clipped[i];
+      ln_lat[i].push_back(std::log(p2[i].final.ms_lat / d.table1[i].ms_lat));
+      min_ratio[i].push_back(p2[i].min_ms_delta_l / p2[i].target_ms_delta_l);
+    }
+  }
+  const auto mean_sd = [](const std::vector<double>& v) {
+    double m = 0, s = 0;
+    for (double x : v) m += x / static_cast<double>(v.size());
+    for (double x : v) s += (x - m) * (x - m);
+    return std::pair{m, v.size() > 1 ? std::sqrt(s / static_cast<double>(v.size() - 1)) : 0.0};
+  };
+  std::printf(
+      "%s, %zu seeds\nsubject matched clipped | R_y mean sd | ln(y/T1) mean sd | "
+      "min/target mean sd min | seed 1975: matched R_y ln(y/T1) min/target\n",
+      name, n);
+  for (std::size_t i = 0; i < th::kSubjects; ++i) {
+    const auto [rm, rs] = mean_sd(r_y[i]);
+    const auto [lm, ls] = mean_sd(ln_lat[i]);
+    const auto [mm, ms] = mean_sd(min_ratio[i]);
+    std::printf("%2zu %2zu %2zu | %.4f %.4f | %.4f %.4f | %.4f %.4f %.4f | %d %.4f %.4f %.4f\n",
+                i + 1, r_y[i].size(), clipped[i], rm, rs, lm, ls, mm, ms,
+                *std::min_element(min_ratio[i].begin(), min_ratio[i].end()),
+                static_cast<int>(at_1975[i].matched), at_1975[i].r_y, ln_lat[i][0],
+                min_ratio[i][0]);
+  }
+}
+
+}  // namespace
+
+// Not a check: the measurement behind the tolerances of the Phase-2 tests above. Run with
+//   drivepop_analysis_tests --gtest_also_run_disabled_tests
+//     --gtest_filter='Thesis.DISABLED_Phase2SeedSpread'
+// (DRIVEPOP_PHASE2_SEEDS = number of seeds, 16 unless set; about 2 s per seed and environment).
+TEST(Thesis, DISABLED_Phase2SeedSpread) {
+  const char* env = std::getenv("DRIVEPOP_PHASE2_SEEDS");
+  const std::size_t n = env ? std::stoul(env) : 16;
+  print_phase2_seed_spread("Table-3 environment, delta_l", th::table3_fit_params(),
+                           th::LowPassReading::delta_l, n);
+  print_phase2_seed_spread("default environment, steer_lp", engine_defaults(),
+                           th::LowPassReading::steer_lp, n);
 }
