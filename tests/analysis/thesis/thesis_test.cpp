@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <numbers>
 #include <sstream>
@@ -421,52 +422,97 @@ TEST(Thesis, ThesisPhase2ModelsSteerMoreThanTable5InDrivepop) {
   }
 }
 
+namespace {
+
+// Phase 2's seed-to-seed spread, measured once by Thesis.DISABLED_Phase2SeedSpread (below) over
+// 32 seeds (1975, 1, ..., 31; search and final Monte Carlo alike): per subject the mean and
+// sample s.d. over the seeds of min MS delta_L / target (the scan's smallest low-pass measure
+// against Table 1's), of ln(MS y / Table 1) and of R_y (over the seeds at which the subject is
+// matched; NaN where that is fewer than 24 of 32). The centres are drivepop's own measured
+// means, not thesis values; what is checked against them is that the run at one seed (1975)
+// lies within kSeedSds s.d. of them: a regression check with the width of the Monte Carlo
+// error. A change of the random streams (another seed, in effect) trips it rarely: a new seed's
+// value lies beyond 4 s.d. of a 32-seed mean with probability 4e-4 (Student's t, 31 df), about
+// 1 % for the ~26 checks of one test; then re-measure, do not widen. A change of the model or
+// the search that moves a value by a few of its s.d. trips it (a 15 % stronger gust in the
+// Table-3 environment moves subjects 2 and 8 by 4.2 and 5.2 s.d.).
+struct SeedSpread {
+  double min_ratio_mean, min_ratio_sd;
+  double ln_lat_mean, ln_lat_sd;
+  double r_y_mean, r_y_sd;
+};
+constexpr double kSeedSds = 4.0;
+constexpr double kNoR = std::numeric_limits<double>::quiet_NaN();
+
+// What any seed must show, and the seed-1975 run within kSeedSds of the measured spread. A
+// subject whose min/target lies more than kSeedSds s.d. below 1 is matched at (almost) every
+// seed, one more than kSeedSds s.d. above 1 at (almost) none: those are checked; the others are
+// matched at some seeds and not at others.
+void check_phase2_against_spread(const std::vector<th::Phase2Subject>& p2,
+                                 const std::array<SeedSpread, th::kSubjects>& spread) {
+  const auto& d = data();
+  ASSERT_EQ(p2.size(), th::kSubjects);
+  for (std::size_t i = 0; i < th::kSubjects; ++i) {
+    SCOPED_TRACE("subject " + std::to_string(i + 1));
+    const auto& s = p2[i];
+    const SeedSpread& m = spread[i];
+    EXPECT_EQ(s.final.diverged, 0u);
+    EXPECT_FALSE(s.y_m_clipped);  // at none of the 32 seeds
+    const double min_ratio = s.min_ms_delta_l / s.target_ms_delta_l;
+    // Matched: the scan bracketed the target and the bisection ended near it (within 1.4 % at
+    // every one of the 32 seeds); unmatched: no threshold brought the measure down to the target.
+    if (s.matched) {
+      EXPECT_NEAR(std::log(s.search_ms_delta_l / s.target_ms_delta_l), 0.0, 0.05);
+      EXPECT_LE(min_ratio, 1.0);
+    } else {
+      EXPECT_GT(min_ratio, 1.0);
+    }
+    EXPECT_NEAR(min_ratio, m.min_ratio_mean, kSeedSds * m.min_ratio_sd);
+    if (m.min_ratio_mean + kSeedSds * m.min_ratio_sd < 1.0) {
+      EXPECT_TRUE(s.matched);
+    }
+    if (m.min_ratio_mean - kSeedSds * m.min_ratio_sd > 1.0) {
+      EXPECT_FALSE(s.matched);
+    }
+    // Eq. 30 brings MS y near the subject's (the driver follows y_m partly, so the mean squares
+    // do not add exactly: the measured means are within 0.06 of Table 1's in ln).
+    EXPECT_NEAR(std::log(s.final.ms_lat / d.table1[i].ms_lat), m.ln_lat_mean,
+                kSeedSds * m.ln_lat_sd);
+    if (s.matched && !std::isnan(m.r_y_mean)) {
+      EXPECT_NEAR(s.r_y, m.r_y_mean, kSeedSds * m.r_y_sd);
+    }
+  }
+}
+
+}  // namespace
+
 // Phase 2 in the Table-3 environment, literal reading (`drivepop reproduce --environment
-// table3`), with the default rule (equal_ratio) and options (8 search and 32 final replicates).
-// Only subjects 4 and 6, whose Phase-1 MS delta_L lies below their Table 1 target, can be matched:
-// for the other eight even the smallest MS delta_L over the scan stays 6.7 % or more above the
-// target, while the search's standard error is about 3 %. Matched searches end within 5 % of the
-// target (bisection on common random numbers). Eq. 30 then brings MS y near the subject's (the
-// driver follows y_m partly, so the mean squares do not add exactly). Its Monte Carlo spread is
-// larger than the 2.5 % once assumed here: over seeds 1975, 1, 2, 3 of the xoshiro streams,
-// ln(MS y / Table 1) of subject 10 is -0.139, -0.042, -0.078, -0.033 (s.d. 0.048; the y_m drift has
-// few correlation times in 250 s), so the bound is 0.15 (3 s.d. around the mean -0.07), not 0.1.
-// Golden values at seed 1975, re-derived when the streams changed from mt19937_64 + Boost
-// normal to xoshiro256+ with polynomial Box-Muller: R_y of subject 4 moved 0.81 -> 1.00, of
-// subject 6 0.80 -> 0.93. R_y is poorly determined by 8 search replicates (MS delta_L is flat
-// in R near the target): over seeds 1975, 1, 2, 3 subject 4's R_y is 1.00, 1.00, 0.98, 0.72
-// (old streams, seeds 1975, 1, 2: 0.81, 0.84, 0.89); the pins' 0.1 keep a regression check at
-// this seed, not a statement about the population value.
+// table3`), with the default rule (equal_ratio) and options (8 search and 32 final replicates),
+// at seed 1975 against the seed-to-seed spread. Over the 32 seeds subjects 4 and 6 are matched
+// at 31, subject 3 at 5, the other seven at none (their smallest MS delta_L over the scan stays
+// 2.6 % (subject 9) to 65 % (subject 1) above the target at every seed); at seed 1975 subjects
+// 4 and 6. R_y is poorly determined by 8 search replicates (MS delta_L is flat in R near the
+// target): its s.d. over seeds is 0.11 (subject 4) and 0.12 (subject 6).
 TEST(Thesis, Phase2GoldenResults) {
   const auto& d = data();
   const auto p2 = th::fit_phase2(d, d.table2, th::table3_fit_params());
-  ASSERT_EQ(p2.size(), th::kSubjects);
+  check_phase2_against_spread(p2, {{{1.8392, 0.1145, -0.0014, 0.0256, kNoR, kNoR},
+                                    {1.3496, 0.0432, 0.0057, 0.0287, kNoR, kNoR},
+                                    {1.0422, 0.0425, -0.0112, 0.0428, kNoR, kNoR},
+                                    {0.9124, 0.0355, -0.0205, 0.0441, 0.9214, 0.1102},
+                                    {1.4796, 0.0612, 0.0228, 0.0237, kNoR, kNoR},
+                                    {0.9067, 0.0441, -0.0283, 0.0389, 0.8907, 0.1248},
+                                    {1.1500, 0.0564, -0.0058, 0.0414, kNoR, kNoR},
+                                    {1.1488, 0.0504, 0.0153, 0.0343, kNoR, kNoR},
+                                    {1.0953, 0.0425, -0.0109, 0.0389, kNoR, kNoR},
+                                    {1.3857, 0.0541, -0.0528, 0.0464, kNoR, kNoR}}});
   for (std::size_t i = 0; i < th::kSubjects; ++i) {
     const auto& s = p2[i];
-    const bool expect_match = i == 3 || i == 5;
-    EXPECT_EQ(s.matched, expect_match) << "subject " << i + 1;
-    if (s.matched) {
-      EXPECT_NEAR(std::log(s.search_ms_delta_l / s.target_ms_delta_l), 0.0, 0.05) << i + 1;
-      EXPECT_LE(s.min_ms_delta_l, s.target_ms_delta_l);
-    } else {
-      EXPECT_GT(s.min_ms_delta_l, 1.05 * s.target_ms_delta_l) << "subject " << i + 1;
-    }
-    EXPECT_FALSE(s.y_m_clipped) << i + 1;
-    EXPECT_EQ(s.final.diverged, 0u);
-    EXPECT_NEAR(std::log(s.final.ms_lat / d.table1[i].ms_lat), 0.0, 0.15) << i + 1;
     // Gains raised by H(R) of eq. 26 exactly.
     EXPECT_NEAR(s.driver.k_y, d.table2[i].k_y * s.h_y, 1e-12);
     EXPECT_NEAR(s.driver.y0, s.r_y * s.sigma_y, 1e-12);
     EXPECT_DOUBLE_EQ(s.r_psi, s.r_y);  // equal_ratio
   }
-  // A pin of drivepop's own output (docs/calibration.md: R = 1.00 and 0.93), not a thesis value;
-  // the independent checks are beside it (the matched search ends within 5 % of Table 1's
-  // target, eq. 30 brings MS y within 10 % of the subject's). Tolerance: half a unit of the
-  // documented second digit plus the bisection's resolution (0.2 / 2^7 = 0.0016). A change of
-  // the random streams (batched kernel) moves it by its Monte Carlo error; then re-derive the
-  // documented values with `drivepop reproduce`, do not widen this.
-  EXPECT_NEAR(p2[3].r_y, 1.00, 0.005 + 0.0016);
-  EXPECT_NEAR(p2[5].r_y, 0.93, 0.005 + 0.0016);
 }
 
 // The engine's default vehicle and gust are the joint calibration docs/calibration.md section 5
@@ -508,45 +554,38 @@ TEST(Thesis, EngineDefaultsAreTheAdoptedJointEnvironment) {
 }
 
 // Phase 2 in the engine's default environment with the filtered-steering reading (`drivepop
-// reproduce`, seed 1975). Matched searches end within 5 % of the target; for each unmatched
-// subject no threshold brings the filtered steering down to the target (the scan's smallest
-// value stays above it: by 1.1 % for subject 8, within the search's ~3 % standard error, so it
-// is matched at seed 2; by 8 % or more for 1, 2, 5 and 10). Five subjects match here (3 4 6 7
-// 9; at seed 2: 3 4 6 8 9), against seven in the Table-3 environment under the same reading
-// (calibrate --at-table3-fit --phase2): a pin of drivepop's output at this seed, not a thesis
-// value. Eq. 30 brings MS y near the subject's as in the Table-3 environment.
+// reproduce`), at seed 1975 against the seed-to-seed spread. Over the 32 seeds subjects 3, 4, 6
+// and 9 are matched at every seed, 7 at 29, 8 at 21, 10 at 6, and 1, 2, 5 at none (at seed
+// 1975: 3 4 6 7 9).
 TEST(Thesis, Phase2InTheDefaultEnvironment) {
   const auto& d = data();
   th::Phase2Options opt;
   opt.reading = th::LowPassReading::steer_lp;
   const auto p2 = th::fit_phase2(d, d.table2, engine_defaults(), opt);
-  ASSERT_EQ(p2.size(), th::kSubjects);
-  std::vector<std::size_t> matched;
-  for (std::size_t i = 0; i < th::kSubjects; ++i) {
-    const auto& s = p2[i];
-    if (s.matched) {
-      matched.push_back(i + 1);
-      EXPECT_NEAR(std::log(s.search_ms_delta_l / s.target_ms_delta_l), 0.0, 0.05) << i + 1;
-      EXPECT_LE(s.min_ms_delta_l, s.target_ms_delta_l);
-    } else {
-      EXPECT_GT(s.min_ms_delta_l, (i == 7 ? 1.0 : 1.08) * s.target_ms_delta_l) << i + 1;
-    }
-    EXPECT_EQ(s.final.diverged, 0u);
-    EXPECT_NEAR(std::log(s.final.ms_lat / d.table1[i].ms_lat), 0.0, 0.15) << i + 1;
-  }
-  EXPECT_EQ(matched, (std::vector<std::size_t>{3, 4, 6, 7, 9}));
+  check_phase2_against_spread(p2, {{{1.4087, 0.0975, 0.0213, 0.0273, kNoR, kNoR},
+                                    {1.0979, 0.0500, 0.0219, 0.0270, kNoR, kNoR},
+                                    {0.8179, 0.0458, 0.0019, 0.0345, 1.2819, 0.1117},
+                                    {0.6884, 0.0286, -0.0186, 0.0249, 1.5826, 0.0838},
+                                    {1.2039, 0.0598, 0.0242, 0.0159, kNoR, kNoR},
+                                    {0.7115, 0.0419, -0.0073, 0.0295, 1.4993, 0.0895},
+                                    {0.9215, 0.0472, 0.0048, 0.0297, 1.0627, 0.1264},
+                                    {0.9694, 0.0482, 0.0275, 0.0283, kNoR, kNoR},
+                                    {0.8695, 0.0414, -0.0011, 0.0271, 1.1587, 0.1418},
+                                    {1.0519, 0.0500, -0.0295, 0.0470, kNoR, kNoR}}});
 }
 
 namespace {
 
 // Phase 2 at seeds 1975, 1, ..., n - 1 (search and final Monte Carlo alike), per subject: how
 // often it is matched and MS(y_m) clipped, and the mean and sample s.d. over seeds of R_y
-// (matched seeds only), ln(MS y / Table 1) and min MS delta_L / target; then seed 1975's values.
+// (matched seeds only), ln(MS y / Table 1) and min MS delta_L / target, the largest
+// |ln(MS delta_L / target)| at which a matched search ended; then seed 1975's values.
 void print_phase2_seed_spread(const char* name, const th::CalibrationParams& env,
                               th::LowPassReading reading, std::size_t n) {
   const auto& d = data();
   std::array<std::vector<double>, th::kSubjects> r_y, ln_lat, min_ratio;
   std::array<std::size_t, th::kSubjects> clipped{};
+  std::array<double, th::kSubjects> worst_search{};
   std::vector<th::Phase2Subject> at_1975;
   for (std::size_t k = 0; k < n; ++k) {
     th::Phase2Options opt;
@@ -556,7 +595,11 @@ void print_phase2_seed_spread(const char* name, const th::CalibrationParams& env
     if (k == 0) at_1975 = p2;
     for (std::size_t i = 0; i < th::kSubjects; ++i) {
       ASSERT_EQ(p2[i].final.diverged, 0u);
-      if (p2[i].matched) r_y[i].push_back(p2[i].r_y);
+      if (p2[i].matched) {
+        r_y[i].push_back(p2[i].r_y);
+        worst_search[i] = std::max(
+            worst_search[i], std::abs(std::log(p2[i].search_ms_delta_l / p2[i].target_ms_delta_l)));
+      }
       if (p2[i].y_m_clipped) ++clipped[i];
       ln_lat[i].push_back(std::log(p2[i].final.ms_lat / d.table1[i].ms_lat));
       min_ratio[i].push_back(p2[i].min_ms_delta_l / p2[i].target_ms_delta_l);
@@ -570,17 +613,18 @@ void print_phase2_seed_spread(const char* name, const th::CalibrationParams& env
   };
   std::printf(
       "%s, %zu seeds\nsubject matched clipped | R_y mean sd | ln(y/T1) mean sd | "
-      "min/target mean sd min | seed 1975: matched R_y ln(y/T1) min/target\n",
+      "min/target mean sd min | max |ln search/target| | seed 1975: matched R_y ln(y/T1) "
+      "min/target\n",
       name, n);
   for (std::size_t i = 0; i < th::kSubjects; ++i) {
     const auto [rm, rs] = mean_sd(r_y[i]);
     const auto [lm, ls] = mean_sd(ln_lat[i]);
     const auto [mm, ms] = mean_sd(min_ratio[i]);
-    std::printf("%2zu %2zu %2zu | %.4f %.4f | %.4f %.4f | %.4f %.4f %.4f | %d %.4f %.4f %.4f\n",
-                i + 1, r_y[i].size(), clipped[i], rm, rs, lm, ls, mm, ms,
-                *std::min_element(min_ratio[i].begin(), min_ratio[i].end()),
-                static_cast<int>(at_1975[i].matched), at_1975[i].r_y, ln_lat[i][0],
-                min_ratio[i][0]);
+    std::printf(
+        "%2zu %2zu %2zu | %.4f %.4f | %.4f %.4f | %.4f %.4f %.4f | %.4f | %d %.4f %.4f %.4f\n",
+        i + 1, r_y[i].size(), clipped[i], rm, rs, lm, ls, mm, ms,
+        *std::min_element(min_ratio[i].begin(), min_ratio[i].end()), worst_search[i],
+        static_cast<int>(at_1975[i].matched), at_1975[i].r_y, ln_lat[i][0], min_ratio[i][0]);
   }
 }
 
