@@ -38,6 +38,8 @@ DATA = os.path.join(ROOT, "data", "carson1975")
 CORNER_MAX = 30.0  # rad/s, CalibrationOptions::corner_max_rad_per_s
 SPEED = 80.67  # ft/s, 55 mph
 TAU = 0.5  # s
+HEADER = ("# The Table-3 calibration optimum, computed by SciPy (not by drivepop) by\n"
+          "# tests/analysis/thesis/make_reference_table3_optimum.py; see its docstring.\n")
 
 
 def table(stem):
@@ -112,7 +114,10 @@ def main(argv):
         return 1
     se, corr = identification(theta)
     n = 30
-    excess = lambda log_c: n * np.log(optimum(np.exp(log_c), theta)[1] / f) - 3.84
+
+    def excess(log_c):
+        return n * np.log(optimum(np.exp(log_c), theta)[1] / f) - 3.84
+
     lower = 0.1 if excess(np.log(0.1)) <= 0 else float(
         np.exp(brentq(excess, np.log(0.1), np.log(CORNER_MAX) - 1e-9, xtol=1e-8)))
     values = {
@@ -130,8 +135,7 @@ def main(argv):
     }
     if argv[1] != "--check":
         with open(argv[1], "w", newline="") as out:
-            out.write("# The Table-3 calibration optimum, computed by SciPy (not by drivepop) by\n"
-                      "# tests/analysis/thesis/make_reference_table3_optimum.py; see its docstring.\n")
+            out.write(HEADER)
             w = csv.writer(out, lineterminator="\n")
             w.writerow(["quantity", "value"])
             for k, v in values.items():

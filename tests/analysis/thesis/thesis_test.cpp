@@ -519,12 +519,16 @@ TEST(Thesis, Phase2GoldenResults) {
 // adopts (band-pass gust at the steering near 1 rad/s, the low-pass column read as steer_lp),
 // and they meet its adoption rule: better than the Table-3 environment on both tables. Table 3
 // is exact (Lyapunov: 0.1337 against 0.1770); Table 5 is Monte Carlo with 32 replicates and the
-// fit's common random numbers (seed 1975: 0.1580 against 0.1679; at seed 2 0.1600 against
-// 0.1665, at 64 replicates 0.1598 against 0.1737). And they sit at the joint optimum: moving
-// any one parameter by its standard error at the 64-replicate fit (x/ 1.13 gain_scale, x/ 1.43
-// intensity, x/ 1.21 corner) raises the objective (in a least-squares fit such a move raises
-// the sum of squares by about s^2 = SSR / 57 = 0.023 or more; the defaults are the fit rounded
-// to 3 digits, 0.5 % or less in each parameter).
+// fit's common random numbers (seed 1975: 0.1580 against 0.1679). Table 5's margin (Table-3
+// environment minus default) varies from seed to seed: over 16 seeds (1975, 1, ..., 15;
+// Thesis.DISABLED_EngineDefaultsSeedSpread) its mean is 0.0108 and its s.d. 0.0046, and at one
+// of the 16 it is negative (-0.0017): the rule holds in expectation, not at every seed. So the
+// margin is averaged over seeds 1975, 1, 2 (s.d. of that mean 0.0027: the mean margin is
+// 4.1 s.d. above 0). And they sit at the joint optimum: moving any one parameter by its
+// standard error at the 64-replicate fit (x/ 1.13 gain_scale, x/ 1.43 intensity, x/ 1.21
+// corner) raises the objective (the defaults are the fit rounded to 3 digits, 0.5 % or less in
+// each parameter); over the 16 seeds the smallest of the six rises has mean 0.84 and s.d. 0.05,
+// so that holds at any seed.
 TEST(Thesis, EngineDefaultsAreTheAdoptedJointEnvironment) {
   const auto& d = data();
   const th::CalibrationParams e = engine_defaults();
@@ -536,7 +540,15 @@ TEST(Thesis, EngineDefaultsAreTheAdoptedJointEnvironment) {
   const th::JointFit now = th::evaluate_joint(d, e, opt);
   const th::JointFit before = th::evaluate_joint(d, th::table3_fit_params(), opt);
   EXPECT_LT(now.rms_table3, before.rms_table3 - 0.03);
-  EXPECT_LT(now.rms_table5, before.rms_table5);
+  double table5_margin = (before.rms_table5 - now.rms_table5) / 3;
+  for (std::uint64_t seed : {1, 2}) {
+    th::JointOptions other = opt;
+    other.mc.seed = seed;
+    table5_margin += (th::evaluate_joint(d, th::table3_fit_params(), other).rms_table5 -
+                      th::evaluate_joint(d, e, other).rms_table5) /
+                     3;
+  }
+  EXPECT_GT(table5_margin, 0.0);
   const double best = th::joint_objective(e, d, opt, th::Table5Method::monte_carlo);
   const std::array<double, 3> se = {1.13, 1.43, 1.21};
   for (std::size_t k = 0; k < 3; ++k)
@@ -641,4 +653,46 @@ TEST(Thesis, DISABLED_Phase2SeedSpread) {
                            th::LowPassReading::delta_l, n);
   print_phase2_seed_spread("default environment, steer_lp", engine_defaults(),
                            th::LowPassReading::steer_lp, n);
+}
+
+// Not a check: the seed-to-seed spread of what EngineDefaultsAreTheAdoptedJointEnvironment
+// compares at seed 1975 (the Table-5 rms log error of the Table-3 environment minus the
+// default's, and the joint objective's rise under each of its six moves). Run like the one above
+// (DRIVEPOP_JOINT_SEEDS seeds, 16 unless set; about 5 s per seed).
+TEST(Thesis, DISABLED_EngineDefaultsSeedSpread) {
+  const auto& d = data();
+  const char* env = std::getenv("DRIVEPOP_JOINT_SEEDS");
+  const std::size_t n = env ? std::stoul(env) : 16;
+  const th::CalibrationParams e = engine_defaults();
+  const std::array<double, 3> se = {1.13, 1.43, 1.21};
+  std::array<std::vector<double>, 7> margin;  // rms5 before - now, then the six rises
+  for (std::size_t k = 0; k < n; ++k) {
+    th::JointOptions opt;
+    opt.reading = th::LowPassReading::steer_lp;
+    opt.mc.replicates = 32;
+    opt.mc.seed = k == 0 ? 1975 : k;
+    margin[0].push_back(th::evaluate_joint(d, th::table3_fit_params(), opt).rms_table5 -
+                        th::evaluate_joint(d, e, opt).rms_table5);
+    const double best = th::joint_objective(e, d, opt, th::Table5Method::monte_carlo);
+    std::size_t j = 1;
+    for (std::size_t p = 0; p < 3; ++p)
+      for (double f : {se[p], 1.0 / se[p]}) {
+        th::CalibrationParams q = e;
+        if (p == 0) q.gain_scale *= f;
+        if (p == 1) q.gust_ms *= f;
+        if (p == 2) {
+          q.gust_corner_rad_per_s *= f;
+          q.gust_ms *= f;
+        }
+        margin[j++].push_back(th::joint_objective(q, d, opt, th::Table5Method::monte_carlo) - best);
+      }
+  }
+  for (std::size_t j = 0; j < margin.size(); ++j) {
+    double m = 0, s = 0;
+    for (double x : margin[j]) m += x / static_cast<double>(n);
+    for (double x : margin[j]) s += (x - m) * (x - m);
+    std::printf("%zu: seed 1975 %.4f, mean %.4f, sd %.4f, min %.4f over %zu seeds\n", j,
+                margin[j][0], m, std::sqrt(s / static_cast<double>(n - 1)),
+                *std::min_element(margin[j].begin(), margin[j].end()), n);
+  }
 }
