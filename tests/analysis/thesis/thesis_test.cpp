@@ -6,11 +6,17 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <fstream>
+#include <limits>
+#include <map>
 #include <numbers>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -33,6 +39,22 @@ using test::engine_defaults;
 
 double round2(double x) {
   return std::round(x * 100.0) / 100.0;
+}
+
+// tests/analysis/thesis/reference_table3_optimum.csv ("quantity,value"): the Table-3 optimum as
+// SciPy computes it (make_reference_table3_optimum.py; the ctest
+// analysis.reference_table3_optimum_regenerates recomputes it).
+std::map<std::string, double> reference_table3_optimum() {
+  std::ifstream f(std::string(DRIVEPOP_TEST_DATA_DIR) + "/thesis/reference_table3_optimum.csv");
+  if (!f) throw std::runtime_error("reference_table3_optimum.csv: cannot open");
+  std::map<std::string, double> v;
+  std::string line;
+  while (std::getline(f, line)) {
+    if (line.empty() || line[0] == '#' || line.rfind("quantity,", 0) == 0) continue;
+    const auto comma = line.find(',');
+    v[line.substr(0, comma)] = std::stod(line.substr(comma + 1));
+  }
+  return v;
 }
 
 }  // namespace
@@ -251,47 +273,55 @@ TEST(Thesis, Phase1ObjectiveEqualsIndependentLyapunov) {
   EXPECT_GE(th::phase1_objective({1.0, 0.1, 1.0}, drivers, d.table3), th::kUnstablePenalty);
 }
 
-// The calibration's optimum (golden values) and table3_fit_params(), its rounding. The Nelder-Mead
-// runs stop when the simplex spans < 1e-6 in theta and the objective spread < 1e-10 relative; with
-// the smallest curvature of the objective (2 J'J, eigenvalue ~10) that leaves the optimum uncertain
-// by ~1e-5 in ln: tolerances of 2e-3 (ln) on the parameters and 1e-4 on the rms log error are
-// two orders wider than the optimizer's error and far tighter than the identification (se ~5 %
-// and ~9 %). The profile is skipped here (report only).
+// The calibration's optimum ("golden values") against an independent oracle: the same
+// least-squares problem solved by SciPy on reference_model.py's Lyapunov mean squares
+// (reference_table3_optimum.csv), and table3_fit_params(), its rounding. Tolerances from the two
+// optimisers' errors: drivepop's Nelder-Mead stops when the objective spreads < 1e-10 over the
+// simplex; with the smallest curvature of the objective at the optimum (eigenvalue 10.0 of
+// 2 J'J) that leaves theta uncertain by sqrt(2e-10 / 10) = 4.5e-6 in ln, SciPy's least squares
+// (xtol 1e-15, confirmed by a second optimiser to 1e-6) far less: 2e-5 in ln on the parameters
+// (four times that; they agree to 2.4e-7), 1e-8 relative on the objective (whose error is second
+// order, 1e-10; 12 digits in the file). The identification is central differences at the two
+// optima (steps 1e-4 and 1e-5): 1e-3 relative. The profile is skipped here (report only).
 TEST(Thesis, CalibrationGoldenValuesAndTheTable3Environment) {
   const auto& d = data();
+  const auto ref = reference_table3_optimum();
   th::CalibrationOptions opt;
   opt.profile_factors.clear();
   opt.profile_corners.clear();
   const th::CalibrationResult c = th::calibrate(d, d.table2, opt);
-  EXPECT_NEAR(std::log(c.params.gain_scale / 8.9965e-4), 0.0, 2e-3);
-  EXPECT_NEAR(std::log(c.params.gust_intensity() / 0.086275), 0.0, 2e-3);
-  EXPECT_NEAR(c.rms_log_error, 0.2142, 1e-4);
-  EXPECT_GE(c.rms_log_error, 0.2);
-  EXPECT_LE(c.rms_log_error, 0.25);
+  EXPECT_NEAR(std::log(c.params.gain_scale / ref.at("gain_scale")), 0.0, 2e-5);
+  EXPECT_NEAR(std::log(c.params.gust_intensity() / ref.at("gust_intensity_deg2_s_per_rad")), 0.0,
+              2e-5);
+  EXPECT_NEAR(std::log(c.params.gust_ms / ref.at("gust_ms_deg2")), 0.0, 2e-5);
+  EXPECT_NEAR(c.objective / ref.at("objective"), 1.0, 1e-8);
+  EXPECT_NEAR(c.rms_log_error / ref.at("rms_log_error"), 1.0, 1e-8);
   EXPECT_TRUE(c.corner_at_bound);
   EXPECT_DOUBLE_EQ(c.params.gust_corner_rad_per_s, opt.corner_max_rad_per_s);
-  // 95 % profile-likelihood lower bound of the corner, bisected to 2 %:
-  // docs/science/calibration.md's 1.13 rad/s within the bisection's 2 % (and the rounding of its
-  // last digit).
-  EXPECT_NEAR(c.corner_lower_bound_rad_per_s, 1.13, 0.025 * 1.13);
-  // Identification of the two free parameters, as docs/science/calibration.md states them to three
-  // digits (s.e. of ln 0.049 and 0.090, correlation -0.83): deterministic (analytic objective),
-  // so the tolerance is half a unit of the last printed digit plus the optimizer's ~1e-5.
+  EXPECT_DOUBLE_EQ(ref.at("gust_corner_rad_per_s"), opt.corner_max_rad_per_s);
+  // 95 % profile-likelihood lower bound of the corner: drivepop bisects ln(corner) over
+  // [ln 0.1, ln 30] in 8 steps and reports the bracket's upper end, so it lies between SciPy's
+  // root and 5.70 / 2^8 = 0.0223 above it in ln (0.005 either side for the profiles' own
+  // optimiser tolerance of 1e-8).
+  const double ln_lower =
+      std::log(c.corner_lower_bound_rad_per_s / ref.at("corner_lower_bound_rad_per_s"));
+  EXPECT_GE(ln_lower, -0.005);
+  EXPECT_LE(ln_lower, 0.0223 + 0.005);
+  // Identification of the two free parameters (docs/science/calibration.md: s.e. of ln 0.049 and 0.090,
+  // correlation -0.83).
   const auto& id = c.identification;
   EXPECT_EQ(id.n_free, 2u);
   EXPECT_FALSE(id.free[2]);
-  EXPECT_NEAR(id.se_log[0], 0.049, 0.0005 + 1e-5);
-  EXPECT_NEAR(id.se_log[1], 0.090, 0.0005 + 1e-5);
-  EXPECT_NEAR(id.corr[0][1], -0.83,
-              0.005 + 1e-4);  // a stiffer vehicle trades against a weaker gust
+  EXPECT_NEAR(id.se_log[0] / ref.at("se_log_gain_scale"), 1.0, 1e-3);
+  EXPECT_NEAR(id.se_log[1] / ref.at("se_log_gust_intensity"), 1.0, 1e-3);
+  // A stiffer vehicle trades against a weaker gust.
+  EXPECT_NEAR(id.corr[0][1] / ref.at("corr_log_gain_scale_log_gust_intensity"), 1.0, 1e-3);
   EXPECT_DOUBLE_EQ(id.corr[0][1], id.corr[1][0]);
-  // The optimum is an optimum: moving either free parameter by +-1 % (twenty times the
-  // tolerance above) raises the objective, and the objective at the optimum is the documented
-  // 1.376 (30 x 0.2142^2: the sum of the 30 squared log errors).
+  // The optimum is an optimum: moving either free parameter by +-1 % (500 times the
+  // tolerance above) raises the objective.
   {
     const auto drivers = th::phase1_drivers(d, d.table2);
     const double best = th::phase1_objective(c.params, drivers, d.table3);
-    EXPECT_NEAR(best, 1.376, 0.0005);
     for (int which = 0; which < 2; ++which)
       for (double f : {0.99, 1.01}) {
         th::CalibrationParams q = c.params;
@@ -392,64 +422,113 @@ TEST(Thesis, ThesisPhase2ModelsSteerMoreThanTable5InDrivepop) {
   }
 }
 
+namespace {
+
+// Phase 2's seed-to-seed spread, measured once by Thesis.DISABLED_Phase2SeedSpread (below) over
+// 32 seeds (1975, 1, ..., 31; search and final Monte Carlo alike): per subject the mean and
+// sample s.d. over the seeds of min MS delta_L / target (the scan's smallest low-pass measure
+// against Table 1's), of ln(MS y / Table 1) and of R_y (over the seeds at which the subject is
+// matched; NaN where that is fewer than 24 of 32). The centres are drivepop's own measured
+// means, not thesis values; what is checked against them is that the run at one seed (1975)
+// lies within kSeedSds s.d. of them: a regression check with the width of the Monte Carlo
+// error. A change of the random streams (another seed, in effect) trips it rarely: a new seed's
+// value lies beyond 4 s.d. of a 32-seed mean with probability 4e-4 (Student's t, 31 df), about
+// 1 % for the ~26 checks of one test; then re-measure, do not widen. A change of the model or
+// the search that moves a value by a few of its s.d. trips it (a 15 % stronger gust in the
+// Table-3 environment moves subjects 2 and 8 by 4.2 and 5.2 s.d.).
+struct SeedSpread {
+  double min_ratio_mean, min_ratio_sd;
+  double ln_lat_mean, ln_lat_sd;
+  double r_y_mean, r_y_sd;
+};
+constexpr double kSeedSds = 4.0;
+constexpr double kNoR = std::numeric_limits<double>::quiet_NaN();
+
+// What any seed must show, and the seed-1975 run within kSeedSds of the measured spread. A
+// subject whose min/target lies more than kSeedSds s.d. below 1 is matched at (almost) every
+// seed, one more than kSeedSds s.d. above 1 at (almost) none: those are checked; the others are
+// matched at some seeds and not at others.
+void check_phase2_against_spread(const std::vector<th::Phase2Subject>& p2,
+                                 const std::array<SeedSpread, th::kSubjects>& spread) {
+  const auto& d = data();
+  ASSERT_EQ(p2.size(), th::kSubjects);
+  for (std::size_t i = 0; i < th::kSubjects; ++i) {
+    SCOPED_TRACE("subject " + std::to_string(i + 1));
+    const auto& s = p2[i];
+    const SeedSpread& m = spread[i];
+    EXPECT_EQ(s.final.diverged, 0u);
+    EXPECT_FALSE(s.y_m_clipped);  // at none of the 32 seeds
+    const double min_ratio = s.min_ms_delta_l / s.target_ms_delta_l;
+    // Matched: the scan bracketed the target and the bisection ended near it (within 1.4 % at
+    // every one of the 32 seeds); unmatched: no threshold brought the measure down to the target.
+    if (s.matched) {
+      EXPECT_NEAR(std::log(s.search_ms_delta_l / s.target_ms_delta_l), 0.0, 0.05);
+      EXPECT_LE(min_ratio, 1.0);
+    } else {
+      EXPECT_GT(min_ratio, 1.0);
+    }
+    EXPECT_NEAR(min_ratio, m.min_ratio_mean, kSeedSds * m.min_ratio_sd);
+    if (m.min_ratio_mean + kSeedSds * m.min_ratio_sd < 1.0) {
+      EXPECT_TRUE(s.matched);
+    }
+    if (m.min_ratio_mean - kSeedSds * m.min_ratio_sd > 1.0) {
+      EXPECT_FALSE(s.matched);
+    }
+    // Eq. 30 brings MS y near the subject's (the driver follows y_m partly, so the mean squares
+    // do not add exactly: the measured means are within 0.06 of Table 1's in ln).
+    EXPECT_NEAR(std::log(s.final.ms_lat / d.table1[i].ms_lat), m.ln_lat_mean,
+                kSeedSds * m.ln_lat_sd);
+    if (s.matched && !std::isnan(m.r_y_mean)) {
+      EXPECT_NEAR(s.r_y, m.r_y_mean, kSeedSds * m.r_y_sd);
+    }
+  }
+}
+
+}  // namespace
+
 // Phase 2 in the Table-3 environment, literal reading (`drivepop reproduce --environment
-// table3`), with the default rule (equal_ratio) and options (8 search and 32 final replicates).
-// Only subjects 4 and 6, whose Phase-1 MS delta_L lies below their Table 1 target, can be matched:
-// for the other eight even the smallest MS delta_L over the scan stays 6.7 % or more above the
-// target, while the search's standard error is about 3 %. Matched searches end within 5 % of the
-// target (bisection on common random numbers). Eq. 30 then brings MS y near the subject's (the
-// driver follows y_m partly, so the mean squares do not add exactly). Its Monte Carlo spread is
-// larger than the 2.5 % once assumed here: over seeds 1975, 1, 2, 3 of the xoshiro streams,
-// ln(MS y / Table 1) of subject 10 is -0.139, -0.042, -0.078, -0.033 (s.d. 0.048; the y_m drift has
-// few correlation times in 250 s), so the bound is 0.15 (3 s.d. around the mean -0.07), not 0.1.
-// Golden values at seed 1975, re-derived when the streams changed from mt19937_64 + Boost
-// normal to xoshiro256+ with polynomial Box-Muller: R_y of subject 4 moved 0.81 -> 1.00, of
-// subject 6 0.80 -> 0.93. R_y is poorly determined by 8 search replicates (MS delta_L is flat
-// in R near the target): over seeds 1975, 1, 2, 3 subject 4's R_y is 1.00, 1.00, 0.98, 0.72
-// (old streams, seeds 1975, 1, 2: 0.81, 0.84, 0.89); the pins' 0.1 keep a regression check at
-// this seed, not a statement about the population value.
+// table3`), with the default rule (equal_ratio) and options (8 search and 32 final replicates),
+// at seed 1975 against the seed-to-seed spread. Over the 32 seeds subjects 4 and 6 are matched
+// at 31, subject 3 at 5, the other seven at none (their smallest MS delta_L over the scan stays
+// 2.6 % (subject 9) to 65 % (subject 1) above the target at every seed); at seed 1975 subjects
+// 4 and 6. R_y is poorly determined by 8 search replicates (MS delta_L is flat in R near the
+// target): its s.d. over seeds is 0.11 (subject 4) and 0.12 (subject 6).
 TEST(Thesis, Phase2GoldenResults) {
   const auto& d = data();
   const auto p2 = th::fit_phase2(d, d.table2, th::table3_fit_params());
-  ASSERT_EQ(p2.size(), th::kSubjects);
+  check_phase2_against_spread(p2, {{{1.8392, 0.1145, -0.0014, 0.0256, kNoR, kNoR},
+                                    {1.3496, 0.0432, 0.0057, 0.0287, kNoR, kNoR},
+                                    {1.0422, 0.0425, -0.0112, 0.0428, kNoR, kNoR},
+                                    {0.9124, 0.0355, -0.0205, 0.0441, 0.9214, 0.1102},
+                                    {1.4796, 0.0612, 0.0228, 0.0237, kNoR, kNoR},
+                                    {0.9067, 0.0441, -0.0283, 0.0389, 0.8907, 0.1248},
+                                    {1.1500, 0.0564, -0.0058, 0.0414, kNoR, kNoR},
+                                    {1.1488, 0.0504, 0.0153, 0.0343, kNoR, kNoR},
+                                    {1.0953, 0.0425, -0.0109, 0.0389, kNoR, kNoR},
+                                    {1.3857, 0.0541, -0.0528, 0.0464, kNoR, kNoR}}});
   for (std::size_t i = 0; i < th::kSubjects; ++i) {
     const auto& s = p2[i];
-    const bool expect_match = i == 3 || i == 5;
-    EXPECT_EQ(s.matched, expect_match) << "subject " << i + 1;
-    if (s.matched) {
-      EXPECT_NEAR(std::log(s.search_ms_delta_l / s.target_ms_delta_l), 0.0, 0.05) << i + 1;
-      EXPECT_LE(s.min_ms_delta_l, s.target_ms_delta_l);
-    } else {
-      EXPECT_GT(s.min_ms_delta_l, 1.05 * s.target_ms_delta_l) << "subject " << i + 1;
-    }
-    EXPECT_FALSE(s.y_m_clipped) << i + 1;
-    EXPECT_EQ(s.final.diverged, 0u);
-    EXPECT_NEAR(std::log(s.final.ms_lat / d.table1[i].ms_lat), 0.0, 0.15) << i + 1;
     // Gains raised by H(R) of eq. 26 exactly.
     EXPECT_NEAR(s.driver.k_y, d.table2[i].k_y * s.h_y, 1e-12);
     EXPECT_NEAR(s.driver.y0, s.r_y * s.sigma_y, 1e-12);
     EXPECT_DOUBLE_EQ(s.r_psi, s.r_y);  // equal_ratio
   }
-  // A pin of drivepop's own output (docs/science/calibration.md: R = 1.00 and 0.93), not a thesis
-  // value; the independent checks are beside it (the matched search ends within 5 % of Table 1's
-  // target, eq. 30 brings MS y within 10 % of the subject's). Tolerance: half a unit of the
-  // documented second digit plus the bisection's resolution (0.2 / 2^7 = 0.0016). A change of
-  // the random streams (batched kernel) moves it by its Monte Carlo error; then re-derive the
-  // documented values with `drivepop reproduce`, do not widen this.
-  EXPECT_NEAR(p2[3].r_y, 1.00, 0.005 + 0.0016);
-  EXPECT_NEAR(p2[5].r_y, 0.93, 0.005 + 0.0016);
 }
 
-// The engine's default vehicle and gust are the joint calibration docs/science/calibration.md
-// section 5 adopts (band-pass gust at the steering near 1 rad/s, the low-pass column read as
-// steer_lp), and they meet its adoption rule: better than the Table-3 environment on both tables.
-// Table 3 is exact (Lyapunov: 0.1337 against 0.1770); Table 5 is Monte Carlo with 32 replicates and
-// the fit's common random numbers (seed 1975: 0.1580 against 0.1679; at seed 2 0.1600 against
-// 0.1665, at 64 replicates 0.1598 against 0.1737). And they sit at the joint optimum: moving
-// any one parameter by its standard error at the 64-replicate fit (x/ 1.13 gain_scale, x/ 1.43
-// intensity, x/ 1.21 corner) raises the objective (in a least-squares fit such a move raises
-// the sum of squares by about s^2 = SSR / 57 = 0.023 or more; the defaults are the fit rounded
-// to 3 digits, 0.5 % or less in each parameter).
+// The engine's default vehicle and gust are the joint calibration docs/science/calibration.md section 5
+// adopts (band-pass gust at the steering near 1 rad/s, the low-pass column read as steer_lp),
+// and they meet its adoption rule: better than the Table-3 environment on both tables. Table 3
+// is exact (Lyapunov: 0.1337 against 0.1770); Table 5 is Monte Carlo with 32 replicates and the
+// fit's common random numbers (seed 1975: 0.1580 against 0.1679). Table 5's margin (Table-3
+// environment minus default) varies from seed to seed: over 16 seeds (1975, 1, ..., 15;
+// Thesis.DISABLED_EngineDefaultsSeedSpread) its mean is 0.0108 and its s.d. 0.0046, and at one
+// of the 16 it is negative (-0.0017): the rule holds in expectation, not at every seed. So the
+// margin is averaged over seeds 1975, 1, 2 (s.d. of that mean 0.0027: the mean margin is
+// 4.1 s.d. above 0). And they sit at the joint optimum: moving any one parameter by its
+// standard error at the 64-replicate fit (x/ 1.13 gain_scale, x/ 1.43 intensity, x/ 1.21
+// corner) raises the objective (the defaults are the fit rounded to 3 digits, 0.5 % or less in
+// each parameter); over the 16 seeds the smallest of the six rises has mean 0.84 and s.d. 0.05,
+// so that holds at any seed.
 TEST(Thesis, EngineDefaultsAreTheAdoptedJointEnvironment) {
   const auto& d = data();
   const th::CalibrationParams e = engine_defaults();
@@ -461,7 +540,15 @@ TEST(Thesis, EngineDefaultsAreTheAdoptedJointEnvironment) {
   const th::JointFit now = th::evaluate_joint(d, e, opt);
   const th::JointFit before = th::evaluate_joint(d, th::table3_fit_params(), opt);
   EXPECT_LT(now.rms_table3, before.rms_table3 - 0.03);
-  EXPECT_LT(now.rms_table5, before.rms_table5);
+  double table5_margin = (before.rms_table5 - now.rms_table5) / 3;
+  for (std::uint64_t seed : {1, 2}) {
+    th::JointOptions other = opt;
+    other.mc.seed = seed;
+    table5_margin += (th::evaluate_joint(d, th::table3_fit_params(), other).rms_table5 -
+                      th::evaluate_joint(d, e, other).rms_table5) /
+                     3;
+  }
+  EXPECT_GT(table5_margin, 0.0);
   const double best = th::joint_objective(e, d, opt, th::Table5Method::monte_carlo);
   const std::array<double, 3> se = {1.13, 1.43, 1.21};
   for (std::size_t k = 0; k < 3; ++k)
@@ -479,31 +566,133 @@ TEST(Thesis, EngineDefaultsAreTheAdoptedJointEnvironment) {
 }
 
 // Phase 2 in the engine's default environment with the filtered-steering reading (`drivepop
-// reproduce`, seed 1975). Matched searches end within 5 % of the target; for each unmatched
-// subject no threshold brings the filtered steering down to the target (the scan's smallest
-// value stays above it: by 1.1 % for subject 8, within the search's ~3 % standard error, so it
-// is matched at seed 2; by 8 % or more for 1, 2, 5 and 10). Five subjects match here (3 4 6 7
-// 9; at seed 2: 3 4 6 8 9), against seven in the Table-3 environment under the same reading
-// (calibrate --at-table3-fit --phase2): a pin of drivepop's output at this seed, not a thesis
-// value. Eq. 30 brings MS y near the subject's as in the Table-3 environment.
+// reproduce`), at seed 1975 against the seed-to-seed spread. Over the 32 seeds subjects 3, 4, 6
+// and 9 are matched at every seed, 7 at 29, 8 at 21, 10 at 6, and 1, 2, 5 at none (at seed
+// 1975: 3 4 6 7 9).
 TEST(Thesis, Phase2InTheDefaultEnvironment) {
   const auto& d = data();
   th::Phase2Options opt;
   opt.reading = th::LowPassReading::steer_lp;
   const auto p2 = th::fit_phase2(d, d.table2, engine_defaults(), opt);
-  ASSERT_EQ(p2.size(), th::kSubjects);
-  std::vector<std::size_t> matched;
-  for (std::size_t i = 0; i < th::kSubjects; ++i) {
-    const auto& s = p2[i];
-    if (s.matched) {
-      matched.push_back(i + 1);
-      EXPECT_NEAR(std::log(s.search_ms_delta_l / s.target_ms_delta_l), 0.0, 0.05) << i + 1;
-      EXPECT_LE(s.min_ms_delta_l, s.target_ms_delta_l);
-    } else {
-      EXPECT_GT(s.min_ms_delta_l, (i == 7 ? 1.0 : 1.08) * s.target_ms_delta_l) << i + 1;
+  check_phase2_against_spread(p2, {{{1.4087, 0.0975, 0.0213, 0.0273, kNoR, kNoR},
+                                    {1.0979, 0.0500, 0.0219, 0.0270, kNoR, kNoR},
+                                    {0.8179, 0.0458, 0.0019, 0.0345, 1.2819, 0.1117},
+                                    {0.6884, 0.0286, -0.0186, 0.0249, 1.5826, 0.0838},
+                                    {1.2039, 0.0598, 0.0242, 0.0159, kNoR, kNoR},
+                                    {0.7115, 0.0419, -0.0073, 0.0295, 1.4993, 0.0895},
+                                    {0.9215, 0.0472, 0.0048, 0.0297, 1.0627, 0.1264},
+                                    {0.9694, 0.0482, 0.0275, 0.0283, kNoR, kNoR},
+                                    {0.8695, 0.0414, -0.0011, 0.0271, 1.1587, 0.1418},
+                                    {1.0519, 0.0500, -0.0295, 0.0470, kNoR, kNoR}}});
+}
+
+namespace {
+
+// Phase 2 at seeds 1975, 1, ..., n - 1 (search and final Monte Carlo alike), per subject: how
+// often it is matched and MS(y_m) clipped, and the mean and sample s.d. over seeds of R_y
+// (matched seeds only), ln(MS y / Table 1) and min MS delta_L / target, the largest
+// |ln(MS delta_L / target)| at which a matched search ended; then seed 1975's values.
+void print_phase2_seed_spread(const char* name, const th::CalibrationParams& env,
+                              th::LowPassReading reading, std::size_t n) {
+  const auto& d = data();
+  std::array<std::vector<double>, th::kSubjects> r_y, ln_lat, min_ratio;
+  std::array<std::size_t, th::kSubjects> clipped{};
+  std::array<double, th::kSubjects> worst_search{};
+  std::vector<th::Phase2Subject> at_1975;
+  for (std::size_t k = 0; k < n; ++k) {
+    th::Phase2Options opt;
+    opt.reading = reading;
+    opt.search.seed = opt.final.seed = k == 0 ? 1975 : k;
+    const auto p2 = th::fit_phase2(d, d.table2, env, opt);
+    if (k == 0) at_1975 = p2;
+    for (std::size_t i = 0; i < th::kSubjects; ++i) {
+      ASSERT_EQ(p2[i].final.diverged, 0u);
+      if (p2[i].matched) {
+        r_y[i].push_back(p2[i].r_y);
+        worst_search[i] = std::max(
+            worst_search[i], std::abs(std::log(p2[i].search_ms_delta_l / p2[i].target_ms_delta_l)));
+      }
+      if (p2[i].y_m_clipped) ++clipped[i];
+      ln_lat[i].push_back(std::log(p2[i].final.ms_lat / d.table1[i].ms_lat));
+      min_ratio[i].push_back(p2[i].min_ms_delta_l / p2[i].target_ms_delta_l);
     }
-    EXPECT_EQ(s.final.diverged, 0u);
-    EXPECT_NEAR(std::log(s.final.ms_lat / d.table1[i].ms_lat), 0.0, 0.15) << i + 1;
   }
-  EXPECT_EQ(matched, (std::vector<std::size_t>{3, 4, 6, 7, 9}));
+  const auto mean_sd = [](const std::vector<double>& v) {
+    double m = 0, s = 0;
+    for (double x : v) m += x / static_cast<double>(v.size());
+    for (double x : v) s += (x - m) * (x - m);
+    return std::pair{m, v.size() > 1 ? std::sqrt(s / static_cast<double>(v.size() - 1)) : 0.0};
+  };
+  std::printf(
+      "%s, %zu seeds\nsubject matched clipped | R_y mean sd | ln(y/T1) mean sd | "
+      "min/target mean sd min | max |ln search/target| | seed 1975: matched R_y ln(y/T1) "
+      "min/target\n",
+      name, n);
+  for (std::size_t i = 0; i < th::kSubjects; ++i) {
+    const auto [rm, rs] = mean_sd(r_y[i]);
+    const auto [lm, ls] = mean_sd(ln_lat[i]);
+    const auto [mm, ms] = mean_sd(min_ratio[i]);
+    std::printf(
+        "%2zu %2zu %2zu | %.4f %.4f | %.4f %.4f | %.4f %.4f %.4f | %.4f | %d %.4f %.4f %.4f\n",
+        i + 1, r_y[i].size(), clipped[i], rm, rs, lm, ls, mm, ms,
+        *std::min_element(min_ratio[i].begin(), min_ratio[i].end()), worst_search[i],
+        static_cast<int>(at_1975[i].matched), at_1975[i].r_y, ln_lat[i][0], min_ratio[i][0]);
+  }
+}
+
+}  // namespace
+
+// Not a check: the measurement behind the tolerances of the Phase-2 tests above. Run with
+//   drivepop_analysis_tests --gtest_also_run_disabled_tests
+//     --gtest_filter='Thesis.DISABLED_Phase2SeedSpread'
+// (DRIVEPOP_PHASE2_SEEDS = number of seeds, 16 unless set; about 2 s per seed and environment).
+TEST(Thesis, DISABLED_Phase2SeedSpread) {
+  const char* env = std::getenv("DRIVEPOP_PHASE2_SEEDS");
+  const std::size_t n = env ? std::stoul(env) : 16;
+  print_phase2_seed_spread("Table-3 environment, delta_l", th::table3_fit_params(),
+                           th::LowPassReading::delta_l, n);
+  print_phase2_seed_spread("default environment, steer_lp", engine_defaults(),
+                           th::LowPassReading::steer_lp, n);
+}
+
+// Not a check: the seed-to-seed spread of what EngineDefaultsAreTheAdoptedJointEnvironment
+// compares at seed 1975 (the Table-5 rms log error of the Table-3 environment minus the
+// default's, and the joint objective's rise under each of its six moves). Run like the one above
+// (DRIVEPOP_JOINT_SEEDS seeds, 16 unless set; about 5 s per seed).
+TEST(Thesis, DISABLED_EngineDefaultsSeedSpread) {
+  const auto& d = data();
+  const char* env = std::getenv("DRIVEPOP_JOINT_SEEDS");
+  const std::size_t n = env ? std::stoul(env) : 16;
+  const th::CalibrationParams e = engine_defaults();
+  const std::array<double, 3> se = {1.13, 1.43, 1.21};
+  std::array<std::vector<double>, 7> margin;  // rms5 before - now, then the six rises
+  for (std::size_t k = 0; k < n; ++k) {
+    th::JointOptions opt;
+    opt.reading = th::LowPassReading::steer_lp;
+    opt.mc.replicates = 32;
+    opt.mc.seed = k == 0 ? 1975 : k;
+    margin[0].push_back(th::evaluate_joint(d, th::table3_fit_params(), opt).rms_table5 -
+                        th::evaluate_joint(d, e, opt).rms_table5);
+    const double best = th::joint_objective(e, d, opt, th::Table5Method::monte_carlo);
+    std::size_t j = 1;
+    for (std::size_t p = 0; p < 3; ++p)
+      for (double f : {se[p], 1.0 / se[p]}) {
+        th::CalibrationParams q = e;
+        if (p == 0) q.gain_scale *= f;
+        if (p == 1) q.gust_ms *= f;
+        if (p == 2) {
+          q.gust_corner_rad_per_s *= f;
+          q.gust_ms *= f;
+        }
+        margin[j++].push_back(th::joint_objective(q, d, opt, th::Table5Method::monte_carlo) - best);
+      }
+  }
+  for (std::size_t j = 0; j < margin.size(); ++j) {
+    double m = 0, s = 0;
+    for (double x : margin[j]) m += x / static_cast<double>(n);
+    for (double x : margin[j]) s += (x - m) * (x - m);
+    std::printf("%zu: seed 1975 %.4f, mean %.4f, sd %.4f, min %.4f over %zu seeds\n", j,
+                margin[j][0], m, std::sqrt(s / static_cast<double>(n - 1)),
+                *std::min_element(margin[j].begin(), margin[j].end()), n);
+  }
 }
