@@ -33,7 +33,7 @@ drivepop_schedule(${app_tests} SweepCli.SweepKilledAtSeveralPointsAndResumedEqua
 drivepop_schedule(${app_tests} SweepTorture.KilledAtManyMomentsItResumesToTheSameBits 20)
 drivepop_schedule(${app_tests} CalibrateCli.QuickTable3FitReproducesTheTable3Calibration 7.5)
 drivepop_schedule(${app_tests} MalformedInput.EachIsRefusedByNameWithItsStatusAndNoOutput 6)
-drivepop_schedule(${analysis_tests} Thesis.EngineDefaultsAreTheAdoptedJointEnvironment 4.7)
+drivepop_schedule(${analysis_tests} Thesis.EngineDefaultsAreTheAdoptedJointEnvironment 7)
 drivepop_schedule(${engine_tests} LimitCycle.TableFourTwoGateDriversOscillateAsPredicted 4.3)
 drivepop_schedule(${engine_tests} Stepper.MonteCarloMeanSquaresMatchLyapunov 4)
 drivepop_schedule(${engine_tests} LimitCycle.TwoGateMissIsTheYawGatesNonSinusoidalInput 3.1)

@@ -307,8 +307,8 @@ TEST(Thesis, CalibrationGoldenValuesAndTheTable3Environment) {
       std::log(c.corner_lower_bound_rad_per_s / ref.at("corner_lower_bound_rad_per_s"));
   EXPECT_GE(ln_lower, -0.005);
   EXPECT_LE(ln_lower, 0.0223 + 0.005);
-  // Identification of the two free parameters (docs/science/calibration.md: s.e. of ln 0.049 and 0.090,
-  // correlation -0.83).
+  // Identification of the two free parameters (docs/science/calibration.md: s.e. of ln 0.049 and
+  // 0.090, correlation -0.83).
   const auto& id = c.identification;
   EXPECT_EQ(id.n_free, 2u);
   EXPECT_FALSE(id.free[2]);
@@ -515,11 +515,11 @@ TEST(Thesis, Phase2GoldenResults) {
   }
 }
 
-// The engine's default vehicle and gust are the joint calibration docs/science/calibration.md section 5
-// adopts (band-pass gust at the steering near 1 rad/s, the low-pass column read as steer_lp),
-// and they meet its adoption rule: better than the Table-3 environment on both tables. Table 3
-// is exact (Lyapunov: 0.1337 against 0.1770); Table 5 is Monte Carlo with 32 replicates and the
-// fit's common random numbers (seed 1975: 0.1580 against 0.1679). Table 5's margin (Table-3
+// The engine's default vehicle and gust are the joint calibration docs/science/calibration.md
+// section 5 adopts (band-pass gust at the steering near 1 rad/s, the low-pass column read as
+// steer_lp), and they meet its adoption rule: better than the Table-3 environment on both tables.
+// Table 3 is exact (Lyapunov: 0.1337 against 0.1770); Table 5 is Monte Carlo with 32 replicates and
+// the fit's common random numbers (seed 1975: 0.1580 against 0.1679). Table 5's margin (Table-3
 // environment minus default) varies from seed to seed: over 16 seeds (1975, 1, ..., 15;
 // Thesis.DISABLED_EngineDefaultsSeedSpread) its mean is 0.0108 and its s.d. 0.0046, and at one
 // of the 16 it is negative (-0.0017): the rule holds in expectation, not at every seed. So the
