@@ -10,7 +10,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cstddef>
 #include <cstdint>
 #include <cstdlib>
 #include <filesystem>
@@ -24,6 +26,7 @@
 #include "drivepop/analysis/io/results.hpp"
 
 #include "kill_torture.hpp"
+#include "part_progress.hpp"
 #include "run_binary.hpp"
 #include "same_bits.hpp"
 #include "stability_bits.hpp"
@@ -140,19 +143,25 @@ TEST_F(SweepMpi, KilledDistributedSweepResumesToTheSameBits) {
     ::execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
     ::_exit(127);
   }
-  const auto t0 = std::chrono::steady_clock::now();
-  while (!fs::exists(part) && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(60))
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  std::this_thread::sleep_for(std::chrono::milliseconds(800));
-  ::kill(-pid, SIGKILL);
+  // Killed once the file marks a block done (read from outside, not timed).
   int st = 0;
-  ::waitpid(pid, &st, 0);
+  const int at = drivepop::test::wait_for_blocks(pid, part, 1, &st, true);
+  ::kill(-pid, SIGKILL);
+  if (at >= 0) ::waitpid(pid, &st, 0);
+  ASSERT_GE(at, 1) << "the sweep ended (status " << st << ") before a block was marked done";
   const auto t1 = std::chrono::steady_clock::now();
   while (process_with(out) && std::chrono::steady_clock::now() - t1 < std::chrono::seconds(30))
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   ASSERT_FALSE(process_with(out)) << "ranks of the killed sweep still run";
   ASSERT_TRUE(fs::exists(part)) << "the sweep finished before it was killed";
   ASSERT_FALSE(fs::exists(out));
+  {  // partial progress: some blocks done, not all
+    const auto f = drivepop::analysis::h5::File::open(part);
+    const auto marks = drivepop::analysis::Checkpoint::open(f).read_done();
+    const auto done = std::count(marks.begin(), marks.end(), std::uint8_t{1});
+    EXPECT_GE(done, 1);
+    EXPECT_LT(done, static_cast<std::ptrdiff_t>(marks.size()));
+  }
   // What the killed ranks left checks intact (the resume verifies it too, on rank 0).
   const Result c = run("check " + part);
   EXPECT_EQ(c.status, 0) << c.out;
@@ -163,12 +172,11 @@ TEST_F(SweepMpi, KilledDistributedSweepResumesToTheSameBits) {
   drivepop::test::expect_same_stability(out, path("serial.h5"));
 }
 
-// DISABLED: on a quiet machine the 2-rank sweep finished after 3 kills, before any
-// kill landed in the run (3.1 s; it passed under load, 35 s). Its kill schedule must wait for
-// progress the way the serial torture does before it can gate CI; run it by hand with
-// --gtest_also_run_disabled_tests. SweepMpi.KilledDistributedSweepResumesToTheSameBits still
-// kills a 2-rank sweep and resumes it on 3 ranks.
-TEST_F(SweepMpi, DISABLED_KilledAtManyMomentsTwoRanksResumeToTheSameBits) {
+// The kill schedule follows the file, not the clock: a kill as the file being created appears,
+// one as soon as the .part appears (which tells where its block flags are), then kills each a
+// few blocks further on while more than 8 blocks are left, then 2 inside the finish. Each kill in
+// the run must leave partial progress behind (some blocks done, not all).
+TEST_F(SweepMpi, KilledAtManyMomentsTwoRanksResumeToTheSameBits) {
   // 60 drivers x 3 speeds, blocks of 4 drivers (45 blocks, 23 collective rounds), a checkpoint
   // after every round and 1 ms inside every write and flush (the test-only hooks).
   std::ofstream(dir_ / "t.toml") << "seed = 5\n[simulation]\nwarmup_s = 1.0\nduration_s = 10.0\n"
@@ -208,18 +216,15 @@ TEST_F(SweepMpi, DISABLED_KilledAtManyMomentsTwoRanksResumeToTheSameBits) {
   ASSERT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0);
   expect_same_bits(target, path("serial.h5"));
   target = out;
-  // 2 kills while mpirun starts, 1 as the file being created appears, then through the run
-  // each 0 to 9 ms after 4 to 8 more blocks are marked done (at most 12 kills in all), then
-  // 2 inside the finish on rank 0.
   int in_finish = 0;
-  const drivepop::test::NextKill next = [&, T](const drivepop::test::TortureOutcome& o) {
+  const std::string part = drivepop::analysis::part_path(out);
+  const drivepop::test::NextKill next = [&](const drivepop::test::TortureOutcome& o) {
     using drivepop::test::KillAt;
     const int k = o.kills;
-    if (k < 2) return KillAt{T * (0.02 + 0.03 * k), "", 0};
-    if (k < 3 && o.blocks < 0) return KillAt{0.0, drivepop::analysis::creating_path(out), 0};
-    if (o.blocks < 0 && k < 5) return KillAt{T * 0.2, "", 0};  // no .part yet: time it
-    if (k < 12 && !o.all_done && o.blocks - o.blocks_done_last > 8)
-      return KillAt{0.003 * (k % 4), "", 4 + 2 * (k % 3)};
+    if (k == 0) return KillAt{0.0, drivepop::analysis::creating_path(out), 0};
+    if (o.blocks < 0 && k < 6) return KillAt{0.0, part, 0};  // as the .part appears
+    if (k < 14 && !o.all_done && o.blocks - o.blocks_done_last > 8)
+      return KillAt{0.002 * (k % 3), "", 2 + (k % 3)};
     if (in_finish >= 2) return KillAt{};
     const double d = 0.005 * in_finish++;
     return o.all_done ? KillAt{d, drivepop::analysis::finishing_path(out), 0}
@@ -231,5 +236,8 @@ TEST_F(SweepMpi, DISABLED_KilledAtManyMomentsTwoRanksResumeToTheSameBits) {
   ASSERT_EQ(t.last_status, 0);
   EXPECT_GE(t.kills, 6);
   EXPECT_GE(t.while_running, 3);
+  // Partial progress: some kill left blocks done, and none of those in the run left all done.
+  EXPECT_GT(t.blocks_done_max, 0);
+  EXPECT_GE(t.blocks, 0);
   expect_same_bits(out, path("serial.h5"));
 }
