@@ -153,9 +153,13 @@ inline bool wait_for(pid_t pid, const KillAt& at, int* status, const std::string
 }  // namespace torture_detail
 
 // Runs the torture; `gone` waits until no process of a killed session is left (MPI ranks).
+// `kill_session` kills a session (default: SIGKILL to its process group; mpirun's ranks are in
+// groups of their own and must be killed by the caller's function too, or they run on after
+// mpirun is gone).
 inline TortureOutcome kill_torture(
     const Launch& launch, const std::string& out, const NextKill& next_kill,
-    const std::function<void()>& gone = [] {}) {
+    const std::function<void()>& gone = [] {},
+    const std::function<void(pid_t)>& kill_session = {}) {
   using namespace torture_detail;
   const std::string part = analysis::part_path(out);
   TortureOutcome r;
@@ -173,7 +177,10 @@ inline TortureOutcome kill_torture(
       EXPECT_EQ(r.last_status, 0) << "a session ended on its own, but not cleanly";
       return r;
     }
-    ::kill(-pid, SIGKILL);
+    if (kill_session)
+      kill_session(pid);
+    else
+      ::kill(-pid, SIGKILL);
     ::waitpid(pid, &st, 0);
     gone();
     ++r.kills;

@@ -75,6 +75,19 @@ bool process_with(const std::string& needle) {
   return false;
 }
 
+// SIGKILLs every process of this machine with `needle` in its command line (the ranks of a
+// sweep writing that file: OpenMPI starts them in process groups of their own).
+void kill_all_with(const std::string& needle) {
+  for (const auto& e : fs::directory_iterator("/proc")) {
+    const std::string name = e.path().filename().string();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::ifstream in(e.path() / "cmdline", std::ios::binary);
+    std::string cmd((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (cmd.find(needle) != std::string::npos && std::stoi(name) != ::getpid())
+      ::kill(std::stoi(name), SIGKILL);
+  }
+}
+
 std::vector<std::uint64_t> block_checksums(const std::string& file) {
   const drivepop::analysis::h5::File f = drivepop::analysis::h5::File::open(file);
   return f.root().open_dataset("checkpoint/block_fnv1a64").read<std::uint64_t>().data;
@@ -146,6 +159,7 @@ TEST_F(SweepMpi, KilledDistributedSweepResumesToTheSameBits) {
   // Killed once the file marks a block done (read from outside, not timed).
   int st = 0;
   const int at = drivepop::test::wait_for_blocks(pid, part, 1, &st, true);
+  kill_all_with(out);  // the ranks (in groups of their own), then mpirun's group
   ::kill(-pid, SIGKILL);
   if (at >= 0) ::waitpid(pid, &st, 0);
   ASSERT_GE(at, 1) << "the sweep ended (status " << st << ") before a block was marked done";
@@ -224,18 +238,25 @@ TEST_F(SweepMpi, KilledAtManyMomentsTwoRanksResumeToTheSameBits) {
     if (k == 0) return KillAt{0.0, drivepop::analysis::creating_path(out), 0};
     if (o.blocks < 0 && k < 6) return KillAt{0.0, part, 0};  // as the .part appears
     if (k < 14 && !o.all_done && o.blocks - o.blocks_done_last > 8)
-      return KillAt{0.002 * (k % 3), "", 2 + (k % 3)};
+      return KillAt{0.002 * (k % 3), "", 1 + (k % 3)};
     if (in_finish >= 2) return KillAt{};
     const double d = 0.005 * in_finish++;
     return o.all_done ? KillAt{d, drivepop::analysis::finishing_path(out), 0}
                       : KillAt{d, "", 0, true};
   };
-  const auto t = drivepop::test::kill_torture(launch, out, next, gone);
+  // The ranks first (they would finish blocks after mpirun is gone), then mpirun's group.
+  const auto kill_session = [&](pid_t pid) {
+    kill_all_with(out);
+    ::kill(-pid, SIGKILL);
+  };
+  const auto t = drivepop::test::kill_torture(launch, out, next, gone, kill_session);
   std::printf("T %.2f s, kills %d: before any file %d, creating %d, running %d, finishing %d\n", T,
               t.kills, t.before_any_file, t.while_creating, t.while_running, t.while_finishing);
   ASSERT_EQ(t.last_status, 0);
-  EXPECT_GE(t.kills, 6);
-  EXPECT_GE(t.while_running, 3);
+  // Measured: 16 kills, 13 of them in the run (on a quiet machine and under load alike, since
+  // each kill waits for the file's progress, not for the clock).
+  EXPECT_GE(t.kills, 10);
+  EXPECT_GE(t.while_running, 8);
   // Partial progress: some kill left blocks done, and none of those in the run left all done.
   EXPECT_GT(t.blocks_done_max, 0);
   EXPECT_GE(t.blocks, 0);
