@@ -18,16 +18,58 @@ Discretized discretize_zoh(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, d
   return {E.topLeftCorner(n, n), E.topRightCorner(n, m)};
 }
 
-Eigen::MatrixXd van_loan_covariance(const Eigen::MatrixXd& A, const Eigen::MatrixXd& Q, double dt) {
+namespace {
+
+// One Van Loan step over h: exp(A h) and the covariance over h, and the growth
+// ||exp(-A h)||_1 ||exp(A h)||_1 of the block exponential's terms. The covariance is a product
+// whose factors are that large, so its rounding error is about eps * growth * ||Q h||.
+struct VanLoanStep {
+  Eigen::MatrixXd F, Qd;
+  double growth;
+};
+
+VanLoanStep van_loan_step(const Eigen::MatrixXd& A, const Eigen::MatrixXd& Q, double h) {
   const Eigen::Index n = A.rows();
   Eigen::MatrixXd M = Eigen::MatrixXd::Zero(2 * n, 2 * n);
-  M.topLeftCorner(n, n) = -A * dt;
-  M.topRightCorner(n, n) = Q * dt;
-  M.bottomRightCorner(n, n) = A.transpose() * dt;
+  M.topLeftCorner(n, n) = -A * h;
+  M.topRightCorner(n, n) = Q * h;
+  M.bottomRightCorner(n, n) = A.transpose() * h;
   const Eigen::MatrixXd E = M.exp();
-  const Eigen::MatrixXd F = E.bottomRightCorner(n, n).transpose();  // exp(A dt)
-  const Eigen::MatrixXd Qd = F * E.topRightCorner(n, n);
-  return 0.5 * (Qd + Qd.transpose());
+  VanLoanStep s;
+  s.F = E.bottomRightCorner(n, n).transpose();  // exp(A h)
+  s.Qd = s.F * E.topRightCorner(n, n);
+  const auto norm1 = [](const Eigen::MatrixXd& X) {
+    return X.cwiseAbs().colwise().sum().maxCoeff();
+  };
+  s.growth = norm1(E.topLeftCorner(n, n)) * norm1(s.F);
+  return s;
+}
+
+// Beyond this growth the one-step form loses more than six of double's sixteen digits.
+constexpr double kMaxVanLoanGrowth = 1e6;
+constexpr int kMaxHalvings = 1100;  // dt / 2^k stays a normal double
+
+}  // namespace
+
+Eigen::MatrixXd van_loan_covariance(const Eigen::MatrixXd& A, const Eigen::MatrixXd& Q, double dt) {
+  const auto accurate = [](const VanLoanStep& s) { return s.growth <= kMaxVanLoanGrowth; };
+  VanLoanStep s = van_loan_step(A, Q, dt);
+  if (accurate(s)) return 0.5 * (s.Qd + s.Qd.transpose());
+  // A stiff A (a noise filter far faster than the step: exp(-A dt) ~ e^70): the covariance over
+  // h = dt / 2^k, where the one-step form is accurate, then doubled k times by the exact
+  // Qd(2h) = Qd(h) + F(h) Qd(h) F(h)', F(2h) = F(h)^2 (sums of positive semi-definite terms).
+  int k = 0;
+  while (!accurate(s) && k < kMaxHalvings) {
+    ++k;
+    s = van_loan_step(A, Q, std::ldexp(dt, -k));
+  }
+  Eigen::MatrixXd Qd = 0.5 * (s.Qd + s.Qd.transpose());
+  for (int i = 0; i < k; ++i) {
+    const Eigen::MatrixXd next = Qd + s.F * Qd * s.F.transpose();
+    Qd = 0.5 * (next + next.transpose());
+    s.F = s.F * s.F;
+  }
+  return Qd;
 }
 
 double max_real_eigenvalue(const Eigen::MatrixXd& A) {

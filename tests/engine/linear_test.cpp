@@ -76,6 +76,33 @@ TEST(Linear, VanLoanMatchesQuadrature) {
   EXPECT_LT((Qd - S).cwiseAbs().maxCoeff(), 1e-10 * S.cwiseAbs().maxCoeff());
 }
 
+// An integrated Ornstein-Uhlenbeck process x1' = -w x1 + xi, x2' = x1 (a gust filter feeding a
+// vehicle's integrator), against its closed-form covariance: a slow filter (one step of Van
+// Loan's form) and one whose decay over the step is e^-100, where that form's terms are e^100.
+TEST(Linear, VanLoanExactForAStiffFilterBesideAnIntegrator) {
+  const double dt = 0.01;
+  for (const double w : {1.0, 1e4, 1e7}) {
+    Eigen::MatrixXd A = Eigen::MatrixXd::Zero(2, 2);
+    A(0, 0) = -w;
+    A(1, 0) = 1.0;
+    const double q = 2.0 * w;  // unit stationary variance of x1
+    Eigen::MatrixXd Q = Eigen::MatrixXd::Zero(2, 2);
+    Q(0, 0) = q;
+    const double e1 = -std::expm1(-w * dt), e2 = -std::expm1(-2.0 * w * dt);
+    Eigen::Matrix2d P;
+    P(0, 0) = q * e2 / (2.0 * w);
+    P(0, 1) = P(1, 0) = q / w * (e1 / w - e2 / (2.0 * w));
+    P(1, 1) = q / (w * w) * (dt - 2.0 * e1 / w + e2 / (2.0 * w));
+    const Eigen::MatrixXd Qd = van_loan_covariance(A, Q, dt);
+    for (int i = 0; i < 2; ++i)
+      for (int j = 0; j < 2; ++j)
+        EXPECT_NEAR(Qd(i, j), P(i, j), 1e-9 * std::abs(P(i, j))) << "w " << w << " (" << i << j;
+    EXPECT_GE(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(Qd).eigenvalues().minCoeff(),
+              -1e-12 * Qd.norm())
+        << "w " << w;
+  }
+}
+
 TEST(Linear, LyapunovSolversSatisfyTheirEquations) {
   Eigen::MatrixXd A = test_matrix();
   A(2, 2) = -0.5;  // make it Hurwitz

@@ -195,6 +195,29 @@ TEST(Stepper, UnstableLoopIsFlaggedNotCrashedAndHasNoNumbers) {
   EXPECT_TRUE(std::isnan(m.ms_lat));
 }
 
+// A gust filter far faster than the step (decay e^-70 or e^-100 a step) is sampled exactly: the
+// runs stay bounded and the recorded gust keeps its mean square (its samples are then almost
+// independent, so 30000 of them give it to about 1 %).
+TEST(Stepper, FastGustFilterIsHarmless) {
+  for (const GustSpectrum s : {GustSpectrum::kBandPass, GustSpectrum::kFirstOrder}) {
+    Environment env;
+    env.gust.spectrum = s;
+    env.gust.corner_rad_per_s = 1e4;
+    const ClosedLoop loop(thesis_vehicle(), Driver{0.48, 1.0, 0, 0, 0.5, 0.0552, 0.0}, env,
+                          SimulationOptions{});
+    HistoryBuffer h;
+    RunOptions ro;
+    ro.history = &h;
+    const RunMeasures m = simulate_run(loop, RunKey{7, 0, 0, 0}, ro);
+    ASSERT_FALSE(m.diverged) << to_string(s) << " at " << m.diverged_at_s << " s";
+    double ms = 0.0;
+    for (const double g : h.gust) ms += g * g;
+    ms /= static_cast<double>(h.gust.size());
+    EXPECT_NEAR(ms / env.gust.ms, 1.0, 0.05) << to_string(s);
+    EXPECT_LT(m.sdlp, 5.0) << to_string(s);
+  }
+}
+
 TEST(Stepper, ThresholdDriverSteersLessThanLinearOne) {
   Driver lin{0.54, 1.13, 0.0, 0.0, 0.5, 0.0552, 0.1847};
   Driver thr = lin;
