@@ -116,8 +116,10 @@ void phase_margin(const std::vector<double>& w, const std::vector<cd>& L,
     m.delay_margin_s = pm * std::numbers::pi / 180.0 / wc;
     return;
   }
-  m.phase_margin_deg = kInf;
-  m.delay_margin_s = kInf;
+  // No gain crossover on the grid: it lies outside the analysed band (a loop with an integrator
+  // crosses somewhere), so the margin is not measured there.
+  m.phase_margin_deg = kNaN;
+  m.delay_margin_s = kNaN;
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 #include "drivepop/engine/vehicle.hpp"
 
 #include <cmath>
+#include <initializer_list>
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
@@ -13,6 +14,35 @@ void Vehicle::check(const char* name, double v, bool ok, const char* rule) {
   os << "vehicle." << name << " = " << v << " violates " << (std::isfinite(v) ? rule : "finite");
   throw std::invalid_argument(os.str());
 }
+
+namespace {
+
+struct Parameter {
+  const char* name;
+  double value, reference;  // reference: the model's default
+};
+
+// Every parameter finite can still overflow the model's matrices (3.92 u gain_scale a k1,
+// a^2 C_f, ...): then nothing downstream is defined. Names the parameter farthest (in decades)
+// from its default as the culprit.
+void check_model(const Vehicle& v, std::initializer_list<Parameter> params) {
+  if (v.A().allFinite() && v.B().allFinite() && v.c_lat().allFinite() && v.c_yaw().allFinite() &&
+      v.c_acc().allFinite() && std::isfinite(v.d_acc()) && v.B_force().allFinite() &&
+      v.B_slip().allFinite())
+    return;
+  const Parameter* worst = params.begin();
+  const auto decades = [](const Parameter& q) {
+    return std::abs(std::log10(std::abs(q.value) / std::abs(q.reference)));
+  };
+  for (const Parameter& q : params)
+    if (q.value != 0.0 && decades(q) > decades(*worst)) worst = &q;
+  std::ostringstream os;
+  os << "vehicle." << worst->name << " = " << worst->value << " violates: the " << v.name()
+     << " model's matrices finite (a product of its parameters overflows)";
+  throw std::invalid_argument(os.str());
+}
+
+}  // namespace
 
 Vehicle Vehicle::carson(const CarsonParams& p) {
   check("speed_ft_per_s", p.speed_ft_per_s, p.speed_ft_per_s > 0, "speed_ft_per_s > 0");
@@ -43,10 +73,24 @@ Vehicle Vehicle::carson(const CarsonParams& p) {
   // Nothing depends on w (A's column 0 is zero) and y = K (a w + w'): a velocity n / (K a) added
   // to w' moves y' by n and psi not (side slip); a force enters through w and w' so that y and
   // y' stay continuous and y'' gains n (y' = K (a w' + w''), and psi = k1 y' follows it).
+  // (Left empty, as with a = 0, where 1 / (K a) overflows: the gust's entry check then refuses
+  // those entries, and the steering entry still runs.)
   if (p.a != 0.0) {
-    v.B_slip_ = Eigen::VectorXd::Unit(4, 0) / (K * p.a);
-    v.B_force_ = (Eigen::VectorXd::Unit(4, 1) - Eigen::VectorXd::Unit(4, 0) / p.a) / (K * p.a);
+    const Eigen::VectorXd slip = Eigen::VectorXd::Unit(4, 0) / (K * p.a);
+    const Eigen::VectorXd force =
+        (Eigen::VectorXd::Unit(4, 1) - Eigen::VectorXd::Unit(4, 0) / p.a) / (K * p.a);
+    if (slip.allFinite() && force.allFinite()) {
+      v.B_slip_ = slip;
+      v.B_force_ = force;
+    }
   }
+  const CarsonParams d;
+  check_model(v, {{"speed_ft_per_s", p.speed_ft_per_s, d.speed_ft_per_s},
+                  {"gain_scale", p.gain_scale, d.gain_scale},
+                  {"a", p.a, d.a},
+                  {"b", p.b, d.b},
+                  {"c", p.c, d.c},
+                  {"k1", p.k1, d.k1}});
   return v;
 }
 
@@ -91,6 +135,16 @@ Vehicle Vehicle::bicycle(const BicycleParams& p) {
   // A force per unit mass at the CG enters v' (the tyres then respond); a side slip enters y'.
   v.B_force_ = kFt * Eigen::VectorXd::Unit(4, 0);
   v.B_slip_ = kFt * Eigen::VectorXd::Unit(4, 3);
+  const BicycleParams d;
+  check_model(
+      v, {{"speed_ft_per_s", p.speed_ft_per_s, d.speed_ft_per_s},
+          {"mass_kg", p.mass_kg, d.mass_kg},
+          {"yaw_inertia_kg_m2", p.yaw_inertia_kg_m2, d.yaw_inertia_kg_m2},
+          {"front_axle_m", p.front_axle_m, d.front_axle_m},
+          {"rear_axle_m", p.rear_axle_m, d.rear_axle_m},
+          {"cornering_front_n_per_rad", p.cornering_front_n_per_rad, d.cornering_front_n_per_rad},
+          {"cornering_rear_n_per_rad", p.cornering_rear_n_per_rad, d.cornering_rear_n_per_rad},
+          {"steering_ratio", p.steering_ratio, d.steering_ratio}});
   return v;
 }
 
@@ -110,6 +164,9 @@ Vehicle Vehicle::double_integrator(const DoubleIntegratorParams& p) {
   v.d_acc_ = p.k_ft_per_s2_per_deg;
   v.B_force_ = Eigen::VectorXd::Unit(2, 1);
   v.B_slip_ = Eigen::VectorXd::Unit(2, 0);
+  const DoubleIntegratorParams d;
+  check_model(v, {{"k_ft_per_s2_per_deg", p.k_ft_per_s2_per_deg, d.k_ft_per_s2_per_deg},
+                  {"k1", p.k1, d.k1}});
   return v;
 }
 

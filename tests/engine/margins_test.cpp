@@ -92,6 +92,23 @@ TEST(Margins, IntegratorWithDelayInClosedForm) {
   EXPECT_NEAR(m.gain_margin_db, 20 * std::log10(kPi / (2 * K * T)), 1e-8);
 }
 
+// A loop whose gain crossover lies outside the analysed band has no measured phase margin
+// (NaN), not +inf: eq. 27's double integrator makes |L| cross 1 somewhere for every gain. At
+// gain_scale 1e-300 it crosses far below 1e-3 rad/s, at 1e100 far above 1e3 rad/s.
+TEST(Margins, CrossoverOutsideTheBandIsNotAMargin) {
+  for (const double g : {1e-300, 1e100}) {
+    CarsonParams p;
+    p.gain_scale = g;
+    const LoopResponse r(Vehicle::carson(p));
+    const double k_y = 0.48, k_psi = 1.0, tau = 0.5;
+    for (const double w : {LoopResponse::kLowRadPerS, LoopResponse::kHighRadPerS})
+      ASSERT_EQ(std::abs(open_loop(r.at(w), w, k_y, k_psi, tau)) > 1.0, g > 1.0) << g << " " << w;
+    const Margins m = loop_margins(r, k_y, k_psi, tau, false);
+    EXPECT_TRUE(std::isnan(m.phase_margin_deg)) << g << ": " << m.phase_margin_deg;
+    EXPECT_TRUE(std::isnan(m.delay_margin_s)) << g;
+  }
+}
+
 // The state-space response against eq. 27 written out: Gy = K (s + a) / (s^2 (s^2 + b s + c)),
 // Gpsi = k1 s Gy.
 TEST(Margins, VehicleResponseMatchesThesisTransferFunction) {

@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <string>
+
 #include <complex>
 
 using namespace drivepop::engine;
@@ -74,6 +76,40 @@ TEST(Vehicle, RejectsNonPhysicalParameters) {
   CarsonParams c;
   c.gain_scale = 0;
   EXPECT_THROW(Vehicle::carson(c), std::invalid_argument);
+}
+
+// Finite parameters whose products overflow the model's matrices are refused, naming the one
+// farthest from its default; 1 / (K a) overflowing only takes away the side-slip and force
+// entries (as a = 0 does), the vehicle still runs with the gust at the steering.
+TEST(Vehicle, RejectsParametersThatOverflowTheMatrices) {
+  CarsonParams c;
+  c.gain_scale = 1e308;
+  try {
+    Vehicle::carson(c);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(
+        std::string(e.what()).rfind("vehicle.gain_scale = 1e+308 violates: the carson model's "
+                                    "matrices finite",
+                                    0),
+        0u)
+        << e.what();
+  }
+  BicycleParams b;
+  b.front_axle_m = 1e300;  // a^2 C_f overflows
+  try {
+    Vehicle::bicycle(b);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("vehicle.front_axle_m = 1e+300 violates", 0), 0u)
+        << e.what();
+  }
+  CarsonParams tiny_a;
+  tiny_a.a = 1e-300;
+  const Vehicle v = Vehicle::carson(tiny_a);
+  EXPECT_TRUE(v.A().allFinite() && v.c_lat().allFinite());
+  EXPECT_EQ(v.B_slip().size(), 0);
+  EXPECT_EQ(v.B_force().size(), 0);
 }
 
 // The gust's entry vectors (GustEntry): a side slip moves y' by exactly n and turns nothing (no

@@ -61,7 +61,8 @@ class LoopResponse {
 //   no such crossover on the grid.
 // * phase_margin_deg = 180 + arg L(jw_c), wrapped to (-180, 180], at the highest gain crossover
 //   w_c (|L(jw_c)| = 1); delay_margin_s = phase margin in rad / w_c (the extra pure delay that
-//   puts the loop at the edge; negative when the phase margin is). +inf / NaN without crossover.
+//   puts the loop at the edge; negative when the phase margin is). NaN without a crossover on
+//   the grid (it lies outside the analysed band: the margin is not measured).
 struct Margins {
   double gain_margin_db = std::numeric_limits<double>::quiet_NaN();
   double phase_crossover_rad_per_s = std::numeric_limits<double>::quiet_NaN();
