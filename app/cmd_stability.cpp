@@ -44,7 +44,12 @@ analysis::stability::BoundaryOptions boundary_options(const StabilityCliOptions&
     b.high = o.boundary_range[1];
   } else {
     // Default: a decade either side of the configured value (must be > 0 then).
-    const double x = analysis::get_numeric(cfg, o.boundary);
+    double x = 0.0;
+    try {
+      x = analysis::get_numeric(cfg, o.boundary);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument("--boundary = \"" + o.boundary + "\" violates: " + e.what());
+    }
     if (!(x > 0))
       throw std::invalid_argument("--boundary-range: needed, " + o.boundary + " = " +
                                   std::to_string(x) + " is not > 0");
@@ -128,6 +133,9 @@ void add_stability(CLI::App& root) {
                   "resamples of the subjects, each with its own drivers; adds intervals over "
                   "the model's uncertainty and the drivers (population.source = \"fit\")");
   sub->callback([o, sub] {
+    for (const char* opt : {"--boundary-range", "--bootstrap", "--populations"})
+      if (sub->count(opt) > 0 && o->boundary.empty())
+        throw std::invalid_argument(std::string(opt) + " needs --boundary KEY");
     const auto gc = thread_limit(o->threads);
     const bool default_study = o->config_toml.empty();
     analysis::Config cfg =

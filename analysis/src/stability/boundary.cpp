@@ -70,10 +70,24 @@ double critical_value(Config& c, const BoundaryOptions& o, const std::vector<dou
   if (k == 0) return grid.front();
   if (k == grid.size()) return kInf;
   double lo = grid[k - 1], hi = grid[k];
+  const auto unstable_at = [&](double x) {
+    return !(engine::linear_stability(vehicle_at(c, o.parameter, x), d).max_real < 0.0);
+  };
+  // A range of more than two decades (the default spans two) is bisected in log, to a
+  // tolerance relative to the value: one relative to the range would be wider than values at
+  // its low end (1e-6..1e3 with rel_tol 1e-6: 1e-3, for a critical gain of 2e-3).
+  if (o.low > 0 && o.high > 100.0 * o.low) {
+    while (hi > lo * (1.0 + o.rel_tol)) {
+      const double mid = std::sqrt(lo) * std::sqrt(hi);  // (lo hi would overflow near 1e308)
+      if (!(mid > lo && mid < hi)) break;
+      (unstable_at(mid) ? hi : lo) = mid;
+    }
+    return hi;
+  }
   const double tol = o.rel_tol * (o.high - o.low);
   while (hi - lo > tol) {
     const double mid = 0.5 * (lo + hi);
-    (engine::linear_stability(vehicle_at(c, o.parameter, mid), d).max_real < 0.0 ? lo : hi) = mid;
+    (unstable_at(mid) ? hi : lo) = mid;
   }
   return hi;
 }

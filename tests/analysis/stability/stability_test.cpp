@@ -217,6 +217,39 @@ TEST(StabilityBoundary, CriticalSpeedMatchesDenseScanAndGainMargin) {
   }
 }
 
+// Over ranges of many decades the critical gain is found to a tolerance relative to the value.
+// Independent truth: eq. 27's loop is linear in gain_scale, so the critical gain_scale is the
+// configured one times the gain margin; and the loop's eigenvalues 0.1 % either side.
+TEST(StabilityBoundary, CriticalGainOverManyDecadesMatchesGainMarginAndEigenvalues) {
+  const std::vector<Config> configs = speed_variants({80.67});
+  const std::vector<engine::Driver> drivers = some_drivers(8);
+  const engine::Vehicle base = make_vehicle(configs[0].vehicle);
+  const engine::LoopResponse r(base);
+  const double g0 = configs[0].vehicle.carson.gain_scale;
+  for (const double high : {1e3, 1e300}) {
+    BoundaryOptions bo;
+    bo.parameter = "vehicle.gain_scale";
+    bo.low = 1e-6;
+    bo.high = high;
+    bo.bootstrap = 5;
+    const Boundary b = stability_boundary(configs, {drivers}, bo);
+    for (std::size_t n = 0; n < drivers.size(); ++n) {
+      const double crit = b.critical[n];
+      const engine::LinearStability ls = engine::linear_stability(base, drivers[n]);
+      ASSERT_LT(ls.max_real, 0.0) << n;
+      const engine::Margins m =
+          engine::loop_margins(r, drivers[n].k_y, drivers[n].k_psi, drivers[n].tau, true);
+      EXPECT_NEAR(crit, g0 * std::pow(10.0, m.gain_margin_db / 20), 1e-5 * crit)
+          << n << " over 1e-6.." << high;
+      Config c = configs[0];
+      c.vehicle.carson.gain_scale = crit * 0.999;
+      EXPECT_LT(engine::linear_stability(make_vehicle(c.vehicle), drivers[n]).max_real, 0.0) << n;
+      c.vehicle.carson.gain_scale = crit * 1.001;
+      EXPECT_GT(engine::linear_stability(make_vehicle(c.vehicle), drivers[n]).max_real, 0.0) << n;
+    }
+  }
+}
+
 TEST(StabilityBoundary, RefusesAKeyThatIsNotAVehicleKeyOrABadRange) {
   const std::vector<Config> configs = speed_variants({80.67});
   BoundaryOptions bo;

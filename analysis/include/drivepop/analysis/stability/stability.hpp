@@ -81,7 +81,7 @@ struct BoundaryOptions {
   std::string parameter;           // a numeric vehicle key, e.g. "vehicle.speed_ft_per_s"
   double low = kNaN, high = kNaN;  // the range searched
   int scan_points = 24;            // bracketing grid (log-spaced when low > 0)
-  double rel_tol = 1e-6;           // bisection, relative to the range
+  double rel_tol = 1e-6;           // bisection: of the range (over > 2 decades: the value)
   int bootstrap = 200;             // resamples of the drivers
   std::uint64_t seed = 1;          // the configuration's seed
 };
