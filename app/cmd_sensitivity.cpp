@@ -45,7 +45,17 @@ void print_table(const analysis::sensitivity::StudyResult& r) {
   for (const auto& o : r.outputs)
     std::printf(" | %6.3f %17s",
                 o.shapley.variance > 0 ? o.noise_variance / o.shapley.variance : 0.0, "");
+  std::printf("\n%-24s", "resolved above noise");
+  for (const auto& o : r.outputs)
+    std::printf(" | %-24s", o.shapley.resolved ? "yes" : o.constant ? "NO (constant)" : "NO");
   std::printf("\n");
+  for (const auto& o : r.outputs)
+    if (!o.shapley.resolved && !o.constant)
+      std::printf(
+          "warning: %s is not resolved above its Monte Carlo noise: explained variance "
+          "%.3g [%.3g, %.3g] beside a noise variance of %.3g; its shares are noise\n",
+          o.name.c_str(), o.shapley.explained_variance, o.shapley.explained_lower,
+          o.shapley.explained_upper, o.noise_variance);
   if (r.sobol_inputs.empty()) return;
   std::printf("Sobol first-order / total indices (cross-check of the independent inputs):\n");
   for (std::size_t j = 0; j < r.sobol_inputs.size(); ++j) {

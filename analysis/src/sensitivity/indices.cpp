@@ -298,7 +298,8 @@ ShapleyResult shapley_summary(const ShapleySamples& s, std::size_t column,
   r.effects.value = mean_effects(s, col, all_orders, r.variance, noise);
   r.normalised.value = r.effects.value / r.explained_variance;
   // Bootstrap: the orders and the variance points (with their noise) resampled together.
-  MatrixXd eff(static_cast<Index>(o.bootstrap), d), norm(static_cast<Index>(o.bootstrap), d);
+  MatrixXd eff(static_cast<Index>(o.bootstrap), d), norm(static_cast<Index>(o.bootstrap), d),
+      explained(static_cast<Index>(o.bootstrap), 1);
   engine::parallel_loop(std::size_t{0}, o.bootstrap, [&](std::size_t b) {
     NormalStream g = stream(o.seed, kBootstrap, b);
     std::vector<std::size_t> picks(m), rows(nv);
@@ -312,9 +313,15 @@ ShapleyResult shapley_summary(const ShapleySamples& s, std::size_t column,
     const VectorXd e = mean_effects(s, col, picks, vb, nb);
     eff.row(static_cast<Index>(b)) = e.transpose();
     norm.row(static_cast<Index>(b)) = (e / (vb - nb)).transpose();
+    explained(static_cast<Index>(b), 0) = vb - nb;
   });
   summarise(eff, o.level, r.effects);
   summarise(norm, o.level, r.normalised);
+  IndexEstimate ex;
+  summarise(explained, o.level, ex);
+  r.explained_lower = ex.lower(0);
+  r.explained_upper = ex.upper(0);
+  r.resolved = r.explained_lower > 0.0;
   return r;
 }
 

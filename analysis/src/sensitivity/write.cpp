@@ -111,13 +111,16 @@ void write_inputs(h5::Group& root, const StudyResult& r, const h5::Dataset& in_s
 // The outputs along the "output" scale: names, units and the variance decomposition's parts.
 void write_outputs(h5::Group& root, const StudyResult& r, const h5::Dataset& out_scale) {
   std::vector<std::string> out_names, out_units;
-  std::vector<double> variance, noise, explained, constant;
+  std::vector<double> variance, noise, explained, explained_low, explained_high, resolved, constant;
   for (const auto& o : r.outputs) {
     out_names.push_back(o.name);
     out_units.push_back(o.units);
     variance.push_back(o.shapley.variance);
     noise.push_back(o.noise_variance);
     explained.push_back(o.shapley.explained_variance);
+    explained_low.push_back(o.shapley.explained_lower);
+    explained_high.push_back(o.shapley.explained_upper);
+    resolved.push_back(o.shapley.resolved ? 1.0 : 0.0);
     constant.push_back(o.constant ? 1.0 : 0.0);
   }
   put_strings(root, "output_name", out_names, out_scale,
@@ -132,6 +135,14 @@ void write_outputs(h5::Group& root, const StudyResult& r, const h5::Dataset& out
       "variance / replicates): the cost of the empty set, attributed to no input");
   put(root, "explained_variance", explained, {&out_scale}, "",
       "variance - noise_variance: what the Shapley effects sum to");
+  put(root, "explained_variance_ci_low", explained_low, {&out_scale}, "",
+      "lower end of the explained variance's bootstrap interval (the normalised effects' level)");
+  put(root, "explained_variance_ci_high", explained_high, {&out_scale}, "",
+      "upper end of the explained variance's bootstrap interval");
+  put(root, "resolved", resolved, {&out_scale}, "1",
+      "1 if the explained variance's interval lies above 0; 0: the output is not resolved above "
+      "its Monte Carlo noise and its normalised effects (a ratio to explained_variance) are "
+      "noise");
   put(root, "constant", constant, {&out_scale}, "1",
       "1 if the output did not vary (no indices; normalised effects meaningless)");
 }

@@ -130,6 +130,29 @@ TEST(SensitivityShapley, GivenNoiseVarianceIsNotAttributedToInputs) {
   EXPECT_GT(noisy.effects.value.sum() - truth.sum(), 0.64 - 4 * 0.05);
 }
 
+// An output that is pure Monte Carlo noise (b = 0, the noise's variance given) has no explained
+// variance: its interval straddles 0 and the output is flagged unresolved; the noisy linear
+// model above is resolved.
+TEST(SensitivityShapley, PureNoiseOutputIsNotResolved) {
+  MatrixXd r = MatrixXd::Identity(3, 3);
+  r(0, 1) = r(1, 0) = 0.5;
+  Linear noise{VectorXd::Zero(3), VectorXd::Ones(3)};
+  noise.noise_sd = 0.8;
+  ShapleyOptions o = options();
+  o.noise_variance = 0.64;
+  const ShapleyResult res = shapley_effects(noise, CopulaInputs{{}, r, {}}, o);
+  EXPECT_FALSE(res.resolved);
+  EXPECT_LT(res.explained_lower, 0.0);
+  EXPECT_GT(res.explained_upper, 0.0);
+  EXPECT_LE(res.explained_lower, res.explained_variance);
+  EXPECT_GE(res.explained_upper, res.explained_variance);
+  Linear signal{(VectorXd(3) << 1, 1, 1).finished(), (VectorXd(3) << 1, 2, 1).finished()};
+  signal.noise_sd = 0.8;
+  const ShapleyResult sres = shapley_effects(signal, CopulaInputs{{}, r, {}}, o);
+  EXPECT_TRUE(sres.resolved);
+  EXPECT_GT(sres.explained_lower, 0.0);
+}
+
 TEST(SensitivityShapley, SameBitsWhateverTheThreadCount) {
   MatrixXd r = MatrixXd::Identity(3, 3);
   r(1, 2) = r(2, 1) = 0.4;

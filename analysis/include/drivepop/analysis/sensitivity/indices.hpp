@@ -60,7 +60,12 @@ struct ShapleyResult {
   IndexEstimate normalised;         // effects / explained_variance
   double variance = 0.0;            // the output's variance
   double explained_variance = 0.0;  // variance - noise_variance
-  std::size_t evaluations = 0;      // model evaluations
+  // The explained variance's bootstrap interval (at the options' level) and whether it lies
+  // above 0: otherwise the output is not resolved above its Monte Carlo noise, and its
+  // normalised shares (a ratio to a denominator that may be 0) are noise.
+  double explained_lower = 0.0, explained_upper = 0.0;
+  bool resolved = false;
+  std::size_t evaluations = 0;  // model evaluations
 };
 
 ShapleyResult shapley_effects(const BatchModel& model, const CopulaInputs& inputs,
