@@ -59,6 +59,11 @@ void add_bench(CLI::App& root) {
     if (so.duration_s <= 0) so.duration_s = o->duration_s, so.warmup_s = 0.0;
     // All (driver, replicate) runs in one batch, as the sweep hands them to its kernel.
     const std::size_t runs = static_cast<std::size_t>(o->runs);
+    check_size("--runs = " + std::to_string(runs),
+               static_cast<double>(runs) *
+                   static_cast<double>(sizeof(engine::Driver) + sizeof(engine::RunKey) +
+                                       sizeof(engine::RunMeasures)),
+               0.0, "");
     std::vector<engine::Driver> run_drivers(runs);
     std::vector<engine::RunKey> keys(runs);
     for (std::size_t j = 0; j < runs; ++j) {

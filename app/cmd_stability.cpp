@@ -31,6 +31,30 @@ struct StabilityCliOptions {
   std::size_t populations = 0;
 };
 
+// Size pre-flight, before the variants are expanded and the drivers drawn. Per pair: its
+// PairStability and its (possibly adapted) driver in memory, about 24 doubles on disk; per
+// variant its configuration and vehicle response; the drivers of a population file count as
+// one until read.
+void check_study_size(const analysis::Config& cfg, const std::string& out) {
+  double variants = 1.0;
+  for (const auto& a : cfg.sweep_axes)
+    variants = cfg.sweep_combine == "zip" ? static_cast<double>(a.values.size())
+                                          : variants * static_cast<double>(a.values.size());
+  const double drivers =
+      cfg.population.source == "fit" ? static_cast<double>(cfg.population.n) : 1.0;
+  const double pairs = variants * drivers;
+  const double per_pair =
+      static_cast<double>(sizeof(analysis::stability::PairStability) + sizeof(engine::Driver));
+  const double per_variant = static_cast<double>(
+      sizeof(analysis::Config) + sizeof(analysis::SweepVariant) +
+      engine::LoopResponse::kPoints * (sizeof(engine::VehicleResponse) + sizeof(double)));
+  check_size("stability: " + std::to_string(static_cast<long long>(variants)) + " variants x " +
+                 std::to_string(static_cast<long long>(drivers)) + " drivers",
+             pairs * per_pair + variants * per_variant +
+                 drivers * static_cast<double>(sizeof(engine::Driver)),
+             pairs * 24.0 * 8.0, out);
+}
+
 analysis::stability::BoundaryOptions boundary_options(const StabilityCliOptions& o,
                                                       const analysis::Config& cfg) {
   analysis::stability::BoundaryOptions b;
@@ -142,6 +166,7 @@ void add_stability(CLI::App& root) {
         default_study ? analysis::default_study_config() : analysis::load_config(o->config_toml);
     if (o->seed) cfg.seed = *o->seed, analysis::set_override_origin(cfg, "seed", "--seed");
     if (o->n) cfg.population.n = *o->n, analysis::set_override_origin(cfg, "population.n", "--n");
+    check_study_size(cfg, o->out);
     std::vector<analysis::SweepVariant> variant_list;
     try {
       variant_list = analysis::expand_variants(cfg);

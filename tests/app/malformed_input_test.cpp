@@ -484,6 +484,24 @@ std::vector<Case> option_cases() {
        "stability --n 5 --populations 0 --out {d}/out.h5",
        kBadCommandLine,
        {"--populations needs --boundary KEY"}},
+      {"stability_n_preflight",
+       {},
+       "stability --n 2147483648 --out {d}/out.h5",
+       kBadInput,
+       {"stability: 25 variants x 2147483648 drivers violates the memory pre-flight", "GiB"}},
+      {"stability_variants_preflight",
+       {{"c.toml",
+         "[[sweep.axis]]\nparameter = \"vehicle.speed_ft_per_s\"\nstart = 40\nstop = 120\n"
+         "count = 31623\n[[sweep.axis]]\nparameter = \"vehicle.gain_scale\"\nstart = 1e-4\n"
+         "stop = 1e-3\ncount = 31623\n"}},
+       "stability {d}/c.toml --out {d}/out.h5",
+       kBadInput,
+       {"stability: 1000014129 variants x 1000 drivers violates the memory pre-flight"}},
+      {"bench_runs_preflight",
+       {},
+       "bench --runs 2147483647",
+       kBadCommandLine,
+       {"--runs = 2147483647 violates the memory pre-flight", "GiB"}},
   };
 }
 
