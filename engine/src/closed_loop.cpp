@@ -1,6 +1,7 @@
 #include "drivepop/engine/closed_loop.hpp"
 
 #include <cmath>
+#include <initializer_list>
 #include <sstream>
 
 #include "drivepop/engine/linear.hpp"
@@ -122,6 +123,50 @@ void require(const char* key, double v, bool ok, const char* rule) {
   os << key << " = " << v << " violates " << (std::isfinite(v) ? rule : "finite value");
   throw std::invalid_argument(os.str());
 }
+
+// Finite parameters can still make a noise filter's coefficients (w^2, 4 zeta w^3, its
+// stationary variances) overflow or vanish: then the filter is not representable. Names the
+// parameter farthest (in decades) from its default.
+struct FilterParameter {
+  const char* key;
+  double value, reference;
+};
+
+void require_representable(std::initializer_list<FilterParameter> params,
+                           std::initializer_list<double> coefficients, const char* what) {
+  bool ok = true;
+  for (const double c : coefficients) ok = ok && std::isnormal(c);
+  if (ok) return;
+  const FilterParameter* worst = params.begin();
+  const auto decades = [](const FilterParameter& q) {
+    return std::abs(std::log10(q.value / q.reference));
+  };
+  for (const FilterParameter& q : params)
+    if (decades(q) > decades(*worst)) worst = &q;
+  std::ostringstream os;
+  os << worst->key << " = " << worst->value << " violates: " << what;
+  throw std::invalid_argument(os.str());
+}
+
+void validate_representable(const Environment& e) {
+  const Environment d;
+  const double w = e.gust.corner_rad_per_s, z = e.gust.damping;
+  if (e.gust.kind == GustKind::kNoise && e.gust.spectrum != GustSpectrum::kFirstOrder)
+    require_representable(
+        {{"gust.corner_rad_per_s", w, d.gust.corner_rad_per_s},
+         {"gust.damping", z, d.gust.damping}},
+        {w * w, 2.0 * z * w, 4.0 * z * w * w * w, 1.0 / (z * w), 1.0 / (2.0 * z * w * w)},
+        "the gust filter's coefficients and stationary variances normal "
+        "doubles (w^2, 4 damping w^3, 1 / (2 damping w^2))");
+  const double lo = e.make_work.low_rad_per_s, hi = e.make_work.high_rad_per_s;
+  const double beta = hi - lo;
+  require_representable({{"make_work.low_rad_per_s", lo, d.make_work.low_rad_per_s},
+                         {"make_work.high_rad_per_s", hi, d.make_work.high_rad_per_s}},
+                        {lo * hi, beta, 2.0 / beta, 1.0 / (beta * beta * lo * hi)},
+                        "the make-work filter's coefficients and stationary variances normal "
+                        "doubles (low high, 1 / (high - low)^2 / (low high))");
+}
+
 }  // namespace
 
 void validate(const Environment& e) {
@@ -141,6 +186,7 @@ void validate(const Environment& e) {
           e.make_work.high_rad_per_s > e.make_work.low_rad_per_s, "high_rad_per_s > low_rad_per_s");
   require("reference_drift.corner_rad_per_s", e.drift.corner_rad_per_s,
           e.drift.corner_rad_per_s > 0, "corner_rad_per_s > 0");
+  validate_representable(e);
 }
 
 void validate(const SimulationOptions& o) {

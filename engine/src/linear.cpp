@@ -58,7 +58,10 @@ Eigen::MatrixXd van_loan_covariance(const Eigen::MatrixXd& A, const Eigen::Matri
   // A stiff A (a noise filter far faster than the step: exp(-A dt) ~ e^70): the covariance over
   // h = dt / 2^k, where the one-step form is accurate, then doubled k times by the exact
   // Qd(2h) = Qd(h) + F(h) Qd(h) F(h)', F(2h) = F(h)^2 (sums of positive semi-definite terms).
-  int k = 0;
+  // Start near where the one-step form is accurate (its growth is at most e^(2 ||A h||_1)).
+  const double norm = (A * dt).cwiseAbs().colwise().sum().maxCoeff();
+  int k = std::isfinite(norm) && norm > 1.0 ? static_cast<int>(std::ceil(std::log2(norm))) - 1 : 0;
+  k = std::clamp(k, 0, kMaxHalvings - 1);
   while (!accurate(s) && k < kMaxHalvings) {
     ++k;
     s = van_loan_step(A, Q, std::ldexp(dt, -k));
