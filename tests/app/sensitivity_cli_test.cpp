@@ -55,6 +55,20 @@ TEST_F(SensitivityCli, WritesACompleteFileAndSaysWhyItStopped) {
   EXPECT_EQ(f.root().attribute<std::int64_t>("complete"), 1);
   EXPECT_EQ(f.root().string_attribute("stop_reason").rfind("max_runs: ", 0), 0u);
   EXPECT_FALSE(fs::exists(path("s.h5.part")));
+  // Each output says whether its explained variance is resolved above the Monte Carlo noise:
+  // lin_max_real, a deterministic function of the inputs, is.
+  EXPECT_NE(r.out.find("resolved above noise"), std::string::npos) << r.out;
+  const auto resolved = f.root().read<double>("resolved").data;
+  const auto ex = f.root().read<double>("explained_variance").data;
+  const auto lo = f.root().read<double>("explained_variance_ci_low").data;
+  const auto hi = f.root().read<double>("explained_variance_ci_high").data;
+  ASSERT_EQ(resolved.size(), 2u);
+  EXPECT_EQ(resolved[1], 1.0);
+  for (std::size_t k = 0; k < 2; ++k) {
+    EXPECT_LE(lo[k], ex[k]) << k;
+    EXPECT_GE(hi[k], ex[k]) << k;
+    EXPECT_EQ(resolved[k], lo[k] > 0.0 ? 1.0 : 0.0) << k;
+  }
   const Result quiet = run("sensitivity " + cfg + " -q --force --out " + path("s.h5"));
   ASSERT_EQ(quiet.status, 0) << quiet.out;
   EXPECT_EQ(quiet.out.find("sensitivity: batch"), std::string::npos) << quiet.out;
