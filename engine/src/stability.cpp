@@ -181,6 +181,44 @@ bool hessenberg_qr(double a[kSmall][kSmall], int n, double wr[], double wi[]) {
   return true;
 }
 
+// Parlett-Reinsch balancing with radix 2 (exact in floating point): the diagonal similarity
+// D^-1 a D that brings each row's and column's off-diagonal norms within a factor of two. The
+// eigenvalues are kept; a matrix whose entries span many decades (a vehicle gain many decades
+// from its calibrated value) has them computed accurately only once balanced.
+void balance(double a[kSmall][kSmall], int n) {
+  for (bool done = false; !done;) {
+    done = true;
+    for (int i = 0; i < n; ++i) {
+      double c = 0.0, r = 0.0;
+      for (int j = 0; j < n; ++j)
+        if (j != i) c += std::abs(a[j][i]), r += std::abs(a[i][j]);
+      if (c == 0.0 || r == 0.0) continue;
+      const double s = c + r;
+      double f = 1.0;
+      for (const double g = r / 2.0; c < g;) f *= 2.0, c *= 4.0;
+      for (const double g = r * 2.0; c > g;) f /= 2.0, c /= 4.0;
+      if ((c + r) / f < 0.95 * s) {
+        done = false;
+        for (int j = 0; j < n; ++j) a[i][j] /= f;
+        for (int j = 0; j < n; ++j) a[j][i] *= f;
+      }
+    }
+  }
+}
+
+// Whether the nonzero entries span more than this ratio: then the matrix is balanced first
+// (below it the unbalanced reduction is accurate, and its bits are kept).
+constexpr double kBalanceSpread = 1e8;
+
+bool badly_scaled(const double a[kSmall][kSmall], int n) {
+  double lo = std::numeric_limits<double>::infinity(), hi = 0.0;
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      if (a[i][j] != 0.0)
+        lo = std::min(lo, std::abs(a[i][j])), hi = std::max(hi, std::abs(a[i][j]));
+  return hi > kBalanceSpread * lo;
+}
+
 }  // namespace
 
 Eigen::VectorXcd loop_eigenvalues(const Eigen::MatrixXd& m) {
@@ -190,6 +228,7 @@ Eigen::VectorXcd loop_eigenvalues(const Eigen::MatrixXd& m) {
     double a[kSmall][kSmall], wr[kSmall], wi[kSmall];
     for (int i = 0; i < n; ++i)
       for (int j = 0; j < n; ++j) a[i][j] = m(i, j);
+    if (badly_scaled(a, n)) balance(a, n);
     to_hessenberg(a, n);
     if (hessenberg_qr(a, n, wr, wi)) {
       Eigen::VectorXcd ev(n);

@@ -89,3 +89,36 @@ TEST(LoopEigenvalues, AgreeWithEigensGeneralSolverOnRandomMatrices) {
             1e-300);
   EXPECT_THROW(loop_eigenvalues(Eigen::MatrixXd::Zero(2, 3)), std::invalid_argument);
 }
+
+// Loop matrices whose entries span many decades (gain_scale 1e6 to 1e20, the calibrated value
+// being 7.26e-4): every eigenvalue is a root of eq. 27's closed-loop characteristic polynomial
+// p(s) = (tau s + 1) s^2 (s^2 + b s + c) + K (s + a) (k_y + k_psi k1 s), K = 3.92 u gain_scale,
+// to a first-order relative error |p / (s p')| below 1e-9. (Unbalanced, gain_scale 1e10 gave a
+// largest real part of 9.9e4 where the root is 9.7e3.) At 1e100 the small roots are lost beside
+// ones of 1e34 in any double arithmetic; the largest real part is checked against 9.7433e33,
+// the roots of p found by Durand-Kerner iteration on s scaled to unit coefficients (Python).
+TEST(LoopEigenvalues, RootsOfTheCharacteristicPolynomialAtExtremeGains) {
+  const double k_y = 0.48, k_psi = 1.0, tau = 0.5;
+  const auto loop_at = [&](double g) {
+    CarsonParams p;
+    p.gain_scale = g;
+    return loop_eigenvalues(linear_loop_matrix(Vehicle::carson(p), k_y, k_psi, tau));
+  };
+  const CarsonParams p;
+  for (const double g : {1e6, 1e10, 1e20}) {
+    const double K = 3.92 * p.speed_ft_per_s * g;
+    const Eigen::VectorXcd ev = loop_at(g);
+    ASSERT_EQ(ev.size(), 5);
+    for (Eigen::Index i = 0; i < ev.size(); ++i) {
+      const std::complex<double> s = ev(i), q = s * s + p.b * s + p.c;
+      const std::complex<double> value =
+          (tau * s + 1.0) * s * s * q + K * (s + p.a) * (k_y + k_psi * p.k1 * s);
+      const std::complex<double> slope = tau * s * s * q +
+                                         (tau * s + 1.0) * (2.0 * s * q + s * s * (2.0 * s + p.b)) +
+                                         K * ((k_y + k_psi * p.k1 * s) + (s + p.a) * k_psi * p.k1);
+      EXPECT_LT(std::abs(value / (s * slope)), 1e-9) << "gain_scale " << g << ", eigenvalue " << s;
+    }
+  }
+  const Eigen::VectorXcd huge = loop_at(1e100);
+  EXPECT_NEAR(huge.real().maxCoeff() / 9.74334314834987e33, 1.0, 1e-6);
+}
