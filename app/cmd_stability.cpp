@@ -31,6 +31,30 @@ struct StabilityCliOptions {
   std::size_t populations = 0;
 };
 
+// Size pre-flight, before the variants are expanded and the drivers drawn. Per pair: its
+// PairStability and its (possibly adapted) driver in memory, about 24 doubles on disk; per
+// variant its configuration and vehicle response; the drivers of a population file count as
+// one until read.
+void check_study_size(const analysis::Config& cfg, const std::string& out) {
+  double variants = 1.0;
+  for (const auto& a : cfg.sweep_axes)
+    variants = cfg.sweep_combine == "zip" ? static_cast<double>(a.values.size())
+                                          : variants * static_cast<double>(a.values.size());
+  const double drivers =
+      cfg.population.source == "fit" ? static_cast<double>(cfg.population.n) : 1.0;
+  const double pairs = variants * drivers;
+  const double per_pair =
+      static_cast<double>(sizeof(analysis::stability::PairStability) + sizeof(engine::Driver));
+  const double per_variant = static_cast<double>(
+      sizeof(analysis::Config) + sizeof(analysis::study::Variant) +
+      engine::LoopResponse::kPoints * (sizeof(engine::VehicleResponse) + sizeof(double)));
+  check_size("stability: " + std::to_string(static_cast<long long>(variants)) + " variants x " +
+                 std::to_string(static_cast<long long>(drivers)) + " drivers",
+             pairs * per_pair + variants * per_variant +
+                 drivers * static_cast<double>(sizeof(engine::Driver)),
+             pairs * 24.0 * 8.0, out);
+}
+
 analysis::stability::BoundaryOptions boundary_options(const StabilityCliOptions& o,
                                                       const analysis::Config& cfg) {
   analysis::stability::BoundaryOptions b;
@@ -44,7 +68,12 @@ analysis::stability::BoundaryOptions boundary_options(const StabilityCliOptions&
     b.high = o.boundary_range[1];
   } else {
     // Default: a decade either side of the configured value (must be > 0 then).
-    const double x = analysis::get_numeric(cfg, o.boundary);
+    double x = 0.0;
+    try {
+      x = analysis::get_numeric(cfg, o.boundary);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument("--boundary = \"" + o.boundary + "\" violates: " + e.what());
+    }
     if (!(x > 0))
       throw std::invalid_argument("--boundary-range: needed, " + o.boundary + " = " +
                                   std::to_string(x) + " is not > 0");
@@ -158,12 +187,16 @@ void write_stability(const std::string& out, const analysis::study::Study& s,
 }
 
 void run_stability_command(const StabilityCliOptions& o, const CLI::App* sub) {
+  for (const char* opt : {"--boundary-range", "--bootstrap", "--populations"})
+    if (sub->count(opt) > 0 && o.boundary.empty())
+      throw std::invalid_argument(std::string(opt) + " needs --boundary KEY");
   const auto gc = thread_limit(o.threads);
   const bool default_study = o.config_toml.empty();
   analysis::Config cfg =
       default_study ? analysis::study::default_config() : analysis::load_config(o.config_toml);
   if (o.seed) cfg.seed = *o.seed, analysis::set_override_origin(cfg, "seed", "--seed");
   if (o.n) cfg.population.n = *o.n, analysis::set_override_origin(cfg, "population.n", "--n");
+  check_study_size(cfg, o.out);
   std::optional<analysis::stability::BoundaryOptions> bopt;
   StabilityRun run;
   analysis::study::ResolveOptions ro;
