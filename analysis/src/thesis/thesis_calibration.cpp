@@ -75,8 +75,9 @@ double phase1_objective(const CalibrationParams& p, const std::vector<engine::Dr
   return penalty > 0 ? penalty : sum;
 }
 
-CalibrationResult calibrate(const ThesisData& data, const std::vector<Gains>& gains,
-                            const CalibrationOptions& opt) {
+namespace {
+
+void check_calibration_options(const CalibrationOptions& opt) {
   if (opt.n_starts == 0 || opt.grid_gain_scale.empty() || opt.grid_gust_intensity.empty() ||
       opt.grid_corner.empty())
     throw std::invalid_argument("calibrate: n_starts and the grids violate non-empty");
@@ -84,41 +85,47 @@ CalibrationResult calibrate(const ThesisData& data, const std::vector<Gains>& ga
     throw std::invalid_argument(
         "calibrate: corner_max_rad_per_s = " + std::to_string(opt.corner_max_rad_per_s) +
         " violates 0.1 < corner_max_rad_per_s <= 1000");
-  const std::vector<engine::Driver> drivers = phase1_drivers(data, gains);
-  const double log_cap = std::log(opt.corner_max_rad_per_s);
-  CalibrationResult res;
-  // The corner is bounded above; beyond the bound the objective continues at its value on the
-  // bound plus a steep quadratic wall, so that Nelder-Mead can settle on the bound.
-  const Objective f = [&](const std::vector<double>& x) {
-    ++res.evaluations;
-    if (x[2] <= log_cap) return phase1_objective(from_log(x), drivers, data.table3);
+}
+
+// The Phase-1 objective in the log-parameters, each call counted in evaluations. The corner is
+// bounded above; beyond the bound the objective continues at its value on the bound plus a
+// steep quadratic wall, so that Nelder-Mead can settle on the bound.
+Objective walled_objective(const std::vector<engine::Driver>& drivers,
+                           const std::vector<MeanSquareRow>& table3, double log_cap,
+                           std::size_t& evaluations) {
+  return [&drivers, &table3, log_cap, &evaluations](const std::vector<double>& x) {
+    ++evaluations;
+    if (x[2] <= log_cap) return phase1_objective(from_log(x), drivers, table3);
     std::vector<double> y = x;
     y[2] = log_cap;
-    return phase1_objective(from_log(y), drivers, data.table3) +
+    return phase1_objective(from_log(y), drivers, table3) +
            1e3 * (x[2] - log_cap) * (x[2] - log_cap);
   };
+}
 
-  // Coarse grid, then Nelder-Mead from its best points.
+// Coarse grid, then Nelder-Mead from its best points; at the bound (within 0.1 %) the corner
+// is fixed there and the other two refined (corner_at_bound).
+Minimum calibration_optimum(const Objective& f, const CalibrationOptions& opt, double log_cap,
+                            bool& corner_at_bound) {
   Minimum best = grid_then_nelder_mead(f, opt, "calibrate");
   best.x[2] = std::min(best.x[2], log_cap);
-  // At the bound (within 0.1 %): fix the corner there and refine the other two.
-  res.corner_at_bound = best.x[2] > log_cap - 1e-3;
-  if (res.corner_at_bound) {
+  corner_at_bound = best.x[2] > log_cap - 1e-3;
+  if (corner_at_bound) {
     const Objective g = [&](const std::vector<double>& y) { return f({y[0], y[1], log_cap}); };
     const Minimum m =
         nelder_mead(g, {best.x[0], best.x[1]}, 0.05, opt.max_evaluations, opt.tolerance);
     best.x = {m.x[0], m.x[1], log_cap};
     best.f = m.f;
   }
-  res.params = from_log(best.x);
-  res.objective = phase1_objective(res.params, drivers, data.table3, &res.residuals);
-  const std::size_t nr = res.residuals.size();
-  res.rms_log_error = std::sqrt(res.objective / static_cast<double>(nr));
+  return best;
+}
 
-  // Gauss-Newton curvature over the free parameters: J = d residuals / d theta (central
-  // differences; one-sided inwards for none: a parameter at its bound is not free).
-  Identification& id = res.identification;
-  id.free = {true, true, !res.corner_at_bound};
+// Gauss-Newton curvature over the free parameters at x: J = d residuals / d theta (central
+// differences; one-sided inwards for none: a parameter at its bound is not free).
+void identify(const std::vector<double>& x, const std::vector<engine::Driver>& drivers,
+              const std::vector<MeanSquareRow>& table3, std::size_t nr, double objective,
+              bool corner_at_bound, Identification& id) {
+  id.free = {true, true, !corner_at_bound};
   std::vector<std::size_t> free;
   for (std::size_t k = 0; k < 3; ++k)
     if (id.free[k]) free.push_back(k);
@@ -128,11 +135,11 @@ CalibrationResult calibrate(const ThesisData& data, const std::vector<Gains>& ga
   const double h = 1e-4;
   for (Eigen::Index j = 0; j < nf; ++j) {
     const std::size_t k = free[static_cast<std::size_t>(j)];
-    std::vector<double> xp = best.x, xm = best.x, rp, rm;
+    std::vector<double> xp = x, xm = x, rp, rm;
     xp[k] += h;
     xm[k] -= h;
-    phase1_objective(from_log(xp), drivers, data.table3, &rp);
-    phase1_objective(from_log(xm), drivers, data.table3, &rm);
+    phase1_objective(from_log(xp), drivers, table3, &rp);
+    phase1_objective(from_log(xm), drivers, table3, &rm);
     for (std::size_t i = 0; i < nr; ++i)
       J(static_cast<Eigen::Index>(i), j) = (rp[i] - rm[i]) / (2 * h);
   }
@@ -140,38 +147,45 @@ CalibrationResult calibrate(const ThesisData& data, const std::vector<Gains>& ga
     throw std::runtime_error(
         "calibrate: the Jacobian at the optimum is not finite (a Phase-1 "
         "loop is unstable next to it)");
-  gauss_newton_identification(J, free, res.objective, id);
+  gauss_newton_identification(J, free, objective, id);
+}
 
-  // Profile: one parameter fixed, the other two re-optimised from the optimum.
-  auto profile_at = [&](std::size_t k, double fixed) {
-    const Objective g = [&](const std::vector<double>& y) {
-      std::vector<double> x(3);
-      for (std::size_t a = 0, j = 0; a < 3; ++a) x[a] = a == k ? fixed : y[j++];
-      return f(x);
-    };
-    std::vector<double> y0;
-    for (std::size_t a = 0; a < 3; ++a)
-      if (a != k) y0.push_back(best.x[a]);
-    Minimum m = nelder_mead(g, y0, 0.2, opt.max_evaluations, 1e-8);
-    m = nelder_mead(g, m.x, 0.05, opt.max_evaluations, 1e-8);
-    return m.f;
+// The objective's minimum with parameter k fixed at `fixed`, the other two re-optimised from x.
+double profile_at(const Objective& f, const std::vector<double>& x, const CalibrationOptions& opt,
+                  std::size_t k, double fixed) {
+  const Objective g = [&](const std::vector<double>& y) {
+    std::vector<double> z(3);
+    for (std::size_t a = 0, j = 0; a < 3; ++a) z[a] = a == k ? fixed : y[j++];
+    return f(z);
   };
-  const double nn = static_cast<double>(nr);
+  std::vector<double> y0;
+  for (std::size_t a = 0; a < 3; ++a)
+    if (a != k) y0.push_back(x[a]);
+  Minimum m = nelder_mead(g, y0, 0.2, opt.max_evaluations, 1e-8);
+  m = nelder_mead(g, m.x, 0.05, opt.max_evaluations, 1e-8);
+  return m.f;
+}
+
+// Profile: gain_scale and intensity at the optimum times each profile factor, the corner at
+// each profile corner below the bound; then the corner's 95 % lower bound.
+void profile(const Objective& f, const std::vector<double>& x, const CalibrationOptions& opt,
+             CalibrationResult& res) {
+  const double nn = static_cast<double>(res.residuals.size());
   for (std::size_t k = 0; k < 2; ++k)
     for (double factor : opt.profile_factors) {
-      const double ssr = profile_at(k, best.x[k] + std::log(factor));
-      res.profile.push_back({k, std::exp(best.x[k]) * factor, std::sqrt(ssr / nn)});
+      const double ssr = profile_at(f, x, opt, k, x[k] + std::log(factor));
+      res.profile.push_back({k, std::exp(x[k]) * factor, std::sqrt(ssr / nn)});
     }
   for (double corner : opt.profile_corners) {
     if (!(corner > 0 && corner < opt.corner_max_rad_per_s)) continue;
-    const double ssr = profile_at(2, std::log(corner));
+    const double ssr = profile_at(f, x, opt, 2, std::log(corner));
     res.profile.push_back({2, corner, std::sqrt(ssr / nn)});
   }
   // The corner's 95 % lower bound: bisection in ln(corner) on n ln(SSR/SSR_min) = 3.84.
   const auto excess = [&](double log_corner) {
-    return nn * std::log(profile_at(2, log_corner) / res.objective) - 3.84;
+    return nn * std::log(profile_at(f, x, opt, 2, log_corner) / res.objective) - 3.84;
   };
-  double lo = std::log(0.1), hi = best.x[2];
+  double lo = std::log(0.1), hi = x[2];
   if (excess(lo) <= 0) {
     res.corner_lower_bound_rad_per_s = 0.1;
   } else {
@@ -181,6 +195,25 @@ CalibrationResult calibrate(const ThesisData& data, const std::vector<Gains>& ga
     }
     res.corner_lower_bound_rad_per_s = std::exp(hi);
   }
+}
+
+}  // namespace
+
+CalibrationResult calibrate(const ThesisData& data, const std::vector<Gains>& gains,
+                            const CalibrationOptions& opt) {
+  check_calibration_options(opt);
+  const std::vector<engine::Driver> drivers = phase1_drivers(data, gains);
+  const double log_cap = std::log(opt.corner_max_rad_per_s);
+  CalibrationResult res;
+  const Objective f = walled_objective(drivers, data.table3, log_cap, res.evaluations);
+  const Minimum best = calibration_optimum(f, opt, log_cap, res.corner_at_bound);
+  res.params = from_log(best.x);
+  res.objective = phase1_objective(res.params, drivers, data.table3, &res.residuals);
+  const std::size_t nr = res.residuals.size();
+  res.rms_log_error = std::sqrt(res.objective / static_cast<double>(nr));
+  identify(best.x, drivers, data.table3, nr, res.objective, res.corner_at_bound,
+           res.identification);
+  profile(f, best.x, opt, res);
   return res;
 }
 
