@@ -50,6 +50,118 @@ namespace {
 constexpr std::uint64_t kVariantSearch = 2;
 constexpr std::uint64_t kVariantFinal = 3;
 
+// A candidate threshold: R_y, f = log(MS delta_L / target) (infinite if a run diverged) and the
+// Monte Carlo means behind it.
+struct Eval {
+  double r, f;
+  McMeans m;
+};
+
+// The Phase-1 driver p with thresholds y0 = R_y sigma_y and psi0 = R_psi sigma_psi (R_psi =
+// psi_per_y R_y), its gains raised by H(R), Table 1's high-pass MS and no drift.
+engine::Driver candidate_driver(const engine::Driver& p, const Phase2Subject& s, double psi_per_y,
+                                double ms_high, double r_y) {
+  engine::Driver d = p;
+  const double r_psi = psi_per_y * r_y;
+  d.k_y *= engine::threshold_gain_factor(r_y);
+  d.k_psi *= engine::threshold_gain_factor(r_psi);
+  d.y0 = r_y * s.sigma_y;
+  d.psi0 = r_psi * s.sigma_psi;
+  d.ms_delta_h = ms_high;
+  d.ms_y_m = 0.0;
+  return d;
+}
+
+// Scan R_y = 0, scan_step, ... up to scan_max, then bisect the first bracket of
+// log(MS delta_L / target) = 0 (bracketed: one was found). Returns the candidate with the
+// smallest |f|.
+template <class Evaluate>
+Eval threshold_search(const Evaluate& evaluate, const Phase2Options& opt, bool& bracketed) {
+  Eval best = evaluate(0.0), prev = best;
+  bracketed = false;
+  Eval lo = best, hi = best;
+  const auto steps = static_cast<int>(std::floor(opt.scan_max / opt.scan_step + 1e-9));
+  for (int k = 1; k <= steps && !bracketed; ++k) {
+    const Eval e = evaluate(k * opt.scan_step);
+    if (std::abs(e.f) < std::abs(best.f)) best = e;
+    if (std::isfinite(prev.f) && std::isfinite(e.f) && (prev.f <= 0) != (e.f <= 0)) {
+      bracketed = true;
+      lo = prev;
+      hi = e;
+    }
+    prev = e;
+  }
+  if (bracketed) {
+    for (std::size_t k = 0; k < opt.bisection_steps; ++k) {
+      // Regula falsi step, kept inside the middle half of the bracket (robust to MC noise).
+      double r = lo.r - lo.f * (hi.r - lo.r) / (hi.f - lo.f);
+      const double w = hi.r - lo.r;
+      r = std::clamp(r, lo.r + 0.25 * w, hi.r - 0.25 * w);
+      const Eval e = evaluate(r);
+      if (std::abs(e.f) < std::abs(best.f)) best = e;
+      if ((e.f <= 0) == (lo.f <= 0))
+        lo = e;
+      else
+        hi = e;
+    }
+  }
+  return best;
+}
+
+// Eq. 30: MS(y_m) = MS_subject(y) - MS_model(y), from the final replicates without drift; then
+// the final Monte Carlo run of s.driver with that drift.
+void add_drift(const engine::Vehicle& vehicle, const engine::Environment& env,
+               const Phase2Options& opt, double subject_ms_lat, std::size_t i, Phase2Subject& s) {
+  const McMeans no_drift = monte_carlo(vehicle, s.driver, env, opt.final, kVariantFinal, i);
+  s.ms_lat_without_drift = no_drift.ms_lat;
+  const double ms_y_m = subject_ms_lat - no_drift.ms_lat;
+  s.y_m_clipped = !(ms_y_m > 0);
+  s.driver.ms_y_m = s.y_m_clipped ? 0.0 : ms_y_m;
+  s.final =
+      s.y_m_clipped ? no_drift : monte_carlo(vehicle, s.driver, env, opt.final, kVariantFinal, i);
+}
+
+// Subject i from its Phase-1 driver p: sigma_y and sigma_psi of the Phase-1 loop, the threshold
+// search, then the drift.
+Phase2Subject fit_subject(const ThesisData& data, const engine::Driver& p, std::size_t i,
+                          const engine::Vehicle& vehicle, const engine::Environment& env,
+                          const Phase2Options& opt) {
+  Phase2Subject s;
+  const engine::StationaryMoments m1 =
+      engine::ClosedLoop(vehicle, p, env, opt.search.sim).stationary_continuous();
+  s.sigma_y = std::sqrt(m1.ms_lat);
+  s.sigma_psi = std::sqrt(m1.ms_yaw);
+  s.target_ms_delta_l = data.table1[i].ms_low;
+  // R_psi as a function of the search variable R_y.
+  double psi_per_y = 1.0;
+  if (opt.rule == ThresholdRule::thesis_ratio && data.table4[i].y0 > 0)
+    psi_per_y = (data.table4[i].psi0 / s.sigma_psi) / (data.table4[i].y0 / s.sigma_y);
+  const double ms_high = data.table1[i].ms_high;
+  auto evaluate = [&](double r_y) {
+    const McMeans m = monte_carlo(vehicle, candidate_driver(p, s, psi_per_y, ms_high, r_y), env,
+                                  opt.search, kVariantSearch, i);
+    const double ms_low = low_pass_measure(m, opt.reading);
+    s.scan.push_back({r_y, ms_low});
+    const double f = m.diverged == 0 ? std::log(ms_low / s.target_ms_delta_l)
+                                     : std::numeric_limits<double>::infinity();
+    return Eval{r_y, f, m};
+  };
+  bool bracketed = false;
+  const Eval best = threshold_search(evaluate, opt, bracketed);
+  s.matched = bracketed;
+  s.driver = candidate_driver(p, s, psi_per_y, ms_high, best.r);
+  s.r_y = best.r;
+  s.r_psi = psi_per_y * best.r;
+  s.h_y = engine::threshold_gain_factor(s.r_y);
+  s.h_psi = engine::threshold_gain_factor(s.r_psi);
+  s.search_ms_delta_l = low_pass_measure(best.m, opt.reading);
+  s.min_ms_delta_l = std::numeric_limits<double>::infinity();
+  for (const auto& c : s.scan)
+    if (std::isfinite(c[1])) s.min_ms_delta_l = std::min(s.min_ms_delta_l, c[1]);
+  add_drift(vehicle, env, opt, data.table1[i].ms_lat, i, s);
+  return s;
+}
+
 }  // namespace
 
 std::vector<Phase2Subject> fit_phase2(const ThesisData& data, const std::vector<Gains>& gains,
@@ -62,89 +174,8 @@ std::vector<Phase2Subject> fit_phase2(const ThesisData& data, const std::vector<
   const engine::Environment env = thesis_environment(params);
   const std::vector<engine::Driver> phase1 = phase1_drivers(data, gains);
   std::vector<Phase2Subject> out(phase1.size());
-  for (std::size_t i = 0; i < phase1.size(); ++i) {
-    Phase2Subject& s = out[i];
-    const engine::StationaryMoments m1 =
-        engine::ClosedLoop(vehicle, phase1[i], env, opt.search.sim).stationary_continuous();
-    s.sigma_y = std::sqrt(m1.ms_lat);
-    s.sigma_psi = std::sqrt(m1.ms_yaw);
-    s.target_ms_delta_l = data.table1[i].ms_low;
-    // R_psi as a function of the search variable R_y.
-    double psi_per_y = 1.0;
-    if (opt.rule == ThresholdRule::thesis_ratio && data.table4[i].y0 > 0)
-      psi_per_y = (data.table4[i].psi0 / s.sigma_psi) / (data.table4[i].y0 / s.sigma_y);
-    auto candidate = [&](double r_y) {
-      engine::Driver d = phase1[i];
-      const double r_psi = psi_per_y * r_y;
-      d.k_y *= engine::threshold_gain_factor(r_y);
-      d.k_psi *= engine::threshold_gain_factor(r_psi);
-      d.y0 = r_y * s.sigma_y;
-      d.psi0 = r_psi * s.sigma_psi;
-      d.ms_delta_h = data.table1[i].ms_high;
-      d.ms_y_m = 0.0;
-      return d;
-    };
-    struct Eval {
-      double r, f;
-      McMeans m;
-    };
-    auto evaluate = [&](double r_y) {
-      const McMeans m = monte_carlo(vehicle, candidate(r_y), env, opt.search, kVariantSearch, i);
-      const double ms_low = low_pass_measure(m, opt.reading);
-      s.scan.push_back({r_y, ms_low});
-      const double f = m.diverged == 0 ? std::log(ms_low / s.target_ms_delta_l)
-                                       : std::numeric_limits<double>::infinity();
-      return Eval{r_y, f, m};
-    };
-    // Scan, then bisect the first bracket of log(MS delta_L / target) = 0.
-    Eval best = evaluate(0.0), prev = best;
-    bool bracketed = false;
-    Eval lo = best, hi = best;
-    const auto steps = static_cast<int>(std::floor(opt.scan_max / opt.scan_step + 1e-9));
-    for (int k = 1; k <= steps && !bracketed; ++k) {
-      const Eval e = evaluate(k * opt.scan_step);
-      if (std::abs(e.f) < std::abs(best.f)) best = e;
-      if (std::isfinite(prev.f) && std::isfinite(e.f) && (prev.f <= 0) != (e.f <= 0)) {
-        bracketed = true;
-        lo = prev;
-        hi = e;
-      }
-      prev = e;
-    }
-    if (bracketed) {
-      for (std::size_t k = 0; k < opt.bisection_steps; ++k) {
-        // Regula falsi step, kept inside the middle half of the bracket (robust to MC noise).
-        double r = lo.r - lo.f * (hi.r - lo.r) / (hi.f - lo.f);
-        const double w = hi.r - lo.r;
-        r = std::clamp(r, lo.r + 0.25 * w, hi.r - 0.25 * w);
-        const Eval e = evaluate(r);
-        if (std::abs(e.f) < std::abs(best.f)) best = e;
-        if ((e.f <= 0) == (lo.f <= 0))
-          lo = e;
-        else
-          hi = e;
-      }
-    }
-    s.matched = bracketed;
-    s.driver = candidate(best.r);
-    s.r_y = best.r;
-    s.r_psi = psi_per_y * best.r;
-    s.h_y = engine::threshold_gain_factor(s.r_y);
-    s.h_psi = engine::threshold_gain_factor(s.r_psi);
-    s.search_ms_delta_l = low_pass_measure(best.m, opt.reading);
-    s.min_ms_delta_l = std::numeric_limits<double>::infinity();
-    for (const auto& c : s.scan)
-      if (std::isfinite(c[1])) s.min_ms_delta_l = std::min(s.min_ms_delta_l, c[1]);
-
-    // Eq. 30: MS(y_m) = MS_subject(y) - MS_model(y), from the final replicates without drift.
-    const McMeans no_drift = monte_carlo(vehicle, s.driver, env, opt.final, kVariantFinal, i);
-    s.ms_lat_without_drift = no_drift.ms_lat;
-    const double ms_y_m = data.table1[i].ms_lat - no_drift.ms_lat;
-    s.y_m_clipped = !(ms_y_m > 0);
-    s.driver.ms_y_m = s.y_m_clipped ? 0.0 : ms_y_m;
-    s.final =
-        s.y_m_clipped ? no_drift : monte_carlo(vehicle, s.driver, env, opt.final, kVariantFinal, i);
-  }
+  for (std::size_t i = 0; i < phase1.size(); ++i)
+    out[i] = fit_subject(data, phase1[i], i, vehicle, env, opt);
   return out;
 }
 
