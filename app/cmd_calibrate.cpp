@@ -73,6 +73,34 @@ analysis::thesis::JointOptions joint_options(const CalibrateCliOptions& o,
   return opt;
 }
 
+// Every combination of the lists fitted (or evaluated), Phase 2 redone when asked; prints the
+// report.
+void run_calibrate(const CalibrateCliOptions& o) {
+  const auto gc = thread_limit(o.threads);
+  namespace th = analysis::thesis;
+  const th::ThesisData data = th::load_thesis_data();
+  std::vector<th::JointFit> fits;
+  std::vector<std::vector<th::Phase2Subject>> phase2;
+  for (const std::string& reading : o.readings)
+    for (const std::string& spectrum : o.spectra)
+      for (const std::string& entry : o.entries)
+        for (const std::string& tables : o.tables) {
+          const th::JointOptions opt = joint_options(o, reading, spectrum, entry, tables);
+          if (o.at_defaults) {
+            fits.push_back(th::evaluate_joint(data, th::engine_default_params(), opt));
+          } else if (o.at_table3_fit) {
+            fits.push_back(th::evaluate_joint(data, th::table3_fit_params(), opt));
+          } else {
+            fits.push_back(th::calibrate_joint(data, opt));
+          }
+          th::Phase2Options p2;
+          p2.search.seed = p2.final.seed = o.seed;
+          phase2.push_back(o.phase2 ? th::phase2_at(data, fits.back(), p2)
+                                    : std::vector<th::Phase2Subject>{});
+        }
+  std::fputs(th::joint_report_markdown(data, fits, phase2).c_str(), stdout);
+}
+
 }  // namespace
 
 void add_calibrate(CLI::App& root) {
@@ -130,31 +158,7 @@ void add_calibrate(CLI::App& root) {
   sub->add_flag("--quick", o->quick,
                 "Reduced search (small grid, one start, short profile) for tests");
   sub->add_option("--threads", o->threads, "Worker threads (0: all cores)")->check(non_negative());
-  sub->callback([o] {
-    const auto gc = thread_limit(o->threads);
-    namespace th = analysis::thesis;
-    const th::ThesisData data = th::load_thesis_data();
-    std::vector<th::JointFit> fits;
-    std::vector<std::vector<th::Phase2Subject>> phase2;
-    for (const std::string& reading : o->readings)
-      for (const std::string& spectrum : o->spectra)
-        for (const std::string& entry : o->entries)
-          for (const std::string& tables : o->tables) {
-            const th::JointOptions opt = joint_options(*o, reading, spectrum, entry, tables);
-            if (o->at_defaults) {
-              fits.push_back(th::evaluate_joint(data, th::engine_default_params(), opt));
-            } else if (o->at_table3_fit) {
-              fits.push_back(th::evaluate_joint(data, th::table3_fit_params(), opt));
-            } else {
-              fits.push_back(th::calibrate_joint(data, opt));
-            }
-            th::Phase2Options p2;
-            p2.search.seed = p2.final.seed = o->seed;
-            phase2.push_back(o->phase2 ? th::phase2_at(data, fits.back(), p2)
-                                       : std::vector<th::Phase2Subject>{});
-          }
-    std::fputs(th::joint_report_markdown(data, fits, phase2).c_str(), stdout);
-  });
+  sub->callback([o] { run_calibrate(*o); });
 }
 
 }  // namespace drivepop::app
