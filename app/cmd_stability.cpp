@@ -196,6 +196,10 @@ void run_stability_command(const StabilityCliOptions& o, const CLI::App* sub) {
       default_study ? analysis::study::default_config() : analysis::load_config(o.config_toml);
   if (o.seed) cfg.seed = *o.seed, analysis::set_override_origin(cfg, "seed", "--seed");
   if (o.n) cfg.population.n = *o.n, analysis::set_override_origin(cfg, "population.n", "--n");
+  // The output path first (an unwritable directory is a bad command line, not a full disk),
+  // then the size, both before the variants are expanded; the path again with the population
+  // file once it is resolved.
+  check_output_path("--out", o.out, {o.config_toml}, o.force);
   check_study_size(cfg, o.out);
   std::optional<analysis::stability::BoundaryOptions> bopt;
   StabilityRun run;

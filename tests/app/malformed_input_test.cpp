@@ -541,6 +541,13 @@ std::vector<Case> option_cases() {
        "bench --runs 2147483647",
        kBadCommandLine,
        {"--runs = 2147483647 violates the memory pre-flight", "GiB"}},
+      // An extreme but finite gain: the loop's fastest time constant (eigenvalues of the
+      // balanced loop) makes the default dt far too coarse, refused before any run.
+      {"vehicle_gain_1e100_time_step",
+       {{"c.toml", "[vehicle]\ngain_scale = 1e100\n"}},
+       "simulate --config {d}/c.toml --out {d}/out.h5",
+       kBadInput,
+       {"simulation.dt_s = 0.01 violates dt_s <= T/10", "fastest time constant"}},
       // end of numerics, boundary, sizes
   };
 }

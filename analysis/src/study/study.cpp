@@ -218,7 +218,9 @@ TimeConstant fastest_time_constant(const Config& c, const std::vector<engine::Dr
   for (std::size_t i = 0; i < drivers.size(); ++i) {
     const Eigen::MatrixXd loop =
         engine::linear_loop_matrix(v, drivers[i].k_y, drivers[i].k_psi, drivers[i].tau);
-    const double fastest = loop.eigenvalues().cwiseAbs().maxCoeff();
+    // The engine's solver balances badly scaled loops (an extreme gain) first; Eigen's
+    // unbalanced one gave |lambda| = 1.6 at gain_scale 1e50, and the rule never fired.
+    const double fastest = engine::loop_eigenvalues(loop).cwiseAbs().maxCoeff();
     if (fastest > 0.0 && 1.0 / fastest < best.seconds) best = {1.0 / fastest, i};
   }
   return best;
