@@ -214,7 +214,9 @@ Prepared prepare(const Config& cfg, const std::vector<engine::Driver>& drivers,
           p.id.block_drivers = p.plan.block_drivers;
         }
         p.done = SweepWriter(path, p.plan, p.id).done_on_open();
+        if (opt.started) opt.started();
       } else {
+        if (opt.started) opt.started();
         SweepWriter::create(path, ResultsHeader{cfg.seed, to_toml(cfg), opt.command}, cfg,
                             rep.variant_list, ctx, p.plan, p.id);
         p.done.assign(p.plan.blocks(), 0);

@@ -40,6 +40,10 @@ struct SweepOptions {
   std::function<bool()> cancelled;
   // Called from the serial writer stage after each block: runs done, runs total.
   std::function<void(std::size_t, std::size_t)> progress;
+  // Called on rank 0 once the output is checked (and a resumed file verified), before a fresh
+  // file is laid out or any block runs: where `drivepop sweep` prints its header line, so that a
+  // refused --out or --resume prints nothing else.
+  std::function<void()> started;
   // The run kernel (the seam of the batched kernel); nullptr: engine::default_kernel().
   const engine::Kernel* kernel = nullptr;
   // Continue the interrupted sweep of "<path>.part" (same configuration, seed, drivers and
