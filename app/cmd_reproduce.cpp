@@ -92,8 +92,9 @@ void add_reproduce(CLI::App& root) {
                                                 : analysis::thesis::ThresholdRule::equal_ratio;
     if (sub->get_option("--gust-corner-max")->count() > 0) {
       if (!(o->corner_max >= 0.2 && o->corner_max <= 1000.0))
-        throw std::invalid_argument("--gust-corner-max = " + std::to_string(o->corner_max) +
-                                    " violates 0.2 <= corner <= 1000 rad/s");
+        throw std::invalid_argument(  // the value as given: 1e300, not its 301 fixed-point digits
+            "--gust-corner-max = " + sub->get_option("--gust-corner-max")->as<std::string>() +
+            " violates 0.2 <= corner <= 1000 rad/s");
       opt.calibration.corner_max_rad_per_s = o->corner_max;
     }
     if (o->no_profile) {

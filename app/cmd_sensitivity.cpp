@@ -8,6 +8,8 @@
 #include <optional>
 #include <string>
 
+#include <tbb/task_arena.h>
+
 #include "commands.hpp"
 #include "common.hpp"
 #include "drivepop/analysis/config/config.hpp"
@@ -74,7 +76,8 @@ void add_sensitivity(CLI::App& root) {
       ->check(CLI::ExistingFile);
   sub->add_option("--out", o->out, "Output HDF5 file")->capture_default_str();
   sub->add_flag("--force", o->force, "Replace --out if it exists");
-  sub->add_flag("--quiet,-q", o->quiet, "No progress on stderr");
+  sub->add_flag("--quiet,-q", o->quiet,
+                "No per-batch progress on stderr (the header line saying what runs is kept)");
   sub->add_option("--threads", o->threads, "Worker threads (0: all cores)")->check(non_negative());
   sub->add_option("--seed", o->seed, "Master seed (overrides the configuration's seed)")
       ->check(seed_value());
@@ -86,6 +89,14 @@ void add_sensitivity(CLI::App& root) {
     check_output_path("--out", o->out, {o->config_toml}, o->force);
     for (const auto& w : analysis::config_warnings(cfg)) std::fprintf(stderr, "%s\n", w.c_str());
 
+    // The header line says what runs, -q or not (-q turns the per-batch progress off).
+    const analysis::SensitivityConfig& sc = cfg.sensitivity;
+    std::fprintf(stderr,
+                 "drivepop sensitivity: %s: %zu outputs x %zu inputs (%zu driver parameters, %zu "
+                 "vehicle/gust ranges), target width %g, at most %lld runs, %d threads\n",
+                 o->config_toml.c_str(), sc.outputs.size(), sc.drivers.size() + sc.inputs.size(),
+                 sc.drivers.size(), sc.inputs.size(), sc.target_width,
+                 static_cast<long long>(sc.max_runs), tbb::this_task_arena::max_concurrency());
     const auto t0 = std::chrono::steady_clock::now();
     const population::PopulationModel model = analysis::study::population_model(cfg);
     analysis::sensitivity::StudyOptions so;

@@ -1,11 +1,12 @@
-// drivepop simulate: one or a few drivers on one configured vehicle, measures (and time
-// histories) to HDF5. Without --drivers it runs the ten Phase-2 drivers of Table 4 and prints
-// their mean squares beside the thesis's Table 5.
+// drivepop simulate: one or a few drivers on one configured vehicle; prints their measures and,
+// with --out, writes them (and time histories) to HDF5. Without --drivers it runs the ten
+// Phase-2 drivers of Table 4 and prints their mean squares beside the thesis's Table 5.
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
 #include <optional>
+#include <stdexcept>
 #include <string>
 
 #include <tbb/global_control.h>
@@ -25,7 +26,7 @@ struct SimulateOptions {
   std::string config_toml;
   std::optional<std::uint64_t> seed;
   bool history = false;
-  std::string out = "drivepop_simulate.h5";
+  std::string out;  // empty: print only, write nothing
   bool force = false;
   int threads = 0;
 };
@@ -70,29 +71,47 @@ void print_table(const std::vector<engine::Driver>& drivers, const analysis::Sim
   }
 }
 
+// Refuses configuration content that does nothing in a command running one vehicle, before any
+// work: a [[sweep.axis]] (named by its file:line, the origin of the key it sets) or
+// sweep.combine.
+void refuse_inactive_sections(const analysis::Config& cfg) {
+  if (cfg.origin.count("sweep.combine"))
+    throw std::invalid_argument(analysis::origin_of(cfg, "sweep.combine") +
+                                ": sweep.combine does nothing in `drivepop simulate` (it runs one "
+                                "vehicle; use `drivepop sweep`)");
+  if (cfg.sweep_axes.empty()) return;
+  throw std::invalid_argument(analysis::origin_of(cfg, cfg.sweep_axes.front().parameter) +
+                              ": sweep.axis does nothing in `drivepop simulate` (it runs one "
+                              "vehicle; use `drivepop sweep`)");
+}
+
 }  // namespace
 
 void add_simulate(CLI::App& root) {
   auto o = std::make_shared<SimulateOptions>();
   auto* sub = root.add_subcommand(
       "simulate",
-      "Simulate drivers on one configured vehicle; measures (and time histories) to HDF5.\n"
-      "Without --drivers: the ten Phase-2 drivers of Table 4, printed beside Table 5.");
+      "Simulate drivers on one configured vehicle and print their measures; with --out, also\n"
+      "write them (and, with --history, time histories) to HDF5. Without --out nothing is\n"
+      "written. Without --drivers: the ten Phase-2 drivers of Table 4, printed beside Table 5.");
   sub->add_option(
       "--drivers", o->drivers_csv,
       "Driver CSV with header k_y,k_psi,y0,psi0,tau,ms_delta_h,ms_y_m (one driver a row)");
   sub->add_option("--config", o->config_toml, "Configuration TOML (see README)");
   sub->add_option("--seed", o->seed, "Master seed (overrides the configuration's seed)")
       ->check(seed_value());
-  sub->add_flag("--history", o->history, "Also write /history/<row>/{t,y,psi,delta,...}");
-  sub->add_option("--out", o->out, "Output HDF5 file")->capture_default_str();
-  sub->add_flag("--force", o->force, "Replace --out if it exists");
+  auto* out_opt = sub->add_option("--out", o->out, "Output HDF5 file (without it: print only)");
+  sub->add_flag("--history", o->history, "Also write /history/<row>/{t,y,psi,delta,...} to --out")
+      ->needs(out_opt);
+  sub->add_flag("--force", o->force, "Replace --out if it exists")->needs(out_opt);
   sub->add_option("--threads", o->threads, "Worker threads (0: all cores)")->check(non_negative());
   sub->callback([o, sub] {
     const auto gc = thread_limit(o->threads);
-    check_output_path("--out", o->out, {o->drivers_csv, o->config_toml}, o->force);
+    const bool write = !o->out.empty();
+    if (write) check_output_path("--out", o->out, {o->drivers_csv, o->config_toml}, o->force);
     analysis::Config cfg;
     if (!o->config_toml.empty()) cfg = analysis::load_config(o->config_toml);
+    refuse_inactive_sections(cfg);
     if (o->seed) {
       cfg.seed = *o->seed;
       analysis::set_override_origin(cfg, "seed", "--seed");
@@ -109,9 +128,10 @@ void add_simulate(CLI::App& root) {
         static_cast<double>(drivers.size()) * (o->history ? steps * 10.0 * sizeof(double) : 512.0);
     check_size("simulate: " + std::to_string(drivers.size()) + " drivers" +
                    (o->history ? " with --history" : ""),
-               bytes, bytes, o->out);
+               bytes, write ? bytes : 0.0, o->out);
     const analysis::SimulationOutput out = analysis::simulate_drivers(cfg, drivers, o->history);
-    analysis::write_simulation(o->out, cfg, drivers, out, command_line(sub));  // atomic (.part)
+    if (write)
+      analysis::write_simulation(o->out, cfg, drivers, out, command_line(sub));  // atomic (.part)
     if (thesis)
       std::printf(
           "Table 4 drivers on the thesis vehicle (gain_scale = %g, gust MS %g %s at %g rad/s, %s "
@@ -123,7 +143,11 @@ void add_simulate(CLI::App& root) {
     print_table(drivers, out, thesis);
     std::size_t diverged = 0;
     for (const auto& m : out.runs) diverged += m.diverged;
-    std::printf("%zu runs, %zu diverged; wrote %s\n", out.runs.size(), diverged, o->out.c_str());
+    if (write)
+      std::printf("%zu runs, %zu diverged; wrote %s\n", out.runs.size(), diverged, o->out.c_str());
+    else
+      std::printf("%zu runs, %zu diverged (no --out: nothing written)\n", out.runs.size(),
+                  diverged);
   });
 }
 

@@ -57,7 +57,11 @@ analysis::stability::BoundaryOptions boundary_options(const StabilityCliOptions&
 void print_summary(const analysis::stability::StabilityMap& map,
                    const std::vector<analysis::study::Variant>& variants,
                    const analysis::stability::Boundary* b) {
-  std::printf("%-40s | %8s | %8s | %s\n", "variant", "stable", "cycling", "median GM dB / PM deg");
+  // The label column as wide as the longest label; the shares in percent, as `sweep` prints them.
+  int width = static_cast<int>(std::string("variant").size());
+  for (const auto& v : variants) width = std::max(width, static_cast<int>(v.label.size()));
+  std::printf("%-*s | %8s | %9s | %s\n", width, "variant", "stable %", "cycling %",
+              "median GM dB / PM deg");
   for (std::size_t v = 0; v < map.variants; ++v) {
     std::vector<double> gm, pm;
     double stable = 0, cycling = 0;
@@ -73,8 +77,8 @@ void print_summary(const analysis::stability::StabilityMap& map,
       return x[x.size() / 2];
     };
     const double N = static_cast<double>(map.drivers);
-    std::printf("%-40s | %8.3f | %8.3f | %.2f / %.1f\n", variants[v].label.c_str(), stable / N,
-                cycling / N, median(gm), median(pm));
+    std::printf("%-*s | %8.1f | %9.1f | %.2f / %.1f\n", width, variants[v].label.c_str(),
+                100.0 * stable / N, 100.0 * cycling / N, median(gm), median(pm));
   }
   if (!b) return;
   std::printf("Stability boundary along %s (%s), 95 %% bootstrap intervals over drivers%s:\n",
@@ -82,7 +86,7 @@ void print_summary(const analysis::stability::StabilityMap& map,
               std::string(analysis::numeric_key_units(b->options.parameter)).c_str(),
               b->populations > 0 ? ", then over the refitted populations and their drivers" : "");
   for (std::size_t v = 0; v < b->variants; ++v) {
-    std::printf("%-40s", variants[v].label.c_str());
+    std::printf("%-*s", width, variants[v].label.c_str());
     for (std::size_t f = 0; f < analysis::stability::kBoundaryFractions.size(); ++f) {
       const std::size_t i = v * analysis::stability::kBoundaryFractions.size() + f;
       std::printf(" | %g%%: %.4g [%.4g, %.4g]", 100 * analysis::stability::kBoundaryFractions[f],

@@ -100,7 +100,8 @@ void add_sweep_options(CLI::App* sub, SweepCliOptions& o) {
                   "Worker threads (0: all cores); results do not "
                   "depend on it")
       ->check(non_negative());
-  sub->add_flag("--quiet,-q", o.quiet, "No progress on stderr");
+  sub->add_flag("--quiet,-q", o.quiet,
+                "No progress on stderr (the header line saying what runs is kept)");
   sub->add_option("--seed", o.seed, "Master seed (overrides the configuration's seed)")
       ->check(seed_value());
   sub->add_option("--n", o.n, "Drivers to sample (overrides population.n)")->check(positive());
@@ -268,16 +269,20 @@ void run_sweep_command(SweepCliOptions& o, const CLI::App* sub) {
   so.force = o.force;
   double stability_s = -1.0;  // stays < 0 without /stability
   if (o.stability) so.finish_groups = stability_writer(s, stability_s);
-  if (!o.quiet) {
-    std::fprintf(stderr,
-                 "drivepop sweep: %s: %zu variants x %zu drivers x %lld replicates = %zu runs, "
-                 "adaptation %s, %d threads x %d ranks%s\n",
-                 o.config_toml.empty() ? "default study" : o.config_toml.c_str(), s.variants.size(),
-                 drivers.size(), static_cast<long long>(s.config.replicates), total,
-                 s.config.population.adaptation.c_str(), tbb::this_task_arena::max_concurrency(),
-                 comm ? comm->size() : 1, o.resume ? ", resuming" : "");
-    so.progress = [&](std::size_t done, std::size_t) { progress.update(done); };
-  }
+  // The header line says what runs, -q or not (-q turns the progress off); printed once the
+  // output is accepted, so that a refused --out or --resume is the only line.
+  if (lead)
+    so.started = [&] {
+      std::fprintf(stderr,
+                   "drivepop sweep: %s: %zu variants x %zu drivers x %lld replicates = %zu runs, "
+                   "adaptation %s, %d threads x %d ranks%s\n",
+                   o.config_toml.empty() ? "default study" : o.config_toml.c_str(),
+                   s.variants.size(), drivers.size(), static_cast<long long>(s.config.replicates),
+                   total, s.config.population.adaptation.c_str(),
+                   tbb::this_task_arena::max_concurrency(), comm ? comm->size() : 1,
+                   o.resume ? ", resuming" : "");
+    };
+  if (!o.quiet) so.progress = [&](std::size_t done, std::size_t) { progress.update(done); };
   const analysis::SweepReport rep = run_ranked(s, o.out, so, mpi);
   if (!o.quiet) progress.finish(rep.runs_done);
   mpi.reset();  // MPI_Finalize before any exit
