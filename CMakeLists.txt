@@ -70,6 +70,7 @@ if(DRIVEPOP_SANITIZE_THREAD)
 endif()
 install(TARGETS drivepop_warnings EXPORT drivepopTargets)
 
+add_subdirectory(support)
 add_subdirectory(engine)
 add_subdirectory(population)
 add_subdirectory(analysis)

@@ -20,6 +20,7 @@ set_target_properties(drivepop_population PROPERTIES EXPORT_NAME population
 target_include_directories(drivepop_population PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(drivepop_population PUBLIC drivepop_engine Eigen3::Eigen Boost::random
-                      PRIVATE tomlplusplus::tomlplusplus $<BUILD_INTERFACE:drivepop_warnings>)
+                      PRIVATE drivepop_support tomlplusplus::tomlplusplus
+                      $<BUILD_INTERFACE:drivepop_warnings>)
 install(TARGETS drivepop_population EXPORT drivepopTargets)
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

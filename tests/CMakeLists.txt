@@ -21,6 +21,7 @@ function(drivepop_test_folder folder)
   gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${folder})
 endfunction()
 
+drivepop_test_folder(support drivepop_support)
 drivepop_test_folder(engine drivepop_engine)
 drivepop_test_folder(population drivepop_population)
 drivepop_test_folder(analysis drivepop_analysis)
@@ -29,7 +30,7 @@ drivepop_test_folder(app drivepop_analysis)
 # Scheduling and stage labels of the slow discovered tests (test_schedule.cmake), included by
 # ctest after the discovery files; the executables' paths tell it which were built.
 set(schedule_paths "")
-foreach(folder engine population analysis app)
+foreach(folder support engine population analysis app)
   if(TARGET drivepop_${folder}_tests)
     string(APPEND schedule_paths "set(${folder}_tests \"$<TARGET_FILE:drivepop_${folder}_tests>\")\n")
   endif()

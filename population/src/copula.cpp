@@ -7,7 +7,7 @@
 #include <stdexcept>
 #include <string>
 
-#include <boost/math/special_functions/erf.hpp>
+#include "drivepop/support/normal.hpp"
 
 namespace drivepop::population {
 namespace {
@@ -86,7 +86,7 @@ std::vector<double> mid_ranks(std::span<const double> x) {
 std::vector<double> normal_scores(std::span<const double> x) {
   auto r = mid_ranks(x);
   const double n1 = static_cast<double>(x.size() + 1);
-  for (double& v : r) v = -std::sqrt(2.0) * boost::math::erfc_inv(2.0 * v / n1);
+  for (double& v : r) v = support::normal_quantile(v / n1);
   return r;
 }
 

@@ -9,118 +9,47 @@
 #include <stdexcept>
 
 #include <boost/math/special_functions/digamma.hpp>
-#include <boost/math/special_functions/erf.hpp>
 #include <boost/math/special_functions/gamma.hpp>
 #include <boost/math/special_functions/trigamma.hpp>
+
+#include "drivepop/support/format.hpp"
+#include "drivepop/support/nelder_mead.hpp"
+#include "drivepop/support/normal.hpp"
 
 namespace drivepop::population {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr double kSqrt2 = 1.4142135623730950488;
 constexpr double kLog2Pi = 1.8378770664093454836;
 
-// Standard normal helpers through erfc, accurate in both tails.
-double norm_cdf(double z) {
-  return 0.5 * boost::math::erfc(-z / kSqrt2);
-}
-double norm_sf(double z) {
-  return 0.5 * boost::math::erfc(z / kSqrt2);
-}
-double norm_quantile(double p) {
-  return -kSqrt2 * boost::math::erfc_inv(2.0 * p);
-}
+using support::normal_cdf;
+using support::normal_quantile;
+using support::normal_sf;
+
 double norm_log_cdf(double z) {
-  if (z > -30.0) return std::log(norm_cdf(z));
+  if (z > -30.0) return std::log(support::normal_cdf(z));
   // Mills-ratio asymptotics far in the lower tail.
   return -0.5 * z * z - std::log(-z) - 0.5 * kLog2Pi;
 }
 
 std::string fmt(double v) {
-  std::ostringstream os;
-  os.precision(6);
-  os << v;
-  return os.str();
+  return support::digits(v, 6);
 }
 
 std::size_t n_params(Family f) {
   return f == Family::kLognormal3 ? 3 : 2;
 }
 
-// Nelder-Mead minimiser (small dimension, deterministic). Returns the best point.
-std::vector<double> nelder_mead(const std::function<double(const std::vector<double>&)>& f,
-                                std::vector<double> x0, const std::vector<double>& step,
-                                int max_evals) {
-  const std::size_t n = x0.size();
-  for (int restart = 0; restart < 3; ++restart) {
-    std::vector<std::vector<double>> s(n + 1, x0);
-    for (std::size_t i = 0; i < n; ++i) s[i + 1][i] += step[i];
-    std::vector<double> fs(n + 1);
-    for (std::size_t i = 0; i <= n; ++i) fs[i] = f(s[i]);
-    int evals = static_cast<int>(n + 1);
-    while (evals < max_evals) {
-      std::vector<std::size_t> ord(n + 1);
-      std::iota(ord.begin(), ord.end(), 0);
-      std::sort(ord.begin(), ord.end(),
-                [&](std::size_t a, std::size_t b) { return fs[a] < fs[b]; });
-      std::vector<std::vector<double>> s2;
-      std::vector<double> f2;
-      for (auto i : ord) {
-        s2.push_back(s[i]);
-        f2.push_back(fs[i]);
-      }
-      s = std::move(s2);
-      fs = std::move(f2);
-      double spread = 0.0;
-      for (std::size_t i = 1; i <= n; ++i)
-        for (std::size_t j = 0; j < n; ++j) spread = std::max(spread, std::abs(s[i][j] - s[0][j]));
-      if (std::abs(fs[n] - fs[0]) <= 1e-13 * (1.0 + std::abs(fs[0])) && spread < 1e-10) break;
-      std::vector<double> c(n, 0.0);
-      for (std::size_t i = 0; i < n; ++i)
-        for (std::size_t j = 0; j < n; ++j) c[j] += s[i][j] / static_cast<double>(n);
-      auto along = [&](double t) {
-        std::vector<double> p(n);
-        for (std::size_t j = 0; j < n; ++j) p[j] = c[j] + t * (s[n][j] - c[j]);
-        return p;
-      };
-      const auto xr = along(-1.0);
-      const double fr = f(xr);
-      ++evals;
-      if (fr < fs[0]) {
-        const auto xe = along(-2.0);
-        const double fe = f(xe);
-        ++evals;
-        if (fe < fr) {
-          s[n] = xe;
-          fs[n] = fe;
-        } else {
-          s[n] = xr;
-          fs[n] = fr;
-        }
-      } else if (fr < fs[n - 1]) {
-        s[n] = xr;
-        fs[n] = fr;
-      } else {
-        const auto xc = fr < fs[n] ? along(-0.5) : along(0.5);
-        const double fc = f(xc);
-        ++evals;
-        if (fc < std::min(fr, fs[n])) {
-          s[n] = xc;
-          fs[n] = fc;
-        } else {
-          for (std::size_t i = 1; i <= n; ++i) {
-            for (std::size_t j = 0; j < n; ++j) s[i][j] = s[0][j] + 0.5 * (s[i][j] - s[0][j]);
-            fs[i] = f(s[i]);
-            ++evals;
-          }
-        }
-      }
-    }
-    std::size_t best = 0;
-    for (std::size_t i = 1; i <= n; ++i)
-      if (fs[i] < fs[best]) best = i;
-    x0 = s[best];
-  }
+// Nelder-Mead with the simplex held in rank order, restarted twice from its result (a
+// degenerate simplex can stall). Returns the best point.
+std::vector<double> nelder_mead(const support::Objective& f, std::vector<double> x0,
+                                const std::vector<double>& step, int max_evals) {
+  support::NelderMeadOptions o;
+  o.max_evaluations = static_cast<std::size_t>(max_evals);
+  o.f_tolerance = 1e-13;
+  o.x_tolerance = 1e-10;
+  o.simplex = support::NelderMeadOptions::Simplex::kRanked;
+  for (int restart = 0; restart < 3; ++restart) x0 = support::nelder_mead(f, x0, step, o).x;
   return x0;
 }
 
@@ -210,7 +139,7 @@ double Continuous::cdf(double x) const {
   const auto& p = params;
   switch (family) {
     case Family::kLognormal:
-      return x <= 0.0 ? 0.0 : norm_cdf((std::log(x) - p[0]) / p[1]);
+      return x <= 0.0 ? 0.0 : normal_cdf((std::log(x) - p[0]) / p[1]);
     case Family::kGamma:
       return x <= 0.0 ? 0.0 : boost::math::gamma_p(p[0], x / p[1]);
     case Family::kWeibull:
@@ -218,10 +147,11 @@ double Continuous::cdf(double x) const {
     case Family::kTruncatedNormal: {
       if (x <= 0.0) return 0.0;
       const double a = -p[0] / p[1], z = (x - p[0]) / p[1];
-      return a < 0.0 ? (norm_cdf(z) - norm_cdf(a)) / norm_sf(a) : 1.0 - norm_sf(z) / norm_sf(a);
+      return a < 0.0 ? (normal_cdf(z) - normal_cdf(a)) / normal_sf(a)
+                     : 1.0 - normal_sf(z) / normal_sf(a);
     }
     case Family::kLognormal3:
-      return x <= p[2] ? 0.0 : norm_cdf((std::log(x - p[2]) - p[0]) / p[1]);
+      return x <= p[2] ? 0.0 : normal_cdf((std::log(x - p[2]) - p[0]) / p[1]);
   }
   return 0.0;
 }
@@ -232,19 +162,19 @@ double Continuous::quantile(double q) const {
   const auto& p = params;
   switch (family) {
     case Family::kLognormal:
-      return std::exp(p[0] + p[1] * norm_quantile(q));
+      return std::exp(p[0] + p[1] * normal_quantile(q));
     case Family::kGamma:
       return p[1] * boost::math::gamma_p_inv(p[0], q);
     case Family::kWeibull:
       return p[1] * std::pow(-std::log1p(-q), 1.0 / p[0]);
     case Family::kTruncatedNormal: {
       const double a = -p[0] / p[1];
-      const double z = a < 0.0 ? norm_quantile(norm_cdf(a) + q * norm_sf(a))
-                               : -norm_quantile((1.0 - q) * norm_sf(a));
+      const double z = a < 0.0 ? normal_quantile(normal_cdf(a) + q * normal_sf(a))
+                               : -normal_quantile((1.0 - q) * normal_sf(a));
       return std::max(p[0] + p[1] * z, std::numeric_limits<double>::min());
     }
     case Family::kLognormal3:
-      return p[2] + std::exp(p[0] + p[1] * norm_quantile(q));
+      return p[2] + std::exp(p[0] + p[1] * normal_quantile(q));
   }
   return 0.0;
 }

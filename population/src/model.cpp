@@ -1,42 +1,30 @@
 #include "drivepop/population/model.hpp"
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
 
 #include "drivepop/engine/parallel.hpp"
 #include "drivepop/engine/rng.hpp"
-#include "strf.hpp"
+#include "drivepop/support/format.hpp"
+#include "drivepop/support/percentile.hpp"
 
 namespace drivepop::population {
 namespace {
 
-std::string num(double v) {  // shortest form that reads back to v: as written in the file
-  char buf[40];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
-}
+using support::shortest;  // as written in the model file
 
 [[noreturn]] void bad_option(const std::string& name, const std::string& value,
                              const std::string& rule) {
   throw std::invalid_argument("Invalid fit option: " + name + " = " + value + " violates " + rule);
 }
 
-// Percentile (linear interpolation between order statistics, "type 7").
-double percentile(std::vector<double>& v, double q) {
-  std::sort(v.begin(), v.end());
-  const double h = (static_cast<double>(v.size()) - 1.0) * q;
-  const auto lo = static_cast<std::size_t>(std::floor(h));
-  const std::size_t hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (h - static_cast<double>(lo)) * (v[hi] - v[lo]);
-}
-
 Interval interval(std::vector<double> v, double level) {
   if (v.empty()) return {std::nan(""), std::nan("")};
   const double a = 0.5 * (1.0 - level);
-  return {percentile(v, a), percentile(v, 1.0 - a)};
+  std::sort(v.begin(), v.end());
+  return {support::percentile_sorted(v, a), support::percentile_sorted(v, 1.0 - a)};
 }
 
 }  // namespace
@@ -81,20 +69,20 @@ Subjects subjects_from_table(const Table& t) {
       const double v = t.rows[r][idx[j]];
       if (!(std::isfinite(v) && v >= 0.0))
         throw std::invalid_argument(where(r) + "column '" + std::string(kFreeParameters[j]) +
-                                    "' value " + num(v) + " violates " +
+                                    "' value " + shortest(v) + " violates " +
                                     std::string(kFreeParameters[j]) + " >= 0");
       s.values(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(j)) = v;
     }
     if (tau_col >= 0) {
       const double tau = t.rows[r][static_cast<std::size_t>(tau_col)];
       if (!(tau > 0.0))
-        throw std::invalid_argument(where(r) + "column 'tau' value " + num(tau) +
+        throw std::invalid_argument(where(r) + "column 'tau' value " + shortest(tau) +
                                     " violates tau > 0");
       if (r == 0) s.tau = tau;
       if (tau != s.tau)
-        throw std::invalid_argument(where(r) + "column 'tau' value " + num(tau) +
+        throw std::invalid_argument(where(r) + "column 'tau' value " + shortest(tau) +
                                     " violates tau equal for every subject (first row: " +
-                                    num(s.tau) + " s; the population model keeps tau fixed)");
+                                    shortest(s.tau) + " s; the population model keeps tau fixed)");
     }
     if (id_col >= 0) {
       std::ostringstream os;
@@ -120,16 +108,16 @@ Subjects carson1975_subjects() {
 
 void validate(const FitOptions& o) {
   if (!(o.ci_level > 0.0 && o.ci_level < 1.0))
-    bad_option("ci_level", num(o.ci_level), "0 < ci_level < 1");
+    bad_option("ci_level", shortest(o.ci_level), "0 < ci_level < 1");
   if (o.bootstrap_resamples > 10'000'000)
     bad_option("bootstrap_resamples", std::to_string(o.bootstrap_resamples),
                "bootstrap_resamples <= 10000000");
   if (o.marginal.candidates.empty()) bad_option("candidates", "[]", "at least one family");
   if (!(o.copula.min_eigenvalue > 0.0 && o.copula.min_eigenvalue < 1.0))
-    bad_option("min_eigenvalue", num(o.copula.min_eigenvalue), "0 < min_eigenvalue < 1");
+    bad_option("min_eigenvalue", shortest(o.copula.min_eigenvalue), "0 < min_eigenvalue < 1");
   if (o.copula.shrinkage == ShrinkageMethod::kFixed &&
       !(o.copula.fixed_intensity >= 0.0 && o.copula.fixed_intensity <= 1.0))
-    bad_option("shrinkage_intensity", num(o.copula.fixed_intensity),
+    bad_option("shrinkage_intensity", shortest(o.copula.fixed_intensity),
                "0 <= shrinkage_intensity <= 1");
 }
 
@@ -281,48 +269,51 @@ PopulationModel fit_population(const Subjects& subjects, const FitOptions& optio
 
 namespace {
 
-using detail::strf;
+using support::printf_string;
 
 // One candidate family's row: its criteria and parameters, or why it was refused.
 std::string candidate_row(const FamilyFit& c, bool chosen) {
   const std::string family(family_name(c.family));
   if (!c.ok)
-    return strf("  %-17s %9s %9s %9s %7s %6s %7s  refused: %s\n", family.c_str(), "-", "-", "-",
-                "-", "-", "-", c.reason.c_str());
+    return printf_string("  %-17s %9s %9s %9s %7s %6s %7s  refused: %s\n", family.c_str(), "-", "-",
+                         "-", "-", "-", "-", c.reason.c_str());
   std::string params;
   const auto names = family_parameter_names(c.family);
   for (std::size_t q = 0; q < c.params.size(); ++q)
-    params += strf("%s%s = %.4g", q ? ", " : "", std::string(names[q]).c_str(), c.params[q]);
-  return strf("  %-17s %9.3f %9.3f %9.3f %7.4f %6.3f %7.4f  %s%s\n",
-              (family + (chosen ? " *" : "")).c_str(), c.log_likelihood, c.aicc, c.bic, c.ks,
-              c.ks_p, c.ad, params.c_str(), chosen ? "   <- chosen" : "");
+    params +=
+        printf_string("%s%s = %.4g", q ? ", " : "", std::string(names[q]).c_str(), c.params[q]);
+  return printf_string("  %-17s %9.3f %9.3f %9.3f %7.4f %6.3f %7.4f  %s%s\n",
+                       (family + (chosen ? " *" : "")).c_str(), c.log_likelihood, c.aicc, c.bic,
+                       c.ks, c.ks_p, c.ad, params.c_str(), chosen ? "   <- chosen" : "");
 }
 
 void report_marginal(std::ostream& os, const PopulationModel& m, std::size_t j) {
   const Marginal& mg = m.marginals[j];
-  os << strf("\n%s [%s]: %zu zeros (p_zero = %.3f), %zu positive values\n", mg.name.c_str(),
-             std::string(engine::kDriverUnits[kFreeDriverColumn[j]]).c_str(), mg.n_zero, mg.p_zero,
-             mg.n_positive);
-  os << strf("  %-17s %9s %9s %9s %7s %6s %7s  %s\n", "family", "logL", "AICc", "BIC", "KS D",
-             "KS p", "AD A2", "parameters / reason");
+  os << printf_string("\n%s [%s]: %zu zeros (p_zero = %.3f), %zu positive values\n",
+                      mg.name.c_str(),
+                      std::string(engine::kDriverUnits[kFreeDriverColumn[j]]).c_str(), mg.n_zero,
+                      mg.p_zero, mg.n_positive);
+  os << printf_string("  %-17s %9s %9s %9s %7s %6s %7s  %s\n", "family", "logL", "AICc", "BIC",
+                      "KS D", "KS p", "AD A2", "parameters / reason");
   for (const FamilyFit& c : mg.candidates)
     os << candidate_row(c, c.ok && c.family == mg.continuous.family);
   if (m.bootstrap.resamples == 0 || m.bootstrap.params[j].empty()) return;
   const auto names = family_parameter_names(mg.continuous.family);
   os << "  bootstrap " << 100.0 * m.bootstrap.level << "% CI:";
   for (std::size_t q = 0; q < m.bootstrap.params[j].size(); ++q)
-    os << strf(" %s [%.4g, %.4g]", std::string(names[q]).c_str(), m.bootstrap.params[j][q].lower,
-               m.bootstrap.params[j][q].upper);
-  os << strf("; p_zero [%.3f, %.3f]\n", m.bootstrap.p_zero[j].lower, m.bootstrap.p_zero[j].upper);
+    os << printf_string(" %s [%.4g, %.4g]", std::string(names[q]).c_str(),
+                        m.bootstrap.params[j][q].lower, m.bootstrap.params[j][q].upper);
+  os << printf_string("; p_zero [%.3f, %.3f]\n", m.bootstrap.p_zero[j].lower,
+                      m.bootstrap.p_zero[j].upper);
 }
 
 void report_matrix(std::ostream& os, const char* title, const Eigen::MatrixXd& a) {
-  os << "\n" << title << "\n" << strf("  %-11s", "");
-  for (auto name : kFreeParameters) os << strf(" %10s", std::string(name).c_str());
+  os << "\n" << title << "\n" << printf_string("  %-11s", "");
+  for (auto name : kFreeParameters) os << printf_string(" %10s", std::string(name).c_str());
   os << "\n";
   for (Eigen::Index i = 0; i < a.rows(); ++i) {
-    os << strf("  %-11s", std::string(kFreeParameters[i]).c_str());
-    for (Eigen::Index k = 0; k < a.cols(); ++k) os << strf(" %10.3f", a(i, k));
+    os << printf_string("  %-11s", std::string(kFreeParameters[i]).c_str());
+    for (Eigen::Index k = 0; k < a.cols(); ++k) os << printf_string(" %10.3f", a(i, k));
     os << "\n";
   }
 }
@@ -334,19 +325,21 @@ void report_pairs(std::ostream& os, const PopulationModel& m, const Eigen::Matri
      << 100.0 * m.bootstrap.level << "% CI:\n";
   for (Eigen::Index i = 0; i < c.correlation.rows(); ++i)
     for (Eigen::Index k = i + 1; k < c.correlation.cols(); ++k)
-      os << strf("  %-10s %-10s  rs %6.3f  fitted %6.3f  r %6.3f [%6.3f, %6.3f]\n",
-                 std::string(kFreeParameters[i]).c_str(), std::string(kFreeParameters[k]).c_str(),
-                 c.sample_spearman(i, k), fitted(i, k), c.correlation(i, k),
-                 m.bootstrap.correlation_lower(i, k), m.bootstrap.correlation_upper(i, k));
-  os << strf("\nBootstrap: %zu resamples (seed %llu), %zu failed%s%s\n", m.bootstrap.resamples,
-             static_cast<unsigned long long>(m.options.seed), m.bootstrap.failed,
-             m.bootstrap.failed ? "; first: " : "", m.bootstrap.first_failure.c_str());
+      os << printf_string("  %-10s %-10s  rs %6.3f  fitted %6.3f  r %6.3f [%6.3f, %6.3f]\n",
+                          std::string(kFreeParameters[i]).c_str(),
+                          std::string(kFreeParameters[k]).c_str(), c.sample_spearman(i, k),
+                          fitted(i, k), c.correlation(i, k), m.bootstrap.correlation_lower(i, k),
+                          m.bootstrap.correlation_upper(i, k));
+  os << printf_string("\nBootstrap: %zu resamples (seed %llu), %zu failed%s%s\n",
+                      m.bootstrap.resamples, static_cast<unsigned long long>(m.options.seed),
+                      m.bootstrap.failed, m.bootstrap.failed ? "; first: " : "",
+                      m.bootstrap.first_failure.c_str());
 }
 
 void report_copula(std::ostream& os, const PopulationModel& m) {
   const CopulaFit& c = m.copula;
   os << "\nCopula: " << copula_kind_name(c.kind) << " on normal scores (mid-ranks for ties).\n";
-  os << strf(
+  os << printf_string(
       "Shrinkage towards independence: method %s, intensity %.4f%s "
       "(Schafer-Strimmer %.4f, leave-one-out CV %.4f); smallest eigenvalue %.4f\n",
       std::string(shrinkage_method_name(c.method)).c_str(), c.intensity,

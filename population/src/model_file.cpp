@@ -1,7 +1,6 @@
 #include "drivepop/population/model_file.hpp"
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -11,6 +10,8 @@
 
 #include <toml++/toml.h>
 
+#include "drivepop/support/format.hpp"
+
 namespace drivepop::population {
 namespace {
 
@@ -19,10 +20,7 @@ namespace {
 std::string fnum(double v) {
   if (std::isnan(v)) return "nan";
   if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  // Shortest representation that reads back to the same double (at most 17 digits).
-  char buf[40];
-  const auto res = std::to_chars(buf, buf + sizeof buf, v);
-  std::string s(buf, res.ptr);
+  std::string s = support::shortest(v);
   if (s.find_first_of(".en") == std::string::npos) s += ".0";
   return s;
 }

@@ -8,34 +8,26 @@
 #include <stdexcept>
 
 #include <boost/math/quadrature/gauss_kronrod.hpp>
-#include <boost/math/special_functions/erf.hpp>
 
 #include "drivepop/engine/parallel.hpp"
-#include "strf.hpp"
+#include "drivepop/support/format.hpp"
+#include "drivepop/support/normal.hpp"
 
 namespace drivepop::population {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr double kSqrt2 = 1.4142135623730950488;
 
-double norm_cdf(double z) {
-  return 0.5 * boost::math::erfc(-z / kSqrt2);
-}
-double norm_quantile(double p) {
-  return -kSqrt2 * boost::math::erfc_inv(2.0 * p);
-}
+using support::normal_cdf;
+using support::normal_quantile;
 
 // Phi^-1(u) with u kept inside the doubles' open unit interval.
 double score_of(double u) {
-  return norm_quantile(std::clamp(u, 0x1p-60, 1.0 - 0x1p-53));
+  return normal_quantile(std::clamp(u, 0x1p-60, 1.0 - 0x1p-53));
 }
 
 std::string fmt(double v) {
-  std::ostringstream os;
-  os.precision(6);
-  os << v;
-  return os.str();
+  return support::digits(v, 6);
 }
 
 // Rows or columns `idx` of a matrix.
@@ -68,7 +60,7 @@ MarginalPart score_marginals(const PopulationModel& m, std::span<const double> x
       s.log_marginal[j] = std::log(p);  // -inf when p = 0
       s.pit[j] = 0.5 * p;
       part.zero.push_back(idx);
-      cz.push_back(p > 0.0 ? norm_quantile(std::min(p, 1.0 - 0x1p-53)) : -kInf);
+      cz.push_back(p > 0.0 ? normal_quantile(std::min(p, 1.0 - 0x1p-53)) : -kInf);
     } else {
       const double f = mg.continuous.cdf(x[j]);
       s.log_marginal[j] = std::log1p(-p) + mg.continuous.log_pdf(x[j]);
@@ -124,7 +116,7 @@ double bivariate_normal_cdf(double h, double k, double rho) {
   };
   const double integral = boost::math::quadrature::gauss_kronrod<double, 31>::integrate(
       f, 0.0, std::asin(rho), 15, 1e-13);
-  return std::clamp(norm_cdf(h) * norm_cdf(k) + integral / (2.0 * std::numbers::pi), 0.0, 1.0);
+  return std::clamp(normal_cdf(h) * normal_cdf(k) + integral / (2.0 * std::numbers::pi), 0.0, 1.0);
 }
 
 }  // namespace
@@ -141,7 +133,7 @@ double gaussian_orthant(const Eigen::VectorXd& b, const Eigen::MatrixXd& s) {
   if (s.rows() != d || s.cols() != d)
     throw std::invalid_argument("gaussian_orthant: covariance is not " + std::to_string(d) + "x" +
                                 std::to_string(d));
-  if (d == 1) return norm_cdf(b(0) / std::sqrt(s(0, 0)));
+  if (d == 1) return normal_cdf(b(0) / std::sqrt(s(0, 0)));
   if (d == 2)
     return bivariate_normal_cdf(b(0) / std::sqrt(s(0, 0)), b(1) / std::sqrt(s(1, 1)),
                                 s(0, 1) / std::sqrt(s(0, 0) * s(1, 1)));
@@ -154,7 +146,7 @@ double gaussian_orthant(const Eigen::VectorXd& b, const Eigen::MatrixXd& s) {
   // the midpoint rule, the others fractional parts of k sqrt(prime).
   constexpr std::array<double, 5> kPrimes = {2.0, 3.0, 5.0, 7.0, 11.0};
   const int n_points = d == 2 ? 8192 : 16384;
-  const double e1 = norm_cdf(b(0) / l(0, 0));
+  const double e1 = normal_cdf(b(0) / l(0, 0));
   double sum = 0.0;
   std::vector<double> y(static_cast<std::size_t>(d));
   for (int k = 0; k < n_points; ++k) {
@@ -169,7 +161,7 @@ double gaussian_orthant(const Eigen::VectorXd& b, const Eigen::MatrixXd& s) {
       y[static_cast<std::size_t>(i)] = score_of(w * e);
       double shift = 0.0;
       for (Eigen::Index j = 0; j <= i; ++j) shift += l(i + 1, j) * y[static_cast<std::size_t>(j)];
-      e = norm_cdf((b(i + 1) - shift) / l(i + 1, i + 1));
+      e = normal_cdf((b(i + 1) - shift) / l(i + 1, i + 1));
       f *= e;
     }
     sum += f;
@@ -314,7 +306,7 @@ double signed_rank_p(const std::vector<double>& ranks, double w) {
       mean += 0.5 * r;
       var += 0.25 * r * r;
     }
-    return 1.0 - norm_cdf((w - 0.5 - mean) / std::sqrt(var));
+    return 1.0 - normal_cdf((w - 0.5 - mean) / std::sqrt(var));
   }
   std::size_t count = 0;
   const std::size_t total = std::size_t{1} << m;
@@ -408,12 +400,12 @@ PredictiveCheck leave_one_subject_out(const Subjects& s,
 
 namespace {
 
-using detail::strf;
+using support::printf_string;
 
 std::string num_or_dash(double v, const char* format) {
   if (std::isnan(v)) return "-";
   if (std::isinf(v)) return v < 0 ? "-inf" : "inf";
-  return strf(format, v);
+  return printf_string(format, v);
 }
 
 // "Clearly better": a positive mean difference and an exact one-sided Wilcoxon signed-rank
@@ -424,25 +416,26 @@ bool clearly_better(const Paired& p, std::size_t k) {
 
 std::string paired_cells(const Paired& p) {
   const double t = std::isfinite(p.mean) && p.se > 0.0 ? p.mean / p.se : std::nan("");
-  return strf("%9s %7s %6s %2zu/%-2zu %6.3f", num_or_dash(p.mean, "%+.3f").c_str(),
-              num_or_dash(p.se, "%.3f").c_str(), num_or_dash(t, "%+.2f").c_str(), p.wins,
-              p.n + p.ties, p.wilcoxon_p);
+  return printf_string("%9s %7s %6s %2zu/%-2zu %6.3f", num_or_dash(p.mean, "%+.3f").c_str(),
+                       num_or_dash(p.se, "%.3f").c_str(), num_or_dash(t, "%+.2f").c_str(), p.wins,
+                       p.n + p.ties, p.wilcoxon_p);
 }
 
 const char* kPairedHeader = "     diff      SE      t  wins  p(W)";
 
 void report_models(std::ostream& os, const PredictiveCheck& c) {
-  os << strf("  %-36s %3s %4s %9s %8s %8s %7s  vs ref:%s\n", "model", "ok", "fail", "mean logS",
-             "sd", "median", "lambda", kPairedHeader);
+  os << printf_string("  %-36s %3s %4s %9s %8s %8s %7s  vs ref:%s\n", "model", "ok", "fail",
+                      "mean logS", "sd", "median", "lambda", kPairedHeader);
   for (const ModelScore& m : c.models) {
     double lambda = 0.0;
     for (const FoldScore& f : m.folds)
       if (f.ok) lambda += f.intensity / static_cast<double>(m.scored);
-    os << strf("  %-36s %3zu %4zu %9s %8s %8s %7s  %s%s\n", m.model.name.c_str(), m.scored,
-               m.failed, num_or_dash(m.mean, "%.3f").c_str(), num_or_dash(m.sd, "%.3f").c_str(),
-               num_or_dash(m.median, "%.3f").c_str(), m.scored ? strf("%.3f", lambda).c_str() : "-",
-               paired_cells(m.vs_reference).c_str(),
-               m.model.note.empty() ? "" : ("  (" + m.model.note + ")").c_str());
+    os << printf_string("  %-36s %3zu %4zu %9s %8s %8s %7s  %s%s\n", m.model.name.c_str(), m.scored,
+                        m.failed, num_or_dash(m.mean, "%.3f").c_str(),
+                        num_or_dash(m.sd, "%.3f").c_str(), num_or_dash(m.median, "%.3f").c_str(),
+                        m.scored ? printf_string("%.3f", lambda).c_str() : "-",
+                        paired_cells(m.vs_reference).c_str(),
+                        m.model.note.empty() ? "" : ("  (" + m.model.note + ")").c_str());
   }
 }
 
@@ -461,7 +454,7 @@ void report_within(std::ostream& os, const PredictiveCheck& c, bool by_copula) {
   os << (by_copula ? "\nCopula rules within each marginal choice, paired against its "
                    : "\nMarginal families within each copula rule, paired against its ")
      << (by_copula ? ref.copula : ref.marginals) << " model:\n"
-     << strf("  %-36s %s\n", "model", kPairedHeader);
+     << printf_string("  %-36s %s\n", "model", kPairedHeader);
   for (const ModelScore& m : c.models) {
     const bool base = by_copula ? m.model.copula == ref.copula : m.model.marginals == ref.marginals;
     if (base) continue;
@@ -469,7 +462,7 @@ void report_within(std::ostream& os, const PredictiveCheck& c, bool by_copula) {
                                     : find_model(c, ref.marginals, m.model.copula);
     if (k >= c.models.size()) continue;
     const Paired p = compare_paired(m.log_scores(), c.models[k].log_scores());
-    os << strf("  %-36s %s\n", m.model.name.c_str(), paired_cells(p).c_str());
+    os << printf_string("  %-36s %s\n", m.model.name.c_str(), paired_cells(p).c_str());
   }
 }
 
@@ -484,7 +477,7 @@ void report_verdict(std::ostream& os, const PredictiveCheck& c, const char* ques
     if (p.wilcoxon_p < q.wilcoxon_p || (p.wilcoxon_p == q.wilcoxon_p && p.mean > q.mean)) best = k;
   }
   const Paired& b = c.models[best].vs_reference;
-  os << strf(
+  os << printf_string(
       "  %s: strongest alternative %s: mean %s nats/subject, wins %zu of %zu, Wilcoxon "
       "p = %.4f; clearly better needs mean > 0 and p <= %.4f (0.05 / %zu alternatives): "
       "%s\n",
@@ -500,25 +493,28 @@ void report_subjects(std::ostream& os, const PredictiveCheck& c) {
   for (std::size_t k = 0; k < c.models.size(); ++k)
     if (c.models[k].model.marginals == ref.model.marginals) cols.push_back(k);
   os << "\nLog score per held-out subject (" << ref.model.marginals << " marginals):\n"
-     << strf("  %-8s", "subject");
-  for (std::size_t k : cols) os << strf(" %16s", c.models[k].model.copula.c_str());
+     << printf_string("  %-8s", "subject");
+  for (std::size_t k : cols) os << printf_string(" %16s", c.models[k].model.copula.c_str());
   os << "\n";
   for (std::size_t i = 0; i < c.ids.size(); ++i) {
-    os << strf("  %-8s", c.ids[i].c_str());
+    os << printf_string("  %-8s", c.ids[i].c_str());
     for (std::size_t k : cols) {
       const FoldScore& f = c.models[k].folds[i];
-      os << strf(" %16s", f.ok ? num_or_dash(f.score.log_density, "%.3f").c_str() : "failed");
+      os << printf_string(" %16s",
+                          f.ok ? num_or_dash(f.score.log_density, "%.3f").c_str() : "failed");
     }
     os << "\n";
   }
   os << "\nPIT of each marginal, " << ref.model.name << " (a zero: the atom's mid-PIT p/2):\n"
-     << strf("  %-8s", "subject");
-  for (auto name : kFreeParameters) os << strf(" %10s", std::string(name).c_str());
+     << printf_string("  %-8s", "subject");
+  for (auto name : kFreeParameters) os << printf_string(" %10s", std::string(name).c_str());
   os << "\n";
   for (std::size_t i = 0; i < c.ids.size(); ++i) {
-    os << strf("  %-8s", c.ids[i].c_str());
+    os << printf_string("  %-8s", c.ids[i].c_str());
     for (std::size_t j = 0; j < kNumFree; ++j)
-      os << strf(" %10s", ref.folds[i].ok ? strf("%.3f", ref.folds[i].score.pit[j]).c_str() : "-");
+      os << printf_string(" %10s", ref.folds[i].ok
+                                       ? printf_string("%.3f", ref.folds[i].score.pit[j]).c_str()
+                                       : "-");
     os << "\n";
   }
 }

@@ -9,16 +9,15 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/task_arena.h>
-#include <boost/math/special_functions/erf.hpp>
 #include <boost/random/sobol.hpp>
 
 #include "drivepop/engine/parallel.hpp"
 #include "drivepop/engine/rng.hpp"
+#include "drivepop/support/normal.hpp"
 
 namespace drivepop::population {
 namespace {
 
-constexpr double kSqrt2 = 1.4142135623730950488;
 constexpr std::size_t kGrain = 256;  // fixed chunk size: chunking never changes a result
 
 double to_unit(std::uint64_t x) {  // strictly inside (0, 1), 53 bits
@@ -198,12 +197,12 @@ engine::Driver driver_from_uniforms(const PopulationModel& model, const Eigen::M
     for (std::size_t j = 0; j < kNumFree; ++j) v[j] = u[j];
   } else {
     double e[kNumFree];
-    for (std::size_t j = 0; j < kNumFree; ++j) e[j] = -kSqrt2 * boost::math::erfc_inv(2.0 * u[j]);
+    for (std::size_t j = 0; j < kNumFree; ++j) e[j] = support::normal_quantile(u[j]);
     for (std::size_t j = 0; j < kNumFree; ++j) {
       double x = 0.0;
       for (std::size_t k = 0; k <= j; ++k)
         x += L(static_cast<Eigen::Index>(j), static_cast<Eigen::Index>(k)) * e[k];
-      v[j] = std::clamp(0.5 * boost::math::erfc(-x / kSqrt2), 0x1p-1000, 1.0 - 0x1p-53);
+      v[j] = std::clamp(support::normal_cdf(x), 0x1p-1000, 1.0 - 0x1p-53);
     }
   }
   engine::Driver d;

@@ -13,6 +13,8 @@
 
 #include <toml++/toml.h>
 
+#include "drivepop/support/format.hpp"
+
 namespace drivepop::analysis {
 
 std::string toml_quote(std::string_view s) {
@@ -114,9 +116,7 @@ std::string fmt(double v) {
   // "-0" would read back as the TOML integer 0, i.e. +0.0 (a configuration fuzzer finding:
   // warmup_s = -0.0 did not round-trip); a negative zero is written as a float.
   if (v == 0.0 && std::signbit(v)) return "-0.0";
-  std::ostringstream os;
-  os << std::setprecision(17) << v;
-  return os.str();
+  return support::digits(v, 17);
 }
 
 constexpr std::int64_t kMaxAxisValues = 1000000;  // values of one sweep axis

@@ -9,12 +9,11 @@
 #include <sstream>
 #include <stdexcept>
 
-#include <boost/math/special_functions/erf.hpp>
-
 #include "drivepop/engine/margins.hpp"
 #include "drivepop/engine/parallel.hpp"
 #include "drivepop/engine/rng.hpp"
 #include "drivepop/engine/stability.hpp"
+#include "drivepop/support/normal.hpp"
 
 namespace drivepop::analysis::sensitivity {
 namespace {
@@ -23,10 +22,8 @@ using Eigen::Index;
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
-constexpr double kSqrt2 = 1.41421356237309504880;
-
 double normal_cdf(double z) {
-  return std::clamp(0.5 * boost::math::erfc(-z / kSqrt2), 0x1p-1000, 1.0 - 0x1p-53);
+  return std::clamp(support::normal_cdf(z), 0x1p-1000, 1.0 - 0x1p-53);
 }
 
 // ---- outputs ------------------------------------------------------------------------------

@@ -15,14 +15,13 @@
 #include "drivepop/analysis/study/adaptation.hpp"
 #include "drivepop/engine/stability.hpp"
 #include "drivepop/population/tables.hpp"
+#include "drivepop/support/format.hpp"
 
 namespace drivepop::analysis::study {
 namespace {
 
 std::string num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
+  return support::digits(v, 6);
 }
 
 std::string short_name(const std::string& key) {

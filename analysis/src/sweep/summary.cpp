@@ -8,6 +8,8 @@
 #include <boost/math/distributions/binomial.hpp>
 #include <boost/math/distributions/normal.hpp>
 
+#include "drivepop/support/percentile.hpp"
+
 namespace drivepop::analysis {
 namespace {
 
@@ -39,15 +41,14 @@ QuantileRanks quantile_ranks(std::size_t n, double p) {
   if (!(p >= 0.0 && p <= 1.0))
     throw std::invalid_argument("quantile_ranks: p = " + std::to_string(p) +
                                 " violates 0 <= p <= 1");
-  const double h = p * static_cast<double>(n - 1);
-  const auto lo = static_cast<std::size_t>(std::floor(h));
-  return {lo, std::min(lo + 1, n - 1), h - static_cast<double>(lo)};
+  const support::PercentileRanks r = support::percentile_ranks(n, p);
+  return {r.lo, r.hi, r.frac};
 }
 
 double quantile_sorted(std::span<const double> sorted, double p) {
   if (sorted.empty()) throw std::invalid_argument("quantile_sorted: no values");
-  const QuantileRanks q = quantile_ranks(sorted.size(), p);
-  return sorted[q.lo] + q.frac * (sorted[q.hi] - sorted[q.lo]);
+  quantile_ranks(sorted.size(), p);  // this function's errors
+  return support::percentile_sorted(sorted, p);
 }
 
 double quantile_from(const QuantileRanks& q, double at_lo, double at_hi) {

@@ -22,6 +22,7 @@
 #include "drivepop/engine/closed_loop.hpp"
 #include "drivepop/engine/parallel.hpp"
 #include "drivepop/engine/stability.hpp"
+#include "drivepop/support/format.hpp"
 
 namespace drivepop::analysis {
 namespace {
@@ -39,9 +40,7 @@ double flush_interval_s() {
 }
 
 std::string num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
+  return support::digits(v, 6);
 }
 
 void validate_drivers(const std::vector<engine::Driver>& drivers) {

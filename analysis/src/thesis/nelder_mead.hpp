@@ -1,7 +1,7 @@
 #pragma once
 // The numerics the thesis pipeline's least-squares fits share (thesis_calibration.cpp,
-// thesis_joint.cpp): Nelder-Mead, the grid search before it, the Gauss-Newton identification
-// after it; internal to the library.
+// thesis_joint.cpp): the grid search before Nelder-Mead (drivepop/support's), the
+// Gauss-Newton identification after it; internal to the library.
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
@@ -16,82 +16,24 @@
 #include <Eigen/Dense>
 
 #include "drivepop/analysis/thesis/thesis.hpp"
+#include "drivepop/support/nelder_mead.hpp"
 
 namespace drivepop::analysis::thesis::detail {
 
-using Objective = std::function<double(const std::vector<double>&)>;
+using support::Objective;
 
-struct Minimum {
-  std::vector<double> x;
-  double f;
-  std::size_t evaluations;
-};
+using support::Minimum;
 
-// Nelder-Mead (standard coefficients 1, 2, 0.5, 0.5) from x0 with initial steps `step`.
+// Nelder-Mead from x0 with the same initial step in every coordinate, the simplex held in
+// place (the thesis's fits were made so).
 inline Minimum nelder_mead(const Objective& f, const std::vector<double>& x0, double step,
                            std::size_t max_evaluations, double tolerance) {
-  const std::size_t n = x0.size();
-  std::vector<std::vector<double>> s(n + 1, x0);
-  std::vector<double> fs(n + 1);
-  std::size_t evals = 0;
-  auto eval = [&](const std::vector<double>& x) {
-    ++evals;
-    return f(x);
-  };
-  for (std::size_t i = 0; i < n; ++i) s[i + 1][i] += step;
-  for (std::size_t i = 0; i <= n; ++i) fs[i] = eval(s[i]);
-  std::vector<std::size_t> order(n + 1);
-  while (evals < max_evaluations) {
-    std::iota(order.begin(), order.end(), std::size_t{0});
-    std::sort(order.begin(), order.end(),
-              [&](std::size_t a, std::size_t b) { return fs[a] < fs[b]; });
-    const std::size_t best = order.front(), worst = order.back(), second = order[n - 1];
-    double size = 0;
-    for (std::size_t i = 0; i <= n; ++i)
-      for (std::size_t k = 0; k < n; ++k) size = std::max(size, std::abs(s[i][k] - s[best][k]));
-    if (fs[worst] - fs[best] <= tolerance * (1 + std::abs(fs[best])) && size < 1e-6) break;
-    std::vector<double> c(n, 0.0);
-    for (std::size_t i = 0; i <= n; ++i)
-      if (i != worst)
-        for (std::size_t k = 0; k < n; ++k) c[k] += s[i][k] / static_cast<double>(n);
-    auto along = [&](double t) {
-      std::vector<double> x(n);
-      for (std::size_t k = 0; k < n; ++k) x[k] = c[k] + t * (s[worst][k] - c[k]);
-      return x;
-    };
-    const std::vector<double> xr = along(-1.0);
-    const double fr = eval(xr);
-    if (fr < fs[best]) {
-      const std::vector<double> xe = along(-2.0);
-      const double fe = eval(xe);
-      if (fe < fr) {
-        s[worst] = xe;
-        fs[worst] = fe;
-      } else {
-        s[worst] = xr;
-        fs[worst] = fr;
-      }
-    } else if (fr < fs[second]) {
-      s[worst] = xr;
-      fs[worst] = fr;
-    } else {
-      const bool outside = fr < fs[worst];
-      const std::vector<double> xc = along(outside ? -0.5 : 0.5);
-      const double fc = eval(xc);
-      if (fc < (outside ? fr : fs[worst])) {
-        s[worst] = xc;
-        fs[worst] = fc;
-      } else {  // shrink towards the best
-        for (std::size_t i = 0; i <= n; ++i) {
-          if (i == best) continue;
-          for (std::size_t k = 0; k < n; ++k) s[i][k] = s[best][k] + 0.5 * (s[i][k] - s[best][k]);
-          fs[i] = eval(s[i]);
-        }
-      }
-    }
-  }
-  const auto it = std::min_element(fs.begin(), fs.end());
-  return {s[static_cast<std::size_t>(it - fs.begin())], *it, evals};
+  support::NelderMeadOptions o;
+  o.max_evaluations = max_evaluations;
+  o.f_tolerance = tolerance;
+  o.x_tolerance = 1e-6;
+  o.simplex = support::NelderMeadOptions::Simplex::kInPlace;
+  return support::nelder_mead(f, x0, std::vector<double>(x0.size(), step), o);
 }
 
 // The search both calibrations share: f on the coarse log grid of opt (corners above

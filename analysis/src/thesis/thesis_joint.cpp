@@ -16,6 +16,7 @@
 #include "drivepop/engine/quasilinear.hpp"
 #include "drivepop/engine/stability.hpp"
 #include "drivepop/engine/stepper.hpp"
+#include "drivepop/support/format.hpp"
 #include "nelder_mead.hpp"
 
 namespace drivepop::analysis::thesis {
@@ -418,11 +419,7 @@ std::vector<Phase2Subject> phase2_at(const ThesisData& data, const JointFit& fit
 
 namespace {
 
-std::string fmt(const char* f, double v) {
-  std::array<char, 64> b{};
-  std::snprintf(b.data(), b.size(), f, v);
-  return b.data();
-}
+using support::printf_string;
 
 std::string tables_of(const JointSelection& s) {
   std::string t = s.table3 && s.table5 ? "3+5" : s.table3 ? "3" : "5";
@@ -438,9 +435,9 @@ std::string gust_of(const JointOptions& o) {
 
 // "1.23e-3 (x/ 1.05)" or "at bound".
 std::string with_se(double value, double se_log, bool free) {
-  if (!free) return fmt("%.4g", value) + " (bound)";
-  if (!(se_log > 0)) return fmt("%.4g", value);
-  return fmt("%.4g", value) + " (x/ " + fmt("%.2f", std::exp(se_log)) + ")";
+  if (!free) return printf_string("%.4g", value) + " (bound)";
+  if (!(se_log > 0)) return printf_string("%.4g", value);
+  return printf_string("%.4g", value) + " (x/ " + printf_string("%.2f", std::exp(se_log)) + ")";
 }
 
 }  // namespace
@@ -457,8 +454,8 @@ std::string joint_report_markdown(const ThesisData& data, const std::vector<Join
     const Identification& id = j.identification;
     std::string profile;
     for (const ProfilePoint& p : j.profile)
-      profile +=
-          (profile.empty() ? "" : ", ") + fmt("%g", p.value) + ": " + fmt("%.4f", p.rms_log_error);
+      profile += (profile.empty() ? "" : ", ") + printf_string("%g", p.value) + ": " +
+                 printf_string("%.4f", p.rms_log_error);
     std::string matched = "-";
     if (f < phase2.size() && !phase2[f].empty()) {
       std::size_t n = 0;
@@ -476,9 +473,10 @@ std::string joint_report_markdown(const ThesisData& data, const std::vector<Join
            with_se(j.params.gain_scale, id.se_log[0], id.free[0]) + " | " +
            with_se(j.params.gust_intensity(), id.se_log[1], id.free[1]) + " | " +
            with_se(j.params.gust_corner_rad_per_s, id.se_log[2], id.free[2]) + " | " +
-           fmt("%.4f", j.rms_log_error) + " | " + fmt("%.4f", j.rms_table3) + " | " +
-           fmt("%.4f", j.rms_table5) + " | " + fmt("%.4f", j.noise_floor) + " | " + profile +
-           " | " + matched + " | " + fmt("%.1f", j.seconds) + " |\n";
+           printf_string("%.4f", j.rms_log_error) + " | " + printf_string("%.4f", j.rms_table3) +
+           " | " + printf_string("%.4f", j.rms_table5) + " | " +
+           printf_string("%.4f", j.noise_floor) + " | " + profile + " | " + matched + " | " +
+           printf_string("%.1f", j.seconds) + " |\n";
   }
   out +=
       "\nResiduals ln(model / table), per fit: Table 3 then Table 5, per model (low-pass, lat, "
@@ -495,7 +493,7 @@ std::string joint_report_markdown(const ThesisData& data, const std::vector<Join
         for (std::size_t k = 0; k < 3; ++k) {
           const double r =
               j.residuals.size() == kJointValues ? j.residuals[30 * t + 3 * i + k] : kNaN;
-          out += std::isfinite(r) ? " | " + fmt("%+.3f", r) : " | .";
+          out += std::isfinite(r) ? " | " + printf_string("%+.3f", r) : " | .";
         }
       out += " |\n";
     }

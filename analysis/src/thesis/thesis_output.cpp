@@ -1,7 +1,6 @@
 // The reproduction's side-by-side Markdown report and its HDF5 file ("drivepop.reproduce",
 // version 2; docs/guide/results-format.md, docs/science/calibration.md).
 #include <cmath>
-#include <cstdarg>
 #include <cstdio>
 #include <ctime>
 #include <span>
@@ -10,20 +9,13 @@
 #include "drivepop/analysis/io/h5.hpp"
 #include "drivepop/analysis/io/results.hpp"
 #include "drivepop/analysis/thesis/thesis.hpp"
+#include "drivepop/support/format.hpp"
 
 namespace drivepop::analysis::thesis {
 
 namespace {
 
-std::string fmt(const char* f, ...) __attribute__((format(printf, 1, 2)));
-std::string fmt(const char* f, ...) {
-  char buf[512];
-  va_list ap;
-  va_start(ap, f);
-  std::vsnprintf(buf, sizeof buf, f, ap);
-  va_end(ap);
-  return buf;
-}
+using support::printf_string;
 
 double log_err(double model, double thesis) {
   return std::log(model / thesis);
@@ -74,9 +66,9 @@ std::string table2_section(const Reproduction& r) {
   o += "| # | k_y thesis | k_y drivepop | diff | k_psi thesis | k_psi drivepop | diff |\n";
   o += "|---|---|---|---|---|---|---|\n";
   for (std::size_t i = 0; i < kSubjects; ++i)
-    o += fmt("| %zu | %.2f | %.4f | %+.4f | %.2f | %.4f | %+.4f |\n", i + 1, d.table2[i].k_y,
-             r.gains[i].k_y, r.gains[i].k_y - d.table2[i].k_y, d.table2[i].k_psi, r.gains[i].k_psi,
-             r.gains[i].k_psi - d.table2[i].k_psi);
+    o += printf_string("| %zu | %.2f | %.4f | %+.4f | %.2f | %.4f | %+.4f |\n", i + 1,
+                       d.table2[i].k_y, r.gains[i].k_y, r.gains[i].k_y - d.table2[i].k_y,
+                       d.table2[i].k_psi, r.gains[i].k_psi, r.gains[i].k_psi - d.table2[i].k_psi);
   o += "\n";
 
   return o;
@@ -100,52 +92,53 @@ std::string calibration_section(const Reproduction& r) {
   const std::array<const char*, 3> units = {"", " deg^2 s/rad", " rad/s"};
   for (std::size_t k = 0; k < 3; ++k) {
     if (id.free[k])
-      o += fmt("| %s | %.5g%s | %.3f | x/ %.3f |\n", kParamNames[k], pv[k], units[k], id.se_log[k],
-               std::exp(id.se_log[k]));
+      o += printf_string("| %s | %.5g%s | %.3f | x/ %.3f |\n", kParamNames[k], pv[k], units[k],
+                         id.se_log[k], std::exp(id.se_log[k]));
     else
-      o +=
-          fmt("| %s | %.5g%s | not identified: at the upper bound %.4g rad/s; bounded below "
-              "only, >= %.3g rad/s (95 %% profile likelihood) | - |\n",
-              kParamNames[k], pv[k], units[k], r.options.calibration.corner_max_rad_per_s,
-              c.corner_lower_bound_rad_per_s);
+      o += printf_string(
+          "| %s | %.5g%s | not identified: at the upper bound %.4g rad/s; bounded below "
+          "only, >= %.3g rad/s (95 %% profile likelihood) | - |\n",
+          kParamNames[k], pv[k], units[k], r.options.calibration.corner_max_rad_per_s,
+          c.corner_lower_bound_rad_per_s);
   }
-  o += fmt("| gust_ms (= intensity x corner) | %.5g deg^2 | %s | - |\n", c.params.gust_ms,
-           id.free[2] ? "from the two above" : "as the intensity's, the corner being fixed");
-  o += fmt("\nrms log error %.4f (objective %.5f, %zu evaluations).\n\n", c.rms_log_error,
-           c.objective, c.evaluations);
+  o += printf_string(
+      "| gust_ms (= intensity x corner) | %.5g deg^2 | %s | - |\n", c.params.gust_ms,
+      id.free[2] ? "from the two above" : "as the intensity's, the corner being fixed");
+  o += printf_string("\nrms log error %.4f (objective %.5f, %zu evaluations).\n\n", c.rms_log_error,
+                     c.objective, c.evaluations);
   if (!id.free[2])
-    o +=
-        fmt("The corner runs to its upper bound: Table 3 prefers a first-order gust that is "
-            "white relative to the loop. Below %.3g rad/s the fit is worse at the 95 %% level; "
-            "above it, only the intensity matters.\n\n",
-            c.corner_lower_bound_rad_per_s);
+    o += printf_string(
+        "The corner runs to its upper bound: Table 3 prefers a first-order gust that is "
+        "white relative to the loop. Below %.3g rad/s the fit is worse at the 95 %% level; "
+        "above it, only the intensity matters.\n\n",
+        c.corner_lower_bound_rad_per_s);
   o += "Correlation of the ln-parameter estimates (free parameters):\n\n|";
   for (std::size_t a = 0; a < 3; ++a)
-    if (id.free[a]) o += fmt(" | %s", kParamNames[a]);
+    if (id.free[a]) o += printf_string(" | %s", kParamNames[a]);
   o += " |\n|---|";
   for (std::size_t a = 0; a < id.n_free; ++a) o += "---|";
   o += "\n";
   for (std::size_t a = 0; a < 3; ++a) {
     if (!id.free[a]) continue;
-    o += fmt("| %s |", kParamNames[a]);
+    o += printf_string("| %s |", kParamNames[a]);
     for (std::size_t b = 0; b < 3; ++b)
-      if (id.free[b]) o += fmt(" %+.3f |", id.corr[a][b]);
+      if (id.free[b]) o += printf_string(" %+.3f |", id.corr[a][b]);
     o += "\n";
   }
   o += "\nEigenvalues of J'J (ascending) and their directions in (ln gain_scale, ln intensity, "
        "ln corner):\n\n";
   for (std::size_t a = 0; a < id.n_free; ++a)
-    o += fmt("- %.4g along (%+.3f, %+.3f, %+.3f)\n", id.hessian_eigenvalues[a],
-             id.hessian_eigenvectors[0][a], id.hessian_eigenvectors[1][a],
-             id.hessian_eigenvectors[2][a]);
+    o += printf_string("- %.4g along (%+.3f, %+.3f, %+.3f)\n", id.hessian_eigenvalues[a],
+                       id.hessian_eigenvectors[0][a], id.hessian_eigenvectors[1][a],
+                       id.hessian_eigenvectors[2][a]);
   if (!c.profile.empty()) {
     o += "\nProfile: one parameter fixed at the value shown, the other two re-optimised; rms log "
          "error (optimum: " +
-         fmt("%.4f", c.rms_log_error) +
+         printf_string("%.4f", c.rms_log_error) +
          ").\n\n| parameter | value | rms log error |\n|---|---|---|\n";
     for (const auto& p : c.profile)
-      o += fmt("| %s | %.5g%s | %.4f |\n", kParamNames[p.parameter], p.value, units[p.parameter],
-               p.rms_log_error);
+      o += printf_string("| %s | %.5g%s | %.4f |\n", kParamNames[p.parameter], p.value,
+                         units[p.parameter], p.rms_log_error);
   }
   o += "\n";
 
@@ -162,20 +155,21 @@ std::string environment_section(const Reproduction& r) {
   const bool table3 = r.options.environment == ReproduceEnvironment::table3_fit;
   std::string o;
   o += "## Environment of Phase 1's Monte Carlo, Table 4's models and Phase 2\n\n";
-  o += fmt("`--environment %s`: %s ", to_string(r.options.environment),
-           table3 ? "the calibration above (Table 3 alone):"
-                  : "the engine's defaults, the joint calibration on Tables 3 and 5 "
-                    "(docs/calibration.md section 5):");
-  o +=
-      fmt("gain_scale %.5g, %s gust at the %s, mean square %.5g %s, corner %.4g rad/s "
-          "(intensity %.4g %s s/rad). ",
-          p.gain_scale, engine::to_string(p.gust_spectrum), engine::to_string(p.gust_entry),
-          p.gust_ms, engine::ms_unit(p.gust_entry), p.gust_corner_rad_per_s, p.gust_intensity(),
-          engine::ms_unit(p.gust_entry));
-  o += fmt("The low-pass column of Tables 1, 3 and 5 is read as %s.\n\n",
-           table3 ? "MS delta_L, the lagged correction (the literal reading of the Phase-2 text)"
-                  : "MS steer_lp, eq. 28's 1/(1+s)-filtered total steering (the model analysed "
-                    "like the subjects)");
+  o += printf_string("`--environment %s`: %s ", to_string(r.options.environment),
+                     table3 ? "the calibration above (Table 3 alone):"
+                            : "the engine's defaults, the joint calibration on Tables 3 and 5 "
+                              "(docs/calibration.md section 5):");
+  o += printf_string(
+      "gain_scale %.5g, %s gust at the %s, mean square %.5g %s, corner %.4g rad/s "
+      "(intensity %.4g %s s/rad). ",
+      p.gain_scale, engine::to_string(p.gust_spectrum), engine::to_string(p.gust_entry), p.gust_ms,
+      engine::ms_unit(p.gust_entry), p.gust_corner_rad_per_s, p.gust_intensity(),
+      engine::ms_unit(p.gust_entry));
+  o += printf_string(
+      "The low-pass column of Tables 1, 3 and 5 is read as %s.\n\n",
+      table3 ? "MS delta_L, the lagged correction (the literal reading of the Phase-2 text)"
+             : "MS steer_lp, eq. 28's 1/(1+s)-filtered total steering (the model analysed "
+               "like the subjects)");
   return o;
 }
 
@@ -184,7 +178,7 @@ std::string table3_section(const Reproduction& r) {
   const LowPassReading reading = r.options.phase2.reading;
   std::string o;
   o += "## Table 3: Phase-1 models (Lyapunov, continuous) in that environment\n\n";
-  o += fmt(
+  o += printf_string(
       "| # | MS low thesis | drivepop (%s) | log | MS y thesis | drivepop | log | MS psi thesis | "
       "drivepop | log | MS steer thesis | drivepop |\n|---|---|---|---|---|---|---|---|---|---|---|"
       "---|\n",
@@ -193,12 +187,12 @@ std::string table3_section(const Reproduction& r) {
     const auto& t = d.table3[i];
     const auto& m = r.phase1[i];
     const double low = low_pass_measure(m, reading);
-    o +=
-        fmt("| %zu | %.4f | %.4f | %+.3f | %.4f | %.4f | %+.3f | %.4f | %.4f | %+.3f | %.4f | "
-            "%.4f |\n",
-            i + 1, t.ms_low, low, log_err(low, t.ms_low), t.ms_lat, m.ms_lat,
-            log_err(m.ms_lat, t.ms_lat), t.ms_yaw, m.ms_yaw, log_err(m.ms_yaw, t.ms_yaw),
-            t.ms_steer, m.ms_steer);
+    o += printf_string(
+        "| %zu | %.4f | %.4f | %+.3f | %.4f | %.4f | %+.3f | %.4f | %.4f | %+.3f | %.4f | "
+        "%.4f |\n",
+        i + 1, t.ms_low, low, log_err(low, t.ms_low), t.ms_lat, m.ms_lat,
+        log_err(m.ms_lat, t.ms_lat), t.ms_yaw, m.ms_yaw, log_err(m.ms_yaw, t.ms_yaw), t.ms_steer,
+        m.ms_steer);
   }
   o +=
       "\nResidual pattern and its structural cause. ratio = MS delta_L / (k_y^2 MS y + k_psi^2 "
@@ -217,30 +211,30 @@ std::string table3_section(const Reproduction& r) {
     const auto ratio = [&](double dl, double y, double psi) {
       return dl / (g.k_y * g.k_y * y + g.k_psi * g.k_psi * psi);
     };
-    o += fmt("| %zu | %.3f | %.3f |\n", i + 1, ratio(t.ms_low, t.ms_lat, t.ms_yaw),
-             ratio(m.ms_delta_l, m.ms_lat, m.ms_yaw));
+    o += printf_string("| %zu | %.3f | %.3f |\n", i + 1, ratio(t.ms_low, t.ms_lat, t.ms_yaw),
+                       ratio(m.ms_delta_l, m.ms_lat, m.ms_yaw));
   }
-  o +=
-      fmt("\nMonte Carlo confirmation of the optimum (%zu replicates of %.0f s after %.0f s, dt "
-          "%.3g s), against the sampled loop's discrete Lyapunov values; z = (MC - Lyapunov) / "
-          "s.e.\n\n",
-          r.options.phase1_mc.replicates, r.options.phase1_mc.sim.duration_s,
-          r.options.phase1_mc.sim.warmup_s, r.options.phase1_mc.sim.dt_s);
-  o +=
-      fmt("| # | %s MC | +- | Lyap. | z | MS y MC | +- | Lyap. | z | MS psi MC | +- | Lyap. | z |\n"
-          "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
-          low_pass_name(r));
+  o += printf_string(
+      "\nMonte Carlo confirmation of the optimum (%zu replicates of %.0f s after %.0f s, dt "
+      "%.3g s), against the sampled loop's discrete Lyapunov values; z = (MC - Lyapunov) / "
+      "s.e.\n\n",
+      r.options.phase1_mc.replicates, r.options.phase1_mc.sim.duration_s,
+      r.options.phase1_mc.sim.warmup_s, r.options.phase1_mc.sim.dt_s);
+  o += printf_string(
+      "| # | %s MC | +- | Lyap. | z | MS y MC | +- | Lyap. | z | MS psi MC | +- | Lyap. | z |\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+      low_pass_name(r));
   for (std::size_t i = 0; i < kSubjects; ++i) {
     const auto& mc = r.phase1_mc[i];
     const auto& ld = r.phase1_discrete[i];
     const double low = low_pass_measure(mc, reading), ref = low_pass_measure(ld, reading);
     const double se = reading == LowPassReading::steer_lp ? mc.se_steer_lp : mc.se_delta_l;
-    o +=
-        fmt("| %zu | %.4f | %.4f | %.4f | %+.1f | %.4f | %.4f | %.4f | %+.1f | %.4f | %.4f | %.4f "
-            "| %+.1f |\n",
-            i + 1, low, se, ref, (low - ref) / se, mc.ms_lat, mc.se_lat, ld.ms_lat,
-            (mc.ms_lat - ld.ms_lat) / mc.se_lat, mc.ms_yaw, mc.se_yaw, ld.ms_yaw,
-            (mc.ms_yaw - ld.ms_yaw) / mc.se_yaw);
+    o += printf_string(
+        "| %zu | %.4f | %.4f | %.4f | %+.1f | %.4f | %.4f | %.4f | %+.1f | %.4f | %.4f | %.4f "
+        "| %+.1f |\n",
+        i + 1, low, se, ref, (low - ref) / se, mc.ms_lat, mc.se_lat, ld.ms_lat,
+        (mc.ms_lat - ld.ms_lat) / mc.se_lat, mc.ms_yaw, mc.se_yaw, ld.ms_yaw,
+        (mc.ms_yaw - ld.ms_yaw) / mc.se_yaw);
   }
   o += "\n";
 
@@ -250,16 +244,16 @@ std::string table3_section(const Reproduction& r) {
 std::string table4_section(const Reproduction& r) {
   const ThesisData& d = r.data;
   std::string o;
-  o += fmt("## Table 4: Phase-2 parameters (rule %s) beside the thesis\n\n",
-           to_string(r.options.phase2.rule));
-  o +=
-      fmt("R = threshold / sigma of the Phase-1 loop; H = eq. 26's gain factor. `matched`: the "
-          "target (Table 1's low-pass MS, matched by the model's %s) was bracketed by the scan "
-          "of R_y and bisected; otherwise (`no`) the R_y of the scan closest to it in ln is "
-          "kept, and `min` shows that no threshold brings the model's measure down to the "
-          "target.\n\n",
-          low_pass_name(r));
-  o += fmt(
+  o += printf_string("## Table 4: Phase-2 parameters (rule %s) beside the thesis\n\n",
+                     to_string(r.options.phase2.rule));
+  o += printf_string(
+      "R = threshold / sigma of the Phase-1 loop; H = eq. 26's gain factor. `matched`: the "
+      "target (Table 1's low-pass MS, matched by the model's %s) was bracketed by the scan "
+      "of R_y and bisected; otherwise (`no`) the R_y of the scan closest to it in ln is "
+      "kept, and `min` shows that no threshold brings the model's measure down to the "
+      "target.\n\n",
+      low_pass_name(r));
+  o += printf_string(
       "| # | k_y thesis | drivepop | k_psi thesis | drivepop | y0 thesis | drivepop | psi0 thesis "
       "| drivepop | R_y | R_psi | MS y_m thesis | drivepop | target %s | min %s | matched |\n"
       "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
@@ -267,15 +261,15 @@ std::string table4_section(const Reproduction& r) {
   for (std::size_t i = 0; i < kSubjects; ++i) {
     const auto& t = d.table4[i];
     const auto& p = r.phase2[i];
-    o +=
-        fmt("| %zu | %.2f | %.3f | %.2f | %.3f | %.2f | %.3f | %.2f | %.3f | %.2f | %.2f | %.4f | "
-            "%.4f%s | %.4f | %s | %s |\n",
-            i + 1, t.k_y, p.driver.k_y, t.k_psi, p.driver.k_psi, t.y0, p.driver.y0, t.psi0,
-            p.driver.psi0, p.r_y, p.r_psi, t.ms_y_m, p.driver.ms_y_m,
-            p.y_m_clipped ? " (clipped)" : "", p.target_ms_delta_l,
-            std::isfinite(p.min_ms_delta_l) ? fmt("%.4f", p.min_ms_delta_l).c_str()
-                                            : "every candidate diverged",
-            p.matched ? "yes" : "no");
+    o += printf_string(
+        "| %zu | %.2f | %.3f | %.2f | %.3f | %.2f | %.3f | %.2f | %.3f | %.2f | %.2f | %.4f | "
+        "%.4f%s | %.4f | %s | %s |\n",
+        i + 1, t.k_y, p.driver.k_y, t.k_psi, p.driver.k_psi, t.y0, p.driver.y0, t.psi0,
+        p.driver.psi0, p.r_y, p.r_psi, t.ms_y_m, p.driver.ms_y_m, p.y_m_clipped ? " (clipped)" : "",
+        p.target_ms_delta_l,
+        std::isfinite(p.min_ms_delta_l) ? printf_string("%.4f", p.min_ms_delta_l).c_str()
+                                        : "every candidate diverged",
+        p.matched ? "yes" : "no");
   }
   return o;
 }
@@ -284,11 +278,11 @@ std::string table5_section(const Reproduction& r) {
   const ThesisData& d = r.data;
   std::string o;
   o += "\n## Table 5: Phase-2 models beside the thesis and the subjects (Table 1)\n\n";
-  o +=
-      fmt("drivepop: Monte Carlo means of %zu replicates. `ln` = ln(drivepop / subject), the "
-          "error both models aim to make 0; `ln T5` = ln(thesis model / subject).\n\n",
-          r.options.phase2.final.replicates);
-  o += fmt(
+  o += printf_string(
+      "drivepop: Monte Carlo means of %zu replicates. `ln` = ln(drivepop / subject), the "
+      "error both models aim to make 0; `ln T5` = ln(thesis model / subject).\n\n",
+      r.options.phase2.final.replicates);
+  o += printf_string(
       "| # | MS steer T1 | T5 | ln T5 | drivepop | ln | MS low T1 (target) | T5 | ln T5 | drivepop "
       "(%s) | ln | MS y T1 | T5 | ln T5 | drivepop | ln | MS psi T1 | T5 | ln T5 | drivepop | ln "
       "|\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
@@ -303,26 +297,27 @@ std::string table5_section(const Reproduction& r) {
          {s.ms_low, t.ms_low, low_pass_measure(m, r.options.phase2.reading)},
          {s.ms_lat, t.ms_lat, m.ms_lat},
          {s.ms_yaw, t.ms_yaw, m.ms_yaw}}};
-    o += fmt("| %zu |", i + 1);
+    o += printf_string("| %zu |", i + 1);
     for (std::size_t k = 0; k < 4; ++k) {
       const double lt = log_err(v[k][1], v[k][0]), ld = log_err(v[k][2], v[k][0]);
       sum_t5[k] += lt * lt / kSubjects;
       sum_dp[k] += ld * ld / kSubjects;
-      o += fmt(" %.4f | %.4f | %+.3f | %.4f | %+.3f |", v[k][0], v[k][1], lt, v[k][2], ld);
+      o +=
+          printf_string(" %.4f | %.4f | %+.3f | %.4f | %+.3f |", v[k][0], v[k][1], lt, v[k][2], ld);
     }
     o += "\n";
   }
   o += "| rms ln |";
   for (std::size_t k = 0; k < 4; ++k)
-    o += fmt(" | | %.3f | | %.3f |", std::sqrt(sum_t5[k]), std::sqrt(sum_dp[k]));
+    o += printf_string(" | | %.3f | | %.3f |", std::sqrt(sum_t5[k]), std::sqrt(sum_dp[k]));
   o += "\n";
-  o +=
-      fmt("\n### The thesis's own Phase-2 models (Table 4) run in drivepop\n\nTable 4's parameters "
-          "(tau = 0.5 s) in the environment above, %zu replicates; `ln` = ln(drivepop / Table "
-          "5). Where these differ from Table 5, the difference is the vehicle-and-gust "
-          "disagreement of the calibration, independent of drivepop's Phase-2 search.\n\n",
-          r.options.phase1_mc.replicates);
-  o += fmt(
+  o += printf_string(
+      "\n### The thesis's own Phase-2 models (Table 4) run in drivepop\n\nTable 4's parameters "
+      "(tau = 0.5 s) in the environment above, %zu replicates; `ln` = ln(drivepop / Table "
+      "5). Where these differ from Table 5, the difference is the vehicle-and-gust "
+      "disagreement of the calibration, independent of drivepop's Phase-2 search.\n\n",
+      r.options.phase1_mc.replicates);
+  o += printf_string(
       "| # | MS steer T5 | drivepop | ln | MS low T5 | drivepop (%s) | ln | MS y T5 | drivepop | "
       "ln | MS psi T5 | drivepop | ln | diverged |\n"
       "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
@@ -331,19 +326,19 @@ std::string table5_section(const Reproduction& r) {
     const auto& t = d.table5[i];
     const auto& m = r.table4_models[i];
     if (m.diverged == m.runs) {
-      o += fmt(
+      o += printf_string(
           "| %zu | %.4f | every run diverged | - | %.4f | - | - | %.4f | - | - | %.4f | - | - | "
           "%zu |\n",
           i + 1, t.ms_steer, t.ms_low, t.ms_lat, t.ms_yaw, m.diverged);
       continue;
     }
     const double low = low_pass_measure(m, r.options.phase2.reading);
-    o +=
-        fmt("| %zu | %.4f | %.4f | %+.3f | %.4f | %.4f | %+.3f | %.4f | %.4f | %+.3f | %.4f | %.4f "
-            "| %+.3f | %zu |\n",
-            i + 1, t.ms_steer, m.ms_steer, log_err(m.ms_steer, t.ms_steer), t.ms_low, low,
-            log_err(low, t.ms_low), t.ms_lat, m.ms_lat, log_err(m.ms_lat, t.ms_lat), t.ms_yaw,
-            m.ms_yaw, log_err(m.ms_yaw, t.ms_yaw), m.diverged);
+    o += printf_string(
+        "| %zu | %.4f | %.4f | %+.3f | %.4f | %.4f | %+.3f | %.4f | %.4f | %+.3f | %.4f | %.4f "
+        "| %+.3f | %zu |\n",
+        i + 1, t.ms_steer, m.ms_steer, log_err(m.ms_steer, t.ms_steer), t.ms_low, low,
+        log_err(low, t.ms_low), t.ms_lat, m.ms_lat, log_err(m.ms_lat, t.ms_lat), t.ms_yaw, m.ms_yaw,
+        log_err(m.ms_yaw, t.ms_yaw), m.diverged);
   }
   return o;
 }
@@ -361,21 +356,21 @@ std::string table6_section(const Reproduction& r) {
   for (std::size_t k = 0; k < 3; ++k) {
     const auto& a = r.table6_thesis.measures[k];
     const auto& b = r.table6_drivepop.measures[k];
-    o +=
-        fmt("| RMS %s | %.2f | %.3f | %.3f | %.3f | %.3f | %.2f | %.3f | %.3f | %+.2f | %.3g | "
-            "%+.2f | %.3g |\n",
-            kTable6Measures[k].data(), d.table6_b[k], a.b, b.b, a.b_reverse, b.b_reverse,
-            d.table6_r[k], a.r, b.r, a.t, a.p, b.t, b.p);
+    o += printf_string(
+        "| RMS %s | %.2f | %.3f | %.3f | %.3f | %.3f | %.2f | %.3f | %.3f | %+.2f | %.3g | "
+        "%+.2f | %.3g |\n",
+        kTable6Measures[k].data(), d.table6_b[k], a.b, b.b, a.b_reverse, b.b_reverse, d.table6_r[k],
+        a.r, b.r, a.t, a.p, b.t, b.p);
   }
   return o;
 }
 
 std::string runtime_line(const Reproduction& r) {
   std::string o;
-  o +=
-      fmt("\nRuntime: calibration %.1f s, Phase-1 Monte Carlo %.1f s, Phase 2 %.1f s, total "
-          "%.1f s.\n",
-          r.seconds[0], r.seconds[1], r.seconds[2], r.seconds[3]);
+  o += printf_string(
+      "\nRuntime: calibration %.1f s, Phase-1 Monte Carlo %.1f s, Phase 2 %.1f s, total "
+      "%.1f s.\n",
+      r.seconds[0], r.seconds[1], r.seconds[2], r.seconds[3]);
   return o;
 }
 
