@@ -9,21 +9,12 @@
 #include <string_view>
 #include <vector>
 
+#include "drivepop/analysis/config/vehicle.hpp"
 #include "drivepop/engine/closed_loop.hpp"
 #include "drivepop/engine/driver.hpp"
 #include "drivepop/engine/vehicle.hpp"
 
 namespace drivepop::analysis {
-
-enum class VehicleModel { kCarson, kBicycle, kDoubleIntegrator };
-
-struct VehicleConfig {
-  VehicleModel model = VehicleModel::kCarson;
-  double speed_ft_per_s = 80.67;
-  engine::CarsonParams carson;    // its speed is taken from speed_ft_per_s
-  engine::BicycleParams bicycle;  // its speed is taken from speed_ft_per_s
-  engine::DoubleIntegratorParams double_integrator;
-};
 
 struct PopulationConfig {
   std::string source = "fit";  // "fit" (the ten subjects) | "file"
@@ -146,9 +137,7 @@ std::string inactive_rule(const Config& c, std::string_view key);
 // place (population.n / population.method with source = "file"): warned about, not refused.
 std::vector<std::string> config_warnings(const Config& c);
 
-engine::Vehicle make_vehicle(const VehicleConfig& v);
 // The numeric keys that parameterise the given vehicle model.
 std::vector<std::string> vehicle_keys(VehicleModel m);
-std::string_view to_string(VehicleModel m);
 
 }  // namespace drivepop::analysis

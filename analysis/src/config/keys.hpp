@@ -1,0 +1,44 @@
+#pragma once
+// The key registry as the reader, the writer and the validation see it (internal to the library):
+// every numeric key with its units and field, every other key with how it is read and written.
+#include <functional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <toml++/toml.h>
+
+#include "drivepop/analysis/config/config.hpp"
+#include "node_reader.hpp"
+
+namespace drivepop::analysis::config_detail {
+
+struct NumericKey {
+  std::string_view key;
+  std::string_view units;
+  std::function<double&(Config&)> ref;
+};
+
+// The numeric keys in to_toml's order (registry.cpp).
+const std::vector<NumericKey>& registry();
+const NumericKey* find_numeric(std::string_view key);
+
+// A key that is not a plain number: how it is read from TOML and written back by to_toml, in one
+// place, so that a key cannot be parsed but not stored (or the other way round). The order is
+// to_toml's order within a section.
+struct SettingKey {
+  std::string_view key;
+  std::function<void(const NodeReader&, const toml::node&, const std::string&, Config&)> read;
+  std::function<std::string(const Config&)> write;
+};
+
+// The other keys in to_toml's order within a section (registry.cpp).
+const std::vector<SettingKey>& settings();
+const SettingKey* find_setting(std::string_view key);
+
+// A value as TOML text (write.cpp): 17 significant digits, a negative zero as "-0.0"; a list of
+// strings.
+std::string toml_number(double v);
+std::string toml_list(const std::vector<std::string>& v);
+
+}  // namespace drivepop::analysis::config_detail

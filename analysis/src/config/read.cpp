@@ -1,0 +1,201 @@
+// Reading a configuration: the TOML document walked into a Config (sections, keys, the
+// [[sweep.axis]] and [[sensitivity.input]] tables), each key's origin recorded, then validated.
+#include <cstdint>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <toml++/toml.h>
+
+#include "keys.hpp"
+
+namespace drivepop::analysis {
+namespace {
+
+using config_detail::find_numeric;
+using config_detail::find_setting;
+using config_detail::NodeReader;
+using config_detail::NumericKey;
+using config_detail::SettingKey;
+using config_detail::toml_number;
+
+constexpr std::int64_t kMaxAxisValues = 1000000;  // values of one sweep axis
+
+// The values of an axis given as start/stop/count (count already bounded): evenly spaced, both
+// ends included.
+std::vector<double> range_values(double start, double stop, std::int64_t count) {
+  std::vector<double> values;
+  values.reserve(static_cast<std::size_t>(count));
+  for (std::int64_t i = 0; i < count; ++i)
+    values.push_back(count == 1 ? start
+                                : start + (stop - start) * static_cast<double>(i) /
+                                              static_cast<double>(count - 1));
+  return values;
+}
+
+// Walks a TOML document into a Config: sections, leaves (numeric or setting keys) and the
+// [[sweep.axis]] tables, recording where each key was given (Config::origin).
+class Parser {
+ public:
+  explicit Parser(std::string_view source) : r_(source) {}
+
+  // Where each sweep axis was given: the axis sets its key, so it is the key's origin.
+  std::vector<std::pair<std::string, std::string>> axis_origins;
+
+  void table(Config& c, const toml::table& t, const std::string& prefix) {
+    for (const auto& [k, v] : t) {
+      const std::string key =
+          prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
+      if (key == "sweep.axis") {
+        auto arr = v.as_array();
+        if (!arr || !arr->is_array_of_tables())
+          r_.fail(v, "sweep.axis violates: use [[sweep.axis]] tables");
+        for (const auto& e : *arr) c.sweep_axes.push_back(axis(*e.as_table()));
+      } else if (key == "sensitivity.input") {
+        auto arr = v.as_array();
+        if (!arr || !arr->is_array_of_tables())
+          r_.fail(v, "sensitivity.input violates: use [[sensitivity.input]] tables");
+        for (const auto& e : *arr) c.sensitivity.inputs.push_back(input(c, *e.as_table()));
+      } else if (auto sub = v.as_table()) {
+        if (!prefix.empty() || !is_section(key)) r_.fail(v, "unknown key '" + key + "'");
+        if (key == "sensitivity") c.sensitivity.given = true;
+        table(c, *sub, key);
+      } else {
+        leaf(c, key, v);
+      }
+    }
+  }
+
+ private:
+  static bool is_section(std::string_view key) {
+    for (std::string_view s : {"simulation", "vehicle", "gust", "make_work", "reference_drift",
+                               "lane", "population", "sweep", "measures", "sensitivity"})
+      if (key == s) return true;
+    return false;
+  }
+
+  void leaf(Config& c, const std::string& key, const toml::node& n) {
+    if (const NumericKey* k = find_numeric(key)) {
+      k->ref(c) = r_.finite_number(n, key);
+    } else if (const SettingKey* s = find_setting(key)) {
+      s->read(r_, n, key, c);
+    } else {
+      r_.fail(n, "unknown key '" + key + "'");
+    }
+    c.origin[key] = r_.loc(n);
+  }
+
+  SweepAxis axis(const toml::table& t) {
+    SweepAxis a;
+    bool have_values = false, have_range = false;
+    double start = 0, stop = 0;
+    std::int64_t count = 0;
+    for (const auto& [k, v] : t) {
+      const std::string key = "sweep.axis." + std::string(k.str());
+      if (k == "parameter") {
+        a.parameter = r_.string(v, key);
+        if (!find_numeric(a.parameter))
+          r_.fail(v, key + " = \"" + a.parameter + "\" violates: not a numeric configuration key");
+      } else if (k == "values") {
+        auto arr = v.as_array();
+        if (!arr || arr->empty())
+          r_.fail(v, key + " = " + NodeReader::describe(v) + " violates non-empty array");
+        for (const auto& e : *arr) a.values.push_back(r_.number(e, key));
+        have_values = true;
+      } else if (k == "start" || k == "stop") {
+        (k == "start" ? start : stop) = r_.number(v, key), have_range = true;
+      } else if (k == "count") {
+        count = r_.integer(v, key, 1), have_range = true;
+      } else {
+        r_.fail(v, "unknown key '" + key + "'");
+      }
+    }
+    if (a.parameter.empty()) r_.fail(t, "sweep.axis violates: each axis needs 'parameter'");
+    axis_origins.emplace_back(a.parameter, r_.loc(t));
+    if (have_values == have_range)
+      r_.fail(
+          t, "sweep.axis '" + a.parameter + "' violates: give either 'values' or start/stop/count");
+    if (have_range) {
+      if (count < 1) r_.fail(t, "sweep.axis.count violates count >= 1");
+      // Bounded before the values are made: a huge count must be refused, not allocated (a
+      // case found by the configuration fuzzer, tests/fuzz/regressions/config/).
+      if (count > kMaxAxisValues)
+        r_.fail(t, "sweep.axis.count = " + std::to_string(count) +
+                       " violates count <= " + std::to_string(kMaxAxisValues) + " values per axis");
+      a.values = range_values(start, stop, count);
+    }
+    return a;
+  }
+
+  // One [[sensitivity.input]]: parameter (a numeric vehicle.* or gust.* key), low < high.
+  SensitivityInput input(const Config& c, const toml::table& t) {
+    SensitivityInput in;
+    bool have_low = false, have_high = false;
+    for (const auto& [k, v] : t) {
+      const std::string key = "sensitivity.input." + std::string(k.str());
+      if (k == "parameter") {
+        in.parameter = r_.string(v, key);
+        const bool physical =
+            in.parameter.rfind("vehicle.", 0) == 0 || in.parameter.rfind("gust.", 0) == 0;
+        if (!find_numeric(in.parameter) || !physical)
+          r_.fail(v, key + " = \"" + in.parameter +
+                         "\" violates: a numeric vehicle.* or gust.* configuration key");
+      } else if (k == "low") {
+        in.low = r_.finite_number(v, key), have_low = true;
+      } else if (k == "high") {
+        in.high = r_.finite_number(v, key), have_high = true;
+      } else {
+        r_.fail(v, "unknown key '" + key + "'");
+      }
+    }
+    if (in.parameter.empty())
+      r_.fail(t, "sensitivity.input violates: each input needs 'parameter'");
+    if (!have_low || !have_high)
+      r_.fail(t, "sensitivity.input '" + in.parameter + "' violates: needs 'low' and 'high'");
+    if (!(in.low < in.high))
+      r_.fail(t, "sensitivity.input '" + in.parameter + "' low = " + toml_number(in.low) +
+                     ", high = " + toml_number(in.high) + " violates low < high");
+    for (const auto& other : c.sensitivity.inputs)
+      if (other.parameter == in.parameter)
+        r_.fail(t,
+                "sensitivity.input '" + in.parameter + "' violates: each parameter at most once");
+    in.origin = r_.loc(t);
+    return in;
+  }
+
+  NodeReader r_;
+};
+
+}  // namespace
+
+Config parse_config(std::string_view text, std::string_view source) {
+  toml::table t;
+  try {
+    t = toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream os;
+    os << source << ":" << e.source().begin.line << ":" << e.source().begin.column << ": "
+       << e.description();
+    throw std::invalid_argument(os.str());
+  }
+  Config c;
+  c.source = std::string(source);
+  Parser parser(source);
+  parser.table(c, t, "");
+  for (const auto& [key, where] : parser.axis_origins) c.origin[key] = where;
+  validate(c);
+  return c;
+}
+
+Config load_config(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::invalid_argument(path + ": cannot open configuration file");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return parse_config(ss.str(), path);
+}
+
+}  // namespace drivepop::analysis

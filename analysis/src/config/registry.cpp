@@ -1,0 +1,291 @@
+// The key registry: every configuration key once, with its units, its field and how it is read
+// and written; the key lists and names the rest of the library asks for.
+#include <stdexcept>
+
+#include "keys.hpp"
+
+namespace drivepop::analysis::config_detail {
+
+const std::vector<NumericKey>& registry() {
+  static const std::vector<NumericKey> keys = {
+      {"simulation.dt_s", "s", [](Config& c) -> double& { return c.simulation.dt_s; }},
+      {"simulation.warmup_s", "s", [](Config& c) -> double& { return c.simulation.warmup_s; }},
+      {"simulation.duration_s", "s", [](Config& c) -> double& { return c.simulation.duration_s; }},
+      {"simulation.divergence_bound_ft", "ft",
+       [](Config& c) -> double& { return c.simulation.divergence_bound_ft; }},
+      {"vehicle.speed_ft_per_s", "ft/s",
+       [](Config& c) -> double& { return c.vehicle.speed_ft_per_s; }},
+      {"vehicle.gain_scale", "1", [](Config& c) -> double& { return c.vehicle.carson.gain_scale; }},
+      {"vehicle.a", "1/s", [](Config& c) -> double& { return c.vehicle.carson.a; }},
+      {"vehicle.b", "1/s", [](Config& c) -> double& { return c.vehicle.carson.b; }},
+      {"vehicle.c", "1/s^2", [](Config& c) -> double& { return c.vehicle.carson.c; }},
+      {"vehicle.k1", "deg/(ft/s)", [](Config& c) -> double& { return c.vehicle.carson.k1; }},
+      {"vehicle.k_ft_per_s2_per_deg", "ft/s^2/deg",
+       [](Config& c) -> double& { return c.vehicle.double_integrator.k_ft_per_s2_per_deg; }},
+      {"vehicle.mass_kg", "kg", [](Config& c) -> double& { return c.vehicle.bicycle.mass_kg; }},
+      {"vehicle.yaw_inertia_kg_m2", "kg m^2",
+       [](Config& c) -> double& { return c.vehicle.bicycle.yaw_inertia_kg_m2; }},
+      {"vehicle.front_axle_m", "m",
+       [](Config& c) -> double& { return c.vehicle.bicycle.front_axle_m; }},
+      {"vehicle.rear_axle_m", "m",
+       [](Config& c) -> double& { return c.vehicle.bicycle.rear_axle_m; }},
+      {"vehicle.cornering_front_n_per_rad", "N/rad",
+       [](Config& c) -> double& { return c.vehicle.bicycle.cornering_front_n_per_rad; }},
+      {"vehicle.cornering_rear_n_per_rad", "N/rad",
+       [](Config& c) -> double& { return c.vehicle.bicycle.cornering_rear_n_per_rad; }},
+      {"vehicle.steering_ratio", "1",
+       [](Config& c) -> double& { return c.vehicle.bicycle.steering_ratio; }},
+      // One mean square, in the unit of gust.entry: the key that names it acts (key_is_active).
+      {"gust.ms_deg2", "deg^2", [](Config& c) -> double& { return c.environment.gust.ms; }},
+      {"gust.ms_ft2_per_s4", "ft^2/s^4",
+       [](Config& c) -> double& { return c.environment.gust.ms; }},
+      {"gust.ms_ft2_per_s2", "ft^2/s^2",
+       [](Config& c) -> double& { return c.environment.gust.ms; }},
+      {"gust.damping", "1", [](Config& c) -> double& { return c.environment.gust.damping; }},
+      {"gust.corner_rad_per_s", "rad/s",
+       [](Config& c) -> double& { return c.environment.gust.corner_rad_per_s; }},
+      {"gust.step_deg", "deg", [](Config& c) -> double& { return c.environment.gust.step_deg; }},
+      {"gust.step_time_s", "s",
+       [](Config& c) -> double& { return c.environment.gust.step_time_s; }},
+      {"gust.sine_amplitude_deg", "deg",
+       [](Config& c) -> double& { return c.environment.gust.sine_amplitude_deg; }},
+      {"gust.sine_freq_rad_per_s", "rad/s",
+       [](Config& c) -> double& { return c.environment.gust.sine_freq_rad_per_s; }},
+      {"make_work.low_rad_per_s", "rad/s",
+       [](Config& c) -> double& { return c.environment.make_work.low_rad_per_s; }},
+      {"make_work.high_rad_per_s", "rad/s",
+       [](Config& c) -> double& { return c.environment.make_work.high_rad_per_s; }},
+      {"reference_drift.corner_rad_per_s", "rad/s",
+       [](Config& c) -> double& { return c.environment.drift.corner_rad_per_s; }},
+      {"lane.margin_ft", "ft", [](Config& c) -> double& { return c.simulation.lane_margin_ft; }},
+      {"lane.width_ft", "ft", [](Config& c) -> double& { return c.simulation.lane_width_ft; }},
+      {"lane.vehicle_width_ft", "ft",
+       [](Config& c) -> double& { return c.simulation.vehicle_width_ft; }},
+      {"measures.reversal_gap_deg", "deg",
+       [](Config& c) -> double& { return c.simulation.reversal_gap_deg; }},
+      {"measures.reversal_lowpass_hz", "Hz",
+       [](Config& c) -> double& { return c.simulation.reversal_lowpass_hz; }},
+  };
+  return keys;
+}
+
+const NumericKey* find_numeric(std::string_view key) {
+  for (const auto& k : registry())
+    if (k.key == key) return &k;
+  return nullptr;
+}
+
+namespace {
+
+VehicleModel parse_vehicle_model(std::string_view m) {
+  return m == "carson"    ? VehicleModel::kCarson
+         : m == "bicycle" ? VehicleModel::kBicycle
+                          : VehicleModel::kDoubleIntegrator;
+}
+
+SettingKey sensitivity_integer(std::string_view key, std::int64_t SensitivityConfig::*field,
+                               std::int64_t min) {
+  return {key,
+          [field, min](const NodeReader& r, const toml::node& n, const std::string& k, Config& c) {
+            c.sensitivity.*field = r.integer(n, k, min);
+          },
+          [field](const Config& c) { return std::to_string(c.sensitivity.*field); }};
+}
+
+}  // namespace
+
+const std::vector<SettingKey>& settings() {
+  using R = NodeReader;
+  using N = toml::node;
+  static const std::vector<SettingKey> keys = {
+      {"seed",
+       [](const R& r, const N& n, const std::string& k, Config& c) {
+         c.seed = static_cast<std::uint64_t>(r.integer(n, k, 0));
+       },
+       [](const Config& c) { return std::to_string(c.seed); }},
+      {"simulation.replicates",
+       [](const R& r, const N& n, const std::string& k, Config& c) {
+         c.replicates = r.integer(n, k, 1);
+       },
+       [](const Config& c) { return std::to_string(c.replicates); }},
+      {"vehicle.model",
+       [](const R& r, const N& n, const std::string& k, Config& c) {
+         c.vehicle.model =
+             parse_vehicle_model(r.choice(n, k, {"carson", "bicycle", "double_integrator"}));
+       },
+       [](const Config& c) { return toml_quote(to_string(c.vehicle.model)); }},
+      {"gust.kind",
+       [](const R& r, const N& n, const std::string& k, Config& c) {
+         c.environment.gust.kind =
+             engine::parse_gust_kind(r.choice(n, k, {"noise", "step", "sine", "none"}));
+       },
+       [](const Config& c) { return toml_quote(engine::to_string(c.environment.gust.kind)); }},
+      {"gust.spectrum",
+       [](const R& r, const N& n, const std::string& k, Config& c) {
+         c.environment.gust.spectrum = engine::parse_gust_spectrum(
+             r.choice(n, k, {"first_order", "second_order", "band_pass"}));
+       },
+       [](const Config& c) { return toml_quote(engine::to_string(c.environment.gust.spectrum)); }},
+      {"gust.entry",
+       [](const R& r, const N& n, const std::string& k, Config& c) {
+         c.environment.gust.entry =
+             engine::parse_gust_entry(r.choice(n, k, {"steering", "lateral_force", "side_slip"}));
+       },
+       [](const Config& c) { return toml_quote(engine::to_string(c.environment.gust.entry)); }},
+      {"population.source",
+       [](const R& r, const N& n, const std::string& k, Config& c) {
+         c.population.source = r.choice(n, k, {"fit", "file"});
+       },
+       [](const Config& c) { return toml_quote(c.population.source); }},
+      {"population.file",
+       [](const R& r, const N& n, const std::string& k, Config& c) {
+         c.population.file = r.string(n, k);
+       },
+       [](const Config& c) { return toml_quote(c.population.file); }},
+      {"population.n",
+       [](const R& r, const N& n, const std::string& k, Config& c) {
+         c.population.n = r.integer(n, k, 1);
+       },
+       [](const Config& c) { return std::to_string(c.population.n); }},
+      {"population.method",
+       [](const R& r, const N& n, const std::string& k, Config& c) {
+         c.population.method = r.choice(n, k, {"mc", "lhs", "sobol"});
+       },
+       [](const Config& c) { return toml_quote(c.population.method); }},
+      {"simulation.allow_coarse_dt",
+       [](const R& r, const N& n, const std::string& k, Config& c) {
+         c.allow_coarse_dt = r.boolean(n, k);
+       },
+       [](const Config& c) { return std::string(c.allow_coarse_dt ? "true" : "false"); }},
+      {"simulation.precision",
+       [](const R& r, const N& n, const std::string& k, Config& c) {
+         c.simulation.precision = engine::parse_precision(r.choice(n, k, {"double", "float"}));
+       },
+       [](const Config& c) { return toml_quote(engine::to_string(c.simulation.precision)); }},
+      {"population.adaptation",
+       [](const R& r, const N& n, const std::string& k, Config& c) {
+         c.population.adaptation = r.string(n, k);
+       },
+       [](const Config& c) { return toml_quote(c.population.adaptation); }},
+      {"sweep.combine",
+       [](const R& r, const N& n, const std::string& k, Config& c) {
+         c.sweep_combine = r.choice(n, k, {"factorial", "zip"});
+       },
+       [](const Config& c) { return toml_quote(c.sweep_combine); }},
+      {"sensitivity.outputs",
+       [](const R& r, const N& n, const std::string& k, Config& c) {
+         c.sensitivity.outputs = r.choices(n, k, sensitivity_output_names());
+       },
+       [](const Config& c) { return toml_list(c.sensitivity.outputs); }},
+      {"sensitivity.drivers",
+       [](const R& r, const N& n, const std::string& k, Config& c) {
+         c.sensitivity.drivers = r.choices(n, k, sensitivity_driver_names());
+       },
+       [](const Config& c) { return toml_list(c.sensitivity.drivers); }},
+      sensitivity_integer("sensitivity.permutations", &SensitivityConfig::permutations, 2),
+      sensitivity_integer("sensitivity.outer", &SensitivityConfig::outer, 1),
+      sensitivity_integer("sensitivity.inner", &SensitivityConfig::inner, 2),
+      sensitivity_integer("sensitivity.variance_samples", &SensitivityConfig::variance_samples, 2),
+      sensitivity_integer("sensitivity.sobol_samples", &SensitivityConfig::sobol_samples, 2),
+      sensitivity_integer("sensitivity.replicates", &SensitivityConfig::replicates, 2),
+      {"sensitivity.target_width",
+       [](const R& r, const N& n, const std::string& k, Config& c) {
+         const double v = r.finite_number(n, k);
+         if (!(v > 0.0)) r.fail(n, k + " = " + NodeReader::describe(n) + " violates > 0");
+         c.sensitivity.target_width = v;
+       },
+       [](const Config& c) { return toml_number(c.sensitivity.target_width); }},
+      sensitivity_integer("sensitivity.max_runs", &SensitivityConfig::max_runs, 1),
+      sensitivity_integer("sensitivity.bootstrap", &SensitivityConfig::bootstrap, 10),
+  };
+  return keys;
+}
+
+const SettingKey* find_setting(std::string_view key) {
+  for (const auto& k : settings())
+    if (k.key == key) return &k;
+  return nullptr;
+}
+
+}  // namespace drivepop::analysis::config_detail
+
+namespace drivepop::analysis {
+
+using config_detail::find_numeric;
+using config_detail::NumericKey;
+using config_detail::registry;
+
+std::vector<std::string_view> sensitivity_output_names() {
+  return {"sdlp",
+          "lane_exceed_frac",
+          "ms_steer",
+          "ms_lat",
+          "ms_yaw",
+          "ms_delta_l",
+          "max_abs_lat",
+          "srr",
+          "srr_unfiltered",
+          "tlc_p50",
+          "tlc_p05",
+          "tlc_below_1s_frac",
+          "lane_departures",
+          "lane_departure_mean_s",
+          "lin_max_real",
+          "phase_margin_deg",
+          "gain_margin_db",
+          "delay_margin_s"};
+}
+
+std::vector<std::string_view> sensitivity_driver_names() {
+  return {"k_y", "k_psi", "y0", "psi0", "ms_delta_h", "ms_y_m"};
+}
+
+std::vector<std::string> numeric_keys() {
+  std::vector<std::string> out;
+  for (const auto& k : registry()) out.emplace_back(k.key);
+  return out;
+}
+
+void set_numeric(Config& c, std::string_view key, double value) {
+  const NumericKey* k = find_numeric(key);
+  if (!k) throw std::invalid_argument("unknown numeric key '" + std::string(key) + "'");
+  k->ref(c) = value;
+}
+
+double get_numeric(const Config& c, std::string_view key) {
+  const NumericKey* k = find_numeric(key);
+  if (!k) throw std::invalid_argument("unknown numeric key '" + std::string(key) + "'");
+  return k->ref(const_cast<Config&>(c));
+}
+
+std::string_view numeric_key_units(std::string_view key) {
+  const NumericKey* k = find_numeric(key);
+  if (!k) throw std::invalid_argument("unknown numeric key '" + std::string(key) + "'");
+  return k->units;
+}
+
+std::vector<std::string> vehicle_keys(VehicleModel m) {
+  switch (m) {
+    case VehicleModel::kCarson:
+      return {"vehicle.speed_ft_per_s",
+              "vehicle.gain_scale",
+              "vehicle.a",
+              "vehicle.b",
+              "vehicle.c",
+              "vehicle.k1"};
+    case VehicleModel::kBicycle:
+      return {"vehicle.speed_ft_per_s",
+              "vehicle.mass_kg",
+              "vehicle.yaw_inertia_kg_m2",
+              "vehicle.front_axle_m",
+              "vehicle.rear_axle_m",
+              "vehicle.cornering_front_n_per_rad",
+              "vehicle.cornering_rear_n_per_rad",
+              "vehicle.steering_ratio"};
+    case VehicleModel::kDoubleIntegrator:
+      return {"vehicle.k_ft_per_s2_per_deg", "vehicle.k1"};
+  }
+  return {};
+}
+
+}  // namespace drivepop::analysis

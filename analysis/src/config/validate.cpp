@@ -1,0 +1,200 @@
+// Validating a configuration: the engine's rules on the values, keys that do nothing refused or
+// warned about, each [[sensitivity.input]]'s range, messages prefixed with the key's origin.
+#include <algorithm>
+#include <stdexcept>
+#include <string>
+
+#include "drivepop/analysis/config/vehicle.hpp"
+#include "keys.hpp"
+
+namespace drivepop::analysis {
+
+using config_detail::find_numeric;
+using config_detail::find_setting;
+using config_detail::toml_number;
+
+namespace {
+
+void validate_values(const Config& c) {
+  engine::validate(c.simulation);
+  engine::validate(c.environment);
+  // The vehicle constructors check their parameters; the vehicle, the gust's entry.
+  engine::validate(make_vehicle(c.vehicle), c.environment.gust);
+  if (c.population.source == "file" && c.population.file.empty())
+    throw std::invalid_argument("population.file = \"\" violates: required when source = \"file\"");
+  if (c.sweep_combine != "zip" && c.sweep_combine != "factorial")
+    throw std::invalid_argument("sweep.combine = \"" + c.sweep_combine +
+                                "\" violates one of \"factorial\" \"zip\"");
+  if (c.sweep_combine == "zip")
+    for (const auto& a : c.sweep_axes)
+      if (a.values.size() != c.sweep_axes.front().values.size())
+        throw std::invalid_argument(
+            "sweep.axis '" + a.parameter + "' violates: zipped axes need equal lengths (" +
+            std::to_string(a.values.size()) + " values, the first axis has " +
+            std::to_string(c.sweep_axes.front().values.size()) + ")");
+}
+
+// Each [[sensitivity.input]] acts in this configuration and both ends of its range are valid
+// values of the key.
+void validate_sensitivity(const Config& c) {
+  for (const auto& in : c.sensitivity.inputs) {
+    if (!key_is_active(c, in.parameter))
+      throw std::invalid_argument(in.origin + ": sensitivity.input '" + in.parameter +
+                                  "' violates: " +
+                                  (in.parameter.rfind("vehicle.", 0) == 0
+                                       ? "not a parameter of vehicle.model = \"" +
+                                             std::string(to_string(c.vehicle.model)) + "\""
+                                       : inactive_rule(c, in.parameter)));
+    for (const double v : {in.low, in.high}) {
+      Config at = c;
+      set_numeric(at, in.parameter, v);
+      try {
+        validate_values(at);
+      } catch (const std::invalid_argument& e) {
+        throw std::invalid_argument(
+            in.origin + ": sensitivity.input '" + in.parameter + "' range [" + toml_number(in.low) +
+            ", " + toml_number(in.high) + "] violates: at " + toml_number(v) + ": " + e.what());
+      }
+    }
+  }
+}
+
+void validate_active(const Config& c) {
+  for (const auto& entry : c.origin) {
+    const std::string& key = entry.first;  // (clang 14 cannot capture structured bindings)
+    const std::string& where = entry.second;
+    if (key_is_active(c, key) || key.rfind("population.", 0) == 0) continue;
+    const bool swept = std::any_of(c.sweep_axes.begin(), c.sweep_axes.end(),
+                                   [&](const SweepAxis& a) { return a.parameter == key; });
+    if (swept) continue;  // the sweep's own check (validate_sweep) names the axis
+    const std::string value = key == "gust.spectrum" || key == "gust.entry"
+                                  ? find_setting(key)->write(c)
+                                  : toml_number(get_numeric(c, key));
+    throw std::invalid_argument(where + ": " + key + " = " + value +
+                                " violates: " + inactive_rule(c, key));
+  }
+  const engine::GustSpec& g = c.environment.gust;
+  const std::string ms = engine::ms_key(g.entry);
+  const bool ms_given = c.origin.count(ms) ||
+                        std::any_of(c.sweep_axes.begin(), c.sweep_axes.end(),
+                                    [&](const SweepAxis& a) { return a.parameter == ms; }) ||
+                        std::any_of(c.sensitivity.inputs.begin(), c.sensitivity.inputs.end(),
+                                    [&](const auto& in) { return in.parameter == ms; });
+  if (g.kind == engine::GustKind::kNoise && g.entry != engine::GustEntry::kSteering && !ms_given)
+    throw std::invalid_argument(origin_of(c, "gust.entry") + ": gust.entry = \"" +
+                                engine::to_string(g.entry) + "\" violates: needs " +
+                                engine::ms_key(g.entry) + " (" + engine::ms_unit(g.entry) +
+                                "; the default gust.ms_deg2 is a steering's)");
+  if (c.population.source == "fit" && c.origin.count("population.file"))
+    throw std::invalid_argument(c.origin.find("population.file")->second +
+                                ": population.file = \"" + c.population.file +
+                                "\" violates: does nothing with population.source = \"fit\" "
+                                "(set source = \"file\" to simulate the file's drivers)");
+}
+
+// The configuration key a validation message is about: its first word.
+std::string_view message_key(std::string_view msg) {
+  return msg.substr(0, std::min(msg.find(' '), msg.size()));
+}
+
+}  // namespace
+
+std::string origin_of(const Config& c, std::string_view key) {
+  if (auto it = c.origin.find(key); it != c.origin.end()) return it->second;
+  return c.source.empty() ? std::string("configuration") : c.source;
+}
+
+std::string locate(const Config& c, const std::string& message) {
+  std::string key(message_key(message));
+  if (key == "sweep.axis") {
+    const auto a = message.find('\''), b = message.find('\'', a + 1);
+    if (a == std::string::npos || b == std::string::npos) return origin_of(c, "") + ": " + message;
+    key = message.substr(a + 1, b - a - 1);
+  }
+  const bool is_key = find_numeric(key) != nullptr || find_setting(key) != nullptr;
+  return is_key ? origin_of(c, key) + ": " + message : message;
+}
+
+void set_override_origin(Config& c, std::string_view key, std::string_view option) {
+  c.origin[std::string(key)] = std::string(option);
+}
+
+void set_override(Config& c, std::string_view key, double value, std::string_view option) {
+  set_numeric(c, key, value);
+  set_override_origin(c, key, option);
+}
+
+void validate(const Config& c) {
+  try {
+    validate_values(c);
+  } catch (const std::invalid_argument& e) {
+    const std::string located = locate(c, e.what());
+    throw std::invalid_argument(located == e.what() ? origin_of(c, "") + ": " + located : located);
+  }
+  validate_active(c);
+  validate_sensitivity(c);
+}
+
+std::string inactive_rule(const Config& c, std::string_view key) {
+  if (key.rfind("vehicle.", 0) == 0) {
+    std::string rule = "not a parameter of vehicle.model = \"" +
+                       std::string(to_string(c.vehicle.model)) + "\" (its keys:";
+    for (const auto& k : vehicle_keys(c.vehicle.model)) rule += " " + k;
+    return rule + ")";
+  }
+  const engine::GustSpec& g = c.environment.gust;
+  if (g.kind == engine::GustKind::kNoise && key.rfind("gust.ms_", 0) == 0)
+    return std::string("does nothing with gust.entry = \"") + engine::to_string(g.entry) +
+           "\" (its mean square is " + engine::ms_key(g.entry) + ")";
+  if (g.kind == engine::GustKind::kNoise && key == "gust.damping")
+    return "does nothing with gust.spectrum = \"first_order\"";
+  return std::string("does nothing with gust.kind = \"") + engine::to_string(g.kind) + "\"";
+}
+
+bool key_is_active(const Config& c, std::string_view key) {
+  if (key.rfind("vehicle.", 0) == 0 && key != "vehicle.model") {
+    const auto keys = vehicle_keys(c.vehicle.model);
+    return std::find(keys.begin(), keys.end(), key) != keys.end();
+  }
+  if (key.rfind("gust.", 0) == 0 && key != "gust.kind") {
+    const engine::GustSpec& g = c.environment.gust;
+    switch (g.kind) {
+      case engine::GustKind::kNone:
+        return false;
+      case engine::GustKind::kNoise:
+        if (key.rfind("gust.ms_", 0) == 0) return key == engine::ms_key(g.entry);
+        if (key == "gust.damping") return g.spectrum != engine::GustSpectrum::kFirstOrder;
+        return key == "gust.corner_rad_per_s" || key == "gust.spectrum" || key == "gust.entry";
+      case engine::GustKind::kStep:
+        return key == "gust.step_deg" || key == "gust.step_time_s";
+      case engine::GustKind::kSine:
+        return key == "gust.sine_amplitude_deg" || key == "gust.sine_freq_rad_per_s";
+    }
+  }
+  if (key.rfind("sensitivity.", 0) == 0) return c.sensitivity.given;
+  if (key == "population.file") return c.population.source == "file";
+  if (key == "population.n" || key == "population.method") return c.population.source == "fit";
+  return true;
+}
+
+std::vector<std::string> config_warnings(const Config& c) {
+  std::vector<std::string> out;
+  for (const char* key : {"population.n", "population.method"})
+    if (c.origin.count(key) && !key_is_active(c, key))
+      out.push_back(origin_of(c, key) + ": warning: " + key +
+                    " does nothing with population.source = \"file\" (every row of " +
+                    c.population.file + " is simulated)");
+  // The default noise gust's spectrum changed (first_order -> band_pass): a file
+  // that sizes the gust without naming its spectrum may mean the former shape.
+  if (c.environment.gust.kind == engine::GustKind::kNoise && !c.origin.count("gust.spectrum"))
+    for (const char* key : {"gust.corner_rad_per_s", "gust.ms_deg2"})
+      if (c.origin.count(key)) {
+        out.push_back(origin_of(c, key) + ": warning: " + key +
+                      " is set without gust.spectrum, whose default is \"band_pass\" since 21 "
+                      "Dec 2026 (it was \"first_order\"); set gust.spectrum to say which");
+        break;
+      }
+  return out;
+}
+
+}  // namespace drivepop::analysis

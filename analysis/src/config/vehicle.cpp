@@ -1,0 +1,40 @@
+#include "drivepop/analysis/config/vehicle.hpp"
+
+#include <stdexcept>
+
+namespace drivepop::analysis {
+
+engine::Vehicle make_vehicle(const VehicleConfig& v) {
+  switch (v.model) {
+    case VehicleModel::kCarson: {
+      engine::CarsonParams p = v.carson;
+      p.speed_ft_per_s = v.speed_ft_per_s;
+      return engine::Vehicle::carson(p);
+    }
+    case VehicleModel::kBicycle: {
+      engine::BicycleParams p = v.bicycle;
+      p.speed_ft_per_s = v.speed_ft_per_s;
+      return engine::Vehicle::bicycle(p);
+    }
+    case VehicleModel::kDoubleIntegrator: {
+      engine::DoubleIntegratorParams p = v.double_integrator;
+      p.k1 = v.carson.k1;  // vehicle.k1 is shared by the carson and double_integrator models
+      return engine::Vehicle::double_integrator(p);
+    }
+  }
+  throw std::logic_error("make_vehicle: unknown model");
+}
+
+std::string_view to_string(VehicleModel m) {
+  switch (m) {
+    case VehicleModel::kCarson:
+      return "carson";
+    case VehicleModel::kBicycle:
+      return "bicycle";
+    case VehicleModel::kDoubleIntegrator:
+      return "double_integrator";
+  }
+  return "?";
+}
+
+}  // namespace drivepop::analysis
