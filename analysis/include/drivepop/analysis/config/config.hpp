@@ -137,6 +137,10 @@ std::string inactive_rule(const Config& c, std::string_view key);
 // place (population.n / population.method with source = "file"): warned about, not refused.
 std::vector<std::string> config_warnings(const Config& c);
 
+// Every key of the registry with its units and default, as a Markdown table (the generated part
+// of docs/guide/configuration.md).
+std::string registry_markdown();
+
 // The numeric keys that parameterise the given vehicle model.
 std::vector<std::string> vehicle_keys(VehicleModel m);
 
