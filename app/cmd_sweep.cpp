@@ -145,32 +145,43 @@ analysis::Config study_config(const SweepCliOptions& o) {
 }
 
 // Size pre-flight. Per run: the measures and linear stability rows (about 40 doubles) on disk,
-// a few doubles in memory; the drivers themselves in memory.
-void check_study_size(const analysis::study::Study& s, double n_drivers, const std::string& out) {
-  const double runs =
-      static_cast<double>(s.variants.size()) * n_drivers * static_cast<double>(s.config.replicates);
-  check_size("sweep: " + std::to_string(s.variants.size()) + " variants x " +
-                 std::to_string(static_cast<long long>(n_drivers)) + " drivers x " +
-                 std::to_string(s.config.replicates) + " replicates",
-             runs * 64.0 + n_drivers * 7.0 * 8.0, runs * 320.0, out);
+// a few doubles in memory; per variant: its configuration (a copy of the base, the axes'
+// values included) and vehicle in memory; the drivers themselves in memory.
+void check_study_size(const analysis::Config& cfg, double n_variants, double n_drivers,
+                      const std::string& out) {
+  double axis_values = 0.0;
+  for (const auto& a : cfg.sweep_axes) axis_values += static_cast<double>(a.values.size());
+  const double per_variant =
+      static_cast<double>(sizeof(analysis::study::Variant)) + axis_values * 8.0 + 1024.0;
+  const double runs = n_variants * n_drivers * static_cast<double>(cfg.replicates);
+  check_size("sweep: " + std::to_string(static_cast<unsigned long long>(n_variants)) +
+                 " variants x " + std::to_string(static_cast<long long>(n_drivers)) +
+                 " drivers x " + std::to_string(cfg.replicates) + " replicates",
+             runs * 64.0 + n_variants * per_variant + n_drivers * 7.0 * 8.0, runs * 320.0, out);
 }
 
-// The study, checked before any work: the configuration and its variants, then (before the
-// drivers are drawn) the output paths and the size from population.n, then the drivers, the
-// size with them and the time step.
+void check_study_size(const analysis::study::Study& s, double n_drivers, const std::string& out) {
+  check_study_size(s.config, static_cast<double>(s.variants.size()), n_drivers, out);
+}
+
+// The study, checked before any work: the configuration, the output paths and the size from the
+// variant count and population.n (before the variants are expanded), the variants, the drivers,
+// the size with them and the time step.
 analysis::study::Study resolve(const SweepCliOptions& o, bool distributed) {
   analysis::study::ResolveOptions ro;
-  ro.before_drivers = [&](const analysis::study::Study& s) {
+  ro.before_variants = [&](const analysis::study::Study& s) {
     // Inputs are never outputs; an existing OUT or OUT.part is the sweep's own rule (--force,
-    // --resume), checked here before the drivers are sampled and again by run_sweep.
+    // --resume), checked here before anything is allocated and again by run_sweep.
     check_output_path("--out", o.out, {o.config_toml, s.population_file});
     if (!o.force && !distributed)
       analysis::check_output(
           o.out, o.resume ? analysis::StartMode::resume : analysis::StartMode::fresh, false);
     for (const auto& w : analysis::config_warnings(s.config))
       std::fprintf(stderr, "%s\n", w.c_str());
-    if (s.config.population.source == "fit")
-      check_study_size(s, static_cast<double>(s.config.population.n), o.out);
+    const double drivers =
+        s.config.population.source == "fit" ? static_cast<double>(s.config.population.n) : 1.0;
+    check_study_size(s.config, static_cast<double>(analysis::study::variant_count(s.config)),
+                     drivers, o.out);
   };
   ro.with_drivers = [&](const analysis::study::Study& s) {
     check_study_size(s, static_cast<double>(s.drivers.size()), o.out);

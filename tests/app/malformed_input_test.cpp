@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <regex>
@@ -36,7 +37,28 @@ struct Case {
   int status;
   std::vector<std::string> needles;  // each must appear in the error line ({d} expanded)
   std::string out = "out.h5";        // must not exist afterwards (nor out.part)
+  // > 0: run under `ulimit -v` of that many MiB, so that a size the pre-flight lets through
+  // fails (bad_alloc, a signal) instead of eating the machine.
+  long memory_limit_mib = 0;
 };
+
+// A study of `axes` factorial axes (carson vehicle and noise-gust keys), each of `count`
+// distinct values: count^axes variants.
+std::string axes_study(int axes, int count) {
+  static const char* keys[] = {"vehicle.speed_ft_per_s",
+                               "vehicle.gain_scale",
+                               "vehicle.a",
+                               "vehicle.b",
+                               "vehicle.c",
+                               "vehicle.k1",
+                               "gust.ms_deg2",
+                               "gust.corner_rad_per_s"};
+  std::string t;
+  for (int k = 0; k < axes; ++k)
+    t += std::string("[[sweep.axis]]\nparameter = \"") + keys[k] +
+         "\"\nstart = 0.5\nstop = 2.0\ncount = " + std::to_string(count) + "\n";
+  return t;
+}
 
 const std::string kDriverHeader = "k_y,k_psi,y0,psi0,tau,ms_delta_h,ms_y_m\n";
 const std::string kDriverRow = "0.54,1.13,0.59,0.28,0.5,0.0552,0.1847\n";
@@ -692,7 +714,57 @@ std::vector<Case> integrity_path_option_cases() {
        "calibrate --mc-evaluations -1",
        kBadCommandLine,
        {"--mc-evaluations: -1 violates >= 0 (a whole number)"}},
+      // stops, sizes: refused from the parsed study before the variants are expanded.
+      {"sweep_variants_1e9",
+       {{"c.toml", axes_study(3, 1000)}},
+       "sweep -q {d}/c.toml --out {d}/out.h5",
+       kBadInput,
+       {"sweep: 1000000000 variants x ", "memory pre-flight", "GiB"},
+       "out.h5",
+       4096},
+      {"sweep_variants_1e18",
+       {{"c.toml", axes_study(6, 1000)}},
+       "sweep -q {d}/c.toml --out {d}/out.h5",
+       kBadInput,
+       {"sweep: 1000000000000000000 variants x ", "memory pre-flight", "GiB"},
+       "out.h5",
+       4096},
+      {"sweep_variants_beyond_2_64",
+       {{"c.toml", axes_study(7, 1000)}},
+       "sweep -q {d}/c.toml --out {d}/out.h5",
+       kBadInput,
+       {"{d}/c.toml", "sweep.axis 'gust.ms_deg2' violates the size pre-flight",
+        "more than 2^64 variants"},
+       "out.h5",
+       4096},
+      {"sweep_runs_1e9",
+       {{"c.toml", "[population]\nn = 1000\n[simulation]\nreplicates = 1000000\n"}},
+       "sweep -q {d}/c.toml --out {d}/out.h5",
+       kBadInput,
+       {"sweep: 1 variants x 1000 drivers x 1000000 replicates", "pre-flight", "GiB"},
+       "out.h5",
+       4096},
+      {"sweep_runs_1e9_replicates_option",
+       {},
+       "sweep -q --n 1000 --replicates 1000000 --out {d}/out.h5",
+       kBadInput,
+       {"x 1000 drivers x 1000000 replicates", "pre-flight", "GiB"},
+       "out.h5",
+       4096},
   };
+}
+
+// drivepop with args under an address-space limit of mib MiB (the shell's ulimit -v, then
+// exec: a signal that kills the binary still reaches the status).
+Result run_limited(const std::string& args, long mib) {
+  const std::string cmd = "ulimit -v " + std::to_string(mib * 1024) + " && exec " +
+                          std::string(DRIVEPOP_BINARY) + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return {-1, "popen failed", false};
+  std::string out;
+  char buf[4096];
+  while (std::size_t n = fread(buf, 1, sizeof buf, p)) out.append(buf, n);
+  return drivepop::test::decode_wait_status(pclose(p), std::move(out));
 }
 
 std::string expand(std::string s, const fs::path& d) {
@@ -729,7 +801,8 @@ TEST(MalformedInput, EachIsRefusedByNameWithItsStatusAndNoOutput) {
       fs::create_directories((d / name).parent_path());
       std::ofstream(d / name, std::ios::binary) << text;
     }
-    const Result r = run(expand(c.args, d));
+    const Result r = c.memory_limit_mib > 0 ? run_limited(expand(c.args, d), c.memory_limit_mib)
+                                            : run(expand(c.args, d));
     EXPECT_FALSE(r.signalled) << r.out;
     EXPECT_EQ(r.status, c.status) << r.out;
     EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;

@@ -74,15 +74,6 @@ void check_axis_acts(const Config& base, const SweepAxis& a, const std::string& 
     throw std::invalid_argument(where + inactive_rule(base, a.parameter));
 }
 
-std::size_t variant_count(const Config& base) {
-  const auto& axes = base.sweep_axes;
-  if (axes.empty()) return 1;
-  if (base.sweep_combine == "zip") return axes.front().values.size();
-  std::size_t count = 1;
-  for (const auto& a : axes) count *= a.values.size();
-  return count;
-}
-
 // Variant i's axis values: the i-th of every axis (zip) or its digits, last axis fastest.
 std::vector<double> variant_values(const Config& base, std::size_t i) {
   const auto& axes = base.sweep_axes;
@@ -147,13 +138,37 @@ void validate_sweep(const Config& base) {
       check_axis_distinct(a, "sweep.axis '" + a.parameter + "' violates: ");
 }
 
-std::vector<Variant> expand_variants(const Config& base) {
-  validate_sweep(base);
+std::size_t variant_count(const Config& base) {
+  const auto& axes = base.sweep_axes;
+  if (axes.empty()) return 1;
+  if (base.sweep_combine == "zip") return axes.front().values.size();
+  std::size_t count = 1;
+  std::string product;
+  for (const auto& a : axes) {
+    const std::size_t n = a.values.size();
+    product += (product.empty() ? "" : " x ") + std::to_string(n);
+    if (n != 0 && count > std::numeric_limits<std::size_t>::max() / n)
+      throw std::invalid_argument("sweep.axis '" + a.parameter +
+                                  "' violates the size pre-flight: the factorial of the axes (" +
+                                  product + " ...) has more than 2^64 variants");
+    count *= n;
+  }
+  return count;
+}
+
+namespace {
+std::vector<Variant> expand_checked(const Config& base) {
   const std::size_t count = variant_count(base);
   std::vector<Variant> out;
   out.reserve(count);
   for (std::size_t i = 0; i < count; ++i) out.push_back(make_variant(base, i));
   return out;
+}
+}  // namespace
+
+std::vector<Variant> expand_variants(const Config& base) {
+  validate_sweep(base);
+  return expand_checked(base);
 }
 
 Variants variants_table(const Config& base, const std::vector<Variant>& variants) {
@@ -249,13 +264,20 @@ Study resolve_study(Config config, std::string base_dir, const ResolveOptions& o
   Study s;
   s.config = std::move(config);
   try {
-    s.variants = expand_variants(s.config);
+    validate_sweep(s.config);
+    (void)variant_count(s.config);
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(locate(s.config, e.what()));
   }
   s.base_dir = std::move(base_dir);
   if (s.config.population.source == "file")
     s.population_file = (std::filesystem::path(s.base_dir) / s.config.population.file).string();
+  if (options.before_variants) options.before_variants(s);
+  try {
+    s.variants = expand_checked(s.config);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(locate(s.config, e.what()));
+  }
   if (options.before_drivers) options.before_drivers(s);
   s.drivers = make_drivers(s.config, s.base_dir);
   if (options.with_drivers) options.with_drivers(s);

@@ -5,9 +5,10 @@
 // nothing of each other. A command reads: parse options -> resolve_study -> run -> print.
 //
 // The checks, in order: validate_sweep (the configuration, the adaptation rule, every axis as
-// a grid axis), every variant's configuration (expand_variants), the caller's pre-flight, the
-// drivers (make_drivers), the caller's second pre-flight, the time-step check
-// (check_time_steps). Messages name their origin (file:line, or the option).
+// a grid axis), the caller's pre-flight of the variant count, every variant's configuration
+// (expand_variants), the caller's pre-flight, the drivers (make_drivers), the caller's second
+// pre-flight, the time-step check (check_time_steps). Messages name their origin (file:line, or the
+// option).
 
 #include <cstddef>
 #include <functional>
@@ -46,6 +47,10 @@ void validate_sweep(const Config& base);
 // "base"). Every variant's configuration is validated; the error names the variant's values:
 // "sweep variant 3 (vehicle.speed_ft_per_s = -1): vehicle.speed_ft_per_s = -1 violates ...".
 std::vector<Variant> expand_variants(const Config& base);
+// How many variants expand_variants makes, from the axes alone (nothing allocated): the
+// product of the axes' lengths (factorial) or the common length (zip), 1 without an axis.
+// Throws std::invalid_argument naming the axis at which the product exceeds 2^64.
+std::size_t variant_count(const Config& base);
 
 // /variants: one parameter per axis (its units from the key registry) and the labels.
 Variants variants_table(const Config& base, const std::vector<Variant>& variants);
@@ -94,6 +99,10 @@ struct ResolveOptions {
   // Called once the configuration and the variants are checked, before the drivers are drawn
   // (output paths, a size estimate from population.n), then with the drivers.
   std::function<void(const Study&)> before_drivers, with_drivers;
+  // Called once the configuration is checked, before the variants are expanded (output paths,
+  // a size estimate from variant_count(config), before anything per variant is allocated);
+  // the study has its configuration, base_dir and population_file, no variant, no driver.
+  std::function<void(const Study&)> before_variants;
   // The time-step check, for studies that simulate (a stability map does not).
   bool time_step = true;
 };
