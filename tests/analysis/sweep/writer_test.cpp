@@ -258,7 +258,8 @@ std::string partial_part(const std::string& name) {
   o.block_drivers = 4;
   auto polls = std::make_shared<std::atomic<int>>(0);
   o.cancelled = [polls] { return ++*polls > 3; };
-  EXPECT_FALSE(analysis::run_sweep(study(), analysis::study_drivers(study()), out, o).complete);
+  EXPECT_FALSE(
+      analysis::run_sweep(study(), analysis::study::make_drivers(study()), out, o).complete);
   return out;
 }
 
@@ -312,7 +313,7 @@ void expect_damaged_at(const std::string& part, std::size_t block) {
   analysis::SweepOptions o;
   o.block_drivers = 4;
   o.resume = true;
-  EXPECT_THROW((void)analysis::run_sweep(study(), analysis::study_drivers(study()), out, o),
+  EXPECT_THROW((void)analysis::run_sweep(study(), analysis::study::make_drivers(study()), out, o),
                analysis::DamagedPartError);
   EXPECT_EQ(bytes_of(part), before);
   EXPECT_FALSE(fs::exists(out));
