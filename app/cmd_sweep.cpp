@@ -17,6 +17,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 #include <tbb/task_arena.h>
 
@@ -51,7 +52,19 @@ struct SweepCliOptions {
 std::atomic<int> g_interrupted{0};  // the signal that asked to stop, 0: none
 static_assert(std::atomic<int>::is_always_lock_free);
 
+// Until the sweep's file work begins nothing is on disk: a stop ends the process at once
+// (sampling drivers or expanding variants polls nothing). From then on the sweep polls
+// g_interrupted at least every ~0.1 s of work (the blocks, the fill of a new .part's datasets,
+// a resume's verification, the finish) and stops cleanly.
+std::atomic<bool> g_stop_at_once{true};
+static_assert(std::atomic<bool>::is_always_lock_free);
+
 extern "C" void on_stop_signal(int sig) {
+  if (g_stop_at_once.load()) {
+    static const char msg[] = "drivepop: interrupted before the sweep wrote anything\n";
+    (void)!::write(STDERR_FILENO, msg, sizeof msg - 1);
+    ::_exit(128 + sig);
+  }
   g_interrupted.store(sig);
   ::signal(sig, SIG_DFL);  // a second Ctrl-C (or SIGTERM) kills at once
 }
@@ -129,6 +142,7 @@ void add_sweep_options(CLI::App* sub, SweepCliOptions& o) {
 
 void install_stop_handlers() {
   g_interrupted.store(0);
+  g_stop_at_once.store(true);
   struct sigaction sa {};
   sa.sa_handler = on_stop_signal;
   sigemptyset(&sa.sa_mask);
@@ -215,6 +229,23 @@ analysis::SweepReport run_ranked(const analysis::study::Study& s, const std::str
   }
 }
 
+// run_ranked, a stop before any block ran (while the .part was created or verified) reported:
+// a new .part is never left (its .part.new is removed), a resumed one is left as it was.
+analysis::SweepReport run_stoppable(const analysis::study::Study& s, const std::string& out,
+                                    const analysis::SweepOptions& so,
+                                    std::unique_ptr<analysis::MpiSession>& mpi) {
+  try {
+    return run_ranked(s, out, so, mpi);
+  } catch (const analysis::h5::Cancelled& e) {
+    std::fprintf(stderr, "drivepop: interrupted while %s: %s\n", e.what(),
+                 so.resume && std::string_view(e.what()).rfind("filling", 0) != 0
+                     ? ("'" + out + ".part' left as it was (--resume continues it)").c_str()
+                     : "no run was written and no .part is left");
+    mpi.reset();
+    std::exit(g_interrupted.load() == SIGTERM ? 143 : 130);
+  }
+}
+
 // The lead rank's last words: an interrupted sweep exits 130 or 143, a complete one prints its
 // stability map and rates (and the seconds /stability took, when stability_s >= 0).
 void report_outcome(const analysis::SweepReport& rep, const std::string& out, double stability_s) {
@@ -275,6 +306,7 @@ void run_sweep_command(SweepCliOptions& o, const CLI::App* sub) {
   so.command = command_line(sub);
   so.block_drivers = o.block_drivers;
   so.cancelled = [] { return g_interrupted.load() != 0; };
+  so.interrupted = so.cancelled;
   so.resume = o.resume;
   so.force = o.force;
   double stability_s = -1.0;  // stays < 0 without /stability
@@ -289,7 +321,8 @@ void run_sweep_command(SweepCliOptions& o, const CLI::App* sub) {
                  comm ? comm->size() : 1, o.resume ? ", resuming" : "");
     so.progress = [&](std::size_t done, std::size_t) { progress.update(done); };
   }
-  const analysis::SweepReport rep = run_ranked(s, o.out, so, mpi);
+  g_stop_at_once.store(false);
+  const analysis::SweepReport rep = run_stoppable(s, o.out, so, mpi);
   if (!o.quiet) progress.finish(rep.runs_done);
   mpi.reset();  // MPI_Finalize before any exit
   if (lead) report_outcome(rep, o.out, stability_s);

@@ -297,11 +297,13 @@ BlockVerdict verify_blocks(const h5::File& file) {
       return out;
     }
     if (done[b] == 0) continue;
+    h5::cancel_point("verifying the checksums of the finished blocks");
     if (block_checksum(covers, sets, *g, b) != sums[b]) {
       out = verdict(S::damaged, g->where(b) + " does not match its checksum", blocks);
       out.first_bad = b;
       return out;
     }
+    h5::test_io_delay();
     ++out.done;
   }
   return out;

@@ -506,6 +506,23 @@ void test_io_delay() {
   if (delay_us > 0) std::this_thread::sleep_for(std::chrono::microseconds(delay_us));
 }
 
+namespace {
+thread_local const std::function<bool()>* t_cancelled = nullptr;
+}  // namespace
+
+CancelScope::CancelScope(std::function<bool()> cancelled)
+    : cancelled_(std::move(cancelled)), outer_(t_cancelled) {
+  t_cancelled = &cancelled_;
+}
+
+CancelScope::~CancelScope() {
+  t_cancelled = outer_;
+}
+
+void cancel_point(std::string_view what) {
+  if (t_cancelled && *t_cancelled && (*t_cancelled)()) throw Cancelled(std::string(what));
+}
+
 void set_collective_writes(bool on) noexcept {
   g_collective.store(on);
 }
@@ -720,6 +737,7 @@ template <Element T>
 Dataset Group::write_impl(std::string_view name, std::span<const T> data, std::vector<hsize_t> dims,
                           std::string_view units) {
   const std::string n(name), path = child_path(name), what = file_name() + ":" + path;
+  cancel_point("writing " + what);
   if (dims.empty()) dims = {data.size()};
   if (element_count(dims) != data.size())
     throw std::invalid_argument("h5: write " + what + ": " + std::to_string(data.size()) +
@@ -804,12 +822,41 @@ Dataset Group::write_strings(std::string_view name, const std::vector<std::strin
   return ds;
 }
 
+// Writes `value` into every element of ds (shape dims) in hyperslabs of at most
+// kFillSlabElements: along the outermost dimension whose trailing extent fits, every index of
+// the dimensions before it in turn. A cancel_point() before each slab.
+constexpr hsize_t kFillSlabElements = hsize_t{1} << 20;
+template <Element T>
+void fill_slabs(Dataset& ds, const std::vector<hsize_t>& dims, T value, const std::string& what) {
+  if (element_count(dims) == 0) return;
+  std::size_t d = dims.size() - 1;  // the split dimension
+  hsize_t trailing = 1;             // elements of one index of dimension d
+  while (d > 0 && trailing * dims[d] <= kFillSlabElements) trailing *= dims[d--];
+  const hsize_t step = std::max<hsize_t>(1, kFillSlabElements / trailing);
+  const std::vector<T> buf(static_cast<std::size_t>(std::min(step, dims[d]) * trailing), value);
+  std::vector<hsize_t> off(dims.size(), 0), cnt = dims;
+  for (std::size_t k = 0; k < d; ++k) cnt[k] = 1;
+  const std::string stop = "filling " + what;  // cancel_point's "what"
+  for (;;) {
+    for (hsize_t j = 0; j < dims[d]; j += step) {
+      cancel_point(stop);
+      off[d] = j, cnt[d] = std::min(step, dims[d] - j);
+      ds.write_slab(std::span<const T>(buf.data(), static_cast<std::size_t>(cnt[d] * trailing)),
+                    off, cnt);
+    }
+    std::size_t k = d;  // the odometer over the dimensions before d
+    while (k > 0 && ++off[k - 1] == dims[k - 1]) off[--k] = 0;
+    if (k == 0) return;
+  }
+}
+
 // The common tail of create_dataset and create_fixed_dataset: the fill value into the creation
 // property list `dcpl` (which holds the layout), then the dataset and its units.
 template <Element T>
 Dataset Group::create_with(const std::string& name, const std::vector<hsize_t>& dims,
                            std::string_view units, std::optional<T> fill,
                            const PropListHandle& dcpl, const std::string& what) {
+  cancel_point("creating " + what);
   const T fill_value = fill.value_or(default_fill<T>());
   call("H5Pset_fill_value", what, H5Pset_fill_value, dcpl.get(), mem_type<T>(),
        static_cast<const void*>(&fill_value));
@@ -853,9 +900,12 @@ Dataset Group::create_fixed_dataset(std::string_view name, const std::vector<hsi
   PropListHandle dcpl(call("H5Pcreate", what, H5Pcreate, H5P_DATASET_CREATE));
   call("H5Pset_layout", what, H5Pset_layout, dcpl.get(), H5D_CONTIGUOUS);
   call("H5Pset_alloc_time", what, H5Pset_alloc_time, dcpl.get(), H5D_ALLOC_TIME_EARLY);
-  call("H5Pset_fill_time", what, H5Pset_fill_time, dcpl.get(), H5D_FILL_TIME_ALLOC);
+  // Filled here, slab by slab (an H5Dcreate that fills gigabytes could not be stopped).
+  call("H5Pset_fill_time", what, H5Pset_fill_time, dcpl.get(), H5D_FILL_TIME_NEVER);
   call("H5Pset_obj_track_times", what, H5Pset_obj_track_times, dcpl.get(), hbool_t{0});
-  return create_with(n, dims, units, fill, dcpl, what);
+  Dataset ds = create_with(n, dims, units, fill, dcpl, what);
+  fill_slabs(ds, dims, fill.value_or(default_fill<T>()), what);
+  return ds;
 }
 
 #define DRIVEPOP_H5_INSTANTIATE(T)                                                               \

@@ -198,6 +198,7 @@ Prepared prepare(const Config& cfg, const std::vector<engine::Driver>& drivers,
   bool damaged = false;
   std::uint64_t block_drivers = p.plan.block_drivers;
   if (comm.rank() == 0) {
+    const h5::CancelScope stop(opt.interrupted);  // while creating or verifying
     try {
       mode = check_output(path, mode, opt.force);
       remove_leftovers(path);
@@ -284,7 +285,14 @@ SweepReport run_variants(const Config& cfg, std::vector<study::Variant> variants
   rep.runs_done = runs_before + (all_written ? plan.runs() - runs_before : written);
   if (!all_written) return rep;  // cancelled: <path>.part keeps complete = 0
   if (comm.rank() == 0) {        // the reduction streams /runs: one process, the serial driver
-    FinishedSweep fin = finish_sweep(path, plan, p.id, rep.variant_list, opt.finish_groups);
+    std::optional<FinishedSweep> fin_or;
+    try {
+      const h5::CancelScope stop(comm.distributed() ? std::function<bool()>() : opt.interrupted);
+      fin_or.emplace(finish_sweep(path, plan, p.id, rep.variant_list, opt.finish_groups));
+    } catch (const h5::Cancelled&) {
+      return rep;  // <path>.part kept whole, every block done: --resume finishes it
+    }
+    FinishedSweep& fin = *fin_or;
     rep.summaries = std::move(fin.summaries);
     rep.unadapted = 0;
     for (const auto& c : fin.counts) rep.unadapted += c.unadapted;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <string_view>
 
 #include "drivepop/analysis/sweep/sweep.hpp"
@@ -112,6 +113,7 @@ SdlpSource measure_from_file(const h5::Group& runs, const SweepPlan& plan, std::
       std::vector<hsize_t> off = {v, n0}, cnt = {1, nd};
       if (sdlp.dims().size() == 3) off.push_back(0), cnt.push_back(R);
       const std::vector<double> s = sdlp.read_slab<double>(off, cnt);
+      h5::cancel_point("summarizing the finished sweep");
       const std::vector<std::uint8_t> d = div.read_slab<std::uint8_t>(off, cnt);
       const std::vector<double> x = value.read_slab<double>(off, cnt);
       keep.clear();
@@ -122,6 +124,21 @@ SdlpSource measure_from_file(const h5::Group& runs, const SweepPlan& plan, std::
       sink(keep);
     }
   };
+}
+
+// from copied to to (replaced) in slices of 16 MiB, a cancel_point() before each.
+void copy_cancellable(const std::string& from, const std::string& to) {
+  std::ifstream in(from, std::ios::binary);
+  std::ofstream out(to, std::ios::binary | std::ios::trunc);
+  if (!in || !out) throw std::runtime_error("cannot copy '" + from + "' to '" + to + "'");
+  std::vector<char> buf(std::size_t{16} << 20);
+  while (in) {
+    h5::cancel_point("copying '" + from + "'");
+    in.read(buf.data(), static_cast<std::streamsize>(buf.size()));
+    out.write(buf.data(), in.gcount());
+  }
+  out.flush();
+  if (!in.eof() || !out) throw std::runtime_error("cannot copy '" + from + "' to '" + to + "'");
 }
 
 }  // namespace
@@ -184,6 +201,8 @@ void verify_resumable(const std::string& path) {
       throw DamagedPartError("cannot resume '" + part + "': damaged: " + v.reason + force);
   } catch (const SweepFileError&) {
     throw;
+  } catch (const h5::Cancelled&) {  // a stop asked for while verifying: the .part as it was
+    throw;
   } catch (const h5::Error& e) {
     throw DamagedPartError("cannot resume '" + part + "': damaged: " + e.brief() + force);
   } catch (const std::exception& e) {
@@ -206,6 +225,7 @@ void SweepWriter::create(const std::string& path, const ResultsHeader& header, c
     w.adapted_set_.reset();
     w.w_.close();
     h5::test_io_delay();
+    h5::cancel_point("creating '" + creating_path(path) + "'");  // the last chance: not renamed
     fs::rename(creating_path(path), part_path(path));
   } catch (...) {
     std::error_code ec;
@@ -344,7 +364,7 @@ FinishedSweep finish_sweep(const std::string& path, const SweepPlan& plan,
   FinishedSweep out = summarize_part(path, plan, id, variants);
   const std::string copy = finishing_path(path);
   try {
-    fs::copy_file(part_path(path), copy, fs::copy_options::overwrite_existing);
+    copy_cancellable(part_path(path), copy);
     h5::test_io_delay();
     ResultsWriter w(path, ResultsWriter::ResumeTag{}, nullptr, copy);
     w.write_summary(to_summary(out.summaries));

@@ -11,6 +11,8 @@
 #include <atomic>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -241,6 +243,45 @@ TEST_F(Sweep, ResumedSweepEqualsTheUninterruptedOne) {
   for (std::size_t v = 0; v < rep.summaries.size(); ++v)
     EXPECT_EQ(rep.summaries[v].stable, report_->summaries[v].stable);
   fs::remove(p);
+}
+
+// `interrupted` stops the stages around the blocks: asked at the first poll of the layout,
+// run_sweep throws h5::Cancelled naming it and leaves neither a .part nor its .part.new; asked
+// at the first poll of a resume's verification, the .part is left byte for byte.
+TEST_F(Sweep, InterruptedWhileLayingOutOrVerifyingLeavesNothingTrustedChanged) {
+  const std::string p = temp_path("interrupted.h5");
+  analysis::SweepOptions o;
+  o.block_drivers = 4;
+  o.interrupted = [] { return true; };
+  try {
+    (void)analysis::run_sweep(*cfg_, *drivers_, p, o);
+    ADD_FAILURE() << "the layout was not interrupted";
+  } catch (const analysis::h5::Cancelled& e) {
+    EXPECT_NE(std::string(e.what()).find(p + ".part.new"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(p + ".part"));
+  EXPECT_FALSE(fs::exists(p + ".part.new"));
+  EXPECT_FALSE(fs::exists(p));
+
+  std::atomic<int> polls{0};
+  o.interrupted = nullptr;
+  o.cancelled = [&] { return ++polls > 3; };  // a .part with finished blocks
+  ASSERT_FALSE(analysis::run_sweep(*cfg_, *drivers_, p, o).complete);
+  std::ifstream in(p + ".part", std::ios::binary);
+  const std::string before{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  o.cancelled = nullptr;
+  o.resume = true;
+  o.interrupted = [] { return true; };
+  try {
+    (void)analysis::run_sweep(*cfg_, *drivers_, p, o);
+    ADD_FAILURE() << "the verification was not interrupted";
+  } catch (const analysis::h5::Cancelled& e) {
+    EXPECT_NE(std::string(e.what()).find("verifying"), std::string::npos) << e.what();
+  }
+  std::ifstream again(p + ".part", std::ios::binary);
+  EXPECT_EQ(std::string(std::istreambuf_iterator<char>(again), std::istreambuf_iterator<char>()),
+            before);
+  fs::remove(p + ".part");
 }
 
 TEST_F(Sweep, ResumeOfAnotherSweepIsRefusedNamingTheDifference) {

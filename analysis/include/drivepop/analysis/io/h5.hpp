@@ -26,12 +26,13 @@
 //
 // Fixed storage (create_fixed_dataset(), for files that are checkpointed while written, see
 // docs/guide/distributed.md "Crash consistency"): contiguous, unfiltered, allocated and filled at
-// creation, no object times; a later write_slab() of such a dataset writes raw bytes at a
+// creation (the fill written slab by slab, so that a stop can be honoured), no object times; a later write_slab() of such a dataset writes raw bytes at a
 // fixed file address and changes no HDF5 metadata.
 //
 // Test-only hooks, inert unless their environment variable is set (tests/app/torture_test.cpp):
-// DRIVEPOP_TEST_IO_DELAY_US=n sleeps n microseconds after every dataset write (whole or slab)
-// and before and after every flush (so that a kill lands inside the write path);
+// DRIVEPOP_TEST_IO_DELAY_US=n sleeps n microseconds after every dataset write (whole or slab),
+// before and after every flush (so that a kill lands inside the write path) and after each
+// block verify_blocks has checked (so that a signal lands inside a resume's verification);
 // DRIVEPOP_TEST_H5_WRITE_LOG=prefix opens every "*.part" file opened read-write through HDF5's log
 // driver, which lists every write's address range in "<prefix><n>.log".
 //
@@ -42,6 +43,7 @@
 
 #include <concepts>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <span>
 #include <stdexcept>
@@ -168,6 +170,27 @@ bool collective_writes() noexcept;
 
 // The DRIVEPOP_TEST_IO_DELAY_US hook (top of this header): sleeps that long, or returns at once.
 void test_io_delay();
+
+// Cancellation of long I/O (the fill of fixed storage at creation, a pass over a file's blocks):
+// while a CancelScope lives on a thread, cancel_point() on that thread throws Cancelled once the
+// scope's predicate returns true. Without a scope cancel_point() never throws. Cancelled is not
+// an h5::Error: nothing failed, the caller asked to stop.
+struct Cancelled : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+class CancelScope {
+ public:
+  explicit CancelScope(std::function<bool()> cancelled);
+  ~CancelScope();
+  CancelScope(const CancelScope&) = delete;
+  CancelScope& operator=(const CancelScope&) = delete;
+
+ private:
+  std::function<bool()> cancelled_;
+  const std::function<bool()>* outer_;
+};
+// Throws Cancelled("<what>") when the innermost CancelScope of this thread says to stop.
+void cancel_point(std::string_view what);
 
 // ---- element types ------------------------------------------------------------------------
 
@@ -376,8 +399,9 @@ class Group final : public Object {
                          std::string_view units = {}, std::optional<T> fill = std::nullopt,
                          const std::vector<hsize_t>& chunk = {});
   // A dataset of fixed storage (see the top of this header): contiguous, unfiltered, allocated
-  // at creation (H5D_ALLOC_TIME_EARLY) and filled with fill (default as above), object times
-  // not tracked. Its slab writes touch raw data only.
+  // at creation (H5D_ALLOC_TIME_EARLY) and filled with fill (default as above) in slabs of
+  // about 8 MiB, a cancel_point() before each, object times not tracked. Its slab writes touch raw
+  // data only.
   template <Element T>
   Dataset create_fixed_dataset(std::string_view name, const std::vector<hsize_t>& dims,
                                std::string_view units = {}, std::optional<T> fill = std::nullopt);

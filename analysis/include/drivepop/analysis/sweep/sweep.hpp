@@ -38,6 +38,13 @@ struct SweepOptions {
   // Polled before each block is started: true stops the sweep cleanly (blocks in flight are
   // finished and written, the file keeps complete = 0, no summary is written).
   std::function<bool()> cancelled;
+  // Polled through the slow stages around the blocks (laying out a new .part, verifying a
+  // resumed one's finished blocks, the finish), at least every ~0.1 s of their work; true:
+  // run_sweep throws h5::Cancelled naming the stage, leaving nothing trusted half-done (a new
+  // .part's .part.new removed, a resumed .part as it was, a finishing .part whole with every
+  // block done). Unset: those stages run to their end. `drivepop sweep` sets it and
+  // `cancelled` to the same signal flag.
+  std::function<bool()> interrupted;
   // Called from the serial writer stage after each block: runs done, runs total.
   std::function<void(std::size_t, std::size_t)> progress;
   // The run kernel (the seam of the batched kernel); nullptr: engine::default_kernel().
