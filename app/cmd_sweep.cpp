@@ -229,8 +229,9 @@ analysis::SweepReport run_ranked(const analysis::study::Study& s, const std::str
   }
 }
 
-// run_ranked, a stop before any block ran (while the .part was created or verified) reported:
-// a new .part is never left (its .part.new is removed), a resumed one is left as it was.
+// run_ranked, a stop before any block ran reported: while a new .part was laid out (the stage
+// names its .part.new, removed) no .part is left; while a resumed one was verified it is left
+// as it was.
 analysis::SweepReport run_stoppable(const analysis::study::Study& s, const std::string& out,
                                     const analysis::SweepOptions& so,
                                     std::unique_ptr<analysis::MpiSession>& mpi) {
@@ -238,7 +239,7 @@ analysis::SweepReport run_stoppable(const analysis::study::Study& s, const std::
     return run_ranked(s, out, so, mpi);
   } catch (const analysis::h5::Cancelled& e) {
     std::fprintf(stderr, "drivepop: interrupted while %s: %s\n", e.what(),
-                 so.resume && std::string_view(e.what()).rfind("filling", 0) != 0
+                 std::string_view(e.what()).find(".part.new") == std::string_view::npos
                      ? ("'" + out + ".part' left as it was (--resume continues it)").c_str()
                      : "no run was written and no .part is left");
     mpi.reset();
