@@ -17,6 +17,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 #include <tbb/task_arena.h>
 
@@ -51,7 +52,19 @@ struct SweepCliOptions {
 std::atomic<int> g_interrupted{0};  // the signal that asked to stop, 0: none
 static_assert(std::atomic<int>::is_always_lock_free);
 
+// Until the sweep's file work begins nothing is on disk: a stop ends the process at once
+// (sampling drivers or expanding variants polls nothing). From then on the sweep polls
+// g_interrupted at least every ~0.1 s of work (the blocks, the fill of a new .part's datasets,
+// a resume's verification, the finish) and stops cleanly.
+std::atomic<bool> g_stop_at_once{true};
+static_assert(std::atomic<bool>::is_always_lock_free);
+
 extern "C" void on_stop_signal(int sig) {
+  if (g_stop_at_once.load()) {
+    static const char msg[] = "drivepop: interrupted before the sweep wrote anything\n";
+    (void)!::write(STDERR_FILENO, msg, sizeof msg - 1);
+    ::_exit(128 + sig);
+  }
   g_interrupted.store(sig);
   ::signal(sig, SIG_DFL);  // a second Ctrl-C (or SIGTERM) kills at once
 }
@@ -130,6 +143,7 @@ void add_sweep_options(CLI::App* sub, SweepCliOptions& o) {
 
 void install_stop_handlers() {
   g_interrupted.store(0);
+  g_stop_at_once.store(true);
   struct sigaction sa {};
   sa.sa_handler = on_stop_signal;
   sigemptyset(&sa.sa_mask);
@@ -146,32 +160,43 @@ analysis::Config study_config(const SweepCliOptions& o) {
 }
 
 // Size pre-flight. Per run: the measures and linear stability rows (about 40 doubles) on disk,
-// a few doubles in memory; the drivers themselves in memory.
-void check_study_size(const analysis::study::Study& s, double n_drivers, const std::string& out) {
-  const double runs =
-      static_cast<double>(s.variants.size()) * n_drivers * static_cast<double>(s.config.replicates);
-  check_size("sweep: " + std::to_string(s.variants.size()) + " variants x " +
-                 std::to_string(static_cast<long long>(n_drivers)) + " drivers x " +
-                 std::to_string(s.config.replicates) + " replicates",
-             runs * 64.0 + n_drivers * 7.0 * 8.0, runs * 320.0, out);
+// a few doubles in memory; per variant: its configuration (a copy of the base, the axes'
+// values included) and vehicle in memory; the drivers themselves in memory.
+void check_study_size(const analysis::Config& cfg, double n_variants, double n_drivers,
+                      const std::string& out) {
+  double axis_values = 0.0;
+  for (const auto& a : cfg.sweep_axes) axis_values += static_cast<double>(a.values.size());
+  const double per_variant =
+      static_cast<double>(sizeof(analysis::study::Variant)) + axis_values * 8.0 + 1024.0;
+  const double runs = n_variants * n_drivers * static_cast<double>(cfg.replicates);
+  check_size("sweep: " + std::to_string(static_cast<unsigned long long>(n_variants)) +
+                 " variants x " + std::to_string(static_cast<long long>(n_drivers)) +
+                 " drivers x " + std::to_string(cfg.replicates) + " replicates",
+             runs * 64.0 + n_variants * per_variant + n_drivers * 7.0 * 8.0, runs * 320.0, out);
 }
 
-// The study, checked before any work: the configuration and its variants, then (before the
-// drivers are drawn) the output paths and the size from population.n, then the drivers, the
-// size with them and the time step.
+void check_study_size(const analysis::study::Study& s, double n_drivers, const std::string& out) {
+  check_study_size(s.config, static_cast<double>(s.variants.size()), n_drivers, out);
+}
+
+// The study, checked before any work: the configuration, the output paths and the size from the
+// variant count and population.n (before the variants are expanded), the variants, the drivers,
+// the size with them and the time step.
 analysis::study::Study resolve(const SweepCliOptions& o, bool distributed) {
   analysis::study::ResolveOptions ro;
-  ro.before_drivers = [&](const analysis::study::Study& s) {
+  ro.before_variants = [&](const analysis::study::Study& s) {
     // Inputs are never outputs; an existing OUT or OUT.part is the sweep's own rule (--force,
-    // --resume), checked here before the drivers are sampled and again by run_sweep.
+    // --resume), checked here before anything is allocated and again by run_sweep.
     check_output_path("--out", o.out, {o.config_toml, s.population_file});
     if (!o.force && !distributed)
       analysis::check_output(
           o.out, o.resume ? analysis::StartMode::resume : analysis::StartMode::fresh, false);
     for (const auto& w : analysis::config_warnings(s.config))
       std::fprintf(stderr, "%s\n", w.c_str());
-    if (s.config.population.source == "fit")
-      check_study_size(s, static_cast<double>(s.config.population.n), o.out);
+    const double drivers =
+        s.config.population.source == "fit" ? static_cast<double>(s.config.population.n) : 1.0;
+    check_study_size(s.config, static_cast<double>(analysis::study::variant_count(s.config)),
+                     drivers, o.out);
   };
   ro.with_drivers = [&](const analysis::study::Study& s) {
     check_study_size(s, static_cast<double>(s.drivers.size()), o.out);
@@ -202,6 +227,24 @@ analysis::SweepReport run_ranked(const analysis::study::Study& s, const std::str
     std::fprintf(stderr, "drivepop: rank %d: %s\n", comm->rank(), e.what());
     std::fflush(stderr);
     analysis::mpi_abort(1);
+  }
+}
+
+// run_ranked, a stop before any block ran reported: while a new .part was laid out (the stage
+// names its .part.new, removed) no .part is left; while a resumed one was verified it is left
+// as it was.
+analysis::SweepReport run_stoppable(const analysis::study::Study& s, const std::string& out,
+                                    const analysis::SweepOptions& so,
+                                    std::unique_ptr<analysis::MpiSession>& mpi) {
+  try {
+    return run_ranked(s, out, so, mpi);
+  } catch (const analysis::h5::Cancelled& e) {
+    std::fprintf(stderr, "drivepop: interrupted while %s: %s\n", e.what(),
+                 std::string_view(e.what()).find(".part.new") == std::string_view::npos
+                     ? ("'" + out + ".part' left as it was (--resume continues it)").c_str()
+                     : "no run was written and no .part is left");
+    mpi.reset();
+    std::exit(g_interrupted.load() == SIGTERM ? 143 : 130);
   }
 }
 
@@ -265,6 +308,7 @@ void run_sweep_command(SweepCliOptions& o, const CLI::App* sub) {
   so.command = command_line(sub);
   so.block_drivers = o.block_drivers;
   so.cancelled = [] { return g_interrupted.load() != 0; };
+  so.interrupted = so.cancelled;
   so.resume = o.resume;
   so.force = o.force;
   double stability_s = -1.0;  // stays < 0 without /stability
@@ -283,7 +327,8 @@ void run_sweep_command(SweepCliOptions& o, const CLI::App* sub) {
                    o.resume ? ", resuming" : "");
     };
   if (!o.quiet) so.progress = [&](std::size_t done, std::size_t) { progress.update(done); };
-  const analysis::SweepReport rep = run_ranked(s, o.out, so, mpi);
+  g_stop_at_once.store(false);
+  const analysis::SweepReport rep = run_stoppable(s, o.out, so, mpi);
   if (!o.quiet) progress.finish(rep.runs_done);
   mpi.reset();  // MPI_Finalize before any exit
   if (lead) report_outcome(rep, o.out, stability_s);
