@@ -53,8 +53,11 @@ def preprocess_command(entry):
 
 
 def key_of(entry, salt: bytes, repo: Path) -> str:
-    pre = subprocess.run(preprocess_command(entry), cwd=entry["directory"], check=True,
-                         capture_output=True).stdout
+    """The unit's cache key, or "" when it cannot be preprocessed (then it is just checked)."""
+    run = subprocess.run(preprocess_command(entry), cwd=entry["directory"], capture_output=True)
+    if run.returncode != 0:
+        return ""
+    pre = run.stdout
     # The clone's own path (in __FILE__ and the like) does not change what clang-tidy finds.
     pre = pre.replace(str(repo).encode(), b"@REPO@")
     h = hashlib.sha256(salt)
@@ -85,13 +88,13 @@ def main() -> int:
         if entry is None:
             return src, False, f"{src}: not in {build}/compile_commands.json\n", False
         key = key_of(entry, salt, repo) if cache else ""
-        if cache and (cache / key).exists():
+        if key and (cache / key).exists():
             return src, True, "", True
         r = subprocess.run([TIDY, "-p", str(build), "--quiet",
                             "--extra-arg=-Wno-unknown-warning-option", str(src)],
                            capture_output=True, text=True)
         ok = r.returncode == 0
-        if ok and cache:
+        if ok and key:
             (cache / key).touch()
         return src, ok, r.stdout + (r.stderr if not ok else ""), False
 
