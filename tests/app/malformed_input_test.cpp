@@ -896,11 +896,11 @@ std::vector<Case> all_cases() {
 
 }  // namespace
 
-TEST(MalformedInput, AtLeastSixtyDistinctCases) {
+TEST(MalformedInput, AtLeastOneHundredTwentyDistinctCases) {
   const auto cases = all_cases();
   std::set<std::string> names;
   for (const auto& c : cases) EXPECT_TRUE(names.insert(c.name).second) << "duplicate " << c.name;
-  EXPECT_GE(names.size(), 60u);
+  EXPECT_GE(names.size(), 120u);  // 175 now
 }
 
 TEST(MalformedInput, EachIsRefusedByNameWithItsStatusAndNoOutput) {
