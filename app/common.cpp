@@ -79,9 +79,12 @@ void check_output_path(const std::string& option, const std::string& path,
   if (path.empty()) refuse(option, path, "a file name is required");
   const fs::path p(path);
   const fs::path dir = p.parent_path().empty() ? fs::path(".") : p.parent_path();
-  if (!fs::is_directory(dir))
+  // The non-throwing forms: a path under a directory that cannot be searched is refused like
+  // a missing one, not reported as an I/O failure.
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec))
     refuse(option, path, "directory '" + dir.string() + "' does not exist");
-  if (fs::is_directory(p)) refuse(option, path, "is a directory");
+  if (fs::is_directory(p, ec)) refuse(option, path, "is a directory");
   if (::access(dir.c_str(), W_OK | X_OK) != 0)
     refuse(option, path, "directory '" + dir.string() + "' is not writable");
   if (const std::string why = not_creatable(dir); !why.empty())
@@ -95,7 +98,7 @@ void check_output_path(const std::string& option, const std::string& path,
   for (const auto& in : inputs)
     if (!in.empty() && same_file(p, in))
       refuse(option, path, "is the input file '" + in + "' (an output never overwrites an input)");
-  if (!replace && fs::exists(p))
+  if (!replace && fs::exists(p, ec))
     refuse(option, path, "the file exists (pass " + replace_flag + " to replace it)");
 }
 

@@ -3,12 +3,12 @@
 
 The same model as the engine (engine/src/closed_loop.cpp): thesis (Carson 1975) vehicle at its
 calibrated defaults, driver lag, make-work band-pass, reference drift, the default band-pass
-noise gust at the steering (0.339 deg^2 at 1 rad/s, docs/calibration.md section 5; with
---former-default the first-order gust 2.59 deg^2 at 30 rad/s and gain_scale 9.0e-4 of the
-default until 21 Dec 2026), steering low-pass; exact zero-order-hold discretisation (scipy.linalg.expm) and the exact
-discrete noise covariance (Van Loan); eq. 5's gates; every measure of RunMeasures (mean squares,
-SDLP, max |y|, lane exceedance, steering reversals, divergence), not the measures added on
-15 Dec (TLC, filtered SRR, lane departures). Table 4 drivers, cycled.
+noise gust at the steering (0.339 deg^2 at 1 rad/s, docs/science/calibration.md section 5; with
+--former-default the former default's first-order gust 2.59 deg^2 at 30 rad/s and gain_scale
+9.0e-4), steering low-pass; exact zero-order-hold discretisation (scipy.linalg.expm) and the
+exact discrete noise covariance (Van Loan); eq. 5's gates; every measure of RunMeasures (mean
+squares, SDLP, max |y|, lane exceedance, steering reversals, divergence), but not the field's
+later measures (TLC, filtered SRR, lane departures). Table 4 drivers, cycled.
 It prints driver-steps per second; bench/compare_numpy.sh runs it next to `drivepop bench`.
 """
 import argparse

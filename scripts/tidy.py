@@ -23,7 +23,7 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 TIDY = "clang-tidy-14"
-ROOTS = ("engine/src", "population/src", "analysis/src", "app")
+ROOTS = ("engine/src", "support/src", "population/src", "analysis/src", "app")
 
 
 def sources(repo: Path):

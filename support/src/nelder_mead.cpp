@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <stdexcept>
 #include <string>
@@ -17,9 +18,11 @@ struct State {
   std::vector<double> fs;              // their values
   std::size_t evaluations = 0;
 
+  // A NaN objective ranks last (as +inf): the vertices' sort needs a strict weak order.
   double eval(const std::vector<double>& x) {
     ++evaluations;
-    return f(x);
+    const double v = f(x);
+    return std::isnan(v) ? std::numeric_limits<double>::infinity() : v;
   }
 };
 

@@ -6,6 +6,7 @@
 # Usage: cmake -DROOT=<source dir> -P check_parallel_loops.cmake
 file(GLOB_RECURSE sources RELATIVE ${ROOT}
   ${ROOT}/engine/*.hpp ${ROOT}/engine/*.cpp ${ROOT}/engine/*.inc
+  ${ROOT}/support/*.hpp ${ROOT}/support/*.cpp
   ${ROOT}/population/*.hpp ${ROOT}/population/*.cpp
   ${ROOT}/analysis/*.hpp ${ROOT}/analysis/*.cpp
   ${ROOT}/app/*.hpp ${ROOT}/app/*.cpp)

@@ -190,8 +190,8 @@ std::vector<std::string> config_warnings(const Config& c) {
     for (const char* key : {"gust.corner_rad_per_s", "gust.ms_deg2"})
       if (c.origin.count(key)) {
         out.push_back(origin_of(c, key) + ": warning: " + key +
-                      " is set without gust.spectrum, whose default is \"band_pass\" since 21 "
-                      "Dec 2026 (it was \"first_order\"); set gust.spectrum to say which");
+                      " is set without gust.spectrum, whose default is now \"band_pass\" (it "
+                      "was \"first_order\"; CHANGELOG.md); set gust.spectrum to say which");
         break;
       }
   return out;

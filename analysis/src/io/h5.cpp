@@ -463,6 +463,7 @@ std::vector<unsigned char> Dataset::read_slab_le_bytes(const std::vector<hsize_t
   DatatypeHandle le(call("H5Tcopy", where(), H5Tcopy, file_type.get()));
   call("H5Tset_order", where(), H5Tset_order, le.get(), H5T_ORDER_LE);
   const std::size_t size = H5Tget_size(le.get());
+  if (size == 0) throw std::runtime_error("h5: H5Tget_size failed on " + where());
   DataspaceHandle file_space = select_slab(*this, offset, count);
   std::vector<unsigned char> out(element_count(count) * size);
   if (out.empty()) return out;
