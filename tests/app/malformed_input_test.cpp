@@ -869,6 +869,22 @@ std::vector<Case> integrity_path_option_cases() {
   };
 }
 
+// AddressSanitizer reserves terabytes of shadow address space as the binary starts, so under an
+// address-space limit the sanitized binary (this build's) dies before main(): there the cases
+// run without the limit (the pre-flight refuses before allocating either way, and a huge
+// allocation that got through would end in ASan's own loud refusal, failing the case).
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kAddressSanitizer = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+constexpr bool kAddressSanitizer = true;
+#else
+constexpr bool kAddressSanitizer = false;
+#endif
+#else
+constexpr bool kAddressSanitizer = false;
+#endif
+
 // drivepop with args under an address-space limit of mib MiB (the shell's ulimit -v, then
 // exec: a signal that kills the binary still reaches the status).
 Result run_limited(const std::string& args, long mib) {
@@ -916,8 +932,9 @@ TEST(MalformedInput, EachIsRefusedByNameWithItsStatusAndNoOutput) {
       fs::create_directories((d / name).parent_path());
       std::ofstream(d / name, std::ios::binary) << text;
     }
-    const Result r = c.memory_limit_mib > 0 ? run_limited(expand(c.args, d), c.memory_limit_mib)
-                                            : run(expand(c.args, d));
+    const Result r = c.memory_limit_mib > 0 && !kAddressSanitizer
+                         ? run_limited(expand(c.args, d), c.memory_limit_mib)
+                         : run(expand(c.args, d));
     EXPECT_FALSE(r.signalled) << r.out;
     EXPECT_EQ(r.status, c.status) << r.out;
     EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
