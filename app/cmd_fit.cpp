@@ -20,6 +20,7 @@ namespace {
 
 std::vector<std::string> family_names() {
   std::vector<std::string> out;
+  out.reserve(population::kAllFamilies.size());
   for (auto f : population::kAllFamilies) out.emplace_back(population::family_name(f));
   return out;
 }

@@ -90,6 +90,7 @@ StudyPairs adapted_pairs(const Config& cfg, std::vector<engine::Vehicle> vehicle
 StudyPairs study_pairs(const Config& cfg, const std::vector<Config>& variant_configs,
                        const std::vector<engine::Driver>& drivers) {
   std::vector<engine::Vehicle> vehicles;
+  vehicles.reserve(variant_configs.size());
   for (const Config& c : variant_configs) vehicles.push_back(make_vehicle(c.vehicle));
   return adapted_pairs(cfg, std::move(vehicles), drivers);
 }

@@ -108,9 +108,9 @@ Variant make_variant(const Config& base, std::size_t i) {
                                 "): " + e.what());
   }
   engine::Vehicle vehicle = make_vehicle(config.vehicle);
-  engine::Environment environment = config.environment;
+  const engine::Environment environment = config.environment;
   return Variant{std::move(values), std::move(label), std::move(config), std::move(vehicle),
-                 std::move(environment)};
+                 environment};
 }
 
 }  // namespace
