@@ -14,20 +14,92 @@
 
 namespace drivepop::app {
 
+namespace {
+
+struct BenchOptions {
+  int runs = 400;
+  double duration_s = 310.0;
+  int threads = 0;
+  std::string kernel = "batched";
+  std::string path = "auto";
+  std::string precision = engine::to_string(analysis::study_simulation_defaults().precision);
+};
+
+// The runs' options: the chosen precision, 10 s of the duration as warm-up.
+engine::SimulationOptions bench_simulation(const BenchOptions& o) {
+  engine::SimulationOptions so;
+  so.precision = engine::parse_precision(o.precision);
+  if (o.kernel == "scalar" && so.precision != engine::Precision::kDouble)
+    throw std::invalid_argument("--precision = \"" + o.precision +
+                                "\" violates: the scalar kernel runs double state only");
+  so.warmup_s = 10.0;
+  so.duration_s = o.duration_s - so.warmup_s;
+  if (so.duration_s <= 0) so.duration_s = o.duration_s, so.warmup_s = 0.0;
+  return so;
+}
+
+// All (driver, replicate) runs in one batch, as the sweep hands them to its kernel: Table 4's
+// drivers cycled, after the size pre-flight.
+struct BenchBatch {
+  std::vector<engine::Driver> drivers;
+  std::vector<engine::RunKey> keys;
+};
+
+BenchBatch bench_batch(std::size_t runs) {
+  check_size("--runs = " + std::to_string(runs),
+             static_cast<double>(runs) *
+                 static_cast<double>(sizeof(engine::Driver) + sizeof(engine::RunKey) +
+                                     sizeof(engine::RunMeasures)),
+             0.0, "");
+  const auto drivers = population::carson1975_phase2_drivers();
+  BenchBatch b{std::vector<engine::Driver>(runs), std::vector<engine::RunKey>(runs)};
+  for (std::size_t j = 0; j < runs; ++j) {
+    b.drivers[j] = drivers[j % drivers.size()];
+    b.keys[j] = engine::RunKey{1, 0, j % drivers.size(), j / drivers.size()};
+  }
+  return b;
+}
+
+void run_bench(BenchOptions& o, bool precision_given) {
+  if (o.kernel == "scalar" && !precision_given) o.precision = "double";
+  const auto gc = thread_limit(o.threads);
+  const engine::SimulationOptions so = bench_simulation(o);
+  const std::size_t runs = static_cast<std::size_t>(o.runs);
+  const BenchBatch batch = bench_batch(runs);
+  const engine::ScalarKernel scalar;
+  const engine::BatchedKernel batched(o.path == "avx2"      ? engine::KernelPath::kAvx2
+                                      : o.path == "generic" ? engine::KernelPath::kGeneric
+                                                            : engine::KernelPath::kAuto);
+  const engine::Kernel& kernel =
+      o.kernel == "scalar" ? static_cast<const engine::Kernel&>(scalar) : batched;
+  const engine::Vehicle vehicle = engine::thesis_vehicle();
+  const engine::Environment env;
+  std::vector<engine::RunMeasures> out(runs);
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::clock_t c0 = std::clock();  // process CPU time, all threads
+  kernel.run({vehicle, env, so, batch.drivers, batch.keys}, out);
+  const double cpu = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
+  const std::int64_t steps = static_cast<std::int64_t>(runs) * engine::steps_per_run(so);
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  // A diverged run stops early: its steps were not all taken, so the rate would be inflated.
+  std::size_t diverged = 0;
+  for (const auto& m : out) diverged += m.diverged ? 1 : 0;
+  std::printf(
+      "drivepop bench: %lld driver-steps in %.3f s = %.3e driver-steps/s (cpu %.3f s; %s "
+      "kernel, %s, %s threads; %zu of %zu runs diverged%s)\n",
+      static_cast<long long>(steps), s, static_cast<double>(steps) / s, cpu, kernel.name(),
+      o.precision.c_str(), o.threads > 0 ? std::to_string(o.threads).c_str() : "all", diverged,
+      runs, diverged ? ": the rate is overstated" : "");
+}
+
+}  // namespace
+
 void add_bench(CLI::App& root) {
   auto* sub = root.add_subcommand(
       "bench",
       "Throughput of the closed-loop engine in driver-steps/s (Table 4 drivers, "
       "thesis vehicle, noise gust)");
-  struct Opts {
-    int runs = 400;
-    double duration_s = 310.0;
-    int threads = 0;
-    std::string kernel = "batched";
-    std::string path = "auto";
-    std::string precision = engine::to_string(analysis::study_simulation_defaults().precision);
-  };
-  auto o = std::make_shared<Opts>();
+  auto o = std::make_shared<BenchOptions>();
   sub->add_option("--runs", o->runs, "Runs (drivers x replicates)")->check(positive());
   sub->add_option("--duration", o->duration_s, "Simulated seconds per run (10 s of it warm-up)")
       ->check(positive());
@@ -45,56 +117,7 @@ void add_bench(CLI::App& root) {
                       "is double only and runs double unless told otherwise)")
           ->check(CLI::IsMember({"double", "float"}))
           ->capture_default_str();
-  sub->callback([o, precision] {
-    if (o->kernel == "scalar" && precision->count() == 0) o->precision = "double";
-    const auto gc = thread_limit(o->threads);
-    const auto drivers = population::carson1975_phase2_drivers();
-    engine::SimulationOptions so;
-    so.precision = engine::parse_precision(o->precision);
-    if (o->kernel == "scalar" && so.precision != engine::Precision::kDouble)
-      throw std::invalid_argument("--precision = \"" + o->precision +
-                                  "\" violates: the scalar kernel runs double state only");
-    so.warmup_s = 10.0;
-    so.duration_s = o->duration_s - so.warmup_s;
-    if (so.duration_s <= 0) so.duration_s = o->duration_s, so.warmup_s = 0.0;
-    // All (driver, replicate) runs in one batch, as the sweep hands them to its kernel.
-    const std::size_t runs = static_cast<std::size_t>(o->runs);
-    check_size("--runs = " + std::to_string(runs),
-               static_cast<double>(runs) *
-                   static_cast<double>(sizeof(engine::Driver) + sizeof(engine::RunKey) +
-                                       sizeof(engine::RunMeasures)),
-               0.0, "");
-    std::vector<engine::Driver> run_drivers(runs);
-    std::vector<engine::RunKey> keys(runs);
-    for (std::size_t j = 0; j < runs; ++j) {
-      run_drivers[j] = drivers[j % drivers.size()];
-      keys[j] = engine::RunKey{1, 0, j % drivers.size(), j / drivers.size()};
-    }
-    const engine::ScalarKernel scalar;
-    const engine::BatchedKernel batched(o->path == "avx2"      ? engine::KernelPath::kAvx2
-                                        : o->path == "generic" ? engine::KernelPath::kGeneric
-                                                               : engine::KernelPath::kAuto);
-    const engine::Kernel& kernel =
-        o->kernel == "scalar" ? static_cast<const engine::Kernel&>(scalar) : batched;
-    const engine::Vehicle vehicle = engine::thesis_vehicle();
-    const engine::Environment env;
-    std::vector<engine::RunMeasures> out(runs);
-    const auto t0 = std::chrono::steady_clock::now();
-    const std::clock_t c0 = std::clock();  // process CPU time, all threads
-    kernel.run({vehicle, env, so, run_drivers, keys}, out);
-    const double cpu = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
-    const std::int64_t steps = static_cast<std::int64_t>(runs) * engine::steps_per_run(so);
-    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    // A diverged run stops early: its steps were not all taken, so the rate would be inflated.
-    std::size_t diverged = 0;
-    for (const auto& m : out) diverged += m.diverged ? 1 : 0;
-    std::printf(
-        "drivepop bench: %lld driver-steps in %.3f s = %.3e driver-steps/s (cpu %.3f s; %s "
-        "kernel, %s, %s threads; %zu of %zu runs diverged%s)\n",
-        static_cast<long long>(steps), s, static_cast<double>(steps) / s, cpu, kernel.name(),
-        o->precision.c_str(), o->threads > 0 ? std::to_string(o->threads).c_str() : "all", diverged,
-        runs, diverged ? ": the rate is overstated" : "");
-  });
+  sub->callback([o, precision] { run_bench(*o, precision->count() > 0); });
 }
 
 }  // namespace drivepop::app

@@ -294,17 +294,7 @@ ClosedLoop::ClosedLoop(const Vehicle& vehicle, const Driver& driver, const Envir
   const double wd = env.drift.corner_rad_per_s;
   const double ms_gust = env.gust.kind == GustKind::kNoise ? env.gust.ms : 0.0;
 
-  c_lat_ = Eigen::RowVectorXd::Zero(n_);
-  c_lat_.head(nv_) = vehicle.c_lat();
-  c_yaw_ = Eigen::RowVectorXd::Zero(n_);
-  c_yaw_.head(nv_) = vehicle.c_yaw();
-  c_err_ = c_lat_;
-  c_err_(iym) -= 1.0;
-  c_dh_ = Eigen::RowVectorXd::Zero(n_);
-  c_dh_(imw + 1) = beta;
-  c_dl_ = Eigen::RowVectorXd::Unit(n_, idl);
-  c_steer_ = c_dl_ + c_dh_;
-  c_lp_ = Eigen::RowVectorXd::Unit(n_, ilp);
+  set_output_rows(vehicle, beta);
 
   A_ = Eigen::MatrixXd::Zero(n_, n_);
   Bu_ = Eigen::MatrixXd::Zero(n_, 2);
@@ -342,19 +332,41 @@ ClosedLoop::ClosedLoop(const Vehicle& vehicle, const Driver& driver, const Envir
   Bd_ = dz.Bd;
   Qd_full_ = van_loan_covariance(A_, Q_, opt.dt_s);
 
-  // Per-source unit densities (mean square 1) and their truncated factors.
   ms_gust_ = ms_gust;
+  factor_noise(gf.input, gf.density, gf.initial, beta, wd);
+}
+
+void ClosedLoop::set_output_rows(const Vehicle& vehicle, double beta) {
+  const Eigen::Index idl = i_delta_l(), imw = i_make_work(), iym = i_y_m(), ilp = i_low_pass();
+  c_lat_ = Eigen::RowVectorXd::Zero(n_);
+  c_lat_.head(nv_) = vehicle.c_lat();
+  c_yaw_ = Eigen::RowVectorXd::Zero(n_);
+  c_yaw_.head(nv_) = vehicle.c_yaw();
+  c_err_ = c_lat_;
+  c_err_(iym) -= 1.0;
+  c_dh_ = Eigen::RowVectorXd::Zero(n_);
+  c_dh_(imw + 1) = beta;
+  c_dl_ = Eigen::RowVectorXd::Unit(n_, idl);
+  c_steer_ = c_dl_ + c_dh_;
+  c_lp_ = Eigen::RowVectorXd::Unit(n_, ilp);
+}
+
+void ClosedLoop::factor_noise(Eigen::Index gust_input, double gust_density,
+                              const Eigen::MatrixXd& gust_initial, double beta, double wd) {
+  const Eigen::Index imw = i_make_work(), iym = i_y_m();
+  const double dt = opt_.dt_s;
+  // Per-source unit densities (mean square 1) and their truncated factors.
   auto unit = [&](Eigen::Index i, double density, Eigen::Index keep) {
     Eigen::MatrixXd Qu = Eigen::MatrixXd::Zero(n_, n_);
     Qu(i, i) = density;
-    return dominant_factor(van_loan_covariance(A_, Qu, opt.dt_s), keep);
+    return dominant_factor(van_loan_covariance(A_, Qu, dt), keep);
   };
   unit_.make_work = unit(imw + 1, 2.0 / beta, 2);
   unit_.drift = unit(iym, 2.0 * wd, 1);
-  unit_.gust = unit(gf.input, gf.density, 2);
-  unit_.initial_gust = gf.initial;
-  const double s_dh = std::sqrt(driver.ms_delta_h), s_ym = std::sqrt(driver.ms_y_m),
-               s_g = std::sqrt(ms_gust);
+  unit_.gust = unit(gust_input, gust_density, 2);
+  unit_.initial_gust = gust_initial;
+  const double s_dh = std::sqrt(driver_.ms_delta_h), s_ym = std::sqrt(driver_.ms_y_m),
+               s_g = std::sqrt(ms_gust_);
   L_.resize(n_, kNoiseNormals);
   L_ << s_dh * unit_.make_work, s_ym * unit_.drift, s_g * unit_.gust;
   Qd_ = L_ * L_.transpose();
@@ -367,10 +379,10 @@ ClosedLoop::ClosedLoop(const Vehicle& vehicle, const Driver& driver, const Envir
   Qmw(1, 1) = 2.0 / beta;
   const Eigen::MatrixXd Pmw = lyapunov_continuous(Amw, Qmw);
   unit_.initial_make_work = Eigen::LLT<Eigen::Matrix2d>(Eigen::Matrix2d(Pmw)).matrixL();
-  L0_ = Eigen::MatrixXd::Zero(n_, 3 + gf.initial.cols());
+  L0_ = Eigen::MatrixXd::Zero(n_, 3 + gust_initial.cols());
   L0_.block(imw, 0, 2, 2) = s_dh * unit_.initial_make_work;
   L0_(iym, 2) = s_ym;
-  L0_.rightCols(gf.initial.cols()) = s_g * gf.initial;
+  L0_.rightCols(gust_initial.cols()) = s_g * gust_initial;
 }
 
 double ClosedLoop::deterministic_gust(double t) const {

@@ -186,6 +186,13 @@ class ClosedLoop {
   StationaryMoments moments_from_covariance(const Eigen::MatrixXd& P) const;
 
  private:
+  // The constructor's steps: the output rows (make-work's beta), then, after the continuous
+  // matrices, the per-source noise factors and the initial state's factor (the gust filter's
+  // input index, unit density and initial factor; make-work's beta, the drift's corner).
+  void set_output_rows(const Vehicle& vehicle, double beta);
+  void factor_noise(Eigen::Index gust_input, double gust_density,
+                    const Eigen::MatrixXd& gust_initial, double beta, double wd);
+
   Driver driver_;
   Environment env_;
   SimulationOptions opt_;

@@ -26,8 +26,9 @@
 //
 // Fixed storage (create_fixed_dataset(), for files that are checkpointed while written, see
 // docs/guide/distributed.md "Crash consistency"): contiguous, unfiltered, allocated and filled at
-// creation (the fill written slab by slab, so that a stop can be honoured), no object times; a later write_slab() of such a dataset writes raw bytes at a
-// fixed file address and changes no HDF5 metadata.
+// creation (the fill written slab by slab, so that a stop can be honoured), no object times; a
+// later write_slab() of such a dataset writes raw bytes at a fixed file address and changes no HDF5
+// metadata.
 //
 // Test-only hooks, inert unless their environment variable is set (tests/app/torture_test.cpp):
 // DRIVEPOP_TEST_IO_DELAY_US=n sleeps n microseconds after every dataset write (whole or slab),
