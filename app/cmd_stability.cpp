@@ -58,22 +58,22 @@ void check_study_size(const analysis::Config& cfg, const std::string& out) {
 analysis::stability::BoundaryOptions boundary_options(const StabilityCliOptions& o,
                                                       const analysis::Config& cfg) {
   analysis::stability::BoundaryOptions b;
-  b.parameter = o.boundary;
   b.seed = cfg.seed;
   b.bootstrap = o.bootstrap;
   if (!o.boundary_range.empty()) {
     if (o.boundary_range.size() != 2)
       throw std::invalid_argument("--boundary-range: give two values LOW,HIGH");
+    b.parameter = analysis::stability::boundary_parameter(cfg, o.boundary);
     b.low = o.boundary_range[0];
     b.high = o.boundary_range[1];
   } else {
     // Default: a decade either side of the configured value (must be > 0 then).
-    double x = 0.0;
     try {
-      x = analysis::get_numeric(cfg, o.boundary);
+      b.parameter = analysis::resolve_param(o.boundary);
     } catch (const std::invalid_argument& e) {
       throw std::invalid_argument("--boundary = \"" + o.boundary + "\" violates: " + e.what());
     }
+    const double x = b.parameter.get(cfg);
     if (!(x > 0))
       throw std::invalid_argument("--boundary-range: needed, " + o.boundary + " = " +
                                   std::to_string(x) + " is not > 0");
@@ -111,8 +111,8 @@ void print_summary(const analysis::stability::StabilityMap& map,
   }
   if (!b) return;
   std::printf("Stability boundary along %s (%s), 95 %% bootstrap intervals over drivers%s:\n",
-              b->options.parameter.c_str(),
-              std::string(analysis::numeric_key_units(b->options.parameter)).c_str(),
+              std::string(b->options.parameter.key()).c_str(),
+              std::string(b->options.parameter.units()).c_str(),
               b->populations > 0 ? ", then over the refitted populations and their drivers" : "");
   for (std::size_t v = 0; v < b->variants; ++v) {
     std::printf("%-*s", width, variants[v].label.c_str());

@@ -2,6 +2,7 @@
 // [[sweep.axis]] and [[sensitivity.input]] tables), each key's origin recorded, then validated.
 #include <cstdint>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -96,9 +97,10 @@ class Parser {
     for (const auto& [k, v] : t) {
       const std::string key = "sweep.axis." + std::string(k.str());
       if (k == "parameter") {
-        a.parameter = r_.string(v, key);
-        if (!find_numeric(a.parameter))
-          r_.fail(v, key + " = \"" + a.parameter + "\" violates: not a numeric configuration key");
+        const std::string name = r_.string(v, key);
+        const std::optional<Param> p = find_param(name);
+        if (!p) r_.fail(v, key + " = \"" + name + "\" violates: not a numeric configuration key");
+        a.parameter = *p;
       } else if (k == "values") {
         auto arr = v.as_array();
         if (!arr || arr->empty())
@@ -113,11 +115,11 @@ class Parser {
         r_.fail(v, "unknown key '" + key + "'");
       }
     }
-    if (a.parameter.empty()) r_.fail(t, "sweep.axis violates: each axis needs 'parameter'");
-    axis_origins.emplace_back(a.parameter, r_.loc(t));
+    if (!a.parameter) r_.fail(t, "sweep.axis violates: each axis needs 'parameter'");
+    const std::string name(a.parameter.key());
+    axis_origins.emplace_back(name, r_.loc(t));
     if (have_values == have_range)
-      r_.fail(
-          t, "sweep.axis '" + a.parameter + "' violates: give either 'values' or start/stop/count");
+      r_.fail(t, "sweep.axis '" + name + "' violates: give either 'values' or start/stop/count");
     if (have_range) {
       if (count < 1) r_.fail(t, "sweep.axis.count violates count >= 1");
       // Bounded before the values are made: a huge count must be refused, not allocated (a
@@ -137,12 +139,12 @@ class Parser {
     for (const auto& [k, v] : t) {
       const std::string key = "sensitivity.input." + std::string(k.str());
       if (k == "parameter") {
-        in.parameter = r_.string(v, key);
-        const bool physical =
-            in.parameter.rfind("vehicle.", 0) == 0 || in.parameter.rfind("gust.", 0) == 0;
-        if (!find_numeric(in.parameter) || !physical)
-          r_.fail(v, key + " = \"" + in.parameter +
+        const std::string name = r_.string(v, key);
+        const std::optional<Param> p = find_param(name);
+        if (!p || (p->section() != "vehicle" && p->section() != "gust"))
+          r_.fail(v, key + " = \"" + name +
                          "\" violates: a numeric vehicle.* or gust.* configuration key");
+        in.parameter = *p;
       } else if (k == "low") {
         in.low = r_.finite_number(v, key), have_low = true;
       } else if (k == "high") {
@@ -151,17 +153,16 @@ class Parser {
         r_.fail(v, "unknown key '" + key + "'");
       }
     }
-    if (in.parameter.empty())
-      r_.fail(t, "sensitivity.input violates: each input needs 'parameter'");
+    if (!in.parameter) r_.fail(t, "sensitivity.input violates: each input needs 'parameter'");
+    const std::string name(in.parameter.key());
     if (!have_low || !have_high)
-      r_.fail(t, "sensitivity.input '" + in.parameter + "' violates: needs 'low' and 'high'");
+      r_.fail(t, "sensitivity.input '" + name + "' violates: needs 'low' and 'high'");
     if (!(in.low < in.high))
-      r_.fail(t, "sensitivity.input '" + in.parameter + "' low = " + toml_number(in.low) +
+      r_.fail(t, "sensitivity.input '" + name + "' low = " + toml_number(in.low) +
                      ", high = " + toml_number(in.high) + " violates low < high");
     for (const auto& other : c.sensitivity.inputs)
       if (other.parameter == in.parameter)
-        r_.fail(t,
-                "sensitivity.input '" + in.parameter + "' violates: each parameter at most once");
+        r_.fail(t, "sensitivity.input '" + name + "' violates: each parameter at most once");
     in.origin = r_.loc(t);
     return in;
   }

@@ -246,22 +246,59 @@ std::vector<std::string> numeric_keys() {
   return out;
 }
 
-void set_numeric(Config& c, std::string_view key, double value) {
-  const NumericKey* k = find_numeric(key);
-  if (!k) throw std::invalid_argument("unknown numeric key '" + std::string(key) + "'");
-  k->ref(c) = value;
+namespace {
+const NumericKey& entry(std::size_t index) {
+  if (index >= registry().size()) throw std::logic_error("a parameter handle with no key");
+  return registry()[index];
+}
+}  // namespace
+
+std::size_t Param::index() const {
+  (void)entry(index_);
+  return index_;
+}
+std::string_view Param::key() const {
+  return entry(index_).key;
+}
+std::string_view Param::units() const {
+  return entry(index_).units;
+}
+std::string_view Param::section() const {
+  const std::string_view k = key();
+  return k.substr(0, k.find('.'));
+}
+std::string_view Param::name() const {
+  const std::string_view k = key();
+  return k.substr(k.find('.') + 1);
+}
+double Param::get(const Config& c) const {
+  return entry(index_).ref(const_cast<Config&>(c));
+}
+void Param::set(Config& c, double value) const {
+  entry(index_).ref(c) = value;
 }
 
-double get_numeric(const Config& c, std::string_view key) {
+std::optional<Param> find_param(std::string_view key) {
   const NumericKey* k = find_numeric(key);
-  if (!k) throw std::invalid_argument("unknown numeric key '" + std::string(key) + "'");
-  return k->ref(const_cast<Config&>(c));
+  if (!k) return std::nullopt;
+  return Param(static_cast<std::size_t>(k - registry().data()));
+}
+
+Param resolve_param(std::string_view key) {
+  const std::optional<Param> p = find_param(key);
+  if (!p) throw std::invalid_argument("unknown numeric key '" + std::string(key) + "'");
+  return *p;
+}
+
+std::vector<Param> params() {
+  std::vector<Param> out;
+  out.reserve(registry().size());
+  for (std::size_t i = 0; i < registry().size(); ++i) out.push_back(Param(i));
+  return out;
 }
 
 std::string_view numeric_key_units(std::string_view key) {
-  const NumericKey* k = find_numeric(key);
-  if (!k) throw std::invalid_argument("unknown numeric key '" + std::string(key) + "'");
-  return k->units;
+  return resolve_param(key).units();
 }
 
 std::vector<std::string> vehicle_keys(VehicleModel m) {
@@ -286,6 +323,12 @@ std::vector<std::string> vehicle_keys(VehicleModel m) {
       return {"vehicle.k_ft_per_s2_per_deg", "vehicle.k1"};
   }
   return {};
+}
+
+std::vector<Param> vehicle_params(VehicleModel m) {
+  std::vector<Param> out;
+  for (const auto& key : vehicle_keys(m)) out.push_back(resolve_param(key));
+  return out;
 }
 
 }  // namespace drivepop::analysis

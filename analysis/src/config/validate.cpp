@@ -28,32 +28,33 @@ void validate_values(const Config& c) {
   if (c.sweep_combine == "zip")
     for (const auto& a : c.sweep_axes)
       if (a.values.size() != c.sweep_axes.front().values.size())
-        throw std::invalid_argument(
-            "sweep.axis '" + a.parameter + "' violates: zipped axes need equal lengths (" +
-            std::to_string(a.values.size()) + " values, the first axis has " +
-            std::to_string(c.sweep_axes.front().values.size()) + ")");
+        throw std::invalid_argument("sweep.axis '" + std::string(a.parameter.key()) +
+                                    "' violates: zipped axes need equal lengths (" +
+                                    std::to_string(a.values.size()) +
+                                    " values, the first axis has " +
+                                    std::to_string(c.sweep_axes.front().values.size()) + ")");
 }
 
 // Each [[sensitivity.input]] acts in this configuration and both ends of its range are valid
 // values of the key.
 void validate_sensitivity(const Config& c) {
   for (const auto& in : c.sensitivity.inputs) {
-    if (!key_is_active(c, in.parameter))
-      throw std::invalid_argument(in.origin + ": sensitivity.input '" + in.parameter +
-                                  "' violates: " +
-                                  (in.parameter.rfind("vehicle.", 0) == 0
+    const std::string name(in.parameter.key());
+    if (!key_is_active(c, name))
+      throw std::invalid_argument(in.origin + ": sensitivity.input '" + name + "' violates: " +
+                                  (in.parameter.section() == "vehicle"
                                        ? "not a parameter of vehicle.model = \"" +
                                              std::string(to_string(c.vehicle.model)) + "\""
-                                       : inactive_rule(c, in.parameter)));
+                                       : inactive_rule(c, name)));
     for (const double v : {in.low, in.high}) {
       Config at = c;
-      set_numeric(at, in.parameter, v);
+      in.parameter.set(at, v);
       try {
         validate_values(at);
       } catch (const std::invalid_argument& e) {
-        throw std::invalid_argument(
-            in.origin + ": sensitivity.input '" + in.parameter + "' range [" + toml_number(in.low) +
-            ", " + toml_number(in.high) + "] violates: at " + toml_number(v) + ": " + e.what());
+        throw std::invalid_argument(in.origin + ": sensitivity.input '" + name + "' range [" +
+                                    toml_number(in.low) + ", " + toml_number(in.high) +
+                                    "] violates: at " + toml_number(v) + ": " + e.what());
       }
     }
   }
@@ -65,11 +66,11 @@ void validate_active(const Config& c) {
     const std::string& where = entry.second;
     if (key_is_active(c, key) || key.rfind("population.", 0) == 0) continue;
     const bool swept = std::any_of(c.sweep_axes.begin(), c.sweep_axes.end(),
-                                   [&](const SweepAxis& a) { return a.parameter == key; });
+                                   [&](const SweepAxis& a) { return a.parameter.key() == key; });
     if (swept) continue;  // the sweep's own check (validate_sweep) names the axis
     const std::string value = key == "gust.spectrum" || key == "gust.entry"
                                   ? find_setting(key)->write(c)
-                                  : toml_number(get_numeric(c, key));
+                                  : toml_number(resolve_param(key).get(c));
     throw std::invalid_argument(where + ": " + key + " = " + value +
                                 " violates: " + inactive_rule(c, key));
   }
@@ -77,9 +78,9 @@ void validate_active(const Config& c) {
   const std::string ms = engine::ms_key(g.entry);
   const bool ms_given = c.origin.count(ms) ||
                         std::any_of(c.sweep_axes.begin(), c.sweep_axes.end(),
-                                    [&](const SweepAxis& a) { return a.parameter == ms; }) ||
+                                    [&](const SweepAxis& a) { return a.parameter.key() == ms; }) ||
                         std::any_of(c.sensitivity.inputs.begin(), c.sensitivity.inputs.end(),
-                                    [&](const auto& in) { return in.parameter == ms; });
+                                    [&](const auto& in) { return in.parameter.key() == ms; });
   if (g.kind == engine::GustKind::kNoise && g.entry != engine::GustEntry::kSteering && !ms_given)
     throw std::invalid_argument(origin_of(c, "gust.entry") + ": gust.entry = \"" +
                                 engine::to_string(g.entry) + "\" violates: needs " +
@@ -120,7 +121,7 @@ void set_override_origin(Config& c, std::string_view key, std::string_view optio
 }
 
 void set_override(Config& c, std::string_view key, double value, std::string_view option) {
-  set_numeric(c, key, value);
+  resolve_param(key).set(c, value);
   set_override_origin(c, key, option);
 }
 

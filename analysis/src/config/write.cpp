@@ -72,13 +72,13 @@ std::string to_toml(const Config& c) {
     for (const auto& [k, v] : kv) os << k << " = " << v << "\n";
   }
   for (const auto& a : c.sweep_axes) {
-    os << "\n[[sweep.axis]]\nparameter = " << toml_quote(a.parameter) << "\nvalues = [";
+    os << "\n[[sweep.axis]]\nparameter = " << toml_quote(a.parameter.key()) << "\nvalues = [";
     for (std::size_t i = 0; i < a.values.size(); ++i)
       os << (i ? ", " : "") << toml_number(a.values[i]);
     os << "]\n";
   }
   for (const auto& in : c.sensitivity.inputs)
-    os << "\n[[sensitivity.input]]\nparameter = " << toml_quote(in.parameter)
+    os << "\n[[sensitivity.input]]\nparameter = " << toml_quote(in.parameter.key())
        << "\nlow = " << toml_number(in.low) << "\nhigh = " << toml_number(in.high) << "\n";
   return os.str();
 }

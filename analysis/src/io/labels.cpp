@@ -273,17 +273,16 @@ void write_base_parameters(h5::Group root, std::string_view config_text) {
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(std::string("ResultsWriter: ") + e.what());
   }
-  std::vector<std::string> swept;
+  std::vector<Param> swept;
   for (const auto& a : cfg.sweep_axes) swept.push_back(a.parameter);
-  const std::vector<std::string> vehicle = vehicle_keys(cfg.vehicle.model);
-  for (const std::string& key : numeric_keys()) {
-    if (std::find(swept.begin(), swept.end(), key) != swept.end()) continue;
-    if (key.rfind("vehicle.", 0) == 0 &&
-        std::find(vehicle.begin(), vehicle.end(), key) == vehicle.end())
+  const std::vector<Param> vehicle = vehicle_params(cfg.vehicle.model);
+  for (const Param p : params()) {
+    if (std::find(swept.begin(), swept.end(), p) != swept.end()) continue;
+    if (p.section() == "vehicle" && std::find(vehicle.begin(), vehicle.end(), p) == vehicle.end())
       continue;  // a parameter of another vehicle model
-    if (key.rfind("gust.ms_", 0) == 0 && key != engine::ms_key(cfg.environment.gust.entry))
+    if (p.key().starts_with("gust.ms_") && p.key() != engine::ms_key(cfg.environment.gust.entry))
       continue;  // the gust's mean square under another entry's unit
-    root.set_attribute(key, get_numeric(cfg, key));
+    root.set_attribute(p.key(), p.get(cfg));
   }
   root.set_attribute("simulation.replicates", cfg.replicates);
 }

@@ -146,7 +146,7 @@ class Evaluator {
       const auto k = static_cast<std::size_t>(j);
       os << (j ? ", " : " ")
          << (k < nd ? std::string(population::kFreeParameters[driver_inputs_[k]])
-                    : cfg_.sensitivity.inputs[k - nd].parameter)
+                    : std::string(cfg_.sensitivity.inputs[k - nd].parameter.key()))
          << " = " << x(i, j);
     }
     os << "; narrow the [[sensitivity.input]] ranges or drop the output";
@@ -157,7 +157,7 @@ class Evaluator {
                       const std::vector<Index>& rows, MatrixXd& y) const {
     Config c = cfg_;
     for (std::size_t k = 0; k < values.size(); ++k)
-      set_numeric(c, cfg_.sensitivity.inputs[k].parameter, values[k]);
+      cfg_.sensitivity.inputs[k].parameter.set(c, values[k]);
     const engine::Vehicle vehicle = make_vehicle(c.vehicle);
     const auto R = static_cast<std::size_t>(cfg_.sensitivity.replicates);
     std::vector<engine::Driver> drivers(rows.size());
@@ -231,8 +231,8 @@ std::vector<StudyInput> study_inputs(const Config& cfg, const population::Popula
         out.push_back({name, std::string(engine::kDriverUnits[population::kFreeDriverColumn[j]]),
                        true, m.marginals[j].quantile(0.005), m.marginals[j].quantile(0.995)});
   for (const auto& in : cfg.sensitivity.inputs)
-    out.push_back(
-        {in.parameter, std::string(numeric_key_units(in.parameter)), false, in.low, in.high});
+    out.push_back({std::string(in.parameter.key()), std::string(in.parameter.units()), false,
+                   in.low, in.high});
   return out;
 }
 
@@ -278,7 +278,7 @@ SobolDesign sobol_design(const Config& cfg, const population::PopulationModel& m
   SobolDesign s;
   const std::size_t nd = ev.driver_inputs(), nv = cfg.sensitivity.inputs.size();
   for (const auto& in : cfg.sensitivity.inputs) {
-    s.inputs.names.push_back(in.parameter);
+    s.inputs.names.emplace_back(in.parameter.key());
     s.inputs.quantile.push_back(
         [lo = in.low, hi = in.high](double u) { return lo + (hi - lo) * u; });
   }
@@ -395,7 +395,7 @@ void validate_study(const Config& cfg) {
                                       "\" violates: a sensitivity study needs \"fixed\"");
   if (!cfg.sweep_axes.empty())
     fail(cfg.sweep_axes.front().parameter,
-         "sweep.axis '" + cfg.sweep_axes.front().parameter +
+         "sweep.axis '" + std::string(cfg.sweep_axes.front().parameter.key()) +
              "' violates: a sensitivity study has no sweep axes (give the key a range in "
              "[[sensitivity.input]])");
   const std::size_t d = cfg.sensitivity.drivers.size() + cfg.sensitivity.inputs.size();

@@ -23,15 +23,7 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 void check_options(const Config& cfg, const BoundaryOptions& o) {
-  const std::vector<std::string> keys = vehicle_keys(cfg.vehicle.model);
-  if (std::find(keys.begin(), keys.end(), o.parameter) == keys.end()) {
-    std::string list;
-    for (const auto& k : keys) list += " " + k;
-    throw std::invalid_argument("--boundary = \"" + o.parameter +
-                                "\" violates: a numeric vehicle key of vehicle.model = \"" +
-                                std::string(to_string(cfg.vehicle.model)) + "\" (" +
-                                list.substr(1) + ")");
-  }
+  (void)boundary_parameter(cfg, o.parameter ? o.parameter.key() : std::string_view());
   if (!(std::isfinite(o.low) && std::isfinite(o.high) && o.low < o.high)) {
     std::ostringstream os;
     os << "--boundary-range = " << o.low << "," << o.high << " violates: finite, low < high";
@@ -53,8 +45,8 @@ std::vector<double> scan_grid(const BoundaryOptions& o) {
   return g;
 }
 
-engine::Vehicle vehicle_at(Config& c, const std::string& key, double x) {
-  set_numeric(c, key, x);
+engine::Vehicle vehicle_at(Config& c, Param key, double x) {
+  key.set(c, x);
   try {
     return make_vehicle(c.vehicle);
   } catch (const std::invalid_argument& e) {
@@ -152,6 +144,19 @@ void population_values(Boundary& b, std::size_t v) {
 }
 
 }  // namespace
+
+Param boundary_parameter(const Config& cfg, std::string_view key) {
+  const std::vector<std::string> keys = vehicle_keys(cfg.vehicle.model);
+  if (std::find(keys.begin(), keys.end(), key) == keys.end()) {
+    std::string list;
+    for (const auto& k : keys) list += " " + k;
+    throw std::invalid_argument("--boundary = \"" + std::string(key) +
+                                "\" violates: a numeric vehicle key of vehicle.model = \"" +
+                                std::string(to_string(cfg.vehicle.model)) + "\" (" +
+                                list.substr(1) + ")");
+  }
+  return resolve_param(key);
+}
 
 void validate_boundary(const Config& cfg, const BoundaryOptions& options) {
   check_options(cfg, options);

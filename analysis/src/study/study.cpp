@@ -24,21 +24,23 @@ std::string num(double v) {
   return support::digits(v, 6);
 }
 
-std::string short_name(const std::string& key) {
-  return key.rfind("vehicle.", 0) == 0 ? key.substr(8) : key;
-}
-
-bool starts_with(const std::string& s, std::string_view p) {
-  return s.rfind(p, 0) == 0;
+// A variant label's name of a key: a vehicle key without its section.
+std::string short_name(Param p) {
+  return std::string(p.section() == "vehicle" ? p.name() : p.key());
 }
 
 // Which gust kind an axis of the gust section acts in ("" for any).
-std::string_view gust_kind_of(const std::string& key) {
-  if (starts_with(key, "gust.ms_") || key == "gust.corner_rad_per_s" || key == "gust.damping")
-    return "noise";
-  if (starts_with(key, "gust.step_")) return "step";
-  if (starts_with(key, "gust.sine_")) return "sine";
+std::string_view gust_kind_of(Param p) {
+  if (p.section() != "gust") return "";
+  const std::string_view name = p.name();
+  if (name.starts_with("ms_") || name == "corner_rad_per_s" || name == "damping") return "noise";
+  if (name.starts_with("step_")) return "step";
+  if (name.starts_with("sine_")) return "sine";
   return "";
+}
+
+std::string axis_where(const SweepAxis& a) {
+  return "sweep.axis '" + std::string(a.parameter.key()) + "' violates: ";
 }
 
 // A factorial axis lists each value once: a repeated value would make variants that are not a
@@ -56,8 +58,8 @@ void check_axis_distinct(const SweepAxis& a, const std::string& where) {
 // Where an axis acts: a vehicle key of the configured model, a gust key of its kind.
 void check_axis_acts(const Config& base, const SweepAxis& a, const std::string& where) {
   const std::vector<std::string> vkeys = vehicle_keys(base.vehicle.model);
-  if (starts_with(a.parameter, "vehicle.") &&
-      std::find(vkeys.begin(), vkeys.end(), a.parameter) == vkeys.end()) {
+  if (a.parameter.section() == "vehicle" &&
+      std::find(vkeys.begin(), vkeys.end(), a.parameter.key()) == vkeys.end()) {
     std::string keys;
     for (const auto& k : vkeys) keys += (keys.empty() ? "" : ", ") + k;
     throw std::invalid_argument(where + "not a parameter of vehicle.model = \"" +
@@ -69,7 +71,7 @@ void check_axis_acts(const Config& base, const SweepAxis& a, const std::string& 
     throw std::invalid_argument(where + "acts only with gust.kind = \"" + std::string(kind) +
                                 "\" (the configuration has \"" +
                                 engine::to_string(base.environment.gust.kind) + "\")");
-  if (starts_with(a.parameter, "gust.") && !key_is_active(base, a.parameter))
+  if (a.parameter.section() == "gust" && !key_is_active(base, a.parameter))
     throw std::invalid_argument(where + inactive_rule(base, a.parameter));
 }
 
@@ -96,9 +98,9 @@ Variant make_variant(const Config& base, std::size_t i) {
   Config config = base;
   std::string label, desc;
   for (std::size_t k = 0; k < axes.size(); ++k) {
-    set_numeric(config, axes[k].parameter, values[k]);
+    axes[k].parameter.set(config, values[k]);
     label += (k ? " " : "") + short_name(axes[k].parameter) + "=" + num(values[k]);
-    desc += (k ? ", " : "") + axes[k].parameter + " = " + num(values[k]);
+    desc += (k ? ", " : "") + std::string(axes[k].parameter.key()) + " = " + num(values[k]);
   }
   if (axes.empty()) label = "base";
   try {
@@ -118,13 +120,12 @@ Variant make_variant(const Config& base, std::size_t i) {
 void validate_sweep(const Config& base) {
   validate(base);  // includes sweep.combine and the zipped axes' lengths
   (void)parse_adaptation(base.population.adaptation);
-  const std::vector<std::string> all = numeric_keys();
-  std::set<std::string> seen;
+  std::set<std::size_t> seen;
   for (const auto& a : base.sweep_axes) {
-    const std::string where = "sweep.axis '" + a.parameter + "' violates: ";
-    if (std::find(all.begin(), all.end(), a.parameter) == all.end())
-      throw std::invalid_argument(where + "not a numeric configuration key");
-    if (!seen.insert(a.parameter).second)
+    if (!a.parameter)
+      throw std::invalid_argument("sweep.axis violates: each axis needs 'parameter'");
+    const std::string where = axis_where(a);
+    if (!seen.insert(a.parameter.index()).second)
       throw std::invalid_argument(where + "the key is swept by two axes");
     if (a.values.empty()) throw std::invalid_argument(where + "no values");
     for (double v : a.values)
@@ -133,8 +134,7 @@ void validate_sweep(const Config& base) {
     check_axis_acts(base, a, where);
   }
   if (base.sweep_combine != "zip")
-    for (const auto& a : base.sweep_axes)
-      check_axis_distinct(a, "sweep.axis '" + a.parameter + "' violates: ");
+    for (const auto& a : base.sweep_axes) check_axis_distinct(a, axis_where(a));
 }
 
 std::size_t variant_count(const Config& base) {
@@ -147,7 +147,7 @@ std::size_t variant_count(const Config& base) {
     const std::size_t n = a.values.size();
     product += (product.empty() ? "" : " x ") + std::to_string(n);
     if (n != 0 && count > std::numeric_limits<std::size_t>::max() / n)
-      throw std::invalid_argument("sweep.axis '" + a.parameter +
+      throw std::invalid_argument("sweep.axis '" + std::string(a.parameter.key()) +
                                   "' violates the size pre-flight: the factorial of the axes (" +
                                   product + " ...) has more than 2^64 variants");
     count *= n;
@@ -173,9 +173,8 @@ std::vector<Variant> expand_variants(const Config& base) {
 Variants variants_table(const Config& base, const std::vector<Variant>& variants) {
   Variants t;
   for (std::size_t k = 0; k < base.sweep_axes.size(); ++k) {
-    VariantParameter p{base.sweep_axes[k].parameter,
-                       {},
-                       std::string(numeric_key_units(base.sweep_axes[k].parameter))};
+    const Param param = base.sweep_axes[k].parameter;
+    VariantParameter p{std::string(param.key()), {}, std::string(param.units())};
     for (const auto& v : variants) p.values.push_back(v.values[k]);
     t.parameters.push_back(std::move(p));
   }
@@ -218,7 +217,8 @@ Config default_config() {
   c.population.method = "mc";
   c.population.adaptation = "fixed";
   const double u = c.vehicle.speed_ft_per_s, g = c.vehicle.carson.gain_scale;
-  SweepAxis speed{"vehicle.speed_ft_per_s", {}}, gain{"vehicle.gain_scale", {}};
+  SweepAxis speed{resolve_param("vehicle.speed_ft_per_s"), {}},
+      gain{resolve_param("vehicle.gain_scale"), {}};
   for (double f : {0.5, 0.75, 1.0, 1.25, 1.5}) speed.values.push_back(f * u);
   for (double f : {0.5, 1.0, 1.5, 2.0, 2.5}) gain.values.push_back(f * g);
   c.sweep_axes = {speed, gain};

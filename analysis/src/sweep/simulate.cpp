@@ -51,8 +51,8 @@ void write_simulation(const std::string& path, const Config& cfg,
   w.write_drivers(drivers);
   Variants v;
   v.labels.push_back(std::string(to_string(cfg.vehicle.model)));
-  for (const auto& key : vehicle_keys(cfg.vehicle.model))
-    v.parameters.push_back({key, {get_numeric(cfg, key)}, std::string(numeric_key_units(key))});
+  for (const Param p : vehicle_params(cfg.vehicle.model))
+    v.parameters.push_back({std::string(p.key()), {p.get(cfg)}, std::string(p.units())});
   w.write_variants(v);
   w.create_runs(1, out.drivers, out.replicates);
   std::vector<LinearStabilityRow> lin;

@@ -338,8 +338,8 @@ std::string format_stability_map(const SweepReport& rep) {
   if (base.sweep_axes.size() == 2 && base.sweep_combine == "factorial" && !rep.summaries.empty()) {
     const auto& a = base.sweep_axes[0];
     const auto& b = base.sweep_axes[1];
-    os << "\nStable fraction (%) of the drivers; rows " << a.parameter << ", columns "
-       << b.parameter << "\n";
+    os << "\nStable fraction (%) of the drivers; rows " << a.parameter.key() << ", columns "
+       << b.parameter.key() << "\n";
     std::snprintf(buf, sizeof buf, "%12s", "");
     os << buf;
     for (double x : b.values) {

@@ -87,7 +87,7 @@ count = 5
   EXPECT_EQ(b.vehicle.model, VehicleModel::kBicycle);
   EXPECT_DOUBLE_EQ(b.vehicle.bicycle.cornering_rear_n_per_rad, 123456.5);
   EXPECT_EQ(b.environment.gust.kind, drivepop::engine::GustKind::kSine);
-  for (const auto& k : numeric_keys()) EXPECT_EQ(get_numeric(a, k), get_numeric(b, k)) << k;
+  for (const Param p : params()) EXPECT_EQ(p.get(a), p.get(b)) << p.key();
 }
 
 // The configuration fuzzer's round-trip finding: to_toml wrote strings between quotes without
@@ -119,12 +119,38 @@ TEST(Config, NegativeZeroRoundTrips) {
 
 TEST(Config, NumericKeysAreSettableByName) {
   Config c;
-  set_numeric(c, "vehicle.speed_ft_per_s", 100.0);
-  set_numeric(c, "gust.ms_deg2", 0.5);
+  resolve_param("vehicle.speed_ft_per_s").set(c, 100.0);
+  resolve_param("gust.ms_deg2").set(c, 0.5);
   EXPECT_DOUBLE_EQ(c.vehicle.speed_ft_per_s, 100.0);
   EXPECT_DOUBLE_EQ(c.environment.gust.ms, 0.5);
   EXPECT_EQ(numeric_key_units("vehicle.speed_ft_per_s"), "ft/s");
-  EXPECT_THROW(set_numeric(c, "vehicle.speed", 1.0), std::invalid_argument);
+  EXPECT_THROW((void)resolve_param("vehicle.speed"), std::invalid_argument);
+}
+
+TEST(Config, AHandleIsItsKeysPlaceInTheRegistry) {
+  const Param p = resolve_param("vehicle.gain_scale");
+  EXPECT_EQ(p.key(), "vehicle.gain_scale");
+  EXPECT_EQ(p.section(), "vehicle");
+  EXPECT_EQ(p.name(), "gain_scale");
+  EXPECT_EQ(p.units(), "1");
+  EXPECT_EQ(p, *find_param("vehicle.gain_scale"));
+  EXPECT_NE(p, resolve_param("vehicle.k1"));
+  const std::vector<std::string> keys = numeric_keys();
+  const std::vector<Param> all = params();
+  ASSERT_EQ(all.size(), keys.size());
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    EXPECT_EQ(all[i].index(), i);
+    EXPECT_EQ(all[i].key(), keys[i]);
+  }
+  EXPECT_FALSE(find_param("gust.kind"));  // a setting, not a number
+  try {
+    (void)resolve_param("vehicle.speed");
+    ADD_FAILURE() << "accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "unknown numeric key 'vehicle.speed'");
+  }
+  EXPECT_FALSE(Param());
+  EXPECT_THROW((void)Param().key(), std::logic_error);
 }
 
 TEST(Config, RefusesByKeyName) {
@@ -184,7 +210,7 @@ TEST(Config, SensitivitySectionRoundTripsAndIsWrittenOnlyWhenGiven) {
   EXPECT_EQ(a.sensitivity.replicates, 3);
   EXPECT_DOUBLE_EQ(a.sensitivity.target_width, 0.1);
   ASSERT_EQ(a.sensitivity.inputs.size(), 1u);
-  EXPECT_EQ(a.sensitivity.inputs[0].parameter, "vehicle.speed_ft_per_s");
+  EXPECT_EQ(a.sensitivity.inputs[0].parameter.key(), "vehicle.speed_ft_per_s");
   EXPECT_DOUBLE_EQ(a.sensitivity.inputs[0].high, 100.5);
   EXPECT_EQ(a.sensitivity.inputs[0].origin, "s.toml:8");
   const Config b = parse_config(to_toml(a), "b.toml");

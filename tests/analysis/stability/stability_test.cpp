@@ -135,7 +135,7 @@ TEST(StabilityMap, SameBitsWhateverTheThreadCount) {
   const std::vector<engine::Driver> drivers = some_drivers(120);
   const StudyPairs pairs = study_pairs(Config{}, configs, drivers);
   BoundaryOptions bo;
-  bo.parameter = "vehicle.gain_scale";
+  bo.parameter = resolve_param("vehicle.gain_scale");
   bo.low = 1e-4;
   bo.high = 1e-2;
   bo.bootstrap = 50;
@@ -172,7 +172,7 @@ TEST(StabilityBoundary, CriticalSpeedMatchesDenseScanAndGainMargin) {
   const std::vector<Config> configs = speed_variants({80.67});
   std::vector<engine::Driver> drivers = some_drivers(12);
   BoundaryOptions bo;
-  bo.parameter = "vehicle.speed_ft_per_s";
+  bo.parameter = resolve_param("vehicle.speed_ft_per_s");
   bo.low = 10;
   bo.high = 1000;
   bo.bootstrap = 20;
@@ -228,7 +228,7 @@ TEST(StabilityBoundary, CriticalGainOverManyDecadesMatchesGainMarginAndEigenvalu
   const double g0 = configs[0].vehicle.carson.gain_scale;
   for (const double high : {1e3, 1e300}) {
     BoundaryOptions bo;
-    bo.parameter = "vehicle.gain_scale";
+    bo.parameter = resolve_param("vehicle.gain_scale");
     bo.low = 1e-6;
     bo.high = high;
     bo.bootstrap = 5;
@@ -253,13 +253,13 @@ TEST(StabilityBoundary, CriticalGainOverManyDecadesMatchesGainMarginAndEigenvalu
 TEST(StabilityBoundary, RefusesAKeyThatIsNotAVehicleKeyOrABadRange) {
   const std::vector<Config> configs = speed_variants({80.67});
   BoundaryOptions bo;
-  bo.parameter = "simulation.dt_s";
+  bo.parameter = resolve_param("simulation.dt_s");
   bo.low = 1;
   bo.high = 2;
   EXPECT_THROW(stability_boundary(configs, {some_drivers(3)}, bo), std::invalid_argument);
-  bo.parameter = "vehicle.mass_kg";  // a bicycle key on the carson vehicle
+  bo.parameter = resolve_param("vehicle.mass_kg");  // a bicycle key on the carson vehicle
   EXPECT_THROW(stability_boundary(configs, {some_drivers(3)}, bo), std::invalid_argument);
-  bo.parameter = "vehicle.speed_ft_per_s";
+  bo.parameter = resolve_param("vehicle.speed_ft_per_s");
   bo.low = 3;
   EXPECT_THROW(stability_boundary(configs, {some_drivers(3)}, bo), std::invalid_argument);
   bo.low = -10;  // a speed <= 0 is refused by the vehicle, named
@@ -279,7 +279,7 @@ TEST(StabilityBoundary, PopulationIntervalsCoverModelUncertaintyAndAreThreadInde
   const std::vector<Config> configs = {cfg};
   const std::vector<engine::Driver> drivers = study::make_drivers(cfg);
   BoundaryOptions bo;
-  bo.parameter = "vehicle.speed_ft_per_s";
+  bo.parameter = resolve_param("vehicle.speed_ft_per_s");
   bo.low = 20;
   bo.high = 400;
   bo.bootstrap = 100;
@@ -349,7 +349,7 @@ TEST(StabilityWrite, LabelledStabilityGroup) {
   const StudyPairs pairs = study_pairs(Config{}, configs, some_drivers(7));
   const StabilityMap map = analyse(pairs.vehicles, pairs.drivers);
   BoundaryOptions bo;
-  bo.parameter = "vehicle.speed_ft_per_s";
+  bo.parameter = resolve_param("vehicle.speed_ft_per_s");
   bo.low = 10;
   bo.high = 500;
   bo.bootstrap = 10;

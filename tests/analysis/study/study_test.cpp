@@ -54,7 +54,8 @@ TEST(StudyGrid, ZippedAxesMayRepeatAValue) {
   analysis::Config c;
   c.population.n = 3;
   c.sweep_combine = "zip";
-  c.sweep_axes = {{"vehicle.speed_ft_per_s", {60.0, 60.0}}, {"vehicle.gain_scale", {1e-3, 2e-3}}};
+  c.sweep_axes = {{analysis::resolve_param("vehicle.speed_ft_per_s"), {60.0, 60.0}},
+                  {analysis::resolve_param("vehicle.gain_scale"), {1e-3, 2e-3}}};
   EXPECT_EQ(refusal(c), "accepted");
 }
 

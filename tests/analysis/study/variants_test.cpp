@@ -13,17 +13,18 @@ using namespace drivepop;
 
 TEST(SweepVariants, FactorialHasTheLastAxisFastestAndZipPairsValues) {
   analysis::Config c;
-  c.sweep_axes = {{"vehicle.speed_ft_per_s", {60.0, 80.0}}, {"vehicle.k1", {1.0, 2.0, 3.0}}};
+  c.sweep_axes = {{analysis::resolve_param("vehicle.speed_ft_per_s"), {60.0, 80.0}},
+                  {analysis::resolve_param("vehicle.k1"), {1.0, 2.0, 3.0}}};
   auto v = analysis::study::expand_variants(c);
   ASSERT_EQ(v.size(), 6u);
   EXPECT_EQ(v[1].values, (std::vector<double>{60.0, 2.0}));
   EXPECT_EQ(v[3].values, (std::vector<double>{80.0, 1.0}));
   EXPECT_EQ(v[5].config.vehicle.speed_ft_per_s, 80.0);
-  EXPECT_EQ(analysis::get_numeric(v[5].config, "vehicle.k1"), 3.0);
+  EXPECT_EQ(analysis::resolve_param("vehicle.k1").get(v[5].config), 3.0);
   EXPECT_EQ(v[4].label, "speed_ft_per_s=80 k1=2");
 
-  c.sweep_axes = {{"vehicle.speed_ft_per_s", {60.0, 80.0, 100.0}},
-                  {"vehicle.gain_scale", {1e-3, 2e-3, 3e-3}}};
+  c.sweep_axes = {{analysis::resolve_param("vehicle.speed_ft_per_s"), {60.0, 80.0, 100.0}},
+                  {analysis::resolve_param("vehicle.gain_scale"), {1e-3, 2e-3, 3e-3}}};
   c.sweep_combine = "zip";
   v = analysis::study::expand_variants(c);
   ASSERT_EQ(v.size(), 3u);
@@ -46,30 +47,33 @@ TEST(SweepVariants, BadSweepsAreRefusedByKeyName) {
     }
   };
   analysis::Config c;
-  c.sweep_axes = {{"vehicle.wheelbase_m", {1.0}}};
-  refused(c, "sweep.axis 'vehicle.wheelbase_m'");
-  c.sweep_axes = {{"vehicle.mass_kg", {1000.0}}};  // a bicycle key on the carson model
+  // An unknown key has no handle: it is refused where it enters (the parser, resolve_param).
+  EXPECT_THROW((void)analysis::resolve_param("vehicle.wheelbase_m"), std::invalid_argument);
+  c.sweep_axes = {
+      {analysis::resolve_param("vehicle.mass_kg"), {1000.0}}};  // a bicycle key on the carson model
   refused(c, "not a parameter of vehicle.model = \"carson\"");
-  c.sweep_axes = {{"vehicle.gain_scale", {1e-3}}, {"vehicle.gain_scale", {2e-3}}};
+  c.sweep_axes = {{analysis::resolve_param("vehicle.gain_scale"), {1e-3}},
+                  {analysis::resolve_param("vehicle.gain_scale"), {2e-3}}};
   refused(c, "swept by two axes");
-  c.sweep_axes = {{"vehicle.speed_ft_per_s", {60.0, 80.0}}, {"vehicle.k1", {1.0}}};
+  c.sweep_axes = {{analysis::resolve_param("vehicle.speed_ft_per_s"), {60.0, 80.0}},
+                  {analysis::resolve_param("vehicle.k1"), {1.0}}};
   c.sweep_combine = "zip";
   refused(c, "zipped axes need equal lengths");
   c.sweep_combine = "diagonal";
   refused(c, "sweep.combine = \"diagonal\"");
   c.sweep_combine = "factorial";
-  c.sweep_axes = {{"vehicle.speed_ft_per_s", {60.0, -5.0}}};
+  c.sweep_axes = {{analysis::resolve_param("vehicle.speed_ft_per_s"), {60.0, -5.0}}};
   refused(c, "sweep variant 1 (vehicle.speed_ft_per_s = -5)");
-  c.sweep_axes = {{"gust.step_deg", {1.0}}};  // default gust kind is noise
+  c.sweep_axes = {{analysis::resolve_param("gust.step_deg"), {1.0}}};  // default gust kind is noise
   refused(c, "acts only with gust.kind = \"step\"");
   // A side-slip gust's mean square is in ft^2/s^2: the steering's deg^2 key does nothing.
   c.environment.gust.entry = engine::GustEntry::kSideSlip;
   c.origin["gust.ms_ft2_per_s2"] = "c.toml:3";
-  c.sweep_axes = {{"gust.ms_deg2", {1.0}}};
+  c.sweep_axes = {{analysis::resolve_param("gust.ms_deg2"), {1.0}}};
   refused(c,
           "does nothing with gust.entry = \"side_slip\" (its mean square is gust.ms_ft2_per_s2)");
   c.environment.gust.spectrum = engine::GustSpectrum::kFirstOrder;
-  c.sweep_axes = {{"gust.damping", {0.5}}};
+  c.sweep_axes = {{analysis::resolve_param("gust.damping"), {0.5}}};
   refused(c, "does nothing with gust.spectrum = \"first_order\"");
   c.environment.gust.spectrum = engine::GustSpectrum::kBandPass;
   c.environment.gust.entry = engine::GustEntry::kSteering;

@@ -51,8 +51,8 @@ analysis::Config small_study() {
   c.replicates = 2;
   c.population.n = 12;
   const double g = c.vehicle.carson.gain_scale;
-  c.sweep_axes = {{"vehicle.speed_ft_per_s", {60.0, 110.0}},
-                  {"vehicle.gain_scale", {0.8 * g, 1.6 * g, 2.6 * g}}};
+  c.sweep_axes = {{analysis::resolve_param("vehicle.speed_ft_per_s"), {60.0, 110.0}},
+                  {analysis::resolve_param("vehicle.gain_scale"), {0.8 * g, 1.6 * g, 2.6 * g}}};
   return c;
 }
 
@@ -369,7 +369,7 @@ TEST(SweepAdaptation, CrossoverRuleIsRecordedAndKeepsTheReferenceVariantUntouche
   c.replicates = 1;
   c.population.adaptation = "crossover";
   const double g = c.vehicle.carson.gain_scale;
-  c.sweep_axes = {{"vehicle.gain_scale", {g, 2.0 * g}}};
+  c.sweep_axes = {{analysis::resolve_param("vehicle.gain_scale"), {g, 2.0 * g}}};
   const auto drivers = analysis::study::make_drivers(c);
   const std::string p = temp_path("adapted.h5");
   const analysis::SweepReport rep = analysis::run_sweep(c, drivers, p);

@@ -54,7 +54,7 @@ analysis::Config study() {
   c.replicates = 2;
   c.population.n = 30;
   c.population.adaptation = "crossover";
-  c.sweep_axes = {{"vehicle.speed_ft_per_s", {50.0, 90.0, 130.0}}};
+  c.sweep_axes = {{analysis::resolve_param("vehicle.speed_ft_per_s"), {50.0, 90.0, 130.0}}};
   return c;
 }
 

@@ -9,6 +9,7 @@
 #include <string_view>
 #include <vector>
 
+#include "drivepop/analysis/config/param.hpp"
 #include "drivepop/analysis/config/vehicle.hpp"
 #include "drivepop/engine/closed_loop.hpp"
 #include "drivepop/engine/driver.hpp"
@@ -25,7 +26,7 @@ struct PopulationConfig {
 };
 
 struct SweepAxis {
-  std::string parameter;       // a numeric key, e.g. "vehicle.speed_ft_per_s"
+  Param parameter;             // a numeric key, e.g. vehicle.speed_ft_per_s
   std::vector<double> values;  // listed, or expanded from {start, stop, count}
 };
 
@@ -40,7 +41,7 @@ inline engine::SimulationOptions study_simulation_defaults() {
 // A vehicle or gust input of a sensitivity study: uniform on [low, high], independent of the
 // drivers ([[sensitivity.input]]).
 struct SensitivityInput {
-  std::string parameter;  // a numeric vehicle.* or gust.* key that acts
+  Param parameter;  // a numeric vehicle.* or gust.* key that acts
   double low = 0.0, high = 0.0;
   std::string origin;  // "<file>:<line>" of its table, for messages
 };
@@ -105,10 +106,9 @@ std::string to_toml(const Config& c);
 // 1.0 forbids them raw); everything else, UTF-8 included, is written as it is.
 std::string toml_quote(std::string_view s);
 
-// Numeric keys that a sweep axis may set, and access to them by dotted name.
+// Numeric keys that a sweep axis may set (their handles: params(), resolve_param()), and the
+// units of one by its dotted name (throws on an unknown key).
 std::vector<std::string> numeric_keys();
-void set_numeric(Config& c, std::string_view key, double value);  // throws on unknown key
-double get_numeric(const Config& c, std::string_view key);
 std::string_view numeric_key_units(std::string_view key);
 
 // Validates every value; throws std::invalid_argument "<where>: <key> = <value> violates
@@ -141,7 +141,8 @@ std::vector<std::string> config_warnings(const Config& c);
 // of docs/guide/configuration.md).
 std::string registry_markdown();
 
-// The numeric keys that parameterise the given vehicle model.
+// The numeric keys that parameterise the given vehicle model, and their handles.
 std::vector<std::string> vehicle_keys(VehicleModel m);
+std::vector<Param> vehicle_params(VehicleModel m);
 
 }  // namespace drivepop::analysis

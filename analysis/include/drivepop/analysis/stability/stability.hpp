@@ -83,7 +83,7 @@ StabilityMap analyse_study(const study::Study& study);
 // ---- stability boundary along one vehicle parameter ----------------------------------------
 
 struct BoundaryOptions {
-  std::string parameter;           // a numeric vehicle key, e.g. "vehicle.speed_ft_per_s"
+  Param parameter;                 // a numeric vehicle key, e.g. vehicle.speed_ft_per_s
   double low = kNaN, high = kNaN;  // the range searched
   int scan_points = 24;            // bracketing grid (log-spaced when low > 0)
   double rel_tol = 1e-6;           // bisection: of the range (over > 2 decades: the value)
@@ -113,6 +113,11 @@ struct Boundary {
   std::vector<double> population_value, population_ci_low, population_ci_high;
   std::vector<std::string> population_sources;  // which bootstrap resample each one refitted
 };
+
+// The handle of `--boundary KEY`: a numeric vehicle key of cfg's vehicle model; throws
+// std::invalid_argument "--boundary = \"<key>\" violates: a numeric vehicle key of
+// vehicle.model = ..." otherwise.
+Param boundary_parameter(const Config& cfg, std::string_view key);
 
 // The checks of stability_boundary() alone, for a command to make before any work.
 void validate_boundary(const Config& cfg, const BoundaryOptions& options);
