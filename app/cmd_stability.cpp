@@ -38,10 +38,12 @@ struct StabilityCliOptions {
 void check_study_size(const analysis::Config& cfg, const std::string& out) {
   double variants = 1.0;
   for (const auto& a : cfg.sweep_axes)
-    variants = cfg.sweep_combine == "zip" ? static_cast<double>(a.values.size())
-                                          : variants * static_cast<double>(a.values.size());
-  const double drivers =
-      cfg.population.source == "fit" ? static_cast<double>(cfg.population.n) : 1.0;
+    variants = cfg.sweep_combine == analysis::SweepCombine::kZip
+                   ? static_cast<double>(a.values.size())
+                   : variants * static_cast<double>(a.values.size());
+  const double drivers = cfg.population.source == analysis::PopulationSource::kFit
+                             ? static_cast<double>(cfg.population.n)
+                             : 1.0;
   const double pairs = variants * drivers;
   const double per_pair =
       static_cast<double>(sizeof(analysis::stability::PairStability) + sizeof(engine::Driver));
@@ -135,11 +137,11 @@ std::optional<analysis::stability::BoundaryOptions> check_options(const Stabilit
     throw std::invalid_argument("--populations needs --boundary KEY");
   if (o.populations == 1)
     throw std::invalid_argument("--populations = 1 violates: >= 2 (an interval needs several)");
-  if (o.populations > 0 && s.config.population.source != "fit")
+  if (o.populations > 0 && s.config.population.source != analysis::PopulationSource::kFit)
     throw std::invalid_argument(
         "--populations needs population.source = \"fit\" (the model is refitted to "
         "resamples of the subjects); the study has \"" +
-        s.config.population.source + "\"");
+        std::string(analysis::to_string(s.config.population.source)) + "\"");
   if (o.boundary.empty()) return std::nullopt;
   analysis::stability::BoundaryOptions b = boundary_options(o, s.config);
   for (const auto& v : s.variants) analysis::stability::validate_boundary(v.config, b);

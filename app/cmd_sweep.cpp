@@ -193,8 +193,9 @@ analysis::study::Study resolve(const SweepCliOptions& o, bool distributed) {
           o.out, o.resume ? analysis::StartMode::resume : analysis::StartMode::fresh, false);
     for (const auto& w : analysis::config_warnings(s.config))
       std::fprintf(stderr, "%s\n", w.c_str());
-    const double drivers =
-        s.config.population.source == "fit" ? static_cast<double>(s.config.population.n) : 1.0;
+    const double drivers = s.config.population.source == analysis::PopulationSource::kFit
+                               ? static_cast<double>(s.config.population.n)
+                               : 1.0;
     check_study_size(s.config, static_cast<double>(analysis::study::variant_count(s.config)),
                      drivers, o.out);
   };

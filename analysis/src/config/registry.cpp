@@ -134,9 +134,10 @@ const std::vector<SettingKey>& settings() {
        [](const Config& c) { return toml_quote(engine::to_string(c.environment.gust.entry)); }},
       {"population.source",
        [](const R& r, const N& n, const std::string& k, Config& c) {
-         c.population.source = r.choice(n, k, {"fit", "file"});
+         c.population.source = r.choice(n, k, {"fit", "file"}) == "fit" ? PopulationSource::kFit
+                                                                        : PopulationSource::kFile;
        },
-       [](const Config& c) { return toml_quote(c.population.source); }},
+       [](const Config& c) { return toml_quote(to_string(c.population.source)); }},
       {"population.file",
        [](const R& r, const N& n, const std::string& k, Config& c) {
          c.population.file = r.string(n, k);
@@ -149,9 +150,12 @@ const std::vector<SettingKey>& settings() {
        [](const Config& c) { return std::to_string(c.population.n); }},
       {"population.method",
        [](const R& r, const N& n, const std::string& k, Config& c) {
-         c.population.method = r.choice(n, k, {"mc", "lhs", "sobol"});
+         c.population.method =
+             population::sample_method_from_name(r.choice(n, k, {"mc", "lhs", "sobol"}));
        },
-       [](const Config& c) { return toml_quote(c.population.method); }},
+       [](const Config& c) {
+         return toml_quote(population::sample_method_name(c.population.method));
+       }},
       {"simulation.allow_coarse_dt",
        [](const R& r, const N& n, const std::string& k, Config& c) {
          c.allow_coarse_dt = r.boolean(n, k);
@@ -169,9 +173,10 @@ const std::vector<SettingKey>& settings() {
        [](const Config& c) { return toml_quote(c.population.adaptation); }},
       {"sweep.combine",
        [](const R& r, const N& n, const std::string& k, Config& c) {
-         c.sweep_combine = r.choice(n, k, {"factorial", "zip"});
+         c.sweep_combine = r.choice(n, k, {"factorial", "zip"}) == "zip" ? SweepCombine::kZip
+                                                                         : SweepCombine::kFactorial;
        },
-       [](const Config& c) { return toml_quote(c.sweep_combine); }},
+       [](const Config& c) { return toml_quote(to_string(c.sweep_combine)); }},
       {"sensitivity.outputs",
        [](const R& r, const N& n, const std::string& k, Config& c) {
          c.sensitivity.outputs = r.choices(n, k, sensitivity_output_names());
@@ -214,6 +219,14 @@ namespace drivepop::analysis {
 using config_detail::find_numeric;
 using config_detail::NumericKey;
 using config_detail::registry;
+
+std::string_view to_string(PopulationSource s) {
+  return s == PopulationSource::kFile ? "file" : "fit";
+}
+
+std::string_view to_string(SweepCombine c) {
+  return c == SweepCombine::kZip ? "zip" : "factorial";
+}
 
 std::vector<std::string_view> sensitivity_output_names() {
   return {"sdlp",

@@ -20,12 +20,9 @@ void validate_values(const Config& c) {
   engine::validate(c.environment);
   // The vehicle constructors check their parameters; the vehicle, the gust's entry.
   engine::validate(make_vehicle(c.vehicle), c.environment.gust);
-  if (c.population.source == "file" && c.population.file.empty())
+  if (c.population.source == PopulationSource::kFile && c.population.file.empty())
     throw std::invalid_argument("population.file = \"\" violates: required when source = \"file\"");
-  if (c.sweep_combine != "zip" && c.sweep_combine != "factorial")
-    throw std::invalid_argument("sweep.combine = \"" + c.sweep_combine +
-                                "\" violates one of \"factorial\" \"zip\"");
-  if (c.sweep_combine == "zip")
+  if (c.sweep_combine == SweepCombine::kZip)
     for (const auto& a : c.sweep_axes)
       if (a.values.size() != c.sweep_axes.front().values.size())
         throw std::invalid_argument("sweep.axis '" + std::string(a.parameter.key()) +
@@ -86,7 +83,7 @@ void validate_active(const Config& c) {
                                 engine::to_string(g.entry) + "\" violates: needs " +
                                 engine::ms_key(g.entry) + " (" + engine::ms_unit(g.entry) +
                                 "; the default gust.ms_deg2 is a steering's)");
-  if (c.population.source == "fit" && c.origin.count("population.file"))
+  if (c.population.source == PopulationSource::kFit && c.origin.count("population.file"))
     throw std::invalid_argument(c.origin.find("population.file")->second +
                                 ": population.file = \"" + c.population.file +
                                 "\" violates: does nothing with population.source = \"fit\" "
@@ -173,8 +170,9 @@ bool key_is_active(const Config& c, std::string_view key) {
     }
   }
   if (key.rfind("sensitivity.", 0) == 0) return c.sensitivity.given;
-  if (key == "population.file") return c.population.source == "file";
-  if (key == "population.n" || key == "population.method") return c.population.source == "fit";
+  if (key == "population.file") return c.population.source == PopulationSource::kFile;
+  if (key == "population.n" || key == "population.method")
+    return c.population.source == PopulationSource::kFit;
   return true;
 }
 

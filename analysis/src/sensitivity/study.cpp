@@ -386,8 +386,9 @@ void validate_study(const Config& cfg) {
   const auto fail = [&](std::string_view key, const std::string& msg) {
     throw std::invalid_argument(origin_of(cfg, key) + ": " + msg);
   };
-  if (cfg.population.source != "fit")
-    fail("population.source", "population.source = \"" + cfg.population.source +
+  if (cfg.population.source != PopulationSource::kFit)
+    fail("population.source", "population.source = \"" +
+                                  std::string(to_string(cfg.population.source)) +
                                   "\" violates: a sensitivity study draws its drivers from the "
                                   "fitted population model (\"fit\")");
   if (cfg.population.adaptation != "fixed")

@@ -201,11 +201,11 @@ namespace {
 std::vector<std::vector<engine::Driver>> refitted_populations(const Config& cfg,
                                                               std::size_t populations,
                                                               std::vector<std::string>& sources) {
-  if (cfg.population.source != "fit")
+  if (cfg.population.source != PopulationSource::kFit)
     throw std::invalid_argument("--populations = " + std::to_string(populations) +
                                 " violates: needs population.source = \"fit\" (the model is "
                                 "refitted to resamples of the subjects; this study has \"" +
-                                cfg.population.source + "\")");
+                                std::string(to_string(cfg.population.source)) + "\")");
   population::SampleOptions so = study::sample_options(cfg);
   so.populations = populations;
   population::SampleResult r = population::sample_population(study::population_model(cfg), so);

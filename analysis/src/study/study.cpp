@@ -82,7 +82,7 @@ std::vector<double> variant_values(const Config& base, std::size_t i) {
   std::size_t rest = i;
   for (std::size_t k = axes.size(); k-- > 0;) {
     const auto& vals = axes[k].values;
-    if (base.sweep_combine == "zip") {
+    if (base.sweep_combine == SweepCombine::kZip) {
       values[k] = vals[i];
     } else {
       values[k] = vals[rest % vals.size()];
@@ -133,14 +133,14 @@ void validate_sweep(const Config& base) {
         throw std::invalid_argument(where + "value " + num(v) + " is not finite");
     check_axis_acts(base, a, where);
   }
-  if (base.sweep_combine != "zip")
+  if (base.sweep_combine != SweepCombine::kZip)
     for (const auto& a : base.sweep_axes) check_axis_distinct(a, axis_where(a));
 }
 
 std::size_t variant_count(const Config& base) {
   const auto& axes = base.sweep_axes;
   if (axes.empty()) return 1;
-  if (base.sweep_combine == "zip") return axes.front().values.size();
+  if (base.sweep_combine == SweepCombine::kZip) return axes.front().values.size();
   std::size_t count = 1;
   std::string product;
   for (const auto& a : axes) {
@@ -183,14 +183,11 @@ Variants variants_table(const Config& base, const std::vector<Variant>& variants
 }
 
 std::vector<engine::Driver> make_drivers(const Config& cfg, const std::string& base_dir) {
-  if (cfg.population.source == "file") {
+  if (cfg.population.source == PopulationSource::kFile) {
     std::filesystem::path p(cfg.population.file);
     if (p.is_relative() && !base_dir.empty()) p = std::filesystem::path(base_dir) / p;
     return population::read_driver_csv(p.string());
   }
-  if (cfg.population.source != "fit")
-    throw std::invalid_argument("population.source = \"" + cfg.population.source +
-                                "\" violates one of \"fit\" \"file\"");
   return population::sample_drivers(population_model(cfg), sample_options(cfg));
 }
 
@@ -205,16 +202,16 @@ population::SampleOptions sample_options(const Config& cfg) {
   population::SampleOptions so;
   so.n = static_cast<std::size_t>(cfg.population.n);
   so.seed = cfg.seed;
-  so.method = population::sample_method_from_name(cfg.population.method);
+  so.method = cfg.population.method;
   return so;
 }
 
 Config default_config() {
   Config c;
   c.seed = 1;
-  c.population.source = "fit";
+  c.population.source = PopulationSource::kFit;
   c.population.n = 1000;
-  c.population.method = "mc";
+  c.population.method = population::SampleMethod::kMonteCarlo;
   c.population.adaptation = "fixed";
   const double u = c.vehicle.speed_ft_per_s, g = c.vehicle.carson.gain_scale;
   SweepAxis speed{resolve_param("vehicle.speed_ft_per_s"), {}},
@@ -222,7 +219,7 @@ Config default_config() {
   for (double f : {0.5, 0.75, 1.0, 1.25, 1.5}) speed.values.push_back(f * u);
   for (double f : {0.5, 1.0, 1.5, 2.0, 2.5}) gain.values.push_back(f * g);
   c.sweep_axes = {speed, gain};
-  c.sweep_combine = "factorial";
+  c.sweep_combine = SweepCombine::kFactorial;
   return c;
 }
 
@@ -271,7 +268,7 @@ Study resolve_study(Config config, std::string base_dir, const ResolveOptions& o
     throw std::invalid_argument(locate(s.config, e.what()));
   }
   s.base_dir = std::move(base_dir);
-  if (s.config.population.source == "file")
+  if (s.config.population.source == PopulationSource::kFile)
     s.population_file = (std::filesystem::path(s.base_dir) / s.config.population.file).string();
   if (options.before_variants) options.before_variants(s);
   try {

@@ -335,7 +335,8 @@ std::string format_stability_map(const SweepReport& rep) {
     os << buf;
   }
   const auto& base = rep.variant_list.empty() ? Config{} : rep.variant_list.front().config;
-  if (base.sweep_axes.size() == 2 && base.sweep_combine == "factorial" && !rep.summaries.empty()) {
+  if (base.sweep_axes.size() == 2 && base.sweep_combine == SweepCombine::kFactorial &&
+      !rep.summaries.empty()) {
     const auto& a = base.sweep_axes[0];
     const auto& b = base.sweep_axes[1];
     os << "\nStable fraction (%) of the drivers; rows " << a.parameter.key() << ", columns "

@@ -37,10 +37,10 @@ void write_adaptation_group(h5::Group& root, study::AdaptationRule rule,
 
 void write_variants_attributes(h5::Group& root, const Config& cfg, study::AdaptationRule rule) {
   root.set_attribute("adaptation", to_string(rule));
-  root.set_attribute("sweep_combine", cfg.sweep_combine);
+  root.set_attribute("sweep_combine", to_string(cfg.sweep_combine));
   h5::Group vg = root.open_group("variants");
   vg.set_attribute("adaptation", to_string(rule));
-  vg.set_attribute("combine", cfg.sweep_combine);
+  vg.set_attribute("combine", to_string(cfg.sweep_combine));
   std::string axes;
   for (const auto& a : cfg.sweep_axes)
     axes += (axes.empty() ? "" : ",") + std::string(a.parameter.key());

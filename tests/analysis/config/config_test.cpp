@@ -99,7 +99,7 @@ TEST(Config, StringsWithEscapesRoundTrip) {
                                "del\x7f",   "'single'"};
   for (const std::string& name : names) {
     Config a;
-    a.population.source = "file";
+    a.population.source = PopulationSource::kFile;
     a.population.file = name;
     const Config b = parse_config(to_toml(a), "b.toml");
     EXPECT_EQ(b.population.file, name);

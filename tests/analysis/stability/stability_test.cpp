@@ -338,7 +338,7 @@ TEST(StabilityBoundary, PopulationIntervalsCoverModelUncertaintyAndAreThreadInde
   }
   // A file population (no model to refit) and a single population are refused by name.
   Config file_cfg = cfg;
-  file_cfg.population.source = "file";
+  file_cfg.population.source = PopulationSource::kFile;
   Boundary c = stability_boundary(configs, pairs.drivers, bo);
   EXPECT_THROW(add_population_uncertainty(c, file_cfg, configs, 4), std::invalid_argument);
   EXPECT_THROW(add_population_uncertainty(c, cfg, configs, 1), std::invalid_argument);

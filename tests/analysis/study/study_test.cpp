@@ -53,7 +53,7 @@ TEST(StudyGrid, ARepeatedFactorialValueIsRefusedNamingTheAxisAndItsLine) {
 TEST(StudyGrid, ZippedAxesMayRepeatAValue) {
   analysis::Config c;
   c.population.n = 3;
-  c.sweep_combine = "zip";
+  c.sweep_combine = analysis::SweepCombine::kZip;
   c.sweep_axes = {{analysis::resolve_param("vehicle.speed_ft_per_s"), {60.0, 60.0}},
                   {analysis::resolve_param("vehicle.gain_scale"), {1e-3, 2e-3}}};
   EXPECT_EQ(refusal(c), "accepted");

@@ -25,7 +25,7 @@ TEST(SweepVariants, FactorialHasTheLastAxisFastestAndZipPairsValues) {
 
   c.sweep_axes = {{analysis::resolve_param("vehicle.speed_ft_per_s"), {60.0, 80.0, 100.0}},
                   {analysis::resolve_param("vehicle.gain_scale"), {1e-3, 2e-3, 3e-3}}};
-  c.sweep_combine = "zip";
+  c.sweep_combine = analysis::SweepCombine::kZip;
   v = analysis::study::expand_variants(c);
   ASSERT_EQ(v.size(), 3u);
   EXPECT_EQ(v[2].values, (std::vector<double>{100.0, 3e-3}));
@@ -57,11 +57,9 @@ TEST(SweepVariants, BadSweepsAreRefusedByKeyName) {
   refused(c, "swept by two axes");
   c.sweep_axes = {{analysis::resolve_param("vehicle.speed_ft_per_s"), {60.0, 80.0}},
                   {analysis::resolve_param("vehicle.k1"), {1.0}}};
-  c.sweep_combine = "zip";
+  c.sweep_combine = analysis::SweepCombine::kZip;
   refused(c, "zipped axes need equal lengths");
-  c.sweep_combine = "diagonal";
-  refused(c, "sweep.combine = \"diagonal\"");
-  c.sweep_combine = "factorial";
+  c.sweep_combine = analysis::SweepCombine::kFactorial;
   c.sweep_axes = {{analysis::resolve_param("vehicle.speed_ft_per_s"), {60.0, -5.0}}};
   refused(c, "sweep variant 1 (vehicle.speed_ft_per_s = -5)");
   c.sweep_axes = {{analysis::resolve_param("gust.step_deg"), {1.0}}};  // default gust kind is noise

@@ -14,15 +14,25 @@
 #include "drivepop/engine/closed_loop.hpp"
 #include "drivepop/engine/driver.hpp"
 #include "drivepop/engine/vehicle.hpp"
+#include "drivepop/population/sampler.hpp"
 
 namespace drivepop::analysis {
 
+// population.source: the ten subjects' fitted model ("fit") or a driver file ("file").
+enum class PopulationSource { kFit, kFile };
+std::string_view to_string(PopulationSource s);
+// sweep.combine: every combination of the axes' values ("factorial") or their i-th values
+// ("zip").
+enum class SweepCombine { kFactorial, kZip };
+std::string_view to_string(SweepCombine c);
+
 struct PopulationConfig {
-  std::string source = "fit";  // "fit" (the ten subjects) | "file"
-  std::string file;            // driver CSV when source = "file"
+  PopulationSource source = PopulationSource::kFit;
+  std::string file;  // driver CSV when source = "file"
   std::int64_t n = 1000;
-  std::string method = "mc";  // "mc" | "lhs" | "sobol"
-  std::string adaptation = "fixed";
+  population::SampleMethod method =
+      population::SampleMethod::kMonteCarlo;  // "mc" | "lhs" | "sobol"
+  std::string adaptation = "fixed";  // a rule's name, checked by the study (study/adaptation.hpp)
 };
 
 struct SweepAxis {
@@ -82,7 +92,7 @@ struct Config {
   engine::Environment environment;
   PopulationConfig population;
   std::vector<SweepAxis> sweep_axes;
-  std::string sweep_combine = "factorial";  // "factorial" | "zip"
+  SweepCombine sweep_combine = SweepCombine::kFactorial;
   SensitivityConfig sensitivity;
   // simulation.allow_coarse_dt: run although dt_s exceeds a tenth of the loop's fastest time
   // constant (study::check_time_step).
