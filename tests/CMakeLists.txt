@@ -3,6 +3,12 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# The test-only drivepop: the program's code (app/) with the library's test seams set from the
+# environment (tests/app/testing_seams.cpp); the kill, stop and resume tests run it.
+add_executable(drivepop_testing $<TARGET_OBJECTS:drivepop_app_objects> app/testing_seams.cpp)
+target_link_libraries(drivepop_testing PRIVATE drivepop_analysis drivepop_population
+                      drivepop_engine CLI11::CLI11 tomlplusplus::tomlplusplus drivepop_warnings)
+
 function(drivepop_test_folder folder)
   file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*_test.cpp)
   if(NOT sources)
@@ -14,10 +20,9 @@ function(drivepop_test_folder folder)
   target_compile_definitions(${target} PRIVATE
     DRIVEPOP_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/${folder}"
     DRIVEPOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    DRIVEPOP_BINARY="$<TARGET_FILE:drivepop>")
-  if(TARGET drivepop)
-    add_dependencies(${target} drivepop)  # tests that run the binary
-  endif()
+    DRIVEPOP_BINARY="$<TARGET_FILE:drivepop>"
+    DRIVEPOP_TESTING_BINARY="$<TARGET_FILE:drivepop_testing>")
+  add_dependencies(${target} drivepop drivepop_testing)  # tests that run the binary
   gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${folder})
 endfunction()
 

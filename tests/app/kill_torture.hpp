@@ -6,9 +6,9 @@
 // those it had when first seen (apart from the superblock's open-for-writing flag); a file under
 // the output name is complete. The caller compares the final file with an uninterrupted run.
 //
-// The sweep runs with the test-only hooks of analysis/io/h5.hpp and sweep.cpp: a checkpoint
-// after every block (DRIVEPOP_TEST_CHECKPOINT_EVERY_BLOCK=1) and a sleep inside every write and
-// flush (DRIVEPOP_TEST_IO_DELAY_US), so most kills land inside the write path.
+// The sweep runs in the test-only drivepop (testing_seams.cpp) with the library's test seams set:
+// a checkpoint after every block (DRIVEPOP_TEST_CHECKPOINT_EVERY_BLOCK=1) and a sleep inside
+// every write and flush (DRIVEPOP_TEST_IO_DELAY_US), so most kills land inside the write path.
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>

@@ -1,9 +1,9 @@
 // SIGTERM honoured within a second in the stages around the blocks (README "Exit status"):
 // while a new OUT.part.new is laid out (its datasets filled) nothing complete-looking is left;
 // while a resume verifies the finished blocks' checksums the OUT.part is left byte for byte.
-// DRIVEPOP_TEST_IO_DELAY_US slows every dataset write and every verified block, so each stage
-// lasts seconds however fast the machine; the signals follow the sweep's state (the file it
-// creates, the file it holds open), not the clock.
+// The test-only drivepop's DRIVEPOP_TEST_IO_DELAY_US (testing_seams.cpp) slows every dataset write
+// and every verified block, so each stage lasts seconds however fast the machine; the signals
+// follow the sweep's state (the file it creates, the file it holds open), not the clock.
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -47,8 +47,9 @@ pid_t start_sweep(const std::string& cfg, const std::string& out, const std::str
   ::setenv("DRIVEPOP_TEST_CHECKPOINT_EVERY_BLOCK", "1", 1);
   ::freopen(err_path.c_str(), "w", stderr);
   ::freopen("/dev/null", "w", stdout);
-  ::execl(DRIVEPOP_BINARY, DRIVEPOP_BINARY, "sweep", cfg.c_str(), "--out", out.c_str(), "--threads",
-          "2", "--block-drivers", "50", extra, static_cast<char*>(nullptr));
+  ::execl(DRIVEPOP_TESTING_BINARY, DRIVEPOP_TESTING_BINARY, "sweep", cfg.c_str(), "--out",
+          out.c_str(), "--threads", "2", "--block-drivers", "50", extra,
+          static_cast<char*>(nullptr));
   ::_exit(127);
 }
 

@@ -122,8 +122,9 @@ TEST_F(SweepCli, InterruptLeavesAValidIncompletePartFileAndExits130) {
     ::freopen("/dev/null", "w", stderr);
     ::freopen("/dev/null", "w", stdout);
     ::setenv("DRIVEPOP_TEST_CHECKPOINT_EVERY_BLOCK", "1", 1);
-    ::execl(DRIVEPOP_BINARY, DRIVEPOP_BINARY, "sweep", path("c.toml").c_str(), "--out", out.c_str(),
-            "--block-drivers", "10", "--threads", "2", static_cast<char*>(nullptr));
+    ::execl(DRIVEPOP_TESTING_BINARY, DRIVEPOP_TESTING_BINARY, "sweep", path("c.toml").c_str(),
+            "--out", out.c_str(), "--block-drivers", "10", "--threads", "2",
+            static_cast<char*>(nullptr));
     ::_exit(127);
   }
   int early = 0;
@@ -156,10 +157,11 @@ pid_t spawn_sweep(const std::vector<std::string>& args) {
   if (pid == 0) {
     ::freopen("/dev/null", "w", stderr);
     ::freopen("/dev/null", "w", stdout);
-    std::vector<char*> argv = {const_cast<char*>(DRIVEPOP_BINARY), const_cast<char*>("sweep")};
+    std::vector<char*> argv = {const_cast<char*>(DRIVEPOP_TESTING_BINARY),
+                               const_cast<char*>("sweep")};
     for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
     argv.push_back(nullptr);
-    ::execv(DRIVEPOP_BINARY, argv.data());
+    ::execv(DRIVEPOP_TESTING_BINARY, argv.data());
     ::_exit(127);
   }
   return pid;

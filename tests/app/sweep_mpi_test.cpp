@@ -210,7 +210,7 @@ TEST_F(SweepMpi, KilledAtManyMomentsTwoRanksResumeToTheSameBits) {
       const std::string cmd =
           "DRIVEPOP_TEST_CHECKPOINT_EVERY_BLOCK=1 DRIVEPOP_TEST_IO_DELAY_US=1000 " + mpirun(2) +
           "-x DRIVEPOP_TEST_CHECKPOINT_EVERY_BLOCK -x DRIVEPOP_TEST_IO_DELAY_US " +
-          DRIVEPOP_BINARY + " " + common + target + (resume ? " --resume" : "");
+          DRIVEPOP_TESTING_BINARY + " " + common + target + (resume ? " --resume" : "");
       ::execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
       ::_exit(127);
     }

@@ -45,12 +45,12 @@ TEST(SweepTorture, KilledAtManyMomentsItResumesToTheSameBits) {
       ::setenv("DRIVEPOP_TEST_IO_DELAY_US", "1000", 1);
       ::freopen("/dev/null", "w", stdout);
       ::freopen("/dev/null", "w", stderr);
-      std::vector<const char*> argv = {DRIVEPOP_BINARY,   "sweep", "-q",
-                                       cfg.c_str(),       "--out", target.c_str(),
-                                       "--block-drivers", "2"};
+      std::vector<const char*> argv = {
+          DRIVEPOP_TESTING_BINARY, "sweep",           "-q", cfg.c_str(), "--out",
+          target.c_str(),          "--block-drivers", "2"};
       if (resume) argv.push_back("--resume");
       argv.push_back(nullptr);
-      ::execv(DRIVEPOP_BINARY, const_cast<char* const*>(argv.data()));
+      ::execv(DRIVEPOP_TESTING_BINARY, const_cast<char* const*>(argv.data()));
       ::_exit(127);
     }
     ::setpgid(pid, pid);  // also here: a kill may come before the child ran at all

@@ -303,7 +303,7 @@ BlockVerdict verify_blocks(const h5::File& file) {
       out.first_bad = b;
       return out;
     }
-    h5::test_io_delay();
+    h5::io_hook_point();
     ++out.done;
   }
   return out;

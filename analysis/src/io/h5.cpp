@@ -6,14 +6,11 @@
 #include <algorithm>
 #include <atomic>
 #include <cerrno>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <numeric>
-#include <thread>
 
 namespace drivepop::analysis::h5 {
 
@@ -499,12 +496,16 @@ PropListHandle transfer_plist(const std::string& what) {
 
 }  // namespace
 
-void test_io_delay() {
-  static const long delay_us = [] {
-    const char* v = std::getenv("DRIVEPOP_TEST_IO_DELAY_US");
-    return v ? std::strtol(v, nullptr, 10) : 0L;
-  }();
-  if (delay_us > 0) std::this_thread::sleep_for(std::chrono::microseconds(delay_us));
+namespace {
+std::atomic<void (*)()> g_io_hook{nullptr};
+}  // namespace
+
+void set_io_hook(void (*hook)()) noexcept {
+  g_io_hook.store(hook);
+}
+
+void io_hook_point() {
+  if (auto* hook = g_io_hook.load()) hook();
 }
 
 namespace {
@@ -591,7 +592,7 @@ void Dataset::write_slab_impl(std::span<const T> data, const std::vector<hsize_t
   PropListHandle dxpl = transfer_plist(where());
   call("H5Dwrite", where(), H5Dwrite, id(), mem_type<T>(), mem.id(), file_space.get(), dxpl.get(),
        static_cast<const void*>(data.data()));
-  test_io_delay();
+  io_hook_point();
 }
 
 void Dataset::write_nothing() {
@@ -627,7 +628,7 @@ void Dataset::write_elements(std::span<const std::uint8_t> values, std::span<con
   PropListHandle dxpl = transfer_plist(where());
   call("H5Dwrite", where(), H5Dwrite, id(), mem_type<std::uint8_t>(), mem.get(), file_space.get(),
        dxpl.get(), static_cast<const void*>(values.data()));
-  test_io_delay();
+  io_hook_point();
 }
 
 void Dataset::write_slab(std::span<const double> data, const std::vector<hsize_t>& offset,
@@ -754,7 +755,7 @@ Dataset Group::write_impl(std::string_view name, std::span<const T> data, std::v
   if (!data.empty())
     call("H5Dwrite", what, H5Dwrite, ds.id(), mem_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT,
          static_cast<const void*>(data.data()));
-  test_io_delay();
+  io_hook_point();
   if (!units.empty()) ds.set_attribute("units", units);
   return ds;
 }
@@ -936,27 +937,18 @@ File File::create(const std::string& path) {
 
 namespace {
 
-// The DRIVEPOP_TEST_H5_WRITE_LOG hook: a "*.part" opened read-write is opened through HDF5's
-// log driver, which writes the address range of every write to "<prefix><n>.log".
-PropListHandle test_write_log_fapl(const std::string& path, Access access) {
-  static std::atomic<int> opened{0};
-  const char* prefix = std::getenv("DRIVEPOP_TEST_H5_WRITE_LOG");
-  const std::string_view suffix = ".part";
-  if (!prefix || access != Access::read_write || path.size() < suffix.size() ||
-      path.compare(path.size() - suffix.size(), suffix.size(), suffix) != 0)
-    return {};
-  PropListHandle fapl(call("H5Pcreate", path, H5Pcreate, H5P_FILE_ACCESS));
-  const std::string log = std::string(prefix) + std::to_string(opened++) + ".log";
-  call("H5Pset_fapl_log", path, H5Pset_fapl_log, fapl.get(), log.c_str(),
-       static_cast<unsigned long long>(H5FD_LOG_LOC_WRITE), std::size_t{0});
-  return fapl;
-}
+std::atomic<FileAccessHook> g_file_access_hook{nullptr};
 
 }  // namespace
 
+void set_file_access_hook(FileAccessHook hook) noexcept {
+  g_file_access_hook.store(hook);
+}
+
 File File::open(const std::string& path, Access access) {
   const unsigned flags = access == Access::read_only ? H5F_ACC_RDONLY : H5F_ACC_RDWR;
-  PropListHandle fapl = test_write_log_fapl(path, access);
+  const FileAccessHook hook = g_file_access_hook.load();
+  PropListHandle fapl = hook ? hook(path, access) : PropListHandle{};
   FileHandle f(
       call("H5Fopen", path, H5Fopen, path.c_str(), flags, fapl ? fapl.get() : H5P_DEFAULT));
   return File(std::move(f), path);
@@ -982,9 +974,9 @@ Group File::root() const {
 }
 
 void File::flush() {
-  test_io_delay();
+  io_hook_point();
   call("H5Fflush", path_, H5Fflush, id(), H5F_SCOPE_GLOBAL);
-  test_io_delay();
+  io_hook_point();
 }
 
 void File::sync() {

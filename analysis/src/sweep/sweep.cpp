@@ -27,16 +27,11 @@
 namespace drivepop::analysis {
 namespace {
 
-constexpr double kFlushEvery_s = 1.0;  // at most one H5Fflush a second
+// The seconds between checkpoints (set_checkpoint_interval): at most one H5Fflush a second.
+std::atomic<double> g_checkpoint_interval_s{1.0};
 
-// The seconds between checkpoints: kFlushEvery_s, or 0 (after every block) under the test-only
-// hook DRIVEPOP_TEST_CHECKPOINT_EVERY_BLOCK=1 (tests/app/torture_test.cpp).
 double flush_interval_s() {
-  static const double every = [] {
-    const char* v = std::getenv("DRIVEPOP_TEST_CHECKPOINT_EVERY_BLOCK");
-    return v && std::string_view(v) == "1" ? 0.0 : kFlushEvery_s;
-  }();
-  return every;
+  return g_checkpoint_interval_s.load();
 }
 
 std::string num(double v) {
@@ -304,6 +299,10 @@ SweepReport run_variants(const Config& cfg, std::vector<study::Variant> variants
 }
 
 }  // namespace
+
+void set_checkpoint_interval(double seconds) noexcept {
+  g_checkpoint_interval_s.store(seconds);
+}
 
 SweepReport run_sweep(const Config& cfg, const std::vector<engine::Driver>& drivers,
                       const std::string& path, const SweepOptions& opt) {

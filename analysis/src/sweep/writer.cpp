@@ -224,7 +224,7 @@ void SweepWriter::create(const std::string& path, const ResultsHeader& header, c
     w.factor_set_.reset();
     w.adapted_set_.reset();
     w.w_.close();
-    h5::test_io_delay();
+    h5::io_hook_point();
     h5::cancel_point("creating '" + creating_path(path) + "'");  // the last chance: not renamed
     fs::rename(creating_path(path), part_path(path));
   } catch (...) {
@@ -365,7 +365,7 @@ FinishedSweep finish_sweep(const std::string& path, const SweepPlan& plan,
   const std::string copy = finishing_path(path);
   try {
     copy_cancellable(part_path(path), copy);
-    h5::test_io_delay();
+    h5::io_hook_point();
     ResultsWriter w(path, ResultsWriter::ResumeTag{}, nullptr, copy);
     w.write_summary(to_summary(out.summaries));
     {
@@ -379,7 +379,7 @@ FinishedSweep finish_sweep(const std::string& path, const SweepPlan& plan,
     fs::remove(copy, ec);
     throw;
   }
-  h5::test_io_delay();
+  h5::io_hook_point();
   fs::remove(part_path(path));
   return out;
 }

@@ -99,6 +99,20 @@ std::string metadata_of(const std::string& path, const std::vector<Extent>& raw)
   return b;
 }
 
+// The test seam h5::set_file_access_hook: every "*.part" opened read-write is opened through
+// HDF5's log driver, which writes the address range of every write to "<g_log_prefix><n>.log".
+std::string g_log_prefix;
+int g_logs_opened = 0;
+
+h5::PropListHandle write_log_fapl(const std::string& path, h5::Access access) {
+  if (access != h5::Access::read_write || !path.ends_with(".part")) return {};
+  h5::PropListHandle fapl(h5::call("H5Pcreate", path, H5Pcreate, H5P_FILE_ACCESS));
+  const std::string log = g_log_prefix + std::to_string(g_logs_opened++) + ".log";
+  h5::call("H5Pset_fapl_log", path, H5Pset_fapl_log, fapl.get(), log.c_str(),
+           static_cast<unsigned long long>(H5FD_LOG_LOC_WRITE), std::size_t{0});
+  return fapl;
+}
+
 // The write ranges in HDF5 log-driver files ("<begin>-<end> (<n> bytes) (<type>) Written").
 std::vector<Extent> logged_writes(const fs::path& dir, const std::string& prefix, int* logs) {
   std::vector<Extent> out;
@@ -174,14 +188,15 @@ TEST_F(SweepWriterCrash, ASessionWritesOnlyRawDataAndTheSuperblockFlag) {
   const fs::path dir = temp_dir();
   const std::string out = (dir / "raw.h5").string(), part = analysis::part_path(out);
   const std::string prefix = "raw_session_";
-  ::setenv("DRIVEPOP_TEST_H5_WRITE_LOG", (dir / prefix).c_str(), 1);
+  g_log_prefix = (dir / prefix).string();
+  h5::set_file_access_hook(write_log_fapl);
   ASSERT_FALSE(session(out, false, 5).complete);
   const std::vector<Extent> raw = written_extents(part);
   const std::string after_first = metadata_of(part, raw);
   ASSERT_FALSE(session(out, true, 7).complete);
   const std::string after_second = metadata_of(part, raw);
   ASSERT_TRUE(session(out, true, 0).complete);  // the finish reads the .part, writes a copy
-  ::unsetenv("DRIVEPOP_TEST_H5_WRITE_LOG");
+  h5::set_file_access_hook(nullptr);
   expect_same_results(out, *ref_);
   // The metadata of the .part after more blocks are the bytes they were (the superblock's
   // open-for-writing flag is cleared again by a clean close).

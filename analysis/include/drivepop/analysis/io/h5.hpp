@@ -30,12 +30,10 @@
 // later write_slab() of such a dataset writes raw bytes at a fixed file address and changes no HDF5
 // metadata.
 //
-// Test-only hooks, inert unless their environment variable is set (tests/app/torture_test.cpp):
-// DRIVEPOP_TEST_IO_DELAY_US=n sleeps n microseconds after every dataset write (whole or slab),
-// before and after every flush (so that a kill lands inside the write path) and after each
-// block verify_blocks has checked (so that a signal lands inside a resume's verification);
-// DRIVEPOP_TEST_H5_WRITE_LOG=prefix opens every "*.part" file opened read-write through HDF5's log
-// driver, which lists every write's address range in "<prefix><n>.log".
+// Test seams, unset in the shipped program (set by tests, and by the test-only drivepop of
+// tests/app/testing_seams.cpp): set_io_hook() (a function called at every dataset write, flush
+// and verified block: the kill tests slow the write path with it) and set_file_access_hook()
+// (the access property list a file is opened with: the crash tests log every write).
 //
 // Not thread-safe: use one HDF5 object from one thread at a time (a sweep funnels its rows to
 // one writer). Libraries throw; only app/ turns errors into exit codes.
@@ -169,8 +167,12 @@ using DatatypeHandle = Handle<H5Tclose>;
 void set_collective_writes(bool on) noexcept;
 bool collective_writes() noexcept;
 
-// The DRIVEPOP_TEST_IO_DELAY_US hook (top of this header): sleeps that long, or returns at once.
-void test_io_delay();
+// Test seam: hook() is called after every dataset write (whole or slab), before and after
+// every flush and after each block verify_blocks has checked (a test that sleeps there makes a
+// kill land inside the write path, a signal inside a resume's verification); nullptr, the
+// default, calls nothing. io_hook_point() is where it is called.
+void set_io_hook(void (*hook)()) noexcept;
+void io_hook_point();
 
 // Cancellation of long I/O (the fill of fixed storage at creation, a pass over a file's blocks):
 // while a CancelScope lives on a thread, cancel_point() on that thread throws Cancelled once the
@@ -427,6 +429,11 @@ class Group final : public Object {
 };
 
 enum class Access { read_only, read_write };
+
+// Test seam: File::open opens path with the file access property list hook(path, access)
+// returns (an invalid handle: the default list); nullptr, the default, is no hook.
+using FileAccessHook = PropListHandle (*)(const std::string& path, Access access);
+void set_file_access_hook(FileAccessHook hook) noexcept;
 
 class File {
  public:

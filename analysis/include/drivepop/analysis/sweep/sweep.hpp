@@ -94,6 +94,11 @@ SweepReport run_sweep(const Config& cfg, const std::vector<engine::Driver>& driv
 SweepReport run_sweep(const study::Study& study, const std::string& path,
                       const SweepOptions& options = {});
 
+// Test seam: the seconds between a sweep's checkpoints (at most one flush of its file per
+// interval; 1 s, the default, in the shipped program). 0 checkpoints after every block: the
+// kill tests set it in their test-only drivepop (tests/app/testing_seams.cpp).
+void set_checkpoint_interval(double seconds) noexcept;
+
 // The stability map as text: a per-variant table and, for a two-axis factorial sweep, a grid
 // of the stable fraction (rows: first axis, columns: second axis).
 std::string format_stability_map(const SweepReport& report);
