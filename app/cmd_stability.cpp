@@ -96,7 +96,7 @@ void print_summary(const analysis::stability::StabilityMap& map,
     double stable = 0, cycling = 0;
     for (std::size_t n = 0; n < map.drivers; ++n) {
       const auto& p = map.at(v, n);
-      stable += p.lin_max_real < 0;
+      stable += p.linear.max_real < 0;
       cycling += p.stable_cycles > 0;
       gm.push_back(p.margins.gain_margin_db);
       pm.push_back(p.margins.phase_margin_deg);

@@ -22,7 +22,7 @@
 #include "drivepop/analysis/io/checkpoint.hpp"
 #include "drivepop/analysis/io/h5.hpp"
 #include "drivepop/analysis/io/results.hpp"
-#include "drivepop/engine/measures.hpp"
+#include "drivepop/engine/measure_catalogue.hpp"
 
 #include "part_progress.hpp"
 #include "run_binary.hpp"

@@ -10,6 +10,7 @@
 
 #include <tbb/global_control.h>
 
+#include "drivepop/engine/measure_catalogue.hpp"
 #include "drivepop/engine/stability.hpp"
 #include "drivepop/engine/stepper.hpp"
 #include "table4_drivers.hpp"

@@ -11,6 +11,7 @@
 
 #include <tbb/global_control.h>
 
+#include "drivepop/engine/measure_catalogue.hpp"
 #include "drivepop/engine/stability.hpp"
 
 using namespace drivepop::engine;

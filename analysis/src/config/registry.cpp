@@ -2,6 +2,7 @@
 // and written; the key lists and names the rest of the library asks for.
 #include <stdexcept>
 
+#include "drivepop/engine/measure_catalogue.hpp"
 #include "keys.hpp"
 
 namespace drivepop::analysis::config_detail {
@@ -216,24 +217,9 @@ using config_detail::NumericKey;
 using config_detail::registry;
 
 std::vector<std::string_view> sensitivity_output_names() {
-  return {"sdlp",
-          "lane_exceed_frac",
-          "ms_steer",
-          "ms_lat",
-          "ms_yaw",
-          "ms_delta_l",
-          "max_abs_lat",
-          "srr",
-          "srr_unfiltered",
-          "tlc_p50",
-          "tlc_p05",
-          "tlc_below_1s_frac",
-          "lane_departures",
-          "lane_departure_mean_s",
-          "lin_max_real",
-          "phase_margin_deg",
-          "gain_margin_db",
-          "delay_margin_s"};
+  std::vector<std::string_view> names;
+  for (const auto& o : engine::kSensitivityOutputs) names.push_back(o.name);
+  return names;
 }
 
 std::vector<std::string_view> sensitivity_driver_names() {

@@ -6,6 +6,8 @@
 #include <system_error>
 
 #include "drivepop/analysis/io/checkpoint.hpp"
+#include "drivepop/analysis/io/labelled_array.hpp"
+#include "drivepop/engine/measure_catalogue.hpp"
 #include "labels.hpp"
 
 #ifndef DRIVEPOP_VERSION
@@ -18,70 +20,9 @@ namespace {
 
 using engine::RunMeasures;
 
-// The double-valued per-run measures of /runs, in file order.
-struct RunField {
-  std::string_view name;
-  std::string_view units;
-  double RunMeasures::*member;
-  std::string_view description;
-  std::string_view filter = {};  // reversal rates: their pre-filter and gap (attributes)
-  std::string_view gap = {};
-};
-
-constexpr std::string_view kGap =
-    "reversals of more than [measures] reversal_gap_deg (default 0.5 deg; the value is in the "
-    "root attribute config, or in /variants if swept)";
-
-constexpr std::array<RunField, 19> kRunFields = {{
-    {"ms_steer", "deg^2", &RunMeasures::ms_steer, "mean square of total steering delta"},
-    {"ms_steer_lp", "deg^2", &RunMeasures::ms_steer_lp, "mean square of 1/(1+s) * delta"},
-    {"ms_steer_hp", "deg^2", &RunMeasures::ms_steer_hp, "mean square of delta - lowpass"},
-    {"ms_delta_l", "deg^2", &RunMeasures::ms_delta_l, "mean square of the correction delta_L"},
-    {"ms_delta_h", "deg^2", &RunMeasures::ms_delta_h, "mean square of make-work delta_H"},
-    {"ms_lat", "ft^2", &RunMeasures::ms_lat, "mean square of lateral position y"},
-    {"ms_yaw", "deg^2", &RunMeasures::ms_yaw, "mean square of yaw psi"},
-    {"sdlp", "ft", &RunMeasures::sdlp, "standard deviation of lateral position"},
-    {"mean_lat", "ft", &RunMeasures::mean_lat, "mean lateral position"},
-    {"max_abs_lat", "ft", &RunMeasures::max_abs_lat, "maximum |y| over the window"},
-    {"lane_exceed_frac", "1", &RunMeasures::lane_exceed_frac,
-     "fraction of window samples with |y| > lane margin"},
-    {"srr", "1/min", &RunMeasures::srr,
-     "steering reversal rate (SAE J2944, Markkula & Engstrom 2006) of the total steering delta",
-     "2nd-order Butterworth low-pass (bilinear, prewarped), applied twice causally, cut-off "
-     "[measures] reversal_lowpass_hz (default 0.6 Hz)",
-     kGap},
-    {"srr_unfiltered", "1/min", &RunMeasures::srr_unfiltered,
-     "steering reversal rate of the raw total steering (alternating changes of direction from "
-     "the running extreme; format 1 files' srr)",
-     "none", kGap},
-    {"tlc_p50", "s", &RunMeasures::tlc_p50,
-     "median time to line crossing (Godthelp; histogram of 8 bins per octave, bin centre; "
-     "inf: >= 128 s or moving away from both edges)"},
-    {"tlc_p05", "s", &RunMeasures::tlc_p05,
-     "5th percentile of time to line crossing (as tlc_p50; 0: a wheel over an edge)"},
-    {"tlc_below_1s_frac", "1", &RunMeasures::tlc_below_1s_frac,
-     "fraction of window samples with time to line crossing < 1 s"},
-    {"lane_departures", "1", &RunMeasures::lane_departures,
-     "lane departures: intervals with |y| > (lane.width_ft - lane.vehicle_width_ft) / 2"},
-    {"lane_departure_mean_s", "s", &RunMeasures::lane_departure_mean_s,
-     "mean duration of the lane departures (0 if none)"},
-    {"diverged_at_s", "s", &RunMeasures::diverged_at_s, "time of divergence (NaN: none)"},
-}};
-
-struct LinField {
-  std::string_view name;
-  std::string_view units;
-  double LinearStabilityRow::*member;
-  std::string_view description;
-};
-
-constexpr std::array<LinField, 3> kLinFields = {{
-    {"lin_max_real", "1/s", &LinearStabilityRow::max_real,
-     "largest real part of the linear loop's eigenvalues (< 0: stable)"},
-    {"lin_damping", "1", &LinearStabilityRow::damping, "damping ratio of the least damped mode"},
-    {"lin_freq", "rad/s", &LinearStabilityRow::freq_rad_per_s,
-     "natural frequency of the least damped mode"},
-}};
+// The double-valued columns of /runs, in file order: the engine's catalogue of measures.
+constexpr const auto& kRunFields = engine::kRunMeasureFields;
+constexpr const auto& kLinFields = engine::kLinearStabilityFields;
 
 // Indices into ResultsWriter::run_sets_: kRunFields, then diverged, samples, kLinFields.
 constexpr std::size_t kDivergedSet = kRunFields.size();
@@ -136,10 +77,8 @@ void write_drivers_group(h5::File& file, const std::vector<engine::Driver>& driv
   for (std::size_t c = 0; c < engine::kDriverColumns.size(); ++c) {
     for (std::size_t i = 0; i < drivers.size(); ++i)
       column[i] = engine::driver_field(drivers[i], c);
-    group
-        .write(engine::kDriverColumns[c], std::span<const double>(column), {},
-               engine::kDriverUnits[c])
-        .set_attribute("description", kDriverDescriptions[c]);
+    write_array(group, engine::kDriverColumns[c], column, {},
+                {engine::kDriverUnits[c], kDriverDescriptions[c]});
   }
   group.set_attribute("description", "the sampled drivers, one row n per driver");
 }
@@ -328,10 +267,8 @@ void ResultsWriter::write_variants(const Variants& variants) {
   }
   h5::Group group = file().root().create_group("variants");
   for (const auto& p : variants.parameters)
-    group.write(p.name, std::span<const double>(p.values), {}, p.units)
-        .set_attribute("description", "value of " + p.name + " in each variant");
-  group.write_strings("label", variants.labels)
-      .set_attribute("description", "human-readable label of each variant");
+    write_array(group, p.name, p.values, {}, {p.units, "value of " + p.name + " in each variant"});
+  write_array(group, "label", variants.labels, {{}, "human-readable label of each variant"});
   n_variants_ = v;
 }
 
@@ -358,7 +295,7 @@ void ResultsWriter::create_runs(std::size_t variants, std::size_t drivers, std::
                              std::string_view description) {
     run_sets_.push_back(fixed ? group.create_fixed_dataset<T>(name, dims, units, fill)
                               : group.create_dataset<T>(name, dims, units, fill, chunk));
-    run_sets_.back().set_attribute("description", description);
+    label_array(run_sets_.back(), {{}, description});
   };
   for (const auto& f : kRunFields) {
     create(f.name, f.units, std::optional<double>{}, f.description);
@@ -475,14 +412,13 @@ void ResultsWriter::write_summary(const Summary& summary) {
     const std::string name(f.name);
     const std::string d(f.description);
     if (f.optional && c.value.empty()) continue;
-    group.write(name, std::span<const double>(c.value), {}, f.units)
-        .set_attribute("description", d);
+    write_array(group, name, c.value, {}, {f.units, d});
     if (!c.ci_low.empty())
-      group.write(name + "_ci_low", std::span<const double>(c.ci_low), {}, f.units)
-          .set_attribute("description", "lower confidence bound of " + name + " (" + d + ")");
+      write_array(group, name + "_ci_low", c.ci_low, {},
+                  {f.units, "lower confidence bound of " + name + " (" + d + ")"});
     if (!c.ci_high.empty())
-      group.write(name + "_ci_high", std::span<const double>(c.ci_high), {}, f.units)
-          .set_attribute("description", "upper confidence bound of " + name + " (" + d + ")");
+      write_array(group, name + "_ci_high", c.ci_high, {},
+                  {f.units, "upper confidence bound of " + name + " (" + d + ")"});
   }
   n_variants_ = v;
 }

@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "drivepop/engine/margins.hpp"
+#include "drivepop/engine/measure_catalogue.hpp"
 #include "drivepop/engine/parallel.hpp"
 #include "drivepop/engine/rng.hpp"
 #include "drivepop/engine/stability.hpp"
@@ -28,39 +29,12 @@ double normal_cdf(double z) {
 
 // ---- outputs ------------------------------------------------------------------------------
 
-enum class Source { kRun, kStability };
-
-struct OutputSpec {
-  std::string_view name, units;
-  Source source;
-  double engine::RunMeasures::*measure = nullptr;
-  double engine::Margins::*margin = nullptr;  // stability: nullptr means lin_max_real
-};
-
-constexpr OutputSpec kOutputs[] = {
-    {"sdlp", "ft", Source::kRun, &engine::RunMeasures::sdlp, nullptr},
-    {"lane_exceed_frac", "1", Source::kRun, &engine::RunMeasures::lane_exceed_frac, nullptr},
-    {"ms_steer", "deg^2", Source::kRun, &engine::RunMeasures::ms_steer, nullptr},
-    {"ms_lat", "ft^2", Source::kRun, &engine::RunMeasures::ms_lat, nullptr},
-    {"ms_yaw", "deg^2", Source::kRun, &engine::RunMeasures::ms_yaw, nullptr},
-    {"ms_delta_l", "deg^2", Source::kRun, &engine::RunMeasures::ms_delta_l, nullptr},
-    {"max_abs_lat", "ft", Source::kRun, &engine::RunMeasures::max_abs_lat, nullptr},
-    {"srr", "1/min", Source::kRun, &engine::RunMeasures::srr, nullptr},
-    {"srr_unfiltered", "1/min", Source::kRun, &engine::RunMeasures::srr_unfiltered, nullptr},
-    {"tlc_p50", "s", Source::kRun, &engine::RunMeasures::tlc_p50, nullptr},
-    {"tlc_p05", "s", Source::kRun, &engine::RunMeasures::tlc_p05, nullptr},
-    {"tlc_below_1s_frac", "1", Source::kRun, &engine::RunMeasures::tlc_below_1s_frac, nullptr},
-    {"lane_departures", "1", Source::kRun, &engine::RunMeasures::lane_departures, nullptr},
-    {"lane_departure_mean_s", "s", Source::kRun, &engine::RunMeasures::lane_departure_mean_s,
-     nullptr},
-    {"lin_max_real", "1/s", Source::kStability, nullptr, nullptr},
-    {"phase_margin_deg", "deg", Source::kStability, nullptr, &engine::Margins::phase_margin_deg},
-    {"gain_margin_db", "dB", Source::kStability, nullptr, &engine::Margins::gain_margin_db},
-    {"delay_margin_s", "s", Source::kStability, nullptr, &engine::Margins::delay_margin_s},
-};
+// The outputs offered: the engine's catalogue of measures (run measures, the linear loop's
+// stability and margins).
+using OutputSpec = engine::SensitivityOutput;
 
 const OutputSpec& output_spec(std::string_view name) {
-  for (const auto& o : kOutputs)
+  for (const auto& o : engine::kSensitivityOutputs)
     if (o.name == name) return o;
   throw std::invalid_argument("sensitivity.outputs = \"" + std::string(name) +
                               "\" violates: not an output");
@@ -68,7 +42,7 @@ const OutputSpec& output_spec(std::string_view name) {
 
 bool has_run_output(const Config& cfg) {
   return std::any_of(cfg.sensitivity.outputs.begin(), cfg.sensitivity.outputs.end(),
-                     [](const std::string& n) { return output_spec(n).source == Source::kRun; });
+                     [](const std::string& n) { return output_spec(n).run != nullptr; });
 }
 
 bool needs_margins(const Config& cfg) {
@@ -187,22 +161,22 @@ class Evaluator {
       for (Index k = 0; k < K; ++k) {
         const OutputSpec& s = *specs_[static_cast<std::size_t>(k)];
         double value = 0.0, noise = 0.0;
-        if (s.source == Source::kRun) {
+        if (s.run) {
           double sum = 0.0, sum2 = 0.0;
           for (std::size_t r = 0; r < R; ++r) {
             const engine::RunMeasures& rm = measures[i * R + r];
             if (rm.diverged)
               refuse(x, row, s.name, "diverged (replicate " + std::to_string(r) + ")");
-            sum += rm.*s.measure;
+            sum += rm.*s.run;
           }
           value = sum / static_cast<double>(R);
           for (std::size_t r = 0; r < R; ++r) {
-            const double e = measures[i * R + r].*s.measure - value;
+            const double e = measures[i * R + r].*s.run - value;
             sum2 += e * e;
           }
           noise = sum2 / static_cast<double>(R - 1) / static_cast<double>(R);
         } else {
-          value = s.margin ? m.*s.margin : ls.max_real;
+          value = s.margin ? m.*s.margin : ls.*s.linear;
         }
         if (!std::isfinite(value))
           refuse(x, row, s.name, "is not finite (" + std::to_string(value) + ")");

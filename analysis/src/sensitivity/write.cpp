@@ -2,29 +2,23 @@
 // and (output, sobol_input) with dimension scales, a description on every dataset.
 
 #include "drivepop/analysis/io/h5.hpp"
+#include "drivepop/analysis/io/labelled_array.hpp"
 #include "drivepop/analysis/io/results.hpp"
 #include "drivepop/analysis/sensitivity/study.hpp"
 
 namespace drivepop::analysis::sensitivity {
 namespace {
 
-// A dataset along the given scales with its description (and units when not empty).
+// A labelled array along the given scales, with its description (and units when not empty).
 void put(h5::Group& g, std::string_view name, const std::vector<double>& data,
          const std::vector<const h5::Dataset*>& scales, std::string_view units,
          std::string_view description) {
-  std::vector<hsize_t> dims;
-  dims.reserve(scales.size());
-  for (const auto* s : scales) dims.push_back(s->size());
-  h5::Dataset ds = g.write(name, data, dims, units);
-  ds.set_attribute("description", description);
-  for (unsigned a = 0; a < scales.size(); ++a) ds.attach_scale(*scales[a], a);
+  write_array(g, name, data, {}, {units, description, scales});
 }
 
 void put_strings(h5::Group& g, std::string_view name, const std::vector<std::string>& data,
                  const h5::Dataset& scale, std::string_view description) {
-  h5::Dataset ds = g.write_strings(name, data);
-  ds.set_attribute("description", description);
-  ds.attach_scale(scale, 0);
+  write_array(g, name, data, {{}, description, {&scale}});
 }
 
 // (outputs x inputs) of one field of an IndexEstimate, row-major.

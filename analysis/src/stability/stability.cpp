@@ -14,11 +14,8 @@ namespace drivepop::analysis::stability {
 
 PairStability analyse_pair(const engine::LoopResponse& r, const engine::Driver& d) {
   PairStability p;
-  const engine::LinearStability ls = engine::linear_stability(r.vehicle(), d);
-  p.lin_max_real = ls.max_real;
-  p.lin_damping = ls.damping;
-  p.lin_freq = ls.freq_rad_per_s;
-  p.margins = engine::loop_margins(r, d.k_y, d.k_psi, d.tau, ls.max_real < 0.0);
+  p.linear = engine::linear_stability(r.vehicle(), d);
+  p.margins = engine::loop_margins(r, d.k_y, d.k_psi, d.tau, p.linear.max_real < 0.0);
   for (const engine::LimitCycle& c : engine::predict_limit_cycles(r, d)) {
     if (c.stable) {
       if (p.stable_cycles++ == 0) {

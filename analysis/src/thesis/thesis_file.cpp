@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "drivepop/analysis/io/h5.hpp"
+#include "drivepop/analysis/io/labelled_array.hpp"
 #include "drivepop/analysis/io/results.hpp"
 #include "drivepop/analysis/thesis/thesis.hpp"
 #include "thesis_options_toml.hpp"
@@ -14,67 +15,85 @@ namespace drivepop::analysis::thesis {
 
 namespace {
 
-// One value per subject, from get(i).
-template <class Get>
-void column(h5::Group& g, const char* name, Get get, const char* units) {
-  std::vector<double> v;
-  for (std::size_t i = 0; i < kSubjects; ++i) v.push_back(get(i));
-  g.write(name, std::span<const double>(v), {}, units);
-}
+// The columns of each group, one value per subject (or per compared measure, Table 6).
+using Moments = engine::StationaryMoments;
+constexpr Column<Moments> kMomentColumns[] = {
+    {"ms_steer", "deg^2", [](const Moments& m) { return m.ms_steer; }},
+    {"ms_steer_lp", "deg^2", [](const Moments& m) { return m.ms_steer_lp; }},
+    {"ms_delta_l", "deg^2", [](const Moments& m) { return m.ms_delta_l; }},
+    {"ms_lat", "ft^2", [](const Moments& m) { return m.ms_lat; }},
+    {"ms_yaw", "deg^2", [](const Moments& m) { return m.ms_yaw; }},
+};
 
-void write_moments(h5::Group& root, const char* name,
-                   const std::vector<engine::StationaryMoments>& m, const char* description) {
+constexpr Column<McMeans> kMcMeansColumns[] = {
+    {"ms_steer", "deg^2", [](const McMeans& m) { return m.ms_steer; }},
+    {"ms_steer_lp", "deg^2", [](const McMeans& m) { return m.ms_steer_lp; }},
+    {"ms_delta_l", "deg^2", [](const McMeans& m) { return m.ms_delta_l; }},
+    {"ms_lat", "ft^2", [](const McMeans& m) { return m.ms_lat; }},
+    {"ms_yaw", "deg^2", [](const McMeans& m) { return m.ms_yaw; }},
+    {"se_steer", "deg^2", [](const McMeans& m) { return m.se_steer; }},
+    {"se_steer_lp", "deg^2", [](const McMeans& m) { return m.se_steer_lp; }},
+    {"se_delta_l", "deg^2", [](const McMeans& m) { return m.se_delta_l; }},
+    {"se_lat", "ft^2", [](const McMeans& m) { return m.se_lat; }},
+    {"se_yaw", "deg^2", [](const McMeans& m) { return m.se_yaw; }},
+    {"diverged", "1", [](const McMeans& m) { return static_cast<double>(m.diverged); }},
+};
+
+constexpr Column<Gains> kGainColumns[] = {
+    {"k_y", "deg/ft", [](const Gains& g) { return g.k_y; }},
+    {"k_psi", "deg/deg", [](const Gains& g) { return g.k_psi; }},
+};
+constexpr Column<Gains> kThesisGainColumns[] = {
+    {"thesis_k_y", "deg/ft", [](const Gains& g) { return g.k_y; }},
+    {"thesis_k_psi", "deg/deg", [](const Gains& g) { return g.k_psi; }},
+};
+
+using P2 = Phase2Subject;
+constexpr Column<P2> kPhase2Columns[] = {
+    {"k_y", "deg/ft", [](const P2& q) { return q.driver.k_y; }},
+    {"k_psi", "deg/deg", [](const P2& q) { return q.driver.k_psi; }},
+    {"y0", "ft", [](const P2& q) { return q.driver.y0; }},
+    {"psi0", "deg", [](const P2& q) { return q.driver.psi0; }},
+    {"tau", "s", [](const P2& q) { return q.driver.tau; }},
+    {"ms_delta_h", "deg^2", [](const P2& q) { return q.driver.ms_delta_h; }},
+    {"ms_y_m", "ft^2", [](const P2& q) { return q.driver.ms_y_m; }},
+    {"r_y", "1", [](const P2& q) { return q.r_y; }},
+    {"r_psi", "1", [](const P2& q) { return q.r_psi; }},
+    {"sigma_y", "ft", [](const P2& q) { return q.sigma_y; }},
+    {"sigma_psi", "deg", [](const P2& q) { return q.sigma_psi; }},
+    {"matched", "1", [](const P2& q) { return q.matched ? 1.0 : 0.0; }},
+    {"y_m_clipped", "1", [](const P2& q) { return q.y_m_clipped ? 1.0 : 0.0; }},
+    {"target_ms_delta_l", "deg^2", [](const P2& q) { return q.target_ms_delta_l; }},
+    {"min_ms_delta_l", "deg^2", [](const P2& q) { return q.min_ms_delta_l; }},
+};
+
+constexpr Column<Comparison> kComparisonColumns[] = {
+    {"b", "1", [](const Comparison& m) { return m.b; }},
+    {"b_reverse", "1", [](const Comparison& m) { return m.b_reverse; }},
+    {"r", "1", [](const Comparison& m) { return m.r; }},
+    {"t", "1", [](const Comparison& m) { return m.t; }},
+    {"p", "1", [](const Comparison& m) { return m.p; }},
+    {"t_slope", "1", [](const Comparison& m) { return m.t_slope; }},
+    {"p_slope", "1", [](const Comparison& m) { return m.p_slope; }},
+};
+
+void write_moments(h5::Group& root, const char* name, const std::vector<Moments>& m,
+                   const char* description) {
   h5::Group g = root.create_group(name);
   g.set_attribute("description", description);
-  column(
-      g, "ms_steer", [&](std::size_t i) { return m[i].ms_steer; }, "deg^2");
-  column(
-      g, "ms_steer_lp", [&](std::size_t i) { return m[i].ms_steer_lp; }, "deg^2");
-  column(
-      g, "ms_delta_l", [&](std::size_t i) { return m[i].ms_delta_l; }, "deg^2");
-  column(
-      g, "ms_lat", [&](std::size_t i) { return m[i].ms_lat; }, "ft^2");
-  column(
-      g, "ms_yaw", [&](std::size_t i) { return m[i].ms_yaw; }, "deg^2");
+  write_columns(g, m, kMomentColumns);
 }
 
 void write_mc_means(h5::Group& g, const std::vector<McMeans>& m) {
-  column(
-      g, "ms_steer", [&](std::size_t i) { return m[i].ms_steer; }, "deg^2");
-  column(
-      g, "ms_steer_lp", [&](std::size_t i) { return m[i].ms_steer_lp; }, "deg^2");
-  column(
-      g, "ms_delta_l", [&](std::size_t i) { return m[i].ms_delta_l; }, "deg^2");
-  column(
-      g, "ms_lat", [&](std::size_t i) { return m[i].ms_lat; }, "ft^2");
-  column(
-      g, "ms_yaw", [&](std::size_t i) { return m[i].ms_yaw; }, "deg^2");
-  column(
-      g, "se_steer", [&](std::size_t i) { return m[i].se_steer; }, "deg^2");
-  column(
-      g, "se_steer_lp", [&](std::size_t i) { return m[i].se_steer_lp; }, "deg^2");
-  column(
-      g, "se_delta_l", [&](std::size_t i) { return m[i].se_delta_l; }, "deg^2");
-  column(
-      g, "se_lat", [&](std::size_t i) { return m[i].se_lat; }, "ft^2");
-  column(
-      g, "se_yaw", [&](std::size_t i) { return m[i].se_yaw; }, "deg^2");
-  column(
-      g, "diverged", [&](std::size_t i) { return static_cast<double>(m[i].diverged); }, "1");
+  write_columns(g, m, kMcMeansColumns);
 }
 
 void write_table2(h5::Group& root, const Reproduction& r) {
   h5::Group t2 = root.create_group("table2");
   t2.set_attribute("description",
                    "k_y, k_psi from Table 1 by eqs. 12-13 (drivepop); thesis_* as printed");
-  column(
-      t2, "k_y", [&](std::size_t i) { return r.gains[i].k_y; }, "deg/ft");
-  column(
-      t2, "k_psi", [&](std::size_t i) { return r.gains[i].k_psi; }, "deg/deg");
-  column(
-      t2, "thesis_k_y", [&](std::size_t i) { return r.data.table2[i].k_y; }, "deg/ft");
-  column(
-      t2, "thesis_k_psi", [&](std::size_t i) { return r.data.table2[i].k_psi; }, "deg/deg");
+  write_columns(t2, r.gains, kGainColumns);
+  write_columns(t2, r.data.table2, kThesisGainColumns);
 }
 
 // gain_scale, gust_ms (in its entry's unit) and gust_corner_rad_per_s of p.
@@ -174,36 +193,7 @@ void write_phase2(h5::Group& root, const Reproduction& r) {
   p2.set_attribute("low_pass_reading", to_string(r.options.phase2.reading));
   p2.set_attribute("replicates", static_cast<std::int64_t>(r.options.phase2.final.replicates));
   const auto& q = r.phase2;
-  column(
-      p2, "k_y", [&](std::size_t i) { return q[i].driver.k_y; }, "deg/ft");
-  column(
-      p2, "k_psi", [&](std::size_t i) { return q[i].driver.k_psi; }, "deg/deg");
-  column(
-      p2, "y0", [&](std::size_t i) { return q[i].driver.y0; }, "ft");
-  column(
-      p2, "psi0", [&](std::size_t i) { return q[i].driver.psi0; }, "deg");
-  column(
-      p2, "tau", [&](std::size_t i) { return q[i].driver.tau; }, "s");
-  column(
-      p2, "ms_delta_h", [&](std::size_t i) { return q[i].driver.ms_delta_h; }, "deg^2");
-  column(
-      p2, "ms_y_m", [&](std::size_t i) { return q[i].driver.ms_y_m; }, "ft^2");
-  column(
-      p2, "r_y", [&](std::size_t i) { return q[i].r_y; }, "1");
-  column(
-      p2, "r_psi", [&](std::size_t i) { return q[i].r_psi; }, "1");
-  column(
-      p2, "sigma_y", [&](std::size_t i) { return q[i].sigma_y; }, "ft");
-  column(
-      p2, "sigma_psi", [&](std::size_t i) { return q[i].sigma_psi; }, "deg");
-  column(
-      p2, "matched", [&](std::size_t i) { return q[i].matched ? 1.0 : 0.0; }, "1");
-  column(
-      p2, "y_m_clipped", [&](std::size_t i) { return q[i].y_m_clipped ? 1.0 : 0.0; }, "1");
-  column(
-      p2, "target_ms_delta_l", [&](std::size_t i) { return q[i].target_ms_delta_l; }, "deg^2");
-  column(
-      p2, "min_ms_delta_l", [&](std::size_t i) { return q[i].min_ms_delta_l; }, "deg^2");
+  write_columns(p2, q, kPhase2Columns);
   std::vector<McMeans> finals;
   finals.reserve(q.size());
   for (const auto& s : q) finals.push_back(s.final);
@@ -217,18 +207,7 @@ void write_table6(h5::Group& root, const Reproduction& r) {
                    "b_reverse = s_xy/s_y^2, r; t, p: paired t-test of model - subject (df 9)");
   auto stats = [&](const char* name, const Table6& t) {
     h5::Group g = t6.create_group(name);
-    auto put = [&](const char* field, auto get) {
-      std::vector<double> v;
-      for (const auto& m : t.measures) v.push_back(get(m));
-      g.write(field, std::span<const double>(v), {}, "1");
-    };
-    put("b", [](const Comparison& m) { return m.b; });
-    put("b_reverse", [](const Comparison& m) { return m.b_reverse; });
-    put("r", [](const Comparison& m) { return m.r; });
-    put("t", [](const Comparison& m) { return m.t; });
-    put("p", [](const Comparison& m) { return m.p; });
-    put("t_slope", [](const Comparison& m) { return m.t_slope; });
-    put("p_slope", [](const Comparison& m) { return m.p_slope; });
+    write_columns(g, t.measures, kComparisonColumns);
   };
   stats("thesis", r.table6_thesis);
   stats("drivepop", r.table6_drivepop);

@@ -16,6 +16,8 @@
 #include <string>
 #include <vector>
 
+#include "drivepop/engine/measure_catalogue.hpp"
+
 using namespace drivepop::analysis;
 namespace engine = drivepop::engine;
 namespace fs = std::filesystem;
@@ -236,6 +238,47 @@ TEST_F(ResultsTest, EveryDatasetWithUnitsCarriesThem) {
   EXPECT_EQ(root.open_dataset("summary/sdlp_p95").units(), "ft");
   EXPECT_EQ(root.open_dataset("summary/stable_fraction_ci_low").units(), "1");
   EXPECT_FALSE(root.exists("summary/sdlp_p50_ci_low")) << "not given, not written";
+}
+
+// The float64 columns of /runs are the engine's catalogue of measures, each with its units and
+// description as written, and the results-format reference lists the same columns with the
+// same units in the same order (docs/guide/results-format.md, "/runs").
+TEST_F(ResultsTest, RunsColumnsAreTheCatalogueAndTheDocumentedOnes) {
+  std::vector<std::pair<std::string_view, std::string_view>> catalogue;
+  const std::string path = file("r.h5");
+  write_results(path, 1);
+  const h5::File f = h5::File::open(path);
+  const h5::Group runs = f.root().open_group("runs");
+  auto check = [&](const auto& table) {
+    for (const auto& field : table) {
+      catalogue.emplace_back(field.name, field.units);
+      const h5::Dataset d = runs.open_dataset(field.name);
+      EXPECT_EQ(d.units(), field.units) << field.name;
+      EXPECT_EQ(d.string_attribute("description"), field.description) << field.name;
+      EXPECT_EQ(d.has_attribute("filter"), !field.filter.empty()) << field.name;
+      if (!field.gap.empty()) EXPECT_EQ(d.string_attribute("gap"), field.gap) << field.name;
+    }
+  };
+  check(engine::kRunMeasureFields);
+  check(engine::kLinearStabilityFields);
+  std::ifstream doc(std::string(DRIVEPOP_SOURCE_DIR) + "/docs/guide/results-format.md");
+  ASSERT_TRUE(doc) << "docs/guide/results-format.md";
+  std::vector<std::pair<std::string, std::string>> documented;
+  bool in_runs = false;
+  for (std::string line; std::getline(doc, line);) {
+    if (line.rfind("## ", 0) == 0 || line.rfind("### ", 0) == 0)
+      in_runs = line.find("`/runs`") != std::string::npos;
+    // | `name` | float64 | `units` | meaning |
+    if (!in_runs || line.find("| float64 |") == std::string::npos) continue;
+    const auto a = line.find('`'), b = line.find('`', a + 1);
+    const auto c = line.find('`', line.find("| float64 |")), d = line.find('`', c + 1);
+    documented.emplace_back(line.substr(a + 1, b - a - 1), line.substr(c + 1, d - c - 1));
+  }
+  ASSERT_EQ(documented.size(), catalogue.size());
+  for (std::size_t i = 0; i < catalogue.size(); ++i) {
+    EXPECT_EQ(documented[i].first, catalogue[i].first);
+    EXPECT_EQ(documented[i].second, catalogue[i].second) << documented[i].first;
+  }
 }
 
 TEST_F(ResultsTest, ReaderReadsBackDriversVariantsRunsAndSummary) {

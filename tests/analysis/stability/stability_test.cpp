@@ -52,7 +52,7 @@ std::vector<Config> speed_variants(const std::vector<double>& speeds) {
 }
 
 bool same_bits(const PairStability& a, const PairStability& b) {
-  const double x[] = {a.lin_max_real,
+  const double x[] = {a.linear.max_real,
                       a.margins.gain_margin_db,
                       a.margins.phase_margin_deg,
                       a.margins.delay_margin_s,
@@ -63,7 +63,7 @@ bool same_bits(const PairStability& a, const PairStability& b) {
                       a.unstable_cycle_amplitude_ft,
                       a.refined_amplitude_ft,
                       a.refined_freq_rad_per_s};
-  const double y[] = {b.lin_max_real,
+  const double y[] = {b.linear.max_real,
                       b.margins.gain_margin_db,
                       b.margins.phase_margin_deg,
                       b.margins.delay_margin_s,

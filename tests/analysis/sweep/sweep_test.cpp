@@ -25,7 +25,7 @@
 #include "drivepop/analysis/io/results.hpp"
 #include "drivepop/analysis/sweep/simulate.hpp"
 #include "drivepop/analysis/sweep/writer.hpp"
-#include "drivepop/engine/measures.hpp"
+#include "drivepop/engine/measure_catalogue.hpp"
 
 namespace fs = std::filesystem;
 using namespace drivepop;

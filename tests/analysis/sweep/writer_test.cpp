@@ -29,7 +29,7 @@
 #include "drivepop/analysis/io/h5.hpp"
 #include "drivepop/analysis/io/results.hpp"
 #include "drivepop/analysis/sweep/sweep.hpp"
-#include "drivepop/engine/measures.hpp"
+#include "drivepop/engine/measure_catalogue.hpp"
 
 namespace fs = std::filesystem;
 using namespace drivepop;

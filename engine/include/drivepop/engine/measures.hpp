@@ -1,8 +1,8 @@
 #pragma once
 // Per-run measures over the measurement window (thesis eqs. 28-29 and today's lane-keeping
 // measures). Mean squares are (1/T) * integral of x^2, estimated by the mean over the samples.
+// Their names, units and descriptions, and every list of them: measure_catalogue.hpp.
 
-#include <bit>
 #include <cstdint>
 #include <limits>
 
@@ -39,23 +39,5 @@ struct RunMeasures {
   double diverged_at_s = kNaN;  // time of divergence, s (NaN if not diverged)
   std::int64_t samples = 0;     // samples in the measurement window
 };
-
-// True when every field has the same bits (NaN payloads included): the reproducibility check.
-inline bool bitwise_equal(const RunMeasures& a, const RunMeasures& b) {
-  auto same = [](double x, double y) {
-    return std::bit_cast<std::uint64_t>(x) == std::bit_cast<std::uint64_t>(y);
-  };
-  return same(a.ms_steer, b.ms_steer) && same(a.ms_steer_lp, b.ms_steer_lp) &&
-         same(a.ms_steer_hp, b.ms_steer_hp) && same(a.ms_delta_l, b.ms_delta_l) &&
-         same(a.ms_delta_h, b.ms_delta_h) && same(a.ms_lat, b.ms_lat) && same(a.ms_yaw, b.ms_yaw) &&
-         same(a.sdlp, b.sdlp) && same(a.mean_lat, b.mean_lat) &&
-         same(a.max_abs_lat, b.max_abs_lat) && same(a.lane_exceed_frac, b.lane_exceed_frac) &&
-         same(a.srr, b.srr) && same(a.srr_unfiltered, b.srr_unfiltered) &&
-         same(a.tlc_p50, b.tlc_p50) && same(a.tlc_p05, b.tlc_p05) &&
-         same(a.tlc_below_1s_frac, b.tlc_below_1s_frac) &&
-         same(a.lane_departures, b.lane_departures) &&
-         same(a.lane_departure_mean_s, b.lane_departure_mean_s) && a.diverged == b.diverged &&
-         same(a.diverged_at_s, b.diverged_at_s) && a.samples == b.samples;
-}
 
 }  // namespace drivepop::engine

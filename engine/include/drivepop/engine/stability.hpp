@@ -3,6 +3,7 @@
 // vehicle (n states) + the driver's first-order lag (1 state), without the random processes.
 
 #include <Eigen/Dense>
+#include <limits>
 
 #include "drivepop/engine/driver.hpp"
 #include "drivepop/engine/vehicle.hpp"
@@ -10,9 +11,10 @@
 namespace drivepop::engine {
 
 struct LinearStability {
-  double max_real;        // largest real part of the loop's eigenvalues, 1/s (< 0: stable)
-  double damping;         // damping ratio -Re(l)/|l| of the least damped mode
-  double freq_rad_per_s;  // natural frequency |l| of that mode, rad/s
+  static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  double max_real = kNaN;        // largest real part of the loop's eigenvalues, 1/s (< 0: stable)
+  double damping = kNaN;         // damping ratio -Re(l)/|l| of the least damped mode
+  double freq_rad_per_s = kNaN;  // natural frequency |l| of that mode, rad/s
 };
 
 // Loop matrix for delta = -(k_y y + k_psi psi) through tau s + 1. tau == 0 gives the loop

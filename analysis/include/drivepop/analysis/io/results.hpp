@@ -35,6 +35,7 @@
 #include "drivepop/analysis/io/h5.hpp"
 #include "drivepop/engine/driver.hpp"
 #include "drivepop/engine/measures.hpp"
+#include "drivepop/engine/stability.hpp"
 
 namespace drivepop::analysis {
 
@@ -86,12 +87,9 @@ class FormatError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// Linear stability of one (variant, driver) pair; the fields of engine::LinearStability.
-struct LinearStabilityRow {
-  double max_real = engine::RunMeasures::kNaN;        // max Re(lambda), 1/s (< 0: stable)
-  double damping = engine::RunMeasures::kNaN;         // damping ratio of least damped mode
-  double freq_rad_per_s = engine::RunMeasures::kNaN;  // its natural frequency, rad/s
-};
+// Linear stability of one (variant, driver) pair: max_real (1/s, < 0: stable), the damping
+// ratio and natural frequency (rad/s) of the least damped mode; NaN until set.
+using LinearStabilityRow = engine::LinearStability;
 
 // One vehicle or condition parameter of the variants: /variants/<name>, shape (V).
 struct VariantParameter {

@@ -23,6 +23,7 @@
 #include "drivepop/engine/describing_function.hpp"
 #include "drivepop/engine/driver.hpp"
 #include "drivepop/engine/margins.hpp"
+#include "drivepop/engine/stability.hpp"
 #include "drivepop/engine/vehicle.hpp"
 
 namespace drivepop::analysis::stability {
@@ -31,7 +32,7 @@ inline constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // One (variant, driver) pair.
 struct PairStability {
-  double lin_max_real = kNaN, lin_damping = kNaN, lin_freq = kNaN;
+  engine::LinearStability linear;  // /stability lin_max_real, lin_damping, lin_freq
   engine::Margins margins;
   // The limit cycle the loop settles into from small disturbances: the stable predicted cycle
   // of smallest amplitude (NaN without one).
