@@ -1,6 +1,6 @@
-// Tests of the results file (analysis/src/results.cpp): layout of docs/guide/results-format.md,
-// round trips, units, the complete flag, atomic output, format checks, and that h5py and
-// h5dump read what we write.
+// Tests of the results file (analysis/src/io/results_writer.cpp, results_reader.cpp): layout of
+// docs/guide/results-format.md, round trips, units, the complete flag, atomic output, format
+// checks, and that h5py and h5dump read what we write.
 
 #include "drivepop/analysis/io/results.hpp"
 

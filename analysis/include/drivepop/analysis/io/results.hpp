@@ -32,6 +32,7 @@
 #include <string_view>
 #include <vector>
 
+#include "drivepop/analysis/io/atomic_file.hpp"
 #include "drivepop/analysis/io/h5.hpp"
 #include "drivepop/engine/driver.hpp"
 #include "drivepop/engine/measures.hpp"
@@ -149,15 +150,6 @@ struct RunsData {
     return measures.at(index(v, n, r));
   }
 };
-
-// The name of the temporary file of an atomic write: path + ".part".
-std::string part_path(const std::string& path);
-
-// Calls write(part_path(path)), which must write and close the file, then renames the .part
-// file to path (replacing an existing one). If write throws, the .part file is removed and the
-// exception propagates: nothing half-written is left under either name.
-void write_atomically(const std::string& path,
-                      const std::function<void(const std::string& part)>& write);
 
 class ResultsWriter {
  public:

@@ -1,75 +1,23 @@
-#include "drivepop/analysis/io/results.hpp"
-
-#include <array>
-#include <ctime>
+// The results file's writer (ResultsWriter, results.hpp) and the drivers-only file.
 #include <filesystem>
 #include <system_error>
 
 #include "drivepop/analysis/io/checkpoint.hpp"
 #include "drivepop/analysis/io/labelled_array.hpp"
-#include "drivepop/engine/measure_catalogue.hpp"
+#include "drivepop/analysis/io/results.hpp"
 #include "labels.hpp"
-
-#ifndef DRIVEPOP_VERSION
-#define DRIVEPOP_VERSION "unknown"
-#endif
+#include "results_schema.hpp"
 
 namespace drivepop::analysis {
 
 namespace {
 
-using engine::RunMeasures;
-
-// The double-valued columns of /runs, in file order: the engine's catalogue of measures.
-constexpr const auto& kRunFields = engine::kRunMeasureFields;
-constexpr const auto& kLinFields = engine::kLinearStabilityFields;
+using namespace results_schema;
 
 // Indices into ResultsWriter::run_sets_: kRunFields, then diverged, samples, kLinFields.
 constexpr std::size_t kDivergedSet = kRunFields.size();
 constexpr std::size_t kSamplesSet = kDivergedSet + 1;
 constexpr std::size_t kLinSet0 = kSamplesSet + 1;
-
-struct SummaryField {
-  std::string_view name;
-  std::string_view units;
-  SummaryColumn Summary::*member;
-  std::string_view description;
-  bool optional = false;  // may be left empty by a writer (not written then)
-};
-
-constexpr std::array<SummaryField, 10> kSummaryFields = {{
-    {"stable_fraction", "1", &Summary::stable_fraction,
-     "fraction of the drivers whose linear loop is stable (lin_max_real < 0)"},
-    {"diverged_fraction", "1", &Summary::diverged_fraction, "fraction of the runs that diverged"},
-    {"sdlp_p50", "ft", &Summary::sdlp_p50, "median SDLP over the runs that did not diverge"},
-    {"sdlp_p95", "ft", &Summary::sdlp_p95,
-     "95th percentile of SDLP over the runs that did not diverge"},
-    {"lane_exceed_prob", "1", &Summary::lane_exceed_prob,
-     "fraction of the runs that left the lane at least once"},
-    {"srr_p50", "1/min", &Summary::srr_p50,
-     "median steering reversal rate (filtered, SAE J2944) over the runs that did not diverge",
-     true},
-    {"tlc_p50", "s", &Summary::tlc_p50,
-     "median over the runs that did not diverge of their median time to line crossing", true},
-    {"tlc_below_1s_frac_p50", "1", &Summary::tlc_below_1s_frac_p50,
-     "median over the runs that did not diverge of their fraction of time with TLC < 1 s", true},
-    {"lane_departures_p50", "1", &Summary::lane_departures_p50,
-     "median count of lane departures over the runs that did not diverge", true},
-    {"lane_departure_mean_s_p50", "s", &Summary::lane_departure_mean_s_p50,
-     "median over the runs that did not diverge of their mean lane-departure duration", true},
-}};
-
-// The description of each /drivers column, in engine::kDriverColumns order.
-constexpr std::array<std::string_view, 7> kDriverDescriptions = {
-    "gain on lateral-position error e = y - y_m",
-    "gain on yaw angle",
-    "lateral-position threshold: the gate switches at |e| >= y0",
-    "yaw threshold",
-    "time constant of the driver's first-order lag",
-    "mean square of make-work steering delta_H",
-    "mean square of the reference drift y_m",
-};
-static_assert(kDriverDescriptions.size() == engine::kDriverColumns.size());
 
 void write_drivers_group(h5::File& file, const std::vector<engine::Driver>& drivers) {
   h5::Group group = file.root().create_group("drivers");
@@ -83,79 +31,11 @@ void write_drivers_group(h5::File& file, const std::vector<engine::Driver>& driv
   group.set_attribute("description", "the sampled drivers, one row n per driver");
 }
 
-std::vector<engine::Driver> read_drivers_group(const h5::File& file, const std::string& path) {
-  h5::Group root = file.root();
-  if (!root.is_group("drivers")) throw FormatError("'" + path + "' has no /drivers group");
-  h5::Group group = root.open_group("drivers");
-  std::vector<engine::Driver> drivers;
-  for (std::size_t c = 0; c < engine::kDriverColumns.size(); ++c) {
-    const std::string_view name = engine::kDriverColumns[c];
-    if (!group.exists(name))
-      throw FormatError("'" + path + "': /drivers/" + std::string(name) + " is missing");
-    const h5::Array<double> a = group.read<double>(name);
-    if (a.dims.size() != 1)
-      throw FormatError("'" + path + "': /drivers/" + std::string(name) + " must be 1-D");
-    if (c == 0) drivers.resize(a.data.size());
-    if (a.data.size() != drivers.size())
-      throw FormatError("'" + path + "': /drivers/" + std::string(name) + " has " +
-                        std::to_string(a.data.size()) + " values, /drivers/k_y has " +
-                        std::to_string(drivers.size()));
-    for (std::size_t i = 0; i < drivers.size(); ++i)
-      engine::driver_field(drivers[i], c) = a.data[i];
-  }
-  return drivers;
-}
-
 std::string sizes(std::size_t a, std::size_t b) {
   return std::to_string(a) + " != " + std::to_string(b);
 }
 
 }  // namespace
-
-std::string utc_now() {
-  const std::time_t now = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&now, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buf;
-}
-
-void write_root_attributes(h5::File& file, std::string_view format, std::int64_t version,
-                           const ResultsHeader& header) {
-  h5::Group root = file.root();
-  root.set_attribute("format", format);
-  root.set_attribute("format_version", version);
-  root.set_attribute("software_version", software_version());
-  root.set_attribute("seed", header.seed);
-  root.set_attribute("config", header.config_text);
-  root.set_attribute("command", header.command);
-  root.set_attribute("created_utc", utc_now());
-  root.set_attribute("complete", std::int64_t{0});
-}
-
-std::string_view software_version() noexcept {
-  return DRIVEPOP_VERSION;
-}
-
-// ---- atomic writing -----------------------------------------------------------------------
-
-std::string part_path(const std::string& path) {
-  return path + ".part";
-}
-
-void write_atomically(const std::string& path,
-                      const std::function<void(const std::string& part)>& write) {
-  const std::string part = part_path(path);
-  try {
-    write(part);
-    std::filesystem::rename(part, path);
-  } catch (...) {
-    std::error_code ec;
-    std::filesystem::remove(part, ec);
-    throw;
-  }
-}
 
 // ---- ResultsWriter ------------------------------------------------------------------------
 
@@ -474,169 +354,6 @@ void write_drivers_file(const std::string& path, const std::vector<engine::Drive
     file.flush();
     file.close();
   });
-}
-
-// ---- reading ------------------------------------------------------------------------------
-
-FileInfo read_file_info(const h5::File& file) {
-  const h5::Group root = file.root();
-  if (!root.has_attribute("format"))
-    throw FormatError("'" + file.path() +
-                      "' is not a drivepop file: its root has no 'format' attribute");
-  FileInfo info;
-  info.format = root.string_attribute("format");
-  if (!root.has_attribute("format_version"))
-    throw FormatError("'" + file.path() + "' (" + info.format +
-                      ") has no 'format_version' attribute");
-  info.format_version = root.attribute<std::int64_t>("format_version");
-  auto text = [&](const char* name) {
-    return root.has_attribute(name) ? root.string_attribute(name) : std::string();
-  };
-  info.software_version = text("software_version");
-  info.config_text = text("config");
-  info.command = text("command");
-  info.created_utc = text("created_utc");
-  if (root.has_attribute("seed")) info.seed = root.attribute<std::uint64_t>("seed");
-  info.complete = root.has_attribute("complete") && root.attribute<std::int64_t>("complete") == 1;
-  return info;
-}
-
-void require_results_format(const FileInfo& info, const std::string& path) {
-  if (info.format == kResultsFormat && info.format_version == 1) return;  // still read
-  if (info.format == kResultsFormat && info.format_version != kResultsFormatVersion)
-    throw FormatError("'" + path + "': " + info.format + " format_version " +
-                      std::to_string(info.format_version) + " is not supported (drivepop " +
-                      std::string(software_version()) + " reads versions 1 and " +
-                      std::to_string(kResultsFormatVersion) + ")");
-  require_format(info, kResultsFormat, kResultsFormatVersion, path);
-}
-
-void require_format(const FileInfo& info, std::string_view format, std::int64_t version,
-                    const std::string& path) {
-  if (info.format != format)
-    throw FormatError("'" + path + "' is a '" + info.format + "' file, expected '" +
-                      std::string(format) + "'");
-  if (info.format_version != version)
-    throw FormatError("'" + path + "': " + info.format + " format_version " +
-                      std::to_string(info.format_version) + " is not supported (drivepop " +
-                      std::string(software_version()) + " reads version " +
-                      std::to_string(version) + ")");
-}
-
-DriversFile read_drivers_file(const std::string& path) {
-  const h5::File file = h5::File::open(path);
-  DriversFile out;
-  out.info = read_file_info(file);
-  if (out.info.format == kResultsFormat)
-    require_results_format(out.info, path);
-  else
-    require_format(out.info, kDriversFormat, kDriversFormatVersion, path);
-  out.drivers = read_drivers_group(file, path);
-  return out;
-}
-
-ResultsReader::ResultsReader(const std::string& path)
-    : path_(path), file_(h5::File::open(path)), info_(read_file_info(file_)) {
-  require_results_format(info_, path_);
-}
-
-bool ResultsReader::has_drivers() const {
-  return file_.root().is_group("drivers");
-}
-bool ResultsReader::has_variants() const {
-  return file_.root().is_group("variants");
-}
-bool ResultsReader::has_runs() const {
-  return file_.root().is_group("runs");
-}
-bool ResultsReader::has_summary() const {
-  return file_.root().is_group("summary");
-}
-
-std::vector<engine::Driver> ResultsReader::drivers() const {
-  return read_drivers_group(file_, path_);
-}
-
-Variants ResultsReader::variants() const {
-  const h5::Group group = file_.root().open_group("variants");
-  Variants out;
-  out.labels = group.exists("label") ? group.read_strings("label") : std::vector<std::string>{};
-  for (const std::string& name : group.children()) {
-    if (name == "label" || group.is_group(name)) continue;
-    const h5::Dataset ds = group.open_dataset(name);
-    if (ds.is_scale()) continue;  // version 2: the `variant` dimension scale
-    h5::Array<double> a = ds.read<double>();
-    if (a.dims.size() != 1 || (!out.labels.empty() && a.data.size() != out.labels.size()))
-      throw FormatError("'" + path_ + "': /variants/" + name +
-                        " must have shape (V = " + std::to_string(out.labels.size()) + ")");
-    out.parameters.push_back({name, std::move(a.data), ds.units()});
-  }
-  return out;
-}
-
-RunsData ResultsReader::runs() const {
-  const h5::Group group = file_.root().open_group("runs");
-  RunsData out;
-  // Version 1 dropped the replicate axis when R = 1; version 2 is always (V, N, R).
-  const std::vector<hsize_t> dims = group.open_dataset(kRunFields[0].name).dims();
-  const bool v1 = info_.format_version == 1;
-  if (v1 ? (dims.size() != 2 && dims.size() != 3) : dims.size() != 3)
-    throw FormatError("'" + path_ + "': /runs/ms_steer must have shape " +
-                      (v1 ? "(V, N) or (V, N, R)" : "(V, N, R)"));
-  auto read_shaped = [&]<class T>(std::string_view name, std::vector<T>& data) {
-    h5::Array<T> a = group.read<T>(name);
-    std::vector<hsize_t> expect = {out.variants, out.drivers};
-    if (dims.size() == 3) expect.push_back(out.replicates);
-    if (a.dims != expect)
-      throw FormatError("'" + path_ + "': /runs/" + std::string(name) +
-                        " does not have the shape of /runs/ms_steer");
-    data = std::move(a.data);
-  };
-  out.variants = dims[0];
-  out.drivers = dims[1];
-  out.replicates = dims.size() == 3 ? dims[2] : 1;
-  const std::size_t cells = out.variants * out.drivers * out.replicates;
-  out.measures.assign(cells, engine::RunMeasures{});
-  out.linear.assign(cells, LinearStabilityRow{});
-  std::vector<double> column;
-  // Files before srr_unfiltered (format 1, and format 2 before it) counted srr on the raw
-  // steering: read there as srr_unfiltered, their filtered srr is unknown (NaN).
-  const bool raw_srr = !group.exists("srr_unfiltered");
-  for (const auto& f : kRunFields) {
-    if (!group.exists(f.name)) continue;  // e.g. a measure added after this reader
-    read_shaped(f.name, column);
-    double RunMeasures::*member =
-        raw_srr && f.member == &RunMeasures::srr ? &RunMeasures::srr_unfiltered : f.member;
-    for (std::size_t i = 0; i < cells; ++i) out.measures[i].*member = column[i];
-  }
-  std::vector<std::uint8_t> diverged;
-  read_shaped("diverged", diverged);
-  for (std::size_t i = 0; i < cells; ++i) out.measures[i].diverged = diverged[i] != 0;
-  if (group.exists("samples")) {
-    std::vector<std::int64_t> samples;
-    read_shaped("samples", samples);
-    for (std::size_t i = 0; i < cells; ++i) out.measures[i].samples = samples[i];
-  }
-  for (const auto& f : kLinFields) {
-    if (!group.exists(f.name)) continue;
-    read_shaped(f.name, column);
-    for (std::size_t i = 0; i < cells; ++i) out.linear[i].*f.member = column[i];
-  }
-  return out;
-}
-
-Summary ResultsReader::summary() const {
-  const h5::Group group = file_.root().open_group("summary");
-  Summary out;
-  for (const auto& f : kSummaryFields) {
-    SummaryColumn& c = out.*f.member;
-    const std::string name(f.name);
-    if (!group.exists(name)) continue;  // e.g. a column added after the file was written
-    c.value = group.read<double>(name).data;
-    if (group.exists(name + "_ci_low")) c.ci_low = group.read<double>(name + "_ci_low").data;
-    if (group.exists(name + "_ci_high")) c.ci_high = group.read<double>(name + "_ci_high").data;
-  }
-  return out;
 }
 
 }  // namespace drivepop::analysis
