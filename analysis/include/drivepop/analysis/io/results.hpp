@@ -32,9 +32,11 @@
 #include <string_view>
 #include <vector>
 
+#include "drivepop/analysis/io/atomic_file.hpp"
 #include "drivepop/analysis/io/h5.hpp"
 #include "drivepop/engine/driver.hpp"
 #include "drivepop/engine/measures.hpp"
+#include "drivepop/engine/stability.hpp"
 
 namespace drivepop::analysis {
 
@@ -86,12 +88,9 @@ class FormatError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// Linear stability of one (variant, driver) pair; the fields of engine::LinearStability.
-struct LinearStabilityRow {
-  double max_real = engine::RunMeasures::kNaN;        // max Re(lambda), 1/s (< 0: stable)
-  double damping = engine::RunMeasures::kNaN;         // damping ratio of least damped mode
-  double freq_rad_per_s = engine::RunMeasures::kNaN;  // its natural frequency, rad/s
-};
+// Linear stability of one (variant, driver) pair: max_real (1/s, < 0: stable), the damping
+// ratio and natural frequency (rad/s) of the least damped mode; NaN until set.
+using LinearStabilityRow = engine::LinearStability;
 
 // One vehicle or condition parameter of the variants: /variants/<name>, shape (V).
 struct VariantParameter {
@@ -151,15 +150,6 @@ struct RunsData {
     return measures.at(index(v, n, r));
   }
 };
-
-// The name of the temporary file of an atomic write: path + ".part".
-std::string part_path(const std::string& path);
-
-// Calls write(part_path(path)), which must write and close the file, then renames the .part
-// file to path (replacing an existing one). If write throws, the .part file is removed and the
-// exception propagates: nothing half-written is left under either name.
-void write_atomically(const std::string& path,
-                      const std::function<void(const std::string& part)>& write);
 
 class ResultsWriter {
  public:
