@@ -16,6 +16,7 @@ option(DRIVEPOP_WERROR "Treat compiler warnings as errors" OFF)
 option(DRIVEPOP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(DRIVEPOP_MPI "Distributed sweeps: OpenMPI and parallel HDF5 (docs/distributed.md)" OFF)
 option(DRIVEPOP_SANITIZE_THREAD "Build with ThreadSanitizer" OFF)
+option(DRIVEPOP_PYTHON "Build the Python module drivepop when pybind11 and the Python headers are found (docs/python.md)" ON)
 option(DRIVEPOP_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; implies DRIVEPOP_SANITIZE)" OFF)
 if(DRIVEPOP_FUZZ)
   set(DRIVEPOP_SANITIZE ON)
@@ -75,6 +76,9 @@ add_subdirectory(engine)
 add_subdirectory(population)
 add_subdirectory(analysis)
 add_subdirectory(app)
+if(DRIVEPOP_PYTHON)
+  add_subdirectory(python)
+endif()
 
 # libFuzzer's coverage instrumentation only where the fuzz targets' inputs are parsed and
 # checked (the configuration, the CSV tables, the model file, the driver's and the loop's

@@ -137,3 +137,22 @@ add_test(NAME analysis.reference_table3_optimum_regenerates
   COMMAND ${DRIVEPOP_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/analysis/thesis/make_reference_table3_optimum.py
           --check ${CMAKE_CURRENT_SOURCE_DIR}/analysis/thesis/reference_table3_optimum.csv)
 set_tests_properties(analysis.reference_table3_optimum_regenerates PROPERTIES LABELS analysis TIMEOUT 120)
+
+# The Python module (python/, docs/python.md): pytest on Debian's python3 with the module as
+# built (PYTHONPATH=<build>/python), one ctest test per file; examples/python/ run by
+# tests/python/test_examples.py.
+if(TARGET drivepop_python)
+  file(GLOB DRIVEPOP_PYTHON_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/test_*.py)
+  file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/python)  # pytest --basetemp needs its parent
+  foreach(test_file ${DRIVEPOP_PYTHON_TESTS})
+    get_filename_component(name ${test_file} NAME_WE)
+    string(REGEX REPLACE "^test_" "" name ${name})
+    add_test(NAME python.${name}
+      COMMAND ${DRIVEPOP_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider ${test_file}
+              --basetemp=${CMAKE_CURRENT_BINARY_DIR}/python/${name}
+      WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/python)
+    set_tests_properties(python.${name} PROPERTIES LABELS python TIMEOUT 600
+      ENVIRONMENT "PYTHONPATH=${DRIVEPOP_PYTHON_BUILD_DIR};DRIVEPOP_BINARY=$<TARGET_FILE:drivepop>;DRIVEPOP_SOURCE_DIR=${PROJECT_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1")
+  endforeach()
+  add_dependencies(drivepop_python drivepop)  # the tests compare with the command line
+endif()
