@@ -13,6 +13,7 @@ with the command line's one-line message; I/O failures raise OSError.
 from . import _core
 from ._population import PopulationModel, fit, read_model
 from ._results import open_results
+from ._simulate import simulate
 from ._study import Study
 
 __version__ = _core.__version__
@@ -23,5 +24,5 @@ def numeric_keys():
     return list(_core.numeric_keys())
 
 
-__all__ = ["Study", "PopulationModel", "fit", "read_model", "open_results", "numeric_keys",
+__all__ = ["Study", "PopulationModel", "fit", "read_model", "open_results", "simulate", "numeric_keys",
            "__version__"]

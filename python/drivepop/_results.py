@@ -1,9 +1,7 @@
 """drivepop.open_results: a results file (format 1 or 2) as one xarray.Dataset (docs/python.md)."""
 import os
 
-import h5py
 import numpy as np
-import xarray as xr
 
 # HDF5 dimension-scale and netCDF bookkeeping, not a dataset's meaning.
 _SKIP_ATTRS = {"DIMENSION_LIST", "REFERENCE_LIST", "CLASS", "NAME", "_Netcdf4Dimid",
@@ -51,6 +49,8 @@ def _check(f, path):
 
 def _coords(f):
     """variant, driver, replicate and, along variant, label and the swept parameters."""
+    import h5py
+    import xarray as xr
     coords = {}
     v = f.get("variants")
     if v is not None:
@@ -66,6 +66,8 @@ def _coords(f):
 
 
 def _group_vars(f, name, prefix, coords):
+    import h5py
+    import xarray as xr
     g = f.get(name)
     if not isinstance(g, h5py.Group):
         return {}
@@ -95,6 +97,8 @@ def _scale_dims(d):
 
 def _boundary_vars(f, prefix):
     """/stability/boundary: its datasets on their own scales (grid, fraction, population)."""
+    import h5py
+    import xarray as xr
     g = f.get("stability/boundary")
     if not isinstance(g, h5py.Group):
         return {}, {}, {}
@@ -123,6 +127,8 @@ def open_results(path, group=None):
     Format 1's (V, N) /runs are read as R = 1. OSError when the file cannot be read,
     ValueError when it is not a drivepop results file of a known version.
     """
+    import h5py  # imported on first use: `import drivepop` stays quick
+    import xarray as xr
     path = os.fspath(path)
     if group is not None and group not in _GROUPS:
         raise ValueError(f"group = {group!r} violates: one of {', '.join(_GROUPS)}")

@@ -38,4 +38,5 @@ PYBIND11_MODULE(_core, m) {
   drivepop::python::bind_sweep(m);
   drivepop::python::bind_population(m);
   drivepop::python::bind_stability(m);
+  drivepop::python::bind_simulate(m);
 }
