@@ -11,6 +11,7 @@ A study is immutable: ``study.with_axis("vehicle.gain_scale", [...])`` and
 with the command line's one-line message; I/O failures raise OSError.
 """
 from . import _core
+from ._analyses import reproduce
 from ._population import PopulationModel, fit, read_model
 from ._results import open_results
 from ._simulate import simulate
@@ -24,5 +25,6 @@ def numeric_keys():
     return list(_core.numeric_keys())
 
 
-__all__ = ["Study", "PopulationModel", "fit", "read_model", "open_results", "simulate", "numeric_keys",
+__all__ = ["Study", "PopulationModel", "fit", "read_model", "open_results", "simulate", "reproduce",
+           "numeric_keys",
            "__version__"]

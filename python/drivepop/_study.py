@@ -62,7 +62,7 @@ class Study:
     __slots__ = ("_core", "_given", "_label")
 
     def __init__(self, config=None, *, base_dir=""):
-        given = _toml.nest(config or {})
+        given = _toml.nest({} if config is None else config)
         core = self._build(given, {}, "Study(dict)", os.fspath(base_dir))
         self._init(core, given, "Study(dict)")
 
@@ -270,3 +270,11 @@ class Study:
             return open_results(path)
         finally:
             shutil.rmtree(folder, ignore_errors=True)
+
+    def sensitivity(self, *, threads=0, seed=None, progress=None, out=None):
+        """`drivepop sensitivity`: Shapley effects and Sobol indices of the study's
+        [sensitivity] outputs as the Dataset of its file (dims output, input, sobol_input);
+        ``out=path`` keeps the file; `progress(batch, runs, max_runs, widest, target)` after
+        each batch."""
+        from ._analyses import sensitivity
+        return sensitivity(self, threads=threads, seed=seed, progress=progress, out=out)

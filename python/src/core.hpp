@@ -49,5 +49,6 @@ void bind_sweep(py::module_& m);
 void bind_population(py::module_& m);
 void bind_stability(py::module_& m);
 void bind_simulate(py::module_& m);
+void bind_analyses(py::module_& m);
 
 }  // namespace drivepop::python

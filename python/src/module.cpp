@@ -39,4 +39,5 @@ PYBIND11_MODULE(_core, m) {
   drivepop::python::bind_population(m);
   drivepop::python::bind_stability(m);
   drivepop::python::bind_simulate(m);
+  drivepop::python::bind_analyses(m);
 }

@@ -32,6 +32,7 @@ def test_from_toml_path_text_and_dict_are_the_same_study(small_toml):
 
 def test_default_study_is_the_command_lines_default():
     s = drivepop.Study.default()
+    assert s.to_toml(full=True) == drivepop._core.default_config_toml()  # default_config()
     v = s.variants
     assert len(v) == 25 and s.seed == 1 and len(s.drivers) == 1000
     assert v["vehicle.speed_ft_per_s"].iloc[0] == pytest.approx(0.5 * 80.67)

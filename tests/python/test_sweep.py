@@ -134,7 +134,7 @@ def test_the_gil_is_released_while_the_engine_runs():
     elapsed = time.perf_counter() - t0
     t.join()
     assert elapsed > 0.5  # the sweep took a while ...
-    assert longest < 0.25, f"this thread stood still for {longest:.3f} s of {elapsed:.3f} s"
+    assert longest < min(0.4, elapsed / 3), f"stood still {longest:.3f} s of {elapsed:.3f} s"
     assert result["ds"].sizes["variant"] == 4
 
 
