@@ -155,4 +155,13 @@ if(TARGET drivepop_python)
       ENVIRONMENT "PYTHONPATH=${DRIVEPOP_PYTHON_BUILD_DIR};DRIVEPOP_BINARY=$<TARGET_FILE:drivepop>;DRIVEPOP_SOURCE_DIR=${PROJECT_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1")
   endforeach()
   add_dependencies(drivepop_python drivepop)  # the tests compare with the command line
+  # Measured Release seconds (two cores, loaded), so that ctest -j starts the long ones first.
+  foreach(cost analyses=79 examples=25 sweep=12 stability=6 simulate=5 population=5 study=3)
+    string(REPLACE "=" ";" pair ${cost})
+    list(GET pair 0 name)
+    list(GET pair 1 seconds)
+    if(TEST python.${name})
+      set_tests_properties(python.${name} PROPERTIES COST ${seconds})
+    endif()
+  endforeach()
 endif()
