@@ -20,11 +20,22 @@ from ._study import Study
 __version__ = _core.__version__
 
 
+def stability(study, **options):
+    """The same as ``study.stability(**options)`` (`drivepop stability`)."""
+    return study.stability(**options)
+
+
+def sensitivity(study, **options):
+    """The same as ``study.sensitivity(**options)`` (`drivepop sensitivity`)."""
+    return study.sensitivity(**options)
+
+
 def numeric_keys():
     """The configuration keys a sweep axis may set (docs/guide/configuration.md)."""
     return list(_core.numeric_keys())
 
 
-__all__ = ["Study", "PopulationModel", "fit", "read_model", "open_results", "simulate", "reproduce",
+__all__ = ["Study", "PopulationModel", "fit", "read_model", "open_results", "simulate", "stability",
+           "sensitivity", "reproduce",
            "numeric_keys",
            "__version__"]

@@ -44,6 +44,8 @@ def test_stability_errors():
     s = drivepop.Study({"population.n": 5})
     with pytest.raises(KeyError):
         s.stability(boundary="vehicle.nothing")
+    with pytest.raises(KeyError):
+        drivepop.stability(s, boundary="vehicle.nothing")
     with pytest.raises(ValueError, match="populations"):
         s.stability(populations=3)
     with pytest.raises(ValueError):
