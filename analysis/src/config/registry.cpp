@@ -245,6 +245,12 @@ std::vector<std::string> numeric_keys() {
   return out;
 }
 
+std::vector<std::string> setting_keys() {
+  std::vector<std::string> out;
+  for (const auto& k : config_detail::settings()) out.emplace_back(k.key);
+  return out;
+}
+
 namespace {
 const NumericKey& entry(std::size_t index) {
   if (index >= registry().size()) throw std::logic_error("a parameter handle with no key");

@@ -120,6 +120,8 @@ std::string toml_quote(std::string_view s);
 // units of one by its dotted name (throws on an unknown key).
 std::vector<std::string> numeric_keys();
 std::string_view numeric_key_units(std::string_view key);
+// The other keys (strings, booleans, lists, integers), in to_toml's order.
+std::vector<std::string> setting_keys();
 
 // Validates every value; throws std::invalid_argument "<where>: <key> = <value> violates
 // <rule>", <where> being the key's origin (file:line or option), else the file. Refuses keys
