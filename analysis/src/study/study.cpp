@@ -13,6 +13,7 @@
 #include <Eigen/Dense>
 
 #include "drivepop/analysis/study/adaptation.hpp"
+#include "drivepop/engine/parallel.hpp"
 #include "drivepop/engine/stability.hpp"
 #include "drivepop/population/tables.hpp"
 #include "drivepop/support/format.hpp"
@@ -228,16 +229,25 @@ Config default_config() {
 
 TimeConstant fastest_time_constant(const Config& c, const std::vector<engine::Driver>& drivers) {
   const engine::Vehicle v = make_vehicle(c.vehicle);
-  TimeConstant best{std::numeric_limits<double>::infinity(), 0};
-  for (std::size_t i = 0; i < drivers.size(); ++i) {
-    const Eigen::MatrixXd loop =
-        engine::linear_loop_matrix(v, drivers[i].k_y, drivers[i].k_psi, drivers[i].tau);
-    // The engine's solver balances badly scaled loops (an extreme gain) first; Eigen's
-    // unbalanced one gave |lambda| = 1.6 at gain_scale 1e50, and the rule never fired.
-    const double fastest = engine::loop_eigenvalues(loop).cwiseAbs().maxCoeff();
-    if (fastest > 0.0 && 1.0 / fastest < best.seconds) best = {1.0 / fastest, i};
-  }
-  return best;
+  // Every driver, in chunks on the threads; each chunk's fastest, then the chunks' in order, so
+  // the answer (the first driver of the fastest loop) does not depend on the thread count.
+  constexpr std::size_t kChunk = 2048;
+  std::vector<TimeConstant> best((drivers.size() + kChunk - 1) / kChunk,
+                                 TimeConstant{std::numeric_limits<double>::infinity(), 0});
+  engine::parallel_loop(std::size_t{0}, best.size(), [&](std::size_t k) {
+    for (std::size_t i = k * kChunk; i < std::min(drivers.size(), (k + 1) * kChunk); ++i) {
+      const Eigen::MatrixXd loop =
+          engine::linear_loop_matrix(v, drivers[i].k_y, drivers[i].k_psi, drivers[i].tau);
+      // The engine's solver balances badly scaled loops (an extreme gain) first; Eigen's
+      // unbalanced one gave |lambda| = 1.6 at gain_scale 1e50, and the rule never fired.
+      const double fastest = engine::loop_eigenvalues(loop).cwiseAbs().maxCoeff();
+      if (fastest > 0.0 && 1.0 / fastest < best[k].seconds) best[k] = {1.0 / fastest, i};
+    }
+  });
+  TimeConstant out{std::numeric_limits<double>::infinity(), 0};
+  for (const TimeConstant& b : best)
+    if (b.seconds < out.seconds) out = b;
+  return out;
 }
 
 void check_time_step(const Config& c, const std::vector<engine::Driver>& drivers) {
@@ -254,11 +264,7 @@ void check_time_step(const Config& c, const std::vector<engine::Driver>& drivers
 }
 
 void check_time_steps(const Study& s) {
-  const std::size_t stride =
-      std::max<std::size_t>(1, s.variants.size() * s.drivers.size() / 100000);
-  std::vector<engine::Driver> checked;
-  for (std::size_t i = 0; i < s.drivers.size(); i += stride) checked.push_back(s.drivers[i]);
-  for (const auto& v : s.variants) check_time_step(v.config, checked);
+  for (const auto& v : s.variants) check_time_step(v.config, s.drivers);
 }
 
 Study resolve_study(Config config, std::string base_dir, const ResolveOptions& options) {

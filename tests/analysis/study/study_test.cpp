@@ -9,7 +9,10 @@
 #include <string>
 #include <vector>
 
+#include <tbb/global_control.h>
+
 #include "drivepop/engine/vehicle.hpp"
+#include "drivepop/population/tables.hpp"
 
 using namespace drivepop;
 namespace study = drivepop::analysis::study;
@@ -107,4 +110,36 @@ TEST(ResolveStudy, ABadAxisIsRefusedBeforeAnyHook) {
   ro.before_drivers = [&](const study::Study&) { called = true; };
   EXPECT_THROW((void)study::resolve_study(c, "", ro), std::invalid_argument);
   EXPECT_FALSE(called);
+}
+
+// Every (variant, driver) pair's loop is checked, not a sample: 100 variants x 2000 drivers of
+// Table 4's first driver (whose loop allows dt = 0.01 s), but the second driver's lag is 0.02 s,
+// so its loop has a pole near -1/tau = -50 1/s and T/10 is about 0.002 s < dt. A stride over
+// the drivers (2 here, as the check once used above 1e5 pairs) skips exactly that driver. The
+// refusal names it (driver 2, 1-based) on one thread and on two alike.
+TEST(TimeStep, EveryPairIsCheckedOnOneAndTwoThreads) {
+  study::Study s;
+  s.config = analysis::Config{};
+  const study::Variant base = study::expand_variants(s.config).front();
+  s.variants.assign(100, base);
+  s.drivers.assign(2000, population::carson1975_phase2_drivers().front());
+  EXPECT_NO_THROW(study::check_time_steps(s));  // the slow drivers alone pass
+  s.drivers[1].tau = 0.02;
+  for (const int threads : {1, 2}) {
+    const tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
+                                    static_cast<std::size_t>(threads));
+    try {
+      study::check_time_steps(s);
+      ADD_FAILURE() << "a loop too fast for dt = 0.01 s accepted on " << threads << " threads";
+    } catch (const std::invalid_argument& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("simulation.dt_s = 0.01 violates dt_s <= T/10"), std::string::npos)
+          << what;
+      EXPECT_NE(what.find("(driver 2 on"), std::string::npos) << what;
+    }
+  }
+  // The fastest loop is the lagged driver's: T within 20 % of its tau (the lag pole dominates).
+  const study::TimeConstant t = study::fastest_time_constant(s.config, s.drivers);
+  EXPECT_EQ(t.driver, 1u);
+  EXPECT_NEAR(t.seconds, 0.02, 0.004);
 }

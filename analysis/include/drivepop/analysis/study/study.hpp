@@ -91,8 +91,8 @@ struct Study {
   std::string population_file;  // population.file resolved against base_dir, or empty
 };
 
-// check_time_step on every variant, at most ~1e5 loops checked (the drivers strided evenly
-// when variants x drivers is larger).
+// check_time_step on every variant with every driver: each (variant, driver) pair's loop, on
+// the threads (about 1.5 us of CPU a pair).
 void check_time_steps(const Study& s);
 
 struct ResolveOptions {
