@@ -1,6 +1,7 @@
 // SIGTERM honoured within a second in the stages around the blocks (README "Exit status"):
 // while a new OUT.part.new is laid out (its datasets filled) nothing complete-looking is left;
-// while a resume verifies the finished blocks' checksums the OUT.part is left byte for byte.
+// while a resume verifies the finished blocks' checksums the OUT.part is left byte for byte;
+// while the finish computes /stability the OUT.part is left whole for --resume.
 // DRIVEPOP_TEST_IO_DELAY_US slows every dataset write and every verified block, so each stage
 // lasts seconds however fast the machine; the signals follow the sweep's state (the file it
 // creates, the file it holds open), not the clock.
@@ -14,11 +15,13 @@
 #include <fstream>
 #include <functional>
 #include <iterator>
+#include <sstream>
 #include <string>
 #include <thread>
 
 #include <gtest/gtest.h>
 
+#include "drivepop/analysis/sweep/writer.hpp"
 #include "part_progress.hpp"
 
 namespace fs = std::filesystem;
@@ -73,6 +76,18 @@ bool holds_open(pid_t pid, const fs::path& path) {
     if (fs::read_symlink(e.path(), e2) == target) return true;
   }
   return false;
+}
+
+// The CPU seconds (user + system, all threads) process `pid` has used (/proc/PID/stat).
+double cpu_seconds(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::istringstream fields(text.substr(text.rfind(')') + 2));  // after "pid (comm) "
+  std::string skip;
+  for (int i = 3; i < 14; ++i) fields >> skip;  // state .. cmajflt: fields 3-13
+  unsigned long long utime = 0, stime = 0;
+  fields >> utime >> stime;
+  return static_cast<double>(utime + stime) / static_cast<double>(::sysconf(_SC_CLK_TCK));
 }
 
 // SIGTERM to pid; its wait status, and the seconds from the signal to its end in *seconds.
@@ -158,5 +173,43 @@ TEST(StopStage, SigtermWhileVerifyingAResumeLeavesThePartAsItWas) {
   EXPECT_EQ(slurp(part), before) << "a stop while verifying changed the .part";
   EXPECT_NE(slurp(dir / "err2").find("interrupted while verifying"), std::string::npos)
       << slurp(dir / "err2");
+  fs::remove_all(dir);
+}
+
+TEST(StopStage, SigtermWhileTheFinishComputesStabilityKeepsThePartWhole) {
+  const fs::path dir = fresh_dir("drivepop_stop_finish");
+  // 2 x 12000 pairs of 0.2 s runs: the runs take about a second, /stability (about 200 us of
+  // CPU a pair) several, computed in the finish after the finishing copy appears.
+  std::ofstream(dir / "c.toml") << "[population]\nn = 12000\n[simulation]\nduration_s = 0.2\n"
+                                   "warmup_s = 0.0\n[[sweep.axis]]\nparameter = "
+                                   "\"vehicle.speed_ft_per_s\"\nvalues = [60.0, 80.0]\n";
+  const std::string out = (dir / "r.h5").string();
+  const fs::path finishing = drivepop::analysis::finishing_path(out);
+  const pid_t pid =
+      start_sweep((dir / "c.toml").string(), out, (dir / "err").string(), 0, "--stability");
+  ASSERT_GE(pid, 0);
+  // Once the finishing copy appears, the copy and /summary take well under 1 s of CPU and
+  // /stability several: 1 s of the process's CPU later it is computing /stability.
+  bool in_stability = wait_until(pid, [&] { return fs::exists(finishing); });
+  const double cpu_at_finish = in_stability ? cpu_seconds(pid) : 0.0;
+  in_stability = in_stability && wait_until(pid, [&] {
+                   return cpu_seconds(pid) >= cpu_at_finish + 1.0 && fs::exists(finishing);
+                 });
+  if (!in_stability) {
+    ::kill(pid, SIGKILL);
+    ::waitpid(pid, nullptr, 0);
+    FAIL() << "the sweep's finish ended before its /stability was under way: "
+           << slurp(dir / "err");
+  }
+  double seconds = 0.0;
+  const int status = terminate(pid, &seconds);
+  ASSERT_TRUE(WIFEXITED(status)) << "ended by signal " << WTERMSIG(status);
+  EXPECT_EQ(WEXITSTATUS(status), 143) << slurp(dir / "err");
+  EXPECT_LT(seconds, 1.0);
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_FALSE(fs::exists(finishing));
+  EXPECT_TRUE(fs::exists(out + ".part"));
+  EXPECT_NE(slurp(dir / "err").find("--resume continues it"), std::string::npos)
+      << slurp(dir / "err");
   fs::remove_all(dir);
 }

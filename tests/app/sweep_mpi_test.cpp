@@ -262,3 +262,88 @@ TEST_F(SweepMpi, KilledAtManyMomentsTwoRanksResumeToTheSameBits) {
   EXPECT_GE(t.blocks, 0);
   expect_same_bits(out, path("serial.h5"));
 }
+
+namespace {
+
+// The pids of the drivepop ranks (not mpirun) whose command line has `needle`.
+std::vector<pid_t> ranks_with(const std::string& needle) {
+  std::vector<pid_t> out;
+  for (const auto& e : fs::directory_iterator("/proc")) {
+    const std::string name = e.path().filename().string();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::ifstream in(e.path() / "cmdline", std::ios::binary);
+    std::string cmd((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (cmd.rfind(DRIVEPOP_BINARY + std::string(1, '\0'), 0) == 0 &&
+        cmd.find(needle) != std::string::npos)
+      out.push_back(std::stoi(name));
+  }
+  return out;
+}
+
+}  // namespace
+
+// A stop while rank 0 finishes the file (the other ranks wait for it) is honoured within a
+// second, as in a serial sweep: the .part is left whole with every block done and --resume
+// finishes it. SIGTERM goes to every rank, as srun and a batch system's time limit send it; the
+// moment follows the file (the finishing copy has appeared), not the clock.
+TEST_F(SweepMpi, SigtermWhileFinishingIsHonouredWithinASecond) {
+  // 40 drivers, one vehicle, blocks of 10: a short run; 0.1 s inside every write (the test-only
+  // hook) makes the finish's writes into the copy last seconds.
+  std::ofstream(dir_ / "f.toml") << "seed = 3\n[simulation]\nwarmup_s = 1.0\nduration_s = 4.0\n"
+                                    "[population]\nn = 40\n";
+  const std::string common =
+      "sweep -q " + path("f.toml") + " --block-drivers 10 --threads 1 --out ";
+  ASSERT_EQ(run(common + path("serial.h5")).status, 0);
+  const std::string out = path("f.h5"), err = path("f.err");
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    ::setpgid(0, 0);
+    ::freopen(err.c_str(), "w", stderr);
+    ::freopen("/dev/null", "w", stdout);
+    const std::string cmd = "DRIVEPOP_TEST_IO_DELAY_US=100000 " + mpirun(2) +
+                            "-x DRIVEPOP_TEST_IO_DELAY_US " + DRIVEPOP_BINARY + " " + common + out;
+    ::execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  const std::string finishing = drivepop::analysis::finishing_path(out);
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(300);
+  int st = 0;
+  bool ended = false;
+  while (!fs::exists(finishing) && !ended && std::chrono::steady_clock::now() < give_up) {
+    ended = ::waitpid(pid, &st, WNOHANG) == pid;
+    std::this_thread::sleep_for(std::chrono::microseconds(500));
+  }
+  const std::vector<pid_t> ranks = ranks_with(out);
+  if (ended || ranks.size() != 2) {
+    kill_all_with(out);
+    ::kill(-pid, SIGKILL);
+    if (!ended) ::waitpid(pid, &st, 0);
+    FAIL() << "the finish was not reached with 2 ranks running (" << ranks.size()
+           << " ranks, status " << st << ")";
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  for (const pid_t r : ranks) ::kill(r, SIGTERM);
+  while (process_with(out) && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(30))
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ::waitpid(pid, &st, 0);
+  std::ifstream in(err);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_LT(seconds, 1.0) << "the ranks took " << seconds << " s to stop: " << text;
+  ASSERT_TRUE(WIFEXITED(st)) << "mpirun ended by signal " << WTERMSIG(st) << ": " << text;
+  EXPECT_EQ(WEXITSTATUS(st), 143) << text;  // rank 0's status, passed on by mpirun
+  EXPECT_NE(text.find("--resume continues it"), std::string::npos) << text;
+  EXPECT_FALSE(fs::exists(out));
+  ASSERT_TRUE(fs::exists(drivepop::analysis::part_path(out)));
+  {  // every block done: only the finish is left
+    const auto f = drivepop::analysis::h5::File::open(drivepop::analysis::part_path(out));
+    const auto marks = drivepop::analysis::Checkpoint::open(f).read_done();
+    EXPECT_EQ(std::count(marks.begin(), marks.end(), std::uint8_t{1}),
+              static_cast<std::ptrdiff_t>(marks.size()));
+  }
+  const Result r = run_mpi(2, common + out + " --resume");
+  ASSERT_EQ(r.status, 0) << r.out;
+  expect_same_bits(out, path("serial.h5"));
+}

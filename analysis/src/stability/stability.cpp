@@ -3,8 +3,10 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <cmath>
 
+#include "drivepop/analysis/io/h5.hpp"
 #include "drivepop/analysis/study/adaptation.hpp"
 #include "drivepop/engine/describing_function.hpp"
 #include "drivepop/engine/parallel.hpp"
@@ -54,13 +56,21 @@ StabilityMap analyse(const std::vector<engine::Vehicle>& vehicles,
   std::vector<std::optional<engine::LoopResponse>> responses(map.variants);
   engine::parallel_loop(std::size_t{0}, map.variants,
                         [&](std::size_t v) { responses[v].emplace(vehicles[v]); });
-  engine::parallel_loop(tbb::blocked_range<std::size_t>(0, map.pairs.size(), 64),
-                        [&](const tbb::blocked_range<std::size_t>& range) {
-                          for (std::size_t i = range.begin(); i != range.end(); ++i) {
-                            const std::size_t v = i / map.drivers, n = i % map.drivers;
-                            map.pairs[i] = analyse_pair(*responses[v], drivers[v][n]);
-                          }
-                        });
+  // In slices of pairs (each pair on its own, so the bits do not depend on the slicing), a
+  // cancel_point before each: a sweep's finish that computes /stability stops within a slice's
+  // work (about 0.1 s of CPU) when asked to.
+  constexpr std::size_t kSlice = 512;
+  for (std::size_t first = 0; first < map.pairs.size(); first += kSlice) {
+    h5::cancel_point("analysing the stability of the pairs");
+    const std::size_t last = std::min(map.pairs.size(), first + kSlice);
+    engine::parallel_loop(tbb::blocked_range<std::size_t>(first, last, 64),
+                          [&](const tbb::blocked_range<std::size_t>& range) {
+                            for (std::size_t i = range.begin(); i != range.end(); ++i) {
+                              const std::size_t v = i / map.drivers, n = i % map.drivers;
+                              map.pairs[i] = analyse_pair(*responses[v], drivers[v][n]);
+                            }
+                          });
+  }
   return map;
 }
 

@@ -285,21 +285,27 @@ SweepReport run_variants(const Config& cfg, std::vector<study::Variant> variants
   rep.steps = comm.sum(rep.steps);  // every rank's steps of this session
   rep.runs_done = runs_before + (all_written ? plan.runs() - runs_before : written);
   if (!all_written) return rep;  // cancelled: <path>.part keeps complete = 0
-  if (comm.rank() == 0) {        // the reduction streams /runs: one process, the serial driver
+  // The reduction streams /runs: one process, the serial driver, on rank 0; the other ranks wait
+  // in the collective that says whether it finished. A stop on rank 0 (mpirun and srun pass
+  // SIGTERM to every rank) is honoured there as in a serial sweep, every rank then reports the
+  // interruption.
+  bool finished = false;
+  if (comm.rank() == 0) {
     std::optional<FinishedSweep> fin_or;
     try {
-      const h5::CancelScope stop(comm.distributed() ? std::function<bool()>() : opt.interrupted);
+      const h5::CancelScope stop(opt.interrupted);
       fin_or.emplace(finish_sweep(path, plan, p.id, rep.variant_list, opt.finish_groups));
     } catch (const h5::Cancelled&) {
-      return rep;  // <path>.part kept whole, every block done: --resume finishes it
+      // <path>.part kept whole, every block done: --resume finishes it
     }
-    FinishedSweep& fin = *fin_or;
-    rep.summaries = std::move(fin.summaries);
-    rep.unadapted = 0;
-    for (const auto& c : fin.counts) rep.unadapted += c.unadapted;
+    if (fin_or) {
+      rep.summaries = std::move(fin_or->summaries);
+      rep.unadapted = 0;
+      for (const auto& c : fin_or->counts) rep.unadapted += c.unadapted;
+      finished = true;
+    }
   }
-  comm.barrier();
-  rep.complete = true;
+  rep.complete = comm.any(finished);
   return rep;
 }
 

@@ -59,6 +59,8 @@ struct StabilityMap {
 
 // drivers[v] holds the N drivers as they drive variant v (adapted, when the study adapts them).
 // Parallel over pairs (oneTBB); the vehicle's frequency response is computed once per variant.
+// Under an h5::CancelScope (a sweep's finish) it throws h5::Cancelled between slices of pairs
+// once the scope says to stop.
 StabilityMap analyse(const std::vector<engine::Vehicle>& vehicles,
                      const std::vector<std::vector<engine::Driver>>& drivers);
 
