@@ -22,7 +22,7 @@ namespace {
 
 struct SensitivityCliOptions {
   std::string config_toml;
-  std::string out = "drivepop_sensitivity.h5";
+  std::string out;  // required: a study of minutes is never written where it was not asked
   bool force = false;
   bool quiet = false;
   int threads = 0;
@@ -84,7 +84,7 @@ void add_sensitivity(CLI::App& root) {
   sub->add_option("config", o->config_toml, "Study configuration TOML (docs/configuration.md)")
       ->required()
       ->check(CLI::ExistingFile);
-  sub->add_option("--out", o->out, "Output HDF5 file")->capture_default_str();
+  sub->add_option("--out", o->out, "Output HDF5 file (required)")->required();
   sub->add_flag("--force", o->force, "Replace --out if it exists");
   sub->add_flag("--quiet,-q", o->quiet,
                 "No per-batch progress on stderr (the header line saying what runs is kept)");

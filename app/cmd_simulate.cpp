@@ -117,6 +117,8 @@ void add_simulate(CLI::App& root) {
       analysis::set_override_origin(cfg, "seed", "--seed");
     }
     for (const auto& w : analysis::config_warnings(cfg)) std::fprintf(stderr, "%s\n", w.c_str());
+    for (const auto& w : unused_section_warnings(cfg, "simulate"))
+      std::fprintf(stderr, "%s\n", w.c_str());
     const bool thesis = o->drivers_csv.empty();
     const std::vector<engine::Driver> drivers = thesis
                                                     ? population::carson1975_phase2_drivers()

@@ -13,6 +13,7 @@
 #include "drivepop/analysis/io/results.hpp"
 #include "drivepop/analysis/stability/stability.hpp"
 #include "drivepop/analysis/study/study.hpp"
+#include "drivepop/support/format.hpp"
 
 namespace drivepop::app {
 
@@ -76,7 +77,7 @@ analysis::stability::BoundaryOptions boundary_options(const StabilityCliOptions&
     }
     if (!(x > 0))
       throw std::invalid_argument("--boundary-range: needed, " + o.boundary + " = " +
-                                  std::to_string(x) + " is not > 0");
+                                  support::shortest(x) + " is not > 0");
     b.low = x / 10;
     b.high = x * 10;
   }
@@ -212,6 +213,8 @@ void run_stability_command(const StabilityCliOptions& o, const CLI::App* sub) {
   ro.before_drivers = [&](const analysis::study::Study& s) {
     check_output_path("--out", o.out, {o.config_toml, s.population_file}, o.force);
     for (const auto& w : analysis::config_warnings(s.config))
+      std::fprintf(stderr, "%s\n", w.c_str());
+    for (const auto& w : unused_section_warnings(s.config, "stability"))
       std::fprintf(stderr, "%s\n", w.c_str());
     bopt = check_options(o, s);
     run.t[0] = Clock::now();

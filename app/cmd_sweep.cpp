@@ -63,7 +63,7 @@ extern "C" void on_stop_signal(int sig) {
   if (g_stop_at_once.load()) {
     static const char msg[] = "drivepop: interrupted before the sweep wrote anything\n";
     (void)!::write(STDERR_FILENO, msg, sizeof msg - 1);
-    ::_exit(128 + sig);
+    ::_exit(stopped_by(sig));
   }
   g_interrupted.store(sig);
   ::signal(sig, SIG_DFL);  // a second Ctrl-C (or SIGTERM) kills at once
@@ -193,6 +193,8 @@ analysis::study::Study resolve(const SweepCliOptions& o, bool distributed) {
           o.out, o.resume ? analysis::StartMode::resume : analysis::StartMode::fresh, false);
     for (const auto& w : analysis::config_warnings(s.config))
       std::fprintf(stderr, "%s\n", w.c_str());
+    for (const auto& w : unused_section_warnings(s.config, "sweep"))
+      std::fprintf(stderr, "%s\n", w.c_str());
     const double drivers =
         s.config.population.source == "fit" ? static_cast<double>(s.config.population.n) : 1.0;
     check_study_size(s.config, static_cast<double>(analysis::study::variant_count(s.config)),
@@ -244,7 +246,7 @@ analysis::SweepReport run_stoppable(const analysis::study::Study& s, const std::
                      ? ("'" + out + ".part' left as it was (--resume continues it)").c_str()
                      : "no run was written and no .part is left");
     mpi.reset();
-    std::exit(g_interrupted.load() == SIGTERM ? 143 : 130);
+    std::exit(stopped_by(g_interrupted.load()));
   }
 }
 
@@ -257,7 +259,7 @@ void report_outcome(const analysis::SweepReport& rep, const std::string& out, do
                  "--resume continues it)\n",
                  rep.runs_done, rep.runs_total, out.c_str());
     std::fflush(stdout);
-    std::exit(g_interrupted.load() == SIGTERM ? 143 : 130);
+    std::exit(stopped_by(g_interrupted.load()));
   }
   std::printf("%s", analysis::format_stability_map(rep).c_str());
   char stability[96] = "";

@@ -1,5 +1,7 @@
 #include "common.hpp"
 
+#include "drivepop/analysis/config/config.hpp"
+
 #include <sys/statfs.h>
 #include <sys/statvfs.h>
 #include <unistd.h>
@@ -7,6 +9,7 @@
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 #include <system_error>
@@ -133,6 +136,54 @@ void check_size(const std::string& what, double memory_bytes, double disk_bytes,
     throw std::invalid_argument(what + " violates the disk pre-flight: writes about " +
                                 gib(disk_bytes) + ", '" + dir.string() + "' has " +
                                 gib(static_cast<double>(s.available)) + " free");
+}
+
+namespace {
+
+// The line of a "<file>:<line>" origin (the largest number for another origin).
+std::size_t line_of(const std::string& origin) {
+  const auto colon = origin.rfind(':');
+  const std::string digits = colon == std::string::npos ? "" : origin.substr(colon + 1);
+  if (digits.empty() || digits.find_first_not_of("0123456789") != std::string::npos)
+    return std::numeric_limits<std::size_t>::max();
+  return std::stoul(digits);
+}
+
+// Where a section was given: the first of its keys (or tables) in the file, else the file.
+std::string section_origin(const analysis::Config& c, const std::string& section) {
+  const std::string prefix = section + ".";
+  std::string where;
+  const auto consider = [&](const std::string& origin) {
+    if (where.empty() || line_of(origin) < line_of(where)) where = origin;
+  };
+  for (const auto& [key, origin] : c.origin)
+    if (key.rfind(prefix, 0) == 0) consider(origin);
+  if (section == "sensitivity")
+    for (const auto& in : c.sensitivity.inputs) consider(in.origin);
+  return where.empty() ? analysis::origin_of(c, "") : where;
+}
+
+bool section_given(const analysis::Config& c, const std::string& section) {
+  if (section == "sensitivity") return c.sensitivity.given || !c.sensitivity.inputs.empty();
+  const std::string prefix = section + ".";
+  const auto it = c.origin.lower_bound(prefix);
+  return it != c.origin.end() && it->first.rfind(prefix, 0) == 0;
+}
+
+}  // namespace
+
+std::vector<std::string> unused_section_warnings(const analysis::Config& c,
+                                                 const std::string& command) {
+  std::vector<std::string> out;
+  const auto warn = [&](const std::string& section, const std::string& why) {
+    if (section_given(c, section))
+      out.push_back(section_origin(c, section) + ": warning: [" + section +
+                    "] does nothing in `drivepop " + command + "` (" + why + ")");
+  };
+  warn("sensitivity", "it is read by `drivepop sensitivity` alone");
+  if (command == "simulate")
+    warn("population", "its drivers come from --drivers, or are the ten drivers of Table 4");
+  return out;
 }
 
 std::string command_line(const CLI::App* sub) {

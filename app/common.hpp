@@ -2,6 +2,7 @@
 // Small helpers shared by the subcommands: exit codes, output-path checks, size pre-flight,
 // option validators. (Writing through "<out>.part" + rename: analysis::write_atomically.)
 
+#include <csignal>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -12,20 +13,31 @@
 #include <tbb/global_control.h>
 #include <CLI/CLI.hpp>
 
+namespace drivepop::analysis {
+struct Config;
+}  // namespace drivepop::analysis
+
 namespace drivepop::app {
 
 // The exit status of every command (README, "Exit status"). main() alone maps errors to them:
 // an error naming a command-line option ("--seed: ...", or CLI11's parse errors) is a bad
 // command line; any other std::invalid_argument is bad input (a file's content, or the
 // combination of file and options); anything else that stops a run (cannot write, out of
-// memory) is an I/O failure; Ctrl-C is interrupted.
+// memory) is an I/O failure; Ctrl-C is interrupted, SIGTERM terminated (128 + the signal, as a
+// shell reports a process the signal ended).
 enum ExitCode : int {
   kExitSuccess = 0,
   kExitBadInput = 1,
   kExitBadCommandLine = 2,
   kExitIoFailure = 3,
-  kExitInterrupted = 130,
+  kExitInterrupted = 130,  // SIGINT
+  kExitTerminated = 143,   // SIGTERM
 };
+
+// The exit status of a run stopped cleanly by `sig` (SIGINT or SIGTERM). Async-signal-safe.
+constexpr ExitCode stopped_by(int sig) noexcept {
+  return sig == SIGTERM ? kExitTerminated : kExitInterrupted;
+}
 
 // Limits oneTBB to n threads while the returned object lives (n = 0: no limit).
 std::unique_ptr<tbb::global_control> thread_limit(int n);
@@ -49,6 +61,13 @@ void check_distinct_outputs(const std::string& option_a, const std::string& a,
 void check_size(const std::string& what, double memory_bytes, double disk_bytes,
                 const std::string& out_path);
 double physical_memory_bytes();
+
+// One warning line per configuration section given in `c` that `command` ("simulate", "sweep",
+// "stability") does not read: [sensitivity] (read by `drivepop sensitivity` alone) and, for
+// simulate, [population] (its drivers come from --drivers or Table 4). Warned about, not
+// refused: one file may configure every command (docs/guide/configuration.md).
+std::vector<std::string> unused_section_warnings(const analysis::Config& c,
+                                                 const std::string& command);
 
 // "drivepop <subcommand> <args>" as given, for the results file's `command` attribute.
 std::string command_line(const CLI::App* sub);

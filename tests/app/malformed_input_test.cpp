@@ -153,6 +153,20 @@ std::vector<Case> config_cases() {
           {"c.toml:3: vehicle.speed_ft_per_s = 60", "double_integrator"}),
       cfg("config_bicycle_mass_zero", "[vehicle]\nmodel = \"bicycle\"\nmass_kg = 0\n",
           {"c.toml:3: vehicle.mass_kg = 0 violates mass_kg > 0"}),
+      // Values echoed from the file read back as typed (the shortest round-trip form), not
+      // with 17 significant digits (0.29999999999999999).
+      cfg("config_inactive_value_as_typed",
+          "[vehicle]\nmodel = \"double_integrator\"\ngain_scale = 0.3\n",
+          {"c.toml:3: vehicle.gain_scale = 0.3 violates: not a parameter"}),
+      cfg("config_sensitivity_range_as_typed",
+          "[[sensitivity.input]]\nparameter = \"vehicle.speed_ft_per_s\"\nlow = 0.3\n"
+          "high = 0.1\n",
+          {"c.toml:1: sensitivity.input 'vehicle.speed_ft_per_s' low = 0.3, high = 0.1 violates "
+           "low < high"}),
+      cfg("config_sensitivity_range_end_as_typed",
+          "[[sensitivity.input]]\nparameter = \"vehicle.gain_scale\"\nlow = -0.1\nhigh = 0.3\n",
+          {"c.toml:1: sensitivity.input 'vehicle.gain_scale' range [-0.1, 0.3] violates: at -0.1: "
+           "vehicle.gain_scale = -0.1 violates gain_scale > 0"}),
       cfg("config_gust_noise_key_under_none", "[gust]\nkind = \"none\"\nms_deg2 = 1.0\n",
           {"c.toml:3: gust.ms_deg2 = 1 violates: does nothing with gust.kind = \"none\""}),
       cfg("config_gust_step_key_under_noise", "[gust]\nstep_deg = 1.0\n",
@@ -688,6 +702,14 @@ std::vector<Case> integrity_path_option_cases() {
        "sensitivity {d}/c.toml --out /proc/x.h5",
        kBadCommandLine,
        {proc}},
+      {"sensitivity_without_out",
+       {{"c.toml",
+         "[sensitivity]\noutputs = [\"sdlp\"]\ndrivers = [\"k_y\"]\n"
+         "[[sensitivity.input]]\nparameter = \"vehicle.speed_ft_per_s\"\nlow = 60\n"
+         "high = 100\n"}},
+       "sensitivity {d}/c.toml",
+       kBadCommandLine,
+       {"--out is required"}},
       {"out_proc_reproduce", {}, "reproduce --out /proc/x.h5", kBadCommandLine, {proc}},
       {"out_proc_sample",
        {{"m.toml", model_text()}},

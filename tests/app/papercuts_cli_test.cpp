@@ -1,12 +1,15 @@
 // What the commands print: `simulate` without --out prints and writes nothing (so the README's
 // demo can be repeated), `stability`'s table fits its longest label and gives its shares in
-// percent as `sweep` does, and -q keeps the header line of `sweep` and `sensitivity` while
-// turning their progress off.
+// percent as `sweep` does, -q keeps the header line of `sweep` and `sensitivity` while
+// turning their progress off, a configuration section the command does not read is warned
+// about, and the README's exit statuses are the program's.
 #include <gtest/gtest.h>
 
 #include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -14,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "../../app/common.hpp"
 #include "drivepop/analysis/io/h5.hpp"
 #include "run_binary.hpp"
 
@@ -175,4 +179,64 @@ TEST_F(PrintedText, SensitivityQuietKeepsTheHeaderLineAndDropsTheProgress) {
     else
       EXPECT_GE(count_starting(r.out, "sensitivity: batch "), 1u) << r.out;
   }
+}
+
+// A section the command does not read is named in one warning line (file:line of its first
+// key) and the run goes on: [sensitivity] in sweep, stability and simulate (one file may
+// configure every command), [population] in simulate (its drivers come from --drivers or
+// Table 4). `drivepop sensitivity` reads its own section and says nothing.
+TEST_F(PrintedText, ASectionTheCommandDoesNotReadIsNamedInOneWarningLine) {
+  const std::string cfg =
+      write("c.toml",
+            "seed = 2\n[simulation]\nwarmup_s = 1.0\nduration_s = 5.0\n[population]\nn = 6\n"
+            "[sensitivity]\noutputs = [\"sdlp\"]\ndrivers = [\"k_y\"]\n"
+            "[[sensitivity.input]]\nparameter = \"vehicle.speed_ft_per_s\"\nlow = 60\n"
+            "high = 100\n");
+  const auto warning = [&](const std::string& section, const std::string& command) {
+    return cfg + ":" + (section == "sensitivity" ? "8" : "6") + ": warning: [" + section +
+           "] does nothing in `drivepop " + command + "`";
+  };
+  const Result sweep = run("sweep -q " + cfg + " --out " + path("w.h5"));
+  ASSERT_EQ(sweep.status, 0) << sweep.out;
+  EXPECT_EQ(count_starting(sweep.out, warning("sensitivity", "sweep")), 1u) << sweep.out;
+  EXPECT_EQ(count_starting(sweep.out, cfg + ":6: warning"), 0u) << sweep.out;
+  const Result stab = run("stability " + cfg + " --out " + path("s.h5"));
+  ASSERT_EQ(stab.status, 0) << stab.out;
+  EXPECT_EQ(count_starting(stab.out, warning("sensitivity", "stability")), 1u) << stab.out;
+  const Result sim = run("simulate --config " + cfg);
+  ASSERT_EQ(sim.status, 0) << sim.out;
+  EXPECT_EQ(count_starting(sim.out, warning("sensitivity", "simulate")), 1u) << sim.out;
+  EXPECT_EQ(count_starting(sim.out, warning("population", "simulate")), 1u) << sim.out;
+  // Without the sections: no warning.
+  const std::string plain = write("p.toml", "[simulation]\nwarmup_s = 1.0\nduration_s = 5.0\n");
+  const Result quiet = run("simulate --config " + plain);
+  ASSERT_EQ(quiet.status, 0) << quiet.out;
+  EXPECT_EQ(quiet.out.find("warning"), std::string::npos) << quiet.out;
+}
+
+// The README's exit-status table lists exactly the statuses of app/common.hpp's ExitCode, and
+// a stop by SIGINT or SIGTERM maps to 130 or 143 (128 + the signal, as a shell reports it).
+TEST(ExitStatus, TheReadmeTableListsEveryExitCode) {
+  using namespace drivepop::app;
+  EXPECT_EQ(stopped_by(SIGINT), kExitInterrupted);
+  EXPECT_EQ(stopped_by(SIGTERM), kExitTerminated);
+  EXPECT_EQ(static_cast<int>(kExitInterrupted), 128 + SIGINT);
+  EXPECT_EQ(static_cast<int>(kExitTerminated), 128 + SIGTERM);
+  std::ifstream in(std::string(DRIVEPOP_SOURCE_DIR) + "/README.md");
+  ASSERT_TRUE(in) << "README.md";
+  std::vector<int> listed;
+  bool in_table = false;
+  for (std::string line; std::getline(in, line);) {
+    if (line == "### Exit status") in_table = true;
+    if (!in_table) continue;
+    if (line.rfind("## ", 0) == 0) break;  // the next section
+    int status = -1;
+    if (std::sscanf(line.c_str(), "| %d |", &status) == 1) listed.push_back(status);
+  }
+  const std::vector<int> codes = {kExitSuccess,   kExitBadInput,    kExitBadCommandLine,
+                                  kExitIoFailure, kExitInterrupted, kExitTerminated};
+  EXPECT_EQ(listed, codes);
+  // `drivepop --help` says the same.
+  const Result help = run("--help");
+  EXPECT_NE(help.out.find("130 interrupted, 143 terminated"), std::string::npos) << help.out;
 }

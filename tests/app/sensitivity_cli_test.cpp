@@ -1,12 +1,15 @@
 // drivepop sensitivity: a complete file under --out with the stop reason on stderr and in the
 // file, progress on stderr unless -q; a bad configuration line refused in one line naming
-// file:line, with exit status 1 and nothing under --out.
+// file:line, with exit status 1 and nothing under --out; without --out it is refused (exit 2)
+// and nothing is written into the working directory.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <string>
 #include <tuple>
+#include <vector>
 
 #include "drivepop/analysis/io/h5.hpp"
 #include "run_binary.hpp"
@@ -93,4 +96,22 @@ TEST_F(SensitivityCli, BadConfigurationLinesAreRefusedInOneLineWithoutOutput) {
     EXPECT_FALSE(fs::exists(path("o.h5")));
     EXPECT_FALSE(fs::exists(path("o.h5.part")));
   }
+}
+
+TEST_F(SensitivityCli, WithoutOutItIsRefusedAndWritesNothingInTheWorkingDirectory) {
+  write("s.toml", kStudy);
+  // Run in the test's folder: a default --out would land there.
+  const std::string cmd =
+      "cd '" + dir_.string() + "' && exec " + DRIVEPOP_BINARY + " sensitivity s.toml 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  ASSERT_NE(p, nullptr);
+  std::string out;
+  char buf[4096];
+  while (std::size_t n = fread(buf, 1, sizeof buf, p)) out.append(buf, n);
+  const Result r = drivepop::test::decode_wait_status(pclose(p), out);
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("--out is required"), std::string::npos) << r.out;
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(dir_)) names.push_back(e.path().filename().string());
+  EXPECT_EQ(names, std::vector<std::string>{"s.toml"});
 }

@@ -10,6 +10,7 @@
 
 #include <toml++/toml.h>
 
+#include "drivepop/support/format.hpp"
 #include "keys.hpp"
 
 namespace drivepop::analysis {
@@ -20,7 +21,6 @@ using config_detail::find_setting;
 using config_detail::NodeReader;
 using config_detail::NumericKey;
 using config_detail::SettingKey;
-using config_detail::toml_number;
 
 constexpr std::int64_t kMaxAxisValues = 1000000;  // values of one sweep axis
 
@@ -156,8 +156,8 @@ class Parser {
     if (!have_low || !have_high)
       r_.fail(t, "sensitivity.input '" + in.parameter + "' violates: needs 'low' and 'high'");
     if (!(in.low < in.high))
-      r_.fail(t, "sensitivity.input '" + in.parameter + "' low = " + toml_number(in.low) +
-                     ", high = " + toml_number(in.high) + " violates low < high");
+      r_.fail(t, "sensitivity.input '" + in.parameter + "' low = " + support::shortest(in.low) +
+                     ", high = " + support::shortest(in.high) + " violates low < high");
     for (const auto& other : c.sensitivity.inputs)
       if (other.parameter == in.parameter)
         r_.fail(t,

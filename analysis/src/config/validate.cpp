@@ -5,13 +5,13 @@
 #include <string>
 
 #include "drivepop/analysis/config/vehicle.hpp"
+#include "drivepop/support/format.hpp"
 #include "keys.hpp"
 
 namespace drivepop::analysis {
 
 using config_detail::find_numeric;
 using config_detail::find_setting;
-using config_detail::toml_number;
 
 namespace {
 
@@ -51,9 +51,10 @@ void validate_sensitivity(const Config& c) {
       try {
         validate_values(at);
       } catch (const std::invalid_argument& e) {
-        throw std::invalid_argument(
-            in.origin + ": sensitivity.input '" + in.parameter + "' range [" + toml_number(in.low) +
-            ", " + toml_number(in.high) + "] violates: at " + toml_number(v) + ": " + e.what());
+        throw std::invalid_argument(in.origin + ": sensitivity.input '" + in.parameter +
+                                    "' range [" + support::shortest(in.low) + ", " +
+                                    support::shortest(in.high) + "] violates: at " +
+                                    support::shortest(v) + ": " + e.what());
       }
     }
   }
@@ -69,7 +70,7 @@ void validate_active(const Config& c) {
     if (swept) continue;  // the sweep's own check (validate_sweep) names the axis
     const std::string value = key == "gust.spectrum" || key == "gust.entry"
                                   ? find_setting(key)->write(c)
-                                  : toml_number(get_numeric(c, key));
+                                  : support::shortest(get_numeric(c, key));
     throw std::invalid_argument(where + ": " + key + " = " + value +
                                 " violates: " + inactive_rule(c, key));
   }

@@ -13,6 +13,7 @@
 #include "drivepop/engine/parallel.hpp"
 #include "drivepop/engine/rng.hpp"
 #include "drivepop/engine/stability.hpp"
+#include "drivepop/support/format.hpp"
 #include "drivepop/support/normal.hpp"
 
 namespace drivepop::analysis::sensitivity {
@@ -205,7 +206,7 @@ class Evaluator {
           value = s.margin ? m.*s.margin : ls.max_real;
         }
         if (!std::isfinite(value))
-          refuse(x, row, s.name, "is not finite (" + std::to_string(value) + ")");
+          refuse(x, row, s.name, "is not finite (" + support::shortest(value) + ")");
         y(row, k) = value;
         y(row, K + k) = noise;
       }

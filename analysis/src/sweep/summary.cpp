@@ -8,6 +8,7 @@
 #include <boost/math/distributions/binomial.hpp>
 #include <boost/math/distributions/normal.hpp>
 
+#include "drivepop/support/format.hpp"
 #include "drivepop/support/percentile.hpp"
 
 namespace drivepop::analysis {
@@ -15,7 +16,7 @@ namespace {
 
 void check_level(double level, const char* fn) {
   if (!(level > 0.0 && level < 1.0))
-    throw std::invalid_argument(std::string(fn) + ": level = " + std::to_string(level) +
+    throw std::invalid_argument(std::string(fn) + ": level = " + support::shortest(level) +
                                 " violates 0 < level < 1");
 }
 
@@ -39,7 +40,7 @@ Bounds wilson_interval(std::size_t k, std::size_t n, double level) {
 QuantileRanks quantile_ranks(std::size_t n, double p) {
   if (n == 0) throw std::invalid_argument("quantile_ranks: no values");
   if (!(p >= 0.0 && p <= 1.0))
-    throw std::invalid_argument("quantile_ranks: p = " + std::to_string(p) +
+    throw std::invalid_argument("quantile_ranks: p = " + support::shortest(p) +
                                 " violates 0 <= p <= 1");
   const support::PercentileRanks r = support::percentile_ranks(n, p);
   return {r.lo, r.hi, r.frac};
@@ -65,7 +66,7 @@ IntervalRanks quantile_interval_ranks(std::size_t n, double p, double level) {
   check_level(level, "quantile_interval_ranks");
   if (n == 0) throw std::invalid_argument("quantile_interval_ranks: no values");
   if (!(p > 0.0 && p < 1.0))
-    throw std::invalid_argument("quantile_interval_ranks: p = " + std::to_string(p) +
+    throw std::invalid_argument("quantile_interval_ranks: p = " + support::shortest(p) +
                                 " violates 0 < p < 1");
   const boost::math::binomial_distribution<double> bin(static_cast<double>(n), p);
   const double alpha = 0.5 * (1.0 - level);

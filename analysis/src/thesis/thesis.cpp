@@ -12,6 +12,7 @@
 
 #include "drivepop/engine/stepper.hpp"
 #include "drivepop/population/tables.hpp"
+#include "drivepop/support/format.hpp"
 
 namespace drivepop::analysis::thesis {
 
@@ -96,9 +97,9 @@ ThesisData load_thesis_data() {
 
 Gains estimate_gains(const MeanSquareRow& s) {
   if (!(s.ms_low > 0 && s.ms_lat > 0 && s.ms_yaw > 0))
-    throw std::invalid_argument("estimate_gains: mean squares (low-pass " +
-                                std::to_string(s.ms_low) + ", lat " + std::to_string(s.ms_lat) +
-                                ", yaw " + std::to_string(s.ms_yaw) + ") violate > 0");
+    throw std::invalid_argument(
+        "estimate_gains: mean squares (low-pass " + support::digits(s.ms_low, 6) + ", lat " +
+        support::digits(s.ms_lat, 6) + ", yaw " + support::digits(s.ms_yaw, 6) + ") violate > 0");
   return {std::sqrt(s.ms_low / s.ms_lat), std::sqrt(s.ms_low / s.ms_yaw)};
 }
 

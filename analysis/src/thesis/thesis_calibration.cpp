@@ -12,6 +12,7 @@
 
 #include "drivepop/analysis/thesis/thesis.hpp"
 #include "drivepop/engine/stability.hpp"
+#include "drivepop/support/format.hpp"
 #include "nelder_mead.hpp"
 
 namespace drivepop::analysis::thesis {
@@ -83,7 +84,7 @@ void check_calibration_options(const CalibrationOptions& opt) {
     throw std::invalid_argument("calibrate: n_starts and the grids violate non-empty");
   if (!(opt.corner_max_rad_per_s > 0.1 && opt.corner_max_rad_per_s <= 1e3))
     throw std::invalid_argument(
-        "calibrate: corner_max_rad_per_s = " + std::to_string(opt.corner_max_rad_per_s) +
+        "calibrate: corner_max_rad_per_s = " + support::shortest(opt.corner_max_rad_per_s) +
         " violates 0.1 < corner_max_rad_per_s <= 1000");
 }
 

@@ -359,7 +359,7 @@ JointFit calibrate_joint(const ThesisData& data, const JointOptions& options) {
     throw std::invalid_argument("calibrate_joint: n_starts and the grids violate non-empty");
   if (!(s.corner_max_rad_per_s > 0.1 && s.corner_max_rad_per_s <= 1e3))
     throw std::invalid_argument(
-        "calibrate_joint: corner_max_rad_per_s = " + std::to_string(s.corner_max_rad_per_s) +
+        "calibrate_joint: corner_max_rad_per_s = " + support::shortest(s.corner_max_rad_per_s) +
         " violates 0.1 < corner_max_rad_per_s <= 1000");
   if (opt.mc_evaluations > 0 && opt.mc.replicates < 1)
     throw std::invalid_argument("calibrate_joint: mc.replicates = 0 violates >= 1");

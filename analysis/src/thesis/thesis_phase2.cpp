@@ -9,6 +9,7 @@
 
 #include "drivepop/analysis/thesis/thesis.hpp"
 #include "drivepop/engine/gain_compensation.hpp"
+#include "drivepop/support/format.hpp"
 
 namespace drivepop::analysis::thesis {
 
@@ -167,8 +168,8 @@ Phase2Subject fit_subject(const ThesisData& data, const engine::Driver& p, std::
 std::vector<Phase2Subject> fit_phase2(const ThesisData& data, const std::vector<Gains>& gains,
                                       const CalibrationParams& params, const Phase2Options& opt) {
   if (!(opt.scan_step > 0 && opt.scan_max >= opt.scan_step))
-    throw std::invalid_argument("fit_phase2: scan_step = " + std::to_string(opt.scan_step) +
-                                ", scan_max = " + std::to_string(opt.scan_max) +
+    throw std::invalid_argument("fit_phase2: scan_step = " + support::shortest(opt.scan_step) +
+                                ", scan_max = " + support::shortest(opt.scan_max) +
                                 " violate 0 < scan_step <= scan_max");
   const engine::Vehicle vehicle = thesis_vehicle(params);
   const engine::Environment env = thesis_environment(params);

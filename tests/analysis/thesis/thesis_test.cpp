@@ -102,6 +102,16 @@ TEST(Thesis, Table2ReproducedToTwoDecimals) {
       ++far;
   EXPECT_EQ(far, 10);
   EXPECT_THROW(th::estimate_gains(th::MeanSquareRow{1, 0, 1, 1, 1}), std::invalid_argument);
+  // The refusal prints the computed mean squares with 6 significant digits (fixed point once
+  // printed a tiny negative one as -0.000000).
+  try {
+    (void)th::estimate_gains(th::MeanSquareRow{1, -2.5e-7, 1, 1e300, 0.1});
+    ADD_FAILURE() << "a negative mean square accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(
+        e.what(),
+        "estimate_gains: mean squares (low-pass -2.5e-07, lat 1e+300, yaw 0.1) violate > 0");
+  }
 }
 
 // A dataset small enough to do by hand: model RMS x = (1, 2, 3), subject RMS y = (1, 3, 4).
