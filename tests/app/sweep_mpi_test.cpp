@@ -324,7 +324,9 @@ TEST_F(SweepMpi, SigtermWhileFinishingIsHonouredWithinASecond) {
   }
   const auto t0 = std::chrono::steady_clock::now();
   for (const pid_t r : ranks) ::kill(r, SIGTERM);
-  while (process_with(out) && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(30))
+  // The ranks' own exit (mpirun's teardown after them is OpenMPI's, not the sweep's).
+  while (!ranks_with(out).empty() &&
+         std::chrono::steady_clock::now() - t0 < std::chrono::seconds(30))
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
