@@ -60,6 +60,21 @@ BenchBatch bench_batch(std::size_t runs) {
   return b;
 }
 
+// --path: auto is DRIVEPOP_SIMD_PATH's path if it is set, else the widest this CPU has.
+engine::KernelPath bench_path(const std::string& path) {
+  for (engine::KernelPath p :
+       {engine::KernelPath::kGeneric, engine::KernelPath::kAvx2, engine::KernelPath::kAvx512})
+    if (path == engine::to_string(p)) {
+      if (!engine::BatchedKernel::available(p))
+        throw std::invalid_argument("--path = \"" + path +
+                                    "\" violates: a path this build and CPU support (the widest "
+                                    "here: " +
+                                    engine::to_string(engine::BatchedKernel::best_path()) + ")");
+      return p;
+    }
+  return engine::kernel_path_from_environment();
+}
+
 void run_bench(BenchOptions& o, bool precision_given) {
   if (o.kernel == "scalar" && !precision_given) o.precision = "double";
   const auto gc = thread_limit(o.threads);
@@ -67,9 +82,7 @@ void run_bench(BenchOptions& o, bool precision_given) {
   const std::size_t runs = static_cast<std::size_t>(o.runs);
   const BenchBatch batch = bench_batch(runs);
   const engine::ScalarKernel scalar;
-  const engine::BatchedKernel batched(o.path == "avx2"      ? engine::KernelPath::kAvx2
-                                      : o.path == "generic" ? engine::KernelPath::kGeneric
-                                                            : engine::KernelPath::kAuto);
+  const engine::BatchedKernel batched(bench_path(o.path));
   const engine::Kernel& kernel =
       o.kernel == "scalar" ? static_cast<const engine::Kernel&>(scalar) : batched;
   const engine::Vehicle vehicle = engine::thesis_vehicle();
@@ -107,9 +120,10 @@ void add_bench(CLI::App& root) {
   sub->add_option("--kernel", o->kernel, "Kernel: batched (the default kernel) or scalar")
       ->check(CLI::IsMember({"batched", "scalar"}));
   sub->add_option("--path", o->path,
-                  "Instruction set of the batched kernel: auto (AVX2+FMA if the CPU has it), "
-                  "avx2 or generic")
-      ->check(CLI::IsMember({"auto", "avx2", "generic"}));
+                  "Instruction set of the batched kernel: auto (DRIVEPOP_SIMD_PATH if set, else "
+                  "the widest the CPU has: AVX-512, AVX2+FMA, generic), avx512, avx2 or generic; "
+                  "every path gives the same bits")
+      ->check(CLI::IsMember({"auto", "avx512", "avx2", "generic"}));
   auto* precision =
       sub->add_option("--precision", o->precision,
                       "State precision of the batched kernel (simulation.precision, whose default "

@@ -12,6 +12,7 @@
 #include "common.hpp"
 #include "drivepop/analysis/io/results.hpp"
 #include "drivepop/analysis/sweep/writer.hpp"
+#include "drivepop/engine/stepper.hpp"
 
 namespace {
 
@@ -57,6 +58,7 @@ int main(int argc, char** argv) {
     }
   }
   try {
+    (void)drivepop::engine::default_kernel();  // DRIVEPOP_SIMD_PATH refused before any work
     root.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     // --help and --version print and succeed; a bad command line gets one line and status 2.

@@ -1,10 +1,14 @@
 // The batched kernel's wide step loop, included by batched_generic.cpp (baseline x86-64),
-// batched_avx2.cpp (-mavx2 -mfma) and their float-state twins (batched_*_f32.cpp) with
+// batched_avx2.cpp (-mavx2 -mfma), batched_avx512.cpp (-mavx512f/dq/bw/vl) and their float-state
+// twins (batched_*_f32.cpp) with
 // DRIVEPOP_RUN_LANES naming the entry point, DRIVEPOP_LANES the doubles per native vector and
 // DRIVEPOP_FLOAT_STATE (0 or 1) the precision of the state. kLanes runs advance together, one
 // per lane of GCC vector types on plain arrays; every lane executes the same instruction
 // sequence, so a run's result does not depend on its lane, its lane group or the batch (a lane
-// that diverges is frozen at zero; the others never see it).
+// that diverges is frozen at zero; the others never see it). Nor does it depend on the
+// instruction set: each vector operation is one IEEE operation per lane, multiply-adds are never
+// fused (-ffp-contract=off, engine/CMakeLists.txt) and the sums run in the same order in every
+// lane, so the generic, AVX2 and AVX-512 paths give the same bits.
 //
 // Float state: the state, Ad, Bd, the noise factor, the gains and the normals are float, in
 // twice as many lanes per register; the measures' sums are double: each is summed in float over
@@ -59,7 +63,15 @@ inline VU load_u(const std::uint64_t* p) {
 inline F vabs(F v) {
   return (F)((UM)v & kAbsMask);
 }
-#if DRIVEPOP_LANES == 4 && DRIVEPOP_FLOAT_STATE
+#if DRIVEPOP_LANES == 8 && DRIVEPOP_FLOAT_STATE
+inline bool any(M m) {
+  return _mm512_test_epi32_mask((__m512i)m, (__m512i)m) != 0;
+}
+#elif DRIVEPOP_LANES == 8
+inline bool any(M m) {
+  return _mm512_test_epi64_mask((__m512i)m, (__m512i)m) != 0;
+}
+#elif DRIVEPOP_LANES == 4 && DRIVEPOP_FLOAT_STATE
 inline bool any(M m) {
   return _mm256_movemask_ps((__m256)m) != 0;
 }

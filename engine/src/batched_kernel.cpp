@@ -3,9 +3,11 @@
 // results are dropped) and calls the wide step loop of the dispatched instruction set.
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <map>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "batched_plan.hpp"
@@ -160,6 +162,14 @@ RunMeasures finish(const batched::Sums& s, int l, double dt) {
   return m;
 }
 
+// "generic, avx2, avx512" as far as this build and CPU support them.
+std::string available_paths() {
+  std::string s = "generic";
+  if (BatchedKernel::avx2_available()) s += ", avx2";
+  if (BatchedKernel::avx512_available()) s += ", avx512";
+  return s;
+}
+
 }  // namespace
 
 bool BatchedKernel::avx2_available() {
@@ -171,16 +181,84 @@ bool BatchedKernel::avx2_available() {
 #endif
 }
 
+bool BatchedKernel::avx512_available() {
+#if defined(DRIVEPOP_HAVE_AVX512_PATH)
+  __builtin_cpu_init();
+  return avx2_available() && __builtin_cpu_supports("avx512f") &&
+         __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512bw") &&
+         __builtin_cpu_supports("avx512vl");
+#else
+  return false;
+#endif
+}
+
+bool BatchedKernel::available(KernelPath p) {
+  switch (p) {
+    case KernelPath::kAvx512:
+      return avx512_available();
+    case KernelPath::kAvx2:
+      return avx2_available();
+    default:
+      return true;
+  }
+}
+
+KernelPath BatchedKernel::best_path() {
+  return avx512_available() ? KernelPath::kAvx512
+         : avx2_available() ? KernelPath::kAvx2
+                            : KernelPath::kGeneric;
+}
+
+const char* to_string(KernelPath p) {
+  switch (p) {
+    case KernelPath::kGeneric:
+      return "generic";
+    case KernelPath::kAvx2:
+      return "avx2";
+    case KernelPath::kAvx512:
+      return "avx512";
+    default:
+      return "auto";
+  }
+}
+
+KernelPath kernel_path_from_environment() {
+  const char* v = std::getenv(kSimdPathVariable);
+  const std::string value = v ? v : "";
+  if (value.empty()) return KernelPath::kAuto;
+  for (KernelPath p : {KernelPath::kGeneric, KernelPath::kAvx2, KernelPath::kAvx512})
+    if (value == to_string(p)) {
+      if (BatchedKernel::available(p)) return p;
+      throw std::invalid_argument(
+          std::string(kSimdPathVariable) + " = \"" + value +
+          "\" violates: a path this build and CPU support (" +
+          (p == KernelPath::kAvx512 ? "AVX-512 F, DQ, BW and VL" : "AVX2 and FMA") +
+          " missing; available: " + available_paths() + ")");
+    }
+  throw std::invalid_argument(std::string(kSimdPathVariable) + " = \"" + value +
+                              "\" violates: one of generic, avx2, avx512 (or unset: the widest "
+                              "available; available here: " +
+                              available_paths() + ")");
+}
+
 BatchedKernel::BatchedKernel(KernelPath path) : path_(path) {
-  if (path_ == KernelPath::kAuto)
-    path_ = avx2_available() ? KernelPath::kAvx2 : KernelPath::kGeneric;
-  if (path_ == KernelPath::kAvx2 && !avx2_available())
+  if (path_ == KernelPath::kAuto) path_ = best_path();
+  if (!available(path_))
     throw std::invalid_argument(
-        "kernel path avx2: not available (this build or CPU lacks AVX2 + FMA)");
+        std::string("kernel path ") + to_string(path_) +
+        ": not available (this build or CPU lacks " +
+        (path_ == KernelPath::kAvx512 ? "AVX-512 F, DQ, BW and VL" : "AVX2 + FMA") + ")");
 }
 
 const char* BatchedKernel::name() const {
-  return path_ == KernelPath::kAvx2 ? "batched-avx2" : "batched-generic";
+  switch (path_) {
+    case KernelPath::kAvx512:
+      return "batched-avx512";
+    case KernelPath::kAvx2:
+      return "batched-avx2";
+    default:
+      return "batched-generic";
+  }
 }
 
 void BatchedKernel::run(const RunBatch& batch, std::span<RunMeasures> out) const {
@@ -194,6 +272,12 @@ void BatchedKernel::run(const RunBatch& batch, std::span<RunMeasures> out) const
   if (path_ == KernelPath::kAvx2) {
     fn = f32 ? batched::run_lanes_avx2_f32 : batched::run_lanes_avx2;
     lanes = f32 ? batched::kLanesAvx2F32 : batched::kLanesAvx2;
+  }
+#endif
+#if defined(DRIVEPOP_HAVE_AVX512_PATH)
+  if (path_ == KernelPath::kAvx512) {
+    fn = f32 ? batched::run_lanes_avx512_f32 : batched::run_lanes_avx512;
+    lanes = f32 ? batched::kLanesAvx512F32 : batched::kLanesAvx512;
   }
 #endif
   for (const Driver& d : batch.drivers) validate(d);

@@ -8,12 +8,14 @@
 
 namespace drivepop::engine::batched {
 
-inline constexpr int kMaxLanes = 8;      // capacity of the per-lane arrays
+inline constexpr int kMaxLanes = 16;     // capacity of the per-lane arrays
 inline constexpr int kLanesGeneric = 2;  // runs per lane group: one SSE2 vector of doubles
 inline constexpr int kLanesAvx2 = 4;     // one AVX2 vector
+inline constexpr int kLanesAvx512 = 8;   // one AVX-512 vector
 // Float state: twice the lanes in the same registers.
 inline constexpr int kLanesGenericF32 = 4;
 inline constexpr int kLanesAvx2F32 = 8;
+inline constexpr int kLanesAvx512F32 = 16;
 inline constexpr int kMaxN = 12;      // ClosedLoop::kMaxStates
 inline constexpr int kNormals = 5;    // ClosedLoop::kNoiseNormals
 inline constexpr int kBlock = 32;     // steps of normals generated ahead of the step loop
@@ -78,6 +80,10 @@ void run_lanes_generic_f32(const Plan& p, const Lanes& in, Sums& out);
 #if defined(DRIVEPOP_HAVE_AVX2_PATH)
 void run_lanes_avx2(const Plan& p, const Lanes& in, Sums& out);
 void run_lanes_avx2_f32(const Plan& p, const Lanes& in, Sums& out);
+#endif
+#if defined(DRIVEPOP_HAVE_AVX512_PATH)
+void run_lanes_avx512(const Plan& p, const Lanes& in, Sums& out);
+void run_lanes_avx512_f32(const Plan& p, const Lanes& in, Sums& out);
 #endif
 
 }  // namespace drivepop::engine::batched

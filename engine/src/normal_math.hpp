@@ -9,7 +9,9 @@
 // instantiations must never be merged with the generic ones by the linker.
 //
 // Before including, a TU may define DRIVEPOP_LANES (lanes per native vector: 2 for SSE2, 4 for
-// AVX2) to get the vector types VD (doubles), VU (uint64), VI (int64) and their traits.
+// AVX2, 8 for AVX-512) to get the vector types VD (doubles), VU (uint64), VI (int64) and their
+// traits. Every operation here is one IEEE operation per lane (the engine is compiled with
+// -ffp-contract=off: no multiply-add is fused), so a lane's bits do not depend on the width.
 //
 // Accuracy (tests/engine/rng_test.cpp checks it against libm): the log is the atanh series
 // log(m) = 2 (s + s^3/3 + ... + s^21/21), s = (m-1)/(m+1), m in [sqrt(1/2), sqrt(2)]
@@ -56,7 +58,14 @@ struct RealTraits<VD> {
   using U = VU;
   static U bits(VD x) { return (U)x; }
   static VD from(U u) { return (VD)u; }
-#if DRIVEPOP_LANES == 4
+#if DRIVEPOP_LANES == 8
+  static VD sqrt(VD x) {  // maskz with every lane: GCC 12 warns on _mm512_sqrt_pd's undefined
+    return (VD)_mm512_maskz_sqrt_pd((__mmask8)0xFF, (__m512d)x);
+  }
+  static VD splat(double c) {
+    return VD{c, c, c, c, c, c, c, c};
+  }
+#elif DRIVEPOP_LANES == 4
   static VD sqrt(VD x) {
     return (VD)_mm256_sqrt_pd((__m256d)x);
   }
@@ -78,7 +87,7 @@ struct RealTraits<VD> {
     return VD{c, c};
   }
 #else
-#error "DRIVEPOP_LANES must be 2 (generic) or 4 (AVX2)"
+#error "DRIVEPOP_LANES must be 2 (generic), 4 (AVX2) or 8 (AVX-512)"
 #endif
 };
 
@@ -94,7 +103,11 @@ struct RealTraits<VF> {
   using I = VI32;
   static U bits(VF x) { return (U)x; }
   static VF from(U u) { return (VF)u; }
-#if DRIVEPOP_LANES == 4
+#if DRIVEPOP_LANES == 8
+  static VF splat(float c) {
+    return VF{c, c, c, c, c, c, c, c, c, c, c, c, c, c, c, c};
+  }
+#elif DRIVEPOP_LANES == 4
   static VF splat(float c) {
     return VF{c, c, c, c, c, c, c, c};
   }
@@ -103,7 +116,11 @@ struct RealTraits<VF> {
     return VF{c, c, c, c};
   }
 #endif
-#if DRIVEPOP_LANES == 4
+#if DRIVEPOP_LANES == 8
+  static VF sqrt(VF x) {  // maskz with every lane (as for VD)
+    return (VF)_mm512_maskz_sqrt_ps((__mmask16)0xFFFF, (__m512)x);
+  }
+#elif DRIVEPOP_LANES == 4
   static VF sqrt(VF x) {
     return (VF)_mm256_sqrt_ps((__m256)x);
   }
@@ -122,7 +139,8 @@ struct RealTraits<VF> {
 
 // The high 32 bits of the 64-bit words of two generator vectors, as one vector of 2 *
 // DRIVEPOP_LANES uint32: lane l comes from vector (l >> 1) & 1 (a or b), element
-// 2 (l >> 2) + (l & 1) (the order _mm256_shuffle_ps / _mm_shuffle_ps with (3, 1, 3, 1) give).
+// 2 (l >> 2) + (l & 1) (the order _mm512_shuffle_ps / _mm256_shuffle_ps / _mm_shuffle_ps with
+// (3, 1, 3, 1) give: they shuffle within each 128-bit block).
 inline int hi32_vector(int l) {
   return (l >> 1) & 1;
 }
@@ -130,7 +148,9 @@ inline int hi32_element(int l) {
   return 2 * (l >> 2) + (l & 1);
 }
 inline VU32 hi32(VU a, VU b) {
-#if DRIVEPOP_LANES == 4
+#if DRIVEPOP_LANES == 8
+  return (VU32)_mm512_shuffle_ps((__m512)a, (__m512)b, 0xDD);
+#elif DRIVEPOP_LANES == 4
   return (VU32)_mm256_shuffle_ps((__m256)a, (__m256)b, 0xDD);
 #elif DRIVEPOP_LANES == 2 && defined(__SSE2__)
   return (VU32)_mm_shuffle_ps((__m128)a, (__m128)b, 0xDD);

@@ -277,9 +277,19 @@ void ScalarKernel::run(const RunBatch& batch, std::span<RunMeasures> out) const 
       });
 }
 
-const Kernel& default_kernel() {
-  static const BatchedKernel batched;
+namespace {
+const BatchedKernel& default_batched() {
+  static const BatchedKernel batched(kernel_path_from_environment());
   return batched;
+}
+}  // namespace
+
+const Kernel& default_kernel() {
+  return default_batched();
+}
+
+KernelPath default_kernel_path() {
+  return default_batched().path();
 }
 
 }  // namespace drivepop::engine

@@ -1,11 +1,15 @@
 // The batched kernel against the scalar reference kernel on the same streams, run for run, on
-// both instruction-set paths; its independence of lane, batch size, order and thread count.
+// every instruction-set path; the same bits on every path (one arithmetic); its independence of
+// lane, batch size, order and thread count.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <numbers>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 #include <tbb/global_control.h>
@@ -172,6 +176,7 @@ Case with_precision(Case c, Precision p) {
 std::vector<KernelPath> paths() {
   std::vector<KernelPath> p{KernelPath::kGeneric};
   if (BatchedKernel::avx2_available()) p.push_back(KernelPath::kAvx2);
+  if (BatchedKernel::avx512_available()) p.push_back(KernelPath::kAvx512);
   return p;
 }
 
@@ -182,7 +187,7 @@ std::vector<KernelPath> paths() {
 // tolerance 1e-9 is rounding (1e-16 per operation) amplified by 30000 steps of a loop whose
 // slowest mode (the 0.1 rad/s drift, the lag) carries errors for seconds; a wrong noise factor,
 // stream or gate would be off by percent.
-TEST(BatchedKernel, AgreesWithScalarKernelRunForRunOnBothPaths) {
+TEST(BatchedKernel, AgreesWithScalarKernelRunForRunOnEveryPath) {
   for (const auto& c : cases()) {
     const Runs r = make_runs(c.drivers, 4);
     const auto ref = run(ScalarKernel(), c, r);
@@ -287,8 +292,106 @@ TEST(BatchedKernel, RefusesMismatchedSpansAndBadDrivers) {
 }
 
 TEST(BatchedKernel, DefaultKernelIsBatchedWithTheBestPath) {
-  EXPECT_EQ(std::string(default_kernel().name()),
-            BatchedKernel::avx2_available() ? "batched-avx2" : "batched-generic");
+  ASSERT_EQ(std::getenv(kSimdPathVariable), nullptr) << "the test needs DRIVEPOP_SIMD_PATH unset";
+  const char* best = BatchedKernel::avx512_available() ? "batched-avx512"
+                     : BatchedKernel::avx2_available() ? "batched-avx2"
+                                                       : "batched-generic";
+  EXPECT_EQ(std::string(default_kernel().name()), best);
+  EXPECT_EQ(std::string("batched-") + to_string(default_kernel_path()), best);
+  EXPECT_EQ(BatchedKernel().path(), BatchedKernel::best_path());
+}
+
+// DRIVEPOP_SIMD_PATH names the path (generic, avx2, avx512; unset or empty: auto); anything else,
+// or a path this CPU lacks, is refused naming the variable, the value and the rule.
+TEST(BatchedKernel, SimdPathVariableIsReadAndValidated) {
+  struct Restore {
+    ~Restore() { unsetenv(kSimdPathVariable); }
+  } restore;
+  EXPECT_EQ(kernel_path_from_environment(), KernelPath::kAuto);
+  setenv(kSimdPathVariable, "", 1);
+  EXPECT_EQ(kernel_path_from_environment(), KernelPath::kAuto);
+  for (KernelPath p : paths()) {
+    setenv(kSimdPathVariable, to_string(p), 1);
+    EXPECT_EQ(kernel_path_from_environment(), p);
+  }
+  for (const char* bad : {"sse2", "AVX2", "auto", " generic"}) {
+    setenv(kSimdPathVariable, bad, 1);
+    try {
+      kernel_path_from_environment();
+      ADD_FAILURE() << bad << " accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_EQ(std::string(e.what()).rfind("DRIVEPOP_SIMD_PATH = \"" + std::string(bad) +
+                                                "\" violates: one of generic, avx2, avx512",
+                                            0),
+                0u)
+          << e.what();
+    }
+  }
+  if (!BatchedKernel::avx512_available()) {
+    setenv(kSimdPathVariable, "avx512", 1);
+    EXPECT_THROW(kernel_path_from_environment(), std::invalid_argument);
+    EXPECT_THROW(BatchedKernel(KernelPath::kAvx512), std::invalid_argument);
+  }
+}
+
+namespace {
+
+// Drivers whose gates and counters sit at their thresholds: Table 4's drivers with y0 and psi0
+// near the typical |e| and |psi| of their runs (the gate switches many times a second), on a
+// lane whose margin (0.9 ft) and edges (1.6 ft free play) a run crosses again and again, with
+// the default reversal gap; two values of tau. A difference of one ulp anywhere in a step
+// decides a gate, a count or a histogram bin differently sooner or later.
+Case near_thresholds() {
+  Case c = cases()[0];
+  c.name = "gated drivers near their thresholds";
+  c.so.lane_margin_ft = 0.9;
+  c.so.duration_s = 60.0;
+  c.drivers = drivepop::test::table4_drivers();
+  for (std::size_t i = 0; i < c.drivers.size(); ++i) {
+    c.drivers[i].y0 = 0.35 + 0.05 * static_cast<double>(i % 4);
+    c.drivers[i].psi0 = 0.2 + 0.05 * static_cast<double>(i % 3);
+    if (i % 2) c.drivers[i].tau = 0.35;
+  }
+  return c;
+}
+
+}  // namespace
+
+// One arithmetic on every path: every measure of every run has the same bits on the generic,
+// AVX2 and AVX-512 paths, double and float state, on every case above (diverging runs, every
+// gust and vehicle structure, the plan's own compressed rows) and on gated drivers near their
+// thresholds, on one thread and on two. A contracted multiply-add, another polynomial or another
+// order of a sum on one path would change the last bits of a mean square here.
+TEST(BatchedKernel, EveryPathGivesTheSameBits) {
+  std::vector<Case> cs = cases();
+  cs.push_back(near_thresholds());
+  const std::vector<KernelPath> ps = paths();
+  if (ps.size() < 2) GTEST_SKIP() << "only the generic path on this CPU";
+  std::size_t compared = 0, counted = 0;
+  for (Precision prec : {Precision::kDouble, Precision::kFloat})
+    for (const Case& base : cs) {
+      const Case c = with_precision(base, prec);
+      const Runs r = make_runs(c.drivers, 3);
+      std::vector<RunMeasures> ref;
+      {
+        tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 1);
+        ref = run(BatchedKernel(KernelPath::kGeneric), c, r);
+      }
+      for (KernelPath path : ps) {
+        const BatchedKernel k(path);
+        SCOPED_TRACE(std::string(c.name) + " " + k.name() + " " + to_string(prec));
+        tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 2);
+        const auto got = run(k, c, r);
+        for (std::size_t i = 0; i < ref.size(); ++i) {
+          EXPECT_TRUE(bitwise_equal(ref[i], got[i])) << "run " << i;
+          ++compared;
+        }
+      }
+      // The gated case is where it matters: its reversals and lane counts are not all zero.
+      for (const RunMeasures& m : ref) counted += m.srr > 0 && m.lane_exceed_frac > 0;
+    }
+  EXPECT_GT(counted, 0u);
+  std::printf("  %zu runs compared bit for bit across %zu paths\n", compared, ps.size());
 }
 
 // ---- Float state (simulation.precision = "float") against double state.

@@ -1,16 +1,17 @@
-# Each AVX2 translation unit of the batched kernel (batched_avx2.cpp, batched_avx2_f32.cpp) must
-# define exactly one external symbol (its run_lanes_avx2* entry point) and no weak ones: a weak
-# (inline or template) definition compiled for AVX2 could be picked by the linker for generic
-# callers and crash on a CPU without AVX2.
+# Each AVX2 and AVX-512 translation unit of the batched kernel (batched_avx2.cpp,
+# batched_avx2_f32.cpp, batched_avx512.cpp, batched_avx512_f32.cpp) must define exactly one
+# external symbol (its run_lanes_avx2* or run_lanes_avx512* entry point) and no weak ones: a weak
+# (inline or template) definition compiled for AVX2 or AVX-512 could be picked by the linker for
+# generic callers and crash on a CPU without them.
 string(REPLACE "|" ";" objects "${OBJECTS}")
 set(found "")
 foreach(o IN LISTS objects)
-  if(o MATCHES "batched_avx2")
+  if(o MATCHES "batched_avx(2|512)")
     list(APPEND found "${o}")
   endif()
 endforeach()
 if(NOT found)
-  message(STATUS "no AVX2 translation unit in this build: nothing to check")
+  message(STATUS "no AVX2 or AVX-512 translation unit in this build: nothing to check")
   return()
 endif()
 foreach(obj IN LISTS found)
@@ -28,7 +29,7 @@ foreach(obj IN LISTS found)
         message(FATAL_ERROR "weak or unique symbol in ${obj}: ${l}")
       endif()
       if(type MATCHES "[A-Z]")
-        if(NOT name MATCHES "run_lanes_avx2(_f32)?\\(")
+        if(NOT name MATCHES "run_lanes_avx(2|512)(_f32)?\\(")
           message(FATAL_ERROR "unexpected external symbol in ${obj}: ${l}")
         endif()
         math(EXPR external "${external} + 1")
@@ -36,8 +37,8 @@ foreach(obj IN LISTS found)
     endif()
   endforeach()
   if(NOT external EQUAL 1)
-    message(FATAL_ERROR "expected exactly one external symbol (run_lanes_avx2*) in ${obj}, found ${external}")
+    message(FATAL_ERROR "expected exactly one external symbol (run_lanes_avx2* or run_lanes_avx512*) in ${obj}, found ${external}")
   endif()
 endforeach()
 list(LENGTH found n)
-message(STATUS "${n} AVX2 translation units, one entry point each")
+message(STATUS "${n} AVX2 and AVX-512 translation units, one entry point each")

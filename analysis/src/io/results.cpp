@@ -6,6 +6,7 @@
 #include <system_error>
 
 #include "drivepop/analysis/io/checkpoint.hpp"
+#include "drivepop/engine/stepper.hpp"
 #include "labels.hpp"
 
 #ifndef DRIVEPOP_VERSION
@@ -192,6 +193,9 @@ void write_root_attributes(h5::File& file, std::string_view format, std::int64_t
   root.set_attribute("config", header.config_text);
   root.set_attribute("command", header.command);
   root.set_attribute("created_utc", utc_now());
+  // The batched kernel's instruction-set path of the process that created the file (every path
+  // gives the same bits: docs/performance.md).
+  root.set_attribute("simd_path", engine::to_string(engine::default_kernel_path()));
   root.set_attribute("complete", std::int64_t{0});
 }
 

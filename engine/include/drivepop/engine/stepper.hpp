@@ -86,37 +86,54 @@ class ScalarKernel final : public Kernel {
   void run(const ClosedLoop& loop, std::span<const RunKey> keys, std::span<RunMeasures> out) const;
 };
 
-// Instruction-set path of the batched kernel: kAuto picks AVX2 + FMA when this build has it and
-// the CPU reports both (runtime dispatch; the build stays generic x86-64), else kGeneric.
-enum class KernelPath { kAuto, kGeneric, kAvx2 };
+// Instruction-set path of the batched kernel: kAuto picks the widest this build has and the CPU
+// supports (runtime dispatch; the build stays generic x86-64): AVX-512 (F, DQ, BW, VL), else
+// AVX2 + FMA, else kGeneric (SSE2 or whatever the target has). Every path gives the same bits
+// (one arithmetic: docs/performance.md); they differ in speed only.
+enum class KernelPath { kAuto, kGeneric, kAvx2, kAvx512 };
+const char* to_string(KernelPath p);  // "auto", "generic", "avx2", "avx512"
+
+// The environment variable that forces the batched kernel's path for every command
+// (default_kernel()): generic, avx2 or avx512; unset or empty: the widest available.
+inline constexpr const char* kSimdPathVariable = "DRIVEPOP_SIMD_PATH";
+
+// The path DRIVEPOP_SIMD_PATH asks for (kAuto if unset or empty); throws std::invalid_argument
+// naming the variable, its value and the rule if it names no path or one this build or CPU lacks.
+KernelPath kernel_path_from_environment();
 
 // The batched kernel: runs sharing tau share the loop's Ad and Bd, so they advance together in
 // SIMD lanes (structure of arrays, sparse Ad, branch-free gates and measures, per-source noise
 // factors, xoshiro256+ normals vectorised across lanes), in parallel over lane groups with
-// oneTBB. Same streams as ScalarKernel: every run agrees with it to rounding (FMA and the order
-// of sums differ); bits are the same for a given build and CPU path whatever the batch, its
-// order or the thread count.
+// oneTBB. Same streams as ScalarKernel: every run agrees with it to rounding (the order of sums
+// differs); bits are the same whatever the path, the batch, its order or the thread count.
 //
 // With options.precision = kFloat the state, Ad, Bd and noise factors are float in twice the
-// lanes (8 AVX2, 4 SSE2), the normals are float Box-Muller on the same stream words (the
-// streams stay a pure function of the key) and the measures' sums are double: a run agrees with
-// its double run to float rounding amplified by the loop (population means far inside their
-// Monte Carlo error; docs/performance.md), and the same bits contract holds per build and path.
+// lanes (16 AVX-512, 8 AVX2, 4 SSE2), the normals are float Box-Muller on the same stream words
+// (the streams stay a pure function of the key) and the measures' sums are double: a run agrees
+// with its double run to float rounding amplified by the loop (population means far inside their
+// Monte Carlo error; docs/performance.md), and the same bits contract holds on every path.
 class BatchedKernel final : public Kernel {
  public:
-  // Throws std::invalid_argument if kAvx2 is asked for and this build or CPU lacks it.
+  // Throws std::invalid_argument if a path this build or CPU lacks is asked for.
   explicit BatchedKernel(KernelPath path = KernelPath::kAuto);
-  const char* name() const override;  // "batched-avx2" or "batched-generic"
+  const char* name() const override;  // "batched-avx512", "batched-avx2" or "batched-generic"
   KernelPath path() const { return path_; }
   void run(const RunBatch& batch, std::span<RunMeasures> out) const override;
-  static bool avx2_available();  // compiled in and supported by this CPU
+  static bool avx2_available();    // compiled in and supported by this CPU (AVX2 + FMA)
+  static bool avx512_available();  // compiled in and supported (AVX-512 F, DQ, BW, VL)
+  static bool available(KernelPath p);
+  static KernelPath best_path();  // the widest available
 
  private:
   KernelPath path_;
 };
 
-// The fastest kernel this build and CPU support, for the sweep and the benchmark (a process-wide
-// instance; stateless, safe to share between threads).
+// The batched kernel on the path DRIVEPOP_SIMD_PATH names, else the fastest this build and CPU
+// support, for every command (a process-wide instance; stateless, safe to share between
+// threads). Throws as kernel_path_from_environment does (every call, until the variable is
+// fixed: nothing is cached then).
 const Kernel& default_kernel();
+// default_kernel()'s path (generic, avx2 or avx512), as results files record it.
+KernelPath default_kernel_path();
 
 }  // namespace drivepop::engine
