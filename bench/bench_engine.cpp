@@ -71,7 +71,7 @@ BENCHMARK_CAPTURE(BM_KernelBatch, batched_auto, [] { return BatchedKernel(); })
     ->Args({16, 10000})
     ->Args({64, 100})
     ->Unit(benchmark::kMillisecond);
-// Float state (simulation.precision = "float"): 8 AVX2 / 4 SSE2 lanes.
+// Float state (simulation.precision = "float"): 16 AVX-512 / 8 AVX2 / 4 SSE2 lanes.
 BENCHMARK_CAPTURE(
     BM_KernelBatch, batched_generic_float, [] { return BatchedKernel(KernelPath::kGeneric); },
     Precision::kFloat)

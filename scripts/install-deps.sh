@@ -22,6 +22,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-h5py python3-numpy python3-matplotlib python3-xarray python3-h5netcdf
   python3-scipy  # bench/numpy_peer.py (exact discretisation by scipy.linalg.expm)
+  python3-numba  # bench/numba_peer.py (the Numba peer of bench/compare_numpy.sh)
   linux-perf     # docs/performance.md profiles
   clang-14 libclang-rt-14-dev clang-tidy-14 clang-format
 )
