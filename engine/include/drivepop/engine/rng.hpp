@@ -53,8 +53,9 @@ inline RandomEngine make_engine(const RunKey& k, Stream s) {
 // Standard normals of the closed-loop streams (kInitialState, kProcess): xoshiro256+ seeded by
 // SplitMix64 from stream_seed(key, stream), Box-Muller with drivepop's own polynomial log and
 // sin/cos. Normal 2j and 2j+1 come from words 2j and 2j+1 of the generator. The batched kernel
-// runs the same arithmetic in SIMD lanes, so a lane reproduces this sequence (to the last bit
-// on the same CPU path; within rounding where FMA contraction differs, docs/performance.md).
+// runs the same arithmetic in SIMD lanes, so a double lane reproduces this sequence: the same
+// operations in the same order on every CPU path (the engine fuses no multiply-add:
+// docs/performance.md, "One arithmetic on every path").
 class NormalStream {
  public:
   explicit NormalStream(std::uint64_t seed);
