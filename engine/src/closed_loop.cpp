@@ -2,7 +2,9 @@
 
 #include <cmath>
 #include <initializer_list>
+#include <iterator>
 #include <sstream>
+#include <utility>
 
 #include "drivepop/engine/linear.hpp"
 
@@ -80,15 +82,99 @@ const char* unit(GustEntry e) {
   }
 }
 
-const char* ms_key(GustEntry e) {
-  switch (e) {
-    case GustEntry::kLateralForce:
-      return "gust.ms_ft2_per_s4";
-    case GustEntry::kSideSlip:
-      return "gust.ms_ft2_per_s2";
+const char* struct_name(Field f) {
+  switch (f) {
+    case Field::kGustMs:
+    case Field::kGustCornerRadPerS:
+    case Field::kGustDamping:
+    case Field::kGustStepDeg:
+    case Field::kGustStepTimeS:
+    case Field::kGustSineAmplitudeDeg:
+    case Field::kGustSineFreqRadPerS:
+    case Field::kGustEntry:
+      return "GustSpec";
+    case Field::kMakeWorkLowRadPerS:
+    case Field::kMakeWorkHighRadPerS:
+      return "MakeWorkSpec";
+    case Field::kDriftCornerRadPerS:
+      return "DriftSpec";
     default:
-      return "gust.ms_deg2";
+      return "SimulationOptions";
   }
+}
+
+const char* member_name(Field f) {
+  static constexpr const char* kNames[] = {"ms",
+                                           "corner_rad_per_s",
+                                           "damping",
+                                           "step_deg",
+                                           "step_time_s",
+                                           "sine_amplitude_deg",
+                                           "sine_freq_rad_per_s",
+                                           "entry",
+                                           "low_rad_per_s",
+                                           "high_rad_per_s",
+                                           "corner_rad_per_s",
+                                           "dt_s",
+                                           "warmup_s",
+                                           "duration_s",
+                                           "divergence_bound_ft",
+                                           "lane_margin_ft",
+                                           "lane_width_ft",
+                                           "vehicle_width_ft",
+                                           "reversal_gap_deg",
+                                           "reversal_lowpass_hz"};
+  static_assert(std::size(kNames) == std::size(kFields));
+  return kNames[static_cast<std::size_t>(f)];
+}
+
+namespace {
+
+std::string parameter_message(const ParameterError& e) {
+  return std::string(struct_name(e.field())) + "::" + member_name(e.field()) + " = " +
+         e.value_text() +
+         (e.kind() == ParameterError::RuleKind::kRequirement ? " violates: " : " violates ") +
+         e.rule();
+}
+
+}  // namespace
+
+ParameterError::ParameterError(Field field, Value value, RuleKind kind, std::string rule,
+                               std::vector<Field> operands)
+    : std::invalid_argument(""),
+      field_(field),
+      value_(std::move(value)),
+      kind_(kind),
+      rule_(std::move(rule)),
+      operands_(std::move(operands)) {
+  static_cast<std::invalid_argument&>(*this) = std::invalid_argument(parameter_message(*this));
+}
+
+std::string ParameterError::value_text() const {
+  if (const auto* s = std::get_if<std::string>(&value_)) return "\"" + *s + "\"";
+  std::ostringstream os;
+  os << std::get<double>(value_);
+  return os.str();
+}
+
+std::string ParameterError::rule() const {
+  return rule([](Field f) { return std::string(member_name(f)); });
+}
+
+std::string ParameterError::rule(const std::function<std::string(Field)>& name) const {
+  std::string out;
+  for (std::size_t i = 0; i < rule_.size(); ++i) {
+    const bool operand = rule_[i] == '{' && i + 2 < rule_.size() && rule_[i + 2] == '}' &&
+                         rule_[i + 1] >= '0' && rule_[i + 1] <= '9' &&
+                         static_cast<std::size_t>(rule_[i + 1] - '0') < operands_.size();
+    if (!operand) {
+      out += rule_[i];
+      continue;
+    }
+    out += name(operands_[static_cast<std::size_t>(rule_[i + 1] - '0')]);
+    i += 2;
+  }
+  return out;
 }
 
 Precision parse_precision(const std::string& s) {
@@ -117,18 +203,23 @@ const char* to_string(GustKind k) {
 }
 
 namespace {
-void require(const char* key, double v, bool ok, const char* rule) {
+
+using RuleKind = ParameterError::RuleKind;
+
+// Refuses v unless it is finite and ok: rule is a formula on its field ({0}) and the operands
+// after it.
+void require(Field field, double v, bool ok, const char* rule, std::vector<Field> others = {}) {
   if (std::isfinite(v) && ok) return;
-  std::ostringstream os;
-  os << key << " = " << v << " violates " << (std::isfinite(v) ? rule : "finite value");
-  throw std::invalid_argument(os.str());
+  if (!std::isfinite(v)) throw ParameterError(field, v, RuleKind::kCondition, "finite value");
+  others.insert(others.begin(), field);
+  throw ParameterError(field, v, RuleKind::kCondition, rule, std::move(others));
 }
 
 // Finite parameters can still make a noise filter's coefficients (w^2, 4 zeta w^3, its
 // stationary variances) overflow or vanish: then the filter is not representable. Names the
 // parameter farthest (in decades) from its default.
 struct FilterParameter {
-  const char* key;
+  Field field;
   double value, reference;
 };
 
@@ -143,9 +234,7 @@ void require_representable(std::initializer_list<FilterParameter> params,
   };
   for (const FilterParameter& q : params)
     if (decades(q) > decades(*worst)) worst = &q;
-  std::ostringstream os;
-  os << worst->key << " = " << worst->value << " violates: " << what;
-  throw std::invalid_argument(os.str());
+  throw ParameterError(worst->field, worst->value, RuleKind::kRequirement, what);
 }
 
 void validate_representable(const Environment& e) {
@@ -153,15 +242,15 @@ void validate_representable(const Environment& e) {
   const double w = e.gust.corner_rad_per_s, z = e.gust.damping;
   if (e.gust.kind == GustKind::kNoise && e.gust.spectrum != GustSpectrum::kFirstOrder)
     require_representable(
-        {{"gust.corner_rad_per_s", w, d.gust.corner_rad_per_s},
-         {"gust.damping", z, d.gust.damping}},
+        {{Field::kGustCornerRadPerS, w, d.gust.corner_rad_per_s},
+         {Field::kGustDamping, z, d.gust.damping}},
         {w * w, 2.0 * z * w, 4.0 * z * w * w * w, 1.0 / (z * w), 1.0 / (2.0 * z * w * w)},
         "the gust filter's coefficients and stationary variances normal "
         "doubles (w^2, 4 damping w^3, 1 / (2 damping w^2))");
   const double lo = e.make_work.low_rad_per_s, hi = e.make_work.high_rad_per_s;
   const double beta = hi - lo;
-  require_representable({{"make_work.low_rad_per_s", lo, d.make_work.low_rad_per_s},
-                         {"make_work.high_rad_per_s", hi, d.make_work.high_rad_per_s}},
+  require_representable({{Field::kMakeWorkLowRadPerS, lo, d.make_work.low_rad_per_s},
+                         {Field::kMakeWorkHighRadPerS, hi, d.make_work.high_rad_per_s}},
                         {lo * hi, beta, 2.0 / beta, 1.0 / (beta * beta * lo * hi)},
                         "the make-work filter's coefficients and stationary variances normal "
                         "doubles (low high, 1 / (high - low)^2 / (low high))");
@@ -170,45 +259,42 @@ void validate_representable(const Environment& e) {
 }  // namespace
 
 void validate(const Environment& e) {
-  const std::string ms_rule = std::string(ms_key(e.gust.entry)).substr(5) + " >= 0";
-  require(ms_key(e.gust.entry), e.gust.ms, e.gust.ms >= 0, ms_rule.c_str());
-  require("gust.corner_rad_per_s", e.gust.corner_rad_per_s, e.gust.corner_rad_per_s > 0,
-          "corner_rad_per_s > 0");
-  require("gust.damping", e.gust.damping, e.gust.damping > 0, "damping > 0");
-  require("gust.step_deg", e.gust.step_deg, true, "");
-  require("gust.step_time_s", e.gust.step_time_s, e.gust.step_time_s >= 0, "step_time_s >= 0");
-  require("gust.sine_amplitude_deg", e.gust.sine_amplitude_deg, true, "");
-  require("gust.sine_freq_rad_per_s", e.gust.sine_freq_rad_per_s, e.gust.sine_freq_rad_per_s >= 0,
-          "sine_freq_rad_per_s >= 0");
-  require("make_work.low_rad_per_s", e.make_work.low_rad_per_s, e.make_work.low_rad_per_s > 0,
-          "low_rad_per_s > 0");
-  require("make_work.high_rad_per_s", e.make_work.high_rad_per_s,
-          e.make_work.high_rad_per_s > e.make_work.low_rad_per_s, "high_rad_per_s > low_rad_per_s");
-  require("reference_drift.corner_rad_per_s", e.drift.corner_rad_per_s,
-          e.drift.corner_rad_per_s > 0, "corner_rad_per_s > 0");
+  const GustSpec& g = e.gust;
+  require(Field::kGustMs, g.ms, g.ms >= 0, "{0} >= 0");
+  require(Field::kGustCornerRadPerS, g.corner_rad_per_s, g.corner_rad_per_s > 0, "{0} > 0");
+  require(Field::kGustDamping, g.damping, g.damping > 0, "{0} > 0");
+  require(Field::kGustStepDeg, g.step_deg, true, "");
+  require(Field::kGustStepTimeS, g.step_time_s, g.step_time_s >= 0, "{0} >= 0");
+  require(Field::kGustSineAmplitudeDeg, g.sine_amplitude_deg, true, "");
+  require(Field::kGustSineFreqRadPerS, g.sine_freq_rad_per_s, g.sine_freq_rad_per_s >= 0,
+          "{0} >= 0");
+  const MakeWorkSpec& m = e.make_work;
+  require(Field::kMakeWorkLowRadPerS, m.low_rad_per_s, m.low_rad_per_s > 0, "{0} > 0");
+  require(Field::kMakeWorkHighRadPerS, m.high_rad_per_s, m.high_rad_per_s > m.low_rad_per_s,
+          "{0} > {1}", {Field::kMakeWorkLowRadPerS});
+  require(Field::kDriftCornerRadPerS, e.drift.corner_rad_per_s, e.drift.corner_rad_per_s > 0,
+          "{0} > 0");
   validate_representable(e);
 }
 
 void validate(const SimulationOptions& o) {
-  require("simulation.dt_s", o.dt_s, o.dt_s > 0 && o.dt_s <= 1.0, "0 < dt_s <= 1");
-  require("simulation.warmup_s", o.warmup_s, o.warmup_s >= 0, "warmup_s >= 0");
-  require("simulation.duration_s", o.duration_s, o.duration_s >= o.dt_s, "duration_s >= dt_s");
-  require("simulation.divergence_bound_ft", o.divergence_bound_ft, o.divergence_bound_ft > 0,
-          "divergence_bound_ft > 0");
-  require("lane.margin_ft", o.lane_margin_ft, o.lane_margin_ft > 0, "margin_ft > 0");
-  require("measures.reversal_gap_deg", o.reversal_gap_deg, o.reversal_gap_deg > 0,
-          "reversal_gap_deg > 0");
-  require("lane.width_ft", o.lane_width_ft, o.lane_width_ft > 0 && std::isfinite(o.lane_width_ft),
-          "0 < width_ft < infinity");
-  require("lane.vehicle_width_ft", o.vehicle_width_ft,
-          o.vehicle_width_ft > 0 && o.vehicle_width_ft < o.lane_width_ft,
-          "0 < vehicle_width_ft < width_ft");
-  require("measures.reversal_lowpass_hz", o.reversal_lowpass_hz,
+  require(Field::kDtS, o.dt_s, o.dt_s > 0 && o.dt_s <= 1.0, "0 < {0} <= 1");
+  require(Field::kWarmupS, o.warmup_s, o.warmup_s >= 0, "{0} >= 0");
+  require(Field::kDurationS, o.duration_s, o.duration_s >= o.dt_s, "{0} >= {1}", {Field::kDtS});
+  require(Field::kDivergenceBoundFt, o.divergence_bound_ft, o.divergence_bound_ft > 0, "{0} > 0");
+  require(Field::kLaneMarginFt, o.lane_margin_ft, o.lane_margin_ft > 0, "{0} > 0");
+  require(Field::kReversalGapDeg, o.reversal_gap_deg, o.reversal_gap_deg > 0, "{0} > 0");
+  require(Field::kLaneWidthFt, o.lane_width_ft,
+          o.lane_width_ft > 0 && std::isfinite(o.lane_width_ft), "0 < {0} < infinity");
+  require(Field::kVehicleWidthFt, o.vehicle_width_ft,
+          o.vehicle_width_ft > 0 && o.vehicle_width_ft < o.lane_width_ft, "0 < {0} < {1}",
+          {Field::kLaneWidthFt});
+  require(Field::kReversalLowpassHz, o.reversal_lowpass_hz,
           o.reversal_lowpass_hz > 0 && o.reversal_lowpass_hz < 0.5 / o.dt_s,
-          "0 < reversal_lowpass_hz < 1 / (2 dt_s) (Nyquist)");
+          "0 < {0} < 1 / (2 {1}) (Nyquist)", {Field::kDtS});
   const double steps = (o.warmup_s + o.duration_s) / o.dt_s;
-  require("simulation.duration_s", o.duration_s, steps < 1e10,
-          "(warmup_s + duration_s) / dt_s < 1e10 steps");
+  require(Field::kDurationS, o.duration_s, steps < 1e10, "({1} + {0}) / {2} < 1e10 steps",
+          {Field::kWarmupS, Field::kDtS});
 }
 
 Eigen::Index ClosedLoop::loop_states(const GustSpec& g) {
@@ -267,9 +353,9 @@ const Eigen::VectorXd& gust_input(const Vehicle& v, GustEntry e) {
 void validate(const Vehicle& vehicle, const GustSpec& gust) {
   if (gust.kind != GustKind::kNoise || gust.entry == GustEntry::kSteering) return;
   if (gust_input(vehicle, gust.entry).size() != vehicle.states())
-    throw std::invalid_argument(std::string("gust.entry = \"") + to_string(gust.entry) +
-                                "\" violates: a vehicle that takes it (the " + vehicle.name() +
-                                " vehicle as given does not; eq. 27 needs vehicle.a != 0)");
+    throw ParameterError(Field::kGustEntry, to_string(gust.entry), RuleKind::kRequirement,
+                         "a vehicle that takes it (the " + vehicle.name() +
+                             " vehicle as given does not; eq. 27 needs vehicle.a != 0)");
 }
 
 ClosedLoop::ClosedLoop(const Vehicle& vehicle, const Driver& driver, const Environment& env,

@@ -11,6 +11,8 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <utility>
+#include <variant>
 #include <vector>
 
 #include "drivepop/engine/linear.hpp"
@@ -118,20 +120,132 @@ TEST(ClosedLoop, SampledLoopSitsSlightlyAboveContinuous) {
   }
 }
 
-TEST(ClosedLoop, ValidationNamesTheKey) {
+// The engine refuses a parameter naming the field of its struct, the value and the rule, in its
+// own words: no configuration key (analysis's configuration maps the field to its key).
+TEST(ClosedLoop, ValidationNamesTheFieldNotAKey) {
   SimulationOptions so;
   so.dt_s = -0.01;
   try {
     ClosedLoop(thesis_vehicle(), Driver{0.5, 1, 0, 0, 0.5, 0, 0}, Environment{}, so);
     FAIL();
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("simulation.dt_s = -0.01"), std::string::npos) << e.what();
+  } catch (const ParameterError& e) {
+    EXPECT_EQ(e.field(), Field::kDtS);
+    EXPECT_EQ(std::get<double>(e.value()), -0.01);
+    EXPECT_EQ(e.kind(), ParameterError::RuleKind::kCondition);
+    EXPECT_EQ(e.rule(), "0 < dt_s <= 1");
+    EXPECT_STREQ(e.what(), "SimulationOptions::dt_s = -0.01 violates 0 < dt_s <= 1");
   }
   Environment env;
   env.gust.ms = -1;
-  EXPECT_THROW(
-      ClosedLoop(thesis_vehicle(), Driver{0.5, 1, 0, 0, 0.5, 0, 0}, env, SimulationOptions{}),
-      std::invalid_argument);
+  try {
+    validate(env);
+    FAIL();
+  } catch (const ParameterError& e) {
+    EXPECT_EQ(e.field(), Field::kGustMs);
+    EXPECT_EQ(std::get<double>(e.value()), -1.0);
+    EXPECT_EQ(e.rule(), "ms >= 0");
+    EXPECT_EQ(e.rule([](Field) { return std::string("x"); }), "x >= 0");
+    EXPECT_STREQ(e.what(), "GustSpec::ms = -1 violates ms >= 0");
+  }
+  so = SimulationOptions{};
+  so.vehicle_width_ft = 20.0;  // wider than the lane: the rule names the lane's width too
+  try {
+    validate(so);
+    FAIL();
+  } catch (const ParameterError& e) {
+    EXPECT_EQ(e.field(), Field::kVehicleWidthFt);
+    EXPECT_EQ(e.operands(), (std::vector<Field>{Field::kVehicleWidthFt, Field::kLaneWidthFt}));
+    EXPECT_EQ(e.rule(), "0 < vehicle_width_ft < lane_width_ft");
+  }
+  env = Environment{};
+  env.gust.corner_rad_per_s = 1e300;  // finite, but the band-pass filter's w^2 overflows
+  try {
+    validate(env);
+    FAIL();
+  } catch (const ParameterError& e) {
+    EXPECT_EQ(e.field(), Field::kGustCornerRadPerS);
+    EXPECT_EQ(e.kind(), ParameterError::RuleKind::kRequirement);
+    EXPECT_EQ(std::string(e.what()).rfind("GustSpec::corner_rad_per_s = 1e+300 violates: the gust "
+                                          "filter's coefficients",
+                                          0),
+              0u)
+        << e.what();
+  }
+}
+
+// Every field's refusal, non-finite values included, is worded without a configuration key (a
+// dotted section.name) and names its own struct and member first.
+TEST(ClosedLoop, NoRefusalNamesAConfigurationKey) {
+  const std::vector<std::string> sections = {"simulation.",      "gust.", "make_work.",
+                                             "reference_drift.", "lane.", "measures."};
+  const double nan = std::nan("");
+  std::vector<std::pair<Field, std::string>> seen;
+  const auto check = [&](auto&& run) {
+    try {
+      run();
+      ADD_FAILURE() << "accepted";
+    } catch (const ParameterError& e) {
+      const std::string what = e.what();
+      for (const auto& s : sections) EXPECT_EQ(what.find(s), std::string::npos) << what;
+      EXPECT_EQ(what.rfind(
+                    std::string(struct_name(e.field())) + "::" + member_name(e.field()) + " = ", 0),
+                0u)
+          << what;
+      seen.emplace_back(e.field(), what);
+    }
+  };
+  const std::vector<double GustSpec::*> gust = {&GustSpec::ms,
+                                                &GustSpec::corner_rad_per_s,
+                                                &GustSpec::damping,
+                                                &GustSpec::step_deg,
+                                                &GustSpec::step_time_s,
+                                                &GustSpec::sine_amplitude_deg,
+                                                &GustSpec::sine_freq_rad_per_s};
+  for (const auto m : gust)
+    check([&] {
+      Environment e;
+      e.gust.*m = nan;
+      validate(e);
+    });
+  check([&] {
+    Environment e;
+    e.make_work.low_rad_per_s = -1;
+    validate(e);
+  });
+  check([&] {
+    Environment e;
+    e.make_work.high_rad_per_s = 0.5;
+    validate(e);
+  });
+  check([&] {
+    Environment e;
+    e.drift.corner_rad_per_s = 0;
+    validate(e);
+  });
+  const std::vector<double SimulationOptions::*> sim = {&SimulationOptions::dt_s,
+                                                        &SimulationOptions::warmup_s,
+                                                        &SimulationOptions::duration_s,
+                                                        &SimulationOptions::divergence_bound_ft,
+                                                        &SimulationOptions::lane_margin_ft,
+                                                        &SimulationOptions::reversal_gap_deg,
+                                                        &SimulationOptions::lane_width_ft,
+                                                        &SimulationOptions::vehicle_width_ft,
+                                                        &SimulationOptions::reversal_lowpass_hz};
+  for (const auto m : sim)
+    check([&] {
+      SimulationOptions o;
+      o.*m = -1;
+      validate(o);
+    });
+  ASSERT_EQ(seen.size(), 19u);
+  EXPECT_EQ(seen[0].second, "GustSpec::ms = nan violates finite value");
+  EXPECT_EQ(seen[8].first, Field::kMakeWorkHighRadPerS);
+  EXPECT_EQ(seen[8].second,
+            "MakeWorkSpec::high_rad_per_s = 0.5 violates high_rad_per_s > low_rad_per_s");
+  EXPECT_EQ(seen[9].first, Field::kDriftCornerRadPerS);
+  EXPECT_EQ(seen.back().second,
+            "SimulationOptions::reversal_lowpass_hz = -1 violates 0 < reversal_lowpass_hz < 1 / (2 "
+            "dt_s) (Nyquist)");
 }
 
 // The process noise factorises exactly per source (Van Loan is linear in Q for a fixed A), the
@@ -296,8 +410,10 @@ TEST(ClosedLoop, GustEntryTheVehicleCannotTakeIsRefused) {
     const ClosedLoop loop(Vehicle::carson(no_a), Driver{0.5, 1.0, 0, 0, 0.5, 0.07, 0.0}, env,
                           SimulationOptions{});
     FAIL() << "accepted";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("gust.entry = \"side_slip\""), std::string::npos)
+  } catch (const ParameterError& e) {
+    EXPECT_EQ(e.field(), Field::kGustEntry);
+    EXPECT_EQ(std::get<std::string>(e.value()), "side_slip");
+    EXPECT_EQ(std::string(e.what()).rfind("GustSpec::entry = \"side_slip\" violates: ", 0), 0u)
         << e.what();
   }
   env.gust.entry = GustEntry::kSteering;

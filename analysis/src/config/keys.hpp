@@ -2,6 +2,7 @@
 // The key registry as the reader, the writer and the validation see it (internal to the library):
 // every numeric key with its units and field, every other key with how it is read and written.
 #include <functional>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -17,6 +18,9 @@ struct NumericKey {
   std::string_view key;
   std::string_view units;
   std::function<double&(Config&)> ref;
+  // The engine's field the key sets, for naming the key in the engine's refusals
+  // (engine::ParameterError); none for the vehicle's keys.
+  std::optional<engine::Field> field = std::nullopt;
 };
 
 // The numeric keys in to_toml's order (registry.cpp).
@@ -30,6 +34,7 @@ struct SettingKey {
   std::string_view key;
   std::function<void(const NodeReader&, const toml::node&, const std::string&, Config&)> read;
   std::function<std::string(const Config&)> write;
+  std::optional<engine::Field> field = std::nullopt;  // as NumericKey::field
 };
 
 // The other keys in to_toml's order within a section (registry.cpp).

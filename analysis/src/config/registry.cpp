@@ -8,11 +8,15 @@ namespace drivepop::analysis::config_detail {
 
 const std::vector<NumericKey>& registry() {
   static const std::vector<NumericKey> keys = {
-      {"simulation.dt_s", "s", [](Config& c) -> double& { return c.simulation.dt_s; }},
-      {"simulation.warmup_s", "s", [](Config& c) -> double& { return c.simulation.warmup_s; }},
-      {"simulation.duration_s", "s", [](Config& c) -> double& { return c.simulation.duration_s; }},
+      {"simulation.dt_s", "s", [](Config& c) -> double& { return c.simulation.dt_s; },
+       engine::Field::kDtS},
+      {"simulation.warmup_s", "s", [](Config& c) -> double& { return c.simulation.warmup_s; },
+       engine::Field::kWarmupS},
+      {"simulation.duration_s", "s", [](Config& c) -> double& { return c.simulation.duration_s; },
+       engine::Field::kDurationS},
       {"simulation.divergence_bound_ft", "ft",
-       [](Config& c) -> double& { return c.simulation.divergence_bound_ft; }},
+       [](Config& c) -> double& { return c.simulation.divergence_bound_ft; },
+       engine::Field::kDivergenceBoundFt},
       {"vehicle.speed_ft_per_s", "ft/s",
        [](Config& c) -> double& { return c.vehicle.speed_ft_per_s; }},
       {"vehicle.gain_scale", "1", [](Config& c) -> double& { return c.vehicle.carson.gain_scale; }},
@@ -36,35 +40,49 @@ const std::vector<NumericKey>& registry() {
       {"vehicle.steering_ratio", "1",
        [](Config& c) -> double& { return c.vehicle.bicycle.steering_ratio; }},
       // One mean square, in the unit of gust.entry: the key that names it acts (key_is_active).
-      {"gust.ms_deg2", "deg^2", [](Config& c) -> double& { return c.environment.gust.ms; }},
-      {"gust.ms_ft2_per_s4", "ft^2/s^4",
-       [](Config& c) -> double& { return c.environment.gust.ms; }},
-      {"gust.ms_ft2_per_s2", "ft^2/s^2",
-       [](Config& c) -> double& { return c.environment.gust.ms; }},
-      {"gust.damping", "1", [](Config& c) -> double& { return c.environment.gust.damping; }},
+      {"gust.ms_deg2", "deg^2", [](Config& c) -> double& { return c.environment.gust.ms; },
+       engine::Field::kGustMs},
+      {"gust.ms_ft2_per_s4", "ft^2/s^4", [](Config& c) -> double& { return c.environment.gust.ms; },
+       engine::Field::kGustMs},
+      {"gust.ms_ft2_per_s2", "ft^2/s^2", [](Config& c) -> double& { return c.environment.gust.ms; },
+       engine::Field::kGustMs},
+      {"gust.damping", "1", [](Config& c) -> double& { return c.environment.gust.damping; },
+       engine::Field::kGustDamping},
       {"gust.corner_rad_per_s", "rad/s",
-       [](Config& c) -> double& { return c.environment.gust.corner_rad_per_s; }},
-      {"gust.step_deg", "deg", [](Config& c) -> double& { return c.environment.gust.step_deg; }},
-      {"gust.step_time_s", "s",
-       [](Config& c) -> double& { return c.environment.gust.step_time_s; }},
+       [](Config& c) -> double& { return c.environment.gust.corner_rad_per_s; },
+       engine::Field::kGustCornerRadPerS},
+      {"gust.step_deg", "deg", [](Config& c) -> double& { return c.environment.gust.step_deg; },
+       engine::Field::kGustStepDeg},
+      {"gust.step_time_s", "s", [](Config& c) -> double& { return c.environment.gust.step_time_s; },
+       engine::Field::kGustStepTimeS},
       {"gust.sine_amplitude_deg", "deg",
-       [](Config& c) -> double& { return c.environment.gust.sine_amplitude_deg; }},
+       [](Config& c) -> double& { return c.environment.gust.sine_amplitude_deg; },
+       engine::Field::kGustSineAmplitudeDeg},
       {"gust.sine_freq_rad_per_s", "rad/s",
-       [](Config& c) -> double& { return c.environment.gust.sine_freq_rad_per_s; }},
+       [](Config& c) -> double& { return c.environment.gust.sine_freq_rad_per_s; },
+       engine::Field::kGustSineFreqRadPerS},
       {"make_work.low_rad_per_s", "rad/s",
-       [](Config& c) -> double& { return c.environment.make_work.low_rad_per_s; }},
+       [](Config& c) -> double& { return c.environment.make_work.low_rad_per_s; },
+       engine::Field::kMakeWorkLowRadPerS},
       {"make_work.high_rad_per_s", "rad/s",
-       [](Config& c) -> double& { return c.environment.make_work.high_rad_per_s; }},
+       [](Config& c) -> double& { return c.environment.make_work.high_rad_per_s; },
+       engine::Field::kMakeWorkHighRadPerS},
       {"reference_drift.corner_rad_per_s", "rad/s",
-       [](Config& c) -> double& { return c.environment.drift.corner_rad_per_s; }},
-      {"lane.margin_ft", "ft", [](Config& c) -> double& { return c.simulation.lane_margin_ft; }},
-      {"lane.width_ft", "ft", [](Config& c) -> double& { return c.simulation.lane_width_ft; }},
+       [](Config& c) -> double& { return c.environment.drift.corner_rad_per_s; },
+       engine::Field::kDriftCornerRadPerS},
+      {"lane.margin_ft", "ft", [](Config& c) -> double& { return c.simulation.lane_margin_ft; },
+       engine::Field::kLaneMarginFt},
+      {"lane.width_ft", "ft", [](Config& c) -> double& { return c.simulation.lane_width_ft; },
+       engine::Field::kLaneWidthFt},
       {"lane.vehicle_width_ft", "ft",
-       [](Config& c) -> double& { return c.simulation.vehicle_width_ft; }},
+       [](Config& c) -> double& { return c.simulation.vehicle_width_ft; },
+       engine::Field::kVehicleWidthFt},
       {"measures.reversal_gap_deg", "deg",
-       [](Config& c) -> double& { return c.simulation.reversal_gap_deg; }},
+       [](Config& c) -> double& { return c.simulation.reversal_gap_deg; },
+       engine::Field::kReversalGapDeg},
       {"measures.reversal_lowpass_hz", "Hz",
-       [](Config& c) -> double& { return c.simulation.reversal_lowpass_hz; }},
+       [](Config& c) -> double& { return c.simulation.reversal_lowpass_hz; },
+       engine::Field::kReversalLowpassHz},
   };
   return keys;
 }
@@ -131,7 +149,8 @@ const std::vector<SettingKey>& settings() {
          c.environment.gust.entry =
              engine::parse_gust_entry(r.choice(n, k, {"steering", "lateral_force", "side_slip"}));
        },
-       [](const Config& c) { return toml_quote(engine::to_string(c.environment.gust.entry)); }},
+       [](const Config& c) { return toml_quote(engine::to_string(c.environment.gust.entry)); },
+       engine::Field::kGustEntry},
       {"population.source",
        [](const R& r, const N& n, const std::string& k, Config& c) {
          c.population.source = r.choice(n, k, {"fit", "file"}) == "fit" ? PopulationSource::kFit
@@ -308,6 +327,22 @@ std::vector<Param> params() {
   out.reserve(registry().size());
   for (std::size_t i = 0; i < registry().size(); ++i) out.push_back(Param(i));
   return out;
+}
+
+std::string_view gust_ms_key(engine::GustEntry e) {
+  for (const auto& k : config_detail::registry())
+    if (k.field == engine::Field::kGustMs && k.units == engine::ms_unit(e)) return k.key;
+  throw std::logic_error("no gust mean-square key in the unit of the entry");
+}
+
+std::string_view field_key(const Config& c, engine::Field f) {
+  if (f == engine::Field::kGustMs) return gust_ms_key(c.environment.gust.entry);
+  for (const auto& k : config_detail::registry())
+    if (k.field == f) return k.key;
+  for (const auto& k : config_detail::settings())
+    if (k.field == f) return k.key;
+  throw std::logic_error(std::string("no configuration key sets ") + engine::struct_name(f) +
+                         "::" + engine::member_name(f));
 }
 
 std::string_view numeric_key_units(std::string_view key) {

@@ -15,11 +15,30 @@ using config_detail::toml_number;
 
 namespace {
 
+// An engine refusal told in configuration terms, with the key it is about (for its origin).
+class KeyViolation : public std::invalid_argument {
+ public:
+  KeyViolation(std::string_view key, const std::string& message)
+      : std::invalid_argument(message), key_(key) {}
+  const std::string& key() const { return key_; }
+
+ private:
+  std::string key_;
+};
+
+void validate_engine_values(const Config& c) {
+  try {
+    engine::validate(c.simulation);
+    engine::validate(c.environment);
+    // The vehicle constructors check their parameters; the vehicle, the gust's entry.
+    engine::validate(make_vehicle(c.vehicle), c.environment.gust);
+  } catch (const engine::ParameterError& e) {
+    throw KeyViolation(field_key(c, e.field()), parameter_message(c, e));
+  }
+}
+
 void validate_values(const Config& c) {
-  engine::validate(c.simulation);
-  engine::validate(c.environment);
-  // The vehicle constructors check their parameters; the vehicle, the gust's entry.
-  engine::validate(make_vehicle(c.vehicle), c.environment.gust);
+  validate_engine_values(c);
   if (c.population.source == PopulationSource::kFile && c.population.file.empty())
     throw std::invalid_argument("population.file = \"\" violates: required when source = \"file\"");
   if (c.sweep_combine == SweepCombine::kZip)
@@ -72,22 +91,28 @@ void validate_active(const Config& c) {
                                 " violates: " + inactive_rule(c, key));
   }
   const engine::GustSpec& g = c.environment.gust;
-  const std::string ms = engine::ms_key(g.entry);
+  const std::string_view ms = gust_ms_key(g.entry);
   const bool ms_given = c.origin.count(ms) ||
                         std::any_of(c.sweep_axes.begin(), c.sweep_axes.end(),
                                     [&](const SweepAxis& a) { return a.parameter.key() == ms; }) ||
                         std::any_of(c.sensitivity.inputs.begin(), c.sensitivity.inputs.end(),
                                     [&](const auto& in) { return in.parameter.key() == ms; });
   if (g.kind == engine::GustKind::kNoise && g.entry != engine::GustEntry::kSteering && !ms_given)
-    throw std::invalid_argument(origin_of(c, "gust.entry") + ": gust.entry = \"" +
-                                engine::to_string(g.entry) + "\" violates: needs " +
-                                engine::ms_key(g.entry) + " (" + engine::ms_unit(g.entry) +
-                                "; the default gust.ms_deg2 is a steering's)");
+    throw std::invalid_argument(
+        origin_of(c, "gust.entry") + ": gust.entry = \"" + engine::to_string(g.entry) +
+        "\" violates: needs " + std::string(gust_ms_key(g.entry)) + " (" +
+        engine::ms_unit(g.entry) + "; the default gust.ms_deg2 is a steering's)");
   if (c.population.source == PopulationSource::kFit && c.origin.count("population.file"))
     throw std::invalid_argument(c.origin.find("population.file")->second +
                                 ": population.file = \"" + c.population.file +
                                 "\" violates: does nothing with population.source = \"fit\" "
                                 "(set source = \"file\" to simulate the file's drivers)");
+}
+
+// The name of a field's key within its section: "ms_deg2", "width_ft".
+std::string_view resolve_name(const Config& c, engine::Field f) {
+  const std::string_view key = field_key(c, f);
+  return key.substr(key.find('.') + 1);
 }
 
 // The configuration key a validation message is about: its first word.
@@ -122,9 +147,19 @@ void set_override(Config& c, std::string_view key, double value, std::string_vie
   set_override_origin(c, key, option);
 }
 
+std::string parameter_message(const Config& c, const engine::ParameterError& e) {
+  const auto name = [&c](engine::Field f) { return std::string(resolve_name(c, f)); };
+  return std::string(field_key(c, e.field())) + " = " + e.value_text() +
+         (e.kind() == engine::ParameterError::RuleKind::kRequirement ? " violates: "
+                                                                     : " violates ") +
+         e.rule(name);
+}
+
 void validate(const Config& c) {
   try {
     validate_values(c);
+  } catch (const KeyViolation& e) {
+    throw std::invalid_argument(origin_of(c, e.key()) + ": " + e.what());
   } catch (const std::invalid_argument& e) {
     const std::string located = locate(c, e.what());
     throw std::invalid_argument(located == e.what() ? origin_of(c, "") + ": " + located : located);
@@ -143,7 +178,7 @@ std::string inactive_rule(const Config& c, std::string_view key) {
   const engine::GustSpec& g = c.environment.gust;
   if (g.kind == engine::GustKind::kNoise && key.rfind("gust.ms_", 0) == 0)
     return std::string("does nothing with gust.entry = \"") + engine::to_string(g.entry) +
-           "\" (its mean square is " + engine::ms_key(g.entry) + ")";
+           "\" (its mean square is " + std::string(gust_ms_key(g.entry)) + ")";
   if (g.kind == engine::GustKind::kNoise && key == "gust.damping")
     return "does nothing with gust.spectrum = \"first_order\"";
   return std::string("does nothing with gust.kind = \"") + engine::to_string(g.kind) + "\"";
@@ -160,7 +195,7 @@ bool key_is_active(const Config& c, std::string_view key) {
       case engine::GustKind::kNone:
         return false;
       case engine::GustKind::kNoise:
-        if (key.rfind("gust.ms_", 0) == 0) return key == engine::ms_key(g.entry);
+        if (key.rfind("gust.ms_", 0) == 0) return key == gust_ms_key(g.entry);
         if (key == "gust.damping") return g.spectrum != engine::GustSpectrum::kFirstOrder;
         return key == "gust.corner_rad_per_s" || key == "gust.spectrum" || key == "gust.entry";
       case engine::GustKind::kStep:

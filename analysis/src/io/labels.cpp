@@ -280,7 +280,7 @@ void write_base_parameters(h5::Group root, std::string_view config_text) {
     if (std::find(swept.begin(), swept.end(), p) != swept.end()) continue;
     if (p.section() == "vehicle" && std::find(vehicle.begin(), vehicle.end(), p) == vehicle.end())
       continue;  // a parameter of another vehicle model
-    if (p.key().starts_with("gust.ms_") && p.key() != engine::ms_key(cfg.environment.gust.entry))
+    if (p.key().starts_with("gust.ms_") && p.key() != gust_ms_key(cfg.environment.gust.entry))
       continue;  // the gust's mean square under another entry's unit
     root.set_attribute(p.key(), p.get(cfg));
   }

@@ -6,6 +6,7 @@
 #include <cmath>
 
 using namespace drivepop::analysis;
+namespace engine = drivepop::engine;
 
 namespace {
 
@@ -164,6 +165,44 @@ TEST(Config, RefusesByKeyName) {
             "x.toml:2: sweep.axis.parameter = \"vehicle.colour\" violates: not a numeric "
             "configuration key");
   EXPECT_EQ(msg("[simulation]\ntau = 0.5\n"), "x.toml:2: unknown key 'simulation.tau'");
+}
+
+// Every engine field maps to the key that sets it: a NaN set through that key's handle is
+// refused by the engine as that field (so the registry's tag and the key's member agree), the
+// mean square's key follows gust.entry, and the refusal reads in the keys' own names.
+TEST(Config, EngineFieldsMapToTheirKeys) {
+  const double nan = std::nan("");
+  for (const engine::Field f : engine::kFields) {
+    if (f == engine::Field::kGustEntry) continue;
+    Config c;
+    const std::string key(field_key(c, f));
+    resolve_param(key).set(c, nan);
+    try {
+      engine::validate(c.simulation);
+      engine::validate(c.environment);
+      ADD_FAILURE() << key << " = nan accepted";
+    } catch (const engine::ParameterError& e) {
+      EXPECT_EQ(e.field(), f) << key;
+      EXPECT_EQ(parameter_message(c, e), key + " = nan violates finite value");
+    }
+  }
+  Config c;
+  EXPECT_EQ(field_key(c, engine::Field::kGustEntry), "gust.entry");
+  EXPECT_EQ(field_key(c, engine::Field::kGustMs), "gust.ms_deg2");
+  c.environment.gust.entry = engine::GustEntry::kLateralForce;
+  EXPECT_EQ(field_key(c, engine::Field::kGustMs), "gust.ms_ft2_per_s4");
+  c.environment.gust.entry = engine::GustEntry::kSideSlip;
+  EXPECT_EQ(field_key(c, engine::Field::kGustMs), "gust.ms_ft2_per_s2");
+  EXPECT_EQ(gust_ms_key(engine::GustEntry::kSteering), "gust.ms_deg2");
+  const auto msg = [](const std::string& text) { return refusal(text, "x.toml"); };
+  EXPECT_EQ(msg("[gust]\nentry = \"side_slip\"\nms_ft2_per_s2 = -1\n"),
+            "x.toml:3: gust.ms_ft2_per_s2 = -1 violates ms_ft2_per_s2 >= 0");
+  EXPECT_EQ(msg("[simulation]\nduration_s = 1e9\n"),
+            "x.toml:2: simulation.duration_s = 1e+09 violates (warmup_s + duration_s) / dt_s < "
+            "1e10 steps");
+  EXPECT_EQ(msg("[reference_drift]\ncorner_rad_per_s = 0\n"),
+            "x.toml:2: reference_drift.corner_rad_per_s = 0 violates corner_rad_per_s > 0");
+  EXPECT_EQ(msg("[lane]\nwidth_ft = inf\n"), "x.toml:2: lane.width_ft = inf violates finite value");
 }
 
 // The lane and car of TLC and departures, and the reversal pre-filter: US lane and car by

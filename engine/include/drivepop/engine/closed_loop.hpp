@@ -14,6 +14,7 @@
 #include <Eigen/Dense>
 
 #include "drivepop/engine/driver.hpp"
+#include "drivepop/engine/parameter_error.hpp"
 #include "drivepop/engine/vehicle.hpp"
 
 namespace drivepop::engine {
@@ -39,7 +40,6 @@ GustEntry parse_gust_entry(const std::string& s);  // "steering" | "lateral_forc
 const char* to_string(GustEntry e);
 const char* unit(GustEntry e);     // of n: "deg", "ft/s^2", "ft/s"
 const char* ms_unit(GustEntry e);  // "deg^2", "ft^2/s^4", "ft^2/s^2"
-const char* ms_key(GustEntry e);   // "gust.ms_deg2", "gust.ms_ft2_per_s4", "gust.ms_ft2_per_s2"
 
 // Lateral gust n, added at the vehicle input its entry names.
 struct GustSpec {
@@ -95,11 +95,12 @@ struct SimulationOptions {
   Precision precision = Precision::kDouble;  // simulation.precision
 };
 
-void validate(const Environment& env);  // throws std::invalid_argument naming the key
-// The noise gust's entry on this vehicle (Vehicle::B_force, B_slip): throws
-// std::invalid_argument "gust.entry = ... violates ..." if the vehicle cannot take it.
+// Each throws ParameterError (parameter_error.hpp) naming the field, its value and the rule.
+void validate(const Environment& env);
+// The noise gust's entry on this vehicle (Vehicle::B_force, B_slip): Field::kGustEntry if the
+// vehicle cannot take it.
 void validate(const Vehicle& vehicle, const GustSpec& gust);
-void validate(const SimulationOptions& opt);  // throws std::invalid_argument naming the key
+void validate(const SimulationOptions& opt);
 
 // Stationary mean squares of the threshold-free (linear) loop under the random processes.
 struct StationaryMoments {

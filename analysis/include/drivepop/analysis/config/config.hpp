@@ -127,6 +127,17 @@ std::string_view numeric_key_units(std::string_view key);
 // docs/guide/configuration.md "Keys that do nothing".
 void validate(const Config& c);
 
+// The key that sets an engine field in c (gust.ms: the key in the unit of c's gust.entry), from
+// the registry: how an engine::ParameterError is told in configuration terms.
+std::string_view field_key(const Config& c, engine::Field f);
+// The mean square's key in the unit of a gust entry: "gust.ms_deg2", "gust.ms_ft2_per_s4",
+// "gust.ms_ft2_per_s2".
+std::string_view gust_ms_key(engine::GustEntry e);
+// An engine refusal in configuration terms, "<key> = <value> violates <rule>", each field of the
+// rule named by its key's name in its section ("ms_deg2 >= 0", "0 < vehicle_width_ft <
+// width_ft").
+std::string parameter_message(const Config& c, const engine::ParameterError& e);
+
 // Sets a key from the command line: the value, and the option as its origin.
 void set_override(Config& c, std::string_view key, double value, std::string_view option);
 void set_override_origin(Config& c, std::string_view key, std::string_view option);
