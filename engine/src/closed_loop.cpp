@@ -130,51 +130,63 @@ const char* member_name(Field f) {
 
 namespace {
 
-std::string parameter_message(const ParameterError& e) {
-  return std::string(struct_name(e.field())) + "::" + member_name(e.field()) + " = " +
-         e.value_text() +
-         (e.kind() == ParameterError::RuleKind::kRequirement ? " violates: " : " violates ") +
-         e.rule();
+std::string value_text(const ParameterError::Value& v) {
+  if (const auto* s = std::get_if<std::string>(&v)) return "\"" + *s + "\"";
+  std::ostringstream os;
+  os << std::get<double>(v);
+  return os.str();
+}
+
+// The rule with "{i}" replaced by the name of operands[i].
+std::string render(const std::string& rule, const std::vector<Field>& operands,
+                   const std::function<std::string(Field)>& name) {
+  std::string out;
+  for (std::size_t i = 0; i < rule.size(); ++i) {
+    const bool operand = rule[i] == '{' && i + 2 < rule.size() && rule[i + 2] == '}' &&
+                         rule[i + 1] >= '0' && rule[i + 1] <= '9' &&
+                         static_cast<std::size_t>(rule[i + 1] - '0') < operands.size();
+    if (!operand) {
+      out += rule[i];
+      continue;
+    }
+    out += name(operands[static_cast<std::size_t>(rule[i + 1] - '0')]);
+    i += 2;
+  }
+  return out;
+}
+
+std::string engine_name(Field f) {
+  return member_name(f);
+}
+
+std::string message(Field field, const ParameterError::Value& value, ParameterError::RuleKind kind,
+                    const std::string& rule, const std::vector<Field>& operands) {
+  return std::string(struct_name(field)) + "::" + member_name(field) + " = " + value_text(value) +
+         (kind == ParameterError::RuleKind::kRequirement ? " violates: " : " violates ") +
+         render(rule, operands, engine_name);
 }
 
 }  // namespace
 
 ParameterError::ParameterError(Field field, Value value, RuleKind kind, std::string rule,
                                std::vector<Field> operands)
-    : std::invalid_argument(""),
+    : std::invalid_argument(message(field, value, kind, rule, operands)),
       field_(field),
       value_(std::move(value)),
       kind_(kind),
       rule_(std::move(rule)),
-      operands_(std::move(operands)) {
-  static_cast<std::invalid_argument&>(*this) = std::invalid_argument(parameter_message(*this));
-}
+      operands_(std::move(operands)) {}
 
 std::string ParameterError::value_text() const {
-  if (const auto* s = std::get_if<std::string>(&value_)) return "\"" + *s + "\"";
-  std::ostringstream os;
-  os << std::get<double>(value_);
-  return os.str();
+  return drivepop::engine::value_text(value_);
 }
 
 std::string ParameterError::rule() const {
-  return rule([](Field f) { return std::string(member_name(f)); });
+  return render(rule_, operands_, engine_name);
 }
 
 std::string ParameterError::rule(const std::function<std::string(Field)>& name) const {
-  std::string out;
-  for (std::size_t i = 0; i < rule_.size(); ++i) {
-    const bool operand = rule_[i] == '{' && i + 2 < rule_.size() && rule_[i + 2] == '}' &&
-                         rule_[i + 1] >= '0' && rule_[i + 1] <= '9' &&
-                         static_cast<std::size_t>(rule_[i + 1] - '0') < operands_.size();
-    if (!operand) {
-      out += rule_[i];
-      continue;
-    }
-    out += name(operands_[static_cast<std::size_t>(rule_[i + 1] - '0')]);
-    i += 2;
-  }
-  return out;
+  return render(rule_, operands_, name);
 }
 
 Precision parse_precision(const std::string& s) {
