@@ -180,11 +180,8 @@ void run_stability(const StabilityCliOptions& o, const analysis::study::Study& s
 // /drivers, /variants and /stability, written atomically.
 void write_stability(const std::string& out, const analysis::study::Study& s,
                      const StabilityRun& run, const std::string& command) {
-  analysis::ResultsHeader header;
-  header.seed = s.config.seed;
-  header.config_text = analysis::to_toml(s.config);
-  header.command = command;
-  analysis::ResultsWriter w(out, header, analysis::ResultsWriter::Mode::atomic);
+  analysis::ResultsWriter w(out, analysis::study::results_header(s.config, command),
+                            analysis::ResultsWriter::Mode::atomic);
   w.write_drivers(s.drivers);
   w.write_variants(analysis::study::variants_table(s.config, s.variants));
   analysis::h5::Group file_root = w.file().root();

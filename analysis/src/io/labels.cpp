@@ -4,8 +4,9 @@
 #include <array>
 #include <numeric>
 #include <stdexcept>
+#include <variant>
 
-#include "drivepop/analysis/config/config.hpp"
+#include "drivepop/analysis/io/labelled_array.hpp"
 
 namespace drivepop::analysis::labels {
 
@@ -185,13 +186,15 @@ std::vector<std::int64_t> grid_shape(const h5::Group& variants,
 void copy_variant_dataset(const h5::Group& variants, h5::Group& g, const std::string& name) {
   if (g.exists(name)) return;
   const h5::Dataset src = variants.open_dataset(name);
-  h5::Dataset dst =
-      src.is_string()
-          ? g.write_strings(name, src.read_strings())
-          : g.write(name, std::span<const double>(src.read<double>().data), {}, src.units());
-  dst.set_attribute("description", src.has_attribute("description")
-                                       ? src.string_attribute("description")
-                                       : std::string("copy of /variants/") + name);
+  const std::string description = src.has_attribute("description")
+                                      ? src.string_attribute("description")
+                                      : std::string("copy of /variants/") + name;
+  if (src.is_string()) {
+    write_array(g, name, src.read_strings(), {.description = description});
+    return;
+  }
+  const std::string units = src.units();
+  write_array(g, name, src.read<double>().data, {}, {.units = units, .description = description});
 }
 
 void add_variant_coordinates(const h5::Group& variants, h5::Group g,
@@ -265,26 +268,9 @@ std::vector<std::string> unlabelled(const h5::File& file) {
   return out;
 }
 
-void write_base_parameters(h5::Group root, std::string_view config_text) {
-  if (config_text.empty()) return;
-  Config cfg;
-  try {
-    cfg = parse_config(config_text, "the results file's config text");
-  } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument(std::string("ResultsWriter: ") + e.what());
-  }
-  std::vector<Param> swept;
-  for (const auto& a : cfg.sweep_axes) swept.push_back(a.parameter);
-  const std::vector<Param> vehicle = vehicle_params(cfg.vehicle.model);
-  for (const Param p : params()) {
-    if (std::find(swept.begin(), swept.end(), p) != swept.end()) continue;
-    if (p.section() == "vehicle" && std::find(vehicle.begin(), vehicle.end(), p) == vehicle.end())
-      continue;  // a parameter of another vehicle model
-    if (p.key().starts_with("gust.ms_") && p.key() != engine::ms_key(cfg.environment.gust.entry))
-      continue;  // the gust's mean square under another entry's unit
-    root.set_attribute(p.key(), p.get(cfg));
-  }
-  root.set_attribute("simulation.replicates", cfg.replicates);
+void write_base_parameters(h5::Group root, std::span<const ParameterRow> rows) {
+  for (const ParameterRow& row : rows)
+    std::visit([&](auto value) { root.set_attribute(row.key, value); }, row.value);
 }
 
 }  // namespace drivepop::analysis::labels

@@ -7,11 +7,13 @@
 
 #include <cstddef>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include "drivepop/analysis/io/h5.hpp"
+#include "drivepop/analysis/io/results.hpp"
 
 namespace drivepop::analysis::labels {
 
@@ -39,10 +41,8 @@ void label_results(h5::File& file, const Extents& e);
 // attribute or with an axis that has no dimension scale; empty when the file is labelled.
 std::vector<std::string> unlabelled(const h5::File& file);
 
-// Writes every numeric configuration key of config_text that is not swept (and
-// simulation.replicates) as a numeric root attribute named by the key. Throws
-// std::invalid_argument if config_text does not parse as a drivepop configuration; an empty
-// text writes nothing.
-void write_base_parameters(h5::Group root, std::string_view config_text);
+// Writes each row as a numeric root attribute named by its key (double or int64, as the row
+// holds it), in order.
+void write_base_parameters(h5::Group root, std::span<const ParameterRow> rows);
 
 }  // namespace drivepop::analysis::labels

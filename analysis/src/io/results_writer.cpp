@@ -49,7 +49,7 @@ ResultsWriter::ResultsWriter(const std::string& path, const ResultsHeader& heade
   try {
     file_.emplace(h5::File::create(write_path_));
     write_root_attributes(*file_, kResultsFormat, kResultsFormatVersion, header);
-    labels::write_base_parameters(file_->root(), header.config_text);
+    labels::write_base_parameters(file_->root(), header.parameters);
     file_->flush();
   } catch (...) {
     file_.reset();

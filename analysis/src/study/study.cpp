@@ -182,6 +182,27 @@ Variants variants_table(const Config& base, const std::vector<Variant>& variants
   return t;
 }
 
+std::vector<ParameterRow> base_parameters(const Config& cfg) {
+  std::vector<Param> swept;
+  for (const auto& a : cfg.sweep_axes) swept.push_back(a.parameter);
+  const std::vector<Param> vehicle = vehicle_params(cfg.vehicle.model);
+  std::vector<ParameterRow> rows;
+  for (const Param p : params()) {
+    if (std::find(swept.begin(), swept.end(), p) != swept.end()) continue;
+    if (p.section() == "vehicle" && std::find(vehicle.begin(), vehicle.end(), p) == vehicle.end())
+      continue;  // a parameter of another vehicle model
+    if (p.key().starts_with("gust.ms_") && p.key() != engine::ms_key(cfg.environment.gust.entry))
+      continue;  // the gust's mean square under another entry's unit
+    rows.push_back({std::string(p.key()), p.get(cfg), std::string(p.units())});
+  }
+  rows.push_back({"simulation.replicates", cfg.replicates, "1"});
+  return rows;
+}
+
+ResultsHeader results_header(const Config& cfg, std::string command) {
+  return ResultsHeader{cfg.seed, to_toml(cfg), std::move(command), base_parameters(cfg)};
+}
+
 std::vector<engine::Driver> make_drivers(const Config& cfg, const std::string& base_dir) {
   if (cfg.population.source == PopulationSource::kFile) {
     std::filesystem::path p(cfg.population.file);

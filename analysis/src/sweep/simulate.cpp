@@ -3,6 +3,7 @@
 #include "drivepop/engine/parallel.hpp"
 
 #include "drivepop/analysis/io/results.hpp"
+#include "drivepop/analysis/study/study.hpp"
 
 namespace drivepop::analysis {
 
@@ -46,8 +47,7 @@ SimulationOutput simulate_drivers(const Config& cfg, const std::vector<engine::D
 void write_simulation(const std::string& path, const Config& cfg,
                       const std::vector<engine::Driver>& drivers, const SimulationOutput& out,
                       const std::string& command) {
-  ResultsWriter w(path, ResultsHeader{cfg.seed, to_toml(cfg), command},
-                  ResultsWriter::Mode::atomic);
+  ResultsWriter w(path, study::results_header(cfg, command), ResultsWriter::Mode::atomic);
   w.write_drivers(drivers);
   Variants v;
   v.labels.push_back(std::string(to_string(cfg.vehicle.model)));

@@ -16,6 +16,7 @@
 
 #include "drivepop/analysis/distributed/comm.hpp"
 #include "drivepop/analysis/io/checkpoint.hpp"
+#include "drivepop/analysis/study/study.hpp"
 #include "drivepop/analysis/sweep/block.hpp"
 #include "drivepop/analysis/sweep/plan.hpp"
 #include "drivepop/analysis/sweep/writer.hpp"
@@ -212,8 +213,8 @@ Prepared prepare(const Config& cfg, const std::vector<engine::Driver>& drivers,
         if (opt.started) opt.started();
       } else {
         if (opt.started) opt.started();
-        SweepWriter::create(path, ResultsHeader{cfg.seed, to_toml(cfg), opt.command}, cfg,
-                            rep.variant_list, ctx, p.plan, p.id);
+        SweepWriter::create(path, study::results_header(cfg, opt.command), cfg, rep.variant_list,
+                            ctx, p.plan, p.id);
         p.done.assign(p.plan.blocks(), 0);
       }
       block_drivers = p.plan.block_drivers;

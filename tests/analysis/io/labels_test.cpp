@@ -1,6 +1,7 @@
 // Tests of the labelled layout of format version 2 (analysis/src/io/labels.cpp): dimension
 // scales on every axis, descriptions, the variants' coordinates, the factorial grid, the base
-// parameters, finish() refusing an unlabelled dataset, and reading a version-1 file written by
+// parameters (the rows the study builds), the layering rule of io/ (it includes nothing of
+// configuration), finish() refusing an unlabelled dataset, and reading a version-1 file written by
 // drivepop before version 2 (tests/analysis/io/data/v1_sweep_r1.h5, from v1_sweep_r1.toml).
 
 #include <gtest/gtest.h>
@@ -8,11 +9,17 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <functional>
+#include <optional>
 #include <string>
+#include <variant>
 #include <vector>
 
+#include "drivepop/analysis/config/config.hpp"
+#include "drivepop/analysis/config/param.hpp"
 #include "drivepop/analysis/io/results.hpp"
+#include "drivepop/analysis/study/study.hpp"
 
 using namespace drivepop::analysis;
 namespace engine = drivepop::engine;
@@ -61,11 +68,20 @@ parameter = "gust.ms_deg2"
 values = [1.0, 2.0, 4.0]
 )";
 
+Config sweep_config() {
+  return parse_config(kSweepConfig, "kSweepConfig");
+}
+
+// The header a sweep of kSweepConfig writes: the study builds the rows of its base parameters.
+ResultsHeader sweep_header() {
+  return study::results_header(sweep_config(), "test");
+}
+
 // Writes V = 6 (the grid), N = 5, R = 2, with the sweep's /variants attributes; extra(w) may
 // add datasets before finish().
 void write_grid(const std::string& path, const std::function<void(ResultsWriter&)>& extra = {},
                 const std::string& combine = "factorial") {
-  ResultsWriter w(path, ResultsHeader{5, kSweepConfig, "test"});
+  ResultsWriter w(path, sweep_header());
   w.write_drivers(drivers(5));
   w.write_variants(grid_variants());
   h5::Group vg = w.file().root().open_group("variants");
@@ -156,7 +172,7 @@ TEST_F(LabelsTest, AZippedSweepHasNoGridAndAFactorialOneMustBeAGrid) {
   }
   // Axis values out of row-major order are not the grid the attributes claim.
   const std::string bad = file("bad.h5");
-  ResultsWriter w(bad, ResultsHeader{5, kSweepConfig, "test"});
+  ResultsWriter w(bad, sweep_header());
   Variants v = grid_variants();
   std::swap(v.parameters[1].values[0], v.parameters[1].values[3]);
   std::swap(v.parameters[0].values[0], v.parameters[0].values[3]);
@@ -194,7 +210,7 @@ TEST_F(LabelsTest, FinishRefusesADatasetWithoutDescriptionOrScale) {
 TEST_F(LabelsTest, AnInterruptedSweepsRunsAreLabelledToo) {
   const std::string path = file("part.h5");
   {
-    ResultsWriter w(path, ResultsHeader{5, kSweepConfig, "test"});
+    ResultsWriter w(path, sweep_header());
     w.write_drivers(drivers(5));
     w.write_variants(grid_variants());
     w.create_runs(6, 5, 2);
@@ -217,9 +233,67 @@ TEST_F(LabelsTest, BaseParametersAreNumericRootAttributesAndSweptKeysAreNot) {
   EXPECT_FALSE(root.has_attribute("vehicle.gain_scale")) << "swept: its values are in /variants";
   EXPECT_FALSE(root.has_attribute("gust.ms_deg2"));
   EXPECT_FALSE(root.has_attribute("vehicle.mass_kg")) << "a key of another vehicle model";
-  EXPECT_THROW(ResultsWriter(file("x.h5"), ResultsHeader{1, "not = [toml", "test"}),
-               std::invalid_argument);
-  EXPECT_FALSE(fs::exists(file("x.h5.part")));
+  EXPECT_FALSE(root.has_attribute("gust.ms_ft2_per_s4")) << "the mean square of another entry";
+}
+
+// The rows are the study's values: each one is the configuration's value of its key (read through
+// the key's handle), with the key's units, and the file holds each row as given.
+TEST_F(LabelsTest, TheRowsWrittenAreTheStudysValues) {
+  const Config cfg = sweep_config();
+  const std::vector<ParameterRow> rows = study::base_parameters(cfg);
+  ASSERT_FALSE(rows.empty());
+  const std::string path = file("grid.h5");
+  write_grid(path);
+  const h5::File f = h5::File::open(path);
+  const h5::Group root = f.root();
+  for (const ParameterRow& row : rows) {
+    SCOPED_TRACE(row.key);
+    if (row.key == "simulation.replicates") {
+      EXPECT_EQ(std::get<std::int64_t>(row.value), cfg.replicates);
+      EXPECT_EQ(root.attribute<std::int64_t>(row.key), cfg.replicates);
+      continue;
+    }
+    const std::optional<Param> p = find_param(row.key);
+    ASSERT_TRUE(p.has_value());
+    EXPECT_EQ(std::get<double>(row.value), p->get(cfg));
+    EXPECT_EQ(row.units, p->units());
+    EXPECT_EQ(root.attribute<double>(row.key), p->get(cfg));
+  }
+  EXPECT_EQ(rows.back().key, "simulation.replicates");
+  // Set a value in the configuration: its row follows (the rows are not defaults).
+  Config changed = cfg;
+  resolve_param("simulation.dt_s").set(changed, 0.005);
+  bool seen = false;
+  for (const ParameterRow& row : study::base_parameters(changed))
+    if (row.key == "simulation.dt_s") seen = std::get<double>(row.value) == 0.005;
+  EXPECT_TRUE(seen);
+}
+
+// io/ writes the rows it is handed and knows nothing of configuration: no file of the io room
+// includes a header of config/ (or any other room of analysis/ but io/ itself).
+TEST(IoLayering, IoIncludesNothingOfConfiguration) {
+  const fs::path src = DRIVEPOP_SOURCE_DIR;
+  std::size_t files = 0;
+  for (const fs::path& dir : std::vector<fs::path>{src / "analysis/src/io",
+                                                   src / "analysis/include/drivepop/analysis/io"}) {
+    ASSERT_TRUE(fs::is_directory(dir)) << dir;
+    for (const auto& entry : fs::recursive_directory_iterator(dir)) {
+      if (!entry.is_regular_file()) continue;
+      ++files;
+      std::ifstream in(entry.path());
+      std::string line;
+      for (int n = 1; std::getline(in, line); ++n) {
+        if (line.find("#include") == std::string::npos) continue;
+        const std::string where = entry.path().string() + ":" + std::to_string(n) + ": " + line;
+        EXPECT_EQ(line.find("config/"), std::string::npos) << where;
+        const std::size_t a = line.find("drivepop/analysis/");
+        if (a != std::string::npos) {
+          EXPECT_EQ(line.compare(a, 21, "drivepop/analysis/io/"), 0) << where;
+        }
+      }
+    }
+  }
+  EXPECT_GT(files, 10u);  // the scan saw the room (labels.cpp, results_writer.cpp, ...)
 }
 
 TEST_F(LabelsTest, AVersion1FileIsStillRead) {

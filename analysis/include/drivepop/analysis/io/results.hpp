@@ -30,6 +30,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <variant>
 #include <vector>
 
 #include "drivepop/analysis/io/atomic_file.hpp"
@@ -54,11 +55,25 @@ inline constexpr std::int64_t kDriversFormatVersion = 1;
 // The software version written to `software_version` (DRIVEPOP_VERSION of the build).
 std::string_view software_version() noexcept;
 
+// One base parameter of a results file: a numeric root attribute named by its configuration key
+// (double, or int64 for a count such as simulation.replicates). units: the key's units, as the
+// key registry gives them; the key's suffix spells them too and the file stores no more (an HDF5
+// attribute carries no attributes of its own). The study builds these rows; io writes them as
+// given and knows nothing of configuration.
+struct ParameterRow {
+  std::string key;  // "simulation.dt_s"
+  std::variant<double, std::int64_t> value;
+  std::string units;  // "s"
+};
+
 // What a run of drivepop puts at the root of its file besides format and version.
 struct ResultsHeader {
   std::uint64_t seed = 0;
   std::string config_text;  // the full configuration (TOML) the run used
   std::string command;      // the command line, e.g. "drivepop sweep study.toml"
+  // Written by ResultsWriter only (a results file), in order: the study's un-swept parameters
+  // (study::results_header builds them).
+  std::vector<ParameterRow> parameters = {};
 };
 
 // The current time, ISO 8601 UTC ("2024-05-01T12:34:56Z"), as written to `created_utc`.
@@ -157,9 +172,8 @@ class ResultsWriter {
   struct ResumeTag {};
 
   // Creates the file (in_place: path; atomic: path + ".part"), truncating an existing one, and
-  // writes the root attributes with complete = 0 and, as numeric root attributes named by
-  // their keys, the un-swept numeric parameters of header.config_text (a non-empty text that
-  // is not a drivepop configuration throws std::invalid_argument).
+  // writes the root attributes with complete = 0 and header.parameters, each as a numeric root
+  // attribute named by its key.
   // write_path (checkpointed only): the file to create instead of "<path>.part" (a sweep
   // creates "<path>.part.new" and renames it to "<path>.part" once it is complete and closed).
   ResultsWriter(const std::string& path, const ResultsHeader& header, Mode mode = Mode::in_place,

@@ -55,6 +55,15 @@ std::size_t variant_count(const Config& base);
 // /variants: one parameter per axis (its units from the key registry) and the labels.
 Variants variants_table(const Config& base, const std::vector<Variant>& variants);
 
+// The base parameters of a results file of this study: every numeric key of cfg that is not swept
+// (its values are in /variants), in the registry's order, with its value and units, then
+// simulation.replicates (int64). Left out: a vehicle key of another vehicle model and the gust's
+// mean square under another entry's unit.
+std::vector<ParameterRow> base_parameters(const Config& cfg);
+// The header of a results file of this study: its seed, its TOML text (to_toml), the command line
+// and base_parameters(cfg).
+ResultsHeader results_header(const Config& cfg, std::string command);
+
 // The drivers of a study: population.source = "fit" fits the population model to the ten
 // subjects of Table 4 (no bootstrap) and samples population.n drivers with population.method
 // and the configuration's seed; "file" reads the driver CSV population.file (every row;
