@@ -256,7 +256,9 @@ TEST_F(ResultsTest, RunsColumnsAreTheCatalogueAndTheDocumentedOnes) {
       EXPECT_EQ(d.units(), field.units) << field.name;
       EXPECT_EQ(d.string_attribute("description"), field.description) << field.name;
       EXPECT_EQ(d.has_attribute("filter"), !field.filter.empty()) << field.name;
-      if (!field.gap.empty()) EXPECT_EQ(d.string_attribute("gap"), field.gap) << field.name;
+      if (!field.gap.empty()) {
+        EXPECT_EQ(d.string_attribute("gap"), field.gap) << field.name;
+      }
     }
   };
   check(engine::kRunMeasureFields);
