@@ -155,9 +155,12 @@ def test_ctrl_c_stops_within_a_block_and_leaves_part_for_resume(tmp_path):
         assert f.attrs["complete"] == 0
         written = int((f["runs/samples"][...] >= 0).sum())
     # Stopped within the blocks in flight: a block is 10 runs (10 drivers of one variant, one
-    # replicate) and the runner keeps at most 2 x cores blocks in flight.
+    # replicate) and the runner keeps at most 2 x cores blocks in flight. The count the callback
+    # saw was read before it ran, and blocks of 10 short runs keep finishing until the stop flag
+    # is set (after the interpreter handles the signal): one more window of blocks in flight
+    # allows for that lag.
     in_flight = 2 * max(2, os.cpu_count() or 2)
-    assert seen["at"] <= written <= seen["at"] + in_flight * 10 and written < 3200
+    assert seen["at"] <= written <= seen["at"] + 2 * in_flight * 10 and written < 3200
     report = big_study().to_hdf5(out, threads=2, resume=True)
     assert report["complete"] and report["runs_resumed"] == written
     whole = tmp_path / "whole.h5"
