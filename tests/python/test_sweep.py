@@ -116,12 +116,15 @@ def big_study():
         .with_axis("vehicle.gain_scale", [0.001, 0.00145, 0.002, 0.0025])
 
 
-def test_the_gil_is_released_while_the_engine_runs():
+def test_the_gil_is_released_while_the_engine_runs(tmp_path):
+    # The engine's part alone (to_hdf5: no reading back into Python afterwards), long enough on
+    # the widest SIMD path: 4 variants x 4000 drivers x 600 s, about 2e8 driver-steps.
+    study = big_study().replace({"population.n": 4000, "simulation.duration_s": 600.0})
     done = threading.Event()
     result = {}
 
     def work():
-        result["ds"] = big_study().sweep(threads=1)
+        result["report"] = study.to_hdf5(tmp_path / "g.h5", threads=1)
         done.set()
 
     t = threading.Thread(target=work)
@@ -135,7 +138,7 @@ def test_the_gil_is_released_while_the_engine_runs():
     t.join()
     assert elapsed > 0.5  # the sweep took a while ...
     assert longest < min(0.4, elapsed / 3), f"stood still {longest:.3f} s of {elapsed:.3f} s"
-    assert result["ds"].sizes["variant"] == 4
+    assert result["report"]["complete"] and result["report"]["variants"] == 4
 
 
 def test_ctrl_c_stops_within_a_block_and_leaves_part_for_resume(tmp_path):
