@@ -331,7 +331,7 @@ TEST(BatchedKernel, SimdPathVariableIsReadAndValidated) {
   if (!BatchedKernel::avx512_available()) {
     setenv(kSimdPathVariable, "avx512", 1);
     EXPECT_THROW(kernel_path_from_environment(), std::invalid_argument);
-    EXPECT_THROW(BatchedKernel(KernelPath::kAvx512), std::invalid_argument);
+    EXPECT_THROW((void)BatchedKernel(KernelPath::kAvx512), std::invalid_argument);
   }
 }
 
