@@ -250,6 +250,7 @@ std::string_view to_string(SweepCombine c) {
 
 std::vector<std::string_view> sensitivity_output_names() {
   std::vector<std::string_view> names;
+  names.reserve(engine::kSensitivityOutputs.size());
   for (const auto& o : engine::kSensitivityOutputs) names.push_back(o.name);
   return names;
 }
