@@ -17,6 +17,7 @@ option(DRIVEPOP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanit
 option(DRIVEPOP_MPI "Distributed sweeps: OpenMPI and parallel HDF5 (docs/distributed.md)" OFF)
 option(DRIVEPOP_SANITIZE_THREAD "Build with ThreadSanitizer" OFF)
 option(DRIVEPOP_PYTHON "Build the Python module drivepop when pybind11 and the Python headers are found (docs/python.md)" ON)
+option(DRIVEPOP_UNITY_TESTS "Compile each test executable's sources in batches (CMake unity build): the suite's headers are parsed once a batch" ON)
 option(DRIVEPOP_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; implies DRIVEPOP_SANITIZE)" OFF)
 if(DRIVEPOP_FUZZ)
   set(DRIVEPOP_SANITIZE ON)

@@ -9,21 +9,39 @@ add_executable(drivepop_testing $<TARGET_OBJECTS:drivepop_app_objects> app/testi
 target_link_libraries(drivepop_testing PRIVATE drivepop_analysis drivepop_population
                       drivepop_engine CLI11::CLI11 tomlplusplus::tomlplusplus drivepop_warnings)
 
-function(drivepop_test_folder folder)
-  file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*_test.cpp)
-  if(NOT sources)
-    return()
+# Test sources compile in batches of eight (DRIVEPOP_UNITY_TESTS): most of a test unit's time is
+# spent parsing GoogleTest, Eigen and the standard library, once a batch instead of once a file.
+# Each test file is still written as its own unit (its helpers in an anonymous namespace, names
+# distinct across the folder); GCC's -Wsubobject-linkage, which assumes an included file is a
+# header, does not apply to a batch.
+function(drivepop_unity_tests target)
+  if(DRIVEPOP_UNITY_TESTS)
+    set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)
+    target_compile_options(${target} PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-subobject-linkage>)
   endif()
-  set(target drivepop_${folder}_tests)
+endfunction()
+
+# drivepop_test_executable(TARGET LABEL PREFIX SOURCES LIBS...): a GoogleTest executable whose
+# tests are discovered with the name prefix PREFIX and labelled LABEL.
+function(drivepop_test_executable target label prefix sources)
   add_executable(${target} ${sources})
+  drivepop_unity_tests(${target})
   target_link_libraries(${target} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main drivepop_warnings)
   target_compile_definitions(${target} PRIVATE
-    DRIVEPOP_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/${folder}"
+    DRIVEPOP_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/${label}"
     DRIVEPOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     DRIVEPOP_BINARY="$<TARGET_FILE:drivepop>"
     DRIVEPOP_TESTING_BINARY="$<TARGET_FILE:drivepop_testing>")
   add_dependencies(${target} drivepop drivepop_testing)  # tests that run the binary
-  gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${folder})
+  gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 TEST_PREFIX "${prefix}"
+                       PROPERTIES LABELS ${label})
+endfunction()
+
+function(drivepop_test_folder folder)
+  file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*_test.cpp)
+  if(sources)
+    drivepop_test_executable(drivepop_${folder}_tests ${folder} "" "${sources}" ${ARGN})
+  endif()
 endfunction()
 
 drivepop_test_folder(support drivepop_support)
@@ -31,6 +49,18 @@ drivepop_test_folder(engine drivepop_engine)
 drivepop_test_folder(population drivepop_population)
 drivepop_test_folder(analysis drivepop_analysis)
 drivepop_test_folder(app drivepop_analysis)
+
+# The distributed sweep's tests in one executable of their own (scripts/test-mpi.sh builds and
+# runs it alone), so that an MPI build compiles these seven test files rather than the whole
+# suite; they run as mpi.<Suite>.<Test>.
+if(DRIVEPOP_MPI)
+  set(mpi_sources "")
+  foreach(f analysis/sweep/plan_test analysis/sweep/reduce_test analysis/sweep/sweep_test
+            analysis/sweep/writer_test app/sweep_cli_test app/sweep_mpi_test app/torture_test)
+    list(APPEND mpi_sources ${CMAKE_CURRENT_SOURCE_DIR}/${f}.cpp)
+  endforeach()
+  drivepop_test_executable(drivepop_mpi_tests mpi "mpi." "${mpi_sources}" drivepop_analysis)
+endif()
 
 # Scheduling and stage labels of the slow discovered tests (test_schedule.cmake), included by
 # ctest after the discovery files; the executables' paths tell it which were built.

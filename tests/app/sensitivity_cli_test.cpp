@@ -21,7 +21,7 @@ namespace h5 = drivepop::analysis::h5;
 
 namespace {
 
-const char* kStudy =
+const char* kSensitivityStudy =
     "seed = 2\n[simulation]\nwarmup_s = 5.0\nduration_s = 10.0\nprecision = \"double\"\n"
     "[sensitivity]\noutputs = [\"sdlp\", \"lin_max_real\"]\n"
     "drivers = [\"k_y\", \"k_psi\"]\npermutations = 10\nvariance_samples = 50\n"
@@ -49,7 +49,7 @@ class SensitivityCli : public ::testing::Test {
 }  // namespace
 
 TEST_F(SensitivityCli, WritesACompleteFileAndSaysWhyItStopped) {
-  const std::string cfg = write("s.toml", kStudy);
+  const std::string cfg = write("s.toml", kSensitivityStudy);
   const Result r = run("sensitivity " + cfg + " --out " + path("s.h5"));
   ASSERT_EQ(r.status, 0) << r.out;
   EXPECT_NE(r.out.find("sensitivity: batch 1, "), std::string::npos) << r.out;
@@ -99,7 +99,7 @@ TEST_F(SensitivityCli, BadConfigurationLinesAreRefusedInOneLineWithoutOutput) {
 }
 
 TEST_F(SensitivityCli, WithoutOutItIsRefusedAndWritesNothingInTheWorkingDirectory) {
-  write("s.toml", kStudy);
+  write("s.toml", kSensitivityStudy);
   // Run in the test's folder: a default --out would land there.
   const std::string cmd =
       "cd '" + dir_.string() + "' && exec " + DRIVEPOP_BINARY + " sensitivity s.toml 2>&1";

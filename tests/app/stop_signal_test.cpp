@@ -24,20 +24,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// The CPU seconds (user + system) `pid` has used, from /proc/<pid>/stat; -1 once it is gone.
-double cpu_seconds(pid_t pid) {
-  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
-  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  const auto close = text.rfind(')');  // the command name may hold spaces
-  if (close == std::string::npos) return -1;
-  std::istringstream rest(text.substr(close + 2));
-  std::string field;
-  for (int i = 3; i < 14; ++i) rest >> field;  // fields 3..13: state .. cmajflt
-  long utime = 0, stime = 0;
-  rest >> utime >> stime;
-  return static_cast<double>(utime + stime) / static_cast<double>(::sysconf(_SC_CLK_TCK));
-}
-
 struct Stopped {
   int status = 0;
   std::string err;
@@ -61,7 +47,8 @@ Stopped simulate_and_stop(const fs::path& dir, int sig) {
   Stopped r;
   const bool caught = drivepop::test::wait_until_catches(pid, sig, true);
   const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(120);
-  while (caught && cpu_seconds(pid) < 0.3 && std::chrono::steady_clock::now() < give_up)
+  while (caught && drivepop::test::cpu_seconds(pid) < 0.3 &&
+         std::chrono::steady_clock::now() < give_up)
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   ::kill(pid, caught ? sig : SIGKILL);
   ::waitpid(pid, &r.status, 0);

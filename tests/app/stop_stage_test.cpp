@@ -79,18 +79,6 @@ bool holds_open(pid_t pid, const fs::path& path) {
   return false;
 }
 
-// The CPU seconds (user + system, all threads) process `pid` has used (/proc/PID/stat).
-double cpu_seconds(pid_t pid) {
-  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
-  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  std::istringstream fields(text.substr(text.rfind(')') + 2));  // after "pid (comm) "
-  std::string skip;
-  for (int i = 3; i < 14; ++i) fields >> skip;  // state .. cmajflt: fields 3-13
-  unsigned long long utime = 0, stime = 0;
-  fields >> utime >> stime;
-  return static_cast<double>(utime + stime) / static_cast<double>(::sysconf(_SC_CLK_TCK));
-}
-
 // SIGTERM to pid; its wait status, and the seconds from the signal to its end in *seconds.
 int terminate(pid_t pid, double* seconds) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -192,10 +180,11 @@ TEST(StopStage, SigtermWhileTheFinishComputesStabilityKeepsThePartWhole) {
   // Once the finishing copy appears, the copy and /summary take well under 1 s of CPU and
   // /stability several: 1 s of the process's CPU later it is computing /stability.
   bool in_stability = wait_until(pid, [&] { return fs::exists(finishing); });
-  const double cpu_at_finish = in_stability ? cpu_seconds(pid) : 0.0;
-  in_stability = in_stability && wait_until(pid, [&] {
-                   return cpu_seconds(pid) >= cpu_at_finish + 1.0 && fs::exists(finishing);
-                 });
+  const double cpu_at_finish = in_stability ? drivepop::test::cpu_seconds(pid) : 0.0;
+  in_stability =
+      in_stability && wait_until(pid, [&] {
+        return drivepop::test::cpu_seconds(pid) >= cpu_at_finish + 1.0 && fs::exists(finishing);
+      });
   if (!in_stability) {
     ::kill(pid, SIGKILL);
     ::waitpid(pid, nullptr, 0);

@@ -10,7 +10,7 @@
 namespace dp = drivepop::population;
 
 namespace {
-const dp::PopulationModel& fitted() {
+const dp::PopulationModel& fitted_for_file() {
   static const dp::PopulationModel m = [] {
     dp::FitOptions o;
     o.bootstrap_resamples = 200;
@@ -21,7 +21,7 @@ const dp::PopulationModel& fitted() {
   return m;
 }
 
-std::string error_of(const std::string& text) {
+std::string model_file_error_of(const std::string& text) {
   try {
     dp::parse_model_toml(text, "model.toml");
   } catch (const std::invalid_argument& e) {
@@ -58,7 +58,7 @@ bool same_bits(const std::vector<drivepop::engine::Driver>& a,
 }  // namespace
 
 TEST(ModelFile, RoundTripIsExactAndSamplesTheSameBits) {
-  const auto& m = fitted();
+  const auto& m = fitted_for_file();
   const std::string text = dp::model_to_toml(m);
   const auto back = dp::parse_model_toml(text, "model.toml");
   EXPECT_EQ(dp::model_to_toml(back), text);
@@ -78,25 +78,27 @@ TEST(ModelFile, RoundTripIsExactAndSamplesTheSameBits) {
 }
 
 TEST(ModelFile, UnknownKeysAreRejectedByName) {
-  const std::string text = dp::model_to_toml(fitted());
-  auto e = error_of(replace(text, "[copula]\n", "[copula]\nbogus = 1\n"));
+  const std::string text = dp::model_to_toml(fitted_for_file());
+  auto e = model_file_error_of(replace(text, "[copula]\n", "[copula]\nbogus = 1\n"));
   EXPECT_NE(e.find("copula.bogus: unknown key"), std::string::npos) << e;
   EXPECT_NE(e.find("model.toml:"), std::string::npos) << e;
-  e = error_of(replace(text, "[parameters.k_y]\n", "[parameters.k_y]\nshape = 2.0\n"));
+  e = model_file_error_of(replace(text, "[parameters.k_y]\n", "[parameters.k_y]\nshape = 2.0\n"));
   EXPECT_NE(e.find("parameters.k_y.shape: unknown key"), std::string::npos) << e;
-  e = error_of(replace(text, "format_version = 1\n", "format_version = 1\nextra = \"x\"\n"));
+  e = model_file_error_of(
+      replace(text, "format_version = 1\n", "format_version = 1\nextra = \"x\"\n"));
   EXPECT_NE(e.find("extra: unknown key"), std::string::npos) << e;
-  e = error_of(text + "\n[parameters.tau]\nfamily = \"gamma\"\n");
+  e = model_file_error_of(text + "\n[parameters.tau]\nfamily = \"gamma\"\n");
   EXPECT_NE(e.find("parameters.tau: unknown parameter"), std::string::npos) << e;
 }
 
 TEST(ModelFile, BadValuesNameTheKeyAndTheRule) {
-  const auto& m = fitted();
+  const auto& m = fitted_for_file();
   const std::string text = dp::model_to_toml(m);
-  EXPECT_NE(error_of(replace(text, "format = \"drivepop.population\"", "format = \"other\""))
-                .find("not a population model"),
-            std::string::npos);
-  EXPECT_NE(error_of(replace(text, "format_version = 1", "format_version = 2"))
+  EXPECT_NE(
+      model_file_error_of(replace(text, "format = \"drivepop.population\"", "format = \"other\""))
+          .find("not a population model"),
+      std::string::npos);
+  EXPECT_NE(model_file_error_of(replace(text, "format_version = 1", "format_version = 2"))
                 .find("format_version: 2 is not supported"),
             std::string::npos);
   // A negative scale parameter of the chosen family.
@@ -105,27 +107,29 @@ TEST(ModelFile, BadValuesNameTheKeyAndTheRule) {
   char buf[64];
   const auto res = std::to_chars(buf, buf + sizeof buf, ky.continuous.params[1]);
   const std::string line = std::string(names[1]) + " = " + std::string(buf, res.ptr) + "\n";
-  auto e = error_of(replace(text,
-                            "[parameters.k_y]\nunits = \"deg/ft\"\nfamily = \"" +
-                                std::string(dp::family_name(ky.continuous.family)) + "\"\n",
-                            "[parameters.k_y]\nunits = \"deg/ft\"\nfamily = \"" +
-                                std::string(dp::family_name(ky.continuous.family)) + "\"\n# x\n"));
+  auto e = model_file_error_of(
+      replace(text,
+              "[parameters.k_y]\nunits = \"deg/ft\"\nfamily = \"" +
+                  std::string(dp::family_name(ky.continuous.family)) + "\"\n",
+              "[parameters.k_y]\nunits = \"deg/ft\"\nfamily = \"" +
+                  std::string(dp::family_name(ky.continuous.family)) + "\"\n# x\n"));
   EXPECT_EQ(e, "");
-  e = error_of(replace(text, line, std::string(names[1]) + " = -1.0\n"));
+  e = model_file_error_of(replace(text, line, std::string(names[1]) + " = -1.0\n"));
   EXPECT_NE(e.find("parameters.k_y.family"), std::string::npos) << e;
   EXPECT_NE(e.find("violates"), std::string::npos) << e;
-  e = error_of(replace(text, "family = \"" + std::string(dp::family_name(ky.continuous.family)),
-                       "family = \"cauchy"));
+  e = model_file_error_of(
+      replace(text, "family = \"" + std::string(dp::family_name(ky.continuous.family)),
+              "family = \"cauchy"));
   EXPECT_NE(e.find("unknown distribution family 'cauchy'"), std::string::npos) << e;
   // A value of the wrong type, in the configuration's wording at the value's line.
-  e = error_of(replace_line(text, "tau_s = ", "tau_s = \"x\""));
+  e = model_file_error_of(replace_line(text, "tau_s = ", "tau_s = \"x\""));
   EXPECT_NE(e.find("model.toml:"), std::string::npos) << e;
   EXPECT_NE(e.find(": provenance.tau_s = \"x\" violates type number"), std::string::npos) << e;
-  e = error_of(replace_line(text, "n_subjects = ", "n_subjects = -3"));
+  e = model_file_error_of(replace_line(text, "n_subjects = ", "n_subjects = -3"));
   EXPECT_NE(e.find(": provenance.n_subjects = -3 violates provenance.n_subjects >= 0"),
             std::string::npos)
       << e;
-  e = error_of("format = \"drivepop.population\"\nformat_version = [\n");
+  e = model_file_error_of("format = \"drivepop.population\"\nformat_version = [\n");
   EXPECT_NE(e.find("model.toml:"), std::string::npos) << e;
   EXPECT_NE(e.find("TOML syntax error"), std::string::npos) << e;
   // A non-positive-definite correlation.
@@ -133,6 +137,6 @@ TEST(ModelFile, BadValuesNameTheKeyAndTheRule) {
   bad.copula.correlation.setConstant(0.999999);
   bad.copula.correlation(0, 1) = bad.copula.correlation(1, 0) = -0.999999;
   bad.copula.correlation.diagonal().setOnes();
-  e = error_of(dp::model_to_toml(bad));
+  e = model_file_error_of(dp::model_to_toml(bad));
   EXPECT_NE(e.find("copula.correlation: is not positive definite"), std::string::npos) << e;
 }

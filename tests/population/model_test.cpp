@@ -18,7 +18,7 @@ std::string write_temp(const std::string& name, const std::string& text) {
   return path;
 }
 
-std::string error_of(const std::string& path) {
+std::string table_error_of(const std::string& path) {
   try {
     dp::read_subjects_csv(path);
   } catch (const std::invalid_argument& e) {
@@ -49,7 +49,7 @@ TEST(Subjects, BadFilesAreRefusedWithFileLineColumnValueAndRule) {
   {
     const auto p = write_temp("neg.csv", std::string("# comment\n") + kHeader + rows(5) +
                                              "6,0.7,-1.5,0.5,0.3,0.08,0.2\n");
-    const auto e = error_of(p);
+    const auto e = table_error_of(p);
     EXPECT_NE(e.find(p + ":8:"), std::string::npos) << e;
     EXPECT_NE(e.find("'k_psi'"), std::string::npos) << e;
     EXPECT_NE(e.find("-1.5"), std::string::npos) << e;
@@ -57,20 +57,23 @@ TEST(Subjects, BadFilesAreRefusedWithFileLineColumnValueAndRule) {
   }
   {
     const auto p = write_temp("missing.csv", "k_y,k_psi,y0,psi0,ms_delta_h\n1,1,1,1,1\n");
-    EXPECT_NE(error_of(p).find("missing column 'ms_y_m'"), std::string::npos) << error_of(p);
+    EXPECT_NE(table_error_of(p).find("missing column 'ms_y_m'"), std::string::npos)
+        << table_error_of(p);
   }
   {
     const auto p =
         write_temp("unknown.csv", std::string("k_y,k_psi,y0,psi0,ms_delta_h,ms_y_m,age\n"));
-    EXPECT_NE(error_of(p).find("unknown column 'age'"), std::string::npos) << error_of(p);
+    EXPECT_NE(table_error_of(p).find("unknown column 'age'"), std::string::npos)
+        << table_error_of(p);
   }
   {
     const auto p = write_temp("few.csv", kHeader + rows(3));
-    EXPECT_NE(error_of(p).find("3 subject rows violate n >= 5"), std::string::npos) << error_of(p);
+    EXPECT_NE(table_error_of(p).find("3 subject rows violate n >= 5"), std::string::npos)
+        << table_error_of(p);
   }
   {
     const auto p = write_temp("text.csv", kHeader + rows(5) + "6,fast,1.2,0.5,0.3,0.08,0.2\n");
-    const auto e = error_of(p);
+    const auto e = table_error_of(p);
     EXPECT_NE(e.find(p + ":7:"), std::string::npos) << e;
     EXPECT_NE(e.find("'fast'"), std::string::npos) << e;
   }
@@ -80,7 +83,7 @@ TEST(Subjects, BadFilesAreRefusedWithFileLineColumnValueAndRule) {
                               "0.5,1,0.5,0.3,0.1,0.2,0.5\n0.6,1,0.5,0.3,0.1,0.2,0.5\n"
                               "0.7,1,0.5,0.3,0.1,0.2,0.4\n0.8,1,0.5,0.3,0.1,0.2,0.5\n"
                               "0.9,1,0.5,0.3,0.1,0.2,0.5\n");
-    const auto e = error_of(p);
+    const auto e = table_error_of(p);
     EXPECT_NE(e.find(p + ":4:"), std::string::npos) << e;
     EXPECT_NE(e.find("tau equal for every subject"), std::string::npos) << e;
   }

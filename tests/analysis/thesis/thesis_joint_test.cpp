@@ -18,7 +18,7 @@ namespace th = drivepop::analysis::thesis;
 
 namespace {
 
-const th::ThesisData& data() {
+const th::ThesisData& joint_data() {
   return test::thesis_data();
 }
 using test::engine_defaults;
@@ -52,9 +52,9 @@ TEST(ThesisJoint, Table3PartEqualsThePhase1Objective) {
   th::JointOptions opt;
   opt.selection = {true, false, false};
   std::vector<double> rj, r1;
-  const double fj = th::joint_objective(p, data(), opt, th::Table5Method::quasi_linear, &rj);
-  const double f1 =
-      th::phase1_objective(p, th::phase1_drivers(data(), data().table2), data().table3, &r1);
+  const double fj = th::joint_objective(p, joint_data(), opt, th::Table5Method::quasi_linear, &rj);
+  const double f1 = th::phase1_objective(p, th::phase1_drivers(joint_data(), joint_data().table2),
+                                         joint_data().table3, &r1);
   EXPECT_NEAR(fj, f1, 1e-12 * f1);
   ASSERT_EQ(rj.size(), th::kJointValues);
   for (std::size_t i = 0; i < 30; ++i) EXPECT_NEAR(rj[i], r1[i], 1e-12) << i;
@@ -72,9 +72,9 @@ TEST(ThesisJoint, MonteCarloObjectiveIsReproducibleAndNearTheClosure) {
   for (th::LowPassReading reading : {th::LowPassReading::delta_l, th::LowPassReading::steer_lp}) {
     opt.reading = reading;
     std::vector<double> a, b, q;
-    const double fa = th::joint_objective(p, data(), opt, th::Table5Method::monte_carlo, &a);
-    const double fb = th::joint_objective(p, data(), opt, th::Table5Method::monte_carlo, &b);
-    th::joint_objective(p, data(), opt, th::Table5Method::quasi_linear, &q);
+    const double fa = th::joint_objective(p, joint_data(), opt, th::Table5Method::monte_carlo, &a);
+    const double fb = th::joint_objective(p, joint_data(), opt, th::Table5Method::monte_carlo, &b);
+    th::joint_objective(p, joint_data(), opt, th::Table5Method::quasi_linear, &q);
     EXPECT_EQ(fa, fb);
     for (std::size_t i = 30; i < 60; ++i) {
       ASSERT_TRUE(std::isfinite(a[i]) && std::isfinite(q[i])) << i;
@@ -88,7 +88,7 @@ namespace {
 // Tables 3 and 5 as the model generates them at known parameters (Table 3 by Lyapunov, Table 5
 // by the closure, filtered-steering reading).
 th::ThesisData synthetic_tables(const th::CalibrationParams& truth) {
-  th::ThesisData d = data();
+  th::ThesisData d = joint_data();
   const engine::Vehicle v = th::thesis_vehicle(truth);
   const engine::Environment env = th::thesis_environment(truth);
   const std::vector<engine::Driver> p1 = th::phase1_drivers(d, d.table2);
@@ -186,12 +186,12 @@ TEST(ThesisJoint, NoiseFloorAgreesWithTheLinearLoopsSpectralVariance) {
   const th::CalibrationParams p = engine_defaults();
   th::JointOptions opt;
   opt.selection = {true, false, false};
-  const double mc = th::joint_noise_floor(p, data(), opt, 32);
+  const double mc = th::joint_noise_floor(p, joint_data(), opt, 32);
   const engine::Vehicle v = th::thesis_vehicle(p);
   const engine::Environment env = th::thesis_environment(p);
   const double T = opt.mc.sim.duration_s;
   double sum = 0;
-  for (const engine::Driver& d : th::phase1_drivers(data(), data().table2)) {
+  for (const engine::Driver& d : th::phase1_drivers(joint_data(), joint_data().table2)) {
     const engine::ClosedLoop loop(v, d, env, opt.mc.sim);
     const Eigen::MatrixXd A = loop.linear_closed_loop_continuous();
     const Eigen::MatrixXd P = engine::lyapunov_continuous(A, loop.Q());
@@ -227,6 +227,6 @@ TEST(ThesisJoint, NoiseFloorAgreesWithTheLinearLoopsSpectralVariance) {
 TEST(ThesisJoint, RejectsAnEmptySelection) {
   th::JointOptions opt;
   opt.selection = {false, false, false};
-  EXPECT_THROW(th::calibrate_joint(data(), opt), std::invalid_argument);
+  EXPECT_THROW(th::calibrate_joint(joint_data(), opt), std::invalid_argument);
   EXPECT_THROW(th::parse_low_pass_reading("delta"), std::invalid_argument);
 }
