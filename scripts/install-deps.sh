@@ -27,8 +27,8 @@ packages=(
   linux-perf     # docs/performance.md profiles
   octave liboctave-dev gnuplot-nox fonts-freefont-otf  # examples/read_results.m run in Octave
   clang-14 libclang-rt-14-dev clang-tidy-14 clang-format
+  ccache  # scripts/test.sh: the mpi stage reuses the release build's compiler calls
 )
-# ccache speeds up rebuilds when present (scripts/test.sh uses it if found); not required.
 if [ "$with_mpi" -eq 1 ]; then
   packages+=(openmpi-bin libopenmpi-dev libhdf5-openmpi-dev)
 fi

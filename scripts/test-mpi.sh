@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # The distributed sweep's tests (docs/guide/distributed.md): configures a separate build directory
 # with -DDRIVEPOP_MPI=ON (OpenMPI + Debian's parallel HDF5, scripts/install-deps.sh --mpi),
-# builds drivepop and the command-line tests, and runs the sweep tests that compare
-# `mpirun -np 2|3 --oversubscribe` with the serial sweep bit for bit, plus the serial resume
-# and kill tests (the kill torture too) in that build.
+# builds drivepop and drivepop_mpi_tests (the sweep's test files alone, tests/CMakeLists.txt),
+# and runs its tests: `mpirun -np 2|3 --oversubscribe` against the serial sweep bit for bit,
+# plus the serial sweep, writer, resume and kill tests (the kill torture too) in that build.
 #   scripts/test-mpi.sh [BUILD_DIR]     (default: build-mpi)
 # DRIVEPOP_MPI_CMAKE_ARGS adds configure options (scripts/test.sh's mpiasan stage: a clang
 # AddressSanitizer build); DRIVEPOP_MPI_TARGETS and DRIVEPOP_MPI_TEST_FILTER replace the
@@ -20,7 +20,7 @@ cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DDRIVEPOP_MPI=ON -DDRIVEPOP_W
   -DDRIVEPOP_BUILD_BENCH=OFF "${launcher[@]}" "${extra[@]}"
 # (CMakeLists.txt fails the configure without a parallel HDF5; this says which one it took.)
 grep '^HDF5_C_LIBRARY_hdf5:' "$build/CMakeCache.txt"
-read -r -a targets <<<"${DRIVEPOP_MPI_TARGETS:-drivepop drivepop_app_tests drivepop_analysis_tests}"
+read -r -a targets <<<"${DRIVEPOP_MPI_TARGETS:-drivepop drivepop_mpi_tests}"
 nice cmake --build "$build" -j2 --target "${targets[@]}"
-filter=${DRIVEPOP_MPI_TEST_FILTER:-'SweepMpi|SweepCli|Sweep\.|SweepWriterCrash|SweepTorture|Reduce|Plan'}
+filter=${DRIVEPOP_MPI_TEST_FILTER:-'^mpi\.'}
 ctest --test-dir "$build" -R "$filter" --output-on-failure --timeout 900

@@ -75,8 +75,8 @@ stage_asan() {
 stage_mpiasan() {
   OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_btl=self,vader \
     ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-    DRIVEPOP_MPI_TEST_FILTER='SweepMpi.RanksWriteTheSameBitsAsTheSerialSweep' \
-    DRIVEPOP_MPI_TARGETS="drivepop drivepop_app_tests" \
+    DRIVEPOP_MPI_TEST_FILTER='^mpi\.SweepMpi\.RanksWriteTheSameBitsAsTheSerialSweep$' \
+    DRIVEPOP_MPI_TARGETS="drivepop drivepop_mpi_tests" \
     DRIVEPOP_MPI_CMAKE_ARGS="-DCMAKE_BUILD_TYPE=RelWithDebInfo -DDRIVEPOP_SANITIZE=ON ${clang[*]}" \
     bash scripts/test-mpi.sh build-mpi-asan
 }
