@@ -15,17 +15,15 @@ GustKind parse_gust_kind(const std::string& s) {
   if (s == "noise") return GustKind::kNoise;
   if (s == "step") return GustKind::kStep;
   if (s == "sine") return GustKind::kSine;
-  throw std::invalid_argument("gust.kind = \"" + s +
-                              "\" violates one of \"noise\", \"step\", \"sine\", \"none\"");
+  throw std::invalid_argument("unknown gust kind \"" + s + "\" (known: noise, step, sine, none)");
 }
 
 GustSpectrum parse_gust_spectrum(const std::string& s) {
   if (s == "first_order") return GustSpectrum::kFirstOrder;
   if (s == "second_order") return GustSpectrum::kSecondOrder;
   if (s == "band_pass") return GustSpectrum::kBandPass;
-  throw std::invalid_argument(
-      "gust.spectrum = \"" + s +
-      "\" violates one of \"first_order\", \"second_order\", \"band_pass\"");
+  throw std::invalid_argument("unknown gust spectrum \"" + s +
+                              "\" (known: first_order, second_order, band_pass)");
 }
 
 const char* to_string(GustSpectrum s) {
@@ -44,8 +42,8 @@ GustEntry parse_gust_entry(const std::string& s) {
   if (s == "steering") return GustEntry::kSteering;
   if (s == "lateral_force") return GustEntry::kLateralForce;
   if (s == "side_slip") return GustEntry::kSideSlip;
-  throw std::invalid_argument("gust.entry = \"" + s +
-                              "\" violates one of \"steering\", \"lateral_force\", \"side_slip\"");
+  throw std::invalid_argument("unknown gust entry \"" + s +
+                              "\" (known: steering, lateral_force, side_slip)");
 }
 
 const char* to_string(GustEntry e) {
@@ -192,8 +190,7 @@ std::string ParameterError::rule(const std::function<std::string(Field)>& name) 
 Precision parse_precision(const std::string& s) {
   if (s == "double") return Precision::kDouble;
   if (s == "float") return Precision::kFloat;
-  throw std::invalid_argument("simulation.precision = \"" + s +
-                              "\" violates one of \"double\", \"float\"");
+  throw std::invalid_argument("unknown precision \"" + s + "\" (known: double, float)");
 }
 
 const char* to_string(Precision p) {

@@ -2,23 +2,115 @@
 
 #include <cmath>
 #include <initializer_list>
+#include <iterator>
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
+#include <string>
+#include <utility>
 
 namespace drivepop::engine {
 
-void Vehicle::check(const char* name, double v, bool ok, const char* rule) {
-  if (std::isfinite(v) && ok) return;
-  std::ostringstream os;
-  os << "vehicle." << name << " = " << v << " violates " << (std::isfinite(v) ? rule : "finite");
-  throw VehicleParameterError(name, os.str());
+const char* struct_name(VehicleField f) {
+  switch (f) {
+    case VehicleField::kCarsonSpeedFtPerS:
+    case VehicleField::kCarsonGainScale:
+    case VehicleField::kCarsonA:
+    case VehicleField::kCarsonB:
+    case VehicleField::kCarsonC:
+    case VehicleField::kCarsonK1:
+      return "CarsonParams";
+    case VehicleField::kDoubleIntegratorK:
+    case VehicleField::kDoubleIntegratorK1:
+      return "DoubleIntegratorParams";
+    default:
+      return "BicycleParams";
+  }
+}
+
+const char* member_name(VehicleField f) {
+  static constexpr const char* kNames[] = {"speed_ft_per_s",
+                                           "gain_scale",
+                                           "a",
+                                           "b",
+                                           "c",
+                                           "k1",
+                                           "speed_ft_per_s",
+                                           "mass_kg",
+                                           "yaw_inertia_kg_m2",
+                                           "front_axle_m",
+                                           "rear_axle_m",
+                                           "cornering_front_n_per_rad",
+                                           "cornering_rear_n_per_rad",
+                                           "steering_ratio",
+                                           "k_ft_per_s2_per_deg",
+                                           "k1"};
+  static_assert(std::size(kNames) == std::size(kVehicleFields));
+  return kNames[static_cast<std::size_t>(f)];
 }
 
 namespace {
 
+using RuleKind = VehicleParameterError::RuleKind;
+
+std::string render(const std::string& rule, std::string_view name) {
+  std::string out;
+  for (std::size_t i = 0; i < rule.size(); ++i) {
+    if (rule.compare(i, 3, "{0}") == 0) {
+      out += name;
+      i += 2;
+    } else {
+      out += rule[i];
+    }
+  }
+  return out;
+}
+
+std::string number_text(double v) {
+  std::ostringstream os;
+  os << v;
+  return os.str();
+}
+
+std::string message(VehicleField f, double value, RuleKind kind, const std::string& rule) {
+  return std::string(struct_name(f)) + "::" + member_name(f) + " = " + number_text(value) +
+         (kind == RuleKind::kRequirement ? " violates: " : " violates ") +
+         render(rule, member_name(f));
+}
+
+}  // namespace
+
+VehicleParameterError::VehicleParameterError(VehicleField field, double value, RuleKind kind,
+                                             std::string rule)
+    : std::invalid_argument(message(field, value, kind, rule)),
+      field_(field),
+      value_(value),
+      kind_(kind),
+      rule_(std::move(rule)) {}
+
+std::string VehicleParameterError::value_text() const {
+  return number_text(value_);
+}
+
+std::string VehicleParameterError::rule() const {
+  return render(rule_, member_name(field_));
+}
+
+std::string VehicleParameterError::rule(std::string_view name) const {
+  return render(rule_, name);
+}
+
+namespace {
+
+// Refuses v unless it is finite and ok; rule is a formula on the field ({0}).
+void check(VehicleField field, double v, bool ok, const char* rule) {
+  if (std::isfinite(v) && ok) return;
+  throw VehicleParameterError(field, v, RuleKind::kCondition,
+                              std::isfinite(v) ? rule : "finite value");
+}
+
 struct Parameter {
-  const char* name;
+  VehicleField field;
   double value, reference;  // reference: the model's default
 };
 
@@ -36,21 +128,20 @@ void check_model(const Vehicle& v, std::initializer_list<Parameter> params) {
   };
   for (const Parameter& q : params)
     if (q.value != 0.0 && decades(q) > decades(*worst)) worst = &q;
-  std::ostringstream os;
-  os << "vehicle." << worst->name << " = " << worst->value << " violates: the " << v.name()
-     << " model's matrices finite (a product of its parameters overflows)";
-  throw VehicleParameterError(worst->name, os.str());
+  throw VehicleParameterError(
+      worst->field, worst->value, RuleKind::kRequirement,
+      "the " + v.name() + " model's matrices finite (a product of its parameters overflows)");
 }
 
 }  // namespace
 
 Vehicle Vehicle::carson(const CarsonParams& p) {
-  check("speed_ft_per_s", p.speed_ft_per_s, p.speed_ft_per_s > 0, "speed_ft_per_s > 0");
-  check("gain_scale", p.gain_scale, p.gain_scale > 0, "gain_scale > 0");
-  check("a", p.a, true, "finite");
-  check("b", p.b, true, "finite");
-  check("c", p.c, true, "finite");
-  check("k1", p.k1, true, "finite");
+  check(VehicleField::kCarsonSpeedFtPerS, p.speed_ft_per_s, p.speed_ft_per_s > 0, "{0} > 0");
+  check(VehicleField::kCarsonGainScale, p.gain_scale, p.gain_scale > 0, "{0} > 0");
+  check(VehicleField::kCarsonA, p.a, true, "finite value");
+  check(VehicleField::kCarsonB, p.b, true, "finite value");
+  check(VehicleField::kCarsonC, p.c, true, "finite value");
+  check(VehicleField::kCarsonK1, p.k1, true, "finite value");
   // Controllable canonical form of 1/(s^4 + b s^3 + c s^2): w'''' = -b w''' - c w'' + D,
   // state (w, w', w'', w'''). Y = K (a w + w'), Psi = k1 s Y = k1 K (a w' + w'').
   const double K = 3.92 * p.speed_ft_per_s * p.gain_scale;
@@ -85,26 +176,27 @@ Vehicle Vehicle::carson(const CarsonParams& p) {
     }
   }
   const CarsonParams d;
-  check_model(v, {{"speed_ft_per_s", p.speed_ft_per_s, d.speed_ft_per_s},
-                  {"gain_scale", p.gain_scale, d.gain_scale},
-                  {"a", p.a, d.a},
-                  {"b", p.b, d.b},
-                  {"c", p.c, d.c},
-                  {"k1", p.k1, d.k1}});
+  check_model(v, {{VehicleField::kCarsonSpeedFtPerS, p.speed_ft_per_s, d.speed_ft_per_s},
+                  {VehicleField::kCarsonGainScale, p.gain_scale, d.gain_scale},
+                  {VehicleField::kCarsonA, p.a, d.a},
+                  {VehicleField::kCarsonB, p.b, d.b},
+                  {VehicleField::kCarsonC, p.c, d.c},
+                  {VehicleField::kCarsonK1, p.k1, d.k1}});
   return v;
 }
 
 Vehicle Vehicle::bicycle(const BicycleParams& p) {
-  check("speed_ft_per_s", p.speed_ft_per_s, p.speed_ft_per_s > 0, "speed_ft_per_s > 0");
-  check("mass_kg", p.mass_kg, p.mass_kg > 0, "mass_kg > 0");
-  check("yaw_inertia_kg_m2", p.yaw_inertia_kg_m2, p.yaw_inertia_kg_m2 > 0, "yaw_inertia_kg_m2 > 0");
-  check("front_axle_m", p.front_axle_m, p.front_axle_m > 0, "front_axle_m > 0");
-  check("rear_axle_m", p.rear_axle_m, p.rear_axle_m > 0, "rear_axle_m > 0");
-  check("cornering_front_n_per_rad", p.cornering_front_n_per_rad, p.cornering_front_n_per_rad > 0,
-        "cornering_front_n_per_rad > 0");
-  check("cornering_rear_n_per_rad", p.cornering_rear_n_per_rad, p.cornering_rear_n_per_rad > 0,
-        "cornering_rear_n_per_rad > 0");
-  check("steering_ratio", p.steering_ratio, p.steering_ratio > 0, "steering_ratio > 0");
+  check(VehicleField::kBicycleSpeedFtPerS, p.speed_ft_per_s, p.speed_ft_per_s > 0, "{0} > 0");
+  check(VehicleField::kBicycleMassKg, p.mass_kg, p.mass_kg > 0, "{0} > 0");
+  check(VehicleField::kBicycleYawInertiaKgM2, p.yaw_inertia_kg_m2, p.yaw_inertia_kg_m2 > 0,
+        "{0} > 0");
+  check(VehicleField::kBicycleFrontAxleM, p.front_axle_m, p.front_axle_m > 0, "{0} > 0");
+  check(VehicleField::kBicycleRearAxleM, p.rear_axle_m, p.rear_axle_m > 0, "{0} > 0");
+  check(VehicleField::kBicycleCorneringFrontNPerRad, p.cornering_front_n_per_rad,
+        p.cornering_front_n_per_rad > 0, "{0} > 0");
+  check(VehicleField::kBicycleCorneringRearNPerRad, p.cornering_rear_n_per_rad,
+        p.cornering_rear_n_per_rad > 0, "{0} > 0");
+  check(VehicleField::kBicycleSteeringRatio, p.steering_ratio, p.steering_ratio > 0, "{0} > 0");
   constexpr double kFt = 0.3048;                     // m per ft
   constexpr double kDeg = std::numbers::pi / 180.0;  // rad per deg
   const double u = p.speed_ft_per_s * kFt, m = p.mass_kg, I = p.yaw_inertia_kg_m2;
@@ -136,22 +228,23 @@ Vehicle Vehicle::bicycle(const BicycleParams& p) {
   v.B_force_ = kFt * Eigen::VectorXd::Unit(4, 0);
   v.B_slip_ = kFt * Eigen::VectorXd::Unit(4, 3);
   const BicycleParams d;
-  check_model(
-      v, {{"speed_ft_per_s", p.speed_ft_per_s, d.speed_ft_per_s},
-          {"mass_kg", p.mass_kg, d.mass_kg},
-          {"yaw_inertia_kg_m2", p.yaw_inertia_kg_m2, d.yaw_inertia_kg_m2},
-          {"front_axle_m", p.front_axle_m, d.front_axle_m},
-          {"rear_axle_m", p.rear_axle_m, d.rear_axle_m},
-          {"cornering_front_n_per_rad", p.cornering_front_n_per_rad, d.cornering_front_n_per_rad},
-          {"cornering_rear_n_per_rad", p.cornering_rear_n_per_rad, d.cornering_rear_n_per_rad},
-          {"steering_ratio", p.steering_ratio, d.steering_ratio}});
+  check_model(v, {{VehicleField::kBicycleSpeedFtPerS, p.speed_ft_per_s, d.speed_ft_per_s},
+                  {VehicleField::kBicycleMassKg, p.mass_kg, d.mass_kg},
+                  {VehicleField::kBicycleYawInertiaKgM2, p.yaw_inertia_kg_m2, d.yaw_inertia_kg_m2},
+                  {VehicleField::kBicycleFrontAxleM, p.front_axle_m, d.front_axle_m},
+                  {VehicleField::kBicycleRearAxleM, p.rear_axle_m, d.rear_axle_m},
+                  {VehicleField::kBicycleCorneringFrontNPerRad, p.cornering_front_n_per_rad,
+                   d.cornering_front_n_per_rad},
+                  {VehicleField::kBicycleCorneringRearNPerRad, p.cornering_rear_n_per_rad,
+                   d.cornering_rear_n_per_rad},
+                  {VehicleField::kBicycleSteeringRatio, p.steering_ratio, d.steering_ratio}});
   return v;
 }
 
 Vehicle Vehicle::double_integrator(const DoubleIntegratorParams& p) {
-  check("k_ft_per_s2_per_deg", p.k_ft_per_s2_per_deg, p.k_ft_per_s2_per_deg > 0,
-        "k_ft_per_s2_per_deg > 0");
-  check("k1", p.k1, true, "finite");
+  check(VehicleField::kDoubleIntegratorK, p.k_ft_per_s2_per_deg, p.k_ft_per_s2_per_deg > 0,
+        "{0} > 0");
+  check(VehicleField::kDoubleIntegratorK1, p.k1, true, "finite value");
   Vehicle v;
   v.name_ = "double_integrator";
   v.A_ = Eigen::MatrixXd::Zero(2, 2);
@@ -165,8 +258,8 @@ Vehicle Vehicle::double_integrator(const DoubleIntegratorParams& p) {
   v.B_force_ = Eigen::VectorXd::Unit(2, 1);
   v.B_slip_ = Eigen::VectorXd::Unit(2, 0);
   const DoubleIntegratorParams d;
-  check_model(v, {{"k_ft_per_s2_per_deg", p.k_ft_per_s2_per_deg, d.k_ft_per_s2_per_deg},
-                  {"k1", p.k1, d.k1}});
+  check_model(v, {{VehicleField::kDoubleIntegratorK, p.k_ft_per_s2_per_deg, d.k_ft_per_s2_per_deg},
+                  {VehicleField::kDoubleIntegratorK1, p.k1, d.k1}});
   return v;
 }
 

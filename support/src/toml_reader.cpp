@@ -132,6 +132,14 @@ std::string TomlReader::choice(const toml::node& n, std::string_view key,
   return s;
 }
 
+std::string TomlReader::choice(const toml::node& n, std::string_view key,
+                               const std::vector<std::string_view>& allowed) const {
+  std::string s = string(n, key);
+  if (std::find(allowed.begin(), allowed.end(), s) == allowed.end())
+    violates(n, key, one_of(allowed));
+  return s;
+}
+
 std::vector<std::string> TomlReader::choices(const toml::node& n, std::string_view key,
                                              const std::vector<std::string_view>& allowed) const {
   auto arr = n.as_array();

@@ -422,3 +422,32 @@ TEST(ClosedLoop, GustEntryTheVehicleCannotTakeIsRefused) {
                           SimulationOptions{}),
                std::invalid_argument);
 }
+
+// The settings' names read back as their values, and an unknown name is refused in the engine's
+// own words, naming no configuration key (configuration reads these settings itself, as enums,
+// and names its key).
+TEST(ClosedLoop, SettingNamesRoundTripAndRefuseWithoutAKey) {
+  for (const GustKind k : {GustKind::kNone, GustKind::kNoise, GustKind::kStep, GustKind::kSine})
+    EXPECT_EQ(parse_gust_kind(to_string(k)), k);
+  for (const GustSpectrum s :
+       {GustSpectrum::kFirstOrder, GustSpectrum::kSecondOrder, GustSpectrum::kBandPass})
+    EXPECT_EQ(parse_gust_spectrum(to_string(s)), s);
+  for (const GustEntry e : {GustEntry::kSteering, GustEntry::kLateralForce, GustEntry::kSideSlip})
+    EXPECT_EQ(parse_gust_entry(to_string(e)), e);
+  for (const Precision p : {Precision::kDouble, Precision::kFloat})
+    EXPECT_EQ(parse_precision(to_string(p)), p);
+  const auto what = [](auto parse) {
+    try {
+      parse("x");
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(what(parse_gust_kind), "unknown gust kind \"x\" (known: noise, step, sine, none)");
+  EXPECT_EQ(what(parse_gust_spectrum),
+            "unknown gust spectrum \"x\" (known: first_order, second_order, band_pass)");
+  EXPECT_EQ(what(parse_gust_entry),
+            "unknown gust entry \"x\" (known: steering, lateral_force, side_slip)");
+  EXPECT_EQ(what(parse_precision), "unknown precision \"x\" (known: double, float)");
+}

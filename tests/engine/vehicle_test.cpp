@@ -71,9 +71,13 @@ TEST(Vehicle, RejectsNonPhysicalParameters) {
   try {
     Vehicle::bicycle(p);
     FAIL();
-  } catch (const VehicleParameterError& e) {  // the parameter, for a caller's own terms
-    EXPECT_EQ(e.parameter(), "mass_kg");
-    EXPECT_STREQ(e.what(), "vehicle.mass_kg = -1 violates mass_kg > 0");
+  } catch (const VehicleParameterError& e) {  // the field, for a caller's own terms
+    EXPECT_EQ(e.field(), VehicleField::kBicycleMassKg);
+    EXPECT_EQ(e.value(), -1.0);
+    EXPECT_EQ(e.kind(), VehicleParameterError::RuleKind::kCondition);
+    EXPECT_EQ(e.rule(), "mass_kg > 0");
+    EXPECT_EQ(e.rule("the mass"), "the mass > 0");
+    EXPECT_STREQ(e.what(), "BicycleParams::mass_kg = -1 violates mass_kg > 0");
   }
   CarsonParams c;
   c.gain_scale = 0;
@@ -84,8 +88,41 @@ TEST(Vehicle, RejectsNonPhysicalParameters) {
     Vehicle::double_integrator(d);
     FAIL();
   } catch (const VehicleParameterError& e) {
-    EXPECT_EQ(e.parameter(), "k1");
+    EXPECT_EQ(e.field(), VehicleField::kDoubleIntegratorK1);
+    EXPECT_STREQ(e.what(), "DoubleIntegratorParams::k1 = nan violates finite value");
   }
+}
+
+// Every checked field has its struct and member name, and no refusal of the vehicle
+// constructors names a configuration key (the engine speaks of its structs; analysis's
+// configuration names the key).
+TEST(Vehicle, RefusalsNameTheStructsFieldNotAKey) {
+  for (const VehicleField f : kVehicleFields) {
+    EXPECT_NE(std::string(struct_name(f)).find("Params"), std::string::npos);
+    EXPECT_FALSE(std::string(member_name(f)).empty());
+  }
+  CarsonParams c;
+  c.speed_ft_per_s = 0;
+  BicycleParams b;
+  b.speed_ft_per_s = 0;
+  DoubleIntegratorParams d;
+  d.k_ft_per_s2_per_deg = 0;
+  const auto what = [](auto make) {
+    try {
+      make();
+    } catch (const VehicleParameterError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  const std::string msgs[] = {what([&] { Vehicle::carson(c); }), what([&] { Vehicle::bicycle(b); }),
+                              what([&] { Vehicle::double_integrator(d); })};
+  EXPECT_EQ(msgs[0], "CarsonParams::speed_ft_per_s = 0 violates speed_ft_per_s > 0");
+  EXPECT_EQ(msgs[1], "BicycleParams::speed_ft_per_s = 0 violates speed_ft_per_s > 0");
+  EXPECT_EQ(msgs[2],
+            "DoubleIntegratorParams::k_ft_per_s2_per_deg = 0 violates "
+            "k_ft_per_s2_per_deg > 0");
+  for (const std::string& m : msgs) EXPECT_EQ(m.find("vehicle."), std::string::npos) << m;
 }
 
 // Finite parameters whose products overflow the model's matrices are refused, naming the one
@@ -98,11 +135,10 @@ TEST(Vehicle, RejectsParametersThatOverflowTheMatrices) {
     Vehicle::carson(c);
     FAIL();
   } catch (const std::invalid_argument& e) {
-    EXPECT_EQ(
-        std::string(e.what()).rfind("vehicle.gain_scale = 1e+308 violates: the carson model's "
-                                    "matrices finite",
-                                    0),
-        0u)
+    EXPECT_EQ(std::string(e.what()).rfind("CarsonParams::gain_scale = 1e+308 violates: the carson "
+                                          "model's matrices finite",
+                                          0),
+              0u)
         << e.what();
   }
   BicycleParams b;
@@ -111,7 +147,7 @@ TEST(Vehicle, RejectsParametersThatOverflowTheMatrices) {
     Vehicle::bicycle(b);
     FAIL();
   } catch (const std::invalid_argument& e) {
-    EXPECT_EQ(std::string(e.what()).rfind("vehicle.front_axle_m = 1e+300 violates", 0), 0u)
+    EXPECT_EQ(std::string(e.what()).rfind("BicycleParams::front_axle_m = 1e+300 violates", 0), 0u)
         << e.what();
   }
   CarsonParams tiny_a;

@@ -25,6 +25,10 @@ struct NumericKey {
   // The engine's field the key sets, for naming the key in the engine's refusals
   // (engine::ParameterError); none for the vehicle's keys.
   std::optional<engine::Field> field = std::nullopt;
+  // The vehicle models' parameters the key sets, for naming the key in the vehicle constructors'
+  // refusals (engine::VehicleParameterError): vehicle.speed_ft_per_s sets the carson's and the
+  // bicycle's speed, vehicle.k1 the carson's and the double integrator's k1.
+  std::vector<engine::VehicleField> vehicle_fields = {};
 };
 
 // The numeric keys in to_toml's order (registry.cpp).

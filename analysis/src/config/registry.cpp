@@ -1,13 +1,26 @@
 // The key registry: every configuration key once, with its units, its field and how it is read
 // and written; the key lists and names the rest of the library asks for.
 #include <stdexcept>
+#include <utility>
 
 #include "drivepop/engine/measure_catalogue.hpp"
 #include "keys.hpp"
 
 namespace drivepop::analysis::config_detail {
 
+namespace {
+
+// A vehicle key: it sets the models' parameters `fields` (NumericKey::vehicle_fields).
+NumericKey vehicle_key(std::string_view key, std::string_view units,
+                       std::function<double&(Config&)> ref,
+                       std::vector<engine::VehicleField> fields) {
+  return {key, units, std::move(ref), std::nullopt, std::move(fields)};
+}
+
+}  // namespace
+
 const std::vector<NumericKey>& registry() {
+  using V = engine::VehicleField;
   static const std::vector<NumericKey> keys = {
       {"simulation.dt_s", "s", [](Config& c) -> double& { return c.simulation.dt_s; },
        engine::Field::kDtS},
@@ -18,28 +31,46 @@ const std::vector<NumericKey>& registry() {
       {"simulation.divergence_bound_ft", "ft",
        [](Config& c) -> double& { return c.simulation.divergence_bound_ft; },
        engine::Field::kDivergenceBoundFt},
-      {"vehicle.speed_ft_per_s", "ft/s",
-       [](Config& c) -> double& { return c.vehicle.speed_ft_per_s; }},
-      {"vehicle.gain_scale", "1", [](Config& c) -> double& { return c.vehicle.carson.gain_scale; }},
-      {"vehicle.a", "1/s", [](Config& c) -> double& { return c.vehicle.carson.a; }},
-      {"vehicle.b", "1/s", [](Config& c) -> double& { return c.vehicle.carson.b; }},
-      {"vehicle.c", "1/s^2", [](Config& c) -> double& { return c.vehicle.carson.c; }},
-      {"vehicle.k1", "deg/(ft/s)", [](Config& c) -> double& { return c.vehicle.carson.k1; }},
-      {"vehicle.k_ft_per_s2_per_deg", "ft/s^2/deg",
-       [](Config& c) -> double& { return c.vehicle.double_integrator.k_ft_per_s2_per_deg; }},
-      {"vehicle.mass_kg", "kg", [](Config& c) -> double& { return c.vehicle.bicycle.mass_kg; }},
-      {"vehicle.yaw_inertia_kg_m2", "kg m^2",
-       [](Config& c) -> double& { return c.vehicle.bicycle.yaw_inertia_kg_m2; }},
-      {"vehicle.front_axle_m", "m",
-       [](Config& c) -> double& { return c.vehicle.bicycle.front_axle_m; }},
-      {"vehicle.rear_axle_m", "m",
-       [](Config& c) -> double& { return c.vehicle.bicycle.rear_axle_m; }},
-      {"vehicle.cornering_front_n_per_rad", "N/rad",
-       [](Config& c) -> double& { return c.vehicle.bicycle.cornering_front_n_per_rad; }},
-      {"vehicle.cornering_rear_n_per_rad", "N/rad",
-       [](Config& c) -> double& { return c.vehicle.bicycle.cornering_rear_n_per_rad; }},
-      {"vehicle.steering_ratio", "1",
-       [](Config& c) -> double& { return c.vehicle.bicycle.steering_ratio; }},
+      vehicle_key("vehicle.speed_ft_per_s", "ft/s",
+                  [](Config& c) -> double& { return c.vehicle.speed_ft_per_s; },
+                  {V::kCarsonSpeedFtPerS, V::kBicycleSpeedFtPerS}),
+      vehicle_key("vehicle.gain_scale", "1",
+                  [](Config& c) -> double& { return c.vehicle.carson.gain_scale; },
+                  {V::kCarsonGainScale}),
+      vehicle_key("vehicle.a", "1/s", [](Config& c) -> double& { return c.vehicle.carson.a; },
+                  {V::kCarsonA}),
+      vehicle_key("vehicle.b", "1/s", [](Config& c) -> double& { return c.vehicle.carson.b; },
+                  {V::kCarsonB}),
+      vehicle_key("vehicle.c", "1/s^2", [](Config& c) -> double& { return c.vehicle.carson.c; },
+                  {V::kCarsonC}),
+      vehicle_key("vehicle.k1", "deg/(ft/s)",
+                  [](Config& c) -> double& { return c.vehicle.carson.k1; },
+                  {V::kCarsonK1, V::kDoubleIntegratorK1}),
+      vehicle_key(
+          "vehicle.k_ft_per_s2_per_deg", "ft/s^2/deg",
+          [](Config& c) -> double& { return c.vehicle.double_integrator.k_ft_per_s2_per_deg; },
+          {V::kDoubleIntegratorK}),
+      vehicle_key("vehicle.mass_kg", "kg",
+                  [](Config& c) -> double& { return c.vehicle.bicycle.mass_kg; },
+                  {V::kBicycleMassKg}),
+      vehicle_key("vehicle.yaw_inertia_kg_m2", "kg m^2",
+                  [](Config& c) -> double& { return c.vehicle.bicycle.yaw_inertia_kg_m2; },
+                  {V::kBicycleYawInertiaKgM2}),
+      vehicle_key("vehicle.front_axle_m", "m",
+                  [](Config& c) -> double& { return c.vehicle.bicycle.front_axle_m; },
+                  {V::kBicycleFrontAxleM}),
+      vehicle_key("vehicle.rear_axle_m", "m",
+                  [](Config& c) -> double& { return c.vehicle.bicycle.rear_axle_m; },
+                  {V::kBicycleRearAxleM}),
+      vehicle_key("vehicle.cornering_front_n_per_rad", "N/rad",
+                  [](Config& c) -> double& { return c.vehicle.bicycle.cornering_front_n_per_rad; },
+                  {V::kBicycleCorneringFrontNPerRad}),
+      vehicle_key("vehicle.cornering_rear_n_per_rad", "N/rad",
+                  [](Config& c) -> double& { return c.vehicle.bicycle.cornering_rear_n_per_rad; },
+                  {V::kBicycleCorneringRearNPerRad}),
+      vehicle_key("vehicle.steering_ratio", "1",
+                  [](Config& c) -> double& { return c.vehicle.bicycle.steering_ratio; },
+                  {V::kBicycleSteeringRatio}),
       // One mean square, in the unit of gust.entry: the key that names it acts (key_is_active).
       {"gust.ms_deg2", "deg^2", [](Config& c) -> double& { return c.environment.gust.ms; },
        engine::Field::kGustMs},
@@ -96,10 +127,23 @@ const NumericKey* find_numeric(std::string_view key) {
 
 namespace {
 
-VehicleModel parse_vehicle_model(std::string_view m) {
-  return m == "carson"    ? VehicleModel::kCarson
-         : m == "bicycle" ? VehicleModel::kBicycle
-                          : VehicleModel::kDoubleIntegrator;
+// A setting naming one of an enum's values, read as the enum: each value named as to_toml writes
+// it (`name`, by default its to_string), the refusal listing them in the order given.
+template <class E, class Name>
+E read_enum(const NodeReader& r, const toml::node& n, const std::string& k,
+            std::initializer_list<E> values, Name name) {
+  std::vector<std::string_view> names;
+  for (const E v : values) names.emplace_back(name(v));
+  const std::string s = r.choice(n, k, names);
+  for (const E v : values)
+    if (s == name(v)) return v;
+  throw std::logic_error("read_enum: a name of no value");
+}
+
+template <class E>
+E read_enum(const NodeReader& r, const toml::node& n, const std::string& k,
+            std::initializer_list<E> values) {
+  return read_enum(r, n, k, values, [](E v) { return std::string_view(to_string(v)); });
 }
 
 SettingKey sensitivity_integer(std::string_view key, std::int64_t SensitivityConfig::*field,
@@ -129,33 +173,36 @@ const std::vector<SettingKey>& settings() {
        [](const Config& c) { return std::to_string(c.replicates); }},
       {"vehicle.model",
        [](const R& r, const N& n, const std::string& k, Config& c) {
-         c.vehicle.model =
-             parse_vehicle_model(r.choice(n, k, {"carson", "bicycle", "double_integrator"}));
+         c.vehicle.model = read_enum(
+             r, n, k,
+             {VehicleModel::kCarson, VehicleModel::kBicycle, VehicleModel::kDoubleIntegrator});
        },
        [](const Config& c) { return toml_quote(to_string(c.vehicle.model)); }},
       {"gust.kind",
        [](const R& r, const N& n, const std::string& k, Config& c) {
-         c.environment.gust.kind =
-             engine::parse_gust_kind(r.choice(n, k, {"noise", "step", "sine", "none"}));
+         using G = engine::GustKind;
+         c.environment.gust.kind = read_enum(r, n, k, {G::kNoise, G::kStep, G::kSine, G::kNone});
        },
        [](const Config& c) { return toml_quote(engine::to_string(c.environment.gust.kind)); }},
       {"gust.spectrum",
        [](const R& r, const N& n, const std::string& k, Config& c) {
-         c.environment.gust.spectrum = engine::parse_gust_spectrum(
-             r.choice(n, k, {"first_order", "second_order", "band_pass"}));
+         using S = engine::GustSpectrum;
+         c.environment.gust.spectrum =
+             read_enum(r, n, k, {S::kFirstOrder, S::kSecondOrder, S::kBandPass});
        },
        [](const Config& c) { return toml_quote(engine::to_string(c.environment.gust.spectrum)); }},
       {"gust.entry",
        [](const R& r, const N& n, const std::string& k, Config& c) {
+         using E = engine::GustEntry;
          c.environment.gust.entry =
-             engine::parse_gust_entry(r.choice(n, k, {"steering", "lateral_force", "side_slip"}));
+             read_enum(r, n, k, {E::kSteering, E::kLateralForce, E::kSideSlip});
        },
        [](const Config& c) { return toml_quote(engine::to_string(c.environment.gust.entry)); },
        engine::Field::kGustEntry},
       {"population.source",
        [](const R& r, const N& n, const std::string& k, Config& c) {
-         c.population.source = r.choice(n, k, {"fit", "file"}) == "fit" ? PopulationSource::kFit
-                                                                        : PopulationSource::kFile;
+         c.population.source =
+             read_enum(r, n, k, {PopulationSource::kFit, PopulationSource::kFile});
        },
        [](const Config& c) { return toml_quote(to_string(c.population.source)); }},
       {"population.file",
@@ -170,8 +217,10 @@ const std::vector<SettingKey>& settings() {
        [](const Config& c) { return std::to_string(c.population.n); }},
       {"population.method",
        [](const R& r, const N& n, const std::string& k, Config& c) {
+         using M = population::SampleMethod;
          c.population.method =
-             population::sample_method_from_name(r.choice(n, k, {"mc", "lhs", "sobol"}));
+             read_enum(r, n, k, {M::kMonteCarlo, M::kLatinHypercube, M::kSobol},
+                       [](M m) { return std::string_view(population::sample_method_name(m)); });
        },
        [](const Config& c) {
          return toml_quote(population::sample_method_name(c.population.method));
@@ -183,7 +232,8 @@ const std::vector<SettingKey>& settings() {
        [](const Config& c) { return std::string(c.allow_coarse_dt ? "true" : "false"); }},
       {"simulation.precision",
        [](const R& r, const N& n, const std::string& k, Config& c) {
-         c.simulation.precision = engine::parse_precision(r.choice(n, k, {"double", "float"}));
+         using P = engine::Precision;
+         c.simulation.precision = read_enum(r, n, k, {P::kDouble, P::kFloat});
        },
        [](const Config& c) { return toml_quote(engine::to_string(c.simulation.precision)); }},
       {"population.adaptation",
@@ -193,8 +243,7 @@ const std::vector<SettingKey>& settings() {
        [](const Config& c) { return toml_quote(c.population.adaptation); }},
       {"sweep.combine",
        [](const R& r, const N& n, const std::string& k, Config& c) {
-         c.sweep_combine = r.choice(n, k, {"factorial", "zip"}) == "zip" ? SweepCombine::kZip
-                                                                         : SweepCombine::kFactorial;
+         c.sweep_combine = read_enum(r, n, k, {SweepCombine::kFactorial, SweepCombine::kZip});
        },
        [](const Config& c) { return toml_quote(to_string(c.sweep_combine)); }},
       {"sensitivity.outputs",
@@ -334,6 +383,14 @@ std::string_view field_key(const Config& c, engine::Field f) {
     if (k.field == f) return k.key;
   for (const auto& k : config_detail::settings())
     if (k.field == f) return k.key;
+  throw std::logic_error(std::string("no configuration key sets ") + engine::struct_name(f) +
+                         "::" + engine::member_name(f));
+}
+
+std::string_view vehicle_field_key(engine::VehicleField f) {
+  for (const auto& k : config_detail::registry())
+    for (const engine::VehicleField v : k.vehicle_fields)
+      if (v == f) return k.key;
   throw std::logic_error(std::string("no configuration key sets ") + engine::struct_name(f) +
                          "::" + engine::member_name(f));
 }

@@ -3,6 +3,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "drivepop/analysis/config/config.hpp"
 #include "drivepop/analysis/config/key_violation.hpp"
 
 namespace drivepop::analysis {
@@ -36,8 +37,15 @@ engine::Vehicle make_vehicle(const VehicleConfig& v) {
   try {
     return build(v);
   } catch (const engine::VehicleParameterError& e) {
-    // Each parameter of a model's struct is set by the vehicle key of its name.
-    throw KeyViolation("vehicle." + e.parameter(), e.what());
+    // The key that sets the field (the registry's vehicle_fields), the rule in the key's name
+    // within [vehicle].
+    const std::string_view key = vehicle_field_key(e.field());
+    const std::string_view name = key.substr(key.find('.') + 1);
+    throw KeyViolation(key, std::string(key) + " = " + e.value_text() +
+                                (e.kind() == engine::VehicleParameterError::RuleKind::kRequirement
+                                     ? " violates: "
+                                     : " violates ") +
+                                e.rule(name));
   }
 }
 

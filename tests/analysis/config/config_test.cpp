@@ -222,9 +222,13 @@ TEST(Config, VehicleRefusalsCarryTheirKey) {
         ADD_FAILURE() << p.key() << " = nan accepted";
       } catch (const KeyViolation& e) {
         EXPECT_EQ(e.key(), p.key());
-        EXPECT_EQ(std::string(e.what()), std::string(p.key()) + " = nan violates finite");
+        EXPECT_EQ(std::string(e.what()), std::string(p.key()) + " = nan violates finite value");
       }
     }
+  // Every checked field of the models' structs is set by one key, the member's name in
+  // [vehicle].
+  for (const engine::VehicleField f : engine::kVehicleFields)
+    EXPECT_EQ(vehicle_field_key(f), std::string("vehicle.") + engine::member_name(f));
   Config c;
   c.vehicle.carson.gain_scale = -0.1;
   c.origin["vehicle.gain_scale"] = "--gain-scale";

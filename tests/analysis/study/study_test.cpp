@@ -159,7 +159,7 @@ TEST(ResolveStudy, LocatesRefusalsByTheirKeyOnce) {
     (void)study::resolve_study(c, "");
     ADD_FAILURE() << "vehicle.c = nan accepted";
   } catch (const std::invalid_argument& e) {
-    EXPECT_STREQ(e.what(), "vehicle.b (a caller): vehicle.c = nan violates finite");
+    EXPECT_STREQ(e.what(), "vehicle.b (a caller): vehicle.c = nan violates finite value");
   }
   c.vehicle.carson.c = 7.0;
   c.sweep_axes = {{analysis::resolve_param("vehicle.c"), {4.0, 4.0}}};

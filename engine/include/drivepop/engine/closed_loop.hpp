@@ -19,6 +19,9 @@
 
 namespace drivepop::engine {
 
+// The settings' names: to_string, and parse_* for a caller that takes the names (the command
+// line's options), refusing an unknown name as "unknown <setting> \"<name>\" (known: ...)".
+// The configuration reads these settings as enums itself and names its key in its refusals.
 enum class GustKind { kNone, kNoise, kStep, kSine };
 GustKind parse_gust_kind(const std::string& s);  // "none" | "noise" | "step" | "sine"
 const char* to_string(GustKind k);

@@ -5,9 +5,11 @@
 
 #include <stdexcept>
 #include <string>
-#include <utility>
+#include <string_view>
 
 #include <Eigen/Dense>
+
+#include "drivepop/engine/parameter_error.hpp"
 
 namespace drivepop::engine {
 
@@ -40,17 +42,70 @@ struct DoubleIntegratorParams {
   double k1 = 1.17;  // deg per ft/s
 };
 
-// A vehicle parameter its model's constructor refuses: the parameter's name in the model's
-// parameter struct ("gain_scale", "mass_kg"), for a caller that names it in its own terms;
-// what() is "vehicle.<name> = <value> violates <rule>".
+// The parameters of the models' structs that their constructors check: which field of which
+// struct (CarsonParams, BicycleParams, DoubleIntegratorParams).
+enum class VehicleField {
+  kCarsonSpeedFtPerS,
+  kCarsonGainScale,
+  kCarsonA,
+  kCarsonB,
+  kCarsonC,
+  kCarsonK1,
+  kBicycleSpeedFtPerS,
+  kBicycleMassKg,
+  kBicycleYawInertiaKgM2,
+  kBicycleFrontAxleM,
+  kBicycleRearAxleM,
+  kBicycleCorneringFrontNPerRad,
+  kBicycleCorneringRearNPerRad,
+  kBicycleSteeringRatio,
+  kDoubleIntegratorK,
+  kDoubleIntegratorK1,
+};
+inline constexpr VehicleField kVehicleFields[] = {VehicleField::kCarsonSpeedFtPerS,
+                                                  VehicleField::kCarsonGainScale,
+                                                  VehicleField::kCarsonA,
+                                                  VehicleField::kCarsonB,
+                                                  VehicleField::kCarsonC,
+                                                  VehicleField::kCarsonK1,
+                                                  VehicleField::kBicycleSpeedFtPerS,
+                                                  VehicleField::kBicycleMassKg,
+                                                  VehicleField::kBicycleYawInertiaKgM2,
+                                                  VehicleField::kBicycleFrontAxleM,
+                                                  VehicleField::kBicycleRearAxleM,
+                                                  VehicleField::kBicycleCorneringFrontNPerRad,
+                                                  VehicleField::kBicycleCorneringRearNPerRad,
+                                                  VehicleField::kBicycleSteeringRatio,
+                                                  VehicleField::kDoubleIntegratorK,
+                                                  VehicleField::kDoubleIntegratorK1};
+const char* struct_name(VehicleField f);  // "CarsonParams", "BicycleParams", ...
+const char* member_name(VehicleField f);  // "gain_scale", "mass_kg", "k_ft_per_s2_per_deg", ...
+
+// A vehicle parameter its model's constructor refuses: which field of which parameter struct,
+// the value and the rule, in the engine's own words (no configuration key); a caller that knows
+// where the parameter came from (analysis's configuration) names it in its own terms.
+// what() is "<struct>::<member> = <value> violates <rule>" ("violates: <rule>" for a
+// requirement), the field named by its member name.
 class VehicleParameterError : public std::invalid_argument {
  public:
-  VehicleParameterError(std::string parameter, const std::string& message)
-      : std::invalid_argument(message), parameter_(std::move(parameter)) {}
-  const std::string& parameter() const { return parameter_; }
+  using RuleKind = ParameterError::RuleKind;
+  // `rule` is text in which "{0}" stands for the field ("{0} > 0"), named by rule(name).
+  VehicleParameterError(VehicleField field, double value, RuleKind kind, std::string rule);
+
+  VehicleField field() const { return field_; }
+  double value() const { return value_; }
+  RuleKind kind() const { return kind_; }
+  // The value as the message writes it: as std::ostream does (6 significant digits).
+  std::string value_text() const;
+  // The rule with the field named by `name` (default: member_name).
+  std::string rule() const;
+  std::string rule(std::string_view name) const;
 
  private:
-  std::string parameter_;
+  VehicleField field_;
+  double value_;
+  RuleKind kind_;
+  std::string rule_;
 };
 
 class Vehicle {
@@ -76,7 +131,6 @@ class Vehicle {
 
  private:
   Vehicle() = default;
-  static void check(const char* name, double v, bool ok, const char* rule);
   Eigen::MatrixXd A_;
   Eigen::VectorXd B_, B_force_, B_slip_;
   Eigen::RowVectorXd c_lat_, c_yaw_, c_acc_;

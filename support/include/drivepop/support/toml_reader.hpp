@@ -61,6 +61,8 @@ class TomlReader {
   // A string among `allowed` ("violates one of "a" "b"").
   std::string choice(const toml::node& n, std::string_view key,
                      std::initializer_list<std::string_view> allowed) const;
+  std::string choice(const toml::node& n, std::string_view key,
+                     const std::vector<std::string_view>& allowed) const;
   // A non-empty array of distinct strings, each among `allowed`.
   std::vector<std::string> choices(const toml::node& n, std::string_view key,
                                    const std::vector<std::string_view>& allowed) const;

@@ -135,6 +135,10 @@ void validate(const Config& c);
 // The key that sets an engine field in c (gust.ms: the key in the unit of c's gust.entry), from
 // the registry: how an engine::ParameterError is told in configuration terms.
 std::string_view field_key(const Config& c, engine::Field f);
+// The key that sets a vehicle model's parameter ("vehicle.gain_scale"; the carson's and the
+// bicycle's speed_ft_per_s are both "vehicle.speed_ft_per_s"), from the registry: how an
+// engine::VehicleParameterError is told in configuration terms (make_vehicle).
+std::string_view vehicle_field_key(engine::VehicleField f);
 // The mean square's key in the unit of a gust entry: "gust.ms_deg2", "gust.ms_ft2_per_s4",
 // "gust.ms_ft2_per_s2".
 std::string_view gust_ms_key(engine::GustEntry e);
