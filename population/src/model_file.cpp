@@ -144,7 +144,7 @@ void read_subjects(const TomlTable& root, std::size_t n, PopulationModel& m) {
   const TomlTable subj = root.table("subjects");
   std::vector<std::string> allowed = free_parameter_names();
   allowed.insert(allowed.begin(), "id");
-  subj.only_keys(allowed, "unknown key (allowed: id, k_y, k_psi, y0, psi0, ms_delta_h, ms_y_m)");
+  subj.only_keys(allowed);
   m.subjects.ids = subj.strings("id");
   if (m.subjects.ids.size() != n)
     subj.fail("id", "has " + std::to_string(m.subjects.ids.size()) +
@@ -217,8 +217,10 @@ void read_marginal(const TomlTable& params, std::size_t j, PopulationModel& m) {
   mg.name = name;
   const Family fam = family(t, "family");
   const auto names = family_parameter_names(fam);
-  t.only_keys(marginal_keys(fam, has_ci),
-              "unknown key for family " + std::string(family_name(fam)));
+  const std::vector<std::string> keys = marginal_keys(fam, has_ci);
+  std::string why = "unknown key for family " + std::string(family_name(fam)) + " (allowed here: ";
+  for (std::size_t i = 0; i < keys.size(); ++i) why += (i ? ", " : "") + keys[i];
+  t.only_keys(keys, why + ")");
   const std::string units = t.string("units");
   const std::string_view want = engine::kDriverUnits[kFreeDriverColumn[j]];
   if (units != want)
@@ -434,8 +436,7 @@ PopulationModel parse_model_toml(std::string_view text, std::string_view source)
   read_fit_options(root, m.options);
   read_subjects(root, n, m);
   const TomlTable params = root.table("parameters");
-  params.only_keys(free_parameter_names(),
-                   "unknown parameter (allowed: k_y, k_psi, y0, psi0, ms_delta_h, ms_y_m)");
+  params.only_keys(free_parameter_names());
   const TomlTable bs = read_bootstrap_header(root, m.bootstrap);
   for (std::size_t j = 0; j < kNumFree; ++j) read_marginal(params, j, m);
   read_copula(root, m.copula);

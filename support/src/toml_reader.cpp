@@ -59,8 +59,11 @@ void TomlReader::violates(const toml::node& n, std::string_view key, std::string
   fail(n, std::string(key) + " = " + describe(n) + " violates " + std::string(rule));
 }
 
-void TomlReader::unknown_key(const toml::node& n, std::string_view key) const {
-  fail(n, "unknown key '" + std::string(key) + "'");
+void TomlReader::unknown_key(const toml::node& n, std::string_view key,
+                             const std::vector<std::string>& allowed) const {
+  std::string text = std::string(key) + ": unknown key (allowed here: ";
+  for (std::size_t i = 0; i < allowed.size(); ++i) text += (i ? ", " : "") + allowed[i];
+  fail(n, text + ")");
 }
 
 double TomlReader::number(const toml::node& n, std::string_view key) const {
@@ -167,13 +170,8 @@ void TomlReader::only_keys(const toml::table& t, std::string_view path,
                            const std::vector<std::string>& allowed, std::string_view why) const {
   for (auto&& [k, v] : t) {
     if (std::find(allowed.begin(), allowed.end(), k.str()) != allowed.end()) continue;
-    std::string text(why);
-    if (text.empty()) {
-      text = "unknown key (allowed here: ";
-      for (std::size_t i = 0; i < allowed.size(); ++i) text += (i ? ", " : "") + allowed[i];
-      text += ")";
-    }
-    fail(v, toml_key(path, k.str()) + ": " + text);
+    if (why.empty()) unknown_key(v, toml_key(path, k.str()), allowed);
+    fail(v, toml_key(path, k.str()) + ": " + std::string(why));
   }
 }
 

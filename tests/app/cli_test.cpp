@@ -108,7 +108,7 @@ TEST_F(Cli, SimulateRefusesBadConfigs) {
   expect_refused("simulate --config " + file("a.toml", "[simulation]\ndt_s = 0.0\n"),
                  "a.toml:2: simulation.dt_s = 0 violates 0 < dt_s <= 1");
   expect_refused("simulate --config " + file("b.toml", "[vehicle]\nspeed_fps = 80.0\n"),
-                 "b.toml:2: unknown key 'vehicle.speed_fps'");
+                 "b.toml:2: vehicle.speed_fps: unknown key (allowed here: speed_ft_per_s, ");
   expect_refused("simulate --config " + file("c.toml", "[gust]\nms_deg2 = \"big\"\n"),
                  "c.toml:2: gust.ms_deg2 = \"big\" violates type number");
   expect_refused("simulate --config " + file("d.toml", "[gust]\nms_deg2 = -0.2\n"),

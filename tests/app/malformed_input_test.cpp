@@ -109,8 +109,11 @@ std::vector<Case> config_cases() {
   };
   return {
       cfg("config_toml_syntax", "[simulation\n", {"c.toml:1:"}),
-      cfg("config_unknown_key", "[lane]\nmargin = 3\n", {"c.toml:2: unknown key 'lane.margin'"}),
-      cfg("config_unknown_section", "[weather]\nrain = 1\n", {"c.toml:1: unknown key 'weather'"}),
+      cfg("config_unknown_key", "[lane]\nmargin = 3\n",
+          {"c.toml:2: lane.margin: unknown key (allowed here: margin_ft, width_ft, "
+           "vehicle_width_ft)"}),
+      cfg("config_unknown_section", "[weather]\nrain = 1\n",
+          {"c.toml:1: weather: unknown key (allowed here: seed, simulation, vehicle, "}),
       cfg("config_duplicate_key", "seed = 1\nseed = 2\n", {"c.toml:2:"}),
       cfg("config_seed_negative", "seed = -1\n", {"c.toml:1: seed = -1 violates seed >= 0"}),
       cfg("config_seed_string", "seed = \"x\"\n", {"c.toml:1: seed = \"x\" violates type integer"}),

@@ -83,11 +83,15 @@ TEST(ModelFile, UnknownKeysAreRejectedByName) {
   EXPECT_NE(e.find("copula.bogus: unknown key"), std::string::npos) << e;
   EXPECT_NE(e.find("model.toml:"), std::string::npos) << e;
   e = error_of(replace(text, "[parameters.k_y]\n", "[parameters.k_y]\nshape = 2.0\n"));
-  EXPECT_NE(e.find("parameters.k_y.shape: unknown key"), std::string::npos) << e;
+  EXPECT_NE(e.find("parameters.k_y.shape: unknown key for family "), std::string::npos) << e;
+  EXPECT_NE(e.find(" (allowed here: units, family, "), std::string::npos) << e;
   e = error_of(replace(text, "format_version = 1\n", "format_version = 1\nextra = \"x\"\n"));
   EXPECT_NE(e.find("extra: unknown key"), std::string::npos) << e;
   e = error_of(text + "\n[parameters.tau]\nfamily = \"gamma\"\n");
-  EXPECT_NE(e.find("parameters.tau: unknown parameter"), std::string::npos) << e;
+  EXPECT_NE(e.find("parameters.tau: unknown key (allowed here: k_y, k_psi, y0, psi0, ms_delta_h, "
+                   "ms_y_m)"),
+            std::string::npos)
+      << e;
 }
 
 TEST(ModelFile, BadValuesNameTheKeyAndTheRule) {

@@ -126,7 +126,10 @@ TEST_F(TomlReaderTest, KeysOfATable) {
   EXPECT_EQ(refusal([&] { r.only_keys(tab, "tab", {"b"}, "not a key of tab"); }),
             "x.toml:15: tab.a: not a key of tab");
   EXPECT_EQ(refusal([&] { r.only_keys(tab, "tab", {"a", "b"}); }), "");
-  EXPECT_EQ(refusal([&] { r.unknown_key(at("int"), "int"); }), "x.toml:1: unknown key 'int'");
+  EXPECT_EQ(refusal([&] {
+              r.unknown_key(at("int"), "int", {"a", "b"});
+            }),
+            "x.toml:1: int: unknown key (allowed here: a, b)");
 }
 
 TEST_F(TomlReaderTest, ATableOfRequiredKeys) {

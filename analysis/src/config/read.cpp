@@ -1,11 +1,13 @@
 // Reading a configuration: the TOML document walked into a Config (sections, keys, the
 // [[sweep.axis]] and [[sensitivity.input]] tables), each key's origin recorded, then validated.
+#include <algorithm>
 #include <cstdint>
 #include <fstream>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -25,6 +27,29 @@ using config_detail::NumericKey;
 using config_detail::SettingKey;
 
 constexpr std::int64_t kMaxAxisValues = 1000000;  // values of one sweep axis
+
+// The names a table of the configuration allows ("" the top level: its keys and sections), in
+// the registry's order: the keys under `table`, its arrays of tables ([[sweep.axis]],
+// [[sensitivity.input]]) last. An unknown key's refusal lists them.
+std::vector<std::string> allowed_in(std::string_view table) {
+  std::vector<std::string> names;
+  const auto add = [&](std::string_view key) {
+    if (!table.empty()) {
+      if (key.size() <= table.size() + 1 || key.substr(0, table.size()) != table ||
+          key[table.size()] != '.')
+        return;
+      key.remove_prefix(table.size() + 1);
+    }
+    std::string name(key.substr(0, key.find('.')));
+    if (std::find(names.begin(), names.end(), name) == names.end()) names.push_back(name);
+  };
+  for (const auto& k : config_detail::settings())
+    if (k.key.find('.') == std::string_view::npos) add(k.key);
+  for (const auto& k : config_detail::registry()) add(k.key);
+  for (const auto& k : config_detail::settings()) add(k.key);
+  for (const std::string_view k : {"sweep.axis", "sensitivity.input"}) add(k);
+  return names;
+}
 
 // The values of an axis given as start/stop/count (count already bounded): evenly spaced, both
 // ends included.
@@ -62,7 +87,7 @@ class Parser {
           r_.fail(v, "sensitivity.input violates: use [[sensitivity.input]] tables");
         for (const auto& e : *arr) c.sensitivity.inputs.push_back(input(c, *e.as_table()));
       } else if (auto sub = v.as_table()) {
-        if (!prefix.empty() || !is_section(key)) r_.unknown_key(v, key);
+        if (!prefix.empty() || !is_section(key)) r_.unknown_key(v, key, allowed_in(prefix));
         if (key == "sensitivity") c.sensitivity.given = true;
         table(c, *sub, key);
       } else {
@@ -85,7 +110,8 @@ class Parser {
     } else if (const SettingKey* s = find_setting(key)) {
       s->read(r_, n, key, c);
     } else {
-      r_.unknown_key(n, key);
+      const std::size_t dot = key.rfind('.');
+      r_.unknown_key(n, key, allowed_in(dot == std::string::npos ? "" : key.substr(0, dot)));
     }
     c.origin[key] = r_.origin(n);
   }
@@ -112,7 +138,7 @@ class Parser {
       } else if (k == "count") {
         count = r_.integer(v, key, 1), have_range = true;
       } else {
-        r_.unknown_key(v, key);
+        r_.unknown_key(v, key, {"parameter", "values", "start", "stop", "count"});
       }
     }
     if (!a.parameter) r_.fail(t, "sweep.axis violates: each axis needs 'parameter'");
@@ -150,7 +176,7 @@ class Parser {
       } else if (k == "high") {
         in.high = r_.finite_number(v, key), have_high = true;
       } else {
-        r_.unknown_key(v, key);
+        r_.unknown_key(v, key, {"parameter", "low", "high"});
       }
     }
     if (!in.parameter) r_.fail(t, "sensitivity.input violates: each input needs 'parameter'");

@@ -156,15 +156,31 @@ TEST(Config, AHandleIsItsKeysPlaceInTheRegistry) {
 
 TEST(Config, RefusesByKeyName) {
   const auto msg = [](const std::string& text) { return refusal(text, "x.toml"); };
-  EXPECT_EQ(msg("[lane]\nmargin = 3\n"), "x.toml:2: unknown key 'lane.margin'");
-  EXPECT_EQ(msg("[weather]\nrain = 1\n"), "x.toml:1: unknown key 'weather'");
+  // An unknown key names the keys its table allows (the top level: its key and sections).
+  EXPECT_EQ(
+      msg("[lane]\nmargin = 3\n"),
+      "x.toml:2: lane.margin: unknown key (allowed here: margin_ft, width_ft, vehicle_width_ft)");
+  EXPECT_EQ(msg("[weather]\nrain = 1\n"),
+            "x.toml:1: weather: unknown key (allowed here: seed, simulation, vehicle, gust, "
+            "make_work, reference_drift, lane, measures, population, sweep, sensitivity)");
+  EXPECT_EQ(msg("colour = 1\n"),
+            "x.toml:1: colour: unknown key (allowed here: seed, simulation, vehicle, gust, "
+            "make_work, reference_drift, lane, measures, population, sweep, sensitivity)");
+  EXPECT_EQ(
+      msg("[lane.sub]\nx = 1\n"),
+      "x.toml:1: lane.sub: unknown key (allowed here: margin_ft, width_ft, vehicle_width_ft)");
+  EXPECT_EQ(msg("[[sweep.axis]]\nparameter = \"vehicle.a\"\nvalues = [1]\nstep = 1\n"),
+            "x.toml:4: sweep.axis.step: unknown key (allowed here: parameter, values, start, "
+            "stop, count)");
   EXPECT_EQ(msg("seed = -1\n"), "x.toml:1: seed = -1 violates seed >= 0");
   EXPECT_EQ(msg("[simulation]\nreplicates = 1.5\n"),
             "x.toml:2: simulation.replicates = 1.5 violates type integer");
   EXPECT_EQ(msg("[[sweep.axis]]\nparameter = \"vehicle.colour\"\nvalues = [1]\n"),
             "x.toml:2: sweep.axis.parameter = \"vehicle.colour\" violates: not a numeric "
             "configuration key");
-  EXPECT_EQ(msg("[simulation]\ntau = 0.5\n"), "x.toml:2: unknown key 'simulation.tau'");
+  EXPECT_EQ(msg("[simulation]\ntau = 0.5\n"),
+            "x.toml:2: simulation.tau: unknown key (allowed here: dt_s, warmup_s, duration_s, "
+            "divergence_bound_ft, replicates, allow_coarse_dt, precision)");
 }
 
 // Every engine field maps to the key that sets it: a NaN set through that key's handle is
@@ -299,7 +315,9 @@ TEST(Config, LaneWidthsAndReversalFilterKeys) {
                 .find("measures.reversal_lowpass_hz = 50 violates"),
             std::string::npos)
       << msg("[measures]\nreversal_lowpass_hz = 50\n");
-  EXPECT_EQ(msg("[lane]\nwidth = 12\n"), "x.toml:2: unknown key 'lane.width'");
+  EXPECT_EQ(
+      msg("[lane]\nwidth = 12\n"),
+      "x.toml:2: lane.width: unknown key (allowed here: margin_ft, width_ft, vehicle_width_ft)");
 }
 
 // [sensitivity]: parsed, written back only when given, round trip exact; each refusal is one
@@ -345,7 +363,10 @@ TEST(Config, SensitivityRefusalsNameLineKeyValueAndRule) {
             "bad.toml:2: sensitivity.permutations = 1 violates sensitivity.permutations >= 2");
   EXPECT_EQ(message("[sensitivity]\ntarget_width = -0.5\n"),
             "bad.toml:2: sensitivity.target_width = -0.5 violates > 0");
-  EXPECT_EQ(message("[sensitivity]\nwidth = 1\n"), "bad.toml:2: unknown key 'sensitivity.width'");
+  EXPECT_EQ(message("[sensitivity]\nwidth = 1\n"),
+            "bad.toml:2: sensitivity.width: unknown key (allowed here: outputs, drivers, "
+            "permutations, outer, inner, variance_samples, sobol_samples, replicates, "
+            "target_width, max_runs, bootstrap, input)");
   EXPECT_EQ(message("[[sensitivity.input]]\nparameter = \"simulation.dt_s\"\nlow = 0\nhigh = 1\n"),
             "bad.toml:2: sensitivity.input.parameter = \"simulation.dt_s\" violates: a numeric "
             "vehicle.* or gust.* configuration key");

@@ -5,9 +5,11 @@
 //
 //   <source>:<line>:<column>: TOML syntax error: <what toml++ says>   (parse_toml)
 //   <source>:<line>: <key> = <value> violates <rule>                  (a value: its type, its rule)
-//   <source>:<line>: <key>: <why>                                     (a key: missing, unknown
-//   here) <source>:<line>: unknown key '<key>'                              (a key outside a
-//   registry)
+//   <source>:<line>: <key>: <why>                                     (a key: missing, or
+//                                                                      unknown here)
+//
+// An unknown key reads "<key>: unknown key (allowed here: <the table's keys>)" wherever it is
+// refused (only_keys, unknown_key).
 //
 // <line> is the line of the value (of the table, for a missing key), left out when toml++ knows
 // none; <value> is the value as written (a string quoted, "(table)" or "(array)" for those).
@@ -42,8 +44,9 @@ class TomlReader {
   // "<origin>: <key> = <value> violates <rule>".
   [[noreturn]] void violates(const toml::node& n, std::string_view key,
                              std::string_view rule) const;
-  // "<origin>: unknown key '<key>'", for a key outside a registry.
-  [[noreturn]] void unknown_key(const toml::node& n, std::string_view key) const;
+  // "<origin>: <key>: unknown key (allowed here: a, b)", `allowed` the keys of its table.
+  [[noreturn]] void unknown_key(const toml::node& n, std::string_view key,
+                                const std::vector<std::string>& allowed) const;
 
   // A value as a type; anything else is refused as "violates type <number|integer|...>".
   double number(const toml::node& n, std::string_view key) const;         // an integer or a float

@@ -107,7 +107,8 @@ struct Config {
 };
 
 // Parses TOML text; `source` names the file in messages ("<source>:<line>: <key> = <value>
-// violates <rule>", "<source>:<line>: unknown key 'x'", support/toml_reader.hpp). Throws
+// violates <rule>", "<source>:<line>: <key>: unknown key (allowed here: ...)",
+// support/toml_reader.hpp). Throws
 // std::invalid_argument.
 Config parse_config(std::string_view toml_text, std::string_view source);
 Config load_config(const std::string& path);
