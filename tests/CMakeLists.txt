@@ -167,6 +167,12 @@ add_test(NAME engine.reference_linear_loop_regenerates
   COMMAND ${DRIVEPOP_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/engine/reference/check_reference_linear_loop.py
           ${CMAKE_CURRENT_SOURCE_DIR}/engine/reference_linear_loop.csv)
 set_tests_properties(engine.reference_linear_loop_regenerates PROPERTIES LABELS engine TIMEOUT 120)
+# tests/engine/reference/course_clothoid_reference.csv (what Course.ClothoidPosesMatchFresnelIntegrals
+# compares with) is what its generator computes from SciPy's and mpmath's Fresnel integrals.
+add_test(NAME engine.course_clothoid_reference_regenerates
+  COMMAND ${DRIVEPOP_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/engine/reference/make_course_reference.py
+          --check ${CMAKE_CURRENT_SOURCE_DIR}/engine/reference/course_clothoid_reference.csv)
+set_tests_properties(engine.course_clothoid_reference_regenerates PROPERTIES LABELS engine TIMEOUT 120)
 
 # independent oracle of the Table-3 optimum: tests/analysis/thesis/reference_table3_optimum.csv
 # (what Thesis.CalibrationGoldenValuesAndTheTable3Environment compares drivepop's calibration
