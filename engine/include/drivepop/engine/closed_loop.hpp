@@ -8,6 +8,7 @@
 // a second gust state after the low-pass when the gust's spectrum is of second order.
 
 #include <cstdint>
+#include <memory>
 #include <stdexcept>
 #include <string>
 
@@ -18,6 +19,8 @@
 #include "drivepop/engine/vehicle.hpp"
 
 namespace drivepop::engine {
+
+class Course;  // course.hpp
 
 enum class GustKind { kNone, kNoise, kStep, kSine };
 GustKind parse_gust_kind(const std::string& s);  // "none" | "noise" | "step" | "sine"
@@ -74,6 +77,10 @@ struct Environment {
   GustSpec gust;
   MakeWorkSpec make_work;
   DriftSpec drift;
+  // The road the driver follows from the start of the measurement window (t = warmup_s); the
+  // warm-up is a straight lead-in, and past the course's end the road is straight. Null: a
+  // straight road throughout.
+  std::shared_ptr<const Course> course;
 };
 
 // State precision of the batched kernel: kFloat runs the state and matrices in float (twice the
