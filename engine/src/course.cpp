@@ -240,23 +240,23 @@ Course constant_radius_course(double lead_in_ft, double radius_ft, double arc_le
   return Course(std::move(segs));
 }
 
-Course clothoid_curve_course(double lead_in_ft, double entry_ft, double radius_ft,
-                             double arc_length_ft, double exit_ft, double run_out_ft) {
+Course clothoid_curve_course(double lead_in_ft, double entry_length_ft, double radius_ft,
+                             double arc_length_ft, double exit_length_ft, double run_out_ft) {
   constexpr const char* f = "clothoid_curve_course";
   require_length(f, "lead_in_ft", lead_in_ft);
-  require_length(f, "entry_ft", entry_ft);
+  require_length(f, "entry_length_ft", entry_length_ft);
   require_length(f, "arc_length_ft", arc_length_ft);
-  require_length(f, "exit_ft", exit_ft);
+  require_length(f, "exit_length_ft", exit_length_ft);
   require_length(f, "run_out_ft", run_out_ft);
   const double k = curvature_of_radius(f, radius_ft);
-  if (!(entry_ft + arc_length_ft + exit_ft > 0.0))
+  if (!(entry_length_ft + arc_length_ft + exit_length_ft > 0.0))
     throw CourseError(CourseError::Item::kParameter, 0, f, "arc_length_ft", arc_length_ft,
-                      "entry_ft + arc_length_ft + exit_ft > 0");
+                      "entry_length_ft + arc_length_ft + exit_length_ft > 0");
   std::vector<CourseSegment> segs;
   push_line(segs, "lead_in", lead_in_ft);
-  if (entry_ft > 0.0) segs.push_back({"entry", entry_ft, 0.0, k});
+  if (entry_length_ft > 0.0) segs.push_back({"entry", entry_length_ft, 0.0, k});
   if (arc_length_ft > 0.0) segs.push_back({"arc", arc_length_ft, k, k});
-  if (exit_ft > 0.0) segs.push_back({"exit", exit_ft, k, 0.0});
+  if (exit_length_ft > 0.0) segs.push_back({"exit", exit_length_ft, k, 0.0});
   push_line(segs, "run_out", run_out_ft);
   return Course(std::move(segs));
 }

@@ -197,6 +197,52 @@ std::vector<Case> config_cases() {
           {"c.toml:3: gust.damping = 0 violates damping > 0"}),
       cfg("config_gust_corner_zero", "[gust]\ncorner_rad_per_s = 0\n",
           {"c.toml:2: gust.corner_rad_per_s = 0 violates corner_rad_per_s > 0"}),
+      cfg("config_course_kind_unknown", "[course]\nkind = \"oval\"\n",
+          {"c.toml:2: course.kind = \"oval\" violates one of"}),
+      cfg("config_course_key_under_straight", "[course]\nradius_ft = 500\n",
+          {"c.toml:2: course.radius_ft = 500 violates: does nothing with course.kind = "
+           "\"straight\""}),
+      cfg("config_course_entry_under_constant_radius",
+          "[course]\nkind = \"constant_radius\"\nentry_length_ft = 100\n",
+          {"c.toml:3: course.entry_length_ft = 100 violates: does nothing with course.kind = "
+           "\"constant_radius\""}),
+      cfg("config_course_radius_zero", "[course]\nkind = \"constant_radius\"\nradius_ft = 0\n",
+          {"c.toml:3: course.radius_ft = 0 violates radius_ft != 0 and finite"}),
+      cfg("config_course_arc_length_negative",
+          "[course]\nkind = \"clothoid_curve\"\narc_length_ft = -5\n",
+          {"c.toml:3: course.arc_length_ft = -5 violates arc_length_ft >= 0 and finite"}),
+      cfg("config_course_iso_offset_zero", "[course]\nkind = \"iso3888_1\"\niso_offset_ft = 0\n",
+          {"c.toml:3: course.iso_offset_ft = 0 violates 0 < |iso_offset_ft| <= 10 m"}),
+      cfg("config_course_iso_vehicle_width_zero",
+          "[course]\nkind = \"iso3888_1\"\n[lane]\nvehicle_width_ft = 0\n",
+          {"c.toml:4: lane.vehicle_width_ft = 0 violates"}),
+      cfg("config_course_longer_than_the_window",
+          "[simulation]\nduration_s = 10\n[course]\nkind = \"constant_radius\"\n"
+          "arc_length_ft = 2000\n",
+          {"c.toml:2: simulation.duration_s = 10 violates duration_s >= the course's length / "
+           "speed (2000 ft / 80.67 ft/s = 24.7924 s)"}),
+      cfg("config_course_segments_without_tables", "[course]\nkind = \"segments\"\n",
+          {"c.toml:2: course.kind = \"segments\" violates: needs [[course.segment]] tables"}),
+      cfg("config_course_segment_under_a_builtin",
+          "[course]\nkind = \"iso3888_1\"\n[[course.segment]]\nlength_ft = 10\n",
+          {"c.toml:3: course.segment violates: does nothing with course.kind = \"iso3888_1\""}),
+      cfg("config_course_segment_length_negative",
+          "[course]\nkind = \"segments\"\n[[course.segment]]\nlength_ft = 10\n"
+          "[[course.segment]]\nname = \"arc\"\nlength_ft = -1\n",
+          {"c.toml:5: course.segment.length_ft = -1 violates length_ft > 0 and finite (segment 2, "
+           "\"arc\")"}),
+      cfg("config_course_segment_without_length",
+          "[course]\nkind = \"segments\"\n[[course.segment]]\ncurvature_start_per_ft = 0.001\n",
+          {"c.toml:3: course.segment violates: each segment needs 'length_ft' (segment 1)"}),
+      cfg("config_course_segment_unknown_key",
+          "[course]\nkind = \"segments\"\n[[course.segment]]\nlength_ft = 10\nradius_ft = 5\n",
+          {"c.toml:5: unknown key 'course.segment.radius_ft'"}),
+      cfg("config_course_segment_curvature_string",
+          "[course]\nkind = \"segments\"\n[[course.segment]]\nlength_ft = 10\n"
+          "curvature_end_per_ft = \"left\"\n",
+          {"c.toml:5: course.segment.curvature_end_per_ft = \"left\" violates type number"}),
+      cfg("config_course_segment_not_a_table", "[course]\nsegment = 3\n",
+          {"c.toml:2: course.segment violates: use [[course.segment]] tables"}),
       cfg("config_make_work_inverted", "[make_work]\nlow_rad_per_s = 3.0\nhigh_rad_per_s = 2.0\n",
           {"c.toml:3: make_work.high_rad_per_s = 2 violates high_rad_per_s > low_rad_per_s"}),
       cfg("config_drift_corner_zero", "[reference_drift]\ncorner_rad_per_s = 0\n",
@@ -512,6 +558,24 @@ std::vector<Case> option_cases() {
        "stability {d}/c.toml --out {d}/out.h5",
        kBadInput,
        {"c.toml:3: sweep.axis 'vehicle.speed_ft_per_s' violates: value 60 is repeated"}},
+      {"sweep_axis_course_key_of_another_kind",
+       {{"c.toml",
+         "[population]\nn = 3\n[course]\nkind = \"iso3888_1\"\n[[sweep.axis]]\n"
+         "parameter = \"course.radius_ft\"\nvalues = [500.0, 1000.0]\n"}},
+       "sweep -q {d}/c.toml --out {d}/out.h5",
+       kBadInput,
+       {"c.toml:5: sweep.axis 'course.radius_ft' violates: does nothing with course.kind = "
+        "\"iso3888_1\""}},
+      {"sweep_variant_course_outgrows_the_window",
+       {{"c.toml",
+         "[population]\nn = 3\n[simulation]\nduration_s = 30\n[course]\n"
+         "kind = \"constant_radius\"\n[[sweep.axis]]\nparameter = \"course.arc_length_ft\"\n"
+         "values = [1000.0, 3000.0]\n"}},
+       "sweep -q {d}/c.toml --out {d}/out.h5",
+       kBadInput,
+       {"sweep variant 1 (course.arc_length_ft = 3000)",
+        "c.toml:4: simulation.duration_s = 30 "
+        "violates duration_s >= the course's length / speed"}},
       // end of grids
       // numerics, boundary, sizes
       {"vehicle_gain_overflows_simulate",

@@ -372,7 +372,7 @@ TEST(Course, BuiltInsRefuseTheirParameters) {
   EXPECT_EQ(member([] { constant_radius_course(0.0, 100.0, 10.0, -1.0); }),
             "constant_radius_course::run_out_ft");
   EXPECT_EQ(member([] { clothoid_curve_course(0.0, -1.0, 100.0, 10.0, 10.0, 0.0); }),
-            "clothoid_curve_course::entry_ft");
+            "clothoid_curve_course::entry_length_ft");
   EXPECT_EQ(member([] { clothoid_curve_course(0.0, 0.0, 100.0, 0.0, 0.0, 0.0); }),
             "clothoid_curve_course::arc_length_ft");
   EXPECT_EQ(member([] { iso3888_1_course(0.0); }), "iso3888_1_course::vehicle_width_ft");

@@ -56,6 +56,11 @@ class Parser {
         if (!arr || !arr->is_array_of_tables())
           r_.fail(v, "sweep.axis violates: use [[sweep.axis]] tables");
         for (const auto& e : *arr) c.sweep_axes.push_back(axis(*e.as_table()));
+      } else if (key == "course.segment") {
+        auto arr = v.as_array();
+        if (!arr || !arr->is_array_of_tables())
+          r_.fail(v, "course.segment violates: use [[course.segment]] tables");
+        for (const auto& e : *arr) segment(c, *e.as_table());
       } else if (key == "sensitivity.input") {
         auto arr = v.as_array();
         if (!arr || !arr->is_array_of_tables())
@@ -74,7 +79,7 @@ class Parser {
  private:
   static bool is_section(std::string_view key) {
     for (std::string_view s : {"simulation", "vehicle", "gust", "make_work", "reference_drift",
-                               "lane", "population", "sweep", "measures", "sensitivity"})
+                               "lane", "population", "sweep", "measures", "sensitivity", "course"})
       if (key == s) return true;
     return false;
   }
@@ -130,6 +135,35 @@ class Parser {
       a.values = range_values(start, stop, count);
     }
     return a;
+  }
+
+  // One [[course.segment]]: length_ft (required), name (default "segment_<n>", n from 1),
+  // curvature_start_per_ft (default 0), curvature_end_per_ft (default: the start's, an arc). Its
+  // table's origin is that of the key "course.segment[<n>]".
+  void segment(Config& c, const toml::table& t) {
+    engine::CourseSegment s;
+    bool have_length = false, have_end = false;
+    const std::string n = std::to_string(c.course.segments.size() + 1);
+    for (const auto& [k, v] : t) {
+      const std::string key = "course.segment." + std::string(k.str());
+      if (k == "name") {
+        s.name = r_.string(v, key);
+      } else if (k == "length_ft") {
+        s.length_ft = r_.finite_number(v, key), have_length = true;
+      } else if (k == "curvature_start_per_ft") {
+        s.curvature_start_per_ft = r_.finite_number(v, key);
+      } else if (k == "curvature_end_per_ft") {
+        s.curvature_end_per_ft = r_.finite_number(v, key), have_end = true;
+      } else {
+        r_.unknown_key(v, key);
+      }
+    }
+    if (!have_length)
+      r_.fail(t, "course.segment violates: each segment needs 'length_ft' (segment " + n + ")");
+    if (!have_end) s.curvature_end_per_ft = s.curvature_start_per_ft;
+    if (s.name.empty()) s.name = "segment_" + n;
+    c.course.segments.push_back(std::move(s));
+    c.origin["course.segment[" + n + "]"] = r_.origin(t);
   }
 
   // One [[sensitivity.input]]: parameter (a numeric vehicle.* or gust.* key), low < high.

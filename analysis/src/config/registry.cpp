@@ -1,14 +1,31 @@
 // The key registry: every configuration key once, with its units, its field and how it is read
 // and written; the key lists and names the rest of the library asks for.
 #include <stdexcept>
+#include <utility>
 
 #include "drivepop/engine/measure_catalogue.hpp"
 #include "keys.hpp"
 
 namespace drivepop::analysis::config_detail {
 
-const std::vector<NumericKey>& registry() {
-  static const std::vector<NumericKey> keys = {
+namespace {
+
+// [course]'s numeric keys (config/course.hpp), after the others.
+std::vector<NumericKey> course_numeric_keys() {
+  return {
+      {"course.lead_in_ft", "ft", [](Config& c) -> double& { return c.course.lead_in_ft; }},
+      {"course.radius_ft", "ft", [](Config& c) -> double& { return c.course.radius_ft; }},
+      {"course.arc_length_ft", "ft", [](Config& c) -> double& { return c.course.arc_length_ft; }},
+      {"course.entry_length_ft", "ft",
+       [](Config& c) -> double& { return c.course.entry_length_ft; }},
+      {"course.exit_length_ft", "ft", [](Config& c) -> double& { return c.course.exit_length_ft; }},
+      {"course.run_out_ft", "ft", [](Config& c) -> double& { return c.course.run_out_ft; }},
+      {"course.iso_offset_ft", "ft", [](Config& c) -> double& { return c.course.iso_offset_ft; }},
+  };
+}
+
+std::vector<NumericKey> base_numeric_keys() {
+  return {
       {"simulation.dt_s", "s", [](Config& c) -> double& { return c.simulation.dt_s; },
        engine::Field::kDtS},
       {"simulation.warmup_s", "s", [](Config& c) -> double& { return c.simulation.warmup_s; },
@@ -85,6 +102,16 @@ const std::vector<NumericKey>& registry() {
        [](Config& c) -> double& { return c.simulation.reversal_lowpass_hz; },
        engine::Field::kReversalLowpassHz},
   };
+}
+
+}  // namespace
+
+const std::vector<NumericKey>& registry() {
+  static const std::vector<NumericKey> keys = [] {
+    std::vector<NumericKey> k = base_numeric_keys();
+    for (NumericKey& c : course_numeric_keys()) k.push_back(std::move(c));
+    return k;
+  }();
   return keys;
 }
 
@@ -109,6 +136,15 @@ SettingKey sensitivity_integer(std::string_view key, std::int64_t SensitivityCon
             c.sensitivity.*field = r.integer(n, k, min);
           },
           [field](const Config& c) { return std::to_string(c.sensitivity.*field); }};
+}
+
+SettingKey course_kind_setting() {
+  return {"course.kind",
+          [](const NodeReader& r, const toml::node& n, const std::string& k, Config& c) {
+            c.course.kind = parse_course_kind(r.choice(
+                n, k, {"straight", "constant_radius", "clothoid_curve", "iso3888_1", "segments"}));
+          },
+          [](const Config& c) { return toml_quote(to_string(c.course.kind)); }};
 }
 
 }  // namespace
@@ -152,6 +188,7 @@ const std::vector<SettingKey>& settings() {
        },
        [](const Config& c) { return toml_quote(engine::to_string(c.environment.gust.entry)); },
        engine::Field::kGustEntry},
+      course_kind_setting(),
       {"population.source",
        [](const R& r, const N& n, const std::string& k, Config& c) {
          c.population.source = r.choice(n, k, {"fit", "file"}) == "fit" ? PopulationSource::kFit

@@ -27,6 +27,7 @@ void validate_engine_values(const Config& c) {
 
 void validate_values(const Config& c) {
   validate_engine_values(c);
+  validate_course(c, make_course(c).get());
   if (c.population.source == PopulationSource::kFile && c.population.file.empty())
     throw KeyViolation("population.file",
                        "population.file = \"\" violates: required when source = \"file\"");
@@ -70,6 +71,7 @@ void validate_active(const Config& c) {
     const std::string& key = entry.first;  // (clang 14 cannot capture structured bindings)
     const std::string& where = entry.second;
     if (key_is_active(c, key) || key.rfind("population.", 0) == 0) continue;
+    if (key.rfind("course.segment[", 0) == 0) continue;  // validate_course's
     const bool swept = std::any_of(c.sweep_axes.begin(), c.sweep_axes.end(),
                                    [&](const SweepAxis& a) { return a.parameter.key() == key; });
     if (swept) continue;  // the sweep's own check (validate_sweep) names the axis
@@ -151,6 +153,8 @@ std::string inactive_rule(const Config& c, std::string_view key) {
     for (const auto& k : vehicle_keys(c.vehicle.model)) rule += " " + k;
     return rule + ")";
   }
+  if (key.rfind("course.", 0) == 0)
+    return "does nothing with course.kind = \"" + std::string(to_string(c.course.kind)) + "\"";
   const engine::GustSpec& g = c.environment.gust;
   if (g.kind == engine::GustKind::kNoise && key.rfind("gust.ms_", 0) == 0)
     return std::string("does nothing with gust.entry = \"") + engine::to_string(g.entry) +
@@ -161,6 +165,11 @@ std::string inactive_rule(const Config& c, std::string_view key) {
 }
 
 bool key_is_active(const Config& c, std::string_view key) {
+  if (key == "vehicle.speed_ft_per_s" && c.course.kind != CourseKind::kStraight) return true;
+  if (key.rfind("course.", 0) == 0 && key != "course.kind") {
+    const auto keys = course_keys(c.course.kind);
+    return std::find(keys.begin(), keys.end(), key) != keys.end();
+  }
   if (key.rfind("vehicle.", 0) == 0 && key != "vehicle.model") {
     const auto keys = vehicle_keys(c.vehicle.model);
     return std::find(keys.begin(), keys.end(), key) != keys.end();

@@ -46,7 +46,9 @@ std::string to_toml(const Config& c) {
     if (key_is_active(c, k.key))
       put(k.key, config_detail::toml_number(k.ref(const_cast<Config&>(c))));
   for (const auto& k : settings())
-    if (k.key != "seed" && key_is_active(c, k.key)) put(k.key, k.write(c));
+    if (k.key != "seed" && key_is_active(c, k.key) &&
+        !(k.key == "course.kind" && c.course.kind == CourseKind::kStraight))
+      put(k.key, k.write(c));  // the straight road writes no [course] (files as before courses)
   support::TomlWriter w({.numbers = support::TomlNumbers::kDigits17});
   w.comment("drivepop configuration (every key that acts, defaults included)");
   w.value("seed", find_setting("seed")->write(c));
@@ -56,6 +58,12 @@ std::string to_toml(const Config& c) {
   }
   for (const auto& a : c.sweep_axes)
     w.array_table("sweep.axis").string("parameter", a.parameter.key()).numbers("values", a.values);
+  for (const auto& s : c.course.segments)
+    w.array_table("course.segment")
+        .string("name", s.name)
+        .number("length_ft", s.length_ft)
+        .number("curvature_start_per_ft", s.curvature_start_per_ft)
+        .number("curvature_end_per_ft", s.curvature_end_per_ft);
   for (const auto& in : c.sensitivity.inputs)
     w.array_table("sensitivity.input")
         .string("parameter", in.parameter.key())

@@ -147,7 +147,7 @@ class Evaluator {
           keys[i * R + r] = {cfg_.seed, kVariant, point_hash(x, rows[i]), r};
         }
       measures.resize(run_drivers.size());
-      kernel_.run({vehicle, c.environment, c.simulation, run_drivers, keys}, measures);
+      kernel_.run({vehicle, make_environment(c), c.simulation, run_drivers, keys}, measures);
     }
     std::optional<engine::LoopResponse> response;
     if (margins_) response.emplace(vehicle);

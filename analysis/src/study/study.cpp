@@ -54,8 +54,7 @@ void check_axis_distinct(const SweepAxis& a, const std::string& where) {
 // Where an axis acts: a vehicle key of the configured model, a gust key of its kind.
 void check_axis_acts(const Config& base, const SweepAxis& a, const std::string& where) {
   const std::vector<std::string> vkeys = vehicle_keys(base.vehicle.model);
-  if (a.parameter.section() == "vehicle" &&
-      std::find(vkeys.begin(), vkeys.end(), a.parameter.key()) == vkeys.end()) {
+  if (a.parameter.section() == "vehicle" && !key_is_active(base, a.parameter.key())) {
     std::string keys;
     for (const auto& k : vkeys) keys += (keys.empty() ? "" : ", ") + k;
     throw KeyViolation(a.parameter.key(), where + "not a parameter of vehicle.model = \"" +
@@ -68,7 +67,8 @@ void check_axis_acts(const Config& base, const SweepAxis& a, const std::string& 
                                               std::string(kind) + "\" (the configuration has \"" +
                                               engine::to_string(base.environment.gust.kind) +
                                               "\")");
-  if (a.parameter.section() == "gust" && !key_is_active(base, a.parameter))
+  if ((a.parameter.section() == "gust" || a.parameter.section() == "course") &&
+      !key_is_active(base, a.parameter))
     throw KeyViolation(a.parameter.key(), where + inactive_rule(base, a.parameter));
 }
 
@@ -107,8 +107,9 @@ Variant make_variant(const Config& base, std::size_t i) {
     throw std::invalid_argument("sweep variant " + std::to_string(i) + " (" + desc +
                                 "): " + e.what());
   }
+  // The variant's course is built here, once (validate built one to check it).
   return Variant{std::move(deltas), std::move(label), make_vehicle(config.vehicle),
-                 config.environment, config.simulation};
+                 make_environment(config), config.simulation};
 }
 
 }  // namespace
@@ -202,12 +203,13 @@ Variants variants_table(const Config& base, const std::vector<Variant>& variants
 std::vector<ParameterRow> base_parameters(const Config& cfg) {
   std::vector<Param> swept;
   for (const auto& a : cfg.sweep_axes) swept.push_back(a.parameter);
-  const std::vector<Param> vehicle = vehicle_params(cfg.vehicle.model);
   std::vector<ParameterRow> rows;
   for (const Param p : params()) {
     if (std::find(swept.begin(), swept.end(), p) != swept.end()) continue;
-    if (p.section() == "vehicle" && std::find(vehicle.begin(), vehicle.end(), p) == vehicle.end())
+    if (p.section() == "vehicle" && !key_is_active(cfg, p.key()))
       continue;  // a parameter of another vehicle model
+    if (p.section() == "course" && !key_is_active(cfg, p.key()))
+      continue;  // a parameter of another course kind (every one for the straight road)
     if (p.key().starts_with("gust.ms_") && p.key() != gust_ms_key(cfg.environment.gust.entry))
       continue;  // the gust's mean square under another entry's unit
     rows.push_back({std::string(p.key()), p.get(cfg), std::string(p.units())});

@@ -11,6 +11,7 @@ SimulationOutput simulate_drivers(const Config& cfg, const std::vector<engine::D
                                   bool keep_history, std::uint64_t variant) {
   validate(cfg);
   const engine::Vehicle vehicle = make_vehicle(cfg.vehicle);
+  const engine::Environment environment = make_environment(cfg);
   SimulationOutput out;
   out.drivers = drivers.size();
   out.replicates = static_cast<std::size_t>(cfg.replicates);
@@ -20,7 +21,7 @@ SimulationOutput simulate_drivers(const Config& cfg, const std::vector<engine::D
   // One immutable loop per driver; runs share it read-only.
   std::vector<std::optional<engine::ClosedLoop>> loops(out.drivers);
   engine::parallel_loop(std::size_t{0}, out.drivers, [&](std::size_t i) {
-    loops[i].emplace(vehicle, drivers[i], cfg.environment, cfg.simulation);
+    loops[i].emplace(vehicle, drivers[i], environment, cfg.simulation);
     out.linear[i] = engine::linear_stability(vehicle, drivers[i]);
   });
   // The runs through the sweep's kernel (so a sweep cell equals this simulation bit for bit);
@@ -33,8 +34,7 @@ SimulationOutput simulate_drivers(const Config& cfg, const std::vector<engine::D
     run_drivers[j] = drivers[i];
     keys[j] = engine::RunKey{cfg.seed, variant, i, r};
   }
-  engine::default_kernel().run({vehicle, cfg.environment, cfg.simulation, run_drivers, keys},
-                               out.runs);
+  engine::default_kernel().run({vehicle, environment, cfg.simulation, run_drivers, keys}, out.runs);
   if (keep_history)
     engine::parallel_loop(std::size_t{0}, out.drivers, [&](std::size_t i) {
       engine::RunOptions ro;

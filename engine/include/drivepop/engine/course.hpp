@@ -120,9 +120,9 @@ Course straight_course();
 Course constant_radius_course(double lead_in_ft, double radius_ft, double arc_length_ft,
                               double run_out_ft);
 // "lead_in" (line), "entry" (clothoid 0 -> 1/radius_ft), "arc", "exit" (clothoid 1/radius_ft -> 0),
-// "run_out" (line); entry_ft + arc_length_ft + exit_ft > 0.
-Course clothoid_curve_course(double lead_in_ft, double entry_ft, double radius_ft,
-                             double arc_length_ft, double exit_ft, double run_out_ft);
+// "run_out" (line); entry_length_ft + arc_length_ft + exit_length_ft > 0.
+Course clothoid_curve_course(double lead_in_ft, double entry_length_ft, double radius_ft,
+                             double arc_length_ft, double exit_length_ft, double run_out_ft);
 
 // ISO 3888-1 double lane change. Sections along the road (x): entry 15 m, change 30 m, offset
 // 25 m, change_back 25 m, exit 15 m, exit_end 15 m. Cone lanes over the entry, offset, exit and

@@ -9,6 +9,7 @@
 #include <string_view>
 #include <vector>
 
+#include "drivepop/analysis/config/course.hpp"
 #include "drivepop/analysis/config/key_violation.hpp"
 #include "drivepop/analysis/config/param.hpp"
 #include "drivepop/analysis/config/vehicle.hpp"
@@ -90,7 +91,8 @@ struct Config {
   engine::SimulationOptions simulation = study_simulation_defaults();
   std::int64_t replicates = 1;
   VehicleConfig vehicle;
-  engine::Environment environment;
+  engine::Environment environment;  // its course: make_environment(config) builds it
+  CourseConfig course;
   PopulationConfig population;
   std::vector<SweepAxis> sweep_axes;
   SweepCombine sweep_combine = SweepCombine::kFactorial;
@@ -151,9 +153,11 @@ std::string origin_of(const Config& c, std::string_view key);
 // A refusal about a key prefixed with that key's origin: "<origin_of(c, e.key())>: <e.what()>".
 std::string located(const Config& c, const KeyViolation& e);
 
-// Whether a key acts in this configuration: vehicle keys of the chosen vehicle.model, gust keys
-// of the chosen gust.kind, population.file only with source = "file", population.n and
-// population.method only with source = "fit". Every other key always acts.
+// Whether a key acts in this configuration: vehicle keys of the chosen vehicle.model (and
+// vehicle.speed_ft_per_s with any course but the straight road), gust keys of the chosen
+// gust.kind, course keys of the chosen course.kind (course_keys), population.file only with
+// source = "file", population.n and population.method only with source = "fit". Every other key
+// always acts.
 bool key_is_active(const Config& c, std::string_view key);
 // Why an inactive vehicle.* or gust.* key does nothing in c ("does nothing with gust.kind =
 // \"none\"", "not a parameter of vehicle.model = ..."): the rule of the refusal.

@@ -72,8 +72,9 @@ Variants variants_table(const Config& base, const std::vector<Variant>& variants
 
 // The base parameters of a results file of this study: every numeric key of cfg that is not swept
 // (its values are in /variants), in the registry's order, with its value and units, then
-// simulation.replicates (int64). Left out: a vehicle key of another vehicle model and the gust's
-// mean square under another entry's unit.
+// simulation.replicates (int64). Left out: a vehicle key of another vehicle model, a course key
+// of another course kind (all of them for the straight road) and the gust's mean square under
+// another entry's unit.
 std::vector<ParameterRow> base_parameters(const Config& cfg);
 // The header of a results file of this study: its seed, its TOML text (to_toml), the command line
 // and base_parameters(cfg).
