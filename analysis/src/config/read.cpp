@@ -30,7 +30,7 @@ constexpr std::int64_t kMaxAxisValues = 1000000;  // values of one sweep axis
 
 // The names a table of the configuration allows ("" the top level: its keys and sections), in
 // the registry's order: the keys under `table`, its arrays of tables ([[sweep.axis]],
-// [[sensitivity.input]]) last. An unknown key's refusal lists them.
+// [[course.segment]], [[sensitivity.input]]) last. An unknown key's refusal lists them.
 std::vector<std::string> allowed_in(std::string_view table) {
   std::vector<std::string> names;
   const auto add = [&](std::string_view key) {
@@ -47,7 +47,7 @@ std::vector<std::string> allowed_in(std::string_view table) {
     if (k.key.find('.') == std::string_view::npos) add(k.key);
   for (const auto& k : config_detail::registry()) add(k.key);
   for (const auto& k : config_detail::settings()) add(k.key);
-  for (const std::string_view k : {"sweep.axis", "sensitivity.input"}) add(k);
+  for (const std::string_view k : {"sweep.axis", "course.segment", "sensitivity.input"}) add(k);
   return names;
 }
 
@@ -81,6 +81,11 @@ class Parser {
         if (!arr || !arr->is_array_of_tables())
           r_.fail(v, "sweep.axis violates: use [[sweep.axis]] tables");
         for (const auto& e : *arr) c.sweep_axes.push_back(axis(*e.as_table()));
+      } else if (key == "course.segment") {
+        auto arr = v.as_array();
+        if (!arr || !arr->is_array_of_tables())
+          r_.fail(v, "course.segment violates: use [[course.segment]] tables");
+        for (const auto& e : *arr) segment(c, *e.as_table());
       } else if (key == "sensitivity.input") {
         auto arr = v.as_array();
         if (!arr || !arr->is_array_of_tables())
@@ -99,7 +104,7 @@ class Parser {
  private:
   static bool is_section(std::string_view key) {
     for (std::string_view s : {"simulation", "vehicle", "gust", "make_work", "reference_drift",
-                               "lane", "population", "sweep", "measures", "sensitivity"})
+                               "lane", "population", "sweep", "measures", "sensitivity", "course"})
       if (key == s) return true;
     return false;
   }
@@ -156,6 +161,36 @@ class Parser {
       a.values = range_values(start, stop, count);
     }
     return a;
+  }
+
+  // One [[course.segment]]: length_ft (required), name (default "segment_<n>", n from 1),
+  // curvature_start_per_ft (default 0), curvature_end_per_ft (default: the start's, an arc). Its
+  // table's origin is that of the key "course.segment[<n>]".
+  void segment(Config& c, const toml::table& t) {
+    engine::CourseSegment s;
+    bool have_length = false, have_end = false;
+    const std::string n = std::to_string(c.course.segments.size() + 1);
+    for (const auto& [k, v] : t) {
+      const std::string key = "course.segment." + std::string(k.str());
+      if (k == "name") {
+        s.name = r_.string(v, key);
+      } else if (k == "length_ft") {
+        s.length_ft = r_.finite_number(v, key), have_length = true;
+      } else if (k == "curvature_start_per_ft") {
+        s.curvature_start_per_ft = r_.finite_number(v, key);
+      } else if (k == "curvature_end_per_ft") {
+        s.curvature_end_per_ft = r_.finite_number(v, key), have_end = true;
+      } else {
+        r_.unknown_key(v, key,
+                       {"name", "length_ft", "curvature_start_per_ft", "curvature_end_per_ft"});
+      }
+    }
+    if (!have_length)
+      r_.fail(t, "course.segment violates: each segment needs 'length_ft' (segment " + n + ")");
+    if (!have_end) s.curvature_end_per_ft = s.curvature_start_per_ft;
+    if (s.name.empty()) s.name = "segment_" + n;
+    c.course.segments.push_back(std::move(s));
+    c.origin["course.segment[" + n + "]"] = r_.origin(t);
   }
 
   // One [[sensitivity.input]]: parameter (a numeric vehicle.* or gust.* key), low < high.

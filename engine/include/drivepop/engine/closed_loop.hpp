@@ -8,6 +8,7 @@
 // a second gust state after the low-pass when the gust's spectrum is of second order.
 
 #include <cstdint>
+#include <memory>
 #include <stdexcept>
 #include <string>
 
@@ -18,6 +19,8 @@
 #include "drivepop/engine/vehicle.hpp"
 
 namespace drivepop::engine {
+
+class Course;  // course.hpp
 
 // The settings' names: to_string, and parse_* for a caller that takes the names (the command
 // line's options), refusing an unknown name as "unknown <setting> \"<name>\" (known: ...)".
@@ -77,6 +80,10 @@ struct Environment {
   GustSpec gust;
   MakeWorkSpec make_work;
   DriftSpec drift;
+  // The road the driver follows from the start of the measurement window (t = warmup_s); the
+  // warm-up is a straight lead-in, and past the course's end the road is straight. Null: a
+  // straight road throughout.
+  std::shared_ptr<const Course> course;
 };
 
 // State precision of the batched kernel: kFloat runs the state and matrices in float (twice the
