@@ -52,6 +52,9 @@ message(STATUS "drivepop: HDF5 ${HDF5_VERSION} ${HDF5_C_LIBRARIES} (parallel: ${
 find_package(Boost 1.74 REQUIRED COMPONENTS random)
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
+# OpenDRIVE road files (analysis/config/opendrive.cpp); Debian's package names its target
+# pugixml::pugixml (the bare `pugixml` only for requests below 1.11).
+find_package(pugixml 1.11 REQUIRED)
 
 add_library(drivepop_warnings INTERFACE)
 target_compile_options(drivepop_warnings INTERFACE

@@ -9,7 +9,8 @@ target_include_directories(drivepop_analysis PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_definitions(drivepop_analysis PRIVATE DRIVEPOP_VERSION="${PROJECT_VERSION}")
 target_link_libraries(drivepop_analysis PUBLIC drivepop_engine drivepop_population HDF5::HDF5 hdf5::hdf5_hl TBB::tbb
-                      tomlplusplus::tomlplusplus PRIVATE drivepop_support $<BUILD_INTERFACE:drivepop_warnings>)
+                      tomlplusplus::tomlplusplus PRIVATE drivepop_support pugixml::pugixml
+                      $<BUILD_INTERFACE:drivepop_warnings>)
 if(DRIVEPOP_MPI)
   # The C API only: OpenMPI's deprecated C++ bindings (pulled in by mpi.h) are not linked.
   target_compile_definitions(drivepop_analysis PUBLIC DRIVEPOP_MPI=1 OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)

@@ -19,6 +19,7 @@ packages=(
   libeigen3-dev libtbb-dev libhdf5-dev hdf5-tools
   libboost-dev libboost-random-dev
   libcli11-dev libtomlplusplus-dev
+  libpugixml-dev  # analysis/config/opendrive.cpp: OpenDRIVE road files
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-h5py python3-numpy python3-matplotlib python3-xarray python3-h5netcdf
   python3-scipy  # bench/numpy_peer.py (exact discretisation by scipy.linalg.expm)
