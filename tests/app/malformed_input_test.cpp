@@ -237,6 +237,10 @@ std::vector<Case> config_cases() {
       cfg("config_course_segment_without_length",
           "[course]\nkind = \"segments\"\n[[course.segment]]\ncurvature_start_per_ft = 0.001\n",
           {"c.toml:3: course.segment violates: each segment needs 'length_ft' (segment 1)"}),
+      cfg("config_course_opendrive_missing_file",
+          "[course]\nkind = \"opendrive\"\nopendrive_file = \"road.xodr\"\n",
+          {"c.toml:3: course.opendrive_file = \"road.xodr\" violates: {d}/road.xodr: OpenDRIVE "
+           "file violates: the file exists"}),
       cfg("config_course_segment_unknown_key",
           "[course]\nkind = \"segments\"\n[[course.segment]]\nlength_ft = 10\nradius_ft = 5\n",
           {"c.toml:5: course.segment.radius_ft: unknown key (allowed here: name, length_ft, "

@@ -4,11 +4,14 @@
 #include "drivepop/analysis/config/course.hpp"
 
 #include <cctype>
+#include <filesystem>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <utility>
 
 #include "drivepop/analysis/config/config.hpp"
+#include "drivepop/analysis/config/opendrive.hpp"
 #include "drivepop/support/format.hpp"
 
 namespace drivepop::analysis {
@@ -21,6 +24,7 @@ constexpr std::pair<CourseKind, std::string_view> kKindNames[] = {
     {CourseKind::kClothoidCurve, "clothoid_curve"},
     {CourseKind::kIso3888_1, "iso3888_1"},
     {CourseKind::kSegments, "segments"},
+    {CourseKind::kOpenDrive, "opendrive"},
 };
 
 // A built-in's parameter (engine/course.hpp) and the key that sets it.
@@ -84,6 +88,8 @@ engine::Course build(const Config& c) {
                                       k.run_out_ft);
     case CourseKind::kSegments:
       return engine::Course(k.segments);
+    case CourseKind::kOpenDrive:
+      break;  // read by load_course_files
   }
   return engine::straight_course();
 }
@@ -111,6 +117,8 @@ std::vector<std::string> course_keys(CourseKind k) {
               "course.entry_length_ft", "course.exit_length_ft", "course.run_out_ft"};
     case CourseKind::kIso3888_1:
       return {"course.lead_in_ft", "course.run_out_ft", "course.iso_offset_ft"};
+    case CourseKind::kOpenDrive:
+      return {"course.opendrive_file", "course.road_id"};
     case CourseKind::kStraight:
     case CourseKind::kSegments:
       return {};
@@ -118,8 +126,35 @@ std::vector<std::string> course_keys(CourseKind k) {
   return {};
 }
 
+void load_course_files(Config& c, const std::string& base_dir) {
+  CourseConfig& k = c.course;
+  if (k.kind != CourseKind::kOpenDrive || k.opendrive_road) return;
+  if (k.opendrive_file.empty())
+    throw KeyViolation("course.kind",
+                       "course.kind = \"opendrive\" violates: needs course.opendrive_file");
+  std::filesystem::path p(k.opendrive_file);
+  if (p.is_relative() && !base_dir.empty()) p = std::filesystem::path(base_dir) / p;
+  try {
+    const std::optional<std::string> id =
+        k.road_id.empty() ? std::nullopt : std::optional<std::string>(k.road_id);
+    k.opendrive_road = std::make_shared<const engine::Course>(read_opendrive_road(p, id).course);
+  } catch (const KeyViolation&) {
+    throw;
+  } catch (const std::invalid_argument& e) {
+    throw KeyViolation("course.opendrive_file", "course.opendrive_file = \"" + k.opendrive_file +
+                                                    "\" violates: " + e.what());
+  }
+}
+
 std::shared_ptr<const engine::Course> make_course(const Config& c) {
   if (c.course.kind == CourseKind::kStraight) return nullptr;
+  if (c.course.kind == CourseKind::kOpenDrive) {
+    if (!c.course.opendrive_road)
+      throw KeyViolation("course.opendrive_file",
+                         "course.opendrive_file = \"" + c.course.opendrive_file +
+                             "\" violates: read with the configuration (load_course_files)");
+    return c.course.opendrive_road;
+  }
   try {
     return std::make_shared<const engine::Course>(build(c));
   } catch (const engine::CourseError& e) {

@@ -2,6 +2,7 @@
 // [[sweep.axis]] and [[sensitivity.input]] tables), each key's origin recorded, then validated.
 #include <algorithm>
 #include <cstdint>
+#include <filesystem>
 #include <fstream>
 #include <optional>
 #include <sstream>
@@ -249,7 +250,16 @@ Config load_config(const std::string& path) {
   if (!in) throw std::invalid_argument(path + ": cannot open configuration file");
   std::ostringstream ss;
   ss << in.rdbuf();
-  return parse_config(ss.str(), path);
+  Config c = parse_config(ss.str(), path);
+  try {
+    if (c.course.kind == CourseKind::kOpenDrive) {
+      load_course_files(c, std::filesystem::path(path).parent_path().string());
+      validate(c);  // the road against the window
+    }
+  } catch (const KeyViolation& e) {
+    throw std::invalid_argument(located(c, e));
+  }
+  return c;
 }
 
 }  // namespace drivepop::analysis

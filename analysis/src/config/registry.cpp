@@ -180,10 +180,21 @@ SettingKey sensitivity_integer(std::string_view key, std::int64_t SensitivityCon
 SettingKey course_kind_setting() {
   return {"course.kind",
           [](const NodeReader& r, const toml::node& n, const std::string& k, Config& c) {
-            c.course.kind = parse_course_kind(r.choice(
-                n, k, {"straight", "constant_radius", "clothoid_curve", "iso3888_1", "segments"}));
+            using K = CourseKind;
+            c.course.kind = read_enum(r, n, k,
+                                      {K::kStraight, K::kConstantRadius, K::kClothoidCurve,
+                                       K::kIso3888_1, K::kSegments, K::kOpenDrive});
           },
           [](const Config& c) { return toml_quote(to_string(c.course.kind)); }};
+}
+
+// A string of [course] (course.opendrive_file, course.road_id).
+SettingKey course_string(std::string_view key, std::string CourseConfig::*field) {
+  return {key,
+          [field](const NodeReader& r, const toml::node& n, const std::string& k, Config& c) {
+            c.course.*field = r.string(n, k);
+          },
+          [field](const Config& c) { return toml_quote(c.course.*field); }};
 }
 
 }  // namespace
@@ -231,6 +242,8 @@ const std::vector<SettingKey>& settings() {
        [](const Config& c) { return toml_quote(engine::to_string(c.environment.gust.entry)); },
        engine::Field::kGustEntry},
       course_kind_setting(),
+      course_string("course.opendrive_file", &CourseConfig::opendrive_file),
+      course_string("course.road_id", &CourseConfig::road_id),
       {"population.source",
        [](const R& r, const N& n, const std::string& k, Config& c) {
          c.population.source =

@@ -27,7 +27,10 @@ void validate_engine_values(const Config& c) {
 
 void validate_values(const Config& c) {
   validate_engine_values(c);
-  validate_course(c, make_course(c).get());
+  // An OpenDRIVE road is checked once its file is read (load_course_files: load_config,
+  // study::resolve_study); before, only the course's keys are.
+  const bool unread = c.course.kind == CourseKind::kOpenDrive && !c.course.opendrive_road;
+  validate_course(c, unread ? nullptr : make_course(c).get());
   if (c.population.source == PopulationSource::kFile && c.population.file.empty())
     throw KeyViolation("population.file",
                        "population.file = \"\" violates: required when source = \"file\"");
@@ -75,9 +78,8 @@ void validate_active(const Config& c) {
     const bool swept = std::any_of(c.sweep_axes.begin(), c.sweep_axes.end(),
                                    [&](const SweepAxis& a) { return a.parameter.key() == key; });
     if (swept) continue;  // the sweep's own check (validate_sweep) names the axis
-    const std::string value = key == "gust.spectrum" || key == "gust.entry"
-                                  ? find_setting(key)->write(c)
-                                  : support::shortest(resolve_param(key).get(c));
+    const std::string value = find_setting(key) ? find_setting(key)->write(c)
+                                                : support::shortest(resolve_param(key).get(c));
     throw std::invalid_argument(where + ": " + key + " = " + value +
                                 " violates: " + inactive_rule(c, key));
   }

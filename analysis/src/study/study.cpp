@@ -331,6 +331,7 @@ Study resolve_study(Config config, std::string base_dir, const ResolveOptions& o
   Study s;
   s.config = std::move(config);
   try {
+    load_course_files(s.config, base_dir);  // (once: load_config may have read them)
     validate(s.config);
     if (options.study_checks) options.study_checks(s.config);
     check_sweep(s.config);

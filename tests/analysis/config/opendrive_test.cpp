@@ -10,12 +10,15 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <memory>
 #include <numbers>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include "drivepop/analysis/config/config.hpp"
 
 using namespace drivepop::analysis;
 namespace engine = drivepop::engine;
@@ -258,5 +261,56 @@ TEST_F(OpenDriveTest, AMissingFileIsRefused) {
   } catch (const std::invalid_argument& e) {
     EXPECT_EQ(std::string(e.what()),
               missing.string() + ": OpenDRIVE file violates: the file exists");
+  }
+}
+
+// course.kind = "opendrive": the configuration names the file (relative to the configuration's
+// directory) and the road; load_config reads the road once and the study's course is that road.
+TEST_F(OpenDriveTest, AConfigurationDrivesTheRoadOfItsFile) {
+  fs::copy_file(kRoad, dir_ / "road.xodr");
+  const fs::path cfg = write("study.toml",
+                             "[course]\nkind = \"opendrive\"\nopendrive_file = \"road.xodr\"\n"
+                             "road_id = \"7\"\n");
+  const Config c = load_config(cfg.string());
+  const std::shared_ptr<const engine::Course> course = make_course(c);
+  ASSERT_TRUE(course);
+  EXPECT_EQ(engine::curvature_per_step(*course, 80.67, 0.01, 700, 100),
+            engine::curvature_per_step(course_from_segments(), 80.67, 0.01, 700, 100));
+  EXPECT_NO_THROW(validate(c));
+  // Written back as given, and read again from that text with the study's directory.
+  const std::string text = to_toml(c);
+  EXPECT_NE(text.find("opendrive_file = \"road.xodr\""), std::string::npos) << text;
+  Config again = parse_config(text, "again.toml");
+  load_course_files(again, dir_.string());
+  EXPECT_EQ(make_course(again)->length_ft(), course->length_ft());
+}
+
+TEST_F(OpenDriveTest, AConfigurationsRoadRefusalsNameTheKeyAndTheFile) {
+  const auto refused = [&](const std::string& toml) {
+    try {
+      (void)load_config(write("bad.toml", toml).string());
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  const std::string cfg = (dir_ / "bad.toml").string();
+  EXPECT_EQ(refused("[course]\nkind = \"opendrive\"\nopendrive_file = \"none.xodr\"\n"),
+            cfg + ":3: course.opendrive_file = \"none.xodr\" violates: " +
+                (dir_ / "none.xodr").string() + ": OpenDRIVE file violates: the file exists");
+  EXPECT_EQ(refused("[course]\nkind = \"opendrive\"\n"),
+            cfg + ":2: course.kind = \"opendrive\" violates: needs course.opendrive_file");
+  write("p.xodr", edited("<arc curvature=\"0.02\"/>", "<poly3 a=\"0\" b=\"0\" c=\"0\" d=\"0\"/>"));
+  EXPECT_EQ(refused("[course]\nkind = \"opendrive\"\nopendrive_file = \"p.xodr\"\n"),
+            cfg + ":3: course.opendrive_file = \"p.xodr\" violates: " + (dir_ / "p.xodr").string() +
+                ":14: OpenDRIVE road \"7\", geometry 3 at s = 50 m: <poly3> is not supported "
+                "(line, arc, spiral only)");
+  try {
+    (void)parse_config("[course]\nopendrive_file = \"road.xodr\"\n", "s.toml");
+    ADD_FAILURE() << "accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(),
+                 "s.toml:2: course.opendrive_file = \"road.xodr\" violates: does "
+                 "nothing with course.kind = \"straight\"");
   }
 }

@@ -14,8 +14,16 @@ namespace drivepop::analysis {
 struct Config;
 
 // course.kind: "straight" (today's road, the default) | "constant_radius" | "clothoid_curve" |
-// "iso3888_1" | "segments" ([[course.segment]] tables).
-enum class CourseKind { kStraight, kConstantRadius, kClothoidCurve, kIso3888_1, kSegments };
+// "iso3888_1" | "segments" ([[course.segment]] tables) | "opendrive" (a road of an OpenDRIVE
+// file: course.opendrive_file, course.road_id; config/opendrive.hpp).
+enum class CourseKind {
+  kStraight,
+  kConstantRadius,
+  kClothoidCurve,
+  kIso3888_1,
+  kSegments,
+  kOpenDrive
+};
 std::string_view to_string(CourseKind k);
 CourseKind parse_course_kind(std::string_view s);  // one of the names above
 
@@ -31,10 +39,22 @@ struct CourseConfig {
   double run_out_ft = 0.0;         // constant_radius, clothoid_curve, iso3888_1: a line last
   double iso_offset_ft = engine::kIso3888OffsetFt;  // iso3888_1: centre line to centre line
   std::vector<engine::CourseSegment> segments;      // segments: the [[course.segment]] tables
+  // opendrive: the file (relative to the configuration's directory, as population.file) and the
+  // road's id (empty: the file's only road), and the road once read (load_course_files).
+  std::string opendrive_file;
+  std::string road_id;
+  std::shared_ptr<const engine::Course> opendrive_road;
 };
 
-// The numeric course keys that act with a kind (course.lead_in_ft, ...), in the registry's order.
+// The course keys that act with a kind (course.lead_in_ft, ..., course.opendrive_file), in the
+// registry's order.
 std::vector<std::string> course_keys(CourseKind k);
+
+// Reads the files a course names (course.kind = "opendrive": the road of course.opendrive_file,
+// a relative path resolved in base_dir) into c.course.opendrive_road, once; nothing for other
+// kinds. load_config and study::resolve_study call it. A refusal is a KeyViolation naming
+// course.opendrive_file (its message the reader's, which names the file, the element and s).
+void load_course_files(Config& c, const std::string& base_dir);
 
 // The course of c, built once (null for course.kind = "straight"). The engine's refusals are
 // KeyViolations naming the key ("course.radius_ft = 0 violates radius_ft != 0 and finite"; a
