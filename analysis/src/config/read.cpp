@@ -1,11 +1,14 @@
 // Reading a configuration: the TOML document walked into a Config (sections, keys, the
 // [[sweep.axis]] and [[sensitivity.input]] tables), each key's origin recorded, then validated.
+#include <algorithm>
 #include <cstdint>
+#include <filesystem>
 #include <fstream>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -25,6 +28,29 @@ using config_detail::NumericKey;
 using config_detail::SettingKey;
 
 constexpr std::int64_t kMaxAxisValues = 1000000;  // values of one sweep axis
+
+// The names a table of the configuration allows ("" the top level: its keys and sections), in
+// the registry's order: the keys under `table`, its arrays of tables ([[sweep.axis]],
+// [[course.segment]], [[sensitivity.input]]) last. An unknown key's refusal lists them.
+std::vector<std::string> allowed_in(std::string_view table) {
+  std::vector<std::string> names;
+  const auto add = [&](std::string_view key) {
+    if (!table.empty()) {
+      if (key.size() <= table.size() + 1 || key.substr(0, table.size()) != table ||
+          key[table.size()] != '.')
+        return;
+      key.remove_prefix(table.size() + 1);
+    }
+    std::string name(key.substr(0, key.find('.')));
+    if (std::find(names.begin(), names.end(), name) == names.end()) names.push_back(name);
+  };
+  for (const auto& k : config_detail::settings())
+    if (k.key.find('.') == std::string_view::npos) add(k.key);
+  for (const auto& k : config_detail::registry()) add(k.key);
+  for (const auto& k : config_detail::settings()) add(k.key);
+  for (const std::string_view k : {"sweep.axis", "course.segment", "sensitivity.input"}) add(k);
+  return names;
+}
 
 // The values of an axis given as start/stop/count (count already bounded): evenly spaced, both
 // ends included.
@@ -56,13 +82,18 @@ class Parser {
         if (!arr || !arr->is_array_of_tables())
           r_.fail(v, "sweep.axis violates: use [[sweep.axis]] tables");
         for (const auto& e : *arr) c.sweep_axes.push_back(axis(*e.as_table()));
+      } else if (key == "course.segment") {
+        auto arr = v.as_array();
+        if (!arr || !arr->is_array_of_tables())
+          r_.fail(v, "course.segment violates: use [[course.segment]] tables");
+        for (const auto& e : *arr) segment(c, *e.as_table());
       } else if (key == "sensitivity.input") {
         auto arr = v.as_array();
         if (!arr || !arr->is_array_of_tables())
           r_.fail(v, "sensitivity.input violates: use [[sensitivity.input]] tables");
         for (const auto& e : *arr) c.sensitivity.inputs.push_back(input(c, *e.as_table()));
       } else if (auto sub = v.as_table()) {
-        if (!prefix.empty() || !is_section(key)) r_.unknown_key(v, key);
+        if (!prefix.empty() || !is_section(key)) r_.unknown_key(v, key, allowed_in(prefix));
         if (key == "sensitivity") c.sensitivity.given = true;
         table(c, *sub, key);
       } else {
@@ -74,7 +105,7 @@ class Parser {
  private:
   static bool is_section(std::string_view key) {
     for (std::string_view s : {"simulation", "vehicle", "gust", "make_work", "reference_drift",
-                               "lane", "population", "sweep", "measures", "sensitivity"})
+                               "lane", "population", "sweep", "measures", "sensitivity", "course"})
       if (key == s) return true;
     return false;
   }
@@ -85,7 +116,8 @@ class Parser {
     } else if (const SettingKey* s = find_setting(key)) {
       s->read(r_, n, key, c);
     } else {
-      r_.unknown_key(n, key);
+      const std::size_t dot = key.rfind('.');
+      r_.unknown_key(n, key, allowed_in(dot == std::string::npos ? "" : key.substr(0, dot)));
     }
     c.origin[key] = r_.origin(n);
   }
@@ -112,7 +144,7 @@ class Parser {
       } else if (k == "count") {
         count = r_.integer(v, key, 1), have_range = true;
       } else {
-        r_.unknown_key(v, key);
+        r_.unknown_key(v, key, {"parameter", "values", "start", "stop", "count"});
       }
     }
     if (!a.parameter) r_.fail(t, "sweep.axis violates: each axis needs 'parameter'");
@@ -130,6 +162,36 @@ class Parser {
       a.values = range_values(start, stop, count);
     }
     return a;
+  }
+
+  // One [[course.segment]]: length_ft (required), name (default "segment_<n>", n from 1),
+  // curvature_start_per_ft (default 0), curvature_end_per_ft (default: the start's, an arc). Its
+  // table's origin is that of the key "course.segment[<n>]".
+  void segment(Config& c, const toml::table& t) {
+    engine::CourseSegment s;
+    bool have_length = false, have_end = false;
+    const std::string n = std::to_string(c.course.segments.size() + 1);
+    for (const auto& [k, v] : t) {
+      const std::string key = "course.segment." + std::string(k.str());
+      if (k == "name") {
+        s.name = r_.string(v, key);
+      } else if (k == "length_ft") {
+        s.length_ft = r_.finite_number(v, key), have_length = true;
+      } else if (k == "curvature_start_per_ft") {
+        s.curvature_start_per_ft = r_.finite_number(v, key);
+      } else if (k == "curvature_end_per_ft") {
+        s.curvature_end_per_ft = r_.finite_number(v, key), have_end = true;
+      } else {
+        r_.unknown_key(v, key,
+                       {"name", "length_ft", "curvature_start_per_ft", "curvature_end_per_ft"});
+      }
+    }
+    if (!have_length)
+      r_.fail(t, "course.segment violates: each segment needs 'length_ft' (segment " + n + ")");
+    if (!have_end) s.curvature_end_per_ft = s.curvature_start_per_ft;
+    if (s.name.empty()) s.name = "segment_" + n;
+    c.course.segments.push_back(std::move(s));
+    c.origin["course.segment[" + n + "]"] = r_.origin(t);
   }
 
   // One [[sensitivity.input]]: parameter (a numeric vehicle.* or gust.* key), low < high.
@@ -150,7 +212,7 @@ class Parser {
       } else if (k == "high") {
         in.high = r_.finite_number(v, key), have_high = true;
       } else {
-        r_.unknown_key(v, key);
+        r_.unknown_key(v, key, {"parameter", "low", "high"});
       }
     }
     if (!in.parameter) r_.fail(t, "sensitivity.input violates: each input needs 'parameter'");
@@ -188,7 +250,16 @@ Config load_config(const std::string& path) {
   if (!in) throw std::invalid_argument(path + ": cannot open configuration file");
   std::ostringstream ss;
   ss << in.rdbuf();
-  return parse_config(ss.str(), path);
+  Config c = parse_config(ss.str(), path);
+  try {
+    if (c.course.kind == CourseKind::kOpenDrive) {
+      load_course_files(c, std::filesystem::path(path).parent_path().string());
+      validate(c);  // the road against the window
+    }
+  } catch (const KeyViolation& e) {
+    throw std::invalid_argument(located(c, e));
+  }
+  return c;
 }
 
 }  // namespace drivepop::analysis

@@ -8,6 +8,7 @@
 // a second gust state after the low-pass when the gust's spectrum is of second order.
 
 #include <cstdint>
+#include <memory>
 #include <stdexcept>
 #include <string>
 
@@ -19,6 +20,11 @@
 
 namespace drivepop::engine {
 
+class Course;  // course.hpp
+
+// The settings' names: to_string, and parse_* for a caller that takes the names (the command
+// line's options), refusing an unknown name as "unknown <setting> \"<name>\" (known: ...)".
+// The configuration reads these settings as enums itself and names its key in its refusals.
 enum class GustKind { kNone, kNoise, kStep, kSine };
 GustKind parse_gust_kind(const std::string& s);  // "none" | "noise" | "step" | "sine"
 const char* to_string(GustKind k);
@@ -74,6 +80,10 @@ struct Environment {
   GustSpec gust;
   MakeWorkSpec make_work;
   DriftSpec drift;
+  // The road the driver follows from the start of the measurement window (t = warmup_s); the
+  // warm-up is a straight lead-in, and past the course's end the road is straight. Null: a
+  // straight road throughout.
+  std::shared_ptr<const Course> course;
 };
 
 // State precision of the batched kernel: kFloat runs the state and matrices in float (twice the

@@ -9,6 +9,7 @@
 #include <string_view>
 #include <vector>
 
+#include "drivepop/analysis/config/course.hpp"
 #include "drivepop/analysis/config/key_violation.hpp"
 #include "drivepop/analysis/config/param.hpp"
 #include "drivepop/analysis/config/vehicle.hpp"
@@ -90,7 +91,8 @@ struct Config {
   engine::SimulationOptions simulation = study_simulation_defaults();
   std::int64_t replicates = 1;
   VehicleConfig vehicle;
-  engine::Environment environment;
+  engine::Environment environment;  // its course: make_environment(config) builds it
+  CourseConfig course;
   PopulationConfig population;
   std::vector<SweepAxis> sweep_axes;
   SweepCombine sweep_combine = SweepCombine::kFactorial;
@@ -107,7 +109,8 @@ struct Config {
 };
 
 // Parses TOML text; `source` names the file in messages ("<source>:<line>: <key> = <value>
-// violates <rule>", "<source>:<line>: unknown key 'x'", support/toml_reader.hpp). Throws
+// violates <rule>", "<source>:<line>: <key>: unknown key (allowed here: ...)",
+// support/toml_reader.hpp). Throws
 // std::invalid_argument.
 Config parse_config(std::string_view toml_text, std::string_view source);
 Config load_config(const std::string& path);
@@ -135,6 +138,10 @@ void validate(const Config& c);
 // The key that sets an engine field in c (gust.ms: the key in the unit of c's gust.entry), from
 // the registry: how an engine::ParameterError is told in configuration terms.
 std::string_view field_key(const Config& c, engine::Field f);
+// The key that sets a vehicle model's parameter ("vehicle.gain_scale"; the carson's and the
+// bicycle's speed_ft_per_s are both "vehicle.speed_ft_per_s"), from the registry: how an
+// engine::VehicleParameterError is told in configuration terms (make_vehicle).
+std::string_view vehicle_field_key(engine::VehicleField f);
 // The mean square's key in the unit of a gust entry: "gust.ms_deg2", "gust.ms_ft2_per_s4",
 // "gust.ms_ft2_per_s2".
 std::string_view gust_ms_key(engine::GustEntry e);
@@ -151,9 +158,11 @@ std::string origin_of(const Config& c, std::string_view key);
 // A refusal about a key prefixed with that key's origin: "<origin_of(c, e.key())>: <e.what()>".
 std::string located(const Config& c, const KeyViolation& e);
 
-// Whether a key acts in this configuration: vehicle keys of the chosen vehicle.model, gust keys
-// of the chosen gust.kind, population.file only with source = "file", population.n and
-// population.method only with source = "fit". Every other key always acts.
+// Whether a key acts in this configuration: vehicle keys of the chosen vehicle.model (and
+// vehicle.speed_ft_per_s with any course but the straight road), gust keys of the chosen
+// gust.kind, course keys of the chosen course.kind (course_keys), population.file only with
+// source = "file", population.n and population.method only with source = "fit". Every other key
+// always acts.
 bool key_is_active(const Config& c, std::string_view key);
 // Why an inactive vehicle.* or gust.* key does nothing in c ("does nothing with gust.kind =
 // \"none\"", "not a parameter of vehicle.model = ..."): the rule of the refusal.
