@@ -3,6 +3,7 @@
 #include <system_error>
 
 #include "drivepop/analysis/io/checkpoint.hpp"
+#include "drivepop/analysis/io/course_group.hpp"
 #include "drivepop/analysis/io/labelled_array.hpp"
 #include "drivepop/analysis/io/results.hpp"
 #include "labels.hpp"
@@ -50,6 +51,7 @@ ResultsWriter::ResultsWriter(const std::string& path, const ResultsHeader& heade
     file_.emplace(h5::File::create(write_path_));
     write_root_attributes(*file_, kResultsFormat, kResultsFormatVersion, header);
     labels::write_base_parameters(file_->root(), header.parameters);
+    if (header.course) write_course(file_->root(), *header.course);
     file_->flush();
   } catch (...) {
     file_.reset();

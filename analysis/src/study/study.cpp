@@ -218,8 +218,20 @@ std::vector<ParameterRow> base_parameters(const Config& cfg) {
   return rows;
 }
 
+namespace {
+// Whether every variant of cfg drives the same course: no axis sets a key it is built from.
+bool course_is_shared(const Config& cfg) {
+  return std::none_of(cfg.sweep_axes.begin(), cfg.sweep_axes.end(), [&](const SweepAxis& a) {
+    return a.parameter.section() == "course" || (cfg.course.kind == CourseKind::kIso3888_1 &&
+                                                 a.parameter.key() == "lane.vehicle_width_ft");
+  });
+}
+}  // namespace
+
 ResultsHeader results_header(const Config& cfg, std::string command) {
-  return ResultsHeader{cfg.seed, to_toml(cfg), std::move(command), base_parameters(cfg)};
+  ResultsHeader h{cfg.seed, to_toml(cfg), std::move(command), base_parameters(cfg)};
+  if (course_is_shared(cfg)) h.course = make_course(cfg);
+  return h;
 }
 
 std::vector<engine::Driver> make_drivers(const Config& cfg, const std::string& base_dir) {

@@ -25,6 +25,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <span>
 #include <stdexcept>
@@ -35,6 +36,7 @@
 
 #include "drivepop/analysis/io/atomic_file.hpp"
 #include "drivepop/analysis/io/h5.hpp"
+#include "drivepop/engine/course.hpp"
 #include "drivepop/engine/driver.hpp"
 #include "drivepop/engine/measures.hpp"
 #include "drivepop/engine/stability.hpp"
@@ -74,6 +76,8 @@ struct ResultsHeader {
   // Written by ResultsWriter only (a results file), in order: the study's un-swept parameters
   // (study::results_header builds them).
   std::vector<ParameterRow> parameters = {};
+  // Written by ResultsWriter only: /course (io/course_group.hpp), when given.
+  std::shared_ptr<const engine::Course> course = nullptr;
 };
 
 // The current time, ISO 8601 UTC ("2024-05-01T12:34:56Z"), as written to `created_utc`.

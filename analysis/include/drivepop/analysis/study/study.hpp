@@ -76,8 +76,9 @@ Variants variants_table(const Config& base, const std::vector<Variant>& variants
 // of another course kind (all of them for the straight road) and the gust's mean square under
 // another entry's unit.
 std::vector<ParameterRow> base_parameters(const Config& cfg);
-// The header of a results file of this study: its seed, its TOML text (to_toml), the command line
-// and base_parameters(cfg).
+// The header of a results file of this study: its seed, its TOML text (to_toml), the command line,
+// base_parameters(cfg) and the course (make_course: none for the straight road, nor when a sweep
+// axis sets a key the course is built from, each variant then driving its own).
 ResultsHeader results_header(const Config& cfg, std::string command);
 
 // The drivers of a study: population.source = "fit" fits the population model to the ten
