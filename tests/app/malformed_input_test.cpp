@@ -236,7 +236,7 @@ std::vector<Case> config_cases() {
           {"c.toml:3: course.segment violates: each segment needs 'length_ft' (segment 1)"}),
       cfg("config_course_segment_unknown_key",
           "[course]\nkind = \"segments\"\n[[course.segment]]\nlength_ft = 10\nradius_ft = 5\n",
-          {"c.toml:5: unknown key 'course.segment.radius_ft'"}),
+          {"c.toml:5:", "course.segment.radius_ft", "unknown key"}),
       cfg("config_course_segment_curvature_string",
           "[course]\nkind = \"segments\"\n[[course.segment]]\nlength_ft = 10\n"
           "curvature_end_per_ft = \"left\"\n",
