@@ -196,14 +196,14 @@ struct Section {
 };
 
 // Where the loop's coefficients may be non-zero: Ad and the noise factor F in compressed rows,
-// the rows of Bd's two columns, the output rows y = c_lat x and psi = c_yaw x, and the states the
+// the rows of Bd's three columns, the output rows y = c_lat x and psi = c_yaw x, and the states the
 // gates and measures read. A superset of the plan's non-zeros computes the same sums: an entry
 // not in the plan is 0, and acc + 0 * x = acc for finite x (a lane whose state is not finite is
 // flagged and zeroed at the next step).
 struct Structure {
   int n = 0;
   int a_start[kMaxN + 1]{}, a_col[kMaxN * kMaxN]{}, f_start[kMaxN + 1]{}, f_col[kMaxN * kNormals]{};
-  bool bd0[kMaxN]{}, bd1[kMaxN]{};
+  bool bd0[kMaxN]{}, bd1[kMaxN]{}, bd2[kMaxN]{};
   int lat_n = 0, lat_i[kMaxN]{}, yaw_n = 0, yaw_i[kMaxN]{}, vel_n = 0, vel_i[kMaxN]{};
   int i_y_m = 0, i_delta_l = 0, i_delta_h = 0, i_low_pass = 0;
 };
@@ -215,7 +215,7 @@ inline Structure structure_of(const Plan& p) {
   for (int i = 0; i <= p.n; ++i) s.a_start[i] = p.a_start[i], s.f_start[i] = p.f_start[i];
   for (int j = 0; j < p.a_start[p.n]; ++j) s.a_col[j] = p.a_col[j];
   for (int j = 0; j < p.f_start[p.n]; ++j) s.f_col[j] = p.f_col[j];
-  for (int i = 0; i < p.n; ++i) s.bd0[i] = s.bd1[i] = true;
+  for (int i = 0; i < p.n; ++i) s.bd0[i] = s.bd1[i] = s.bd2[i] = true;
   s.lat_n = p.lat_n;
   s.yaw_n = p.yaw_n;
   for (int j = 0; j < p.lat_n; ++j) s.lat_i[j] = p.lat_i[j];
@@ -238,7 +238,8 @@ inline Structure structure_of(const Plan& p) {
 // Hessenberg with A(3, 2) and A(3, 3), so Ad's vehicle row i depends on vehicle states
 // max(i, 2)..3 only (5 of 43 entries fewer), y on states 0 and 1, psi on 1 and 2. Either way the
 // held input delta_L0 (Bd's column 0) reaches the vehicle, delta_L and the low-pass only, the
-// deterministic gust (column 1) the vehicle only: the noise filters evolve on their own.
+// deterministic gust (column 1) and the path's curvature (column 2) the vehicle only: the noise
+// filters evolve on their own.
 // G = 2: a second-order gust spectrum's second state after the low-pass (NV + 6), coupled with
 // the first and read by the vehicle rows (a noise gust: no deterministic one), at the steering or
 // as a lateral force (a side slip's lateral velocity reads the gust: the plan's own structure).
@@ -275,6 +276,7 @@ constexpr Structure make_pattern() {
     }
     p.bd0[i] = i <= NV || i == NV + 5;
     p.bd1[i] = i < NV;
+    p.bd2[i] = i < NV;
   }
   p.a_start[p.n] = na;
   p.f_start[p.n] = nf;
@@ -329,8 +331,8 @@ inline bool place_row(int p_n, const int* p_i, const double* p_v, int n, const i
 // The plan's coefficients in the state's precision (a copy: rounded once, read every step), in
 // the order of the structure the step loop uses; fits is false if the plan does not fit it.
 struct Coefficients {
-  Real a_val[kMaxN * kMaxN], f_val[kMaxN * kNormals], bd0[kMaxN], bd1[kMaxN], lat_v[kMaxN],
-      yaw_v[kMaxN], vel_v[kMaxN];
+  Real a_val[kMaxN * kMaxN], f_val[kMaxN * kNormals], bd0[kMaxN], bd1[kMaxN], bd2[kMaxN],
+      lat_v[kMaxN], yaw_v[kMaxN], vel_v[kMaxN];
   bool fits = true;
   Coefficients(const Plan& p, const Structure& s) {
     fits = p.n == s.n && p.i_y_m == s.i_y_m && p.i_delta_l == s.i_delta_l &&
@@ -343,7 +345,9 @@ struct Coefficients {
     for (int i = 0; i < p.n; ++i) {
       bd0[i] = static_cast<Real>(p.bd0[i]);
       bd1[i] = static_cast<Real>(p.bd1[i]);
-      fits = fits && (s.bd0[i] || p.bd0[i] == 0.0) && (s.bd1[i] || p.bd1[i] == 0.0);
+      bd2[i] = static_cast<Real>(p.bd2[i]);
+      fits = fits && (s.bd0[i] || p.bd0[i] == 0.0) && (s.bd1[i] || p.bd1[i] == 0.0) &&
+             (s.bd2[i] || p.bd2[i] == 0.0);
     }
   }
 };
@@ -378,7 +382,8 @@ struct Generator {
 #endif
 };
 
-// kDet: the deterministic gust is absent (0), present (1) or looked up at run time (2).
+// kDet: the deterministic gust is absent (0), present (1) or looked up at run time (2); kPath
+// likewise the path's curvature (absent: not one instruction of it in the step).
 template <int NV, bool kCarson, int G>
 constexpr const Structure& pick(const Structure& plan_structure) {
   if constexpr (NV > 0)
@@ -610,9 +615,10 @@ struct Noise {
   }
 };
 
-// x <- Ad x + Bd (u, nd) + F w, row by row in the structure's order.
+// x <- Ad x + Bd (u, nd, kp) + F w, row by row in the structure's order.
 template <class S, class C>
-DRIVEPOP_STEP void advance(const S& s, const C& c, F* x, F u, bool det, F nd, const F* w) {
+DRIVEPOP_STEP void advance(const S& s, const C& c, F* x, F u, bool det, F nd, bool path, F kp,
+                           const F* w) {
   F xn[kMaxN] = {};
 #pragma GCC unroll 12
   for (int i = 0; i < s.n; ++i) {
@@ -621,6 +627,7 @@ DRIVEPOP_STEP void advance(const S& s, const C& c, F* x, F u, bool det, F nd, co
     for (int j = s.a_start[i]; j < s.a_start[i + 1]; ++j) acc += splat(c.a_val[j]) * x[s.a_col[j]];
     if (s.bd0[i]) acc += splat(c.bd0[i]) * u;
     if (det && s.bd1[i]) acc += splat(c.bd1[i]) * nd;
+    if (path && s.bd2[i]) acc += splat(c.bd2[i]) * kp;
 #pragma GCC unroll 5
     for (int j = s.f_start[i]; j < s.f_start[i + 1]; ++j) acc += splat(c.f_val[j]) * w[s.f_col[j]];
     xn[i] = acc;
@@ -631,11 +638,12 @@ DRIVEPOP_STEP void advance(const S& s, const C& c, F* x, F u, bool det, F nd, co
 
 // The step loop. NV > 0: the structure kPattern<NV, kCarson, G> (c placed in it), known at
 // compile time; NV = 0: the plan's own (ps).
-template <int NV, bool kCarson, int kDet, int G = 1>
+template <int NV, bool kCarson, int kDet, int kPath, int G = 1>
 void run_impl(const Plan& p, const Structure& ps, const Coefficients& c, const Lanes& in,
               Sums& out) {
   const Structure& s = pick<NV, kCarson, G>(ps);
   const bool det = kDet == 2 ? p.n_det != nullptr : kDet == 1;
+  const bool path = kPath == 2 ? p.path != nullptr : kPath == 1;
   F x[kMaxN];
   for (int i = 0; i < kMaxN; ++i) x[i] = i < s.n ? load(in.x0[i]) : F{};
   const Gates gates(in);
@@ -663,35 +671,41 @@ void run_impl(const Plan& p, const Structure& ps, const Coefficients& c, const L
     }
     F w[kNormals];
     noise.next(w);
-    advance(s, c, x, u, det, det ? splat_d(p.n_det[k]) : F{}, w);
+    advance(s, c, x, u, det, det ? splat_d(p.n_det[k]) : F{}, path, path ? splat_d(p.path[k]) : F{},
+            w);
   }
   win.store(out, div);
 }
 
-template <int NV, bool kCarson, int kDet, int G = 1>
+template <int NV, bool kCarson, int kDet, int kPath, int G = 1>
 bool try_pattern(const Plan& p, const Lanes& in, Sums& out) {
-  if (p.n != NV + 5 + G || (kDet != 2 && (p.n_det != nullptr) != (kDet == 1))) return false;
+  if (p.n != NV + 5 + G || (kDet != 2 && (p.n_det != nullptr) != (kDet == 1)) ||
+      (kPath != 2 && (p.path != nullptr) != (kPath == 1)))
+    return false;
   const Coefficients c(p, kPattern<NV, kCarson, G>);
   if (!c.fits) return false;
-  run_impl<NV, kCarson, kDet, G>(p, kPattern<NV, kCarson, G>, c, in, out);
+  run_impl<NV, kCarson, kDet, kPath, G>(p, kPattern<NV, kCarson, G>, c, in, out);
   return true;
 }
 
 }  // namespace
 
 // Four-state vehicles run the unrolled step, the thesis vehicle's (carson) structure first, then
-// any four-state vehicle's (bicycle), each with and without a deterministic gust; the double
-// integrator (two states) its own; the four-state ones again with a second-order noise gust
-// (G = 2); anything else the plan's compressed rows.
+// any four-state vehicle's (bicycle), each with and without a deterministic gust, and on a
+// straight road or a curved course (without a deterministic gust); the double integrator (two
+// states) its own; the four-state ones again with a second-order noise gust (G = 2), straight or
+// curved; anything else (a deterministic gust on a course among them) the plan's compressed rows.
 void DRIVEPOP_RUN_LANES(const Plan& p, const Lanes& in, Sums& out) {
-  if (try_pattern<4, true, 0>(p, in, out) || try_pattern<4, true, 1>(p, in, out) ||
-      try_pattern<4, false, 0>(p, in, out) || try_pattern<4, false, 1>(p, in, out) ||
-      try_pattern<2, false, 2>(p, in, out) || try_pattern<4, true, 0, 2>(p, in, out) ||
-      try_pattern<4, false, 0, 2>(p, in, out))
+  if (try_pattern<4, true, 0, 0>(p, in, out) || try_pattern<4, true, 1, 0>(p, in, out) ||
+      try_pattern<4, true, 0, 1>(p, in, out) || try_pattern<4, false, 0, 0>(p, in, out) ||
+      try_pattern<4, false, 1, 0>(p, in, out) || try_pattern<4, false, 0, 1>(p, in, out) ||
+      try_pattern<2, false, 2, 2>(p, in, out) || try_pattern<4, true, 0, 0, 2>(p, in, out) ||
+      try_pattern<4, true, 0, 1, 2>(p, in, out) || try_pattern<4, false, 0, 0, 2>(p, in, out) ||
+      try_pattern<4, false, 0, 1, 2>(p, in, out))
     return;
   const Structure s = structure_of(p);
   const Coefficients c(p, s);
-  run_impl<0, false, 2>(p, s, c, in, out);
+  run_impl<0, false, 2, 2>(p, s, c, in, out);
 }
 
 #undef DRIVEPOP_STEP

@@ -33,7 +33,7 @@ struct Group {
   std::vector<std::size_t> runs;  // indices into the batch
 };
 
-void fill_plan(const ClosedLoop& loop, const double* n_det, batched::Plan& p) {
+void fill_plan(const ClosedLoop& loop, const double* n_det, const double* path, batched::Plan& p) {
   std::memset(&p, 0, sizeof p);
   const Eigen::Index n = loop.states();
   p.n = static_cast<int>(n);
@@ -58,6 +58,7 @@ void fill_plan(const ClosedLoop& loop, const double* n_det, batched::Plan& p) {
       }
     p.bd0[i] = loop.Bd()(i, 0);
     p.bd1[i] = loop.Bd()(i, 1);
+    p.bd2[i] = loop.Bd()(i, 2);
   }
   p.a_start[n] = na;
   p.f_start[n] = nf;
@@ -83,6 +84,7 @@ void fill_plan(const ClosedLoop& loop, const double* n_det, batched::Plan& p) {
   p.beta_dh = loop.c_delta_h()(loop.i_make_work() + 1);
   p.s_gust = std::sqrt(loop.ms_gust());
   p.n_det = n_det;
+  p.path = path;
   const SimulationOptions& so = loop.options();
   p.total = steps_per_run(so);
   p.k_window = std::llround(so.warmup_s / so.dt_s);
@@ -292,6 +294,12 @@ void BatchedKernel::run(const RunBatch& batch, std::span<RunMeasures> out) const
       n_det[k] = probe.deterministic_gust(static_cast<double>(k) * batch.options.dt_s);
   }
 
+  // The path's curvature per step, the same for every run of the batch (none: a straight road).
+  std::vector<double> path;
+  if (curves(batch.environment.course))
+    path = path_curvature(
+        ClosedLoop(batch.vehicle, batch.drivers[0], batch.environment, batch.options));
+
   // Groups of runs sharing tau (by value, bit for bit).
   std::map<std::uint64_t, std::size_t> by_tau;
   std::vector<std::vector<std::size_t>> members;
@@ -309,7 +317,8 @@ void BatchedKernel::run(const RunBatch& batch, std::span<RunMeasures> out) const
         Group{ClosedLoop(batch.vehicle, batch.drivers[m[0]], batch.environment, batch.options),
               {},
               std::move(m)});
-    fill_plan(groups.back().loop, n_det.empty() ? nullptr : n_det.data(), groups.back().plan);
+    fill_plan(groups.back().loop, n_det.empty() ? nullptr : n_det.data(),
+              path.empty() ? nullptr : path.data(), groups.back().plan);
   }
   struct Task {
     std::size_t group, first;

@@ -22,7 +22,8 @@ inline constexpr int kBlock = 32;     // steps of normals generated ahead of the
 inline constexpr int kTlcBins = 114;  // engine::kTlcBins (field_measures.hpp)
 inline constexpr int kTlcLow = -7;    // engine::kTlcLowOctave
 
-// What all lanes share: one (vehicle, environment, options, tau).
+// What all lanes share: one (vehicle, environment, options, tau), and the per-step arrays of the
+// batch (deterministic gust, path curvature).
 struct Plan {
   int n;
   // Ad in compressed rows (exact zeros dropped); noise factor F (n x 5, unit mean square per
@@ -33,8 +34,9 @@ struct Plan {
   int f_start[kMaxN + 1];
   int f_col[kMaxN * kNormals];
   double f_val[kMaxN * kNormals];
-  double bd0[kMaxN], bd1[kMaxN];  // held inputs: delta_L0 and the deterministic gust
-  int lat_n, yaw_n;               // output rows y = c_lat x, psi = c_yaw x (non-zeros)
+  // Held inputs: delta_L0, the deterministic gust and the path's curvature (ClosedLoop::Bd).
+  double bd0[kMaxN], bd1[kMaxN], bd2[kMaxN];
+  int lat_n, yaw_n;  // output rows y = c_lat x, psi = c_yaw x (non-zeros)
   int lat_i[kMaxN], yaw_i[kMaxN];
   double lat_v[kMaxN], yaw_v[kMaxN];
   int vel_n;  // lateral velocity dy/dt = c_vel x (non-zeros)
@@ -44,6 +46,7 @@ struct Plan {
   double beta_dh;       // delta_H = beta_dh * x[i_delta_h]
   double s_gust;        // root mean square of the noise gust (0 if none)
   const double* n_det;  // deterministic gust per step, or nullptr
+  const double* path;   // the path's curvature per step (1/ft), or nullptr: a straight road
   std::int64_t total, k_window;
   double dt, bound, margin, gap;
   double half;                 // (lane width - vehicle width) / 2: TLC and departures

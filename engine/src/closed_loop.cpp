@@ -309,6 +309,13 @@ void validate(const SimulationOptions& o) {
           {Field::kWarmupS, Field::kDtS});
 }
 
+bool curves(const std::shared_ptr<const Course>& course) {
+  if (!course) return false;
+  for (const CourseSegment& s : course->segments())
+    if (s.curvature_start_per_ft != 0.0 || s.curvature_end_per_ft != 0.0) return true;
+  return false;
+}
+
 Eigen::Index ClosedLoop::loop_states(const GustSpec& g) {
   return g.kind == GustKind::kNoise && g.spectrum != GustSpectrum::kFirstOrder ? 7 : 6;
 }
@@ -395,7 +402,7 @@ ClosedLoop::ClosedLoop(const Vehicle& vehicle, const Driver& driver, const Envir
   set_output_rows(vehicle, beta);
 
   A_ = Eigen::MatrixXd::Zero(n_, n_);
-  Bu_ = Eigen::MatrixXd::Zero(n_, 2);
+  Bu_ = Eigen::MatrixXd::Zero(n_, 3);
   Q_ = Eigen::MatrixXd::Zero(n_, n_);
   const GustFilter gf = gust_filter(env.gust, ig, n_ - 1, n_, A_);
   c_gust_ = gf.c;
@@ -425,13 +432,28 @@ ClosedLoop::ClosedLoop(const Vehicle& vehicle, const Driver& driver, const Envir
   A_.row(ilp) += c_steer_;
   A_(ilp, ilp) -= 1.0;
 
-  const Discretized dz = discretize_zoh(A_, Bu_, opt.dt_s);
-  Ad_ = dz.Ad;
-  Bd_ = dz.Bd;
+  discretize(vehicle, env);
   Qd_full_ = van_loan_covariance(A_, Q_, opt.dt_s);
 
   ms_gust_ = ms_gust;
   factor_noise(gf.input, gf.density, gf.initial, beta, wd);
+}
+
+void ClosedLoop::discretize(const Vehicle& vehicle, const Environment& env) {
+  const Discretized dz = discretize_zoh(A_, Bu_.leftCols(2), opt_.dt_s);
+  Ad_ = dz.Ad;
+  Bd_ = Eigen::MatrixXd::Zero(n_, 3);
+  Bd_.leftCols(2) = dz.Bd;
+  speed_ft_per_s_ = vehicle.speed_ft_per_s();
+  has_path_ = curves(env.course);
+  if (!has_path_) return;
+  // The path's curvature, held over each step like the other inputs (its mean over the step).
+  if (vehicle.B_path().size() != nv_)
+    throw std::invalid_argument("course: the " + vehicle.name() +
+                                " vehicle as given cannot follow a curved path (eq. 27 needs "
+                                "vehicle.a != 0)");
+  Bu_.block(0, 2, nv_, 1) = vehicle.B_path();
+  Bd_.col(2) = discretize_zoh(A_, Bu_.col(2), opt_.dt_s).Bd;
 }
 
 void ClosedLoop::set_output_rows(const Vehicle& vehicle, double beta) {

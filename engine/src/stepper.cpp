@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <optional>
 #include <stdexcept>
+#include <vector>
 
 #include "drivepop/engine/field_measures.hpp"
 #include "drivepop/engine/parallel.hpp"
@@ -30,9 +31,21 @@ std::int64_t steps_per_run(const SimulationOptions& opt) {
   return std::llround((opt.warmup_s + opt.duration_s) / opt.dt_s);
 }
 
+std::vector<double> path_curvature(const ClosedLoop& loop) {
+  if (!loop.has_path()) return {};
+  const SimulationOptions& so = loop.options();
+  return curvature_per_step(*loop.environment().course, loop.speed_ft_per_s(), so.dt_s,
+                            steps_per_run(so), std::llround(so.warmup_s / so.dt_s));
+}
+
 Eigen::RowVectorXd lateral_velocity_row(const ClosedLoop& loop) {
   const Eigen::RowVectorXd& c = loop.c_lat();
-  if ((c * loop.Bu()).cwiseAbs().maxCoeff() != 0.0 || (c * loop.Q() * c.transpose())(0, 0) != 0.0)
+  // The path's column (eq. 27's: through the force entry, whose y' is K (a b_0 + b_1) = 0 to
+  // rounding) within rounding of zero; the others exactly.
+  const Eigen::VectorXd path = loop.Bu().col(2);
+  if ((c * loop.Bu().leftCols(2)).cwiseAbs().maxCoeff() != 0.0 ||
+      std::abs(c.dot(path)) > 1e-14 * c.cwiseAbs().dot(path.cwiseAbs()) ||
+      (c * loop.Q() * c.transpose())(0, 0) != 0.0)
     throw std::logic_error("lateral_velocity_row: dy/dt has a direct input");
   return c * loop.A();
 }
@@ -199,7 +212,7 @@ RunMeasures run_impl(const ClosedLoop& loop, const RunKey& key, const RunOptions
   constexpr int M = N == Eigen::Dynamic ? kMax : N;
   using Vec = Eigen::Matrix<double, N, 1, 0, M, 1>;
   using Mat = Eigen::Matrix<double, N, N, 0, M, M>;
-  using MatU = Eigen::Matrix<double, N, 2, 0, M, 2>;
+  using MatU = Eigen::Matrix<double, N, 3, 0, M, 3>;
   using MatL = Eigen::Matrix<double, N, Eigen::Dynamic, 0, M, M>;
   using VecR = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMax, 1>;
   const SimulationOptions& so = loop.options();
@@ -216,6 +229,8 @@ RunMeasures run_impl(const ClosedLoop& loop, const RunKey& key, const RunOptions
   const Eigen::Index idh = loop.i_make_work() + 1;
   const bool det_gust = loop.environment().gust.kind == GustKind::kStep ||
                         loop.environment().gust.kind == GustKind::kSine;
+  const std::vector<double> kappa = path_curvature(loop);  // empty: a straight road
+  const bool path = !kappa.empty();
 
   Vec x = initial_state<Vec>(loop, key, ro);
   NormalStream gauss(key, Stream::kProcess);
@@ -253,6 +268,7 @@ RunMeasures run_impl(const ClosedLoop& loop, const RunKey& key, const RunOptions
     xn.noalias() = Ad * x;
     xn.noalias() += Bd.col(0) * u0;
     if (det_gust) xn.noalias() += Bd.col(1) * ndet;
+    if (path) xn.noalias() += Bd.col(2) * kappa[static_cast<std::size_t>(k)];
     if (ro.noise) {
       for (Eigen::Index i = 0; i < r; ++i) xi(i) = gauss();
       xn.noalias() += L * xi;

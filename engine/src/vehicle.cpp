@@ -82,8 +82,13 @@ Vehicle Vehicle::carson(const CarsonParams& p) {
     if (slip.allFinite() && force.allFinite()) {
       v.B_slip_ = slip;
       v.B_force_ = force;
+      // The path acceleration -u^2 kappa enters where the force does (Y = N / s^2 from it;
+      // left empty if u^2 overflows, as the force is with a = 0).
+      const Eigen::VectorXd path = -(p.speed_ft_per_s * p.speed_ft_per_s) * force;
+      if (path.allFinite()) v.B_path_ = path;
     }
   }
+  v.speed_ft_per_s_ = p.speed_ft_per_s;
   const CarsonParams d;
   check_model(v, {{"speed_ft_per_s", p.speed_ft_per_s, d.speed_ft_per_s},
                   {"gain_scale", p.gain_scale, d.gain_scale},
@@ -135,6 +140,11 @@ Vehicle Vehicle::bicycle(const BicycleParams& p) {
   // A force per unit mass at the CG enters v' (the tyres then respond); a side slip enters y'.
   v.B_force_ = kFt * Eigen::VectorXd::Unit(4, 0);
   v.B_slip_ = kFt * Eigen::VectorXd::Unit(4, 3);
+  // Frenet frame: psi is the heading relative to the path's tangent, psi' = r - u kappa
+  // (u kappa in rad/s for u in ft/s and kappa in 1/ft); y' = v + u psi is then the lateral
+  // error's rate.
+  v.B_path_ = -p.speed_ft_per_s * Eigen::VectorXd::Unit(4, 2);
+  v.speed_ft_per_s_ = p.speed_ft_per_s;
   const BicycleParams d;
   check_model(
       v, {{"speed_ft_per_s", p.speed_ft_per_s, d.speed_ft_per_s},
@@ -152,6 +162,7 @@ Vehicle Vehicle::double_integrator(const DoubleIntegratorParams& p) {
   check("k_ft_per_s2_per_deg", p.k_ft_per_s2_per_deg, p.k_ft_per_s2_per_deg > 0,
         "k_ft_per_s2_per_deg > 0");
   check("k1", p.k1, true, "finite");
+  check("speed_ft_per_s", p.speed_ft_per_s, p.speed_ft_per_s > 0, "speed_ft_per_s > 0");
   Vehicle v;
   v.name_ = "double_integrator";
   v.A_ = Eigen::MatrixXd::Zero(2, 2);
@@ -164,9 +175,13 @@ Vehicle Vehicle::double_integrator(const DoubleIntegratorParams& p) {
   v.d_acc_ = p.k_ft_per_s2_per_deg;
   v.B_force_ = Eigen::VectorXd::Unit(2, 1);
   v.B_slip_ = Eigen::VectorXd::Unit(2, 0);
+  const Eigen::VectorXd path = -(p.speed_ft_per_s * p.speed_ft_per_s) * v.B_force_;
+  if (path.allFinite()) v.B_path_ = path;  // y'' gains -u^2 kappa
+  v.speed_ft_per_s_ = p.speed_ft_per_s;
   const DoubleIntegratorParams d;
   check_model(v, {{"k_ft_per_s2_per_deg", p.k_ft_per_s2_per_deg, d.k_ft_per_s2_per_deg},
-                  {"k1", p.k1, d.k1}});
+                  {"k1", p.k1, d.k1},
+                  {"speed_ft_per_s", p.speed_ft_per_s, d.speed_ft_per_s}});
   return v;
 }
 

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <memory>
 #include <numbers>
 #include <stdexcept>
 #include <string>
@@ -14,6 +15,7 @@
 
 #include <tbb/global_control.h>
 
+#include "drivepop/engine/course.hpp"
 #include "drivepop/engine/measure_catalogue.hpp"
 #include "drivepop/engine/stability.hpp"
 #include "drivepop/engine/stepper.hpp"
@@ -30,6 +32,48 @@ struct Case {
   SimulationOptions so;
   std::vector<Driver> drivers;
 };
+
+// Courses (the path's curvature as a third held input, one array per batch): every step
+// structure that takes it (thesis and general four-state, one and two gust states, the double
+// integrator's, and the plan's own rows for a deterministic gust on a course), left and right,
+// arcs, clothoids and the double lane change.
+void add_course_cases(std::vector<Case>& cs, const SimulationOptions& so,
+                      const std::vector<Driver>& thesis) {
+  const auto clothoid = std::make_shared<const Course>(
+      clothoid_curve_course(100.0, 400.0, 2500.0, 1200.0, 400.0, 100.0));
+  const auto right =
+      std::make_shared<const Course>(constant_radius_course(50.0, -3000.0, 3500.0, 0));
+  const auto dlc = std::make_shared<const Course>(iso3888_1_course());
+  Environment e;
+  e.course = clothoid;
+  cs.push_back({"thesis vehicle, band-pass gust, clothoid curve", thesis_vehicle(), e, so, thesis});
+  Environment first = e;
+  first.gust.spectrum = GustSpectrum::kFirstOrder;
+  first.course = right;
+  cs.push_back(
+      {"thesis vehicle, first-order gust, right arc", thesis_vehicle(), first, so, thesis});
+  const std::vector<Driver> two = {{0.3, 0.9, 0.2, 0.1, 0.4, 0.08, 0.1},
+                                   {0.5, 1.1, 0.0, 0.0, 0.3, 0.05, 0.0}};
+  cs.push_back({"bicycle, band-pass gust, double lane change", Vehicle::bicycle(BicycleParams{}),
+                Environment{{}, {}, {}, dlc}, so, two});
+  first.course = clothoid;
+  cs.push_back({"bicycle, first-order gust, clothoid curve", Vehicle::bicycle(BicycleParams{}),
+                first, so, two});
+  Environment di;
+  di.gust.kind = GustKind::kNone;
+  di.course = dlc;
+  cs.push_back({"double integrator, double lane change",
+                Vehicle::double_integrator({0.5, 1.17}),
+                di,
+                so,
+                {{0.5, 0.8, 0.1, 0.05, 0.5, 0.03, 0.02}, {0.4, 0.6, 0.0, 0.0, 0.5, 0.0, 0.0}}});
+  Environment sine;
+  sine.gust.kind = GustKind::kSine;
+  sine.gust.sine_amplitude_deg = 1.0;
+  sine.gust.sine_freq_rad_per_s = 1.3;
+  sine.course = right;
+  cs.push_back({"thesis vehicle, sine gust, right arc", thesis_vehicle(), sine, so, thesis});
+}
 
 std::vector<Case> cases() {
   std::vector<Case> cs;
@@ -111,6 +155,7 @@ std::vector<Case> cases() {
                 second_force,
                 so,
                 {{0.3, 0.9, 0.2, 0.1, 0.4, 0.08, 0.1}, {0.5, 1.1, 0.0, 0.0, 0.3, 0.05, 0.0}}});
+  add_course_cases(cs, so, thesis);
   return cs;
 }
 
@@ -250,34 +295,39 @@ TEST(BatchedKernel, DivergenceIsFlaggedAtTheScalarKernelsTime) {
 
 // Same bits for a run whatever its lane, its lane group, the batch size, order or thread count.
 // Float state too: 25 runs are three full lane groups and a partial one in 8 lanes, six and a
-// partial one in 4.
+// partial one in 4. On the straight road and on a course (the curvature array shared by all).
 TEST(BatchedKernel, SameBitsWhateverBatchOrderAndThreads) {
-  for (Precision prec : {Precision::kDouble, Precision::kFloat})
-    for (KernelPath path : paths()) {
-      const Case c = with_precision(cases()[0], prec);
-      const Runs r = make_runs(c.drivers, 5);
-      const BatchedKernel k(path);
-      SCOPED_TRACE(std::string(k.name()) + " " + to_string(prec));
-      std::vector<RunMeasures> two;
-      {
-        tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 2);
-        two = run(k, c, r);
+  const std::vector<Case> all = cases();
+  const auto curved =
+      std::find_if(all.begin(), all.end(), [](const Case& c) { return c.env.course; });
+  ASSERT_NE(curved, all.end());
+  for (const Case& base : {all[0], *curved})
+    for (Precision prec : {Precision::kDouble, Precision::kFloat})
+      for (KernelPath path : paths()) {
+        const Case c = with_precision(base, prec);
+        const Runs r = make_runs(c.drivers, 5);
+        const BatchedKernel k(path);
+        SCOPED_TRACE(std::string(c.name) + " " + k.name() + " " + to_string(prec));
+        std::vector<RunMeasures> two;
+        {
+          tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 2);
+          two = run(k, c, r);
+        }
+        tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 1);
+        Runs rev{{r.drivers.rbegin(), r.drivers.rend()}, {r.keys.rbegin(), r.keys.rend()}};
+        const auto backwards = run(k, c, rev);
+        for (std::size_t i = 0; i < r.keys.size(); ++i) {
+          EXPECT_TRUE(bitwise_equal(two[i], backwards[r.keys.size() - 1 - i])) << i;
+          const Runs one{{r.drivers[i]}, {r.keys[i]}};
+          EXPECT_TRUE(bitwise_equal(two[i], run(k, c, one)[0])) << i;
+        }
+        // A sub-batch of 11 runs (another lane-group split) gives the same bits too.
+        const Runs part{{r.drivers.begin() + 7, r.drivers.begin() + 18},
+                        {r.keys.begin() + 7, r.keys.begin() + 18}};
+        const auto sub = run(k, c, part);
+        for (std::size_t i = 0; i < sub.size(); ++i)
+          EXPECT_TRUE(bitwise_equal(two[7 + i], sub[i])) << i;
       }
-      tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 1);
-      Runs rev{{r.drivers.rbegin(), r.drivers.rend()}, {r.keys.rbegin(), r.keys.rend()}};
-      const auto backwards = run(k, c, rev);
-      for (std::size_t i = 0; i < r.keys.size(); ++i) {
-        EXPECT_TRUE(bitwise_equal(two[i], backwards[r.keys.size() - 1 - i])) << i;
-        const Runs one{{r.drivers[i]}, {r.keys[i]}};
-        EXPECT_TRUE(bitwise_equal(two[i], run(k, c, one)[0])) << i;
-      }
-      // A sub-batch of 11 runs (another lane-group split) gives the same bits too.
-      const Runs part{{r.drivers.begin() + 7, r.drivers.begin() + 18},
-                      {r.keys.begin() + 7, r.keys.begin() + 18}};
-      const auto sub = run(k, c, part);
-      for (std::size_t i = 0; i < sub.size(); ++i)
-        EXPECT_TRUE(bitwise_equal(two[7 + i], sub[i])) << i;
-    }
 }
 
 TEST(BatchedKernel, RefusesMismatchedSpansAndBadDrivers) {

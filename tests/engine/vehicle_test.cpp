@@ -148,3 +148,40 @@ TEST(Vehicle, GustEntryVectorsActAsALateralVelocityAndALateralAcceleration) {
   EXPECT_EQ(Vehicle::carson(no_zero).B_slip().size(), 0);
   EXPECT_EQ(Vehicle::carson(no_zero).B_force().size(), 0);
 }
+
+// The path input (B_path, per unit curvature in 1/ft) in the Frenet frame. eq. 27 and the double
+// integrator: Y = -u^2 kappa / s^2 at every s (the path acceleration enters y'' and nothing of
+// the steering dynamics), Psi = k1 s Y; the single track: only psi's derivative gains -u kappa
+// (rad/s), so Y = -u^2 kappa / s^2 too, through y' = v + u psi, with v and r untouched.
+TEST(Vehicle, PathInputIsTheFrenetFramesPathAcceleration) {
+  CarsonParams c;
+  c.gain_scale = 1.1e-3;
+  const DoubleIntegratorParams d{0.5, 1.17, 60.0};
+  const BicycleParams b;
+  const Vehicle vehicles[] = {Vehicle::carson(c), Vehicle::double_integrator(d),
+                              Vehicle::bicycle(b)};
+  const double speeds[] = {c.speed_ft_per_s, d.speed_ft_per_s, b.speed_ft_per_s};
+  for (int i = 0; i < 3; ++i) {
+    const Vehicle& v = vehicles[i];
+    SCOPED_TRACE(v.name());
+    EXPECT_EQ(v.speed_ft_per_s(), speeds[i]);
+    ASSERT_EQ(v.B_path().size(), v.states());
+    const double u2 = speeds[i] * speeds[i];
+    for (cd s : {cd(0, 0.3), cd(0.2, 1.5), cd(0, 8.0)}) {
+      const Eigen::Index n = v.states();
+      const Eigen::MatrixXcd M = s * Eigen::MatrixXcd::Identity(n, n) - v.A().cast<cd>();
+      const Eigen::VectorXcd x = M.partialPivLu().solve(v.B_path().cast<cd>());
+      const cd Y = (v.c_lat().cast<cd>() * x)(0), want = -u2 / (s * s);
+      EXPECT_LT(std::abs(Y - want), 1e-10 * std::abs(want));
+      if (i < 2) {
+        const cd Psi = (v.c_yaw().cast<cd>() * x)(0);
+        EXPECT_LT(std::abs(Psi - 1.17 * s * want), 1e-10 * std::abs(s * want));
+      }
+    }
+  }
+  const Vehicle& bike = vehicles[2];
+  EXPECT_EQ(bike.B_path(), (-b.speed_ft_per_s * Eigen::VectorXd::Unit(4, 2)).eval());
+  CarsonParams no_a;
+  no_a.a = 0.0;
+  EXPECT_EQ(Vehicle::carson(no_a).B_path().size(), 0);
+}

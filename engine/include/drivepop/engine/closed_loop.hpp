@@ -1,8 +1,9 @@
 #pragma once
-// The closed driver-vehicle loop as one augmented linear system with two held inputs, the
-// driver's un-lagged correction delta_L0 (gated, computed at every sample) and a deterministic
-// gust. Random processes are white noise through filters inside the same system, so the whole
-// linear part is discretised exactly (zero-order hold; noise covariance by Van Loan).
+// The closed driver-vehicle loop as one augmented linear system with three held inputs, the
+// driver's un-lagged correction delta_L0 (gated, computed at every sample), a deterministic
+// gust and the curvature of the course's path (Vehicle::B_path). Random processes are white noise
+// through filters inside the same system, so the whole linear part is discretised exactly
+// (zero-order hold; noise covariance by Van Loan).
 //
 // State layout: [ vehicle (nv) | delta_L | make-work (2) | y_m | gust | steering low-pass ], and
 // a second gust state after the low-pass when the gust's spectrum is of second order.
@@ -14,13 +15,12 @@
 
 #include <Eigen/Dense>
 
+#include "drivepop/engine/course.hpp"
 #include "drivepop/engine/driver.hpp"
 #include "drivepop/engine/parameter_error.hpp"
 #include "drivepop/engine/vehicle.hpp"
 
 namespace drivepop::engine {
-
-class Course;  // course.hpp
 
 enum class GustKind { kNone, kNoise, kStep, kSine };
 GustKind parse_gust_kind(const std::string& s);  // "none" | "noise" | "step" | "sine"
@@ -83,6 +83,10 @@ struct Environment {
   std::shared_ptr<const Course> course;
 };
 
+// A course whose path curves somewhere (a segment with a non-zero curvature): the loops on it
+// take the path input. A null course, or one of lines only (cone lanes or not), does not.
+bool curves(const std::shared_ptr<const Course>& course);
+
 // State precision of the batched kernel: kFloat runs the state and matrices in float (twice the
 // SIMD lanes) with the measures' sums in double; the scalar reference kernel is double only.
 enum class Precision { kDouble, kFloat };
@@ -137,11 +141,17 @@ class ClosedLoop {
   Eigen::Index i_low_pass() const { return nv_ + 5; }
   Eigen::Index gust_states() const { return n_ - nv_ - 5; }  // 1, or 2 (the second at nv + 6)
 
-  // Continuous system x' = A x + Bu [delta_L0; n_det] + noise of spectral density Q.
+  // Continuous system x' = A x + Bu [delta_L0; n_det; kappa] + noise of spectral density Q, with
+  // kappa the path's curvature (1/ft): Bu's column 2 is the vehicle's B_path when the course
+  // curves (has_path()), else zero.
   const Eigen::MatrixXd& A() const { return A_; }
   const Eigen::MatrixXd& Bu() const { return Bu_; }
+  bool has_path() const { return has_path_; }
+  double speed_ft_per_s() const { return speed_ft_per_s_; }  // the vehicle's, along the path
   const Eigen::MatrixXd& Q() const { return Q_; }
-  // Exact discretisation over dt: x+ = Ad x + Bd u + L xi, xi ~ N(0, I_5).
+  // Exact discretisation over dt: x+ = Ad x + Bd u + L xi, xi ~ N(0, I_5). (Bd's column 2 is
+  // discretised on its own: Ad and the first two columns are the same bits with or without a
+  // course.)
   const Eigen::MatrixXd& Ad() const { return Ad_; }
   const Eigen::MatrixXd& Bd() const { return Bd_; }
   // Discrete noise covariance over dt: exact (Van Loan), and the one the steppers realise,
@@ -198,6 +208,8 @@ class ClosedLoop {
   // matrices, the per-source noise factors and the initial state's factor (the gust filter's
   // input index, unit density and initial factor; make-work's beta, the drift's corner).
   void set_output_rows(const Vehicle& vehicle, double beta);
+  // Ad and Bd by the zero-order hold (the path's column on its own, when the course curves).
+  void discretize(const Vehicle& vehicle, const Environment& env);
   void factor_noise(Eigen::Index gust_input, double gust_density,
                     const Eigen::MatrixXd& gust_initial, double beta, double wd);
 
@@ -205,7 +217,8 @@ class ClosedLoop {
   Environment env_;
   SimulationOptions opt_;
   Eigen::Index nv_ = 0, n_ = 0;
-  double ms_gust_ = 0.0;
+  double ms_gust_ = 0.0, speed_ft_per_s_ = 0.0;
+  bool has_path_ = false;
   NoiseFactors unit_;
   Eigen::MatrixXd A_, Bu_, Q_, Ad_, Bd_, Qd_full_, Qd_, L_, L0_;
   Eigen::RowVectorXd c_lat_, c_yaw_, c_err_, c_dh_, c_dl_, c_steer_, c_lp_, c_gust_;

@@ -50,6 +50,11 @@ RunMeasures simulate_run(const ClosedLoop& loop, const RunKey& key, const RunOpt
 // Steps per run for the loop's options (warm-up + window).
 std::int64_t steps_per_run(const SimulationOptions& opt);
 
+// The loop's path input per step (steps_per_run entries; empty unless loop.has_path()): the
+// course's mean curvature over each step's stretch of path (curvature_per_step, 1/ft), the course
+// starting at the measurement window's first step (t = warmup_s) at the vehicle's speed.
+std::vector<double> path_curvature(const ClosedLoop& loop);
+
 // The row c_v with dy/dt = c_v x (ft/s): c_lat A, the lateral velocity the state implies (the
 // vehicle models have no feed-through to dy/dt; throws std::logic_error if the loop had one).
 Eigen::RowVectorXd lateral_velocity_row(const ClosedLoop& loop);

@@ -34,10 +34,12 @@ struct BicycleParams {
   double steering_ratio = 16.0;                // steering-wheel angle / road-wheel angle
 };
 
-// Simplified plant of eqs. 7-8: Y/D = k / s^2, Psi/D = k k1 / s.
+// Simplified plant of eqs. 7-8: Y/D = k / s^2, Psi/D = k k1 / s. The plant has no speed of its
+// own; speed_ft_per_s is the speed along a course (the path acceleration u^2 kappa) only.
 struct DoubleIntegratorParams {
   double k_ft_per_s2_per_deg = 0.5;
-  double k1 = 1.17;  // deg per ft/s
+  double k1 = 1.17;               // deg per ft/s
+  double speed_ft_per_s = 80.67;  // 55 mph, the thesis's speed
 };
 
 // A vehicle parameter its model's constructor refuses: the parameter's name in the model's
@@ -67,6 +69,14 @@ class Vehicle {
   // where the vehicle cannot take it (eq. 27 with a = 0).
   const Eigen::VectorXd& B_force() const { return B_force_; }
   const Eigen::VectorXd& B_slip() const { return B_slip_; }
+  // The path input (docs/science/model.md, "Courses"): the state's derivative per unit curvature
+  // kappa (1/ft, > 0 bending towards +y) of the path followed, with y read as the lateral error
+  // from the path and psi as the heading relative to its tangent (Frenet frame, small angles).
+  // carson and double_integrator: the path acceleration -u^2 kappa at the position, through
+  // B_force (y'' gains it; the transfer to y is 1/s^2); bicycle: psi' gains -u kappa (the yaw
+  // state, rad/s per 1/ft). Empty where the vehicle cannot take it (eq. 27 with a = 0).
+  const Eigen::VectorXd& B_path() const { return B_path_; }
+  double speed_ft_per_s() const { return speed_ft_per_s_; }   // along the path
   const Eigen::RowVectorXd& c_lat() const { return c_lat_; }  // y, ft
   const Eigen::RowVectorXd& c_yaw() const { return c_yaw_; }  // psi, deg
   const Eigen::RowVectorXd& c_acc() const { return c_acc_; }  // a_y = y'' (from state)
@@ -78,9 +88,10 @@ class Vehicle {
   Vehicle() = default;
   static void check(const char* name, double v, bool ok, const char* rule);
   Eigen::MatrixXd A_;
-  Eigen::VectorXd B_, B_force_, B_slip_;
+  Eigen::VectorXd B_, B_force_, B_slip_, B_path_;
   Eigen::RowVectorXd c_lat_, c_yaw_, c_acc_;
   double d_acc_ = 0.0;
+  double speed_ft_per_s_ = 0.0;
   std::string name_;
 };
 

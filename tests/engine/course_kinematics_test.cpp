@@ -1,0 +1,284 @@
+// How a course's curvature enters the closed loop (docs/science/model.md, "Courses"): the
+// steady state of a linear compensatory driver on a constant-radius arc against the closed
+// loop's final-value theorem (closed forms derived by hand, not from the program's matrices),
+// mirror symmetry, the straight lead-in of the warm-up, and a straight course taking today's
+// path bit for bit in both kernels.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <complex>
+#include <memory>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "drivepop/engine/course.hpp"
+#include "drivepop/engine/measure_catalogue.hpp"
+#include "drivepop/engine/stepper.hpp"
+
+using namespace drivepop::engine;
+
+namespace {
+
+constexpr double kFt = 0.3048;  // m per ft
+constexpr double kDegPerRad = 180.0 / std::numbers::pi;
+
+// The linear compensatory driver: no gates, no make-work, no drift; no gust.
+Environment quiet(std::shared_ptr<const Course> course) {
+  Environment e;
+  e.gust.kind = GustKind::kNone;
+  e.course = std::move(course);
+  return e;
+}
+
+// The last sample of a noise-free run (its y, psi and steering), and how far y moved over the
+// last 10 s (the transient left).
+struct Final {
+  double y, psi, delta, drift;
+};
+
+Final settle(const Vehicle& v, const Driver& d, const Environment& env,
+             const SimulationOptions& so) {
+  const ClosedLoop loop(v, d, env, so);
+  HistoryBuffer h;
+  RunOptions ro;
+  ro.noise = false;
+  ro.history = &h;
+  const RunMeasures m = simulate_run(loop, {1, 0, 0, 0}, ro);
+  EXPECT_FALSE(m.diverged);
+  const std::size_t last = h.y.size() - 1,
+                    back = last - static_cast<std::size_t>(std::llround(10.0 / so.dt_s));
+  return {h.y[last], h.psi[last], h.delta[last], std::abs(h.y[last] - h.y[back])};
+}
+
+// An arc of radius_ft (signed: > 0 left) that lasts the whole window and more.
+std::shared_ptr<const Course> arc(double radius_ft, double speed, const SimulationOptions& so) {
+  return std::make_shared<const Course>(
+      constant_radius_course(0.0, radius_ft, speed * (so.duration_s + 10.0), 0.0));
+}
+
+SimulationOptions long_window(double duration_s = 295.0) {
+  SimulationOptions so;
+  so.warmup_s = 5.0;
+  so.duration_s = duration_s;
+  so.divergence_bound_ft = 1000.0;
+  return so;
+}
+
+// Two Table 4 style drivers (gates off), tau 0.5 and 0.35.
+std::vector<Driver> linear_drivers() {
+  return {{0.54, 1.13, 0.0, 0.0, 0.5, 0.0, 0.0}, {0.9, 1.4, 0.0, 0.0, 0.35, 0.0, 0.0}};
+}
+
+}  // namespace
+
+// Final-value theorem on an arc of curvature kappa (step input at the window's start). With the
+// loop stable and the driver linear, D = delta_L and tau delta_L' + delta_L = -k_y y - k_psi psi,
+// so at DC D_ss = -k_y y_ss - k_psi psi_ss. Eq. 27: the path acceleration -u^2 kappa enters y''
+// with transfer 1/s^2 and psi = k1 y', so at rest psi_ss = 0 and the steering's lateral
+// acceleration cancels the path's: a_y = u^2 kappa, a_y/D = K (s + a)/(s^2 + b s + c) -> K a/c at
+// s = 0, D_ss = c u^2 kappa / (K a), K = 3.92 u gain_scale. The zero-order hold keeps the DC gain
+// and a held correction is constant at rest, so the sampled loop rests on the same values: the
+// tolerance 1e-9 relative is rounding over 30000 steps (the transient left after 295 s is checked
+// to be below 1e-12 ft first). A wrong sign, u instead of u^2 or a missing factor is off by 100 %
+// or more.
+TEST(CourseKinematics, CarsonSteadyStateOnAnArcIsTheFinalValue) {
+  const SimulationOptions so = long_window();
+  for (const double gain_scale : {7.26e-4, 1.2e-3})
+    for (const double radius : {5000.0, -2000.0, 1000.0}) {
+      CarsonParams p;
+      p.gain_scale = gain_scale;
+      const Vehicle v = Vehicle::carson(p);
+      const double u = p.speed_ft_per_s, kappa = 1.0 / radius;
+      const double d_ss = p.c * u * u * kappa / (3.92 * u * p.gain_scale * p.a);
+      for (const Driver& d : linear_drivers()) {
+        SCOPED_TRACE("R " + std::to_string(radius) + " gain_scale " + std::to_string(gain_scale) +
+                     " k_y " + std::to_string(d.k_y));
+        const Final f = settle(v, d, quiet(arc(radius, u, so)), so);
+        ASSERT_LT(f.drift, 1e-12);
+        EXPECT_NEAR(f.delta, d_ss, 1e-9 * std::abs(d_ss));
+        EXPECT_NEAR(f.y, -d_ss / d.k_y, 1e-9 * std::abs(d_ss / d.k_y));
+        EXPECT_LT(std::abs(f.psi), 1e-9 * std::abs(d_ss));
+      }
+    }
+}
+
+// Double integrator: y'' = k D - u^2 kappa, psi = k1 y': D_ss = u^2 kappa / k, psi_ss = 0.
+TEST(CourseKinematics, DoubleIntegratorSteadyStateOnAnArcIsTheFinalValue) {
+  const SimulationOptions so = long_window();
+  for (const double speed : {80.67, 50.0})
+    for (const double radius : {3000.0, -1500.0}) {
+      const DoubleIntegratorParams p{0.5, 1.17, speed};
+      const Vehicle v = Vehicle::double_integrator(p);
+      const double d_ss = speed * speed / radius / p.k_ft_per_s2_per_deg;
+      for (const Driver& d : linear_drivers()) {
+        SCOPED_TRACE("R " + std::to_string(radius) + " u " + std::to_string(speed));
+        const Final f = settle(v, d, quiet(arc(radius, speed, so)), so);
+        ASSERT_LT(f.drift, 1e-12);
+        EXPECT_NEAR(f.delta, d_ss, 1e-9 * std::abs(d_ss));
+        EXPECT_NEAR(f.y, -d_ss / d.k_y, 1e-9 * std::abs(d_ss / d.k_y));
+        EXPECT_LT(std::abs(f.psi), 1e-9 * std::abs(d_ss));
+      }
+    }
+}
+
+// Single track in the path's frame (psi' = r - u kappa, y' = v + u psi): at rest r = u kappa, and
+// the textbook steady turn gives the road-wheel angle delta_f = L kappa + (m u^2 kappa / L)
+// (b/C_f - a/C_r) (understeer) and the side slip beta = v/u = b kappa - m u^2 kappa a / (L C_r)
+// (the rear axle's force m u^2 kappa a / L); y' = 0 then leaves psi_ss = -beta, not zero, so the
+// driver's k_psi term counts: y_ss = -(D_ss + k_psi psi_ss) / k_y with D_ss = delta_f
+// steering_ratio in deg. SI inside (kappa / 0.3048 per m, u 0.3048 u_ft). Tolerance as above
+// (the window 595 s: k_y 0.54 leaves 5e-11 ft of transient at 295 s).
+TEST(CourseKinematics, BicycleSteadyStateOnAnArcIsTheSteadyTurn) {
+  const SimulationOptions so = long_window(595.0);  // a slower mode than eq. 27's loop
+  for (const double radius : {1000.0, -3000.0}) {
+    const BicycleParams p;
+    const Vehicle v = Vehicle::bicycle(p);
+    const double u = p.speed_ft_per_s * kFt, k = 1.0 / (radius * kFt);
+    const double a = p.front_axle_m, b = p.rear_axle_m, L = a + b, m = p.mass_kg;
+    const double Cf = p.cornering_front_n_per_rad, Cr = p.cornering_rear_n_per_rad;
+    const double delta_f = L * k + m * u * u * k / L * (b / Cf - a / Cr);
+    const double beta = b * k - m * u * u * k * a / (L * Cr);
+    const double d_ss = delta_f * p.steering_ratio * kDegPerRad;
+    const double psi_ss = -beta * kDegPerRad;
+    for (const Driver& d : linear_drivers()) {
+      SCOPED_TRACE("R " + std::to_string(radius) + " k_y " + std::to_string(d.k_y));
+      const Final f = settle(v, d, quiet(arc(radius, p.speed_ft_per_s, so)), so);
+      ASSERT_LT(f.drift, 1e-12);
+      const double y_ss = -(d_ss + d.k_psi * psi_ss) / d.k_y;
+      EXPECT_NEAR(f.delta, d_ss, 1e-9 * std::abs(d_ss));
+      EXPECT_NEAR(f.psi, psi_ss, 1e-9 * std::abs(psi_ss));
+      EXPECT_NEAR(f.y, y_ss, 1e-9 * std::abs(y_ss));
+    }
+  }
+}
+
+// Mirror: negating every curvature negates y, psi and the steering at every sample, exactly. Noise
+// off (the loop is then linear but for the gates, which are odd: |e| >= y0), IEEE arithmetic
+// rounds a negated operand to the negated result, and the per-step curvature of the mirrored
+// course is the negated array (checked first): so the two runs are negations of each other
+// value for value (== on doubles: -0 and +0 compare equal; the lead-in's zeros carry no sign).
+// Gated drivers, every vehicle model, an arc, a clothoid curve and the double lane change.
+TEST(CourseKinematics, MirroredCourseGivesExactlyNegatedRuns) {
+  SimulationOptions so;
+  so.warmup_s = 5.0;
+  so.duration_s = 40.0;
+  const auto mirrored = [](const Course& c) {
+    std::vector<CourseSegment> s(c.segments().begin(), c.segments().end());
+    for (CourseSegment& g : s) {
+      g.curvature_start_per_ft = -g.curvature_start_per_ft;
+      g.curvature_end_per_ft = -g.curvature_end_per_ft;
+    }
+    return Course(s);
+  };
+  const std::vector<Course> courses = {
+      constant_radius_course(100.0, 1500.0, 2000.0, 500.0),
+      clothoid_curve_course(50.0, 300.0, 800.0, 400.0, 300.0, 50.0), iso3888_1_course()};
+  const std::vector<Vehicle> vehicles = {thesis_vehicle(), Vehicle::bicycle(BicycleParams{}),
+                                         Vehicle::double_integrator({0.5, 1.17})};
+  const Driver gated{0.54, 1.13, 0.59, 0.28, 0.5, 0.0552, 0.1847};
+  std::size_t nonzero = 0;
+  for (const Course& c : courses)
+    for (const Vehicle& v : vehicles) {
+      SCOPED_TRACE(v.name() + " on " + std::string(c.segments()[1].name));
+      const auto left = std::make_shared<const Course>(c);
+      const auto right = std::make_shared<const Course>(mirrored(c));
+      const ClosedLoop l(v, gated, quiet(left), so), r(v, gated, quiet(right), so);
+      const std::vector<double> kl = path_curvature(l), kr = path_curvature(r);
+      ASSERT_EQ(kl.size(), kr.size());
+      for (std::size_t k = 0; k < kl.size(); ++k) ASSERT_EQ(kl[k], -kr[k]) << k;
+      HistoryBuffer hl, hr;
+      RunOptions ro;
+      ro.noise = false;
+      ro.history = &hl;
+      simulate_run(l, {1, 0, 0, 0}, ro);
+      ro.history = &hr;
+      simulate_run(r, {1, 0, 0, 0}, ro);
+      ASSERT_EQ(hl.y.size(), hr.y.size());
+      for (std::size_t k = 0; k < hl.y.size(); ++k) {
+        ASSERT_EQ(hl.y[k], -hr.y[k]) << k;
+        ASSERT_EQ(hl.psi[k], -hr.psi[k]) << k;
+        ASSERT_EQ(hl.delta[k], -hr.delta[k]) << k;
+        nonzero += hl.y[k] != 0.0;
+      }
+    }
+  EXPECT_GT(nonzero, 1000u);  // the runs did leave the centre line
+}
+
+// The warm-up is a straight lead-in: with noise on, a run on a course equals the straight run
+// value for value until the window starts (t = warmup_s), and differs after it.
+TEST(CourseKinematics, WarmupIsDrivenOnAStraightLeadIn) {
+  SimulationOptions so;
+  so.warmup_s = 10.0;
+  so.duration_s = 20.0;
+  const Driver d{0.54, 1.13, 0.59, 0.28, 0.5, 0.0552, 0.1847};
+  Environment curved;
+  curved.course = std::make_shared<const Course>(constant_radius_course(0.0, -2000.0, 5000.0, 0));
+  const ClosedLoop a(thesis_vehicle(), d, Environment{}, so), b(thesis_vehicle(), d, curved, so);
+  HistoryBuffer ha, hb;
+  RunOptions ro;
+  ro.history = &ha;
+  simulate_run(a, {5, 1, 2, 0}, ro);
+  ro.history = &hb;
+  simulate_run(b, {5, 1, 2, 0}, ro);
+  const std::size_t window = static_cast<std::size_t>(std::llround(so.warmup_s / so.dt_s));
+  for (std::size_t k = 0; k <= window; ++k) ASSERT_EQ(ha.y[k], hb.y[k]) << k;
+  EXPECT_NE(ha.y[window + 2], hb.y[window + 2]);
+  EXPECT_GT(hb.y.back() - ha.y.back(), 1.0);  // a right curve: the driver sits to its outside
+}
+
+// A course without curvature (the built-in straight course, or lines with cone lanes) takes
+// today's path: the same bits as no course, in the scalar and the batched kernel (double and
+// float state), noise on.
+TEST(CourseKinematics, StraightCourseIsBitIdenticalToNoCourse) {
+  SimulationOptions so;
+  so.warmup_s = 5.0;
+  so.duration_s = 30.0;
+  const std::vector<Driver> ds = {{0.54, 1.13, 0.59, 0.28, 0.5, 0.0552, 0.1847},
+                                  {0.61, 1.06, 0.67, 0.36, 0.35, 0.0693, 0.2990}};
+  const std::vector<RunKey> keys = {{3, 0, 0, 0}, {3, 0, 1, 0}};
+  Environment none, straight, lines;
+  straight.course = std::make_shared<const Course>(straight_course());
+  lines.course = std::make_shared<const Course>(
+      Course({{"a", 300.0, 0.0, 0.0}, {"b", 400.0, 0.0, 0.0}}, {{"gate", 10.0, 50.0, -4.0, 4.0}}));
+  for (const Vehicle& v : {thesis_vehicle(), Vehicle::bicycle(BicycleParams{}),
+                           Vehicle::double_integrator({0.5, 1.17})})
+    for (const Precision prec : {Precision::kDouble, Precision::kFloat}) {
+      so.precision = prec;
+      const std::vector<const Kernel*> kernels =
+          prec == Precision::kDouble ? std::vector<const Kernel*>{&default_kernel(), nullptr}
+                                     : std::vector<const Kernel*>{&default_kernel()};
+      for (const Kernel* kern : kernels) {
+        const ScalarKernel scalar;
+        const Kernel& k = kern ? *kern : scalar;
+        SCOPED_TRACE(v.name() + " " + k.name() + " " + to_string(prec));
+        std::vector<RunMeasures> ref(2), got(2);
+        k.run({v, none, so, ds, keys}, ref);
+        for (const Environment* e : {&straight, &lines}) {
+          k.run({v, *e, so, ds, keys}, got);
+          for (std::size_t i = 0; i < ref.size(); ++i) EXPECT_TRUE(bitwise_equal(ref[i], got[i]));
+        }
+      }
+    }
+}
+
+// Eq. 27 with a = 0 has no state that takes the path acceleration with transfer 1/s^2 (its y
+// integrates once less): a curved course is refused, naming it; a straight one still runs.
+TEST(CourseKinematics, VehicleWithoutPathInputRefusesACurvedCourse) {
+  CarsonParams p;
+  p.a = 0.0;
+  const Vehicle v = Vehicle::carson(p);
+  EXPECT_EQ(v.B_path().size(), 0);
+  Environment curved, straight;
+  curved.course = std::make_shared<const Course>(constant_radius_course(0, 1000.0, 1000.0, 0));
+  straight.course = std::make_shared<const Course>(straight_course());
+  const Driver d{0.5, 1.0, 0, 0, 0.5, 0, 0};
+  try {
+    const ClosedLoop loop(v, d, curved, SimulationOptions{});
+    ADD_FAILURE() << "accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("course"), std::string::npos) << e.what();
+  }
+  EXPECT_NO_THROW(ClosedLoop(v, d, straight, SimulationOptions{}));
+}
