@@ -2,6 +2,7 @@
 #include <chrono>
 #include <cstdio>
 #include <ctime>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -9,6 +10,7 @@
 #include "commands.hpp"
 #include "common.hpp"
 #include "drivepop/analysis/config/config.hpp"
+#include "drivepop/engine/course.hpp"
 #include "drivepop/engine/stepper.hpp"
 #include "drivepop/population/tables.hpp"
 
@@ -23,7 +25,25 @@ struct BenchOptions {
   std::string kernel = "batched";
   std::string path = "auto";
   std::string precision = engine::to_string(analysis::study_simulation_defaults().precision);
+  std::string course = "straight";
 };
+
+// --course: the road from the window's start on (the warm-up is straight), fixed parameters:
+// straight (no course: today's loop), constant_radius (a 5000 ft radius to the left over
+// 25000 ft, past a 300 s window at 80.67 ft/s), clothoid_curve (200 ft lead-in, 400 ft entry
+// clothoid, 3000 ft radius to the left over 1500 ft, 400 ft exit, 200 ft run-out), iso3888_1
+// (the double lane change, 6 ft vehicle width, 3.5 m offset to the left).
+std::shared_ptr<const engine::Course> bench_course(const std::string& kind) {
+  if (kind == "constant_radius")
+    return std::make_shared<const engine::Course>(
+        engine::constant_radius_course(0.0, 5000.0, 25000.0, 0.0));
+  if (kind == "clothoid_curve")
+    return std::make_shared<const engine::Course>(
+        engine::clothoid_curve_course(200.0, 400.0, 3000.0, 1500.0, 400.0, 200.0));
+  if (kind == "iso3888_1")
+    return std::make_shared<const engine::Course>(engine::iso3888_1_course());
+  return nullptr;
+}
 
 // The runs' options: the chosen precision, 10 s of the duration as warm-up.
 engine::SimulationOptions bench_simulation(const BenchOptions& o) {
@@ -86,7 +106,8 @@ void run_bench(BenchOptions& o, bool precision_given) {
   const engine::Kernel& kernel =
       o.kernel == "scalar" ? static_cast<const engine::Kernel&>(scalar) : batched;
   const engine::Vehicle vehicle = engine::thesis_vehicle();
-  const engine::Environment env;
+  engine::Environment env;
+  env.course = bench_course(o.course);
   std::vector<engine::RunMeasures> out(runs);
   const auto t0 = std::chrono::steady_clock::now();
   const std::clock_t c0 = std::clock();  // process CPU time, all threads
@@ -99,10 +120,11 @@ void run_bench(BenchOptions& o, bool precision_given) {
   for (const auto& m : out) diverged += m.diverged ? 1 : 0;
   std::printf(
       "drivepop bench: %lld driver-steps in %.3f s = %.3e driver-steps/s (cpu %.3f s; %s "
-      "kernel, %s, %s threads; %zu of %zu runs diverged%s)\n",
+      "kernel, %s, %s threads%s%s; %zu of %zu runs diverged%s)\n",
       static_cast<long long>(steps), s, static_cast<double>(steps) / s, cpu, kernel.name(),
-      o.precision.c_str(), o.threads > 0 ? std::to_string(o.threads).c_str() : "all", diverged,
-      runs, diverged ? ": the rate is overstated" : "");
+      o.precision.c_str(), o.threads > 0 ? std::to_string(o.threads).c_str() : "all",
+      env.course ? ", course " : "", env.course ? o.course.c_str() : "", diverged, runs,
+      diverged ? ": the rate is overstated" : "");
 }
 
 }  // namespace
@@ -131,6 +153,12 @@ void add_bench(CLI::App& root) {
                       "is double only and runs double unless told otherwise)")
           ->check(CLI::IsMember({"double", "float"}))
           ->capture_default_str();
+  sub->add_option("--course", o->course,
+                  "Road from the window's start on: straight (the default), constant_radius "
+                  "(R 5000 ft left, 25000 ft), clothoid_curve (400 ft clothoids into and out of "
+                  "R 3000 ft left, 1500 ft), iso3888_1 (the double lane change, 6 ft car)")
+      ->check(CLI::IsMember({"straight", "constant_radius", "clothoid_curve", "iso3888_1"}))
+      ->capture_default_str();
   sub->callback([o, precision] { run_bench(*o, precision->count() > 0); });
 }
 
