@@ -239,7 +239,8 @@ inline Structure structure_of(const Plan& p) {
 // max(i, 2)..3 only (5 of 43 entries fewer), y on states 0 and 1, psi on 1 and 2. Either way the
 // held input delta_L0 (Bd's column 0) reaches the vehicle, delta_L and the low-pass only, the
 // deterministic gust (column 1) and the path's curvature (column 2) the vehicle only: the noise
-// filters evolve on their own.
+// filters evolve on their own. (Carson: the path acceleration enters w and w' through the force
+// entry, and nothing feeds back from them, so column 2 reaches vehicle states 0 and 1 only.)
 // G = 2: a second-order gust spectrum's second state after the low-pass (NV + 6), coupled with
 // the first and read by the vehicle rows (a noise gust: no deterministic one), at the steering or
 // as a lateral force (a side slip's lateral velocity reads the gust: the plan's own structure).
@@ -276,7 +277,7 @@ constexpr Structure make_pattern() {
     }
     p.bd0[i] = i <= NV || i == NV + 5;
     p.bd1[i] = i < NV;
-    p.bd2[i] = i < NV;
+    p.bd2[i] = kCarson ? i < 2 : i < NV;
   }
   p.a_start[p.n] = na;
   p.f_start[p.n] = nf;
