@@ -120,6 +120,7 @@ TEST(CourseConfig, KeysActOnlyWithTheirKind) {
   EXPECT_EQ(refusal(di + "[course]\nkind = \"constant_radius\"\n"), "accepted");
   const Config d = parse_config(di + "[course]\nkind = \"constant_radius\"\n", "c.toml");
   EXPECT_NE(to_toml(d).find("speed_ft_per_s = 60"), std::string::npos);
+  EXPECT_EQ(make_vehicle(d.vehicle).speed_ft_per_s(), 60.0);  // the path acceleration's u
 }
 
 TEST(CourseConfig, TheWindowMustCoverTheCourse) {
