@@ -22,6 +22,7 @@ const char* struct_name(VehicleField f) {
       return "CarsonParams";
     case VehicleField::kDoubleIntegratorK:
     case VehicleField::kDoubleIntegratorK1:
+    case VehicleField::kDoubleIntegratorSpeedFtPerS:
       return "DoubleIntegratorParams";
     default:
       return "BicycleParams";
@@ -44,7 +45,8 @@ const char* member_name(VehicleField f) {
                                            "cornering_rear_n_per_rad",
                                            "steering_ratio",
                                            "k_ft_per_s2_per_deg",
-                                           "k1"};
+                                           "k1",
+                                           "speed_ft_per_s"};
   static_assert(std::size(kNames) == std::size(kVehicleFields));
   return kNames[static_cast<std::size_t>(f)];
 }
@@ -173,8 +175,13 @@ Vehicle Vehicle::carson(const CarsonParams& p) {
     if (slip.allFinite() && force.allFinite()) {
       v.B_slip_ = slip;
       v.B_force_ = force;
+      // The path acceleration -u^2 kappa enters where the force does (Y = N / s^2 from it;
+      // left empty if u^2 overflows, as the force is with a = 0).
+      const Eigen::VectorXd path = -(p.speed_ft_per_s * p.speed_ft_per_s) * force;
+      if (path.allFinite()) v.B_path_ = path;
     }
   }
+  v.speed_ft_per_s_ = p.speed_ft_per_s;
   const CarsonParams d;
   check_model(v, {{VehicleField::kCarsonSpeedFtPerS, p.speed_ft_per_s, d.speed_ft_per_s},
                   {VehicleField::kCarsonGainScale, p.gain_scale, d.gain_scale},
@@ -227,6 +234,11 @@ Vehicle Vehicle::bicycle(const BicycleParams& p) {
   // A force per unit mass at the CG enters v' (the tyres then respond); a side slip enters y'.
   v.B_force_ = kFt * Eigen::VectorXd::Unit(4, 0);
   v.B_slip_ = kFt * Eigen::VectorXd::Unit(4, 3);
+  // Frenet frame: psi is the heading relative to the path's tangent, psi' = r - u kappa
+  // (u kappa in rad/s for u in ft/s and kappa in 1/ft); y' = v + u psi is then the lateral
+  // error's rate.
+  v.B_path_ = -p.speed_ft_per_s * Eigen::VectorXd::Unit(4, 2);
+  v.speed_ft_per_s_ = p.speed_ft_per_s;
   const BicycleParams d;
   check_model(v, {{VehicleField::kBicycleSpeedFtPerS, p.speed_ft_per_s, d.speed_ft_per_s},
                   {VehicleField::kBicycleMassKg, p.mass_kg, d.mass_kg},
@@ -245,6 +257,8 @@ Vehicle Vehicle::double_integrator(const DoubleIntegratorParams& p) {
   check(VehicleField::kDoubleIntegratorK, p.k_ft_per_s2_per_deg, p.k_ft_per_s2_per_deg > 0,
         "{0} > 0");
   check(VehicleField::kDoubleIntegratorK1, p.k1, true, "finite value");
+  check(VehicleField::kDoubleIntegratorSpeedFtPerS, p.speed_ft_per_s, p.speed_ft_per_s > 0,
+        "{0} > 0");
   Vehicle v;
   v.name_ = "double_integrator";
   v.A_ = Eigen::MatrixXd::Zero(2, 2);
@@ -257,9 +271,14 @@ Vehicle Vehicle::double_integrator(const DoubleIntegratorParams& p) {
   v.d_acc_ = p.k_ft_per_s2_per_deg;
   v.B_force_ = Eigen::VectorXd::Unit(2, 1);
   v.B_slip_ = Eigen::VectorXd::Unit(2, 0);
+  const Eigen::VectorXd path = -(p.speed_ft_per_s * p.speed_ft_per_s) * v.B_force_;
+  if (path.allFinite()) v.B_path_ = path;  // y'' gains -u^2 kappa
+  v.speed_ft_per_s_ = p.speed_ft_per_s;
   const DoubleIntegratorParams d;
-  check_model(v, {{VehicleField::kDoubleIntegratorK, p.k_ft_per_s2_per_deg, d.k_ft_per_s2_per_deg},
-                  {VehicleField::kDoubleIntegratorK1, p.k1, d.k1}});
+  check_model(v,
+              {{VehicleField::kDoubleIntegratorK, p.k_ft_per_s2_per_deg, d.k_ft_per_s2_per_deg},
+               {VehicleField::kDoubleIntegratorK1, p.k1, d.k1},
+               {VehicleField::kDoubleIntegratorSpeedFtPerS, p.speed_ft_per_s, d.speed_ft_per_s}});
   return v;
 }
 

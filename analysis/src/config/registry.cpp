@@ -45,7 +45,7 @@ std::vector<NumericKey> base_numeric_keys() {
        engine::Field::kDivergenceBoundFt},
       vehicle_key("vehicle.speed_ft_per_s", "ft/s",
                   [](Config& c) -> double& { return c.vehicle.speed_ft_per_s; },
-                  {V::kCarsonSpeedFtPerS, V::kBicycleSpeedFtPerS}),
+                  {V::kCarsonSpeedFtPerS, V::kBicycleSpeedFtPerS, V::kDoubleIntegratorSpeedFtPerS}),
       vehicle_key("vehicle.gain_scale", "1",
                   [](Config& c) -> double& { return c.vehicle.carson.gain_scale; },
                   {V::kCarsonGainScale}),
