@@ -103,6 +103,12 @@ find_program(DRIVEPOP_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
 if(NOT DRIVEPOP_PYTHON3)
   find_program(DRIVEPOP_PYTHON3 python3 REQUIRED)
 endif()
+
+# Two test files of one folder share no file-scope name, whichever batch they fall in.
+add_test(NAME tests.unity_batches_share_no_name
+  COMMAND ${DRIVEPOP_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/unity_names.py ${CMAKE_CURRENT_SOURCE_DIR})
+set_tests_properties(tests.unity_batches_share_no_name PROPERTIES LABELS engine)
+
 foreach(example population_stability vehicle_design_whatif)
   add_test(NAME examples.${example}
     COMMAND ${CMAKE_COMMAND} -DDRIVEPOP=$<TARGET_FILE:drivepop> -DPYTHON=${DRIVEPOP_PYTHON3}

@@ -35,7 +35,7 @@ fs::path fresh_dir(const std::string& name) {
   return dir;
 }
 
-std::string slurp(const fs::path& p) {
+std::string slurp_text(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
@@ -89,7 +89,7 @@ int terminate(pid_t pid, double* seconds) {
   return status;
 }
 
-constexpr const char* kStudy =
+constexpr const char* kStopStudy =
     "[population]\nn = 400\n[simulation]\nduration_s = 5.0\nwarmup_s = 1.0\n"
     "[[sweep.axis]]\nparameter = \"vehicle.speed_ft_per_s\"\nvalues = [60.0, 80.0]\n";
 
@@ -97,7 +97,7 @@ constexpr const char* kStudy =
 
 TEST(StopStage, SigtermWhileLayingOutThePartLeavesNothing) {
   const fs::path dir = fresh_dir("drivepop_stop_layout");
-  std::ofstream(dir / "c.toml") << kStudy;
+  std::ofstream(dir / "c.toml") << kStopStudy;
   const std::string out = (dir / "r.h5").string();
   // 0.2 s after every dataset write: the layout (the drivers, the variants, every dataset of
   // /runs and /checkpoint created and filled) lasts several seconds.
@@ -108,17 +108,17 @@ TEST(StopStage, SigtermWhileLayingOutThePartLeavesNothing) {
   if (!laying_out) {
     ::kill(pid, SIGKILL);
     ::waitpid(pid, nullptr, 0);
-    FAIL() << "the sweep never started its layout: " << slurp(dir / "err");
+    FAIL() << "the sweep never started its layout: " << slurp_text(dir / "err");
   }
   double seconds = 0.0;
   const int status = terminate(pid, &seconds);
   ASSERT_TRUE(WIFEXITED(status)) << "ended by signal " << WTERMSIG(status);
-  EXPECT_EQ(WEXITSTATUS(status), 143) << slurp(dir / "err");
+  EXPECT_EQ(WEXITSTATUS(status), 143) << slurp_text(dir / "err");
   EXPECT_LT(seconds, 1.0);
   EXPECT_FALSE(fs::exists(out));
   EXPECT_FALSE(fs::exists(out + ".part")) << "a stop while laying out left a .part";
   EXPECT_FALSE(fs::exists(out + ".part.new"));
-  const std::string err = slurp(dir / "err");
+  const std::string err = slurp_text(dir / "err");
   EXPECT_NE(err.find("interrupted while"), std::string::npos) << err;
   EXPECT_NE(err.find("r.h5.part.new"), std::string::npos) << err;
   EXPECT_NE(err.find("no .part is left"), std::string::npos) << err;
@@ -127,7 +127,7 @@ TEST(StopStage, SigtermWhileLayingOutThePartLeavesNothing) {
 
 TEST(StopStage, SigtermWhileVerifyingAResumeLeavesThePartAsItWas) {
   const fs::path dir = fresh_dir("drivepop_stop_verify");
-  std::ofstream(dir / "c.toml") << kStudy;
+  std::ofstream(dir / "c.toml") << kStopStudy;
   const std::string cfg = (dir / "c.toml").string(), out = (dir / "r.h5").string();
   const std::string part = out + ".part";
   // An interrupted sweep with finished blocks: stopped once 4 blocks are marked done.
@@ -141,9 +141,9 @@ TEST(StopStage, SigtermWhileVerifyingAResumeLeavesThePartAsItWas) {
     FAIL() << "the first sweep ended (status " << st << ") before 4 blocks were done";
   }
   double seconds = 0.0;
-  ASSERT_EQ(WEXITSTATUS(terminate(first, &seconds)), 143) << slurp(dir / "err1");
+  ASSERT_EQ(WEXITSTATUS(terminate(first, &seconds)), 143) << slurp_text(dir / "err1");
   ASSERT_TRUE(fs::exists(part));
-  const std::string before = slurp(part);
+  const std::string before = slurp_text(part);
 
   // The resume: 0.5 s after every verified block, at least 2 s of verification.
   const pid_t pid = start_sweep(cfg, out, (dir / "err2").string(), 500000, "--resume");
@@ -152,16 +152,16 @@ TEST(StopStage, SigtermWhileVerifyingAResumeLeavesThePartAsItWas) {
   if (!verifying) {
     ::kill(pid, SIGKILL);
     ::waitpid(pid, nullptr, 0);
-    FAIL() << "the resume never opened the .part: " << slurp(dir / "err2");
+    FAIL() << "the resume never opened the .part: " << slurp_text(dir / "err2");
   }
   const int status = terminate(pid, &seconds);
   ASSERT_TRUE(WIFEXITED(status)) << "ended by signal " << WTERMSIG(status);
-  EXPECT_EQ(WEXITSTATUS(status), 143) << slurp(dir / "err2");
+  EXPECT_EQ(WEXITSTATUS(status), 143) << slurp_text(dir / "err2");
   EXPECT_LT(seconds, 1.0);
   EXPECT_FALSE(fs::exists(out));
-  EXPECT_EQ(slurp(part), before) << "a stop while verifying changed the .part";
-  EXPECT_NE(slurp(dir / "err2").find("interrupted while verifying"), std::string::npos)
-      << slurp(dir / "err2");
+  EXPECT_EQ(slurp_text(part), before) << "a stop while verifying changed the .part";
+  EXPECT_NE(slurp_text(dir / "err2").find("interrupted while verifying"), std::string::npos)
+      << slurp_text(dir / "err2");
   fs::remove_all(dir);
 }
 
@@ -189,17 +189,17 @@ TEST(StopStage, SigtermWhileTheFinishComputesStabilityKeepsThePartWhole) {
     ::kill(pid, SIGKILL);
     ::waitpid(pid, nullptr, 0);
     FAIL() << "the sweep's finish ended before its /stability was under way: "
-           << slurp(dir / "err");
+           << slurp_text(dir / "err");
   }
   double seconds = 0.0;
   const int status = terminate(pid, &seconds);
   ASSERT_TRUE(WIFEXITED(status)) << "ended by signal " << WTERMSIG(status);
-  EXPECT_EQ(WEXITSTATUS(status), 143) << slurp(dir / "err");
+  EXPECT_EQ(WEXITSTATUS(status), 143) << slurp_text(dir / "err");
   EXPECT_LT(seconds, 1.0);
   EXPECT_FALSE(fs::exists(out));
   EXPECT_FALSE(fs::exists(finishing));
   EXPECT_TRUE(fs::exists(out + ".part"));
-  EXPECT_NE(slurp(dir / "err").find("--resume continues it"), std::string::npos)
-      << slurp(dir / "err");
+  EXPECT_NE(slurp_text(dir / "err").find("--resume continues it"), std::string::npos)
+      << slurp_text(dir / "err");
   fs::remove_all(dir);
 }

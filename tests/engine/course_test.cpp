@@ -24,15 +24,15 @@ namespace {
 
 constexpr double kFtPerM = 1.0 / 0.3048;
 
-struct ReferenceRow {
+struct CourseReferenceRow {
   std::string name;
   double k0, k1, length, s, x, y, heading, x_mp, y_mp;
 };
 
-std::vector<ReferenceRow> read_reference() {
+std::vector<CourseReferenceRow> read_course_reference() {
   std::ifstream in(std::string(DRIVEPOP_TEST_DATA_DIR) +
                    "/reference/course_clothoid_reference.csv");
-  std::vector<ReferenceRow> rows;
+  std::vector<CourseReferenceRow> rows;
   std::string line;
   bool header = true;
   while (std::getline(in, line)) {
@@ -43,7 +43,7 @@ std::vector<ReferenceRow> read_reference() {
     }
     std::replace(line.begin(), line.end(), ',', ' ');
     std::istringstream is(line);
-    ReferenceRow r;
+    CourseReferenceRow r;
     is >> r.name >> r.k0 >> r.k1 >> r.length >> r.s >> r.x >> r.y >> r.heading >> r.x_mp >> r.y_mp;
     EXPECT_TRUE(is) << line;
     rows.push_back(r);
@@ -72,9 +72,9 @@ Course negated(const Course& c) {
 // Quadrature error: 10-point Gauss-Legendre on panels of at most 0.5 rad of heading is far below
 // 1e-12 ft here; the reference's own (SciPy against mpmath) is 1.1e-13 ft (its header).
 TEST(Course, ClothoidPosesMatchFresnelIntegrals) {
-  const std::vector<ReferenceRow> rows = read_reference();
+  const std::vector<CourseReferenceRow> rows = read_course_reference();
   ASSERT_EQ(rows.size(), 49u);
-  for (const ReferenceRow& r : rows) {
+  for (const CourseReferenceRow& r : rows) {
     const Course c({{r.name, r.length, r.k0, r.k1}});
     const Course::Pose p = c.pose_at(r.s);
     EXPECT_NEAR(p.x_ft, r.x, 1e-11) << r.name << " s " << r.s;
@@ -94,7 +94,7 @@ TEST(Course, ClothoidAfterALineAndAnArcIsTheReferenceMoved) {
   start.heading_rad = arc / radius;
   start.x_ft = 120.0 + radius * std::sin(start.heading_rad);
   start.y_ft = radius * (1.0 - std::cos(start.heading_rad));
-  for (const ReferenceRow& r : read_reference()) {
+  for (const CourseReferenceRow& r : read_course_reference()) {
     const Course c({{"line", 120.0, 0.0, 0.0},
                     {"arc", arc, 1.0 / radius, 1.0 / radius},
                     {r.name, r.length, r.k0, r.k1}});

@@ -18,15 +18,15 @@ using namespace drivepop::engine;
 
 namespace {
 
-struct Case {
+struct StepperCase {
   const char* name;
   Vehicle vehicle;
   Driver driver;
   Environment env;
 };
 
-std::vector<Case> linear_cases() {
-  std::vector<Case> cs;
+std::vector<StepperCase> linear_cases() {
+  std::vector<StepperCase> cs;
   Environment gust_only;
   gust_only.gust.ms = 0.165;
   gust_only.gust.corner_rad_per_s = 1.86;

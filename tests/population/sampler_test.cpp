@@ -38,7 +38,7 @@ std::vector<double> param(const std::vector<Driver>& d, std::size_t j) {
   return v;
 }
 
-bool same_bits(const Driver& a, const Driver& b) {
+bool same_driver_bits(const Driver& a, const Driver& b) {
   for (std::size_t c = 0; c < drivepop::engine::kDriverColumns.size(); ++c)
     if (std::bit_cast<std::uint64_t>(driver_field(a, c)) !=
         std::bit_cast<std::uint64_t>(driver_field(b, c)))
@@ -75,12 +75,12 @@ TEST(Sampler, MonteCarloDriverIDoesNotDependOnNOrThreads) {
   const auto b = dp::sample_drivers(m, o);
   o.n = 700;
   const auto c = dp::sample_drivers(m, o);
-  for (std::size_t i = 0; i < a.size(); ++i) ASSERT_TRUE(same_bits(a[i], b[i])) << i;
-  for (std::size_t i = 0; i < c.size(); ++i) ASSERT_TRUE(same_bits(a[i], c[i])) << i;
+  for (std::size_t i = 0; i < a.size(); ++i) ASSERT_TRUE(same_driver_bits(a[i], b[i])) << i;
+  for (std::size_t i = 0; i < c.size(); ++i) ASSERT_TRUE(same_driver_bits(a[i], c[i])) << i;
   for (std::size_t i : {0u, 1u, 699u, 2999u})
-    EXPECT_TRUE(same_bits(a[i], dp::replay_mc_driver(m, 42, i))) << i;
+    EXPECT_TRUE(same_driver_bits(a[i], dp::replay_mc_driver(m, 42, i))) << i;
   o.seed = 43;
-  EXPECT_FALSE(same_bits(dp::sample_drivers(m, o)[0], a[0]));
+  EXPECT_FALSE(same_driver_bits(dp::sample_drivers(m, o)[0], a[0]));
 }
 
 TEST(Sampler, LhsAndSobolDoNotDependOnThreads) {
@@ -93,7 +93,7 @@ TEST(Sampler, LhsAndSobolDoNotDependOnThreads) {
     const auto a = dp::sample_drivers(m, o);
     o.threads = 2;
     const auto b = dp::sample_drivers(m, o);
-    for (std::size_t i = 0; i < a.size(); ++i) ASSERT_TRUE(same_bits(a[i], b[i])) << i;
+    for (std::size_t i = 0; i < a.size(); ++i) ASSERT_TRUE(same_driver_bits(a[i], b[i])) << i;
   }
   // Sobol point i does not depend on N either.
   dp::SampleOptions o;
@@ -102,7 +102,7 @@ TEST(Sampler, LhsAndSobolDoNotDependOnThreads) {
   const auto a = dp::sample_drivers(m, o);
   o.n = 300;
   const auto c = dp::sample_drivers(m, o);
-  for (std::size_t i = 0; i < c.size(); ++i) ASSERT_TRUE(same_bits(a[i], c[i])) << i;
+  for (std::size_t i = 0; i < c.size(); ++i) ASSERT_TRUE(same_driver_bits(a[i], c[i])) << i;
 }
 
 TEST(Sampler, SampledMarginalsAndRankCorrelationsMatchTheFit) {
@@ -203,7 +203,7 @@ TEST(Sampler, RejectedDrawsAreRedrawnAndCounted) {
   const auto plain = dp::sample_drivers(m, o);
   for (std::size_t i = 0; i < plain.size(); ++i)
     if (r.attempts[i] == 1) {
-      ASSERT_TRUE(same_bits(plain[i], r.drivers[i]));
+      ASSERT_TRUE(same_driver_bits(plain[i], r.drivers[i]));
     }
   // A filter nobody passes: every driver flagged, none dropped; sample_drivers refuses.
   o.n = 20;
@@ -236,7 +236,7 @@ TEST(Sampler, PopulationOfPopulationsCarriesParameterUncertainty) {
   o.threads = 1;
   const auto again = dp::sample_population(m, o);
   for (std::size_t i = 0; i < r.drivers.size(); ++i)
-    ASSERT_TRUE(same_bits(r.drivers[i], again.drivers[i]));
+    ASSERT_TRUE(same_driver_bits(r.drivers[i], again.drivers[i]));
 }
 
 TEST(Sampler, InvalidOptions) {

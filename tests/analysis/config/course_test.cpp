@@ -16,7 +16,7 @@ namespace engine = drivepop::engine;
 
 namespace {
 
-std::string refusal(const std::string& text) {
+std::string course_refusal(const std::string& text) {
   try {
     parse_config(text, "c.toml");
   } catch (const std::invalid_argument& e) {
@@ -55,7 +55,7 @@ TEST(CourseConfig, TheStraightRoadAddsNothing) {
       EXPECT_FALSE(key_is_active(c, key)) << key;
     }
   EXPECT_TRUE(key_is_active(c, "course.kind"));
-  EXPECT_EQ(refusal("[course]\nkind = \"straight\"\n"), "accepted");
+  EXPECT_EQ(course_refusal("[course]\nkind = \"straight\"\n"), "accepted");
 }
 
 TEST(CourseConfig, EachKindBuildsItsCourseFromItsKeys) {
@@ -107,17 +107,17 @@ TEST(CourseConfig, KeysActOnlyWithTheirKind) {
   EXPECT_TRUE(key_is_active(c, "course.iso_offset_ft"));
   EXPECT_TRUE(key_is_active(c, "course.lead_in_ft"));
   EXPECT_FALSE(key_is_active(c, "course.radius_ft"));
-  EXPECT_EQ(refusal("[course]\nkind = \"iso3888_1\"\narc_length_ft = 10\n"),
+  EXPECT_EQ(course_refusal("[course]\nkind = \"iso3888_1\"\narc_length_ft = 10\n"),
             "c.toml:3: course.arc_length_ft = 10 violates: does nothing with course.kind = "
             "\"iso3888_1\"");
-  EXPECT_EQ(refusal("[course]\nkind = \"segments\"\nlead_in_ft = 10\n[[course.segment]]\n"
-                    "length_ft = 1\n"),
+  EXPECT_EQ(course_refusal("[course]\nkind = \"segments\"\nlead_in_ft = 10\n[[course.segment]]\n"
+                           "length_ft = 1\n"),
             "c.toml:3: course.lead_in_ft = 10 violates: does nothing with course.kind = "
             "\"segments\"");
   // The double integrator has no speed key on the straight road; on a course it is driven at it.
   const std::string di = "[vehicle]\nmodel = \"double_integrator\"\nspeed_ft_per_s = 60\n";
-  EXPECT_NE(refusal(di), "accepted");
-  EXPECT_EQ(refusal(di + "[course]\nkind = \"constant_radius\"\n"), "accepted");
+  EXPECT_NE(course_refusal(di), "accepted");
+  EXPECT_EQ(course_refusal(di + "[course]\nkind = \"constant_radius\"\n"), "accepted");
   const Config d = parse_config(di + "[course]\nkind = \"constant_radius\"\n", "c.toml");
   EXPECT_NE(to_toml(d).find("speed_ft_per_s = 60"), std::string::npos);
   EXPECT_EQ(make_vehicle(d.vehicle).speed_ft_per_s(), 60.0);  // the path acceleration's u
@@ -128,8 +128,8 @@ TEST(CourseConfig, TheWindowMustCoverTheCourse) {
   const std::string course =
       "[vehicle]\nspeed_ft_per_s = 80\n[course]\nkind = \"constant_radius\"\n"
       "arc_length_ft = 2000\n";
-  EXPECT_EQ(refusal(course + "[simulation]\nduration_s = 25\n"), "accepted");
-  EXPECT_EQ(refusal(course + "[simulation]\nduration_s = 24.99\n"),
+  EXPECT_EQ(course_refusal(course + "[simulation]\nduration_s = 25\n"), "accepted");
+  EXPECT_EQ(course_refusal(course + "[simulation]\nduration_s = 24.99\n"),
             "c.toml:7: simulation.duration_s = 24.99 violates duration_s >= the course's length "
             "/ speed (2000 ft / 80 ft/s = 25 s): the measurement window must cover the course");
 }

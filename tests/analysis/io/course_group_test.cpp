@@ -20,7 +20,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-fs::path temp_file(const std::string& name) {
+fs::path course_temp_file(const std::string& name) {
   const fs::path dir =
       fs::temp_directory_path() / ("drivepop_course_group_" + std::to_string(::getpid()));
   fs::create_directories(dir);
@@ -31,7 +31,7 @@ fs::path temp_file(const std::string& name) {
 
 TEST(CourseGroup, WritesThePathSegmentsAndConeLanesLabelled) {
   const engine::Course c = engine::iso3888_1_course(6.0, engine::kIso3888OffsetFt, 20.0, 0.0);
-  const fs::path path = temp_file("iso.h5");
+  const fs::path path = course_temp_file("iso.h5");
   {
     h5::File f = h5::File::create(path.string());
     write_course(f.root(), c);

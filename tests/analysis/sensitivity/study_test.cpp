@@ -22,7 +22,8 @@ using namespace drivepop::analysis::sensitivity;
 namespace {
 
 // Short runs, three driver inputs, the gust and the speed as vehicle inputs.
-Config small_study(const std::string& outputs, double target = 1e-6, int max_runs = 100000) {
+Config small_sensitivity_study(const std::string& outputs, double target = 1e-6,
+                               int max_runs = 100000) {
   return parse_config(
       "seed = 5\n[simulation]\nwarmup_s = 5.0\nduration_s = 20.0\nprecision = \"double\"\n"
       "[lane]\nmargin_ft = 1.0\n"
@@ -48,7 +49,7 @@ constexpr Eigen::Index kGust = 4;       // Shapley input index of gust.ms_deg2
 constexpr Eigen::Index kSobolGust = 1;  // Sobol input index of gust.ms_deg2
 constexpr Eigen::Index kSobolSpeed = 0;
 
-bool same_bits(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+bool same_sensitivity_bits(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
   if (a.size() != b.size()) return false;
   for (Eigen::Index i = 0; i < a.size(); ++i)
     if (std::bit_cast<std::uint64_t>(a(i)) != std::bit_cast<std::uint64_t>(b(i))) return false;
@@ -61,8 +62,8 @@ bool same_bits(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
 // differing in the gust alone gives the same value) and its Shapley effect is 0 within its
 // interval; the speed, which enters the loop, is bounded by its first-order and total indices.
 TEST(SensitivityStudy, StabilityOutputsIgnoreTheGustAndObeyTheCrossCheck) {
-  const StudyResult r =
-      run_study(small_study("\"lin_max_real\", \"phase_margin_deg\"", 1e-6, 6000), model());
+  const StudyResult r = run_study(
+      small_sensitivity_study("\"lin_max_real\", \"phase_margin_deg\"", 1e-6, 6000), model());
   ASSERT_EQ(r.outputs.size(), 2u);
   ASSERT_EQ(r.inputs.size(), 5u);
   EXPECT_EQ(r.inputs[kGust].name, "gust.ms_deg2");
@@ -103,13 +104,13 @@ TEST(SensitivityStudy, StabilityOutputsIgnoreTheGustAndObeyTheCrossCheck) {
 TEST(SensitivityStudy, EveryAcceptedOutputNameIsAnOutput) {
   for (const auto name : sensitivity_output_names()) {
     SCOPED_TRACE(std::string(name));
-    const Config cfg = small_study("\"" + std::string(name) + "\"");
+    const Config cfg = small_sensitivity_study("\"" + std::string(name) + "\"");
     EXPECT_GT(runs_per_batch(cfg), 0u);
   }
 }
 
 TEST(SensitivityStudy, RunOutputsCarryTheirNoiseAndStopAsConfigured) {
-  Config cfg = small_study("\"sdlp\", \"lane_exceed_frac\", \"tlc_p05\"", 1e-6, 1);
+  Config cfg = small_sensitivity_study("\"sdlp\", \"lane_exceed_frac\", \"tlc_p05\"", 1e-6, 1);
   const std::size_t per_batch = runs_per_batch(cfg);
   EXPECT_EQ(per_batch, (300u + 40u * 4u * 3u + 150u * 5u) * 2u);
   cfg.sensitivity.max_runs = static_cast<std::int64_t>(2 * per_batch + per_batch / 2);
@@ -125,7 +126,7 @@ TEST(SensitivityStudy, RunOutputsCarryTheirNoiseAndStopAsConfigured) {
     EXPECT_NEAR(o.shapley.effects.value.sum() + o.noise_variance, o.shapley.variance,
                 1e-9 * o.shapley.variance);
   }
-  Config wide = small_study("\"sdlp\"", 100.0);
+  Config wide = small_sensitivity_study("\"sdlp\"", 100.0);
   const StudyResult w = run_study(wide, model());
   EXPECT_TRUE(w.converged);
   EXPECT_EQ(w.batches, 1u);
@@ -133,7 +134,7 @@ TEST(SensitivityStudy, RunOutputsCarryTheirNoiseAndStopAsConfigured) {
 }
 
 TEST(SensitivityStudy, SameBitsOnOneAndTwoThreads) {
-  Config cfg = small_study("\"sdlp\", \"lin_max_real\"", 1e-6, 1);
+  Config cfg = small_sensitivity_study("\"sdlp\", \"lin_max_real\"", 1e-6, 1);
   cfg.sensitivity.permutations = 15;
   cfg.sensitivity.variance_samples = 100;
   cfg.sensitivity.sobol_samples = 50;
@@ -150,11 +151,12 @@ TEST(SensitivityStudy, SameBitsOnOneAndTwoThreads) {
   EXPECT_EQ(one.batches, 2u);
   ASSERT_EQ(one.outputs.size(), two.outputs.size());
   for (std::size_t k = 0; k < one.outputs.size(); ++k) {
-    EXPECT_TRUE(
-        same_bits(one.outputs[k].shapley.effects.value, two.outputs[k].shapley.effects.value));
-    EXPECT_TRUE(
-        same_bits(one.outputs[k].shapley.effects.lower, two.outputs[k].shapley.effects.lower));
-    EXPECT_TRUE(same_bits(one.outputs[k].sobol->total.value, two.outputs[k].sobol->total.value));
+    EXPECT_TRUE(same_sensitivity_bits(one.outputs[k].shapley.effects.value,
+                                      two.outputs[k].shapley.effects.value));
+    EXPECT_TRUE(same_sensitivity_bits(one.outputs[k].shapley.effects.lower,
+                                      two.outputs[k].shapley.effects.lower));
+    EXPECT_TRUE(same_sensitivity_bits(one.outputs[k].sobol->total.value,
+                                      two.outputs[k].sobol->total.value));
     EXPECT_EQ(std::bit_cast<std::uint64_t>(one.outputs[k].noise_variance),
               std::bit_cast<std::uint64_t>(two.outputs[k].noise_variance));
   }
@@ -230,7 +232,7 @@ TEST(SensitivityStudy, ResolvesThroughTheStudyLayerWithItsChecksFirst) {
 // The file: complete, its format, every dataset described, the Shapley table labelled by the
 // output and input scales.
 TEST(SensitivityStudy, WritesADescribedLabelledFile) {
-  const Config cfg = small_study("\"lin_max_real\"", 100.0);
+  const Config cfg = small_sensitivity_study("\"lin_max_real\"", 100.0);
   const StudyResult r = run_study(cfg, model());
   const std::string path = ::testing::TempDir() + "sensitivity_study_test.h5";
   write_study(path, cfg, r, "test");

@@ -51,7 +51,7 @@ std::vector<Config> speed_variants(const std::vector<double>& speeds) {
   return out;
 }
 
-bool same_bits(const PairStability& a, const PairStability& b) {
+bool same_stability_bits(const PairStability& a, const PairStability& b) {
   const double x[] = {a.linear.max_real,
                       a.margins.gain_margin_db,
                       a.margins.phase_margin_deg,
@@ -154,7 +154,7 @@ TEST(StabilityMap, SameBitsWhateverTheThreadCount) {
   ASSERT_EQ(one.pairs.size(), 360u);
   std::size_t cycling = 0;
   for (std::size_t i = 0; i < one.pairs.size(); ++i) {
-    EXPECT_TRUE(same_bits(one.pairs[i], two.pairs[i])) << i;
+    EXPECT_TRUE(same_stability_bits(one.pairs[i], two.pairs[i])) << i;
     cycling += one.pairs[i].stable_cycles > 0;
   }
   EXPECT_GT(cycling, 10u);  // the map holds limit cycles, not only NaN

@@ -20,7 +20,7 @@ namespace study = drivepop::analysis::study;
 
 namespace {
 
-std::string refusal(const analysis::Config& c) {
+std::string study_refusal(const analysis::Config& c) {
   try {
     (void)study::resolve_study(c, "");
   } catch (const std::invalid_argument& e) {
@@ -39,19 +39,19 @@ analysis::Config with_axis(const std::string& values) {
 }  // namespace
 
 TEST(StudyGrid, ARepeatedFactorialValueIsRefusedNamingTheAxisAndItsLine) {
-  const std::string listed = refusal(with_axis("values = [60.0, 70.0, 60.0]"));
+  const std::string listed = study_refusal(with_axis("values = [60.0, 70.0, 60.0]"));
   EXPECT_EQ(listed.rfind("g.toml:4: sweep.axis 'vehicle.speed_ft_per_s' violates: value 60 is "
                          "repeated",
                          0),
             0u)
       << listed;
-  const std::string range = refusal(with_axis("start = 60.0\nstop = 60.0\ncount = 3"));
+  const std::string range = study_refusal(with_axis("start = 60.0\nstop = 60.0\ncount = 3"));
   EXPECT_NE(range.find("sweep.axis 'vehicle.speed_ft_per_s' violates: value 60 is repeated"),
             std::string::npos)
       << range;
   EXPECT_EQ(range.rfind("g.toml:4: ", 0), 0u) << range;
-  EXPECT_EQ(refusal(with_axis("start = 60.0\nstop = 60.0\ncount = 1")), "accepted");
-  EXPECT_EQ(refusal(with_axis("values = [60.0, 70.0]")), "accepted");
+  EXPECT_EQ(study_refusal(with_axis("start = 60.0\nstop = 60.0\ncount = 1")), "accepted");
+  EXPECT_EQ(study_refusal(with_axis("values = [60.0, 70.0]")), "accepted");
 }
 
 TEST(StudyGrid, ZippedAxesMayRepeatAValue) {
@@ -60,7 +60,7 @@ TEST(StudyGrid, ZippedAxesMayRepeatAValue) {
   c.sweep_combine = analysis::SweepCombine::kZip;
   c.sweep_axes = {{analysis::resolve_param("vehicle.speed_ft_per_s"), {60.0, 60.0}},
                   {analysis::resolve_param("vehicle.gain_scale"), {1e-3, 2e-3}}};
-  EXPECT_EQ(refusal(c), "accepted");
+  EXPECT_EQ(study_refusal(c), "accepted");
 }
 
 TEST(ResolveStudy, ChecksBeforeTheDriversThenDrawsThemThenChecksTheTimeStep) {
@@ -119,7 +119,7 @@ TEST(ResolveStudy, ABadAxisIsRefusedBeforeAnyHook) {
 // Table 4's first driver (whose loop allows dt = 0.01 s), but the second driver's lag is 0.02 s,
 // so its loop has a pole near -1/tau = -50 1/s and T/10 is about 0.002 s < dt. A stride over
 // the drivers (2 here, as the check once used above 1e5 pairs) skips exactly that driver. The
-// refusal names it (driver 2, 1-based) on one thread and on two alike.
+// study_refusal names it (driver 2, 1-based) on one thread and on two alike.
 TEST(TimeStep, EveryPairIsCheckedOnOneAndTwoThreads) {
   study::Study s;
   s.config = analysis::Config{};
@@ -147,8 +147,8 @@ TEST(TimeStep, EveryPairIsCheckedOnOneAndTwoThreads) {
   EXPECT_NEAR(t.seconds, 0.02, 0.004);
 }
 
-// resolve_study names a refusal's origin from the key the refusal carries, once: an origin that
-// reads like a key (a caller's words) is not read back as one.
+// resolve_study names a study_refusal's origin from the key the study_refusal carries, once: an
+// origin that reads like a key (a caller's words) is not read back as one.
 TEST(ResolveStudy, LocatesRefusalsByTheirKeyOnce) {
   analysis::Config c;
   c.population.n = 3;

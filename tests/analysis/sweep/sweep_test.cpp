@@ -33,7 +33,7 @@ using namespace drivepop;
 namespace {
 
 // Per process: ctest runs the tests of this file in parallel processes.
-std::string temp_path(const std::string& name) {
+std::string sweep_temp_path(const std::string& name) {
   const fs::path dir =
       fs::temp_directory_path() / ("drivepop_sweep_test_" + std::to_string(::getpid()));
   fs::create_directories(dir);
@@ -77,7 +77,7 @@ class Sweep : public ::testing::Test {
   static void SetUpTestSuite() {
     cfg_ = new analysis::Config(small_study());
     drivers_ = new std::vector<engine::Driver>(analysis::study::make_drivers(*cfg_));
-    path_ = new std::string(temp_path("reference.h5"));
+    path_ = new std::string(sweep_temp_path("reference.h5"));
     report_ = new analysis::SweepReport(analysis::run_sweep(*cfg_, *drivers_, *path_));
   }
   static void TearDownTestSuite() {
@@ -153,7 +153,7 @@ TEST_F(Sweep, ResultsDoNotDependOnThreadsOrBlockSize) {
   for (const auto& [threads, block] : {std::pair<int, std::size_t>{1, 5}, {2, 1}, {2, 7}}) {
     const tbb::global_control gc(tbb::global_control::max_allowed_parallelism,
                                  static_cast<std::size_t>(threads));
-    const std::string p = temp_path("threads.h5");
+    const std::string p = sweep_temp_path("threads.h5");
     analysis::SweepOptions o;
     o.block_drivers = block;
     const analysis::SweepReport rep = analysis::run_sweep(*cfg_, *drivers_, p, o);
@@ -172,7 +172,7 @@ TEST_F(Sweep, ResultsDoNotDependOnThreadsOrBlockSize) {
 }
 
 TEST_F(Sweep, CancelledSweepLeavesAValidIncompletePartFile) {
-  const std::string p = temp_path("cancelled.h5");
+  const std::string p = sweep_temp_path("cancelled.h5");
   analysis::SweepOptions o;
   o.block_drivers = 4;
   std::atomic<int> polls{0};
@@ -222,7 +222,7 @@ void expect_same_file(const std::string& a, const std::string& b) {
 }  // namespace
 
 TEST_F(Sweep, ResumedSweepEqualsTheUninterruptedOne) {
-  const std::string p = temp_path("resumed.h5");
+  const std::string p = sweep_temp_path("resumed.h5");
   analysis::SweepOptions o;
   o.block_drivers = 5;
   std::atomic<int> polls{0};
@@ -250,7 +250,7 @@ TEST_F(Sweep, ResumedSweepEqualsTheUninterruptedOne) {
 // run_sweep throws h5::Cancelled naming it and leaves neither a .part nor its .part.new; asked
 // at the first poll of a resume's verification, the .part is left byte for byte.
 TEST_F(Sweep, InterruptedWhileLayingOutOrVerifyingLeavesNothingTrustedChanged) {
-  const std::string p = temp_path("interrupted.h5");
+  const std::string p = sweep_temp_path("interrupted.h5");
   analysis::SweepOptions o;
   o.block_drivers = 4;
   o.interrupted = [] { return true; };
@@ -286,7 +286,7 @@ TEST_F(Sweep, InterruptedWhileLayingOutOrVerifyingLeavesNothingTrustedChanged) {
 }
 
 TEST_F(Sweep, ResumeOfAnotherSweepIsRefusedNamingTheDifference) {
-  const std::string p = temp_path("other.h5");
+  const std::string p = sweep_temp_path("other.h5");
   analysis::SweepOptions o;
   o.block_drivers = 4;
   o.cancelled = [] { return true; };
@@ -320,7 +320,7 @@ TEST_F(Sweep, ResumeOfAnotherSweepIsRefusedNamingTheDifference) {
 }
 
 TEST_F(Sweep, ADamagedPartFileIsReportedInOneLine) {
-  const std::string p = temp_path("damaged.h5");
+  const std::string p = sweep_temp_path("damaged.h5");
   analysis::SweepOptions o;
   o.block_drivers = 4;
   std::atomic<int> polls{0};
@@ -347,7 +347,7 @@ TEST_F(Sweep, ADamagedPartFileIsReportedInOneLine) {
 }
 
 TEST_F(Sweep, ACompleteFileIsReplacedOnlyWithForceAndOnlyOnCompletion) {
-  const std::string p = temp_path("keep.h5");
+  const std::string p = sweep_temp_path("keep.h5");
   fs::copy_file(*path_, p);
   analysis::SweepOptions o;
   EXPECT_THROW((void)analysis::run_sweep(*cfg_, *drivers_, p, o), analysis::SweepFileError);
@@ -372,7 +372,7 @@ TEST(SweepAdaptation, CrossoverRuleIsRecordedAndKeepsTheReferenceVariantUntouche
   const double g = c.vehicle.carson.gain_scale;
   c.sweep_axes = {{analysis::resolve_param("vehicle.gain_scale"), {g, 2.0 * g}}};
   const auto drivers = analysis::study::make_drivers(c);
-  const std::string p = temp_path("adapted.h5");
+  const std::string p = sweep_temp_path("adapted.h5");
   const analysis::SweepReport rep = analysis::run_sweep(c, drivers, p);
   ASSERT_TRUE(rep.complete);
   const analysis::ResultsReader rd(p);
