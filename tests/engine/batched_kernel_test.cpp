@@ -33,6 +33,26 @@ struct Case {
   std::vector<Driver> drivers;
 };
 
+// Second-order spectra at the steering and as a force: the unrolled 11-state step (G = 2).
+void add_second_order_cases(std::vector<Case>& cs, const SimulationOptions& so,
+                            const std::vector<Driver>& thesis, const Environment& band_slip) {
+  Environment band_steer = band_slip;
+  band_steer.gust.entry = GustEntry::kSteering;
+  band_steer.gust.ms = 0.3;
+  cs.push_back(
+      {"thesis vehicle, band-pass at the steering", thesis_vehicle(), band_steer, so, thesis});
+  Environment second_force;
+  second_force.gust.spectrum = GustSpectrum::kSecondOrder;
+  second_force.gust.entry = GustEntry::kLateralForce;
+  second_force.gust.ms = 0.05;
+  second_force.gust.corner_rad_per_s = 2.0;
+  cs.push_back({"bicycle, second-order lateral force",
+                Vehicle::bicycle(BicycleParams{}),
+                second_force,
+                so,
+                {{0.3, 0.9, 0.2, 0.1, 0.4, 0.08, 0.1}, {0.5, 1.1, 0.0, 0.0, 0.3, 0.05, 0.0}}});
+}
+
 // Courses (the path's curvature as a third held input, one array per batch): every step
 // structure that takes it (thesis and general four-state, one and two gust states, the double
 // integrator's, and the plan's own rows for a deterministic gust on a course), left and right,
@@ -139,22 +159,7 @@ std::vector<Case> cases() {
   first_force.gust.ms = 0.05;
   first_force.gust.corner_rad_per_s = 5.0;
   cs.push_back({"thesis vehicle, lateral force", thesis_vehicle(), first_force, so, thesis});
-  // Second-order spectra at the steering and as a force: the unrolled 11-state step (G = 2).
-  Environment band_steer = band_slip;
-  band_steer.gust.entry = GustEntry::kSteering;
-  band_steer.gust.ms = 0.3;
-  cs.push_back(
-      {"thesis vehicle, band-pass at the steering", thesis_vehicle(), band_steer, so, thesis});
-  Environment second_force;
-  second_force.gust.spectrum = GustSpectrum::kSecondOrder;
-  second_force.gust.entry = GustEntry::kLateralForce;
-  second_force.gust.ms = 0.05;
-  second_force.gust.corner_rad_per_s = 2.0;
-  cs.push_back({"bicycle, second-order lateral force",
-                Vehicle::bicycle(BicycleParams{}),
-                second_force,
-                so,
-                {{0.3, 0.9, 0.2, 0.1, 0.4, 0.08, 0.1}, {0.5, 1.1, 0.0, 0.0, 0.3, 0.05, 0.0}}});
+  add_second_order_cases(cs, so, thesis, band_slip);
   add_course_cases(cs, so, thesis);
   return cs;
 }
