@@ -661,7 +661,8 @@ void run_impl(const Plan& p, const Structure& ps, const Coefficients& c, const L
     F y, psi;
     outputs(s, c, x, y, psi);
     if (!div.check(static_cast<double>(k) * p.dt, x, y, psi)) break;
-    const F u = gates.correction(y - x[s.i_y_m], psi);
+    F u = gates.correction(y - x[s.i_y_m], psi);
+    if (p.ff != nullptr) u += splat_d(p.ff[k]);
     const F dl = x[s.i_delta_l], dh = beta_dh * x[s.i_delta_h], steer = dl + dh;
     if (k == 0) pre.reset(steer);
     const F steer_f = pre.step(steer);

@@ -33,7 +33,28 @@ struct Group {
   std::vector<std::size_t> runs;  // indices into the batch
 };
 
-void fill_plan(const ClosedLoop& loop, const double* n_det, const double* path, batched::Plan& p) {
+// The per-step arrays every run of a batch shares (each empty when absent): the deterministic
+// gust, the path's curvature and the anticipation's feed-forward.
+struct SharedInputs {
+  std::vector<double> n_det, path, ff;
+};
+
+SharedInputs shared_inputs(const RunBatch& batch) {
+  SharedInputs in;
+  const ClosedLoop probe(batch.vehicle, batch.drivers[0], batch.environment, batch.options);
+  if (batch.environment.gust.kind == GustKind::kStep ||
+      batch.environment.gust.kind == GustKind::kSine) {
+    in.n_det.resize(static_cast<std::size_t>(steps_per_run(batch.options)));
+    for (std::size_t k = 0; k < in.n_det.size(); ++k)
+      in.n_det[k] = probe.deterministic_gust(static_cast<double>(k) * batch.options.dt_s);
+  }
+  in.path = path_curvature(probe);  // empty: a straight road
+  in.ff = anticipation_per_step(probe);
+  return in;
+}
+
+void fill_plan(const ClosedLoop& loop, const double* n_det, const double* path, const double* ff,
+               batched::Plan& p) {
   std::memset(&p, 0, sizeof p);
   const Eigen::Index n = loop.states();
   p.n = static_cast<int>(n);
@@ -85,6 +106,7 @@ void fill_plan(const ClosedLoop& loop, const double* n_det, const double* path, 
   p.s_gust = std::sqrt(loop.ms_gust());
   p.n_det = n_det;
   p.path = path;
+  p.ff = ff;
   const SimulationOptions& so = loop.options();
   p.total = steps_per_run(so);
   p.k_window = std::llround(so.warmup_s / so.dt_s);
@@ -284,21 +306,8 @@ void BatchedKernel::run(const RunBatch& batch, std::span<RunMeasures> out) const
 #endif
   for (const Driver& d : batch.drivers) validate(d);
 
-  // The deterministic gust, the same for every run of the batch.
-  std::vector<double> n_det;
-  if (batch.environment.gust.kind == GustKind::kStep ||
-      batch.environment.gust.kind == GustKind::kSine) {
-    const ClosedLoop probe(batch.vehicle, batch.drivers[0], batch.environment, batch.options);
-    n_det.resize(static_cast<std::size_t>(steps_per_run(batch.options)));
-    for (std::size_t k = 0; k < n_det.size(); ++k)
-      n_det[k] = probe.deterministic_gust(static_cast<double>(k) * batch.options.dt_s);
-  }
-
-  // The path's curvature per step, the same for every run of the batch (none: a straight road).
-  std::vector<double> path;
-  if (curves(batch.environment.course))
-    path = path_curvature(
-        ClosedLoop(batch.vehicle, batch.drivers[0], batch.environment, batch.options));
+  const SharedInputs shared = shared_inputs(batch);
+  const std::vector<double>&n_det = shared.n_det, &path = shared.path, &ff = shared.ff;
 
   // Groups of runs sharing tau (by value, bit for bit).
   std::map<std::uint64_t, std::size_t> by_tau;
@@ -318,7 +327,8 @@ void BatchedKernel::run(const RunBatch& batch, std::span<RunMeasures> out) const
               {},
               std::move(m)});
     fill_plan(groups.back().loop, n_det.empty() ? nullptr : n_det.data(),
-              path.empty() ? nullptr : path.data(), groups.back().plan);
+              path.empty() ? nullptr : path.data(), ff.empty() ? nullptr : ff.data(),
+              groups.back().plan);
   }
   struct Task {
     std::size_t group, first;

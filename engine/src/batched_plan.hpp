@@ -47,6 +47,8 @@ struct Plan {
   double s_gust;        // root mean square of the noise gust (0 if none)
   const double* n_det;  // deterministic gust per step, or nullptr
   const double* path;   // the path's curvature per step (1/ft), or nullptr: a straight road
+  const double* ff;     // the anticipation's feed-forward per step (deg), added to delta_L0, or
+                        // nullptr: none
   std::int64_t total, k_window;
   double dt, bound, margin, gap;
   double half;                 // (lane width - vehicle width) / 2: TLC and departures

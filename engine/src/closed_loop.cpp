@@ -98,6 +98,9 @@ const char* struct_name(Field f) {
       return "MakeWorkSpec";
     case Field::kDriftCornerRadPerS:
       return "DriftSpec";
+    case Field::kAnticipationGain:
+    case Field::kAnticipationPreviewS:
+      return "Anticipation";
     default:
       return "SimulationOptions";
   }
@@ -115,6 +118,8 @@ const char* member_name(Field f) {
                                            "low_rad_per_s",
                                            "high_rad_per_s",
                                            "corner_rad_per_s",
+                                           "gain",
+                                           "preview_s",
                                            "dt_s",
                                            "warmup_s",
                                            "duration_s",
@@ -286,6 +291,10 @@ void validate(const Environment& e) {
           "{0} > {1}", {Field::kMakeWorkLowRadPerS});
   require(Field::kDriftCornerRadPerS, e.drift.corner_rad_per_s, e.drift.corner_rad_per_s > 0,
           "{0} > 0");
+  const Anticipation& a = e.anticipation;
+  require(Field::kAnticipationGain, a.gain, true, "");
+  require(Field::kAnticipationPreviewS, a.preview_s,
+          std::isfinite(a.preview_s) && a.preview_s >= 0 && a.preview_s <= 60.0, "0 <= {0} <= 60");
   validate_representable(e);
 }
 
@@ -454,6 +463,9 @@ void ClosedLoop::discretize(const Vehicle& vehicle, const Environment& env) {
                                 "vehicle.a != 0)");
   Bu_.block(0, 2, nv_, 1) = vehicle.B_path();
   Bd_.col(2) = discretize_zoh(A_, Bu_.col(2), opt_.dt_s).Bd;
+  if (env.anticipation.gain == 0.0) return;
+  ff_per_kappa_ = env.anticipation.gain * steady_steering_per_curvature(vehicle);
+  preview_steps_ = std::llround(env.anticipation.preview_s / opt_.dt_s);
 }
 
 void ClosedLoop::set_output_rows(const Vehicle& vehicle, double beta) {

@@ -38,6 +38,19 @@ std::vector<double> path_curvature(const ClosedLoop& loop) {
                             steps_per_run(so), std::llround(so.warmup_s / so.dt_s));
 }
 
+std::vector<double> anticipation_per_step(const ClosedLoop& loop) {
+  const double g = loop.feedforward_per_curvature();
+  if (g == 0.0) return {};
+  const SimulationOptions& so = loop.options();
+  const std::int64_t total = steps_per_run(so), p = loop.preview_steps();
+  const std::vector<double> ahead =
+      curvature_per_step(*loop.environment().course, loop.speed_ft_per_s(), so.dt_s, total + p,
+                         std::llround(so.warmup_s / so.dt_s));
+  std::vector<double> out(static_cast<std::size_t>(total));
+  for (std::size_t k = 0; k < out.size(); ++k) out[k] = g * ahead[k + static_cast<std::size_t>(p)];
+  return out;
+}
+
 Eigen::RowVectorXd lateral_velocity_row(const ClosedLoop& loop) {
   const Eigen::RowVectorXd& c = loop.c_lat();
   // The path's column (eq. 27's: through the force entry, whose y' is K (a b_0 + b_1) = 0 to
@@ -231,6 +244,7 @@ RunMeasures run_impl(const ClosedLoop& loop, const RunKey& key, const RunOptions
                         loop.environment().gust.kind == GustKind::kSine;
   const std::vector<double> kappa = path_curvature(loop);  // empty: a straight road
   const bool path = !kappa.empty();
+  const std::vector<double> ff = anticipation_per_step(loop);  // empty: none
 
   Vec x = initial_state<Vec>(loop, key, ro);
   NormalStream gauss(key, Stream::kProcess);
@@ -257,7 +271,8 @@ RunMeasures run_impl(const ClosedLoop& loop, const RunKey& key, const RunOptions
       return m;
     }
     const double e = y - x(iym);
-    const double u0 = gated_correction(d, e, psi);
+    double u0 = gated_correction(d, e, psi);
+    if (!ff.empty()) u0 += ff[static_cast<std::size_t>(k)];
     const double ndet = det_gust ? loop.deterministic_gust(t) : 0.0;
     const double dl = x(idl), dh = beta_dh * x(idh), steer = dl + dh;
     if (ro.history) ro.history->record({t, y, psi, steer, dl, dh, x(iym), c_gust.dot(x) + ndet});

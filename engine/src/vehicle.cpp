@@ -189,4 +189,22 @@ Vehicle thesis_vehicle() {
   return Vehicle::carson(CarsonParams{});
 }
 
+double steady_steering_per_curvature(const Vehicle& v) {
+  const Eigen::Index n = v.states();
+  if (v.B_path().size() != n)
+    throw std::invalid_argument("steady_steering_per_curvature: the " + v.name() +
+                                " vehicle has no path input");
+  Eigen::MatrixXd m = Eigen::MatrixXd::Zero(n + 1, n + 1);
+  m.topLeftCorner(n, n) = v.A();
+  m.topRightCorner(n, 1) = v.B();
+  m.bottomLeftCorner(1, n) = v.c_lat();
+  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(n + 1);
+  rhs.head(n) = -v.B_path();
+  const Eigen::FullPivLU<Eigen::MatrixXd> lu(m);
+  if (!lu.isInvertible())
+    throw std::invalid_argument("steady_steering_per_curvature: the " + v.name() +
+                                " vehicle has no unique steady state on an arc");
+  return lu.solve(rhs)(n);
+}
+
 }  // namespace drivepop::engine

@@ -5,6 +5,7 @@
 // path bit for bit in both kernels.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <complex>
 #include <memory>
@@ -281,4 +282,101 @@ TEST(CourseKinematics, VehicleWithoutPathInputRefusesACurvedCourse) {
     EXPECT_NE(std::string(e.what()).find("course"), std::string::npos) << e.what();
   }
   EXPECT_NO_THROW(ClosedLoop(v, d, straight, SimulationOptions{}));
+}
+
+// Anticipation (Environment::anticipation): G_kappa from the vehicle's matrices against the
+// closed forms above (eq. 27 c u^2 / (K a), double integrator u^2 / k, bicycle delta_f per kappa
+// times the steering ratio; relative 1e-12: one LU solve of a 5 x 5 system).
+TEST(Anticipation, SteadySteeringPerCurvatureIsTheClosedForm) {
+  const CarsonParams c;
+  const double uc = c.speed_ft_per_s;
+  EXPECT_NEAR(steady_steering_per_curvature(Vehicle::carson(c)),
+              c.c * uc * uc / (3.92 * uc * c.gain_scale * c.a), 1e-12 * 1e6);
+  const DoubleIntegratorParams di{0.5, 1.17, 50.0};
+  EXPECT_NEAR(steady_steering_per_curvature(Vehicle::double_integrator(di)), 50.0 * 50.0 / 0.5,
+              1e-12 * 5000.0);
+  const BicycleParams p;
+  const double u = p.speed_ft_per_s * kFt, a = p.front_axle_m, b = p.rear_axle_m, L = a + b;
+  const double per_m = L + p.mass_kg * u * u / L *
+                               (b / p.cornering_front_n_per_rad - a / p.cornering_rear_n_per_rad);
+  const double g = per_m / kFt * p.steering_ratio * kDegPerRad;  // deg per 1/ft (kappa/kFt per m)
+  EXPECT_NEAR(steady_steering_per_curvature(Vehicle::bicycle(p)), g, 1e-12 * std::abs(g));
+}
+
+// On an arc (gates off, no noise) the feed-forward g G_kappa kappa adds to D_ss's supply: at rest
+// D_ss is unchanged (the vehicle needs it), the driver's share is (1 - g) D_ss, so
+// y_ss = -((1 - g) D_ss + k_psi psi_ss) / k_y (final-value theorem as above). eq. 27 and the
+// double integrator rest with psi_ss = 0: g = 1 cancels the offset, g = 0.5 halves it. The
+// bicycle keeps psi_ss = -beta: g = 1 leaves -k_psi psi_ss / k_y (its G_kappa is the vehicle's
+// steering, not the driver's heading term). Tolerance as above; y_ss = 0 within 1e-9 of the g = 0
+// offset.
+TEST(Anticipation, GainCancelsOrScalesTheSteadyOffset) {
+  const CarsonParams cp;
+  const BicycleParams bp;
+  const DoubleIntegratorParams dp{0.5, 1.17, 80.67};
+  const double radius = 2000.0;
+  for (const Vehicle& v :
+       {Vehicle::carson(cp), Vehicle::double_integrator(dp), Vehicle::bicycle(bp)}) {
+    const bool bike = v.name() == "bicycle";
+    const SimulationOptions so = long_window(bike ? 595.0 : 295.0);
+    const double d_ss = steady_steering_per_curvature(v) / radius;
+    double psi_ss = 0.0;
+    if (bike) {
+      const double u = bp.speed_ft_per_s * kFt, k = 1.0 / (radius * kFt);
+      const double a = bp.front_axle_m, b = bp.rear_axle_m, L = a + b;
+      psi_ss =
+          -(b * k - bp.mass_kg * u * u * k * a / (L * bp.cornering_rear_n_per_rad)) * kDegPerRad;
+    }
+    for (const double g : {1.0, 0.5, 0.0}) {
+      Environment env = quiet(arc(radius, v.speed_ft_per_s(), so));
+      env.anticipation = {g, 1.0};
+      const Driver d = linear_drivers()[0];
+      SCOPED_TRACE(v.name() + " g " + std::to_string(g));
+      const Final f = settle(v, d, env, so);
+      ASSERT_LT(f.drift, 1e-12);
+      const double y_ss = -((1.0 - g) * d_ss + d.k_psi * psi_ss) / d.k_y;
+      EXPECT_NEAR(f.y, y_ss, 1e-9 * std::abs(d_ss / d.k_y));
+      EXPECT_NEAR(f.delta, d_ss, 1e-9 * std::abs(d_ss));
+    }
+  }
+}
+
+TEST(Anticipation, InvalidPreviewIsRefused) {
+  Environment e;
+  e.anticipation.preview_s = -1.0;
+  EXPECT_THROW(validate(e), ParameterError);
+  e.anticipation.preview_s = 1.0;
+  e.anticipation.gain = std::nan("");
+  EXPECT_THROW(validate(e), ParameterError);
+}
+
+// Preview T_p moves the feed-forward earlier by T_p / dt steps, exactly (the same curvature
+// means, read ahead), on a clothoid entry; past the end of the run the shifted array holds what
+// lies beyond.
+TEST(Anticipation, PreviewShiftsTheFeedForwardByThePreviewTime) {
+  SimulationOptions so;
+  so.warmup_s = 5.0;
+  so.duration_s = 40.0;
+  const auto course = std::make_shared<const Course>(
+      clothoid_curve_course(100.0, 400.0, 1500.0, 600.0, 400.0, 200.0));
+  Environment e0 = quiet(course), e1 = quiet(course);
+  e0.anticipation = {0.8, 0.0};
+  e1.anticipation = {0.8, 1.25};
+  const Vehicle v = thesis_vehicle();
+  const Driver d = linear_drivers()[0];
+  const std::vector<double> f0 = anticipation_per_step(ClosedLoop(v, d, e0, so));
+  const std::vector<double> f1 = anticipation_per_step(ClosedLoop(v, d, e1, so));
+  ASSERT_EQ(f0.size(), f1.size());
+  const std::size_t p = 125;
+  double largest = 0.0;
+  for (std::size_t k = 0; k + p < f0.size(); ++k) {
+    ASSERT_EQ(f1[k], f0[k + p]) << k;
+    largest = std::max(largest, std::abs(f0[k + p]));
+  }
+  EXPECT_GT(largest, 0.0);
+  // The first course step holds the previewed curvature in f1 1.25 s earlier (the entry begins 100
+  // ft, 124 steps, in).
+  const std::size_t k_course = 500;
+  EXPECT_EQ(f0[k_course - 1], 0.0);
+  EXPECT_NE(f1[k_course + 200 - p], 0.0);
 }

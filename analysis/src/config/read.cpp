@@ -78,8 +78,9 @@ class Parser {
 
  private:
   static bool is_section(std::string_view key) {
-    for (std::string_view s : {"simulation", "vehicle", "gust", "make_work", "reference_drift",
-                               "lane", "population", "sweep", "measures", "sensitivity", "course"})
+    for (std::string_view s :
+         {"simulation", "vehicle", "gust", "make_work", "reference_drift", "lane", "population",
+          "sweep", "measures", "sensitivity", "course", "anticipation"})
       if (key == s) return true;
     return false;
   }

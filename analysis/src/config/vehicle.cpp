@@ -24,6 +24,7 @@ engine::Vehicle build(const VehicleConfig& v) {
     case VehicleModel::kDoubleIntegrator: {
       engine::DoubleIntegratorParams p = v.double_integrator;
       p.k1 = v.carson.k1;  // vehicle.k1 is shared by the carson and double_integrator models
+      p.speed_ft_per_s = v.speed_ft_per_s;  // the speed along a course (its path acceleration)
       return engine::Vehicle::double_integrator(p);
     }
   }

@@ -73,6 +73,18 @@ struct DriftSpec {
   double corner_rad_per_s = 0.1;
 };
 
+// Anticipatory steering (Donges' guidance level in its simplest form, docs/science/model.md):
+// a curvature feed-forward delta_ff(t) = gain * G_kappa * kappa(s(t) + u preview_s), added to the
+// driver's gated correction delta_L0 before the hold (so through the driver's lag tau), with
+// G_kappa = steady_steering_per_curvature(vehicle) and kappa the path's mean curvature over the
+// step previewed preview_s ahead (rounded to whole steps). gain = 0 (the default) is the thesis's
+// compensatory driver bit for bit: the loop then computes nothing of it. The same for every lane
+// of a batch (a per-step array like the path's curvature).
+struct Anticipation {
+  double gain = 0.0;       // g_ff, dimensionless (1: the vehicle's own steady-state steering)
+  double preview_s = 1.0;  // T_p, s (no effect while gain = 0)
+};
+
 struct Environment {
   GustSpec gust;
   MakeWorkSpec make_work;
@@ -81,6 +93,7 @@ struct Environment {
   // warm-up is a straight lead-in, and past the course's end the road is straight. Null: a
   // straight road throughout.
   std::shared_ptr<const Course> course;
+  Anticipation anticipation;
 };
 
 // A course whose path curves somewhere (a segment with a non-zero curvature): the loops on it
@@ -148,6 +161,10 @@ class ClosedLoop {
   const Eigen::MatrixXd& Bu() const { return Bu_; }
   bool has_path() const { return has_path_; }
   double speed_ft_per_s() const { return speed_ft_per_s_; }  // the vehicle's, along the path
+  // The anticipation's gain * G_kappa (deg per 1/ft), 0 unless the gain is non-zero and the course
+  // curves; its preview in whole steps (llround(preview_s / dt)).
+  double feedforward_per_curvature() const { return ff_per_kappa_; }
+  std::int64_t preview_steps() const { return preview_steps_; }
   const Eigen::MatrixXd& Q() const { return Q_; }
   // Exact discretisation over dt: x+ = Ad x + Bd u + L xi, xi ~ N(0, I_5). (Bd's column 2 is
   // discretised on its own: Ad and the first two columns are the same bits with or without a
@@ -217,7 +234,8 @@ class ClosedLoop {
   Environment env_;
   SimulationOptions opt_;
   Eigen::Index nv_ = 0, n_ = 0;
-  double ms_gust_ = 0.0, speed_ft_per_s_ = 0.0;
+  double ms_gust_ = 0.0, speed_ft_per_s_ = 0.0, ff_per_kappa_ = 0.0;
+  std::int64_t preview_steps_ = 0;
   bool has_path_ = false;
   NoiseFactors unit_;
   Eigen::MatrixXd A_, Bu_, Q_, Ad_, Bd_, Qd_full_, Qd_, L_, L0_;

@@ -54,6 +54,10 @@ std::int64_t steps_per_run(const SimulationOptions& opt);
 // course's mean curvature over each step's stretch of path (curvature_per_step, 1/ft), the course
 // starting at the measurement window's first step (t = warmup_s) at the vehicle's speed.
 std::vector<double> path_curvature(const ClosedLoop& loop);
+// The anticipation's feed-forward per step (deg, Environment::anticipation): entry k is
+// loop.feedforward_per_curvature() times the path's mean curvature over step k + preview_steps();
+// empty when the loop has none (gain 0 or a straight road).
+std::vector<double> anticipation_per_step(const ClosedLoop& loop);
 
 // The row c_v with dy/dt = c_v x (ft/s): c_lat A, the lateral velocity the state implies (the
 // vehicle models have no feed-through to dy/dt; throws std::logic_error if the loop had one).

@@ -95,6 +95,14 @@ class Vehicle {
   std::string name_;
 };
 
+// G_kappa (steering-wheel deg per 1/ft): the constant steering D = G_kappa kappa that holds the
+// vehicle on a path of constant curvature kappa with the lateral error y = 0 and every state
+// constant, solved from the matrices: [A B; c_lat 0] [x; G_kappa] = [-B_path; 0]. Closed forms:
+// eq. 27 c u^2 / (K a), the double integrator u^2 / k, the bicycle ratio (L + K_us u^2) (its
+// heading relative to the path then settles at minus the side-slip angle). Throws
+// std::invalid_argument if the vehicle has no path input or the system is singular.
+double steady_steering_per_curvature(const Vehicle& vehicle);
+
 // The thesis vehicle (eq. 27 at 55 mph) with the engine's default gain_scale.
 Vehicle thesis_vehicle();
 
