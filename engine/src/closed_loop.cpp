@@ -380,7 +380,7 @@ void validate(const Vehicle& vehicle, const GustSpec& gust) {
   if (gust_input(vehicle, gust.entry).size() != vehicle.states())
     throw ParameterError(Field::kGustEntry, to_string(gust.entry), RuleKind::kRequirement,
                          "a vehicle that takes it (the " + vehicle.name() +
-                             " vehicle as given does not; eq. 27 needs vehicle.a != 0)");
+                             " vehicle as given does not; eq. 27 needs CarsonParams::a != 0)");
 }
 
 ClosedLoop::ClosedLoop(const Vehicle& vehicle, const Driver& driver, const Environment& env,
@@ -457,7 +457,7 @@ void ClosedLoop::discretize(const Vehicle& vehicle, const Environment& env) {
   if (vehicle.B_path().size() != nv_)
     throw std::invalid_argument("course: the " + vehicle.name() +
                                 " vehicle as given cannot follow a curved path (eq. 27 needs "
-                                "vehicle.a != 0)");
+                                "CarsonParams::a != 0)");
   Bu_.block(0, 2, nv_, 1) = vehicle.B_path();
   Bd_.col(2) = discretize_zoh(A_, Bu_.col(2), opt_.dt_s).Bd;
   if (env.anticipation.gain == 0.0) return;

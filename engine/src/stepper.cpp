@@ -323,8 +323,8 @@ void ScalarKernel::run(const RunBatch& batch, std::span<RunMeasures> out) const 
     throw std::invalid_argument("ScalarKernel::run: drivers, keys and out differ in size");
   if (batch.options.precision != Precision::kDouble)
     throw std::invalid_argument(
-        "simulation.precision = \"float\" violates: the scalar reference kernel runs double "
-        "state only (the batched kernel runs both)");
+        "SimulationOptions::precision = float violates: the scalar reference kernel runs "
+        "double state only (the batched kernel runs both)");
   engine::parallel_loop(
       tbb::blocked_range<std::size_t>(0, out.size(), 1),
       [&](const tbb::blocked_range<std::size_t>& rg) {

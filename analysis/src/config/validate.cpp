@@ -155,7 +155,7 @@ std::string inactive_rule(const Config& c, std::string_view key) {
     for (const auto& k : vehicle_keys(c.vehicle.model)) rule += " " + k;
     return rule + ")";
   }
-  if (key.rfind("course.", 0) == 0)
+  if (key.rfind("course.", 0) == 0 || key.rfind("anticipation.", 0) == 0)
     return "does nothing with course.kind = \"" + std::string(to_string(c.course.kind)) + "\"";
   const engine::GustSpec& g = c.environment.gust;
   if (g.kind == engine::GustKind::kNoise && key.rfind("gust.ms_", 0) == 0)
@@ -172,6 +172,9 @@ bool key_is_active(const Config& c, std::string_view key) {
     const auto keys = course_keys(c.course.kind);
     return std::find(keys.begin(), keys.end(), key) != keys.end();
   }
+  // The feed-forward steers by the road's curvature: nothing to anticipate on the straight road
+  // (which therefore writes no [anticipation], as files did before it).
+  if (key.rfind("anticipation.", 0) == 0) return c.course.kind != CourseKind::kStraight;
   if (key.rfind("vehicle.", 0) == 0 && key != "vehicle.model") {
     const auto keys = vehicle_keys(c.vehicle.model);
     return std::find(keys.begin(), keys.end(), key) != keys.end();
