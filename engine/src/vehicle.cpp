@@ -301,7 +301,8 @@ double steady_steering_per_curvature(const Vehicle& v) {
   if (!lu.isInvertible())
     throw std::invalid_argument("steady_steering_per_curvature: the " + v.name() +
                                 " vehicle has no unique steady state on an arc");
-  return lu.solve(rhs)(n);
+  const Eigen::VectorXd x = lu.solve(rhs);
+  return x(n);
 }
 
 }  // namespace drivepop::engine

@@ -75,7 +75,7 @@ void add_course_cases(std::vector<Case>& cs, const SimulationOptions& so,
   const std::vector<Driver> two = {{0.3, 0.9, 0.2, 0.1, 0.4, 0.08, 0.1},
                                    {0.5, 1.1, 0.0, 0.0, 0.3, 0.05, 0.0}};
   cs.push_back({"bicycle, band-pass gust, double lane change", Vehicle::bicycle(BicycleParams{}),
-                Environment{{}, {}, {}, dlc}, so, two});
+                Environment{{}, {}, {}, dlc, {}}, so, two});
   first.course = clothoid;
   cs.push_back({"bicycle, first-order gust, clothoid curve", Vehicle::bicycle(BicycleParams{}),
                 first, so, two});
