@@ -162,10 +162,12 @@ TEST(Config, RefusesByKeyName) {
       "x.toml:2: lane.margin: unknown key (allowed here: margin_ft, width_ft, vehicle_width_ft)");
   EXPECT_EQ(msg("[weather]\nrain = 1\n"),
             "x.toml:1: weather: unknown key (allowed here: seed, simulation, vehicle, gust, "
-            "make_work, reference_drift, lane, measures, course, population, sweep, sensitivity)");
+            "make_work, reference_drift, anticipation, lane, measures, course, population, sweep, "
+            "sensitivity)");
   EXPECT_EQ(msg("colour = 1\n"),
             "x.toml:1: colour: unknown key (allowed here: seed, simulation, vehicle, gust, "
-            "make_work, reference_drift, lane, measures, course, population, sweep, sensitivity)");
+            "make_work, reference_drift, anticipation, lane, measures, course, population, sweep, "
+            "sensitivity)");
   EXPECT_EQ(
       msg("[lane.sub]\nx = 1\n"),
       "x.toml:1: lane.sub: unknown key (allowed here: margin_ft, width_ft, vehicle_width_ft)");
