@@ -72,6 +72,15 @@ std::vector<Driver> linear_drivers() {
   return {{0.54, 1.13, 0.0, 0.0, 0.5, 0.0, 0.0}, {0.9, 1.4, 0.0, 0.0, 0.35, 0.0, 0.0}};
 }
 
+// The steady state of a model that rests with psi = 0 (eq. 27, the double integrator): the
+// transient gone, D = d_ss, y = -d_ss / k_y, psi = 0, each to 1e-9 relative.
+void expect_settled_without_heading(const Final& f, double d_ss, double k_y) {
+  ASSERT_LT(f.drift, 1e-12);
+  EXPECT_NEAR(f.delta, d_ss, 1e-9 * std::abs(d_ss));
+  EXPECT_NEAR(f.y, -d_ss / k_y, 1e-9 * std::abs(d_ss / k_y));
+  EXPECT_LT(std::abs(f.psi), 1e-9 * std::abs(d_ss));
+}
+
 }  // namespace
 
 // Final-value theorem on an arc of curvature kappa (step input at the window's start). With the
@@ -97,10 +106,7 @@ TEST(CourseKinematics, CarsonSteadyStateOnAnArcIsTheFinalValue) {
         SCOPED_TRACE("R " + std::to_string(radius) + " gain_scale " + std::to_string(gain_scale) +
                      " k_y " + std::to_string(d.k_y));
         const Final f = settle(v, d, quiet(arc(radius, u, so)), so);
-        ASSERT_LT(f.drift, 1e-12);
-        EXPECT_NEAR(f.delta, d_ss, 1e-9 * std::abs(d_ss));
-        EXPECT_NEAR(f.y, -d_ss / d.k_y, 1e-9 * std::abs(d_ss / d.k_y));
-        EXPECT_LT(std::abs(f.psi), 1e-9 * std::abs(d_ss));
+        expect_settled_without_heading(f, d_ss, d.k_y);
       }
     }
 }
@@ -116,10 +122,7 @@ TEST(CourseKinematics, DoubleIntegratorSteadyStateOnAnArcIsTheFinalValue) {
       for (const Driver& d : linear_drivers()) {
         SCOPED_TRACE("R " + std::to_string(radius) + " u " + std::to_string(speed));
         const Final f = settle(v, d, quiet(arc(radius, speed, so)), so);
-        ASSERT_LT(f.drift, 1e-12);
-        EXPECT_NEAR(f.delta, d_ss, 1e-9 * std::abs(d_ss));
-        EXPECT_NEAR(f.y, -d_ss / d.k_y, 1e-9 * std::abs(d_ss / d.k_y));
-        EXPECT_LT(std::abs(f.psi), 1e-9 * std::abs(d_ss));
+        expect_settled_without_heading(f, d_ss, d.k_y);
       }
     }
 }
