@@ -13,6 +13,7 @@
 #include <boost/math/special_functions/trigamma.hpp>
 
 #include "drivepop/support/format.hpp"
+#include "drivepop/support/log_gamma.hpp"
 #include "drivepop/support/nelder_mead.hpp"
 #include "drivepop/support/normal.hpp"
 
@@ -20,16 +21,10 @@ namespace drivepop::population {
 
 namespace {
 
-// ln Gamma(x) through glibc's lgamma_r: std::lgamma's value, without its write to the global
-// signgam, a data race when fits run on several threads (the bootstrap).
-double log_gamma(double x) {
-  int sign = 0;
-  return ::lgamma_r(x, &sign);
-}
-
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kLog2Pi = 1.8378770664093454836;
 
+using support::log_gamma;
 using support::normal_cdf;
 using support::normal_quantile;
 using support::normal_sf;

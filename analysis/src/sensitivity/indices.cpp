@@ -6,6 +6,7 @@
 
 #include "drivepop/engine/parallel.hpp"
 #include "drivepop/engine/rng.hpp"
+#include "drivepop/support/log_gamma.hpp"
 
 namespace drivepop::analysis::sensitivity {
 namespace {
@@ -354,9 +355,10 @@ Eigen::VectorXd linear_gaussian_shapley(const Eigen::VectorXd& b, const Eigen::M
   }
   std::vector<double> weight(static_cast<std::size_t>(d));  // |S|! (d - |S| - 1)! / d!
   for (Index k = 0; k < d; ++k)
-    weight[static_cast<std::size_t>(k)] = std::exp(std::lgamma(static_cast<double>(k) + 1.0) +
-                                                   std::lgamma(static_cast<double>(d - k)) -
-                                                   std::lgamma(static_cast<double>(d) + 1.0));
+    weight[static_cast<std::size_t>(k)] =
+        std::exp(support::log_gamma(static_cast<double>(k) + 1.0) +
+                 support::log_gamma(static_cast<double>(d - k)) -
+                 support::log_gamma(static_cast<double>(d) + 1.0));
   VectorXd sh = VectorXd::Zero(d);
   for (std::size_t s = 0; s < sets; ++s)
     for (Index i = 0; i < d; ++i)
