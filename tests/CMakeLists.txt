@@ -142,6 +142,27 @@ add_test(NAME examples.sensitivity
           ${CMAKE_CURRENT_SOURCE_DIR}/examples/check_sensitivity.py)
 set_tests_properties(examples.sensitivity PROPERTIES LABELS examples TIMEOUT 300 COST 11)
 
+# The curve-negotiation map at small size (a 400 ft arc, 24 drivers): the sweep, its map (a
+# non-blank PNG), and the oracle of docs/science/model.md ("Steady state on an arc"): Carson's
+# compensatory driver rests 17-35 ft outside a 1000 ft curve at 80.67 ft/s, so every run departs.
+add_test(NAME examples.curve_negotiation
+  COMMAND sh -c "mkdir -p \"$1\" && sed -e 's/^arc_length_ft = .*/arc_length_ft = 400.0/' \"$3\" > \"$1/small.toml\" && \"$2\" sweep \"$1/small.toml\" --quiet --n 24 --warmup 5 --duration 12 --force --out \"$1/c.h5\" && \"$4\" \"$5\" \"$1/c.h5\" --out \"$1/map.png\" > \"$1/map.log\" && grep -q 'speed_ft_per_s=80.67 course.radius_ft=1000 anticipation.gain = 0: P(departure) = 1.000' \"$1/map.log\" && test $(grep -c 'P(departure)' \"$1/map.log\") -eq 60 && \"$4\" \"$6\" \"$1/map.png\""
+          sh ${CMAKE_CURRENT_BINARY_DIR}/examples/curve_negotiation $<TARGET_FILE:drivepop>
+          ${PROJECT_SOURCE_DIR}/examples/curve_negotiation.toml ${DRIVEPOP_PYTHON3}
+          ${PROJECT_SOURCE_DIR}/examples/plot_curve_negotiation.py
+          ${CMAKE_CURRENT_SOURCE_DIR}/examples/check_figure.py)
+# The course-band figures at small size: 20 drivers of the fitted population through the double
+# lane change and through the clothoid curve (with and without anticipation), each drawn.
+add_test(NAME examples.course_bands
+  COMMAND sh -c "rm -rf \"$1\" && mkdir -p \"$1\" && \"$2\" fit --out \"$1/m.toml\" > /dev/null && \"$2\" sample --model \"$1/m.toml\" --n 20 --seed 1 --force --out \"$1/d.csv\" > /dev/null && \"$2\" simulate --config \"$3\" --drivers \"$1/d.csv\" --history --force --out \"$1/iso.h5\" > /dev/null && \"$2\" simulate --config \"$4\" --drivers \"$1/d.csv\" --history --force --out \"$1/cl.h5\" > /dev/null && sed 's/^gain = .*/gain = 0.0/' \"$4\" > \"$1/comp.toml\" && \"$2\" simulate --config \"$1/comp.toml\" --drivers \"$1/d.csv\" --history --force --out \"$1/comp.h5\" > /dev/null && \"$5\" \"$6\" \"$1/iso.h5\" --out \"$1/iso.png\" && \"$5\" \"$6\" \"$1/comp.h5\" \"$1/cl.h5\" --label compensatory --label anticipation --out \"$1/cl.png\" && \"$5\" \"$7\" \"$1/iso.png\" \"$1/cl.png\""
+          sh ${CMAKE_CURRENT_BINARY_DIR}/examples/course_bands $<TARGET_FILE:drivepop>
+          ${PROJECT_SOURCE_DIR}/examples/course_bands_iso3888.toml
+          ${PROJECT_SOURCE_DIR}/examples/course_bands_clothoid.toml ${DRIVEPOP_PYTHON3}
+          ${PROJECT_SOURCE_DIR}/examples/plot_course_bands.py
+          ${CMAKE_CURRENT_SOURCE_DIR}/examples/check_figure.py)
+set_tests_properties(examples.curve_negotiation examples.course_bands
+  PROPERTIES LABELS examples TIMEOUT 120 COST 3)
+
 # Results files as labelled arrays (xarray + h5netcdf), the plot script on edge-case files, and
 # the MATLAB snippet checked against a real file by h5dump (Octave has no h5read).
 set(DRIVEPOP_EXAMPLES_WORK ${CMAKE_CURRENT_BINARY_DIR}/examples)
