@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <complex>
 #include <memory>
@@ -79,6 +80,64 @@ void expect_settled_without_heading(const Final& f, double d_ss, double k_y) {
   EXPECT_NEAR(f.delta, d_ss, 1e-9 * std::abs(d_ss));
   EXPECT_NEAR(f.y, -d_ss / k_y, 1e-9 * std::abs(d_ss / k_y));
   EXPECT_LT(std::abs(f.psi), 1e-9 * std::abs(d_ss));
+}
+
+// Mirror symmetry (below): an arc, a clothoid curve and the double lane change; every model.
+std::vector<Course> mirror_courses() {
+  return {constant_radius_course(100.0, 1500.0, 2000.0, 500.0),
+          clothoid_curve_course(50.0, 300.0, 800.0, 400.0, 300.0, 50.0), iso3888_1_course()};
+}
+
+std::vector<Vehicle> mirror_vehicles() {
+  return {thesis_vehicle(), Vehicle::bicycle(BicycleParams{}),
+          Vehicle::double_integrator({0.5, 1.17})};
+}
+
+Course mirrored(const Course& c) {
+  std::vector<CourseSegment> s(c.segments().begin(), c.segments().end());
+  for (CourseSegment& g : s) {
+    g.curvature_start_per_ft = -g.curvature_start_per_ft;
+    g.curvature_end_per_ft = -g.curvature_end_per_ft;
+  }
+  return Course(s);
+}
+
+// A gated driver, noise off, on course c and on its mirror: the per-step curvature (and the
+// feed-forward, when `a` has a gain) of the mirror is the negated array, and y, psi and the
+// steering are negated at every sample. Returns how many samples had y != 0.
+std::size_t expect_negated_runs(const Vehicle& v, const Course& c, const Anticipation& a) {
+  SimulationOptions so;
+  so.warmup_s = 5.0;
+  so.duration_s = 40.0;
+  const Driver gated{0.54, 1.13, 0.59, 0.28, 0.5, 0.0552, 0.1847};
+  Environment el = quiet(std::make_shared<const Course>(c));
+  Environment er = quiet(std::make_shared<const Course>(mirrored(c)));
+  el.anticipation = er.anticipation = a;
+  const ClosedLoop l(v, gated, el, so), r(v, gated, er, so);
+  const std::vector<double> kl = path_curvature(l), kr = path_curvature(r);
+  EXPECT_EQ(kl.size(), kr.size());
+  for (std::size_t k = 0; k < std::min(kl.size(), kr.size()); ++k) EXPECT_EQ(kl[k], -kr[k]) << k;
+  const std::vector<double> fl = anticipation_per_step(l), fr = anticipation_per_step(r);
+  EXPECT_EQ(fl.empty(), a.gain == 0.0);
+  EXPECT_EQ(fl.size(), fr.size());
+  for (std::size_t k = 0; k < std::min(fl.size(), fr.size()); ++k) EXPECT_EQ(fl[k], -fr[k]) << k;
+  HistoryBuffer hl, hr;
+  RunOptions ro;
+  ro.noise = false;
+  ro.history = &hl;
+  simulate_run(l, {1, 0, 0, 0}, ro);
+  ro.history = &hr;
+  simulate_run(r, {1, 0, 0, 0}, ro);
+  EXPECT_EQ(hl.y.size(), hr.y.size());
+  std::size_t nonzero = 0, first_bad = hl.y.size();
+  for (std::size_t k = 0; k < std::min(hl.y.size(), hr.y.size()); ++k) {
+    if (first_bad == hl.y.size() &&
+        (hl.y[k] != -hr.y[k] || hl.psi[k] != -hr.psi[k] || hl.delta[k] != -hr.delta[k]))
+      first_bad = k;
+    nonzero += hl.y[k] != 0.0;
+  }
+  EXPECT_EQ(first_bad, hl.y.size()) << "first sample not negated";
+  return nonzero;
 }
 
 }  // namespace
@@ -165,49 +224,26 @@ TEST(CourseKinematics, BicycleSteadyStateOnAnArcIsTheSteadyTurn) {
 // value for value (== on doubles: -0 and +0 compare equal; the lead-in's zeros carry no sign).
 // Gated drivers, every vehicle model, an arc, a clothoid curve and the double lane change.
 TEST(CourseKinematics, MirroredCourseGivesExactlyNegatedRuns) {
-  SimulationOptions so;
-  so.warmup_s = 5.0;
-  so.duration_s = 40.0;
-  const auto mirrored = [](const Course& c) {
-    std::vector<CourseSegment> s(c.segments().begin(), c.segments().end());
-    for (CourseSegment& g : s) {
-      g.curvature_start_per_ft = -g.curvature_start_per_ft;
-      g.curvature_end_per_ft = -g.curvature_end_per_ft;
-    }
-    return Course(s);
-  };
-  const std::vector<Course> courses = {
-      constant_radius_course(100.0, 1500.0, 2000.0, 500.0),
-      clothoid_curve_course(50.0, 300.0, 800.0, 400.0, 300.0, 50.0), iso3888_1_course()};
-  const std::vector<Vehicle> vehicles = {thesis_vehicle(), Vehicle::bicycle(BicycleParams{}),
-                                         Vehicle::double_integrator({0.5, 1.17})};
-  const Driver gated{0.54, 1.13, 0.59, 0.28, 0.5, 0.0552, 0.1847};
   std::size_t nonzero = 0;
-  for (const Course& c : courses)
-    for (const Vehicle& v : vehicles) {
+  for (const Course& c : mirror_courses())
+    for (const Vehicle& v : mirror_vehicles()) {
       SCOPED_TRACE(v.name() + " on " + std::string(c.segments()[1].name));
-      const auto left = std::make_shared<const Course>(c);
-      const auto right = std::make_shared<const Course>(mirrored(c));
-      const ClosedLoop l(v, gated, quiet(left), so), r(v, gated, quiet(right), so);
-      const std::vector<double> kl = path_curvature(l), kr = path_curvature(r);
-      ASSERT_EQ(kl.size(), kr.size());
-      for (std::size_t k = 0; k < kl.size(); ++k) ASSERT_EQ(kl[k], -kr[k]) << k;
-      HistoryBuffer hl, hr;
-      RunOptions ro;
-      ro.noise = false;
-      ro.history = &hl;
-      simulate_run(l, {1, 0, 0, 0}, ro);
-      ro.history = &hr;
-      simulate_run(r, {1, 0, 0, 0}, ro);
-      ASSERT_EQ(hl.y.size(), hr.y.size());
-      for (std::size_t k = 0; k < hl.y.size(); ++k) {
-        ASSERT_EQ(hl.y[k], -hr.y[k]) << k;
-        ASSERT_EQ(hl.psi[k], -hr.psi[k]) << k;
-        ASSERT_EQ(hl.delta[k], -hr.delta[k]) << k;
-        nonzero += hl.y[k] != 0.0;
-      }
+      nonzero += expect_negated_runs(v, c, Anticipation{});
     }
   EXPECT_GT(nonzero, 1000u);  // the runs did leave the centre line
+}
+
+// The same with the anticipatory feed-forward on (gain 0.8, preview 1 s): its per-step array is
+// the vehicle's G_kappa times the previewed mean curvature, so the mirrored course's array is
+// the negated one (checked), and the runs are again negations value for value.
+TEST(Anticipation, MirroredCourseGivesExactlyNegatedRuns) {
+  std::size_t nonzero = 0;
+  for (const Course& c : mirror_courses())
+    for (const Vehicle& v : mirror_vehicles()) {
+      SCOPED_TRACE(v.name() + " on " + std::string(c.segments()[1].name));
+      nonzero += expect_negated_runs(v, c, Anticipation{0.8, 1.0});
+    }
+  EXPECT_GT(nonzero, 1000u);
 }
 
 // The warm-up is a straight lead-in: with noise on, a run on a course equals the straight run
@@ -382,4 +418,61 @@ TEST(Anticipation, PreviewShiftsTheFeedForwardByThePreviewTime) {
   const std::size_t k_course = 500;
   EXPECT_EQ(f0[k_course - 1], 0.0);
   EXPECT_NE(f1[k_course + 200 - p], 0.0);
+}
+
+// The feed-forward's whole response, not only its input array: with the driver linear (gates
+// off), noise and gust off, the loop is linear and time-invariant, so the response to the
+// feed-forward alone, Delta_T = x(g, T_p) - x(g = 0) for x in y, psi and the steering, is
+// (1) zero, exactly, until the previewed curvature first is nonzero (T_p before the course's
+// entry) and nonzero from then on; (2) the preview-0 response moved T_p / dt steps earlier,
+// Delta_T[k] = Delta_0[k + p] (superposition and time invariance; the difference of two runs
+// carries rounding, so 1e-9 of its largest value); (3) linear in the gain, Delta(g/2) =
+// Delta(g)/2 to the same tolerance. On eq. 27, the bicycle and the double integrator, a clothoid
+// curve entered 400 ft (and about 5 s at their speeds) into the window.
+TEST(Anticipation, FeedForwardResponseLeadsByThePreviewTime) {
+  SimulationOptions so;
+  so.warmup_s = 5.0;
+  so.duration_s = 40.0;
+  const auto course = std::make_shared<const Course>(
+      clothoid_curve_course(400.0, 400.0, 1500.0, 600.0, 400.0, 200.0));
+  const Driver d = linear_drivers()[1];
+  const std::size_t p = 125;  // 1.25 s at dt 0.01
+  for (const Vehicle& v : mirror_vehicles()) {
+    SCOPED_TRACE(v.name());
+    const auto run = [&](double g, double preview_s) {
+      Environment e = quiet(course);
+      e.anticipation = {g, preview_s};
+      HistoryBuffer h;
+      RunOptions ro;
+      ro.noise = false;
+      ro.history = &h;
+      simulate_run(ClosedLoop(v, d, e, so), {1, 0, 0, 0}, ro);
+      return h;
+    };
+    const HistoryBuffer base = run(0.0, 1.0), lead = run(0.8, 1.25), now = run(0.8, 0.0),
+                        half = run(0.4, 1.25);
+    const auto delta = [&](const HistoryBuffer& h, std::size_t k) {
+      return std::array<double, 3>{h.y[k] - base.y[k], h.psi[k] - base.psi[k],
+                                   h.delta[k] - base.delta[k]};
+    };
+    // The window starts at step warmup / dt; the entry 400 ft later, at the vehicle's speed.
+    const auto window = static_cast<std::size_t>(std::llround(so.warmup_s / so.dt_s));
+    const auto entry =
+        window + static_cast<std::size_t>(std::floor(400.0 / v.speed_ft_per_s() / so.dt_s));
+    for (std::size_t k = 0; k + p < entry; ++k)
+      ASSERT_EQ(delta(lead, k), (std::array<double, 3>{0.0, 0.0, 0.0})) << k;
+    EXPECT_NE(delta(lead, entry - p + 5)[2], 0.0);  // the steering answers T_p ahead
+    std::array<double, 3> largest{0.0, 0.0, 0.0};
+    for (std::size_t k = 0; k < base.y.size(); ++k)
+      for (std::size_t j = 0; j < 3; ++j)
+        largest[j] = std::max(largest[j], std::abs(delta(lead, k)[j]));
+    ASSERT_GT(largest[0], 0.1);  // ft: the feed-forward moves the car
+    for (std::size_t k = 0; k + p < base.y.size(); ++k) {
+      const auto a = delta(lead, k), b = delta(now, k + p), c = delta(half, k);
+      for (std::size_t j = 0; j < 3; ++j) {
+        ASSERT_NEAR(a[j], b[j], 1e-9 * largest[j]) << k << " " << j;
+        ASSERT_NEAR(c[j], 0.5 * a[j], 1e-9 * largest[j]) << k << " " << j;
+      }
+    }
+  }
 }
