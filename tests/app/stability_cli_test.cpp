@@ -66,6 +66,30 @@ TEST_F(StabilityCli, WritesACompleteLabelledFileWithTheSameBitsOnAnyThreadCount)
   EXPECT_NE(a.out.find("Stability boundary along vehicle.gain_scale"), std::string::npos);
 }
 
+// The course and the anticipation are deterministic inputs added to the loop (curvature through
+// B_path, the feed-forward before the driver's hold): they move no pole and change no transfer
+// function, so `drivepop stability` ignores them (docs/science/stability.md) and a study on a
+// curve analyses the same loops, bit for bit, as on the straight road.
+TEST_F(StabilityCli, TheCourseChangesNoMarginNorCycle) {
+  std::ofstream(path("curve.toml"))
+      << "seed = 7\n[population]\nn = 40\n[course]\nkind = \"clothoid_curve\"\n"
+         "radius_ft = -800.0\n[anticipation]\ngain = 1.0\n"
+         "[[sweep.axis]]\nparameter = \"vehicle.speed_ft_per_s\"\nvalues = [60.0, 80.67, 120.0]\n";
+  const Result a = run("stability " + path("study.toml") + " --out " + path("a.h5"));
+  ASSERT_EQ(a.status, 0) << a.out;
+  const Result b = run("stability " + path("curve.toml") + " --out " + path("b.h5"));
+  ASSERT_EQ(b.status, 0) << b.out;
+  const h5::File fa = h5::File::open(path("a.h5")), fb = h5::File::open(path("b.h5"));
+  for (const char* name :
+       {"stability/lin_max_real", "stability/gain_margin_db", "stability/phase_margin_deg",
+        "stability/delay_margin_s", "stability/limit_cycle_amplitude_ft",
+        "stability/unstable_cycle_amplitude_ft"}) {
+    const h5::Array<double> x = fa.root().read<double>(name), y = fb.root().read<double>(name);
+    ASSERT_EQ(x.data.size(), y.data.size()) << name;
+    EXPECT_EQ(std::memcmp(x.data.data(), y.data.data(), x.data.size() * sizeof(double)), 0) << name;
+  }
+}
+
 TEST_F(StabilityCli, PopulationsAddLabelledIntervalsOverRefittedPopulations) {
   const Result r = run("stability " + path("study.toml") +
                        " --boundary vehicle.speed_ft_per_s --boundary-range 20,400 --bootstrap 20 "
