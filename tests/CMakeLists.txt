@@ -152,15 +152,17 @@ add_test(NAME examples.curve_negotiation
           ${PROJECT_SOURCE_DIR}/examples/plot_curve_negotiation.py
           ${CMAKE_CURRENT_SOURCE_DIR}/examples/check_figure.py)
 # The course-band figures at small size: 20 drivers of the fitted population through the double
-# lane change and through the clothoid curve (with and without anticipation), each drawn.
-add_test(NAME examples.course_bands
-  COMMAND sh -c "rm -rf \"$1\" && mkdir -p \"$1\" && \"$2\" fit --out \"$1/m.toml\" > /dev/null && \"$2\" sample --model \"$1/m.toml\" --n 20 --seed 1 --force --out \"$1/d.csv\" > /dev/null && \"$2\" simulate --config \"$3\" --drivers \"$1/d.csv\" --history --force --out \"$1/iso.h5\" > /dev/null && \"$2\" simulate --config \"$4\" --drivers \"$1/d.csv\" --history --force --out \"$1/cl.h5\" > /dev/null && sed 's/^gain = .*/gain = 0.0/' \"$4\" > \"$1/comp.toml\" && \"$2\" simulate --config \"$1/comp.toml\" --drivers \"$1/d.csv\" --history --force --out \"$1/comp.h5\" > /dev/null && \"$5\" \"$6\" \"$1/iso.h5\" --out \"$1/iso.png\" && \"$5\" \"$6\" \"$1/comp.h5\" \"$1/cl.h5\" --label compensatory --label anticipation --out \"$1/cl.png\" && \"$5\" \"$7\" \"$1/iso.png\" \"$1/cl.png\""
-          sh ${CMAKE_CURRENT_BINARY_DIR}/examples/course_bands $<TARGET_FILE:drivepop>
-          ${PROJECT_SOURCE_DIR}/examples/course_bands_iso3888.toml
-          ${PROJECT_SOURCE_DIR}/examples/course_bands_clothoid.toml ${DRIVEPOP_PYTHON3}
-          ${PROJECT_SOURCE_DIR}/examples/plot_course_bands.py
-          ${CMAKE_CURRENT_SOURCE_DIR}/examples/check_figure.py)
-set_tests_properties(examples.curve_negotiation examples.course_bands
+# lane change and through the clothoid curve, with anticipation and without, drawn together.
+foreach(course iso3888 clothoid)
+  add_test(NAME examples.course_bands_${course}
+    COMMAND sh -c "rm -rf \"$1\" && mkdir -p \"$1\" && \"$2\" fit --out \"$1/m.toml\" > /dev/null && \"$2\" sample --model \"$1/m.toml\" --n 20 --seed 1 --out \"$1/d.csv\" > /dev/null && \"$2\" simulate --config \"$3\" --drivers \"$1/d.csv\" --history --out \"$1/a.h5\" > /dev/null && sed 's/^gain = .*/gain = 0.0/' \"$3\" > \"$1/comp.toml\" && \"$2\" simulate --config \"$1/comp.toml\" --drivers \"$1/d.csv\" --history --out \"$1/c.h5\" > /dev/null && \"$4\" \"$5\" \"$1/c.h5\" \"$1/a.h5\" --label compensatory --label anticipation --out \"$1/bands.png\" && \"$4\" \"$6\" \"$1/bands.png\""
+            sh ${CMAKE_CURRENT_BINARY_DIR}/examples/course_bands_${course} $<TARGET_FILE:drivepop>
+            ${PROJECT_SOURCE_DIR}/examples/course_bands_${course}.toml ${DRIVEPOP_PYTHON3}
+            ${PROJECT_SOURCE_DIR}/examples/plot_course_bands.py
+            ${CMAKE_CURRENT_SOURCE_DIR}/examples/check_figure.py)
+endforeach()
+set_tests_properties(examples.curve_negotiation examples.course_bands_iso3888
+  examples.course_bands_clothoid
   PROPERTIES LABELS examples TIMEOUT 120 COST 3)
 
 # Results files as labelled arrays (xarray + h5netcdf), the plot script on edge-case files, and
