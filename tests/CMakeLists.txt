@@ -26,6 +26,12 @@ endfunction()
 function(drivepop_test_executable target label prefix sources)
   add_executable(${target} ${sources})
   drivepop_unity_tests(${target})
+  # Release: the test executables' own units at -O1 (after the -O3 of CMAKE_CXX_FLAGS_RELEASE,
+  # so it wins); the libraries and programs they test stay at -O3. A batch's time goes to
+  # GoogleTest's and Eigen's templates, which -O1 compiles about a quarter faster, and the
+  # tests' own code is not where they spend their time. No -ffast-math either way, so the
+  # tests' independent computations give the same bits at either level.
+  target_compile_options(${target} PRIVATE $<$<CONFIG:Release>:-O1>)
   target_link_libraries(${target} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main drivepop_warnings)
   target_compile_definitions(${target} PRIVATE
     DRIVEPOP_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/${label}"
