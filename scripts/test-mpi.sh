@@ -3,7 +3,8 @@
 # with -DDRIVEPOP_MPI=ON (OpenMPI + Debian's parallel HDF5, scripts/install-deps.sh --mpi),
 # builds drivepop and drivepop_mpi_tests (the sweep's test files alone, tests/CMakeLists.txt),
 # and runs its tests: `mpirun -np 2|3 --oversubscribe` against the serial sweep bit for bit,
-# plus the serial sweep, writer, resume and kill tests (the kill torture too) in that build.
+# plus the serial sweep, writer, resume and kill tests (the kill torture too) in that build,
+# one per core at a time, the longest first (tests/test_schedule.cmake).
 #   scripts/test-mpi.sh [BUILD_DIR]     (default: build-mpi)
 # DRIVEPOP_MPI_CMAKE_ARGS adds configure options (scripts/test.sh's mpiasan stage: a clang
 # AddressSanitizer build); DRIVEPOP_MPI_TARGETS and DRIVEPOP_MPI_TEST_FILTER replace the
@@ -23,4 +24,4 @@ grep '^HDF5_C_LIBRARY_hdf5:' "$build/CMakeCache.txt"
 read -r -a targets <<<"${DRIVEPOP_MPI_TARGETS:-drivepop drivepop_mpi_tests}"
 nice cmake --build "$build" -j2 --target "${targets[@]}"
 filter=${DRIVEPOP_MPI_TEST_FILTER:-'^mpi\.'}
-ctest --test-dir "$build" -R "$filter" --output-on-failure --timeout 900
+ctest --test-dir "$build" -R "$filter" --output-on-failure -j"$(nproc)" --timeout 900

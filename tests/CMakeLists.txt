@@ -71,7 +71,7 @@ endif()
 # Scheduling and stage labels of the slow discovered tests (test_schedule.cmake), included by
 # ctest after the discovery files; the executables' paths tell it which were built.
 set(schedule_paths "")
-foreach(folder support engine population analysis app)
+foreach(folder support engine population analysis app mpi)
   if(TARGET drivepop_${folder}_tests)
     string(APPEND schedule_paths "set(${folder}_tests \"$<TARGET_FILE:drivepop_${folder}_tests>\")\n")
   endif()

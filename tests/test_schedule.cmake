@@ -43,3 +43,18 @@ drivepop_schedule(${analysis_tests} SensitivityStudy.RunOutputsCarryTheirNoiseAn
 drivepop_schedule(${analysis_tests} Thesis.Phase2InTheDefaultEnvironment 2.6)
 drivepop_schedule(${analysis_tests} SensitivityStudy.StabilityOutputsIgnoreTheGustAndObeyTheCrossCheck 2.2)
 drivepop_schedule(${app_tests} SweepCli.InterruptLeavesAValidIncompletePartFileAndExits130 2.1)
+
+# The mpi stage's executable (scripts/test-mpi.sh runs it with ctest -j2): its six long tests
+# spend most of their time waiting on mpirun, the file's progress and the test-only I/O delay,
+# so two at a time nearly halves the stage's test time. The stop that must be honoured within a
+# second runs alone (RUN_SERIAL), so that no other test's ranks share its two cores.
+drivepop_schedule("${mpi_tests}" mpi.SweepMpi.KilledAtManyMomentsTwoRanksResumeToTheSameBits 15)
+drivepop_schedule("${mpi_tests}" mpi.SweepTorture.KilledAtManyMomentsItResumesToTheSameBits 12)
+drivepop_schedule("${mpi_tests}" mpi.SweepCli.SweepKilledAtSeveralPointsAndResumedEqualsTheUninterruptedOne 11)
+drivepop_schedule("${mpi_tests}" mpi.SweepMpi.KilledDistributedSweepResumesToTheSameBits 7.5)
+drivepop_schedule("${mpi_tests}" mpi.SweepMpi.RanksWriteTheSameBitsAsTheSerialSweep 5.2)
+drivepop_schedule("${mpi_tests}" mpi.SweepMpi.SigtermWhileFinishingIsHonouredWithinASecond 15)
+if(EXISTS "${mpi_tests}")
+  set_tests_properties(mpi.SweepMpi.SigtermWhileFinishingIsHonouredWithinASecond PROPERTIES
+                       RUN_SERIAL ON)
+endif()
