@@ -109,7 +109,14 @@ struct Sum {
     flush();
     for (int l = 0; l < kLanes; ++l) out[l] = total[l];
   }
+  // The sum so far without flushing it (so the whole window's rounding is unchanged).
+  void peek(double* out) const {
+    for (int l = 0; l < kLanes; ++l) out[l] = total[l] + static_cast<double>(part[l]);
+  }
 #else
+  void peek(double* out) const {
+    std::memcpy(out, &part, sizeof part);
+  }
   void flush() {}
   void store(double* out) {
     std::memcpy(out, &part, sizeof part);
@@ -563,6 +570,20 @@ struct Window {
     ++samples;
   }
 
+  // The snapshot of boundary j (Sums::snap): before the boundary step's sample.
+  void snapshot(int j, Sums& out) const {
+    double* at = out.snap + j * kSnapFields * kMaxLanes;
+    y.peek(at);
+    y2.peek(at + kMaxLanes);
+    departures.peek(at + 2 * kMaxLanes);
+    over_edge.peek(at + 3 * kMaxLanes);
+    turns.count.peek(at + 4 * kMaxLanes);
+    for (int l = 0; l < kLanes; ++l)
+      for (int b = 0; b < kTlcBins; ++b)
+        out.snap_tlc[(j * kMaxLanes + l) * kTlcBins + b] = tlc[l][b];
+    out.snap_samples[j] = samples;
+  }
+
   // The float partial sums into their double totals (double state: nothing).
   DRIVEPOP_STEP void flush() {
     steer.flush(), lp.flush(), hp.flush(), dl.flush(), dh.flush();
@@ -637,6 +658,46 @@ DRIVEPOP_STEP void advance(const S& s, const C& c, F* x, F u, bool det, F nd, bo
   for (int i = 0; i < s.n; ++i) x[i] = xn[i];
 }
 
+// The course's segments and gates (Plan::seg_bound, Plan::gate_*), per lane: the boundary
+// snapshots, each segment's max |y| (restarting at its boundary) and the cone lanes' sides hit.
+struct CourseTrack {
+  int next = 0;
+  F seg_max = F{};
+  DRIVEPOP_STEP void before(const Plan& p, std::int64_t k, const Window& w, Sums& out) {
+    while (next < p.n_bounds && p.seg_bound[next] == k) {
+      if (next > 0)
+        for (int l = 0; l < kLanes; ++l)
+          out.seg_max[(next - 1) * kMaxLanes + l] = static_cast<double>(seg_max[l]);
+      seg_max = F{};
+      w.snapshot(next++, out);
+    }
+  }
+  DRIVEPOP_STEP void sample(const Plan& p, std::int64_t k, F y, Sums& out) {
+    const F ay = vabs(y);
+    seg_max = (seg_max < ay) ? ay : seg_max;
+    for (int g = 0; g < p.n_gates; ++g) {
+      if (k < p.gate_begin[g] || k >= p.gate_end[g]) continue;
+      F right, left;
+      double* at = out.hits + 2 * g * kMaxLanes;
+      std::memcpy(&right, at, sizeof right);
+      std::memcpy(&left, at + kMaxLanes, sizeof left);
+      right = (y < splat_d(p.gate_right[g])) ? splat(1) : right;
+      left = (y > splat_d(p.gate_left[g])) ? splat(1) : left;
+      std::memcpy(at, &right, sizeof right);
+      std::memcpy(at + kMaxLanes, &left, sizeof left);
+    }
+  }
+  // After the loop: the boundaries at the run's end; the hits in doubles per lane.
+  void finish(const Plan& p, const Window& w, Sums& out) {
+    before(p, p.total, w, out);
+    for (int g = 0; g < 2 * p.n_gates; ++g) {
+      F h;
+      std::memcpy(&h, out.hits + g * kMaxLanes, sizeof h);
+      for (int l = 0; l < kLanes; ++l) out.hits[g * kMaxLanes + l] = static_cast<double>(h[l]);
+    }
+  }
+};
+
 // The step loop. NV > 0: the structure kPattern<NV, kCarson, G> (c placed in it), known at
 // compile time; NV = 0: the plan's own (ps).
 template <int NV, bool kCarson, int kDet, int kPath, int G = 1>
@@ -656,6 +717,12 @@ void run_impl(const Plan& p, const Structure& ps, const Coefficients& c, const L
   std::int64_t tlc[kLanes][kTlcBins] = {};
   Window win(p, tlc);
   const F beta_dh = splat_d(p.beta_dh);
+  const bool course = p.n_bounds > 0 || p.n_gates > 0;
+  CourseTrack track;
+  for (int g = 0; g < 2 * p.n_gates; ++g) {
+    const F zero = F{};
+    std::memcpy(out.hits + g * kMaxLanes, &zero, sizeof zero);
+  }
 
   for (std::int64_t k = 0; k < p.total; ++k) {
     F y, psi;
@@ -666,7 +733,11 @@ void run_impl(const Plan& p, const Structure& ps, const Coefficients& c, const L
     const F dl = x[s.i_delta_l], dh = beta_dh * x[s.i_delta_h], steer = dl + dh;
     if (k == 0) pre.reset(steer);
     const F steer_f = pre.step(steer);
-    if (k >= p.k_window) win.sample(k == p.k_window, s, c, x, y, psi, dl, dh, steer, steer_f);
+    if (k >= p.k_window) {
+      if (course) track.before(p, k, win, out);
+      win.sample(k == p.k_window, s, c, x, y, psi, dl, dh, steer, steer_f);
+      if (course) track.sample(p, k, y, out);
+    }
     if (noise.empty()) {
       win.flush();
       noise.refill();
@@ -676,6 +747,7 @@ void run_impl(const Plan& p, const Structure& ps, const Coefficients& c, const L
     advance(s, c, x, u, det, det ? splat_d(p.n_det[k]) : F{}, path, path ? splat_d(p.path[k]) : F{},
             w);
   }
+  if (course) track.finish(p, win, out);
   win.store(out, div);
 }
 

@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <map>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -37,9 +38,82 @@ struct Group {
 // gust, the path's curvature and the anticipation's feed-forward.
 struct SharedInputs {
   std::vector<double> n_det, path, ff;
+  // The course's segment boundaries and gates as steps (empty unless asked for).
+  std::vector<std::int64_t> bound, gate_begin, gate_end;
+  std::vector<double> gate_right, gate_left;
 };
 
-SharedInputs shared_inputs(const RunBatch& batch) {
+void course_inputs(const ClosedLoop& probe, const CourseOutput& out, SharedInputs& in) {
+  const auto& course = probe.environment().course;
+  if (!course) return;
+  const SimulationOptions& so = probe.options();
+  const CourseSteps cs = course_steps(*course, probe.speed_ft_per_s(), so.dt_s, so.vehicle_width_ft,
+                                      std::llround(so.warmup_s / so.dt_s), steps_per_run(so));
+  if (!out.segments.empty()) in.bound = cs.boundary;
+  if (out.gates.empty()) return;
+  for (const CourseSteps::Gate& g : cs.gates) {
+    in.gate_begin.push_back(g.begin);
+    in.gate_end.push_back(g.end);
+    in.gate_right.push_back(g.right_ft);
+    in.gate_left.push_back(g.left_ft);
+  }
+}
+
+// One lane group's buffers for the course's snapshots and gates (batched::Sums's pointers).
+struct CourseBuffers {
+  std::vector<double> snap, seg_max, hits;
+  std::vector<std::int64_t> snap_tlc, snap_samples;
+  CourseBuffers(const batched::Plan& p, batched::Sums& s) {
+    const auto nb = static_cast<std::size_t>(p.n_bounds);
+    const auto lanes = static_cast<std::size_t>(batched::kMaxLanes);
+    snap.resize(nb * batched::kSnapFields * lanes);
+    snap_tlc.resize(nb * lanes * batched::kTlcBins);
+    snap_samples.resize(nb);
+    seg_max.resize((nb > 0 ? nb - 1 : 0) * lanes);
+    hits.resize(2 * static_cast<std::size_t>(p.n_gates) * lanes);
+    s.snap = snap.data();
+    s.snap_tlc = snap_tlc.data();
+    s.snap_samples = snap_samples.data();
+    s.seg_max = seg_max.data();
+    s.hits = hits.data();
+  }
+};
+
+// Lane l's segments and gates from its group's buffers (NaN if it diverged).
+void finish_course(const batched::Plan& p, const batched::Sums& s, int l, double dt,
+                   SegmentMeasures* segments, GateMeasures* gates) {
+  const bool diverged = !std::isnan(s.diverged_at[l]);
+  const auto lane = static_cast<std::size_t>(l);
+  if (segments != nullptr)
+    for (int j = 0; j + 1 < p.n_bounds; ++j) {
+      segments[j] = SegmentMeasures{};
+      if (diverged) continue;
+      WindowSnapshot w[2];
+      for (int e = 0; e < 2; ++e) {
+        const auto at =
+            static_cast<std::size_t>((j + e) * batched::kSnapFields) * batched::kMaxLanes;
+        const double* v = s.snap + at + lane;
+        w[e].y = v[0];
+        w[e].y2 = v[batched::kMaxLanes];
+        w[e].departures = v[2 * batched::kMaxLanes];
+        w[e].over_edge = v[3 * batched::kMaxLanes];
+        w[e].reversals = v[4 * batched::kMaxLanes];
+        w[e].samples = s.snap_samples[j + e];
+        const std::int64_t* h =
+            s.snap_tlc + (static_cast<std::size_t>(j + e) * batched::kMaxLanes + lane) * kTlcBins;
+        std::copy(h, h + kTlcBins, w[e].tlc.begin());
+      }
+      segments[j] = segment_between(w[0], w[1], s.seg_max[j * batched::kMaxLanes + l], dt);
+    }
+  if (gates == nullptr) return;
+  *gates = GateMeasures{};
+  if (diverged) return;
+  double hit = 0.0;
+  for (int g = 0; g < 2 * p.n_gates; ++g) hit += s.hits[g * batched::kMaxLanes + l];
+  *gates = {hit, hit == 0.0 ? 1.0 : 0.0};
+}
+
+SharedInputs shared_inputs(const RunBatch& batch, const CourseOutput& out) {
   SharedInputs in;
   const ClosedLoop probe(batch.vehicle, batch.drivers[0], batch.environment, batch.options);
   if (batch.environment.gust.kind == GustKind::kStep ||
@@ -50,11 +124,11 @@ SharedInputs shared_inputs(const RunBatch& batch) {
   }
   in.path = path_curvature(probe);  // empty: a straight road
   in.ff = anticipation_per_step(probe);
+  course_inputs(probe, out, in);
   return in;
 }
 
-void fill_plan(const ClosedLoop& loop, const double* n_det, const double* path, const double* ff,
-               batched::Plan& p) {
+void fill_plan(const ClosedLoop& loop, const SharedInputs& in, batched::Plan& p) {
   std::memset(&p, 0, sizeof p);
   const Eigen::Index n = loop.states();
   p.n = static_cast<int>(n);
@@ -104,9 +178,17 @@ void fill_plan(const ClosedLoop& loop, const double* n_det, const double* path, 
   p.i_delta_h = static_cast<int>(loop.i_make_work() + 1);
   p.beta_dh = loop.c_delta_h()(loop.i_make_work() + 1);
   p.s_gust = std::sqrt(loop.ms_gust());
-  p.n_det = n_det;
-  p.path = path;
-  p.ff = ff;
+  const auto data_or_null = [](const auto& v) { return v.empty() ? nullptr : v.data(); };
+  p.n_det = data_or_null(in.n_det);
+  p.path = data_or_null(in.path);
+  p.ff = data_or_null(in.ff);
+  p.n_bounds = static_cast<int>(in.bound.size());
+  p.n_gates = static_cast<int>(in.gate_begin.size());
+  p.seg_bound = data_or_null(in.bound);
+  p.gate_begin = data_or_null(in.gate_begin);
+  p.gate_end = data_or_null(in.gate_end);
+  p.gate_right = data_or_null(in.gate_right);
+  p.gate_left = data_or_null(in.gate_left);
   const SimulationOptions& so = loop.options();
   p.total = steps_per_run(so);
   p.k_window = std::llround(so.warmup_s / so.dt_s);
@@ -285,9 +367,11 @@ const char* BatchedKernel::name() const {
   }
 }
 
-void BatchedKernel::run(const RunBatch& batch, std::span<RunMeasures> out) const {
+void BatchedKernel::run(const RunBatch& batch, std::span<RunMeasures> out,
+                        const CourseOutput& course) const {
   if (batch.keys.size() != out.size() || batch.drivers.size() != out.size())
     throw std::invalid_argument("BatchedKernel::run: drivers, keys and out differ in size");
+  check_course_output(batch, out.size(), course);
   if (out.empty()) return;
   const bool f32 = batch.options.precision == Precision::kFloat;
   batched::RunLanes fn = f32 ? batched::run_lanes_generic_f32 : batched::run_lanes_generic;
@@ -306,8 +390,8 @@ void BatchedKernel::run(const RunBatch& batch, std::span<RunMeasures> out) const
 #endif
   for (const Driver& d : batch.drivers) validate(d);
 
-  const SharedInputs shared = shared_inputs(batch);
-  const std::vector<double>&n_det = shared.n_det, &path = shared.path, &ff = shared.ff;
+  const SharedInputs shared = shared_inputs(batch, course);
+  const std::size_t n_seg = shared.bound.empty() ? 0 : shared.bound.size() - 1;
 
   // Groups of runs sharing tau (by value, bit for bit).
   std::map<std::uint64_t, std::size_t> by_tau;
@@ -326,9 +410,7 @@ void BatchedKernel::run(const RunBatch& batch, std::span<RunMeasures> out) const
         Group{ClosedLoop(batch.vehicle, batch.drivers[m[0]], batch.environment, batch.options),
               {},
               std::move(m)});
-    fill_plan(groups.back().loop, n_det.empty() ? nullptr : n_det.data(),
-              path.empty() ? nullptr : path.data(), ff.empty() ? nullptr : ff.data(),
-              groups.back().plan);
+    fill_plan(groups.back().loop, shared, groups.back().plan);
   }
   struct Task {
     std::size_t group, first;
@@ -348,9 +430,17 @@ void BatchedKernel::run(const RunBatch& batch, std::span<RunMeasures> out) const
       fill_lane(g.loop, batch.drivers[i], batch.keys[i], l, in);
     }
     batched::Sums sums;
+    std::optional<CourseBuffers> buffers;
+    if (g.plan.n_bounds > 0 || g.plan.n_gates > 0) buffers.emplace(g.plan, sums);
     fn(g.plan, in, sums);
-    for (std::size_t l = 0; l < real; ++l)
-      out[g.runs[first + l]] = finish(sums, static_cast<int>(l), batch.options.dt_s);
+    for (std::size_t l = 0; l < real; ++l) {
+      const std::size_t i = g.runs[first + l];
+      out[i] = finish(sums, static_cast<int>(l), batch.options.dt_s);
+      if (batch.environment.course && (n_seg > 0 || !course.gates.empty()))
+        finish_course(g.plan, sums, static_cast<int>(l), batch.options.dt_s,
+                      n_seg > 0 ? &course.segments[i * n_seg] : nullptr,
+                      course.gates.empty() ? nullptr : &course.gates[i]);
+    }
   });
 }
 

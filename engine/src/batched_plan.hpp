@@ -49,6 +49,13 @@ struct Plan {
   const double* path;   // the path's curvature per step (1/ft), or nullptr: a straight road
   const double* ff;     // the anticipation's feed-forward per step (deg), added to delta_L0, or
                         // nullptr: none
+  // The course's segments and cone gates as window steps (engine::course_steps), shared by every
+  // lane: n_bounds = segments + 1 boundaries (0: none), n_gates cone lanes (0: none), each
+  // gate's steps [gate_begin, gate_end) and its edges moved in by half the vehicle width.
+  int n_bounds, n_gates;
+  const std::int64_t* seg_bound;
+  const std::int64_t *gate_begin, *gate_end;
+  const double *gate_right, *gate_left;
   std::int64_t total, k_window;
   double dt, bound, margin, gap;
   double half;                 // (lane width - vehicle width) / 2: TLC and departures
@@ -75,7 +82,20 @@ struct Sums {
   std::int64_t tlc[kMaxLanes][kTlcBins];  // TLC histogram (engine::tlc_bin)
   double diverged_at[kMaxLanes];
   std::int64_t samples;
+  // The course's per-segment snapshots and gates (a buffer of the caller's, when the plan has
+  // boundaries or gates): at boundary j (before its step's sample) the window's sums of y, y^2,
+  // departures, samples over an edge and filtered reversals, lane l of field f in
+  // snap[(j * kSnapFields + f) * kMaxLanes + l], its TLC histograms in
+  // snap_tlc[(j * kMaxLanes + l) * kTlcBins + b] and its sample count in snap_samples[j];
+  // segment j's max |y| in seg_max[j * kMaxLanes + l]; cone lane g's right and left side hit
+  // (0 or 1) in hits[(2 g + side) * kMaxLanes + l].
+  double* snap;
+  std::int64_t* snap_tlc;
+  std::int64_t* snap_samples;
+  double* seg_max;
+  double* hits;
 };
+inline constexpr int kSnapFields = 5;
 
 // Entry points of the wide step loop, per instruction set and state precision (_f32: float
 // state with double sums; batched_body.inc).

@@ -1,14 +1,17 @@
 #include "drivepop/engine/stepper.hpp"
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstdint>
 #include <optional>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "drivepop/engine/field_measures.hpp"
 #include "drivepop/engine/parallel.hpp"
+#include "drivepop/engine/segment_measures.hpp"
 
 namespace drivepop::engine {
 
@@ -179,6 +182,18 @@ class Window {
     ++samples_;
   }
 
+  WindowSnapshot snapshot() const {
+    WindowSnapshot w;
+    w.y = s_y_;
+    w.y2 = s_y2_;
+    w.departures = static_cast<double>(departures_.count());
+    w.over_edge = static_cast<double>(departures_.samples_over());
+    w.reversals = static_cast<double>(reversals_.count());
+    w.samples = samples_;
+    w.tlc = tlc_;
+    return w;
+  }
+
   void finish(RunMeasures& m) const {
     const double count = static_cast<double>(samples_);
     m.samples = samples_;
@@ -216,6 +231,65 @@ class Window {
   double half_;
   TlcHistogram tlc_{};
   LaneDepartures departures_;
+};
+
+// The course's segments and gates over a run (segment_measures.hpp): a snapshot of the window's
+// accumulators where each segment begins, the maximum |y| per segment, the sides of each cone
+// lane hit.
+class CourseTracker {
+ public:
+  CourseTracker(const ClosedLoop& loop, const RunOptions& ro, std::int64_t k_window,
+                std::int64_t total) {
+    segments_out_ = ro.segments;
+    gates_out_ = ro.gates;
+    const auto& course = loop.environment().course;
+    if (!course || (!segments_out_ && !gates_out_)) return;
+    const SimulationOptions& so = loop.options();
+    steps_ =
+        course_steps(*course, loop.speed_ft_per_s(), so.dt_s, so.vehicle_width_ft, k_window, total);
+    dt_ = so.dt_s;
+    if (!segments_out_) steps_.boundary.clear();
+    if (!gates_out_) steps_.gates.clear();
+    for (std::size_t i = 0; i < steps_.segments(); ++i) segments_out_[i] = SegmentMeasures{};
+    if (gates_out_) *gates_out_ = GateMeasures{};
+    snapshots_.resize(steps_.boundary.size());
+    max_.assign(steps_.segments(), 0.0);
+    hits_.assign(2 * steps_.gates.size(), false);
+  }
+  // Window step k, before its sample is added.
+  void before(std::int64_t k, const Window& w) {
+    while (next_ < steps_.boundary.size() && steps_.boundary[next_] == k)
+      snapshots_[next_++] = w.snapshot();
+  }
+  // Window step k's lateral position.
+  void sample(std::int64_t k, double y) {
+    if (next_ > 0 && next_ <= max_.size()) max_[next_ - 1] = std::max(max_[next_ - 1], std::abs(y));
+    for (std::size_t g = 0; g < steps_.gates.size(); ++g) {
+      const CourseSteps::Gate& gate = steps_.gates[g];
+      if (k < gate.begin || k >= gate.end) continue;
+      hits_[2 * g] = hits_[2 * g] || y < gate.right_ft;
+      hits_[2 * g + 1] = hits_[2 * g + 1] || y > gate.left_ft;
+    }
+  }
+  void finish(const Window& w) {
+    while (next_ < steps_.boundary.size()) snapshots_[next_++] = w.snapshot();
+    for (std::size_t i = 0; i < steps_.segments(); ++i)
+      segments_out_[i] = segment_between(snapshots_[i], snapshots_[i + 1], max_[i], dt_);
+    if (gates_out_) {
+      const auto hit = static_cast<double>(std::count(hits_.begin(), hits_.end(), true));
+      *gates_out_ = {hit, hit == 0.0 ? 1.0 : 0.0};
+    }
+  }
+
+ private:
+  SegmentMeasures* segments_out_ = nullptr;
+  GateMeasures* gates_out_ = nullptr;
+  CourseSteps steps_;
+  double dt_ = 0;
+  std::vector<WindowSnapshot> snapshots_;
+  std::vector<double> max_;
+  std::vector<bool> hits_;
+  std::size_t next_ = 0;
 };
 
 // The stepper for a state of N entries (N = Eigen::Dynamic: any size up to kMax). Fixed sizes
@@ -256,6 +330,7 @@ RunMeasures run_impl(const ClosedLoop& loop, const RunKey& key, const RunOptions
   if (ro.history) ro.history->reserve(static_cast<std::size_t>(total));
   ReversalPrefilter prefilter(so.reversal_lowpass_hz, so.dt_s);
   Window window(loop);
+  CourseTracker course(loop, ro, k_window, total);
   RunMeasures m;
 
   for (std::int64_t k = 0; k < total; ++k) {
@@ -279,7 +354,11 @@ RunMeasures run_impl(const ClosedLoop& loop, const RunKey& key, const RunOptions
     // The pre-filter runs from the first step (settled by the window), at rest on its input.
     if (k == 0) prefilter.reset(steer);
     const double steer_f = prefilter.step(steer);
-    if (k >= k_window) window.add(y, psi, dl, dh, steer, steer_f, x(ilp), x);
+    if (k >= k_window) {
+      course.before(k, window);
+      window.add(y, psi, dl, dh, steer, steer_f, x(ilp), x);
+      course.sample(k, y);
+    }
     xn.noalias() = Ad * x;
     xn.noalias() += Bd.col(0) * u0;
     if (det_gust) xn.noalias() += Bd.col(1) * ndet;
@@ -291,6 +370,7 @@ RunMeasures run_impl(const ClosedLoop& loop, const RunKey& key, const RunOptions
     x.swap(xn);
   }
   window.finish(m);
+  course.finish(window);
   return m;
 }
 
@@ -318,9 +398,25 @@ void ScalarKernel::run(const ClosedLoop& loop, std::span<const RunKey> keys,
                         });
 }
 
-void ScalarKernel::run(const RunBatch& batch, std::span<RunMeasures> out) const {
+void check_course_output(const RunBatch& batch, std::size_t runs, const CourseOutput& course) {
+  const std::size_t n = batch.environment.course ? batch.environment.course->segments().size() : 0;
+  if (!course.segments.empty() && course.segments.size() != runs * n)
+    throw std::invalid_argument("Kernel::run: CourseOutput::segments holds " +
+                                std::to_string(course.segments.size()) + " entries, not runs (" +
+                                std::to_string(runs) + ") times segments (" + std::to_string(n) +
+                                ")");
+  if (!course.gates.empty() && course.gates.size() != runs)
+    throw std::invalid_argument("Kernel::run: CourseOutput::gates holds " +
+                                std::to_string(course.gates.size()) + " entries, not one per run");
+}
+
+void ScalarKernel::run(const RunBatch& batch, std::span<RunMeasures> out,
+                       const CourseOutput& course) const {
   if (batch.keys.size() != out.size() || batch.drivers.size() != out.size())
     throw std::invalid_argument("ScalarKernel::run: drivers, keys and out differ in size");
+  check_course_output(batch, out.size(), course);
+  const std::size_t n_seg =
+      batch.environment.course ? batch.environment.course->segments().size() : 0;
   if (batch.options.precision != Precision::kDouble)
     throw std::invalid_argument(
         "SimulationOptions::precision = float violates: the scalar reference kernel runs "
@@ -333,7 +429,10 @@ void ScalarKernel::run(const RunBatch& batch, std::span<RunMeasures> out) const 
           // Consecutive replicates of one driver share its loop.
           if (!loop || i == rg.begin() || !same_bits(batch.drivers[i], batch.drivers[i - 1]))
             loop.emplace(batch.vehicle, batch.drivers[i], batch.environment, batch.options);
-          out[i] = simulate_run(*loop, batch.keys[i]);
+          RunOptions ro;
+          if (!course.segments.empty() && n_seg > 0) ro.segments = &course.segments[i * n_seg];
+          if (!course.gates.empty()) ro.gates = &course.gates[i];
+          out[i] = simulate_run(*loop, batch.keys[i], ro);
         }
       });
 }

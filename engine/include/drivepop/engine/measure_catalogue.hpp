@@ -18,6 +18,7 @@
 
 #include "drivepop/engine/margins.hpp"
 #include "drivepop/engine/measures.hpp"
+#include "drivepop/engine/segment_measures.hpp"
 #include "drivepop/engine/stability.hpp"
 
 namespace drivepop::engine {
@@ -82,6 +83,44 @@ inline constexpr std::array<MeasureField<RunMeasures>, 19> kRunMeasureFields = {
 // Every double of RunMeasures is in the table (besides diverged and samples, which are not).
 static_assert(sizeof(RunMeasures) == (kRunMeasureFields.size() + 2) * sizeof(double),
               "a field of RunMeasures without its line in kRunMeasureFields");
+
+// The measures per segment of a course (segment_measures.hpp), in the order of their /runs
+// datasets (runs x segments; also the order of a block's checksum over them: do not reorder).
+inline constexpr std::array<MeasureField<SegmentMeasures>, 9> kSegmentMeasureFields = {{
+    {"segment_sdlp", "ft", &SegmentMeasures::sdlp,
+     "standard deviation of lateral position over the segment's window samples"},
+    {"segment_mean_lat", "ft", &SegmentMeasures::mean_lat, "mean lateral position in the segment"},
+    {"segment_max_abs_lat", "ft", &SegmentMeasures::max_abs_lat, "maximum |y| in the segment"},
+    {"segment_lane_departures", "1", &SegmentMeasures::lane_departures,
+     "lane departures that start in the segment (as lane_departures)"},
+    {"segment_lane_departure_s", "s", &SegmentMeasures::lane_departure_s,
+     "time with a wheel over a lane edge within the segment"},
+    {"segment_tlc_p50", "s", &SegmentMeasures::tlc_p50,
+     "median time to line crossing over the segment's samples (as tlc_p50)"},
+    {"segment_tlc_p05", "s", &SegmentMeasures::tlc_p05,
+     "5th percentile of time to line crossing over the segment's samples (as tlc_p05)"},
+    {"segment_tlc_below_1s_frac", "1", &SegmentMeasures::tlc_below_1s_frac,
+     "fraction of the segment's samples with time to line crossing < 1 s"},
+    {"segment_srr", "1/min", &SegmentMeasures::srr,
+     "steering reversal rate (as srr) of the reversals detected in the segment, per minute of it",
+     0,
+     "2nd-order Butterworth low-pass (bilinear, prewarped), applied twice causally, cut-off "
+     "[measures] reversal_lowpass_hz (default 0.6 Hz)",
+     kReversalGap},
+}};
+static_assert(sizeof(SegmentMeasures) == (kSegmentMeasureFields.size() + 1) * sizeof(double),
+              "a field of SegmentMeasures without its line in kSegmentMeasureFields");
+
+// A course's cone gates per run (segment_measures.hpp), written when the course has cone lanes.
+inline constexpr std::array<MeasureField<GateMeasures>, 2> kGateMeasureFields = {{
+    {"cones_hit", "1", &GateMeasures::cones_hit,
+     "cone lane sides the vehicle body (y -+ lane.vehicle_width_ft / 2) crossed within the "
+     "lane's extent (at most two per cone lane)"},
+    {"all_gates_passed", "1", &GateMeasures::all_gates_passed,
+     "1 if no cone lane side was crossed, else 0"},
+}};
+static_assert(sizeof(GateMeasures) == kGateMeasureFields.size() * sizeof(double),
+              "a field of GateMeasures without its line in kGateMeasureFields");
 
 // The linear loop's stability, one row per (variant, driver): /runs and /stability columns.
 inline constexpr std::array<MeasureField<LinearStability>, 3> kLinearStabilityFields = {{

@@ -15,6 +15,7 @@
 #include "drivepop/engine/closed_loop.hpp"
 #include "drivepop/engine/measures.hpp"
 #include "drivepop/engine/rng.hpp"
+#include "drivepop/engine/segment_measures.hpp"
 
 namespace drivepop::engine {
 
@@ -42,6 +43,11 @@ struct RunOptions {
   bool noise = true;                             // false: deterministic (no process noise)
   std::optional<Eigen::VectorXd> initial_state;  // overrides the stationary initial draw
   HistorySink* history = nullptr;
+  // The course's measures per segment (course->segments().size() entries) and its gates, each
+  // written when not null and the loop's environment has a course (segment_measures.hpp; NaN
+  // if the run diverges).
+  SegmentMeasures* segments = nullptr;
+  GateMeasures* gates = nullptr;
 };
 
 // Simulates one run: warm-up then the measurement window, gates evaluated at every sample.
@@ -82,15 +88,26 @@ class Kernel {
   virtual ~Kernel() = default;
   virtual const char* name() const = 0;
   // out.size() == batch.drivers.size() == batch.keys.size(); throws std::invalid_argument.
-  virtual void run(const RunBatch& batch, std::span<RunMeasures> out) const = 0;
+  void run(const RunBatch& batch, std::span<RunMeasures> out) const { run(batch, out, {}); }
+  // The same, and the course's measures per segment and gates (CourseOutput): course.segments
+  // empty or of out.size() times the course's segment count, course.gates empty or of
+  // out.size() (throws std::invalid_argument otherwise). A run's entries there are those
+  // simulate_run writes, to the kernel's tolerance.
+  virtual void run(const RunBatch& batch, std::span<RunMeasures> out,
+                   const CourseOutput& course) const = 0;
 };
+
+// The checks every kernel makes of a CourseOutput against its batch (throws).
+void check_course_output(const RunBatch& batch, std::size_t runs, const CourseOutput& course);
 
 // The reference kernel: simulate_run for each run, in parallel over runs with oneTBB. Double
 // state only: run(batch) throws std::invalid_argument if batch.options.precision is kFloat.
 class ScalarKernel final : public Kernel {
  public:
   const char* name() const override { return "scalar"; }
-  void run(const RunBatch& batch, std::span<RunMeasures> out) const override;
+  using Kernel::run;
+  void run(const RunBatch& batch, std::span<RunMeasures> out,
+           const CourseOutput& course) const override;
   // Replicates of one loop: out[i] = simulate_run(loop, keys[i]).
   void run(const ClosedLoop& loop, std::span<const RunKey> keys, std::span<RunMeasures> out) const;
 };
@@ -127,7 +144,9 @@ class BatchedKernel final : public Kernel {
   explicit BatchedKernel(KernelPath path = KernelPath::kAuto);
   const char* name() const override;  // "batched-avx512", "batched-avx2" or "batched-generic"
   KernelPath path() const { return path_; }
-  void run(const RunBatch& batch, std::span<RunMeasures> out) const override;
+  using Kernel::run;
+  void run(const RunBatch& batch, std::span<RunMeasures> out,
+           const CourseOutput& course) const override;
   static bool avx2_available();    // compiled in and supported by this CPU (AVX2 + FMA)
   static bool avx512_available();  // compiled in and supported (AVX-512 F, DQ, BW, VL)
   static bool available(KernelPath p);
