@@ -12,13 +12,14 @@ namespace drivepop::analysis::labels {
 
 namespace {
 
-enum class Dim { variant, driver, replicate };
+enum class Dim { variant, driver, replicate, segment };
 
-constexpr std::array<std::string_view, 3> kDimNames = {"variant", "driver", "replicate"};
-constexpr std::array<std::string_view, 3> kDimDescriptions = {
+constexpr std::array<std::string_view, 4> kDimNames = {"variant", "driver", "replicate", "segment"};
+constexpr std::array<std::string_view, 4> kDimDescriptions = {
     "variant index v: row v of /variants, the RunKey variant of its runs",
     "driver index n: row n of /drivers, the RunKey driver of its runs",
-    "replicate index r: the independent noise realisation of a (variant, driver) pair"};
+    "replicate index r: the independent noise realisation of a (variant, driver) pair",
+    "segment index g: segment g of /course"};
 
 std::string_view name_of(Dim d) {
   return kDimNames[static_cast<std::size_t>(d)];
@@ -28,8 +29,10 @@ std::string_view name_of(Dim d) {
 std::vector<std::vector<Dim>> shapes_of(std::string_view group) {
   using enum Dim;
   if (group == "drivers") return {{driver}};
-  if (group == "variants" || group == "summary") return {{variant}};
-  if (group == "runs") return {{variant, driver, replicate}, {variant}};
+  if (group == "variants") return {{variant}};
+  if (group == "summary") return {{variant}, {variant, segment}};
+  if (group == "runs")
+    return {{variant, driver, replicate}, {variant, driver, replicate, segment}, {variant}};
   if (group == "adaptation") return {{variant, driver}, {driver}};
   return {};
 }
@@ -42,6 +45,8 @@ std::optional<std::size_t> extent(const Extents& e, Dim d) {
       return e.drivers;
     case Dim::replicate:
       return e.replicates;
+    case Dim::segment:
+      return e.segments;
   }
   return std::nullopt;
 }
@@ -103,7 +108,7 @@ void describe_known(h5::Dataset& ds) {
 
 void attach_group(h5::Group g, std::string_view group, const Extents& e) {
   const std::vector<std::vector<Dim>> shapes = shapes_of(group);
-  std::array<std::optional<h5::Dataset>, 3> scales;
+  std::array<std::optional<h5::Dataset>, 4> scales;
   for (const std::string& name : datasets_of(g)) {
     h5::Dataset ds = g.open_dataset(name);
     if (ds.is_scale()) continue;

@@ -20,6 +20,7 @@ namespace drivepop::analysis::labels {
 // The extents known to the writer (nullopt: that dimension is not in the file).
 struct Extents {
   std::optional<std::size_t> variants, drivers, replicates;
+  std::optional<std::size_t> segments;  // /runs' fourth axis (/runs/segment, written with it)
 };
 
 // Groups whose every dataset is labelled (a description and a scale on every axis).

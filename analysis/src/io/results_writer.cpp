@@ -52,6 +52,7 @@ ResultsWriter::ResultsWriter(const std::string& path, const ResultsHeader& heade
     write_root_attributes(*file_, kResultsFormat, kResultsFormatVersion, header);
     labels::write_base_parameters(file_->root(), header.parameters);
     if (header.course) write_course(file_->root(), *header.course);
+    course_ = header.course;
     file_->flush();
   } catch (...) {
     file_.reset();
@@ -91,6 +92,14 @@ void ResultsWriter::open_runs() {
   run_sets_.push_back(group.open_dataset("diverged"));
   run_sets_.push_back(group.open_dataset("samples"));
   for (const auto& f : kLinFields) run_sets_.push_back(group.open_dataset(f.name));
+  if (group.exists(engine::kSegmentMeasureFields[0].name)) {
+    for (const auto& f : engine::kSegmentMeasureFields)
+      run_sets_.push_back(group.open_dataset(f.name));
+    n_segments_ = run_sets_.back().dims().at(3);
+  }
+  if ((gates_ = group.exists(engine::kGateMeasureFields[0].name)))
+    for (const auto& f : engine::kGateMeasureFields)
+      run_sets_.push_back(group.open_dataset(f.name));
   const std::vector<hsize_t> dims = run_sets_.front().dims();
   if (dims.size() != 2 && dims.size() != 3)
     throw FormatError("'" + write_path_ + "': /runs/ms_steer must have shape (V, N) or (V, N, R)");
@@ -189,6 +198,8 @@ void ResultsWriter::create_runs(std::size_t variants, std::size_t drivers, std::
   create("samples", {}, std::optional<std::int64_t>{-1},
          "samples in the measurement window; -1: cell not written");
   for (const auto& f : kLinFields) create(f.name, f.units, std::optional<double>{}, f.description);
+  create_course_runs(group, {variants, drivers, replicates},
+                     chunk.empty() ? chunk : std::vector<hsize_t>{chunk[0], chunk[1], chunk[2], 1});
   n_variants_ = variants;
   n_drivers_ = drivers;
   n_replicates_ = replicates;
@@ -196,9 +207,40 @@ void ResultsWriter::create_runs(std::size_t variants, std::size_t drivers, std::
   labels::attach_scales(*file_, extents());  // an interrupted sweep's file is labelled too
 }
 
+void ResultsWriter::create_course_runs(h5::Group& group, const std::vector<hsize_t>& dims,
+                                       std::vector<hsize_t> chunk) {
+  const bool fixed = mode_ == Mode::checkpointed;
+  auto create = [&](const auto& f, const std::vector<hsize_t>& d, const std::vector<hsize_t>& c) {
+    run_sets_.push_back(
+        fixed ? group.create_fixed_dataset<double>(f.name, d, f.units, std::optional<double>{})
+              : group.create_dataset<double>(f.name, d, f.units, std::optional<double>{}, c));
+    label_array(run_sets_.back(), {{}, f.description});
+    if (!f.filter.empty()) run_sets_.back().set_attribute("filter", f.filter);
+    if (!f.gap.empty()) run_sets_.back().set_attribute("gap", f.gap);
+  };
+  if (course_ && !course_->segments().empty()) {
+    n_segments_ = course_->segments().size();
+    std::vector<std::string> names;
+    for (const engine::CourseSegment& seg : course_->segments()) names.push_back(seg.name);
+    write_array(group, "segment", names,
+                {"", "dimension scale segment: the names of /course's segments, in order"})
+        .make_scale("segment");
+    std::vector<hsize_t> d = dims;
+    d.push_back(n_segments_);
+    if (!chunk.empty()) chunk.back() = n_segments_;
+    for (const auto& f : engine::kSegmentMeasureFields) create(f, d, chunk);
+  }
+  if (course_ && !course_->cone_lanes().empty()) {
+    gates_ = true;
+    if (!chunk.empty()) chunk.pop_back();
+    for (const auto& f : engine::kGateMeasureFields) create(f, dims, chunk);
+  }
+}
+
 labels::Extents ResultsWriter::extents() const {
-  labels::Extents e{n_variants_, n_drivers_, std::nullopt};
+  labels::Extents e{n_variants_, n_drivers_, std::nullopt, std::nullopt};
   if (runs_created_) e.replicates = n_replicates_;
+  if (n_segments_ > 0) e.segments = n_segments_;
   return e;
 }
 
@@ -209,7 +251,8 @@ std::vector<std::string> ResultsWriter::run_dataset_paths() const {
 }
 
 void ResultsWriter::write_runs(const RunBlock& b, std::span<const engine::RunMeasures> measures,
-                               std::span<const LinearStabilityRow> linear, BlockHash* hash) {
+                               std::span<const LinearStabilityRow> linear, BlockHash* hash,
+                               const CourseRuns& course) {
   if (!runs_created_) throw std::logic_error("ResultsWriter::write_runs before create_runs");
   const std::string where = "ResultsWriter::write_runs: ";
   if (b.variant >= *n_variants_)
@@ -233,6 +276,12 @@ void ResultsWriter::write_runs(const RunBlock& b, std::span<const engine::RunMea
                                 " = drivers of the block");
   if (hash && linear.empty())
     throw std::invalid_argument(where + "a block's checksum needs its linear rows");
+  if (course.segments.size() != measures.size() * n_segments_ ||
+      course.gates.size() != (gates_ ? measures.size() : 0))
+    throw std::invalid_argument(where + "course.segments.size() " +
+                                sizes(course.segments.size(), measures.size() * n_segments_) +
+                                " = cells x segments, course.gates.size() " +
+                                sizes(course.gates.size(), gates_ ? measures.size() : 0));
   if (measures.empty()) return;
 
   const std::vector<hsize_t> offset = {b.variant, b.driver_begin, b.replicate_begin};
@@ -255,11 +304,36 @@ void ResultsWriter::write_runs(const RunBlock& b, std::span<const engine::RunMea
     hash->add(std::span<const std::uint8_t>(diverged));
     hash->add(std::span<const std::int64_t>(samples));
   }
-  if (linear.empty()) return;
-  for (std::size_t f = 0; f < kLinFields.size(); ++f) {
-    for (std::size_t d = 0; d < nd; ++d)
-      for (std::size_t r = 0; r < nr; ++r) column[d * nr + r] = linear[d].*kLinFields[f].member;
-    run_sets_[kLinSet0 + f].write_slab(std::span<const double>(column), offset, count);
+  if (!linear.empty())
+    for (std::size_t f = 0; f < kLinFields.size(); ++f) {
+      for (std::size_t d = 0; d < nd; ++d)
+        for (std::size_t r = 0; r < nr; ++r) column[d * nr + r] = linear[d].*kLinFields[f].member;
+      run_sets_[kLinSet0 + f].write_slab(std::span<const double>(column), offset, count);
+      if (hash) hash->add(std::span<const double>(column));
+    }
+  write_course_runs(offset, count, course, hash);
+}
+
+void ResultsWriter::write_course_runs(const std::vector<hsize_t>& offset,
+                                      const std::vector<hsize_t>& count, const CourseRuns& course,
+                                      BlockHash* hash) {
+  std::size_t set = kLinSet0 + kLinFields.size();
+  if (n_segments_ > 0) {
+    std::vector<hsize_t> off = offset, cnt = count;
+    off.push_back(0);
+    cnt.push_back(n_segments_);
+    std::vector<double> column(course.segments.size());
+    for (const auto& f : engine::kSegmentMeasureFields) {
+      for (std::size_t i = 0; i < column.size(); ++i) column[i] = course.segments[i].*f.member;
+      run_sets_[set++].write_slab(std::span<const double>(column), off, cnt);
+      if (hash) hash->add(std::span<const double>(column));
+    }
+  }
+  if (!gates_) return;
+  std::vector<double> column(course.gates.size());
+  for (const auto& f : engine::kGateMeasureFields) {
+    for (std::size_t i = 0; i < column.size(); ++i) column[i] = course.gates[i].*f.member;
+    run_sets_[set++].write_slab(std::span<const double>(column), offset, count);
     if (hash) hash->add(std::span<const double>(column));
   }
 }
@@ -351,7 +425,8 @@ void write_drivers_file(const std::string& path, const std::vector<engine::Drive
     write_root_attributes(file, kDriversFormat, kDriversFormatVersion,
                           ResultsHeader{seed, config_text, ""});
     write_drivers_group(file, drivers);
-    labels::attach_scales(file, labels::Extents{std::nullopt, drivers.size(), std::nullopt});
+    labels::attach_scales(
+        file, labels::Extents{std::nullopt, drivers.size(), std::nullopt, std::nullopt});
     file.root().set_attribute("complete", std::int64_t{1});
     file.flush();
     file.close();

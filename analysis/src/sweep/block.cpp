@@ -64,7 +64,12 @@ BlockResult run_block(const SweepContext& ctx, const BlockSpan& span, std::size_
       keys[j * R + r] = {ctx.seed, v, n, r};
     }
   });
-  ctx.kernel->run({ctx.vehicles[v], var.environment, var.simulation, run_drivers, keys}, b.runs);
+  if (const auto& course = var.environment.course) {
+    b.segments.resize(b.runs.size() * course->segments().size());
+    if (!course->cone_lanes().empty()) b.gates.resize(b.runs.size());
+  }
+  ctx.kernel->run({ctx.vehicles[v], var.environment, var.simulation, run_drivers, keys}, b.runs,
+                  {b.segments, b.gates});
   b.counts = count_cells(b.runs, b.linear, b.adapted);
   b.steps = steps_taken(b.runs, var.simulation);
   return b;

@@ -34,7 +34,12 @@ SimulationOutput simulate_drivers(const Config& cfg, const std::vector<engine::D
     run_drivers[j] = drivers[i];
     keys[j] = engine::RunKey{cfg.seed, variant, i, r};
   }
-  engine::default_kernel().run({vehicle, environment, cfg.simulation, run_drivers, keys}, out.runs);
+  if (environment.course) {
+    out.segments.resize(out.runs.size() * environment.course->segments().size());
+    if (!environment.course->cone_lanes().empty()) out.gates.resize(out.runs.size());
+  }
+  engine::default_kernel().run({vehicle, environment, cfg.simulation, run_drivers, keys}, out.runs,
+                               {out.segments, out.gates});
   if (keep_history)
     engine::parallel_loop(std::size_t{0}, out.drivers, [&](std::size_t i) {
       engine::RunOptions ro;
@@ -57,7 +62,10 @@ void write_simulation(const std::string& path, const Config& cfg,
   w.create_runs(1, out.drivers, out.replicates);
   std::vector<LinearStabilityRow> lin;
   for (const auto& s : out.linear) lin.push_back({s.max_real, s.damping, s.freq_rad_per_s});
-  w.write_runs(RunBlock{0, 0, out.drivers, 0, out.replicates}, out.runs, lin);
+  CourseRuns course;
+  if (w.segment_count() > 0) course.segments = out.segments;
+  if (w.has_gates()) course.gates = out.gates;
+  w.write_runs(RunBlock{0, 0, out.drivers, 0, out.replicates}, out.runs, lin, nullptr, course);
   if (!out.histories.empty()) {
     h5::Group hist = w.file().root().create_group("history");
     hist.set_attribute("description",

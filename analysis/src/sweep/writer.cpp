@@ -4,9 +4,13 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <string_view>
 
+#include "drivepop/analysis/io/labelled_array.hpp"
+#include "drivepop/analysis/sweep/summary.hpp"
 #include "drivepop/analysis/sweep/sweep.hpp"
+#include "drivepop/engine/measure_catalogue.hpp"
 
 namespace drivepop::analysis {
 namespace {
@@ -294,8 +298,11 @@ SweepWriter::SweepWriter(const std::string& path, const SweepPlan& plan,
 void SweepWriter::write(const BlockResult& b) {
   const BlockSpan& s = b.span;
   BlockHash hash;  // over what is written, in the order of block_fnv1a64's "covers"
+  CourseRuns course;
+  if (w_.segment_count() > 0) course.segments = b.segments;
+  if (w_.has_gates()) course.gates = b.gates;
   w_.write_runs(RunBlock{s.variant, s.driver_begin, s.driver_end, 0, plan_.replicates}, b.runs,
-                b.linear, &hash);
+                b.linear, &hash, course);
   if (factor_set_) {
     const std::vector<hsize_t> off = {s.variant, s.driver_begin}, cnt = {1, s.drivers()};
     factor_set_->write_slab(std::span<const double>(b.gain_factor), off, cnt);
@@ -356,6 +363,121 @@ FinishedSweep summarize_part(const std::string& path, const SweepPlan& plan,
   return out;
 }
 
+// The (V, G) columns of write_segment_summary: each segment measure's median, then the SDLP's
+// 95th percentile, the intervals of its 50th and 95th, and the departure fraction.
+void write_segment_columns(h5::Group& sg, const std::vector<std::vector<double>>& cols,
+                           std::size_t V, std::size_t G) {
+  const std::vector<hsize_t> dims = {V, G};
+  const auto put = [&](const std::string& name, const std::vector<double>& c,
+                       std::string_view units, const std::string& d) {
+    write_array(sg, name, std::span<const double>(c), dims, {std::string(units), d});
+  };
+  const std::size_t n = engine::kSegmentMeasureFields.size();
+  for (std::size_t f = 0; f < n; ++f) {
+    const auto& field = engine::kSegmentMeasureFields[f];
+    put(std::string(field.name) + "_p50", cols[f], field.units,
+        "median over the variant's non-diverged runs of " + std::string(field.name) + " (" +
+            std::string(field.description) + ")");
+  }
+  put("segment_sdlp_p95", cols[n], "ft", "95th percentile of segment_sdlp");
+  put("segment_sdlp_p50_ci_low", cols[n + 1], "ft",
+      "lower order-statistic bound of segment_sdlp_p50");
+  put("segment_sdlp_p50_ci_high", cols[n + 2], "ft",
+      "upper order-statistic bound of segment_sdlp_p50");
+  put("segment_sdlp_p95_ci_low", cols[n + 3], "ft",
+      "lower order-statistic bound of segment_sdlp_p95");
+  put("segment_sdlp_p95_ci_high", cols[n + 4], "ft",
+      "upper order-statistic bound of segment_sdlp_p95");
+  put("segment_lane_departure_prob", cols[n + 5], "1",
+      "fraction of the variant's runs with a lane departure starting in the segment (diverged "
+      "runs counted)");
+}
+
+// One variant's values of /runs/<name> (1, N, R[, G]) as a (cells x G) row-major array.
+std::vector<double> variant_values(const h5::Group& runs, const std::string& name, std::size_t v) {
+  const h5::Dataset ds = runs.open_dataset(name);
+  std::vector<hsize_t> off(ds.dims().size(), 0), cnt = ds.dims();
+  off[0] = v;
+  cnt[0] = 1;
+  return ds.read_slab<double>(off, cnt);
+}
+
+// /summary per segment of the course (/runs/segment_*, when present), shape (V, G), over each
+// variant's non-diverged runs with a value: the median of every segment measure, the SDLP's
+// 95th percentile and the percentiles' order-statistic intervals, the fraction of runs with a
+// lane departure starting in the segment (diverged runs counted) with its Wilson interval; and
+// with cone lanes the fraction of runs that passed every gate (diverged: not passed), (V).
+void write_segment_summary(h5::Group& root, std::size_t V) {
+  const h5::Group runs = root.open_group("runs");
+  h5::Group sg = root.open_group("summary");
+  if (runs.exists(engine::kSegmentMeasureFields[0].name)) {
+    const std::vector<std::string> names = runs.read_strings("segment");
+    const std::size_t G = names.size();
+    write_array(sg, "segment", names,
+                {"", "dimension scale segment: the names of /course's segments"})
+        .make_scale("segment");
+    std::vector<std::vector<double>> cols(engine::kSegmentMeasureFields.size() + 6,
+                                          std::vector<double>(V * G));
+    for (std::size_t v = 0; v < V; ++v) {
+      const std::vector<double> div = [&] {
+        const h5::Dataset d = runs.open_dataset("diverged");
+        std::vector<hsize_t> off(d.dims().size(), 0), cnt = d.dims();
+        off[0] = v, cnt[0] = 1;
+        const std::vector<std::uint8_t> u = d.read_slab<std::uint8_t>(off, cnt);
+        return std::vector<double>(u.begin(), u.end());
+      }();
+      const std::size_t cells = div.size();
+      for (std::size_t f = 0; f < engine::kSegmentMeasureFields.size(); ++f) {
+        const std::string name(engine::kSegmentMeasureFields[f].name);
+        const std::vector<double> x = variant_values(runs, name, v);
+        for (std::size_t g = 0; g < G; ++g) {
+          std::vector<double> keep;
+          std::size_t departed = 0;
+          for (std::size_t i = 0; i < cells; ++i) {
+            const double value = x[i * G + g];
+            departed += div[i] != 0 || value > 0;
+            if (div[i] == 0 && !std::isnan(value)) keep.push_back(value);
+          }
+          std::sort(keep.begin(), keep.end());
+          const double nan = std::numeric_limits<double>::quiet_NaN();
+          cols[f][v * G + g] = keep.empty() ? nan : quantile_sorted(keep, 0.5);
+          const std::size_t extra = engine::kSegmentMeasureFields.size();
+          if (name == "segment_sdlp") {
+            const Bounds b50 =
+                keep.empty() ? Bounds{nan, nan} : quantile_interval_sorted(keep, 0.5);
+            const Bounds b95 =
+                keep.empty() ? Bounds{nan, nan} : quantile_interval_sorted(keep, 0.95);
+            cols[extra][v * G + g] = keep.empty() ? nan : quantile_sorted(keep, 0.95);
+            cols[extra + 1][v * G + g] = b50.low, cols[extra + 2][v * G + g] = b50.high;
+            cols[extra + 3][v * G + g] = b95.low, cols[extra + 4][v * G + g] = b95.high;
+          }
+          if (name == "segment_lane_departures")
+            cols[extra + 5][v * G + g] =
+                cells == 0 ? nan : static_cast<double>(departed) / static_cast<double>(cells);
+        }
+      }
+    }
+    write_segment_columns(sg, cols, V, G);
+  }
+  if (runs.exists(engine::kGateMeasureFields[0].name)) {
+    std::vector<double> frac(V), lo(V), hi(V);
+    for (std::size_t v = 0; v < V; ++v) {
+      const std::vector<double> x = variant_values(runs, "all_gates_passed", v);
+      std::size_t passed = 0;
+      for (double p : x) passed += p == 1.0;
+      frac[v] = x.empty() ? 0.0 : static_cast<double>(passed) / static_cast<double>(x.size());
+      const Bounds b = x.empty() ? Bounds{} : wilson_interval(passed, x.size());
+      lo[v] = b.low, hi[v] = b.high;
+    }
+    const std::string d =
+        "fraction of the variant's runs that passed every gate (no cone hit; a "
+        "diverged run did not)";
+    write_array(sg, "all_gates_passed_frac", frac, {}, {"1", d});
+    write_array(sg, "all_gates_passed_frac_ci_low", lo, {}, {"1", "lower Wilson bound of " + d});
+    write_array(sg, "all_gates_passed_frac_ci_high", hi, {}, {"1", "upper Wilson bound of " + d});
+  }
+}
+
 }  // namespace
 
 FinishedSweep finish_sweep(const std::string& path, const SweepPlan& plan,
@@ -372,6 +494,7 @@ FinishedSweep finish_sweep(const std::string& path, const SweepPlan& plan,
     {
       h5::Group root = w.file().root();  // closed before the file is
       write_summary_counts(root, out.summaries, out.counts);
+      write_segment_summary(root, plan.variants);
       if (extra_groups) extra_groups(root);
     }
     w.finish();  // complete = 1, closed, renamed to path

@@ -39,6 +39,7 @@
 #include "drivepop/engine/course.hpp"
 #include "drivepop/engine/driver.hpp"
 #include "drivepop/engine/measures.hpp"
+#include "drivepop/engine/segment_measures.hpp"
 #include "drivepop/engine/stability.hpp"
 
 namespace drivepop::analysis {
@@ -170,6 +171,13 @@ struct RunsData {
   }
 };
 
+// One block's measures per segment of the course and its gates (engine::CourseOutput's, read
+// only), for ResultsWriter::write_runs.
+struct CourseRuns {
+  std::span<const engine::SegmentMeasures> segments = {};
+  std::span<const engine::GateMeasures> gates = {};
+};
+
 class ResultsWriter {
  public:
   enum class Mode { in_place, atomic, checkpointed };
@@ -215,10 +223,19 @@ class ResultsWriter {
   // empty (lin_* stay NaN). Throws std::invalid_argument on sizes or ranges out of /runs.
   // With hash: every dataset's elements of the block are added to it as written, in the order
   // of run_dataset_paths() (linear must then be given).
+  //
+  // A course with segments (the header's, shared by every variant): /runs/segment_<measure>
+  // (V, N, R, G) of kSegmentMeasureFields along the scale /runs/segment (the segment names), and
+  // with cone lanes /runs/cones_hit, /runs/all_gates_passed (V, N, R); course then holds the
+  // block's segments (run-major: cell i's segment j at i * G + j) and gates (throws if not).
   void write_runs(const RunBlock& block, std::span<const engine::RunMeasures> measures,
-                  std::span<const LinearStabilityRow> linear = {}, BlockHash* hash = nullptr);
+                  std::span<const LinearStabilityRow> linear = {}, BlockHash* hash = nullptr,
+                  const CourseRuns& course = {});
   // The /runs datasets write_runs writes, in its order, as paths from the root ("runs/sdlp").
   std::vector<std::string> run_dataset_paths() const;
+  // G of /runs/segment_* (0: none written) and whether /runs/cones_hit is.
+  std::size_t segment_count() const noexcept { return n_segments_; }
+  bool has_gates() const noexcept { return gates_; }
   // Takes part in the collective writes of a write_runs() with nothing of its own (parallel
   // HDF5: the same calls as a block with linear rows).
   void write_no_runs();
@@ -244,6 +261,10 @@ class ResultsWriter {
  private:
   void close_datasets() noexcept;
   void open_runs();
+  void create_course_runs(h5::Group& group, const std::vector<hsize_t>& dims,
+                          std::vector<hsize_t> chunk);
+  void write_course_runs(const std::vector<hsize_t>& offset, const std::vector<hsize_t>& count,
+                         const CourseRuns& course, BlockHash* hash);
   labels::Extents extents() const;
   std::string path_;
   std::string write_path_;
@@ -254,6 +275,9 @@ class ResultsWriter {
   std::optional<std::size_t> n_variants_, n_drivers_;
   std::size_t n_replicates_ = 1;
   bool runs_created_ = false;
+  std::shared_ptr<const engine::Course> course_;  // the header's (null: none, or per variant)
+  std::size_t n_segments_ = 0;                    // G of the /runs/segment_* datasets (0: none)
+  bool gates_ = false;                            // /runs/cones_hit, all_gates_passed exist
 };
 
 // A drivers-only file: /drivers plus the root attributes (format "drivepop.drivers", version

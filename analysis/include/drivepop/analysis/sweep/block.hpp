@@ -37,7 +37,11 @@ SweepContext make_context(const Config& cfg, const std::vector<study::Variant>& 
 
 struct BlockResult {
   BlockSpan span;
-  std::vector<engine::RunMeasures> runs;   // drivers x replicates, replicate fastest
+  std::vector<engine::RunMeasures> runs;  // drivers x replicates, replicate fastest
+  // The course's measures per segment (run-major, runs x its segments) and gates (per run), each
+  // empty unless the variant's course has segments / cone lanes.
+  std::vector<engine::SegmentMeasures> segments;
+  std::vector<engine::GateMeasures> gates;
   std::vector<LinearStabilityRow> linear;  // per driver
   std::vector<double> gain_factor;         // per driver
   std::vector<std::uint8_t> adapted;       // per driver

@@ -15,7 +15,10 @@ namespace drivepop::analysis {
 
 struct SimulationOutput {
   std::size_t drivers = 0, replicates = 1;
-  std::vector<engine::RunMeasures> runs;         // drivers x replicates, replicate fastest
+  std::vector<engine::RunMeasures> runs;  // drivers x replicates, replicate fastest
+  // The course's measures per segment (runs x segments) and gates (per run), as BlockResult's.
+  std::vector<engine::SegmentMeasures> segments;
+  std::vector<engine::GateMeasures> gates;
   std::vector<engine::LinearStability> linear;   // one per driver
   std::vector<engine::HistoryBuffer> histories;  // replicate 0 of each driver, if asked for
   const engine::RunMeasures& at(std::size_t driver, std::size_t rep = 0) const {
