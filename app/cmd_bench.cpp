@@ -109,9 +109,14 @@ void run_bench(BenchOptions& o, bool precision_given) {
   engine::Environment env;
   env.course = bench_course(o.course);
   std::vector<engine::RunMeasures> out(runs);
+  // A course's measures per segment and gates, as a sweep computes them.
+  std::vector<engine::SegmentMeasures> segments(env.course ? runs * env.course->segments().size()
+                                                           : 0);
+  std::vector<engine::GateMeasures> gates(env.course && !env.course->cone_lanes().empty() ? runs
+                                                                                          : 0);
   const auto t0 = std::chrono::steady_clock::now();
   const std::clock_t c0 = std::clock();  // process CPU time, all threads
-  kernel.run({vehicle, env, so, batch.drivers, batch.keys}, out);
+  kernel.run({vehicle, env, so, batch.drivers, batch.keys}, out, {segments, gates});
   const double cpu = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
   const std::int64_t steps = static_cast<std::int64_t>(runs) * engine::steps_per_run(so);
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
