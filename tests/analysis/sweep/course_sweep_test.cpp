@@ -7,6 +7,7 @@
 #include <atomic>
 #include <bit>
 #include <filesystem>
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -127,5 +128,40 @@ TEST(CourseSweep, ThreadsBlocksAndResumeWriteTheSameBits) {
   o.resume = true;
   ASSERT_TRUE(analysis::run_sweep(cfg, drivers, p, o).complete);
   EXPECT_TRUE(course_datasets(p) == ref) << "interrupted and resumed";
+  fs::remove_all(fs::path(p).parent_path());
+}
+
+// The per-segment and gate datasets are the catalogue's (units, description, the segment scale on
+// the fourth axis) and docs/guide/results-format.md lists them in the catalogue's order.
+TEST(CourseSweep, SegmentColumnsAreTheCatalogueAndTheDocumentedOnes) {
+  const analysis::Config cfg = course_study();
+  const std::string p = course_sweep_path("columns.h5");
+  ASSERT_TRUE(analysis::run_sweep(cfg, analysis::study::make_drivers(cfg), p).complete);
+  const analysis::h5::File f = analysis::h5::File::open(p);
+  const analysis::h5::Group runs = f.root().open_group("runs");
+  std::vector<std::string> catalogue;
+  const auto check = [&](const auto& table, std::size_t rank) {
+    for (const auto& field : table) {
+      catalogue.emplace_back(field.name);
+      const analysis::h5::Dataset d = runs.open_dataset(field.name);
+      EXPECT_EQ(d.units(), field.units) << field.name;
+      EXPECT_EQ(d.string_attribute("description"), field.description) << field.name;
+      ASSERT_EQ(d.dims().size(), rank) << field.name;
+      EXPECT_EQ(d.dimension_names().back(), rank == 4 ? "segment" : "replicate") << field.name;
+    }
+  };
+  check(engine::kSegmentMeasureFields, 4);
+  check(engine::kGateMeasureFields, 3);
+  std::ifstream doc(std::string(DRIVEPOP_SOURCE_DIR) + "/docs/guide/results-format.md");
+  ASSERT_TRUE(doc);
+  std::vector<std::string> documented;
+  bool in_runs = false;  // the section "## `/runs` ..."
+  for (std::string line; std::getline(doc, line);) {
+    if (line.rfind("## ", 0) == 0) in_runs = line.find("`/runs`") != std::string::npos;
+    for (const char* start : {"| `segment_", "| `cones_hit`", "| `all_gates_passed`"})
+      if (in_runs && line.rfind(start, 0) == 0)
+        documented.push_back(line.substr(3, line.find('`', 3) - 3));
+  }
+  EXPECT_EQ(documented, catalogue);
   fs::remove_all(fs::path(p).parent_path());
 }
