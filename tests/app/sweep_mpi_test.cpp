@@ -141,6 +141,26 @@ TEST_F(SweepMpi, RanksWriteTheSameBitsAsTheSerialSweep) {
   }
 }
 
+// On a course (ISO 3888-1): the measures per segment and the gates, written by each rank for its
+// own blocks, are the serial sweep's bits (same_bits enumerates every /runs and /summary dataset).
+TEST_F(SweepMpi, RanksWriteTheSameBitsOnACourse) {
+  std::ofstream(path("course.toml"))
+      << "seed = 3\n[simulation]\nwarmup_s = 2.0\nduration_s = 8.0\nreplicates = 2\n"
+         "[course]\nkind = \"iso3888_1\"\n[population]\nn = 30\n[[sweep.axis]]\n"
+         "parameter = \"vehicle.speed_ft_per_s\"\nvalues = [60.0, 80.0]\n";
+  const std::string common = "sweep -q " + path("course.toml") + " --block-drivers 7 --out ";
+  Result r = run(common + path("serial.h5"));
+  ASSERT_EQ(r.status, 0) << r.out;
+  r = run_mpi(2, common + path("np2.h5") + " --threads 1");
+  ASSERT_EQ(r.status, 0) << r.out;
+  const drivepop::analysis::ResultsReader rd(path("np2.h5"));
+  ASSERT_TRUE(rd.file().root().open_group("runs").exists("segment_sdlp"));
+  ASSERT_TRUE(rd.file().root().open_group("runs").exists("cones_hit"));
+  expect_same_bits(path("np2.h5"), path("serial.h5"));
+  const Result c = run("check " + path("np2.h5"));
+  EXPECT_EQ(c.status, 0) << c.out;
+}
+
 TEST_F(SweepMpi, KilledDistributedSweepResumesToTheSameBits) {
   // 4000 s runs (3.8e8 steps): seconds even for the batched kernel on both cores, several times
   // longer than the kill point (at 1000 s the sweep finished first on a quiet machine).
