@@ -9,8 +9,8 @@ _SKIP_ATTRS = {"DIMENSION_LIST", "REFERENCE_LIST", "CLASS", "NAME", "_Netcdf4Dim
 _DIMS = ("variant", "driver", "replicate")
 # Group -> (prefix of its variables in the combined dataset, dims by number of axes).
 _GROUPS = {
-    "runs": ("", {3: _DIMS}),
-    "summary": ("summary_", {1: ("variant",)}),
+    "runs": ("", {3: _DIMS, 4: _DIMS + ("segment",)}),
+    "summary": ("summary_", {1: ("variant",), 2: ("variant", "segment")}),
     "drivers": ("drivers_", {1: ("driver",)}),
     "stability": ("stability_", {2: ("variant", "driver"), 1: ("variant",)}),
     "adaptation": ("adaptation_", {2: ("variant", "driver")}),
@@ -48,7 +48,7 @@ def _check(f, path):
 
 
 def _coords(f):
-    """variant, driver, replicate and, along variant, label and the swept parameters."""
+    """variant, driver, replicate, segment and, along variant, label and the swept parameters."""
     import h5py
     import xarray as xr
     coords = {}
@@ -62,6 +62,9 @@ def _coords(f):
     if "drivers" in f:
         n = len(f["drivers/k_y"])
         coords["driver"] = ("driver", np.arange(n, dtype=np.int64))
+    if "runs/segment" in f:  # a course's segments: their names along the segment axis
+        coords["segment"] = xr.Variable("segment", _read(f["runs/segment"]),
+                                        _attrs(f["runs/segment"]))
     return coords
 
 
@@ -117,7 +120,8 @@ def _boundary_vars(f, prefix):
 def open_results(path, group=None):
     """A results file as an xarray.Dataset, read into memory (the file is closed).
 
-    Without `group`: one dataset with dims variant, driver, replicate; the variables of /runs
+    Without `group`: one dataset with dims variant, driver, replicate (and segment, a course's
+    segments by name, for /runs/segment_* and /summary/segment_*); the variables of /runs
     under their own names, those of /summary, /drivers, /stability and /adaptation prefixed
     ``summary_``, ``drivers_``, ``stability_``, ``adaptation_``; the variants' label and swept
     parameters as coordinates along variant; every variable's ``units`` and ``description``
