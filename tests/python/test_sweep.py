@@ -170,3 +170,19 @@ def test_ctrl_c_stops_within_a_block_and_leaves_part_for_resume(tmp_path):
     whole = tmp_path / "whole.h5"
     big_study().to_hdf5(whole, threads=2)
     assert_groups_equal(out, whole)
+
+
+def test_a_course_sweep_has_the_segment_dimension_named_by_the_segments(tmp_path):
+    path = tmp_path / "iso.toml"
+    path.write_text("seed = 2\n[simulation]\nwarmup_s = 2.0\nduration_s = 8.0\n"
+                    "[course]\nkind = \"iso3888_1\"\n[population]\nn = 6\n[[sweep.axis]]\n"
+                    "parameter = \"vehicle.speed_ft_per_s\"\nvalues = [60.0, 80.0]\n")
+    ds = drivepop.Study.from_toml(path).sweep(threads=1)
+    assert ds.segment_sdlp.dims == ("variant", "driver", "replicate", "segment")
+    assert list(ds.segment.values[:3]) == ["entry", "change_1", "change_2"]
+    assert ds.summary_segment_sdlp_p50.dims == ("variant", "segment")
+    assert ds.cones_hit.dims == ("variant", "driver", "replicate")
+    # The fraction that passed every gate, from /runs, is /summary's.
+    passed = (ds.all_gates_passed == 1).mean(("driver", "replicate"))
+    np.testing.assert_array_equal(passed.values, ds.summary_all_gates_passed_frac.values)
+    assert ds.sdlp.dims == ("variant", "driver", "replicate")
