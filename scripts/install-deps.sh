@@ -28,7 +28,7 @@ packages=(
   linux-perf     # docs/performance.md profiles
   octave liboctave-dev gnuplot-nox fonts-freefont-otf  # examples/read_results.m run in Octave
   clang-14 libclang-rt-14-dev clang-tidy-14 clang-format
-  ccache  # scripts/test.sh: the mpi stage reuses the release build's compiler calls
+  ccache  # scripts/test.sh: a stage or a clone reuses the compiler calls made before
 )
 if [ "$with_mpi" -eq 1 ]; then
   packages+=(openmpi-bin libopenmpi-dev libhdf5-openmpi-dev)

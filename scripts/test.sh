@@ -1,9 +1,13 @@
 #!/usr/bin/env bash
 # The README's test command: installs what is missing, then runs the test stages, each timed
 # (docs/development.md has their measured times):
-#   release  Release build (GCC, warnings as errors) and the whole suite, longest tests first
-#   mpi      a -DDRIVEPOP_MPI=ON build (OpenMPI, parallel HDF5) and the distributed sweep's
-#            tests, mpirun -np 2|3 against the serial sweep (scripts/test-mpi.sh)
+#   release  Release build (GCC, warnings as errors) with -DDRIVEPOP_MPI=ON (OpenMPI, parallel
+#            HDF5) and the whole suite, the distributed sweep's tests (mpi.*: mpirun -np 2|3
+#            against the serial sweep) included, longest tests first. One build serves both:
+#            a DRIVEPOP_MPI program runs as one process unless a launcher started it, and the
+#            serial-HDF5 build is the asan and tsan stages'
+#   mpi      a separate -DDRIVEPOP_MPI=ON build of the distributed sweep's tests alone
+#            (scripts/test-mpi.sh build-mpi), for running them without the rest
 # .ci/run runs this and then the stages that need clang's sanitizers or take longer:
 #   asan     clang-14 build with AddressSanitizer + UndefinedBehaviorSanitizer (findings abort)
 #            and the libFuzzer targets; the whole suite but the installed-package consumer and
@@ -19,13 +23,13 @@
 #   tidy     clang-tidy-14 with the committed .clang-tidy on every library and app source; any
 #            finding fails the stage (scripts/tidy.py: a unit whose preprocessed text was found
 #            clean before is not checked again)
-# DRIVEPOP_CI_STAGES selects stages (default: release mpi). Every ctest call has a --timeout,
+# DRIVEPOP_CI_STAGES selects stages (default: release). Every ctest call has a --timeout,
 # and every stage's failure ends the script with a non-zero status. ccache is used when present.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-stages=${DRIVEPOP_CI_STAGES:-"release mpi"}
+stages=${DRIVEPOP_CI_STAGES:-"release"}
 case " $stages " in
-  *" mpi "* | *" mpiasan "*) bash scripts/install-deps.sh --mpi ;;
+  *" release "* | *" mpi "* | *" mpiasan "*) bash scripts/install-deps.sh --mpi ;;
   *) bash scripts/install-deps.sh ;;
 esac
 
@@ -51,9 +55,16 @@ timed() {  # timed NAME COMMAND...: runs it, records the wall time
 }
 
 stage_release() {
-  cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DDRIVEPOP_WERROR=ON "${launcher[@]}"
+  # A build directory configured without MPI keeps its serial HDF5 in the cache: start it again.
+  if [ -f build/CMakeCache.txt ] && ! grep -q '^DRIVEPOP_MPI:BOOL=ON$' build/CMakeCache.txt; then
+    rm -f build/CMakeCache.txt
+  fi
+  cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DDRIVEPOP_WERROR=ON -DDRIVEPOP_MPI=ON \
+    "${launcher[@]}"
   cmake --build build -j"$jobs"
-  ctest --test-dir build --output-on-failure -j"$jobs" --timeout 900
+  # OpenMPI refuses to run as root (CI containers) unless told; loopback and shared memory only.
+  OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_btl=self,vader \
+    ctest --test-dir build --output-on-failure -j"$jobs" --timeout 900
 }
 
 configure_asan() {

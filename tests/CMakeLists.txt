@@ -189,24 +189,33 @@ set_tests_properties(examples.xarray_labelled_arrays PROPERTIES FIXTURES_SETUP f
 set_tests_properties(examples.plot_edge_cases PROPERTIES COST 8)
 # The MATLAB reader, examples/read_results.m, run in Octave on that file and checked against h5py.
 # Octave lacks h5read/h5readatt: tests/examples/octave/ gives them (test-only oct-files, built
-# with mkoctfile against the build's HDF5). The plain build alone: the check exercises none of
-# the program's code that a sanitizer or the MPI build would see differently.
-if(NOT DRIVEPOP_SANITIZE AND NOT DRIVEPOP_SANITIZE_THREAD AND NOT DRIVEPOP_MPI)
+# with mkoctfile against Debian's serial HDF5, the one octave itself links; an MPI build's
+# parallel HDF5 writes the same file format). Not in the sanitizer builds: the check exercises
+# none of the program's code that a sanitizer would see differently.
+if(NOT DRIVEPOP_SANITIZE AND NOT DRIVEPOP_SANITIZE_THREAD)
   find_program(DRIVEPOP_OCTAVE_CLI octave-cli)
   find_program(DRIVEPOP_MKOCTFILE mkoctfile)
-  if(DRIVEPOP_OCTAVE_CLI AND DRIVEPOP_MKOCTFILE)
+  set(oct_hdf5_include ${HDF5_C_INCLUDE_DIRS})
+  set(hdf5_lib_dir "")  # mkoctfile takes -L/-l, not a library's path
+  foreach(lib ${HDF5_C_LIBRARIES})
+    if(lib MATCHES "/libhdf5\\.(so|a)$")
+      get_filename_component(hdf5_lib_dir ${lib} DIRECTORY)
+    endif()
+  endforeach()
+  if(HDF5_IS_PARALLEL)
+    find_path(DRIVEPOP_SERIAL_HDF5_INCLUDE hdf5.h PATHS /usr/include/hdf5/serial NO_DEFAULT_PATH)
+    find_library(DRIVEPOP_SERIAL_HDF5_LIBRARY hdf5
+      PATHS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/hdf5/serial NO_DEFAULT_PATH)
+    set(oct_hdf5_include ${DRIVEPOP_SERIAL_HDF5_INCLUDE})
+    get_filename_component(hdf5_lib_dir "${DRIVEPOP_SERIAL_HDF5_LIBRARY}" DIRECTORY)
+  endif()
+  if(DRIVEPOP_OCTAVE_CLI AND DRIVEPOP_MKOCTFILE AND oct_hdf5_include AND hdf5_lib_dir)
     set(oct_dir ${CMAKE_CURRENT_BINARY_DIR}/octave)
-    set(hdf5_lib_dir "")  # mkoctfile takes -L/-l, not a library's path
-    foreach(lib ${HDF5_C_LIBRARIES})
-      if(lib MATCHES "/libhdf5\\.(so|a)$")
-        get_filename_component(hdf5_lib_dir ${lib} DIRECTORY)
-      endif()
-    endforeach()
     set(oct_files "")
     foreach(fn h5read h5readatt)
       add_custom_command(OUTPUT ${oct_dir}/${fn}.oct
         COMMAND ${CMAKE_COMMAND} -E make_directory ${oct_dir}
-        COMMAND ${DRIVEPOP_MKOCTFILE} "-I$<JOIN:${HDF5_C_INCLUDE_DIRS},;-I>"
+        COMMAND ${DRIVEPOP_MKOCTFILE} "-I$<JOIN:${oct_hdf5_include},;-I>"
                 ${CMAKE_CURRENT_SOURCE_DIR}/examples/octave/${fn}.cc -o ${oct_dir}/${fn}.oct
                 -L${hdf5_lib_dir} -lhdf5
         DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/examples/octave/${fn}.cc
