@@ -17,7 +17,8 @@ export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_btl=se
 launcher=()
 command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
 read -r -a extra <<<"${DRIVEPOP_MPI_CMAKE_ARGS:-}"
-cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DDRIVEPOP_MPI=ON -DDRIVEPOP_WERROR=ON \
+cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DDRIVEPOP_MPI=ON -DDRIVEPOP_MPI_TESTS_ALONE=ON \
+  -DDRIVEPOP_WERROR=ON \
   -DDRIVEPOP_BUILD_BENCH=OFF "${launcher[@]}" "${extra[@]}"
 # (CMakeLists.txt fails the configure without a parallel HDF5; this says which one it took.)
 grep '^HDF5_C_LIBRARY_hdf5:' "$build/CMakeCache.txt"

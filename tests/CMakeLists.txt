@@ -57,9 +57,10 @@ drivepop_test_folder(analysis drivepop_analysis)
 drivepop_test_folder(app drivepop_analysis)
 
 # The distributed sweep's tests in one executable of their own (scripts/test-mpi.sh builds and
-# runs it alone), so that an MPI build compiles these seven test files rather than the whole
-# suite; they run as mpi.<Suite>.<Test>.
-if(DRIVEPOP_MPI)
+# runs it alone), so that an MPI build of them alone compiles these seven test files rather than
+# the whole suite; they run as mpi.<Suite>.<Test>. A whole MPI build (the test command's) runs
+# the same tests in the analysis and app executables and leaves this one out.
+if(DRIVEPOP_MPI AND DRIVEPOP_MPI_TESTS_ALONE)
   set(mpi_sources "")
   foreach(f analysis/sweep/plan_test analysis/sweep/reduce_test analysis/sweep/sweep_test
             analysis/sweep/writer_test app/sweep_cli_test app/sweep_mpi_test app/torture_test)
@@ -76,6 +77,9 @@ foreach(folder support engine population analysis app mpi)
     string(APPEND schedule_paths "set(${folder}_tests \"$<TARGET_FILE:drivepop_${folder}_tests>\")\n")
   endif()
 endforeach()
+if(DRIVEPOP_MPI)
+  string(APPEND schedule_paths "set(mpi_build ON)\n")
+endif()
 file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/test_schedule_paths.cmake CONTENT "${schedule_paths}")
 set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES
   ${CMAKE_CURRENT_BINARY_DIR}/test_schedule_paths.cmake ${CMAKE_CURRENT_SOURCE_DIR}/test_schedule.cmake)

@@ -58,3 +58,15 @@ if(EXISTS "${mpi_tests}")
   set_tests_properties(mpi.SweepMpi.SigtermWhileFinishingIsHonouredWithinASecond PROPERTIES
                        RUN_SERIAL ON)
 endif()
+# The same tests in a whole MPI build (the test command's release stage), where the app
+# executable runs them with mpirun; a build without MPI skips them at once.
+if(mpi_build)
+  drivepop_schedule(${app_tests} SweepMpi.SigtermWhileFinishingIsHonouredWithinASecond 15)
+  drivepop_schedule(${app_tests} SweepMpi.KilledAtManyMomentsTwoRanksResumeToTheSameBits 13)
+  drivepop_schedule(${app_tests} SweepMpi.KilledDistributedSweepResumesToTheSameBits 7.5)
+  drivepop_schedule(${app_tests} SweepMpi.RanksWriteTheSameBitsAsTheSerialSweep 5.2)
+  if(EXISTS "${app_tests}")
+    set_tests_properties(SweepMpi.SigtermWhileFinishingIsHonouredWithinASecond PROPERTIES
+                         RUN_SERIAL ON)
+  endif()
+endif()
