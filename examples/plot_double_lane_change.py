@@ -70,6 +70,9 @@ def main():
         for v in order:
             print(f"{SPEED}={values[SPEED][v]:g} {label}: passed every gate {frac[v]:.3f} "
                   f"[{low[v]:.3f}, {high[v]:.3f}] of {n} runs")
+    ax.axvline(72.91, color="grey", linestyle="--", linewidth=0.8)
+    ax.text(72.91, 0.5, " ISO 3888-1 entry speed, 80 km/h", rotation=90, va="center",
+            ha="right", fontsize=8, color="grey")
     ax.set_xlabel("speed (ft/s)")
     ax.set_ylabel("fraction of runs passing every gate")
     ax.set_ylim(-0.02, 1.02)

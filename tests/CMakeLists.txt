@@ -171,8 +171,18 @@ foreach(course iso3888 clothoid)
             ${PROJECT_SOURCE_DIR}/examples/plot_course_bands.py
             ${CMAKE_CURRENT_SOURCE_DIR}/examples/check_figure.py)
 endforeach()
+# The double lane change at small size: the figure, and the file's gates against its runs
+# (tests/examples/check_gates.py: a run passed every gate exactly when it hit no cone lane side,
+# and the summary's fraction is the runs').
+add_test(NAME examples.double_lane_change
+  COMMAND sh -c "mkdir -p \"$1\" && \"$2\" sweep \"$3\" --quiet --n 24 --force --out \"$1/d.h5\" && \"$4\" \"$5\" \"$1/d.h5\" --out \"$1/gates.png\" > \"$1/gates.log\" && test $(grep -c 'passed every gate' \"$1/gates.log\") -eq 18 && \"$4\" \"$6\" \"$1/gates.png\" && \"$4\" \"$7\" \"$1/d.h5\""
+          sh ${CMAKE_CURRENT_BINARY_DIR}/examples/double_lane_change $<TARGET_FILE:drivepop>
+          ${PROJECT_SOURCE_DIR}/examples/double_lane_change.toml ${DRIVEPOP_PYTHON3}
+          ${PROJECT_SOURCE_DIR}/examples/plot_double_lane_change.py
+          ${CMAKE_CURRENT_SOURCE_DIR}/examples/check_figure.py
+          ${CMAKE_CURRENT_SOURCE_DIR}/examples/check_gates.py)
 set_tests_properties(examples.curve_negotiation examples.course_bands_iso3888
-  examples.course_bands_clothoid
+  examples.course_bands_clothoid examples.double_lane_change
   PROPERTIES LABELS examples TIMEOUT 120 COST 3)
 
 # Results files as labelled arrays (xarray + h5netcdf), the plot script on edge-case files, and
