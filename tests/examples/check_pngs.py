@@ -9,8 +9,10 @@ import os
 import sys
 
 import h5py
-import matplotlib.image as mpimg
 import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from check_figure import check  # noqa: E402
 
 EXPECTED = ["stable_fraction.png", "diverged_fraction.png", "lane_exceed_prob.png",
             "sdlp_p95.png", "histograms_sdlp.png", "histograms_lin_max_real.png"]
@@ -28,19 +30,7 @@ def main():
                 sys.exit(f"{results}: /summary/{k} has a non-finite value")
         variants = f["variants/label"].shape[0]
     for name in EXPECTED:
-        path = os.path.join(maps, name)
-        if not os.path.isfile(path):
-            sys.exit(f"{path}: missing")
-        img = mpimg.imread(path)  # float RGBA in [0, 1]
-        h, w = img.shape[:2]
-        if h < 300 or w < 400:
-            sys.exit(f"{path}: {w}x{h} pixels, too small for a figure")
-        rgb = (img[..., :3] * 255).astype(np.uint8).reshape(-1, 3)
-        colours = np.unique(rgb, axis=0).shape[0]
-        ink = np.mean(np.any(rgb < 250, axis=1))  # fraction of non-white pixels
-        if colours < 20 or ink < 0.02:
-            sys.exit(f"{path}: looks blank ({colours} colours, {ink:.1%} non-white pixels)")
-        print(f"{name}: {w}x{h}, {colours} colours, {ink:.1%} ink")
+        print(f"{name}: {check(os.path.join(maps, name))}")
     print(f"{variants} variants")
 
 
