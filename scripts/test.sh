@@ -2,7 +2,7 @@
 # The README's test command: installs what is missing, then runs the test stages, each timed
 # (docs/development.md has their measured times):
 #   release  Release build (GCC, warnings as errors) with -DDRIVEPOP_MPI=ON (OpenMPI, parallel
-#            HDF5) and the whole suite, the distributed sweep's tests (mpi.*: mpirun -np 2|3
+#            HDF5) and the whole suite, the distributed sweep's tests (SweepMpi.*: mpirun -np 2|3
 #            against the serial sweep) included, longest tests first. One build serves both:
 #            a DRIVEPOP_MPI program runs as one process unless a launcher started it, and the
 #            serial-HDF5 build is the asan and tsan stages'
