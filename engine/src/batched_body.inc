@@ -301,54 +301,57 @@ constexpr Structure make_pattern() {
 template <int NV, bool kCarson, int G = 1>
 constexpr Structure kPattern = make_pattern<NV, kCarson, G>();
 
-// The plan's values placed in a structure's compressed rows (start/col arrays of n rows); false
-// if one of the plan's non-zeros has no place in it.
-inline bool place(int n, const int* p_start, const int* p_col, const double* p_val,
-                  const int* start, const int* col, Real* val) {
-  for (int j = 0; j < start[n]; ++j) val[j] = 0;
+// The lanes' values (the plan's layout) placed in a structure's compressed rows (start/col
+// arrays of n rows), one vector per entry; false if one of the plan's entries has no place in it.
+inline bool place(int n, const int* p_start, const int* p_col, const double (*p_val)[kMaxLanes],
+                  const int* start, const int* col, F* val) {
+  for (int j = 0; j < start[n]; ++j) val[j] = F{};
   for (int i = 0; i < n; ++i)
     for (int k = p_start[i]; k < p_start[i + 1]; ++k) {
       int j = start[i];
       while (j < start[i + 1] && col[j] != p_col[k]) ++j;
       if (j == start[i + 1]) return false;
-      val[j] = static_cast<Real>(p_val[k]);
+      val[j] = load(p_val[k]);
     }
   return true;
 }
 
-// The same for one sparse row (an output row): false if a non-zero has no place.
-inline bool place_row(int p_n, const int* p_i, const double* p_v, int n, const int* idx,
-                      Real* val) {
-  for (int j = 0; j < n; ++j) val[j] = 0;
+// The same for one sparse row (an output row): false if an entry has no place.
+inline bool place_row(int p_n, const int* p_i, const double (*p_v)[kMaxLanes], int n,
+                      const int* idx, F* val) {
+  for (int j = 0; j < n; ++j) val[j] = F{};
   for (int k = 0; k < p_n; ++k) {
     int j = 0;
     while (j < n && idx[j] != p_i[k]) ++j;
     if (j == n) return false;
-    val[j] = static_cast<Real>(p_v[k]);
+    val[j] = load(p_v[k]);
   }
   return true;
 }
 
-// The plan's coefficients in the state's precision (a copy: rounded once, read every step), in
-// the order of the structure the step loop uses; fits is false if the plan does not fit it.
+// The lanes' coefficients in the state's precision (a copy: rounded once, read every step; one
+// vector per entry, lane l holding its own loop's number, so lanes on different vehicles share
+// the step), in the order of the structure the step loop uses; fits is false if the plan does
+// not fit it.
 struct Coefficients {
-  Real a_val[kMaxN * kMaxN], f_val[kMaxN * kNormals], bd0[kMaxN], bd1[kMaxN], bd2[kMaxN],
-      lat_v[kMaxN], yaw_v[kMaxN], vel_v[kMaxN];
+  F a_val[kMaxN * kMaxN], f_val[kMaxN * kNormals], bd0[kMaxN], bd1[kMaxN], bd2[kMaxN], lat_v[kMaxN],
+      yaw_v[kMaxN], vel_v[kMaxN];
   bool fits = true;
-  Coefficients(const Plan& p, const Structure& s) {
+  Coefficients(const Plan& p, const Lanes& in, const Structure& s) {
     fits = p.n == s.n && p.i_y_m == s.i_y_m && p.i_delta_l == s.i_delta_l &&
            p.i_delta_h == s.i_delta_h && p.i_low_pass == s.i_low_pass &&
-           place(p.n, p.a_start, p.a_col, p.a_val, s.a_start, s.a_col, a_val) &&
-           place(p.n, p.f_start, p.f_col, p.f_val, s.f_start, s.f_col, f_val) &&
-           place_row(p.lat_n, p.lat_i, p.lat_v, s.lat_n, s.lat_i, lat_v) &&
-           place_row(p.yaw_n, p.yaw_i, p.yaw_v, s.yaw_n, s.yaw_i, yaw_v) &&
-           place_row(p.vel_n, p.vel_i, p.vel_v, s.vel_n, s.vel_i, vel_v);
+           place(p.n, p.a_start, p.a_col, in.a_val, s.a_start, s.a_col, a_val) &&
+           place(p.n, p.f_start, p.f_col, in.f_val, s.f_start, s.f_col, f_val) &&
+           place_row(p.lat_n, p.lat_i, in.lat_v, s.lat_n, s.lat_i, lat_v) &&
+           place_row(p.yaw_n, p.yaw_i, in.yaw_v, s.yaw_n, s.yaw_i, yaw_v) &&
+           place_row(p.vel_n, p.vel_i, in.vel_v, s.vel_n, s.vel_i, vel_v);
     for (int i = 0; i < p.n; ++i) {
-      bd0[i] = static_cast<Real>(p.bd0[i]);
-      bd1[i] = static_cast<Real>(p.bd1[i]);
-      bd2[i] = static_cast<Real>(p.bd2[i]);
-      fits = fits && (s.bd0[i] || p.bd0[i] == 0.0) && (s.bd1[i] || p.bd1[i] == 0.0) &&
-             (s.bd2[i] || p.bd2[i] == 0.0);
+      bd0[i] = load(in.bd0[i]);
+      bd1[i] = load(in.bd1[i]);
+      bd2[i] = load(in.bd2[i]);
+      for (int l = 0; l < kLanes; ++l)
+        fits = fits && (s.bd0[i] || in.bd0[i][l] == 0.0) && (s.bd1[i] || in.bd1[i][l] == 0.0) &&
+               (s.bd2[i] || in.bd2[i][l] == 0.0);
     }
   }
 };
@@ -404,7 +407,7 @@ inline void record_lane(const S& s, const C& c, const F* x, F y, F ay, F half,
   const F zero = F{};
   F v = zero;
 #pragma GCC unroll 12
-  for (int j = 0; j < s.vel_n; ++j) v = v + splat(c.vel_v[j]) * x[s.vel_i[j]];
+  for (int j = 0; j < s.vel_n; ++j) v = v + c.vel_v[j] * x[s.vel_i[j]];
   const F dist = (v > zero) ? half - y : half + y;
   F t = dist / vabs(v);
   t = (ay >= half) ? zero : t;
@@ -451,9 +454,9 @@ template <class S, class C>
 DRIVEPOP_STEP void outputs(const S& s, const C& c, const F* x, F& y, F& psi) {
   y = F{}, psi = F{};
 #pragma GCC unroll 12
-  for (int j = 0; j < s.lat_n; ++j) y = y + splat(c.lat_v[j]) * x[s.lat_i[j]];
+  for (int j = 0; j < s.lat_n; ++j) y = y + c.lat_v[j] * x[s.lat_i[j]];
 #pragma GCC unroll 12
-  for (int j = 0; j < s.yaw_n; ++j) psi = psi + splat(c.yaw_v[j]) * x[s.yaw_i[j]];
+  for (int j = 0; j < s.yaw_n; ++j) psi = psi + c.yaw_v[j] * x[s.yaw_i[j]];
 }
 
 // Divergence: non-finite y or psi, or |y| beyond the bound (x - x == 0 iff x is finite;
@@ -601,8 +604,8 @@ struct Noise {
   Generator gen;
   F* normals;              // kBlock * kNormals
   int next_step = kBlock;  // index into normals, in steps
-  Noise(const Plan& p, const Lanes& in, F* normals_)
-      : scale{load(in.s_dh), load(in.s_dh), load(in.s_ym), splat_d(p.s_gust), splat_d(p.s_gust)},
+  Noise(const Lanes& in, F* normals_)
+      : scale{load(in.s_dh), load(in.s_dh), load(in.s_ym), load(in.s_gust), load(in.s_gust)},
         gen(in),
         normals(normals_) {}
   DRIVEPOP_STEP bool empty() const { return next_step == kBlock; }
@@ -625,12 +628,12 @@ DRIVEPOP_STEP void advance(const S& s, const C& c, F* x, F u, bool det, F nd, bo
   for (int i = 0; i < s.n; ++i) {
     F acc = F{};
 #pragma GCC unroll 12
-    for (int j = s.a_start[i]; j < s.a_start[i + 1]; ++j) acc += splat(c.a_val[j]) * x[s.a_col[j]];
-    if (s.bd0[i]) acc += splat(c.bd0[i]) * u;
-    if (det && s.bd1[i]) acc += splat(c.bd1[i]) * nd;
-    if (path && s.bd2[i]) acc += splat(c.bd2[i]) * kp;
+    for (int j = s.a_start[i]; j < s.a_start[i + 1]; ++j) acc += c.a_val[j] * x[s.a_col[j]];
+    if (s.bd0[i]) acc += c.bd0[i] * u;
+    if (det && s.bd1[i]) acc += c.bd1[i] * nd;
+    if (path && s.bd2[i]) acc += c.bd2[i] * kp;
 #pragma GCC unroll 5
-    for (int j = s.f_start[i]; j < s.f_start[i + 1]; ++j) acc += splat(c.f_val[j]) * w[s.f_col[j]];
+    for (int j = s.f_start[i]; j < s.f_start[i + 1]; ++j) acc += c.f_val[j] * w[s.f_col[j]];
     xn[i] = acc;
   }
 #pragma GCC unroll 12
@@ -649,13 +652,13 @@ void run_impl(const Plan& p, const Structure& ps, const Coefficients& c, const L
   for (int i = 0; i < kMaxN; ++i) x[i] = i < s.n ? load(in.x0[i]) : F{};
   const Gates gates(in);
   F normals[kBlock * kNormals];
-  Noise noise(p, in, normals);
+  Noise noise(in, normals);
   double diverged_at[kLanes];
   Divergence div(p, diverged_at);
   Prefilter pre(p);
   std::int64_t tlc[kLanes][kTlcBins] = {};
   Window win(p, tlc);
-  const F beta_dh = splat_d(p.beta_dh);
+  const F beta_dh = load(in.beta_dh);
 
   for (std::int64_t k = 0; k < p.total; ++k) {
     F y, psi;
@@ -684,7 +687,7 @@ bool try_pattern(const Plan& p, const Lanes& in, Sums& out) {
   if (p.n != NV + 5 + G || (kDet != 2 && (p.n_det != nullptr) != (kDet == 1)) ||
       (kPath != 2 && (p.path != nullptr) != (kPath == 1)))
     return false;
-  const Coefficients c(p, kPattern<NV, kCarson, G>);
+  const Coefficients c(p, in, kPattern<NV, kCarson, G>);
   if (!c.fits) return false;
   run_impl<NV, kCarson, kDet, kPath, G>(p, kPattern<NV, kCarson, G>, c, in, out);
   return true;
@@ -706,7 +709,7 @@ void DRIVEPOP_RUN_LANES(const Plan& p, const Lanes& in, Sums& out) {
       try_pattern<4, false, 0, 1, 2>(p, in, out))
     return;
   const Structure s = structure_of(p);
-  const Coefficients c(p, s);
+  const Coefficients c(p, in, s);
   run_impl<0, false, 2, 2>(p, s, c, in, out);
 }
 

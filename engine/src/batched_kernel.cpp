@@ -2,12 +2,14 @@
 // plain arrays, fills lane groups (padding a partial group with copies of its last run, whose
 // results are dropped) and calls the wide step loop of the dispatched instruction set.
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <map>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "batched_plan.hpp"
@@ -27,87 +29,74 @@ static_assert(kMaxN == ClosedLoop::kMaxStates && kNormals == ClosedLoop::kNoiseN
 static_assert(batched::kTlcBins == kTlcBins && batched::kTlcLow == kTlcLowOctave &&
               kTlcBinsPerOctave == 8);
 
+// Runs on one loop: one plant (vehicle and environment) and one tau. Its loop's noise factor
+// (n x 5, the gust's columns 0 without a noise gust) and lateral-velocity row, once.
 struct Group {
   ClosedLoop loop;
-  batched::Plan plan;
+  Eigen::MatrixXd Fu;
+  Eigen::RowVectorXd c_vel;
   std::vector<std::size_t> runs;  // indices into the batch
 };
 
-// The per-step arrays every run of a batch shares (each empty when absent): the deterministic
-// gust, the path's curvature and the anticipation's feed-forward.
+// The per-step arrays of a loop (each empty when absent): the deterministic gust, the path's
+// curvature and the anticipation's feed-forward.
 struct SharedInputs {
   std::vector<double> n_det, path, ff;
 };
 
-SharedInputs shared_inputs(const RunBatch& batch) {
+SharedInputs shared_inputs(const ClosedLoop& loop, const Environment& env) {
   SharedInputs in;
-  const ClosedLoop probe(batch.vehicle, batch.drivers[0], batch.environment, batch.options);
-  if (batch.environment.gust.kind == GustKind::kStep ||
-      batch.environment.gust.kind == GustKind::kSine) {
-    in.n_det.resize(static_cast<std::size_t>(steps_per_run(batch.options)));
+  if (env.gust.kind == GustKind::kStep || env.gust.kind == GustKind::kSine) {
+    in.n_det.resize(static_cast<std::size_t>(steps_per_run(loop.options())));
     for (std::size_t k = 0; k < in.n_det.size(); ++k)
-      in.n_det[k] = probe.deterministic_gust(static_cast<double>(k) * batch.options.dt_s);
+      in.n_det[k] = loop.deterministic_gust(static_cast<double>(k) * loop.options().dt_s);
   }
-  in.path = path_curvature(probe);  // empty: a straight road
-  in.ff = anticipation_per_step(probe);
+  in.path = path_curvature(loop);  // empty: a straight road
+  in.ff = anticipation_per_step(loop);
   return in;
 }
 
-void fill_plan(const ClosedLoop& loop, const double* n_det, const double* path, const double* ff,
-               batched::Plan& p) {
-  std::memset(&p, 0, sizeof p);
-  const Eigen::Index n = loop.states();
-  p.n = static_cast<int>(n);
-  const Eigen::MatrixXd& Ad = loop.Ad();
-  const ClosedLoop::NoiseFactors& u = loop.unit_noise();
-  Eigen::MatrixXd Fu(n, kNormals);
-  Fu << u.make_work, u.drift, u.gust;
-  const bool gust_noise = loop.ms_gust() > 0.0;
-  int na = 0, nf = 0;
-  for (Eigen::Index i = 0; i < n; ++i) {
-    p.a_start[i] = na;
-    p.f_start[i] = nf;
-    for (Eigen::Index j = 0; j < n; ++j)
-      if (Ad(i, j) != 0.0) {
-        p.a_col[na] = static_cast<int>(j);
-        p.a_val[na++] = Ad(i, j);
-      }
-    for (Eigen::Index j = 0; j < kNormals; ++j)
-      if (Fu(i, j) != 0.0 && (j < 3 || gust_noise)) {
-        p.f_col[nf] = static_cast<int>(j);
-        p.f_val[nf++] = Fu(i, j);
-      }
-    p.bd0[i] = loop.Bd()(i, 0);
-    p.bd1[i] = loop.Bd()(i, 1);
-    p.bd2[i] = loop.Bd()(i, 2);
-  }
-  p.a_start[n] = na;
-  p.f_start[n] = nf;
-  const Eigen::RowVectorXd c_vel = lateral_velocity_row(loop);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    if (c_vel(i) != 0.0) {
-      p.vel_i[p.vel_n] = static_cast<int>(i);
-      p.vel_v[p.vel_n++] = c_vel(i);
-    }
-    if (loop.c_lat()(i) != 0.0) {
-      p.lat_i[p.lat_n] = static_cast<int>(i);
-      p.lat_v[p.lat_n++] = loop.c_lat()(i);
-    }
-    if (loop.c_yaw()(i) != 0.0) {
-      p.yaw_i[p.yaw_n] = static_cast<int>(i);
-      p.yaw_v[p.yaw_n++] = loop.c_yaw()(i);
+bool same_bits(const std::vector<double>& a, const std::vector<double>& b) {
+  return a.size() == b.size() &&
+         (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0);
+}
+
+// Groups whose loops share a layout (state count and the indices the step reads) and per-step
+// inputs: one Plan over the union of their non-zeros, its lanes filled from any of its runs.
+struct Class {
+  batched::Plan plan;
+  SharedInputs shared;
+  std::vector<std::size_t> groups;
+  std::vector<std::pair<std::size_t, std::size_t>> runs;  // (group, index into the batch)
+};
+
+bool same_layout(const ClosedLoop& a, const ClosedLoop& b) {
+  return a.states() == b.states() && a.i_y_m() == b.i_y_m() && a.i_delta_l() == b.i_delta_l() &&
+         a.i_low_pass() == b.i_low_pass() && a.i_make_work() == b.i_make_work();
+}
+
+// Where some loop of the class has a non-zero (1) in Ad, F and the output and lateral-velocity
+// rows.
+struct UnionMask {
+  Eigen::ArrayXXd a, f;
+  Eigen::ArrayXd vel, lat, yaw;
+  UnionMask(const std::vector<Group>& groups, const Class& cl) {
+    const Eigen::Index n = groups[cl.groups[0]].loop.states();
+    a = Eigen::ArrayXXd::Zero(n, n);
+    f = Eigen::ArrayXXd::Zero(n, kNormals);
+    vel = lat = yaw = Eigen::ArrayXd::Zero(n);
+    for (std::size_t g : cl.groups) {
+      const Group& gr = groups[g];
+      a = a.max((gr.loop.Ad().array() != 0.0).cast<double>());
+      f = f.max((gr.Fu.array() != 0.0).cast<double>());
+      vel = vel.max((gr.c_vel.transpose().array() != 0.0).cast<double>());
+      lat = lat.max((gr.loop.c_lat().transpose().array() != 0.0).cast<double>());
+      yaw = yaw.max((gr.loop.c_yaw().transpose().array() != 0.0).cast<double>());
     }
   }
-  p.i_y_m = static_cast<int>(loop.i_y_m());
-  p.i_delta_l = static_cast<int>(loop.i_delta_l());
-  p.i_low_pass = static_cast<int>(loop.i_low_pass());
-  p.i_delta_h = static_cast<int>(loop.i_make_work() + 1);
-  p.beta_dh = loop.c_delta_h()(loop.i_make_work() + 1);
-  p.s_gust = std::sqrt(loop.ms_gust());
-  p.n_det = n_det;
-  p.path = path;
-  p.ff = ff;
-  const SimulationOptions& so = loop.options();
+};
+
+void fill_options(const SimulationOptions& so, batched::Plan& p) {
   p.total = steps_per_run(so);
   p.k_window = std::llround(so.warmup_s / so.dt_s);
   p.dt = so.dt_s;
@@ -123,10 +112,64 @@ void fill_plan(const ClosedLoop& loop, const double* n_det, const double* path, 
   p.lp_a2 = lp.a2;
 }
 
-// Lane l of `in` runs driver d under key k: gains, noise scales, the stationary initial draw of
-// its noise filters (as simulate_run draws it) and its process stream's generator state.
-void fill_lane(const ClosedLoop& loop, const Driver& d, const RunKey& key, int l,
+// The plan's layout (the union of the class's loops' non-zeros: Ad and F in compressed rows,
+// the output and lateral-velocity rows), per-step arrays and options.
+void fill_plan(const std::vector<Group>& groups, const Class& cl, batched::Plan& p) {
+  std::memset(&p, 0, sizeof p);
+  const ClosedLoop& loop = groups[cl.groups[0]].loop;
+  const Eigen::Index n = loop.states();
+  p.n = static_cast<int>(n);
+  const UnionMask m(groups, cl);
+  int na = 0, nf = 0;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    p.a_start[i] = na;
+    p.f_start[i] = nf;
+    for (Eigen::Index j = 0; j < n; ++j)
+      if (m.a(i, j) != 0.0) p.a_col[na++] = static_cast<int>(j);
+    for (Eigen::Index j = 0; j < kNormals; ++j)
+      if (m.f(i, j) != 0.0) p.f_col[nf++] = static_cast<int>(j);
+    if (m.vel(i) != 0.0) p.vel_i[p.vel_n++] = static_cast<int>(i);
+    if (m.lat(i) != 0.0) p.lat_i[p.lat_n++] = static_cast<int>(i);
+    if (m.yaw(i) != 0.0) p.yaw_i[p.yaw_n++] = static_cast<int>(i);
+  }
+  p.a_start[n] = na;
+  p.f_start[n] = nf;
+  p.i_y_m = static_cast<int>(loop.i_y_m());
+  p.i_delta_l = static_cast<int>(loop.i_delta_l());
+  p.i_low_pass = static_cast<int>(loop.i_low_pass());
+  p.i_delta_h = static_cast<int>(loop.i_make_work() + 1);
+  p.n_det = cl.shared.n_det.empty() ? nullptr : cl.shared.n_det.data();
+  p.path = cl.shared.path.empty() ? nullptr : cl.shared.path.data();
+  p.ff = cl.shared.ff.empty() ? nullptr : cl.shared.ff.data();
+  fill_options(loop.options(), p);
+}
+
+// Lane l's loop numbers in the plan's layout (+0 where its loop has a zero).
+void fill_numbers(const batched::Plan& p, const Group& g, int l, batched::Lanes& in) {
+  const auto nz = [](double v) { return v != 0.0 ? v : 0.0; };
+  const ClosedLoop& loop = g.loop;
+  for (int i = 0; i < p.n; ++i) {
+    for (int k = p.a_start[i]; k < p.a_start[i + 1]; ++k)
+      in.a_val[k][l] = nz(loop.Ad()(i, p.a_col[k]));
+    for (int k = p.f_start[i]; k < p.f_start[i + 1]; ++k) in.f_val[k][l] = nz(g.Fu(i, p.f_col[k]));
+    in.bd0[i][l] = loop.Bd()(i, 0);
+    in.bd1[i][l] = loop.Bd()(i, 1);
+    in.bd2[i][l] = loop.Bd()(i, 2);
+  }
+  for (int k = 0; k < p.vel_n; ++k) in.vel_v[k][l] = nz(g.c_vel(p.vel_i[k]));
+  for (int k = 0; k < p.lat_n; ++k) in.lat_v[k][l] = nz(loop.c_lat()(p.lat_i[k]));
+  for (int k = 0; k < p.yaw_n; ++k) in.yaw_v[k][l] = nz(loop.c_yaw()(p.yaw_i[k]));
+  in.beta_dh[l] = loop.c_delta_h()(loop.i_make_work() + 1);
+  in.s_gust[l] = std::sqrt(loop.ms_gust());
+}
+
+// Lane l of `in` runs driver d under key k on group g's loop: its numbers, gains, noise scales,
+// the stationary initial draw of its noise filters (as simulate_run draws it) and its process
+// stream's generator state.
+void fill_lane(const batched::Plan& p, const Group& gr, const Driver& d, const RunKey& key, int l,
                batched::Lanes& in) {
+  const ClosedLoop& loop = gr.loop;
+  fill_numbers(p, gr, l, in);
   in.k_y[l] = d.k_y;
   in.k_psi[l] = d.k_psi;
   in.y0[l] = d.y0;
@@ -148,6 +191,60 @@ void fill_lane(const ClosedLoop& loop, const Driver& d, const RunKey& key, int l
   std::uint64_t s[4];
   xoshiro_seed(stream_seed(key, Stream::kProcess), s);
   for (int w = 0; w < 4; ++w) in.rng[w][l] = s[w];
+}
+
+// The batch's runs by loop: by plant, then by tau (by value, bit for bit), in order of first run.
+std::vector<Group> make_groups(const RunBatch& batch) {
+  std::map<std::pair<std::uint32_t, std::uint64_t>, std::size_t> index;
+  std::vector<Group> groups;
+  for (std::size_t i = 0; i < batch.drivers.size(); ++i) {
+    const std::uint32_t plant = batch.plants.empty() ? 0 : batch.plant_of[i];
+    auto [it, fresh] = index.try_emplace(
+        {plant, std::bit_cast<std::uint64_t>(batch.drivers[i].tau)}, groups.size());
+    if (fresh) {
+      ClosedLoop loop(batch.vehicle_of(i), batch.drivers[i], batch.environment_of(i),
+                      batch.options);
+      const ClosedLoop::NoiseFactors& u = loop.unit_noise();
+      Eigen::MatrixXd Fu(loop.states(), kNormals);
+      Fu << u.make_work, u.drift, u.gust;
+      if (!(loop.ms_gust() > 0.0)) Fu.rightCols(kNormals - 3).setZero();
+      Eigen::RowVectorXd c_vel = lateral_velocity_row(loop);
+      groups.push_back(Group{std::move(loop), std::move(Fu), std::move(c_vel), {}});
+    }
+    groups[it->second].runs.push_back(i);
+  }
+  return groups;
+}
+
+// The groups by class (layout and per-step inputs), each class's runs group by group, and its
+// plan. The per-step arrays depend on the plant only (not on the driver): once per plant.
+std::vector<Class> make_classes(const RunBatch& batch, const std::vector<Group>& groups) {
+  std::vector<Class> classes;
+  std::map<std::uint32_t, std::size_t> class_of_plant;
+  for (std::size_t g = 0; g < groups.size(); ++g) {
+    const Group& gr = groups[g];
+    const std::uint32_t plant = batch.plants.empty() ? 0 : batch.plant_of[gr.runs[0]];
+    auto [it, fresh] = class_of_plant.try_emplace(plant, classes.size());
+    if (fresh) {
+      SharedInputs in = shared_inputs(gr.loop, batch.environment_of(gr.runs[0]));
+      std::size_t c = 0;
+      while (c < classes.size() && !(same_layout(groups[classes[c].groups[0]].loop, gr.loop) &&
+                                     same_bits(classes[c].shared.n_det, in.n_det) &&
+                                     same_bits(classes[c].shared.path, in.path) &&
+                                     same_bits(classes[c].shared.ff, in.ff)))
+        ++c;
+      if (c == classes.size()) {
+        classes.emplace_back();
+        classes.back().shared = std::move(in);
+      }
+      it->second = c;
+    }
+    Class& cl = classes[it->second];
+    cl.groups.push_back(g);
+    for (std::size_t i : gr.runs) cl.runs.emplace_back(g, i);
+  }
+  for (Class& cl : classes) fill_plan(groups, cl, cl.plan);
+  return classes;
 }
 
 RunMeasures finish(const batched::Sums& s, int l, double dt) {
@@ -286,8 +383,7 @@ const char* BatchedKernel::name() const {
 }
 
 void BatchedKernel::run(const RunBatch& batch, std::span<RunMeasures> out) const {
-  if (batch.keys.size() != out.size() || batch.drivers.size() != out.size())
-    throw std::invalid_argument("BatchedKernel::run: drivers, keys and out differ in size");
+  validate_batch(batch, out.size(), "BatchedKernel::run");
   if (out.empty()) return;
   const bool f32 = batch.options.precision == Precision::kFloat;
   batched::RunLanes fn = f32 ? batched::run_lanes_generic_f32 : batched::run_lanes_generic;
@@ -306,51 +402,29 @@ void BatchedKernel::run(const RunBatch& batch, std::span<RunMeasures> out) const
 #endif
   for (const Driver& d : batch.drivers) validate(d);
 
-  const SharedInputs shared = shared_inputs(batch);
-  const std::vector<double>&n_det = shared.n_det, &path = shared.path, &ff = shared.ff;
-
-  // Groups of runs sharing tau (by value, bit for bit).
-  std::map<std::uint64_t, std::size_t> by_tau;
-  std::vector<std::vector<std::size_t>> members;
-  for (std::size_t i = 0; i < out.size(); ++i) {
-    std::uint64_t bits;
-    std::memcpy(&bits, &batch.drivers[i].tau, sizeof bits);
-    auto [it, fresh] = by_tau.try_emplace(bits, members.size());
-    if (fresh) members.emplace_back();
-    members[it->second].push_back(i);
-  }
-  std::vector<Group> groups;
-  groups.reserve(members.size());
-  for (auto& m : members) {
-    groups.push_back(
-        Group{ClosedLoop(batch.vehicle, batch.drivers[m[0]], batch.environment, batch.options),
-              {},
-              std::move(m)});
-    fill_plan(groups.back().loop, n_det.empty() ? nullptr : n_det.data(),
-              path.empty() ? nullptr : path.data(), ff.empty() ? nullptr : ff.data(),
-              groups.back().plan);
-  }
+  std::vector<Group> groups = make_groups(batch);
+  std::vector<Class> classes = make_classes(batch, groups);
   struct Task {
-    std::size_t group, first;
+    std::size_t cls, first;
   };
   std::vector<Task> tasks;
-  for (std::size_t g = 0; g < groups.size(); ++g)
-    for (std::size_t f = 0; f < groups[g].runs.size(); f += lanes) tasks.push_back({g, f});
+  for (std::size_t c = 0; c < classes.size(); ++c)
+    for (std::size_t f = 0; f < classes[c].runs.size(); f += lanes) tasks.push_back({c, f});
 
   engine::parallel_loop(std::size_t{0}, tasks.size(), [&](std::size_t t) {
-    const Group& g = groups[tasks[t].group];
+    const Class& cl = classes[tasks[t].cls];
     const std::size_t first = tasks[t].first;
-    const std::size_t real = std::min(lanes, g.runs.size() - first);
+    const std::size_t real = std::min(lanes, cl.runs.size() - first);
     batched::Lanes in;
     for (int l = 0; l < static_cast<int>(lanes); ++l) {
-      const std::size_t i =
-          g.runs[first + std::min<std::size_t>(static_cast<std::size_t>(l), real - 1)];
-      fill_lane(g.loop, batch.drivers[i], batch.keys[i], l, in);
+      const auto [g, i] =
+          cl.runs[first + std::min<std::size_t>(static_cast<std::size_t>(l), real - 1)];
+      fill_lane(cl.plan, groups[g], batch.drivers[i], batch.keys[i], l, in);
     }
     batched::Sums sums;
-    fn(g.plan, in, sums);
+    fn(cl.plan, in, sums);
     for (std::size_t l = 0; l < real; ++l)
-      out[g.runs[first + l]] = finish(sums, static_cast<int>(l), batch.options.dt_s);
+      out[cl.runs[first + l].second] = finish(sums, static_cast<int>(l), batch.options.dt_s);
   });
 }
 

@@ -22,29 +22,22 @@ inline constexpr int kBlock = 32;     // steps of normals generated ahead of the
 inline constexpr int kTlcBins = 114;  // engine::kTlcBins (field_measures.hpp)
 inline constexpr int kTlcLow = -7;    // engine::kTlcLowOctave
 
-// What all lanes share: one (vehicle, environment, options, tau), and the per-step arrays of the
-// batch (deterministic gust, path curvature).
+// What all lanes share: one layout of the loop (its non-zeros: the union over the lanes' loops),
+// one environment's per-step arrays (deterministic gust, path curvature, feed-forward) and the
+// options. The loop's numbers are per lane (Lanes), in this layout's order.
 struct Plan {
   int n;
   // Ad in compressed rows (exact zeros dropped); noise factor F (n x 5, unit mean square per
   // source) likewise, its column j scaled per lane by the source's root mean square.
   int a_start[kMaxN + 1];
   int a_col[kMaxN * kMaxN];
-  double a_val[kMaxN * kMaxN];
   int f_start[kMaxN + 1];
   int f_col[kMaxN * kNormals];
-  double f_val[kMaxN * kNormals];
-  // Held inputs: delta_L0, the deterministic gust and the path's curvature (ClosedLoop::Bd).
-  double bd0[kMaxN], bd1[kMaxN], bd2[kMaxN];
   int lat_n, yaw_n;  // output rows y = c_lat x, psi = c_yaw x (non-zeros)
   int lat_i[kMaxN], yaw_i[kMaxN];
-  double lat_v[kMaxN], yaw_v[kMaxN];
   int vel_n;  // lateral velocity dy/dt = c_vel x (non-zeros)
   int vel_i[kMaxN];
-  double vel_v[kMaxN];
   int i_y_m, i_delta_l, i_low_pass, i_delta_h;
-  double beta_dh;       // delta_H = beta_dh * x[i_delta_h]
-  double s_gust;        // root mean square of the noise gust (0 if none)
   const double* n_det;  // deterministic gust per step, or nullptr
   const double* path;   // the path's curvature per step (1/ft), or nullptr: a straight road
   const double* ff;     // the anticipation's feed-forward per step (deg), added to delta_L0, or
@@ -57,10 +50,18 @@ struct Plan {
   bool noise;
 };
 
-// Per-lane inputs.
+// Per-lane inputs: the driver, its loop's numbers in the Plan's layout (a lane's loop may be on
+// its own vehicle; an entry of the layout its loop lacks is 0), the initial state and stream.
 struct Lanes {
   double k_y[kMaxLanes], k_psi[kMaxLanes], y0[kMaxLanes], psi0[kMaxLanes];
   double s_dh[kMaxLanes], s_ym[kMaxLanes];  // root mean squares of make-work and drift
+  double s_gust[kMaxLanes];                 // root mean square of the noise gust (0 if none)
+  double a_val[kMaxN * kMaxN][kMaxLanes];   // Ad at Plan::a_col
+  double f_val[kMaxN * kNormals][kMaxLanes];
+  // Held inputs: delta_L0, the deterministic gust and the path's curvature (ClosedLoop::Bd).
+  double bd0[kMaxN][kMaxLanes], bd1[kMaxN][kMaxLanes], bd2[kMaxN][kMaxLanes];
+  double lat_v[kMaxN][kMaxLanes], yaw_v[kMaxN][kMaxLanes], vel_v[kMaxN][kMaxLanes];
+  double beta_dh[kMaxLanes];  // delta_H = beta_dh * x[i_delta_h]
   double x0[kMaxN][kMaxLanes];
   std::uint64_t rng[4][kMaxLanes];  // xoshiro256+ state of each lane's process stream
 };

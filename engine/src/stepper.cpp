@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <optional>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "drivepop/engine/field_measures.hpp"
@@ -318,9 +319,28 @@ void ScalarKernel::run(const ClosedLoop& loop, std::span<const RunKey> keys,
                         });
 }
 
+void validate_batch(const RunBatch& batch, std::size_t out_size, const char* who) {
+  if (batch.keys.size() != out_size || batch.drivers.size() != out_size)
+    throw std::invalid_argument(std::string(who) + ": drivers, keys and out differ in size");
+  if (batch.plants.empty()) return;
+  if (batch.plant_of.size() != out_size)
+    throw std::invalid_argument(std::string(who) + ": plant_of and out differ in size");
+  for (std::uint32_t p : batch.plant_of)
+    if (p >= batch.plants.size())
+      throw std::invalid_argument(std::string(who) + ": plant_of " + std::to_string(p) +
+                                  " is not an index into " + std::to_string(batch.plants.size()) +
+                                  " plants");
+  const Vehicle& first = *batch.plants[0].vehicle;
+  for (const Plant& p : batch.plants)
+    if (p.vehicle->name() != first.name() || p.vehicle->states() != first.states())
+      throw std::invalid_argument(std::string(who) + ": the plants' vehicles violate: one model (" +
+                                  first.name() + ", " + std::to_string(first.states()) +
+                                  " states) per batch; got " + p.vehicle->name() + ", " +
+                                  std::to_string(p.vehicle->states()) + " states");
+}
+
 void ScalarKernel::run(const RunBatch& batch, std::span<RunMeasures> out) const {
-  if (batch.keys.size() != out.size() || batch.drivers.size() != out.size())
-    throw std::invalid_argument("ScalarKernel::run: drivers, keys and out differ in size");
+  validate_batch(batch, out.size(), "ScalarKernel::run");
   if (batch.options.precision != Precision::kDouble)
     throw std::invalid_argument(
         "SimulationOptions::precision = float violates: the scalar reference kernel runs "
@@ -331,8 +351,10 @@ void ScalarKernel::run(const RunBatch& batch, std::span<RunMeasures> out) const 
         std::optional<ClosedLoop> loop;
         for (std::size_t i = rg.begin(); i != rg.end(); ++i) {
           // Consecutive replicates of one driver share its loop.
-          if (!loop || i == rg.begin() || !same_bits(batch.drivers[i], batch.drivers[i - 1]))
-            loop.emplace(batch.vehicle, batch.drivers[i], batch.environment, batch.options);
+          if (!loop || i == rg.begin() || !same_bits(batch.drivers[i], batch.drivers[i - 1]) ||
+              (!batch.plants.empty() && batch.plant_of[i] != batch.plant_of[i - 1]))
+            loop.emplace(batch.vehicle_of(i), batch.drivers[i], batch.environment_of(i),
+                         batch.options);
           out[i] = simulate_run(*loop, batch.keys[i]);
         }
       });

@@ -6,6 +6,7 @@
 #include <limits>
 #include <map>
 #include <numeric>
+#include <span>
 #include <sstream>
 #include <stdexcept>
 
@@ -85,7 +86,8 @@ class Evaluator {
   // y (rows x columns()): the outputs of each point (a row of physical input values), then
   // each output's noise (the replicates' variance of their mean; 0 for stability outputs).
   void operator()(const MatrixXd& x, MatrixXd& y) const {
-    // Rows sharing the vehicle inputs share one vehicle and one RunBatch.
+    // Rows sharing the vehicle inputs share one vehicle and environment (a plant); the runs of
+    // every row go into one RunBatch, whose lanes take runs on different plants.
     std::map<std::vector<double>, std::vector<Index>> groups;
     const std::size_t nd = driver_inputs_.size();
     for (Index i = 0; i < x.rows(); ++i) {
@@ -93,7 +95,27 @@ class Evaluator {
       for (std::size_t k = 0; k < v.size(); ++k) v[k] = x(i, static_cast<Index>(nd + k));
       groups[v].push_back(i);
     }
-    for (const auto& [values, rows] : groups) evaluate_group(x, values, rows, y);
+    std::vector<engine::Vehicle> vehicles;
+    std::vector<engine::Environment> environments;
+    vehicles.reserve(groups.size());
+    environments.reserve(groups.size());
+    for (const auto& [values, rows] : groups) {
+      Config c = cfg_;
+      for (std::size_t k = 0; k < values.size(); ++k)
+        cfg_.sensitivity.inputs[k].parameter.set(c, values[k]);
+      vehicles.push_back(make_vehicle(c.vehicle));
+      environments.push_back(make_environment(c));
+    }
+    const std::vector<engine::RunMeasures> measures = run_all(x, groups, vehicles, environments);
+    std::size_t g = 0, first = 0;
+    const auto R = static_cast<std::size_t>(cfg_.sensitivity.replicates);
+    for (const auto& [values, rows] : groups) {
+      evaluate_group(x, vehicles[g++], rows,
+                     std::span<const engine::RunMeasures>(measures).subspan(
+                         runs_ ? first : 0, runs_ ? rows.size() * R : 0),
+                     y);
+      first += rows.size() * R;
+    }
   }
 
  private:
@@ -128,27 +150,44 @@ class Evaluator {
     throw std::invalid_argument(os.str());
   }
 
-  void evaluate_group(const MatrixXd& x, const std::vector<double>& values,
-                      const std::vector<Index>& rows, MatrixXd& y) const {
-    Config c = cfg_;
-    for (std::size_t k = 0; k < values.size(); ++k)
-      cfg_.sensitivity.inputs[k].parameter.set(c, values[k]);
-    const engine::Vehicle vehicle = make_vehicle(c.vehicle);
+  // The replicates of every row, row by row in the groups' order (none without run outputs).
+  std::vector<engine::RunMeasures> run_all(
+      const MatrixXd& x, const std::map<std::vector<double>, std::vector<Index>>& groups,
+      const std::vector<engine::Vehicle>& vehicles,
+      const std::vector<engine::Environment>& environments) const {
+    if (!runs_ || groups.empty()) return {};
+    const auto R = static_cast<std::size_t>(cfg_.sensitivity.replicates);
+    std::vector<engine::Plant> plants;
+    std::vector<engine::Driver> run_drivers;
+    std::vector<engine::RunKey> keys;
+    std::vector<std::uint32_t> plant_of;
+    for (const auto& [values, rows] : groups) {
+      const auto p = static_cast<std::uint32_t>(plants.size());
+      plants.push_back({&vehicles[p], &environments[p]});
+      for (const Index row : rows) {
+        const engine::Driver d = driver_of(x, row);
+        for (std::size_t r = 0; r < R; ++r) {
+          run_drivers.push_back(d);
+          keys.push_back({cfg_.seed, kVariant, point_hash(x, row), r});
+          plant_of.push_back(p);
+        }
+      }
+    }
+    std::vector<engine::RunMeasures> measures(run_drivers.size());
+    kernel_.run(
+        {vehicles[0], environments[0], cfg_.simulation, run_drivers, keys, plants, plant_of},
+        measures);
+    return measures;
+  }
+
+  // The outputs of the rows of one group (on `vehicle`; `measures`: their replicates, row by
+  // row, if there are run outputs).
+  void evaluate_group(const MatrixXd& x, const engine::Vehicle& vehicle,
+                      const std::vector<Index>& rows, std::span<const engine::RunMeasures> measures,
+                      MatrixXd& y) const {
     const auto R = static_cast<std::size_t>(cfg_.sensitivity.replicates);
     std::vector<engine::Driver> drivers(rows.size());
     for (std::size_t i = 0; i < rows.size(); ++i) drivers[i] = driver_of(x, rows[i]);
-    std::vector<engine::RunMeasures> measures;
-    if (runs_) {
-      std::vector<engine::Driver> run_drivers(rows.size() * R);
-      std::vector<engine::RunKey> keys(rows.size() * R);
-      for (std::size_t i = 0; i < rows.size(); ++i)
-        for (std::size_t r = 0; r < R; ++r) {
-          run_drivers[i * R + r] = drivers[i];
-          keys[i * R + r] = {cfg_.seed, kVariant, point_hash(x, rows[i]), r};
-        }
-      measures.resize(run_drivers.size());
-      kernel_.run({vehicle, make_environment(c), c.simulation, run_drivers, keys}, measures);
-    }
     std::optional<engine::LoopResponse> response;
     if (margins_) response.emplace(vehicle);
     const auto K = static_cast<Index>(specs_.size());

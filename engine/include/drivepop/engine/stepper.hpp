@@ -63,16 +63,44 @@ std::vector<double> anticipation_per_step(const ClosedLoop& loop);
 // vehicle models have no feed-through to dy/dt; throws std::logic_error if the loop had one).
 Eigen::RowVectorXd lateral_velocity_row(const ClosedLoop& loop);
 
+// A vehicle and environment some runs of a batch share (RunBatch::plants).
+struct Plant {
+  const Vehicle* vehicle;
+  const Environment* environment;
+};
+
 // A batch of runs on one vehicle, environment and options: run i is drivers[i] under keys[i]
 // (a driver with R replicates appears R times). This is the unit the sweep hands a kernel and
 // the seam of the batched kernel: drivers that share tau share the loop's Ad and Bd exactly.
+//
+// Runs on vehicles that differ in their numbers (a sensitivity study's vehicle and gust inputs):
+// run i on plants[plant_of[i]] instead (vehicle and environment then unread). Every plant's
+// vehicle must be of one model (Vehicle::name) with one state dimension; kernels throw
+// std::invalid_argument otherwise. The batched kernel advances runs on different plants in the
+// same SIMD lanes (each lane its own coefficients) wherever their loops have the same layout and
+// per-step inputs (deterministic gust, path curvature, feed-forward), and a run's measures are
+// the same bits whatever plants it shares a batch with.
 struct RunBatch {
   const Vehicle& vehicle;
   const Environment& environment;
   const SimulationOptions& options;
   std::span<const Driver> drivers;
   std::span<const RunKey> keys;
+  std::span<const Plant> plants = {};            // empty: every run on vehicle, environment
+  std::span<const std::uint32_t> plant_of = {};  // one per run when plants is not empty
+
+  const Vehicle& vehicle_of(std::size_t run) const {
+    return plants.empty() ? vehicle : *plants[plant_of[run]].vehicle;
+  }
+  const Environment& environment_of(std::size_t run) const {
+    return plants.empty() ? environment : *plants[plant_of[run]].environment;
+  }
 };
+
+// Throws std::invalid_argument unless drivers, keys, out (and plant_of, if plants is given) have
+// one entry per run, every plant_of is an index into plants and the plants' vehicles share one
+// model and state dimension. `who` names the kernel in the message.
+void validate_batch(const RunBatch& batch, std::size_t out_size, const char* who);
 
 // Runs batches. Implementations must be deterministic per (vehicle, driver, environment,
 // options, key): the measures of a run never depend on the rest of the batch, its order, its
