@@ -95,6 +95,11 @@ inline bool any(M m) {
 }
 #endif
 
+// The steps of the loop below, force-inlined so that the loop compiles as one body (the state
+// stays in registers, the structure's indices are constants); GCC's own inlining stops short
+// of it once a unit holds both forms of the step (Coefficients).
+#define DRIVEPOP_STEP inline __attribute__((always_inline))
+
 // One measure's sum over the window, per lane. Double state: the sum itself. Float state: a
 // float partial sum, flushed into a double total every block (flush) and at the end.
 struct Sum {
@@ -132,7 +137,7 @@ struct Reversals {
     lo = s;
     hi = s;
   }
-  void add(F s, F gap, F neg_gap) {
+  DRIVEPOP_STEP void add(F s, F gap, F neg_gap) {
     const F zero = F{};
     const M z = dir == zero;
     lo = (s < lo) ? s : lo;
@@ -163,7 +168,7 @@ struct TurnReversals {
     ref_up = s;
     ref_down = s;
   }
-  void add(F s, F gap) {
+  DRIVEPOP_STEP void add(F s, F gap) {
     const F zero = F{};
     const F d = s - prev;
     const M stat =
@@ -187,7 +192,7 @@ struct Section {
     s1 = x - b0 * x;
     s2 = b2 * x - a2 * x;
   }
-  F step(F x, F b0, F b1, F b2, F a1, F a2) {
+  DRIVEPOP_STEP F step(F x, F b0, F b1, F b2, F a1, F a2) {
     const F y = b0 * x + s1;
     s1 = b1 * x - a1 * y + s2;
     s2 = b2 * x - a2 * y;
@@ -301,40 +306,70 @@ constexpr Structure make_pattern() {
 template <int NV, bool kCarson, int G = 1>
 constexpr Structure kPattern = make_pattern<NV, kCarson, G>();
 
+// A coefficient of the step: one Real for every lane (a batch on one loop: the step broadcasts
+// it from memory) or one vector, lane l its own loop's number (lanes on different loops).
+template <bool kPerLane>
+struct CoefficientType {
+  using T = F;
+};
+template <>
+struct CoefficientType<false> {
+  using T = Real;
+};
+inline F coef(F v) {
+  return v;
+}
+inline F coef(Real v) {
+  return splat(v);
+}
+// The lanes' values of one entry (kMaxLanes doubles): every lane's, or lane 0's (all lanes the
+// same), in the state's precision.
+inline void set_coef(F& v, const double* lanes) {
+  v = load(lanes);
+}
+inline void set_coef(Real& v, const double* lanes) {
+  v = static_cast<Real>(lanes[0]);
+}
+
 // The lanes' values (the plan's layout) placed in a structure's compressed rows (start/col
-// arrays of n rows), one vector per entry; false if one of the plan's entries has no place in it.
+// arrays of n rows); false if one of the plan's entries has no place in it.
+template <class V>
 inline bool place(int n, const int* p_start, const int* p_col, const double (*p_val)[kMaxLanes],
-                  const int* start, const int* col, F* val) {
-  for (int j = 0; j < start[n]; ++j) val[j] = F{};
+                  const int* start, const int* col, V* val) {
+  for (int j = 0; j < start[n]; ++j) val[j] = V{};
   for (int i = 0; i < n; ++i)
     for (int k = p_start[i]; k < p_start[i + 1]; ++k) {
       int j = start[i];
       while (j < start[i + 1] && col[j] != p_col[k]) ++j;
       if (j == start[i + 1]) return false;
-      val[j] = load(p_val[k]);
+      set_coef(val[j], p_val[k]);
     }
   return true;
 }
 
 // The same for one sparse row (an output row): false if an entry has no place.
+template <class V>
 inline bool place_row(int p_n, const int* p_i, const double (*p_v)[kMaxLanes], int n,
-                      const int* idx, F* val) {
-  for (int j = 0; j < n; ++j) val[j] = F{};
+                      const int* idx, V* val) {
+  for (int j = 0; j < n; ++j) val[j] = V{};
   for (int k = 0; k < p_n; ++k) {
     int j = 0;
     while (j < n && idx[j] != p_i[k]) ++j;
     if (j == n) return false;
-    val[j] = load(p_v[k]);
+    set_coef(val[j], p_v[k]);
   }
   return true;
 }
 
-// The lanes' coefficients in the state's precision (a copy: rounded once, read every step; one
-// vector per entry, lane l holding its own loop's number, so lanes on different vehicles share
-// the step), in the order of the structure the step loop uses; fits is false if the plan does
-// not fit it.
+// The lanes' coefficients in the state's precision (a copy: rounded once, read every step), in
+// the order of the structure the step loop uses; fits is false if the plan does not fit it.
+// kPerLane: one vector per entry, lane l holding its own loop's number (lanes on different
+// loops share the step); else one number for all lanes (Lanes::per_lane false: they are equal),
+// broadcast in the step.
+template <bool kPerLane>
 struct Coefficients {
-  F a_val[kMaxN * kMaxN], f_val[kMaxN * kNormals], bd0[kMaxN], bd1[kMaxN], bd2[kMaxN], lat_v[kMaxN],
+  using V = typename CoefficientType<kPerLane>::T;
+  V a_val[kMaxN * kMaxN], f_val[kMaxN * kNormals], bd0[kMaxN], bd1[kMaxN], bd2[kMaxN], lat_v[kMaxN],
       yaw_v[kMaxN], vel_v[kMaxN];
   bool fits = true;
   Coefficients(const Plan& p, const Lanes& in, const Structure& s) {
@@ -346,9 +381,9 @@ struct Coefficients {
            place_row(p.yaw_n, p.yaw_i, in.yaw_v, s.yaw_n, s.yaw_i, yaw_v) &&
            place_row(p.vel_n, p.vel_i, in.vel_v, s.vel_n, s.vel_i, vel_v);
     for (int i = 0; i < p.n; ++i) {
-      bd0[i] = load(in.bd0[i]);
-      bd1[i] = load(in.bd1[i]);
-      bd2[i] = load(in.bd2[i]);
+      set_coef(bd0[i], in.bd0[i]);
+      set_coef(bd1[i], in.bd1[i]);
+      set_coef(bd2[i], in.bd2[i]);
       for (int l = 0; l < kLanes; ++l)
         fits = fits && (s.bd0[i] || in.bd0[i][l] == 0.0) && (s.bd1[i] || in.bd1[i][l] == 0.0) &&
                (s.bd2[i] || in.bd2[i][l] == 0.0);
@@ -401,13 +436,13 @@ constexpr const Structure& pick(const Structure& plan_structure) {
 // state precision's bits (exponent and top three mantissa bits), and the lane departures
 // (|y| > half; a departure starts where the previous sample was not over).
 template <class S, class C>
-inline void record_lane(const S& s, const C& c, const F* x, F y, F ay, F half,
-                        std::int64_t (*tlc)[kTlcBins], M& was_over, Sum& departures,
-                        Sum& over_edge) {
+DRIVEPOP_STEP void record_lane(const S& s, const C& c, const F* x, F y, F ay, F half,
+                               std::int64_t (*tlc)[kTlcBins], M& was_over, Sum& departures,
+                               Sum& over_edge) {
   const F zero = F{};
   F v = zero;
 #pragma GCC unroll 12
-  for (int j = 0; j < s.vel_n; ++j) v = v + c.vel_v[j] * x[s.vel_i[j]];
+  for (int j = 0; j < s.vel_n; ++j) v = v + coef(c.vel_v[j]) * x[s.vel_i[j]];
   const F dist = (v > zero) ? half - y : half + y;
   F t = dist / vabs(v);
   t = (ay >= half) ? zero : t;
@@ -445,18 +480,14 @@ inline void record_lane(const S& s, const C& c, const F* x, F y, F ay, F half,
   was_over = over;
 }
 
-// The steps of the loop below, force-inlined so that the loop compiles as one body (the state
-// stays in registers, the structure's indices are constants).
-#define DRIVEPOP_STEP inline __attribute__((always_inline))
-
 // The output rows: y = c_lat x and psi = c_yaw x.
 template <class S, class C>
 DRIVEPOP_STEP void outputs(const S& s, const C& c, const F* x, F& y, F& psi) {
   y = F{}, psi = F{};
 #pragma GCC unroll 12
-  for (int j = 0; j < s.lat_n; ++j) y = y + c.lat_v[j] * x[s.lat_i[j]];
+  for (int j = 0; j < s.lat_n; ++j) y = y + coef(c.lat_v[j]) * x[s.lat_i[j]];
 #pragma GCC unroll 12
-  for (int j = 0; j < s.yaw_n; ++j) psi = psi + c.yaw_v[j] * x[s.yaw_i[j]];
+  for (int j = 0; j < s.yaw_n; ++j) psi = psi + coef(c.yaw_v[j]) * x[s.yaw_i[j]];
 }
 
 // Divergence: non-finite y or psi, or |y| beyond the bound (x - x == 0 iff x is finite;
@@ -628,12 +659,12 @@ DRIVEPOP_STEP void advance(const S& s, const C& c, F* x, F u, bool det, F nd, bo
   for (int i = 0; i < s.n; ++i) {
     F acc = F{};
 #pragma GCC unroll 12
-    for (int j = s.a_start[i]; j < s.a_start[i + 1]; ++j) acc += c.a_val[j] * x[s.a_col[j]];
-    if (s.bd0[i]) acc += c.bd0[i] * u;
-    if (det && s.bd1[i]) acc += c.bd1[i] * nd;
-    if (path && s.bd2[i]) acc += c.bd2[i] * kp;
+    for (int j = s.a_start[i]; j < s.a_start[i + 1]; ++j) acc += coef(c.a_val[j]) * x[s.a_col[j]];
+    if (s.bd0[i]) acc += coef(c.bd0[i]) * u;
+    if (det && s.bd1[i]) acc += coef(c.bd1[i]) * nd;
+    if (path && s.bd2[i]) acc += coef(c.bd2[i]) * kp;
 #pragma GCC unroll 5
-    for (int j = s.f_start[i]; j < s.f_start[i + 1]; ++j) acc += c.f_val[j] * w[s.f_col[j]];
+    for (int j = s.f_start[i]; j < s.f_start[i + 1]; ++j) acc += coef(c.f_val[j]) * w[s.f_col[j]];
     xn[i] = acc;
   }
 #pragma GCC unroll 12
@@ -642,9 +673,8 @@ DRIVEPOP_STEP void advance(const S& s, const C& c, F* x, F u, bool det, F nd, bo
 
 // The step loop. NV > 0: the structure kPattern<NV, kCarson, G> (c placed in it), known at
 // compile time; NV = 0: the plan's own (ps).
-template <int NV, bool kCarson, int kDet, int kPath, int G = 1>
-void run_impl(const Plan& p, const Structure& ps, const Coefficients& c, const Lanes& in,
-              Sums& out) {
+template <int NV, bool kCarson, int kDet, int kPath, int G, class C>
+void run_impl(const Plan& p, const Structure& ps, const C& c, const Lanes& in, Sums& out) {
   const Structure& s = pick<NV, kCarson, G>(ps);
   const bool det = kDet == 2 ? p.n_det != nullptr : kDet == 1;
   const bool path = kPath == 2 ? p.path != nullptr : kPath == 1;
@@ -682,35 +712,53 @@ void run_impl(const Plan& p, const Structure& ps, const Coefficients& c, const L
   win.store(out, div);
 }
 
-template <int NV, bool kCarson, int kDet, int kPath, int G = 1>
+template <bool kPerLane, int NV, bool kCarson, int kDet, int kPath, int G = 1>
 bool try_pattern(const Plan& p, const Lanes& in, Sums& out) {
   if (p.n != NV + 5 + G || (kDet != 2 && (p.n_det != nullptr) != (kDet == 1)) ||
       (kPath != 2 && (p.path != nullptr) != (kPath == 1)))
     return false;
-  const Coefficients c(p, in, kPattern<NV, kCarson, G>);
+  const Coefficients<kPerLane> c(p, in, kPattern<NV, kCarson, G>);
   if (!c.fits) return false;
   run_impl<NV, kCarson, kDet, kPath, G>(p, kPattern<NV, kCarson, G>, c, in, out);
   return true;
 }
-
-}  // namespace
 
 // Four-state vehicles run the unrolled step, the thesis vehicle's (carson) structure first, then
 // any four-state vehicle's (bicycle), each with and without a deterministic gust, and on a
 // straight road or a curved course (without a deterministic gust); the double integrator (two
 // states) its own; the four-state ones again with a second-order noise gust (G = 2), straight or
 // curved; anything else (a deterministic gust on a course among them) the plan's compressed rows.
-void DRIVEPOP_RUN_LANES(const Plan& p, const Lanes& in, Sums& out) {
-  if (try_pattern<4, true, 0, 0>(p, in, out) || try_pattern<4, true, 1, 0>(p, in, out) ||
-      try_pattern<4, true, 0, 1>(p, in, out) || try_pattern<4, false, 0, 0>(p, in, out) ||
-      try_pattern<4, false, 1, 0>(p, in, out) || try_pattern<4, false, 0, 1>(p, in, out) ||
-      try_pattern<2, false, 2, 2>(p, in, out) || try_pattern<4, true, 0, 0, 2>(p, in, out) ||
-      try_pattern<4, true, 0, 1, 2>(p, in, out) || try_pattern<4, false, 0, 0, 2>(p, in, out) ||
-      try_pattern<4, false, 0, 1, 2>(p, in, out))
+template <bool kPerLane>
+void run_any(const Plan& p, const Lanes& in, Sums& out) {
+  if (try_pattern<kPerLane, 4, true, 0, 0>(p, in, out) ||
+      try_pattern<kPerLane, 4, true, 1, 0>(p, in, out) ||
+      try_pattern<kPerLane, 4, true, 0, 1>(p, in, out) ||
+      try_pattern<kPerLane, 4, false, 0, 0>(p, in, out) ||
+      try_pattern<kPerLane, 4, false, 1, 0>(p, in, out) ||
+      try_pattern<kPerLane, 4, false, 0, 1>(p, in, out) ||
+      try_pattern<kPerLane, 2, false, 2, 2>(p, in, out) ||
+      try_pattern<kPerLane, 4, true, 0, 0, 2>(p, in, out) ||
+      try_pattern<kPerLane, 4, true, 0, 1, 2>(p, in, out) ||
+      try_pattern<kPerLane, 4, false, 0, 0, 2>(p, in, out) ||
+      try_pattern<kPerLane, 4, false, 0, 1, 2>(p, in, out))
     return;
   const Structure s = structure_of(p);
-  const Coefficients c(p, in, s);
-  run_impl<0, false, 2, 2>(p, s, c, in, out);
+  const Coefficients<kPerLane> c(p, in, s);
+  run_impl<0, false, 2, 2, 1>(p, s, c, in, out);
+}
+
+}  // namespace
+
+// Lanes on one loop broadcast its numbers from memory, as the step did before lanes could be on
+// different loops; lanes on different loops (Lanes::per_lane) read one vector per number (the
+// same bits: each lane computes with its own numbers either way). The vector form everywhere
+// measured 4 % slower for float state on AVX-512 (a full-width load per operand against the
+// broadcast of one number), hence two forms of the step.
+void DRIVEPOP_RUN_LANES(const Plan& p, const Lanes& in, Sums& out) {
+  if (in.per_lane)
+    run_any<true>(p, in, out);
+  else
+    run_any<false>(p, in, out);
 }
 
 #undef DRIVEPOP_STEP

@@ -416,10 +416,12 @@ void BatchedKernel::run(const RunBatch& batch, std::span<RunMeasures> out) const
     const std::size_t first = tasks[t].first;
     const std::size_t real = std::min(lanes, cl.runs.size() - first);
     batched::Lanes in;
+    in.per_lane = false;
     for (int l = 0; l < static_cast<int>(lanes); ++l) {
       const auto [g, i] =
           cl.runs[first + std::min<std::size_t>(static_cast<std::size_t>(l), real - 1)];
       fill_lane(cl.plan, groups[g], batch.drivers[i], batch.keys[i], l, in);
+      in.per_lane = in.per_lane || g != cl.runs[first].first;
     }
     batched::Sums sums;
     fn(cl.plan, in, sums);

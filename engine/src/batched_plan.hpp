@@ -64,6 +64,7 @@ struct Lanes {
   double beta_dh[kMaxLanes];  // delta_H = beta_dh * x[i_delta_h]
   double x0[kMaxN][kMaxLanes];
   std::uint64_t rng[4][kMaxLanes];  // xoshiro256+ state of each lane's process stream
+  bool per_lane;  // the lanes' loops differ (else every lane has lane 0's numbers)
 };
 
 // Per-lane raw results over the window (diverged_at is NaN unless the lane diverged): sums,
