@@ -7,14 +7,19 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
 
 #include <tbb/global_control.h>
 
 #include "drivepop/analysis/io/h5.hpp"
 #include "drivepop/analysis/study/study.hpp"
+#include "drivepop/engine/stepper.hpp"
 
 using namespace drivepop::analysis;
 using namespace drivepop::analysis::sensitivity;
@@ -159,6 +164,69 @@ TEST(SensitivityStudy, SameBitsOnOneAndTwoThreads) {
                                       two.outputs[k].sobol->total.value));
     EXPECT_EQ(std::bit_cast<std::uint64_t>(one.outputs[k].noise_variance),
               std::bit_cast<std::uint64_t>(two.outputs[k].noise_variance));
+  }
+}
+
+namespace {
+
+// The batched kernel one plant at a time: each vehicle's runs in a batch of their own, as the
+// study batched them before runs on different vehicles shared lanes. Counts the batches.
+class OnePlantPerBatch final : public drivepop::engine::Kernel {
+ public:
+  const char* name() const override { return "one-plant-per-batch"; }
+  void run(const drivepop::engine::RunBatch& b,
+           std::span<drivepop::engine::RunMeasures> out) const override {
+    if (b.plants.empty()) return kernel_.run(b, out);
+    for (std::uint32_t p = 0; p < b.plants.size(); ++p) {
+      std::vector<drivepop::engine::Driver> ds;
+      std::vector<drivepop::engine::RunKey> ks;
+      std::vector<std::size_t> at;
+      for (std::size_t i = 0; i < out.size(); ++i)
+        if (b.plant_of[i] == p)
+          ds.push_back(b.drivers[i]), ks.push_back(b.keys[i]), at.push_back(i);
+      std::vector<drivepop::engine::RunMeasures> m(ds.size());
+      kernel_.run({*b.plants[p].vehicle, *b.plants[p].environment, b.options, ds, ks}, m);
+      for (std::size_t j = 0; j < at.size(); ++j) out[at[j]] = m[j];
+      ++batches;
+    }
+  }
+  mutable std::atomic<std::size_t> batches = 0;
+
+ private:
+  drivepop::engine::BatchedKernel kernel_;
+};
+
+}  // namespace
+
+// A point's runs are keyed by the point: the study gives the same bits whether the kernel runs
+// every point of a chunk in shared lanes (the default) or each point's vehicle in a batch of
+// its own, float state (16 lanes of which a point's 2 replicates fill 2) and double.
+TEST(SensitivityStudy, SameBitsWhateverTheBatchOfAPoint) {
+  for (const char* precision : {"double", "float"}) {
+    SCOPED_TRACE(precision);
+    Config cfg = small_sensitivity_study("\"sdlp\", \"ms_steer\"", 1e-6, 1);
+    cfg.simulation.precision = std::string(precision) == "float"
+                                   ? drivepop::engine::Precision::kFloat
+                                   : drivepop::engine::Precision::kDouble;
+    cfg.sensitivity.permutations = 10;
+    cfg.sensitivity.variance_samples = 60;
+    cfg.sensitivity.sobol_samples = 30;
+    cfg.sensitivity.max_runs = static_cast<std::int64_t>(runs_per_batch(cfg));  // 1 batch
+    const StudyResult shared = run_study(cfg, model());
+    OnePlantPerBatch alone;
+    StudyOptions opt;
+    opt.kernel = &alone;
+    const StudyResult separate = run_study(cfg, model(), opt);
+    EXPECT_GT(alone.batches, 100u);  // a batch per point: the vehicle inputs differ at each
+    ASSERT_EQ(shared.outputs.size(), separate.outputs.size());
+    for (std::size_t k = 0; k < shared.outputs.size(); ++k) {
+      EXPECT_TRUE(same_sensitivity_bits(shared.outputs[k].shapley.effects.value,
+                                        separate.outputs[k].shapley.effects.value));
+      EXPECT_TRUE(same_sensitivity_bits(shared.outputs[k].sobol->first_order.value,
+                                        separate.outputs[k].sobol->first_order.value));
+      EXPECT_EQ(std::bit_cast<std::uint64_t>(shared.outputs[k].noise_variance),
+                std::bit_cast<std::uint64_t>(separate.outputs[k].noise_variance));
+    }
   }
 }
 
