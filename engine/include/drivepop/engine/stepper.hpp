@@ -138,11 +138,12 @@ inline constexpr const char* kSimdPathVariable = "DRIVEPOP_SIMD_PATH";
 // naming the variable, its value and the rule if it names no path or one this build or CPU lacks.
 KernelPath kernel_path_from_environment();
 
-// The batched kernel: runs sharing tau share the loop's Ad and Bd, so they advance together in
-// SIMD lanes (structure of arrays, sparse Ad, branch-free gates and measures, per-source noise
-// factors, xoshiro256+ normals vectorised across lanes), in parallel over lane groups with
-// oneTBB. Same streams as ScalarKernel: every run agrees with it to rounding (the order of sums
-// differs); bits are the same whatever the path, the batch, its order or the thread count.
+// The batched kernel: runs whose loops share a layout advance together in SIMD lanes (structure
+// of arrays, sparse Ad, branch-free gates and measures, per-source noise factors, xoshiro256+
+// normals vectorised across lanes), each lane with its own loop's numbers where the lanes'
+// loops differ (another tau or another plant), in parallel over lane groups with oneTBB. Same
+// streams as ScalarKernel: every run agrees with it to rounding (the order of sums differs); bits
+// are the same whatever the path, the batch, its order or the thread count.
 //
 // With options.precision = kFloat the state, Ad, Bd and noise factors are float in twice the
 // lanes (16 AVX-512, 8 AVX2, 4 SSE2), the normals are float Box-Muller on the same stream words

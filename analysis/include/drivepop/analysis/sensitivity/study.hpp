@@ -7,11 +7,11 @@
 // One evaluation at a point of the inputs (drawn in copula, normal-score, space): the driver
 // inputs through the fitted marginals (the driver parameters not chosen held at their
 // marginal medians), the vehicle inputs through their uniform ranges; then `replicates` closed
-// -loop runs through the kernel (one engine::RunBatch per vehicle, as sweeps do), their mean
-// being the run outputs, and the linear stability analysis for the stability outputs. The
-// replicates' sample variance divided by their number is the evaluation's Monte Carlo noise: its
-// mean over the variance points is the cost of the empty set (indices.hpp), so the noise is not
-// attributed to any input.
+// -loop runs through the kernel (one engine::RunBatch per chunk, each run on its point's
+// vehicle and gust: RunBatch::plants), their mean being the run outputs, and the linear
+// stability analysis for the stability outputs. The replicates' sample variance divided by
+// their number is the evaluation's Monte Carlo noise: its mean over the variance points is the
+// cost of the empty set (indices.hpp), so the noise is not attributed to any input.
 //
 // Estimators (indices.hpp): Shapley effects of every input (Song, Nelson & Staum), and, when
 // there are vehicle inputs, first-order and total Sobol indices of the vehicle inputs and of the
