@@ -371,8 +371,11 @@ struct Coefficients {
   using V = typename CoefficientType<kPerLane>::T;
   V a_val[kMaxN * kMaxN], f_val[kMaxN * kNormals], bd0[kMaxN], bd1[kMaxN], bd2[kMaxN], lat_v[kMaxN],
       yaw_v[kMaxN], vel_v[kMaxN];
+  V beta_dh, s_gust;  // delta_H = beta_dh x[i_delta_h]; the noise gust's root mean square
   bool fits = true;
   Coefficients(const Plan& p, const Lanes& in, const Structure& s) {
+    set_coef(beta_dh, in.beta_dh);
+    set_coef(s_gust, in.s_gust);
     fits = p.n == s.n && p.i_y_m == s.i_y_m && p.i_delta_l == s.i_delta_l &&
            p.i_delta_h == s.i_delta_h && p.i_low_pass == s.i_low_pass &&
            place(p.n, p.a_start, p.a_col, in.a_val, s.a_start, s.a_col, a_val) &&
@@ -635,8 +638,8 @@ struct Noise {
   Generator gen;
   F* normals;              // kBlock * kNormals
   int next_step = kBlock;  // index into normals, in steps
-  Noise(const Lanes& in, F* normals_)
-      : scale{load(in.s_dh), load(in.s_dh), load(in.s_ym), load(in.s_gust), load(in.s_gust)},
+  Noise(const Lanes& in, F s_gust, F* normals_)
+      : scale{load(in.s_dh), load(in.s_dh), load(in.s_ym), s_gust, s_gust},
         gen(in),
         normals(normals_) {}
   DRIVEPOP_STEP bool empty() const { return next_step == kBlock; }
@@ -682,13 +685,13 @@ void run_impl(const Plan& p, const Structure& ps, const C& c, const Lanes& in, S
   for (int i = 0; i < kMaxN; ++i) x[i] = i < s.n ? load(in.x0[i]) : F{};
   const Gates gates(in);
   F normals[kBlock * kNormals];
-  Noise noise(in, normals);
+  Noise noise(in, coef(c.s_gust), normals);
   double diverged_at[kLanes];
   Divergence div(p, diverged_at);
   Prefilter pre(p);
   std::int64_t tlc[kLanes][kTlcBins] = {};
   Window win(p, tlc);
-  const F beta_dh = load(in.beta_dh);
+  const F beta_dh = coef(c.beta_dh);
 
   for (std::int64_t k = 0; k < p.total; ++k) {
     F y, psi;
