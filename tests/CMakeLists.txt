@@ -26,6 +26,12 @@ endfunction()
 function(drivepop_test_executable target label prefix sources)
   add_executable(${target} ${sources})
   drivepop_unity_tests(${target})
+  # Release: the test executables' own units at -O1 (after the -O3 of CMAKE_CXX_FLAGS_RELEASE,
+  # so it wins); the libraries and programs they test stay at -O3. A batch's time goes to
+  # GoogleTest's and Eigen's templates, which -O1 compiles about a quarter faster, and the
+  # tests' own code is not where they spend their time. No -ffast-math either way, so the
+  # tests' independent computations give the same bits at either level.
+  target_compile_options(${target} PRIVATE $<$<CONFIG:Release>:-O1>)
   target_link_libraries(${target} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main drivepop_warnings)
   target_compile_definitions(${target} PRIVATE
     DRIVEPOP_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/${label}"
@@ -51,9 +57,10 @@ drivepop_test_folder(analysis drivepop_analysis)
 drivepop_test_folder(app drivepop_analysis)
 
 # The distributed sweep's tests in one executable of their own (scripts/test-mpi.sh builds and
-# runs it alone), so that an MPI build compiles these seven test files rather than the whole
-# suite; they run as mpi.<Suite>.<Test>.
-if(DRIVEPOP_MPI)
+# runs it alone), so that an MPI build of them alone compiles these seven test files rather than
+# the whole suite; they run as mpi.<Suite>.<Test>. A whole MPI build (the test command's) runs
+# the same tests in the analysis and app executables and leaves this one out.
+if(DRIVEPOP_MPI AND DRIVEPOP_MPI_TESTS_ALONE)
   set(mpi_sources "")
   foreach(f analysis/sweep/plan_test analysis/sweep/reduce_test analysis/sweep/sweep_test
             analysis/sweep/writer_test app/sweep_cli_test app/sweep_mpi_test app/torture_test)
@@ -65,11 +72,14 @@ endif()
 # Scheduling and stage labels of the slow discovered tests (test_schedule.cmake), included by
 # ctest after the discovery files; the executables' paths tell it which were built.
 set(schedule_paths "")
-foreach(folder support engine population analysis app)
+foreach(folder support engine population analysis app mpi)
   if(TARGET drivepop_${folder}_tests)
     string(APPEND schedule_paths "set(${folder}_tests \"$<TARGET_FILE:drivepop_${folder}_tests>\")\n")
   endif()
 endforeach()
+if(DRIVEPOP_MPI)
+  string(APPEND schedule_paths "set(mpi_build ON)\n")
+endif()
 file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/test_schedule_paths.cmake CONTENT "${schedule_paths}")
 set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES
   ${CMAKE_CURRENT_BINARY_DIR}/test_schedule_paths.cmake ${CMAKE_CURRENT_SOURCE_DIR}/test_schedule.cmake)
@@ -142,6 +152,39 @@ add_test(NAME examples.sensitivity
           ${CMAKE_CURRENT_SOURCE_DIR}/examples/check_sensitivity.py)
 set_tests_properties(examples.sensitivity PROPERTIES LABELS examples TIMEOUT 300 COST 11)
 
+# The curve-negotiation map at small size (a 400 ft arc, 24 drivers): the sweep, its map (a
+# non-blank PNG), and the oracle of docs/science/model.md ("Steady state on an arc"): Carson's
+# compensatory driver rests 17-35 ft outside a 1000 ft curve at 80.67 ft/s, so every run departs.
+add_test(NAME examples.curve_negotiation
+  COMMAND sh -c "mkdir -p \"$1\" && sed -e 's/^arc_length_ft = .*/arc_length_ft = 400.0/' \"$3\" > \"$1/small.toml\" && \"$2\" sweep \"$1/small.toml\" --quiet --n 24 --warmup 5 --duration 12 --force --out \"$1/c.h5\" && \"$4\" \"$5\" \"$1/c.h5\" --out \"$1/map.png\" > \"$1/map.log\" && grep -q 'speed_ft_per_s=80.67 course.radius_ft=1000 anticipation.gain = 0: P(departure) = 1.000' \"$1/map.log\" && test $(grep -c 'P(departure)' \"$1/map.log\") -eq 60 && \"$4\" \"$6\" \"$1/map.png\""
+          sh ${CMAKE_CURRENT_BINARY_DIR}/examples/curve_negotiation $<TARGET_FILE:drivepop>
+          ${PROJECT_SOURCE_DIR}/examples/curve_negotiation.toml ${DRIVEPOP_PYTHON3}
+          ${PROJECT_SOURCE_DIR}/examples/plot_curve_negotiation.py
+          ${CMAKE_CURRENT_SOURCE_DIR}/examples/check_figure.py)
+# The course-band figures at small size: 20 drivers of the fitted population through the double
+# lane change and through the clothoid curve, with anticipation and without, drawn together.
+foreach(course iso3888 clothoid)
+  add_test(NAME examples.course_bands_${course}
+    COMMAND sh -c "rm -rf \"$1\" && mkdir -p \"$1\" && \"$2\" fit --out \"$1/m.toml\" > /dev/null && \"$2\" sample --model \"$1/m.toml\" --n 20 --seed 1 --out \"$1/d.csv\" > /dev/null && \"$2\" simulate --config \"$3\" --drivers \"$1/d.csv\" --history --out \"$1/a.h5\" > /dev/null && sed 's/^gain = .*/gain = 0.0/' \"$3\" > \"$1/comp.toml\" && \"$2\" simulate --config \"$1/comp.toml\" --drivers \"$1/d.csv\" --history --out \"$1/c.h5\" > /dev/null && \"$4\" \"$5\" \"$1/c.h5\" \"$1/a.h5\" --label compensatory --label anticipation --out \"$1/bands.png\" && \"$4\" \"$6\" \"$1/bands.png\""
+            sh ${CMAKE_CURRENT_BINARY_DIR}/examples/course_bands_${course} $<TARGET_FILE:drivepop>
+            ${PROJECT_SOURCE_DIR}/examples/course_bands_${course}.toml ${DRIVEPOP_PYTHON3}
+            ${PROJECT_SOURCE_DIR}/examples/plot_course_bands.py
+            ${CMAKE_CURRENT_SOURCE_DIR}/examples/check_figure.py)
+endforeach()
+# The double lane change at small size: the figure, and the file's gates against its runs
+# (tests/examples/check_gates.py: a run passed every gate exactly when it hit no cone lane side,
+# and the summary's fraction is the runs').
+add_test(NAME examples.double_lane_change
+  COMMAND sh -c "mkdir -p \"$1\" && \"$2\" sweep \"$3\" --quiet --n 24 --force --out \"$1/d.h5\" && \"$4\" \"$5\" \"$1/d.h5\" --out \"$1/gates.png\" > \"$1/gates.log\" && test $(grep -c 'passed every gate' \"$1/gates.log\") -eq 18 && \"$4\" \"$6\" \"$1/gates.png\" && \"$4\" \"$7\" \"$1/d.h5\""
+          sh ${CMAKE_CURRENT_BINARY_DIR}/examples/double_lane_change $<TARGET_FILE:drivepop>
+          ${PROJECT_SOURCE_DIR}/examples/double_lane_change.toml ${DRIVEPOP_PYTHON3}
+          ${PROJECT_SOURCE_DIR}/examples/plot_double_lane_change.py
+          ${CMAKE_CURRENT_SOURCE_DIR}/examples/check_figure.py
+          ${CMAKE_CURRENT_SOURCE_DIR}/examples/check_gates.py)
+set_tests_properties(examples.curve_negotiation examples.course_bands_iso3888
+  examples.course_bands_clothoid examples.double_lane_change
+  PROPERTIES LABELS examples TIMEOUT 120 COST 3)
+
 # Results files as labelled arrays (xarray + h5netcdf), the plot script on edge-case files, and
 # the MATLAB snippet checked against a real file by h5dump (Octave has no h5read).
 set(DRIVEPOP_EXAMPLES_WORK ${CMAKE_CURRENT_BINARY_DIR}/examples)
@@ -160,24 +203,33 @@ set_tests_properties(examples.xarray_labelled_arrays PROPERTIES FIXTURES_SETUP f
 set_tests_properties(examples.plot_edge_cases PROPERTIES COST 8)
 # The MATLAB reader, examples/read_results.m, run in Octave on that file and checked against h5py.
 # Octave lacks h5read/h5readatt: tests/examples/octave/ gives them (test-only oct-files, built
-# with mkoctfile against the build's HDF5). The plain build alone: the check exercises none of
-# the program's code that a sanitizer or the MPI build would see differently.
-if(NOT DRIVEPOP_SANITIZE AND NOT DRIVEPOP_SANITIZE_THREAD AND NOT DRIVEPOP_MPI)
+# with mkoctfile against Debian's serial HDF5, the one octave itself links; an MPI build's
+# parallel HDF5 writes the same file format). Not in the sanitizer builds: the check exercises
+# none of the program's code that a sanitizer would see differently.
+if(NOT DRIVEPOP_SANITIZE AND NOT DRIVEPOP_SANITIZE_THREAD)
   find_program(DRIVEPOP_OCTAVE_CLI octave-cli)
   find_program(DRIVEPOP_MKOCTFILE mkoctfile)
-  if(DRIVEPOP_OCTAVE_CLI AND DRIVEPOP_MKOCTFILE)
+  set(oct_hdf5_include ${HDF5_C_INCLUDE_DIRS})
+  set(hdf5_lib_dir "")  # mkoctfile takes -L/-l, not a library's path
+  foreach(lib ${HDF5_C_LIBRARIES})
+    if(lib MATCHES "/libhdf5\\.(so|a)$")
+      get_filename_component(hdf5_lib_dir ${lib} DIRECTORY)
+    endif()
+  endforeach()
+  if(HDF5_IS_PARALLEL)
+    find_path(DRIVEPOP_SERIAL_HDF5_INCLUDE hdf5.h PATHS /usr/include/hdf5/serial NO_DEFAULT_PATH)
+    find_library(DRIVEPOP_SERIAL_HDF5_LIBRARY hdf5
+      PATHS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/hdf5/serial NO_DEFAULT_PATH)
+    set(oct_hdf5_include ${DRIVEPOP_SERIAL_HDF5_INCLUDE})
+    get_filename_component(hdf5_lib_dir "${DRIVEPOP_SERIAL_HDF5_LIBRARY}" DIRECTORY)
+  endif()
+  if(DRIVEPOP_OCTAVE_CLI AND DRIVEPOP_MKOCTFILE AND oct_hdf5_include AND hdf5_lib_dir)
     set(oct_dir ${CMAKE_CURRENT_BINARY_DIR}/octave)
-    set(hdf5_lib_dir "")  # mkoctfile takes -L/-l, not a library's path
-    foreach(lib ${HDF5_C_LIBRARIES})
-      if(lib MATCHES "/libhdf5\\.(so|a)$")
-        get_filename_component(hdf5_lib_dir ${lib} DIRECTORY)
-      endif()
-    endforeach()
     set(oct_files "")
     foreach(fn h5read h5readatt)
       add_custom_command(OUTPUT ${oct_dir}/${fn}.oct
         COMMAND ${CMAKE_COMMAND} -E make_directory ${oct_dir}
-        COMMAND ${DRIVEPOP_MKOCTFILE} "-I$<JOIN:${HDF5_C_INCLUDE_DIRS},;-I>"
+        COMMAND ${DRIVEPOP_MKOCTFILE} "-I$<JOIN:${oct_hdf5_include},;-I>"
                 ${CMAKE_CURRENT_SOURCE_DIR}/examples/octave/${fn}.cc -o ${oct_dir}/${fn}.oct
                 -L${hdf5_lib_dir} -lhdf5
         DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/examples/octave/${fn}.cc

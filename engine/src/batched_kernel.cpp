@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <map>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -42,9 +43,85 @@ struct Group {
 // curvature and the anticipation's feed-forward.
 struct SharedInputs {
   std::vector<double> n_det, path, ff;
+  // The course's segment boundaries and gates as steps (empty unless asked for).
+  std::vector<std::int64_t> bound, gate_begin, gate_end;
+  std::vector<double> gate_right, gate_left;
 };
 
-SharedInputs shared_inputs(const ClosedLoop& loop, const Environment& env) {
+// The course's boundaries (if segments are asked for) and gates (if gates are) as steps of the
+// loop's run: they depend on its plant's course and speed.
+void course_inputs(const ClosedLoop& probe, const CourseOutput& out, SharedInputs& in) {
+  const auto& course = probe.environment().course;
+  if (!course) return;
+  const SimulationOptions& so = probe.options();
+  const CourseSteps cs = course_steps(*course, probe.speed_ft_per_s(), so.dt_s, so.vehicle_width_ft,
+                                      std::llround(so.warmup_s / so.dt_s), steps_per_run(so));
+  if (!out.segments.empty()) in.bound = cs.boundary;
+  if (out.gates.empty()) return;
+  for (const CourseSteps::Gate& g : cs.gates) {
+    in.gate_begin.push_back(g.begin);
+    in.gate_end.push_back(g.end);
+    in.gate_right.push_back(g.right_ft);
+    in.gate_left.push_back(g.left_ft);
+  }
+}
+
+// One lane group's buffers for the course's snapshots and gates (batched::Sums's pointers).
+struct CourseBuffers {
+  std::vector<double> snap, seg_max, hits;
+  std::vector<std::int64_t> snap_tlc, snap_samples;
+  CourseBuffers(const batched::Plan& p, batched::Sums& s) {
+    const auto nb = static_cast<std::size_t>(p.n_bounds);
+    const auto lanes = static_cast<std::size_t>(batched::kMaxLanes);
+    snap.resize(nb * batched::kSnapFields * lanes);
+    snap_tlc.resize(nb * lanes * batched::kTlcBins);
+    snap_samples.resize(nb);
+    seg_max.resize((nb > 0 ? nb - 1 : 0) * lanes);
+    hits.resize(2 * static_cast<std::size_t>(p.n_gates) * lanes);
+    s.snap = snap.data();
+    s.snap_tlc = snap_tlc.data();
+    s.snap_samples = snap_samples.data();
+    s.seg_max = seg_max.data();
+    s.hits = hits.data();
+  }
+};
+
+// Lane l's segments and gates from its group's buffers (NaN if it diverged).
+void finish_course(const batched::Plan& p, const batched::Sums& s, int l, double dt,
+                   SegmentMeasures* segments, GateMeasures* gates) {
+  const bool diverged = !std::isnan(s.diverged_at[l]);
+  const auto lane = static_cast<std::size_t>(l);
+  if (segments != nullptr)
+    for (int j = 0; j + 1 < p.n_bounds; ++j) {
+      segments[j] = SegmentMeasures{};
+      if (diverged) continue;
+      WindowSnapshot w[2];
+      for (int e = 0; e < 2; ++e) {
+        const auto at =
+            static_cast<std::size_t>((j + e) * batched::kSnapFields) * batched::kMaxLanes;
+        const double* v = s.snap + at + lane;
+        w[e].y = v[0];
+        w[e].y2 = v[batched::kMaxLanes];
+        w[e].departures = v[2 * batched::kMaxLanes];
+        w[e].over_edge = v[3 * batched::kMaxLanes];
+        w[e].reversals = v[4 * batched::kMaxLanes];
+        w[e].samples = s.snap_samples[j + e];
+        const std::int64_t* h =
+            s.snap_tlc + (static_cast<std::size_t>(j + e) * batched::kMaxLanes + lane) * kTlcBins;
+        std::copy(h, h + kTlcBins, w[e].tlc.begin());
+      }
+      segments[j] = segment_between(w[0], w[1], s.seg_max[j * batched::kMaxLanes + l], dt);
+    }
+  if (gates == nullptr) return;
+  *gates = GateMeasures{};
+  if (diverged) return;
+  double hit = 0.0;
+  for (int g = 0; g < 2 * p.n_gates; ++g) hit += s.hits[g * batched::kMaxLanes + l];
+  *gates = {hit, hit == 0.0 ? 1.0 : 0.0};
+}
+
+SharedInputs shared_inputs(const ClosedLoop& loop, const Environment& env,
+                           const CourseOutput& out) {
   SharedInputs in;
   if (env.gust.kind == GustKind::kStep || env.gust.kind == GustKind::kSine) {
     in.n_det.resize(static_cast<std::size_t>(steps_per_run(loop.options())));
@@ -53,12 +130,23 @@ SharedInputs shared_inputs(const ClosedLoop& loop, const Environment& env) {
   }
   in.path = path_curvature(loop);  // empty: a straight road
   in.ff = anticipation_per_step(loop);
+  course_inputs(loop, out, in);
   return in;
 }
 
-bool same_bits(const std::vector<double>& a, const std::vector<double>& b) {
+template <class T>
+bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
   return a.size() == b.size() &&
-         (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0);
+         (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
+}
+
+// Plants may share a class only where every per-step input is the same, the course's segment
+// boundaries and gates included.
+bool same_inputs(const SharedInputs& a, const SharedInputs& b) {
+  return same_bits(a.n_det, b.n_det) && same_bits(a.path, b.path) && same_bits(a.ff, b.ff) &&
+         same_bits(a.bound, b.bound) && same_bits(a.gate_begin, b.gate_begin) &&
+         same_bits(a.gate_end, b.gate_end) && same_bits(a.gate_right, b.gate_right) &&
+         same_bits(a.gate_left, b.gate_left);
 }
 
 // Groups whose loops share a layout (state count and the indices the step reads) and per-step
@@ -138,9 +226,18 @@ void fill_plan(const std::vector<Group>& groups, const Class& cl, batched::Plan&
   p.i_delta_l = static_cast<int>(loop.i_delta_l());
   p.i_low_pass = static_cast<int>(loop.i_low_pass());
   p.i_delta_h = static_cast<int>(loop.i_make_work() + 1);
-  p.n_det = cl.shared.n_det.empty() ? nullptr : cl.shared.n_det.data();
-  p.path = cl.shared.path.empty() ? nullptr : cl.shared.path.data();
-  p.ff = cl.shared.ff.empty() ? nullptr : cl.shared.ff.data();
+  const auto data_or_null = [](const auto& v) { return v.empty() ? nullptr : v.data(); };
+  const SharedInputs& in = cl.shared;
+  p.n_det = data_or_null(in.n_det);
+  p.path = data_or_null(in.path);
+  p.ff = data_or_null(in.ff);
+  p.n_bounds = static_cast<int>(in.bound.size());
+  p.n_gates = static_cast<int>(in.gate_begin.size());
+  p.seg_bound = data_or_null(in.bound);
+  p.gate_begin = data_or_null(in.gate_begin);
+  p.gate_end = data_or_null(in.gate_end);
+  p.gate_right = data_or_null(in.gate_right);
+  p.gate_left = data_or_null(in.gate_left);
   fill_options(loop.options(), p);
 }
 
@@ -218,7 +315,8 @@ std::vector<Group> make_groups(const RunBatch& batch) {
 
 // The groups by class (layout and per-step inputs), each class's runs group by group, and its
 // plan. The per-step arrays depend on the plant only (not on the driver): once per plant.
-std::vector<Class> make_classes(const RunBatch& batch, const std::vector<Group>& groups) {
+std::vector<Class> make_classes(const RunBatch& batch, const CourseOutput& out,
+                                const std::vector<Group>& groups) {
   std::vector<Class> classes;
   std::map<std::uint32_t, std::size_t> class_of_plant;
   for (std::size_t g = 0; g < groups.size(); ++g) {
@@ -226,12 +324,10 @@ std::vector<Class> make_classes(const RunBatch& batch, const std::vector<Group>&
     const std::uint32_t plant = batch.plants.empty() ? 0 : batch.plant_of[gr.runs[0]];
     auto [it, fresh] = class_of_plant.try_emplace(plant, classes.size());
     if (fresh) {
-      SharedInputs in = shared_inputs(gr.loop, batch.environment_of(gr.runs[0]));
+      SharedInputs in = shared_inputs(gr.loop, batch.environment_of(gr.runs[0]), out);
       std::size_t c = 0;
       while (c < classes.size() && !(same_layout(groups[classes[c].groups[0]].loop, gr.loop) &&
-                                     same_bits(classes[c].shared.n_det, in.n_det) &&
-                                     same_bits(classes[c].shared.path, in.path) &&
-                                     same_bits(classes[c].shared.ff, in.ff)))
+                                     same_inputs(classes[c].shared, in)))
         ++c;
       if (c == classes.size()) {
         classes.emplace_back();
@@ -382,8 +478,10 @@ const char* BatchedKernel::name() const {
   }
 }
 
-void BatchedKernel::run(const RunBatch& batch, std::span<RunMeasures> out) const {
+void BatchedKernel::run(const RunBatch& batch, std::span<RunMeasures> out,
+                        const CourseOutput& course) const {
   validate_batch(batch, out.size(), "BatchedKernel::run");
+  check_course_output(batch, out.size(), course);
   if (out.empty()) return;
   const bool f32 = batch.options.precision == Precision::kFloat;
   batched::RunLanes fn = f32 ? batched::run_lanes_generic_f32 : batched::run_lanes_generic;
@@ -402,8 +500,9 @@ void BatchedKernel::run(const RunBatch& batch, std::span<RunMeasures> out) const
 #endif
   for (const Driver& d : batch.drivers) validate(d);
 
+  const std::size_t n_seg = course.segments.empty() ? 0 : course_segment_count(batch);
   std::vector<Group> groups = make_groups(batch);
-  std::vector<Class> classes = make_classes(batch, groups);
+  std::vector<Class> classes = make_classes(batch, course, groups);
   struct Task {
     std::size_t cls, first;
   };
@@ -424,9 +523,17 @@ void BatchedKernel::run(const RunBatch& batch, std::span<RunMeasures> out) const
       in.per_lane = in.per_lane || g != cl.runs[first].first;
     }
     batched::Sums sums;
+    std::optional<CourseBuffers> buffers;
+    if (cl.plan.n_bounds > 0 || cl.plan.n_gates > 0) buffers.emplace(cl.plan, sums);
     fn(cl.plan, in, sums);
-    for (std::size_t l = 0; l < real; ++l)
-      out[cl.runs[first + l].second] = finish(sums, static_cast<int>(l), batch.options.dt_s);
+    for (std::size_t l = 0; l < real; ++l) {
+      const std::size_t i = cl.runs[first + l].second;
+      out[i] = finish(sums, static_cast<int>(l), batch.options.dt_s);
+      if (batch.environment_of(i).course && (n_seg > 0 || !course.gates.empty()))
+        finish_course(cl.plan, sums, static_cast<int>(l), batch.options.dt_s,
+                      n_seg > 0 ? &course.segments[i * n_seg] : nullptr,
+                      course.gates.empty() ? nullptr : &course.gates[i]);
+    }
   });
 }
 

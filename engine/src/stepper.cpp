@@ -1,5 +1,6 @@
 #include "drivepop/engine/stepper.hpp"
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstdint>
@@ -10,6 +11,7 @@
 
 #include "drivepop/engine/field_measures.hpp"
 #include "drivepop/engine/parallel.hpp"
+#include "drivepop/engine/segment_measures.hpp"
 
 namespace drivepop::engine {
 
@@ -180,6 +182,18 @@ class Window {
     ++samples_;
   }
 
+  WindowSnapshot snapshot() const {
+    WindowSnapshot w;
+    w.y = s_y_;
+    w.y2 = s_y2_;
+    w.departures = static_cast<double>(departures_.count());
+    w.over_edge = static_cast<double>(departures_.samples_over());
+    w.reversals = static_cast<double>(reversals_.count());
+    w.samples = samples_;
+    w.tlc = tlc_;
+    return w;
+  }
+
   void finish(RunMeasures& m) const {
     const double count = static_cast<double>(samples_);
     m.samples = samples_;
@@ -217,6 +231,65 @@ class Window {
   double half_;
   TlcHistogram tlc_{};
   LaneDepartures departures_;
+};
+
+// The course's segments and gates over a run (segment_measures.hpp): a snapshot of the window's
+// accumulators where each segment begins, the maximum |y| per segment, the sides of each cone
+// lane hit.
+class CourseTracker {
+ public:
+  CourseTracker(const ClosedLoop& loop, const RunOptions& ro, std::int64_t k_window,
+                std::int64_t total) {
+    segments_out_ = ro.segments;
+    gates_out_ = ro.gates;
+    const auto& course = loop.environment().course;
+    if (!course || (!segments_out_ && !gates_out_)) return;
+    const SimulationOptions& so = loop.options();
+    steps_ =
+        course_steps(*course, loop.speed_ft_per_s(), so.dt_s, so.vehicle_width_ft, k_window, total);
+    dt_ = so.dt_s;
+    if (!segments_out_) steps_.boundary.clear();
+    if (!gates_out_) steps_.gates.clear();
+    for (std::size_t i = 0; i < steps_.segments(); ++i) segments_out_[i] = SegmentMeasures{};
+    if (gates_out_) *gates_out_ = GateMeasures{};
+    snapshots_.resize(steps_.boundary.size());
+    max_.assign(steps_.segments(), 0.0);
+    hits_.assign(2 * steps_.gates.size(), false);
+  }
+  // Window step k, before its sample is added.
+  void before(std::int64_t k, const Window& w) {
+    while (next_ < steps_.boundary.size() && steps_.boundary[next_] == k)
+      snapshots_[next_++] = w.snapshot();
+  }
+  // Window step k's lateral position.
+  void sample(std::int64_t k, double y) {
+    if (next_ > 0 && next_ <= max_.size()) max_[next_ - 1] = std::max(max_[next_ - 1], std::abs(y));
+    for (std::size_t g = 0; g < steps_.gates.size(); ++g) {
+      const CourseSteps::Gate& gate = steps_.gates[g];
+      if (k < gate.begin || k >= gate.end) continue;
+      hits_[2 * g] = hits_[2 * g] || y < gate.right_ft;
+      hits_[2 * g + 1] = hits_[2 * g + 1] || y > gate.left_ft;
+    }
+  }
+  void finish(const Window& w) {
+    while (next_ < steps_.boundary.size()) snapshots_[next_++] = w.snapshot();
+    for (std::size_t i = 0; i < steps_.segments(); ++i)
+      segments_out_[i] = segment_between(snapshots_[i], snapshots_[i + 1], max_[i], dt_);
+    if (gates_out_) {
+      const auto hit = static_cast<double>(std::count(hits_.begin(), hits_.end(), true));
+      *gates_out_ = {hit, hit == 0.0 ? 1.0 : 0.0};
+    }
+  }
+
+ private:
+  SegmentMeasures* segments_out_ = nullptr;
+  GateMeasures* gates_out_ = nullptr;
+  CourseSteps steps_;
+  double dt_ = 0;
+  std::vector<WindowSnapshot> snapshots_;
+  std::vector<double> max_;
+  std::vector<bool> hits_;
+  std::size_t next_ = 0;
 };
 
 // The stepper for a state of N entries (N = Eigen::Dynamic: any size up to kMax). Fixed sizes
@@ -257,6 +330,7 @@ RunMeasures run_impl(const ClosedLoop& loop, const RunKey& key, const RunOptions
   if (ro.history) ro.history->reserve(static_cast<std::size_t>(total));
   ReversalPrefilter prefilter(so.reversal_lowpass_hz, so.dt_s);
   Window window(loop);
+  CourseTracker course(loop, ro, k_window, total);
   RunMeasures m;
 
   for (std::int64_t k = 0; k < total; ++k) {
@@ -280,7 +354,11 @@ RunMeasures run_impl(const ClosedLoop& loop, const RunKey& key, const RunOptions
     // The pre-filter runs from the first step (settled by the window), at rest on its input.
     if (k == 0) prefilter.reset(steer);
     const double steer_f = prefilter.step(steer);
-    if (k >= k_window) window.add(y, psi, dl, dh, steer, steer_f, x(ilp), x);
+    if (k >= k_window) {
+      course.before(k, window);
+      window.add(y, psi, dl, dh, steer, steer_f, x(ilp), x);
+      course.sample(k, y);
+    }
     xn.noalias() = Ad * x;
     xn.noalias() += Bd.col(0) * u0;
     if (det_gust) xn.noalias() += Bd.col(1) * ndet;
@@ -292,6 +370,7 @@ RunMeasures run_impl(const ClosedLoop& loop, const RunKey& key, const RunOptions
     x.swap(xn);
   }
   window.finish(m);
+  course.finish(window);
   return m;
 }
 
@@ -339,8 +418,42 @@ void validate_batch(const RunBatch& batch, std::size_t out_size, const char* who
                                   std::to_string(p.vehicle->states()) + " states");
 }
 
-void ScalarKernel::run(const RunBatch& batch, std::span<RunMeasures> out) const {
+// The segment count of the batch's course (every plant's course, if plants is given); throws
+// std::invalid_argument if the plants' courses differ in it (a CourseOutput has one count).
+std::size_t course_segment_count(const RunBatch& batch) {
+  const auto count = [](const Environment& e) {
+    return e.course ? e.course->segments().size() : std::size_t{0};
+  };
+  if (batch.plants.empty()) return count(batch.environment);
+  const std::size_t n = count(*batch.plants[0].environment);
+  for (const Plant& p : batch.plants)
+    if (count(*p.environment) != n)
+      throw std::invalid_argument(
+          "Kernel::run: the plants' courses violate: one segment count per batch with a "
+          "CourseOutput; got " +
+          std::to_string(n) + " and " + std::to_string(count(*p.environment)) + " segments");
+  return n;
+}
+
+void check_course_output(const RunBatch& batch, std::size_t runs, const CourseOutput& course) {
+  if (!course.segments.empty()) {
+    const std::size_t n = course_segment_count(batch);
+    if (course.segments.size() != runs * n)
+      throw std::invalid_argument("Kernel::run: CourseOutput::segments holds " +
+                                  std::to_string(course.segments.size()) + " entries, not runs (" +
+                                  std::to_string(runs) + ") times segments (" + std::to_string(n) +
+                                  ")");
+  }
+  if (!course.gates.empty() && course.gates.size() != runs)
+    throw std::invalid_argument("Kernel::run: CourseOutput::gates holds " +
+                                std::to_string(course.gates.size()) + " entries, not one per run");
+}
+
+void ScalarKernel::run(const RunBatch& batch, std::span<RunMeasures> out,
+                       const CourseOutput& course) const {
   validate_batch(batch, out.size(), "ScalarKernel::run");
+  check_course_output(batch, out.size(), course);
+  const std::size_t n_seg = course.segments.empty() ? 0 : course_segment_count(batch);
   if (batch.options.precision != Precision::kDouble)
     throw std::invalid_argument(
         "SimulationOptions::precision = float violates: the scalar reference kernel runs "
@@ -355,7 +468,10 @@ void ScalarKernel::run(const RunBatch& batch, std::span<RunMeasures> out) const 
               (!batch.plants.empty() && batch.plant_of[i] != batch.plant_of[i - 1]))
             loop.emplace(batch.vehicle_of(i), batch.drivers[i], batch.environment_of(i),
                          batch.options);
-          out[i] = simulate_run(*loop, batch.keys[i]);
+          RunOptions ro;
+          if (n_seg > 0) ro.segments = &course.segments[i * n_seg];
+          if (!course.gates.empty()) ro.gates = &course.gates[i];
+          out[i] = simulate_run(*loop, batch.keys[i], ro);
         }
       });
 }

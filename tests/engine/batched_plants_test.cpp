@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -12,6 +13,7 @@
 
 #include "drivepop/engine/course.hpp"
 #include "drivepop/engine/measure_catalogue.hpp"
+#include "drivepop/engine/segment_measures.hpp"
 #include "drivepop/engine/stepper.hpp"
 
 using namespace drivepop::engine;
@@ -241,5 +243,137 @@ TEST(BatchedPlants, RefusesTwoModelsAndBadPlantIndices) {
     EXPECT_NE(std::string(e.what()).find("one model (carson, 4 states) per batch"),
               std::string::npos)
         << e.what();
+  }
+}
+
+namespace {
+
+struct PlantCourseRuns {
+  std::vector<RunMeasures> runs;
+  std::vector<SegmentMeasures> segments;
+  std::vector<GateMeasures> gates;
+};
+
+PlantCourseRuns plant_course_mixed(const Kernel& k, const PlantSet& s, const SimulationOptions& so,
+                                   const PlantRuns& r, std::size_t n_seg) {
+  PlantCourseRuns o{std::vector<RunMeasures>(r.keys.size()),
+                    std::vector<SegmentMeasures>(r.keys.size() * n_seg),
+                    std::vector<GateMeasures>(r.keys.size())};
+  k.run({s.vehicles[0], s.envs[0], so, r.drivers, r.keys, r.plants, r.plant_of}, o.runs,
+        {o.segments, o.gates});
+  return o;
+}
+
+// Each plant's runs alone (no plants), written to the mixed batch's places.
+PlantCourseRuns plant_course_alone(const Kernel& k, const PlantSet& s, const SimulationOptions& so,
+                                   const PlantRuns& r, std::size_t n_seg) {
+  PlantCourseRuns o{std::vector<RunMeasures>(r.keys.size()),
+                    std::vector<SegmentMeasures>(r.keys.size() * n_seg),
+                    std::vector<GateMeasures>(r.keys.size())};
+  for (std::uint32_t p = 0; p < s.vehicles.size(); ++p) {
+    std::vector<Driver> ds;
+    std::vector<RunKey> ks;
+    std::vector<std::size_t> at;
+    for (std::size_t i = 0; i < r.keys.size(); ++i)
+      if (r.plant_of[i] == p) ds.push_back(r.drivers[i]), ks.push_back(r.keys[i]), at.push_back(i);
+    PlantCourseRuns m{std::vector<RunMeasures>(ks.size()),
+                      std::vector<SegmentMeasures>(ks.size() * n_seg),
+                      std::vector<GateMeasures>(ks.size())};
+    k.run({s.vehicles[p], s.envs[p], so, ds, ks}, m.runs, {m.segments, m.gates});
+    for (std::size_t j = 0; j < at.size(); ++j) {
+      o.runs[at[j]] = m.runs[j];
+      o.gates[at[j]] = m.gates[j];
+      std::copy_n(m.segments.begin() + static_cast<std::ptrdiff_t>(j * n_seg), n_seg,
+                  o.segments.begin() + static_cast<std::ptrdiff_t>(at[j] * n_seg));
+    }
+  }
+  return o;
+}
+
+template <class T>
+bool plant_same_bytes(const T& a, const T& b) {
+  return std::memcmp(&a, &b, sizeof(T)) == 0;
+}
+
+}  // namespace
+
+// With plants, a run's segments and gates are those of its own plant's course at its own speed
+// (at 70 ft/s the boundaries and gates fall in other steps than at 80.67 ft/s, so those plants
+// cannot share lanes; the two vehicles at one speed can): every run of the mixed batch has the
+// bits of the same run in a batch of its own plant, measures, segments and gates, in both
+// kernels and on every path. The plants' segments differ (else a kernel writing one plant's
+// course for all would pass), and the segments and gates were written (not left NaN).
+TEST(BatchedPlants, CourseOutputOfMixedVehiclesIsEachPlantsOwn) {
+  Environment iso = gust_with(0.5, 0.5);
+  iso.course = std::make_shared<const Course>(iso3888_1_course());
+  const PlantSet s{"carson, ISO 3888-1, two speeds",
+                   {carson_with(7.26e-4, 1.6, 7.0, 80.67), carson_with(6.6e-4, 1.9, 6.0, 80.67),
+                    carson_with(7.26e-4, 1.6, 7.0, 70.0)},
+                   {iso, iso, iso},
+                   kGated};
+  const std::size_t n_seg = iso.course->segments().size();
+  const SimulationOptions so = plant_options(Precision::kDouble);
+  const PlantRuns r = plant_runs(s, 2);
+  std::vector<const Kernel*> kernels;
+  const ScalarKernel scalar;
+  kernels.push_back(&scalar);
+  std::vector<BatchedKernel> batched;
+  for (KernelPath path : plant_paths()) batched.emplace_back(path);
+  for (const BatchedKernel& b : batched) kernels.push_back(&b);
+  for (const Kernel* k : kernels) {
+    SCOPED_TRACE(k->name());
+    const PlantCourseRuns mixed = plant_course_mixed(*k, s, so, r, n_seg);
+    const PlantCourseRuns alone = plant_course_alone(*k, s, so, r, n_seg);
+    for (std::size_t i = 0; i < r.keys.size(); ++i) {
+      EXPECT_TRUE(bitwise_equal(mixed.runs[i], alone.runs[i])) << "run " << i;
+      EXPECT_TRUE(plant_same_bytes(mixed.gates[i], alone.gates[i])) << "run " << i;
+      EXPECT_FALSE(std::isnan(mixed.gates[i].cones_hit)) << "run " << i;
+    }
+    for (std::size_t j = 0; j < mixed.segments.size(); ++j) {
+      EXPECT_TRUE(plant_same_bytes(mixed.segments[j], alone.segments[j])) << "entry " << j;
+      EXPECT_GT(mixed.segments[j].samples, 0) << "entry " << j;
+    }
+    // Runs 0, 1, 2: one driver on plants 0, 1 and 2; segment 1 of each.
+    EXPECT_NE(mixed.segments[n_seg + 1].sdlp, mixed.segments[1].sdlp);
+    EXPECT_NE(mixed.segments[2 * n_seg + 1].samples, mixed.segments[1].samples);
+  }
+}
+
+// A CourseOutput has one segment count per batch: plants whose courses differ in it (ISO 3888-1
+// and a clothoid curve) are refused by both kernels when segments are asked for, and run with
+// gates alone or without a CourseOutput (each run then on its own course).
+TEST(BatchedPlants, RefusesSegmentsOfCoursesWithOtherSegmentCounts) {
+  Environment iso = gust_with(0.5, 0.5), curve = iso;
+  iso.course = std::make_shared<const Course>(iso3888_1_course());
+  curve.course = std::make_shared<const Course>(
+      clothoid_curve_course(100.0, 400.0, 2500.0, 1200.0, 400.0, 100.0));
+  ASSERT_NE(iso.course->segments().size(), curve.course->segments().size());
+  const Vehicle carson = thesis_vehicle();
+  const SimulationOptions so = plant_options(Precision::kDouble);
+  const std::vector<Plant> plants = {{&carson, &iso}, {&carson, &curve}};
+  const std::vector<Driver> ds(2, kGated[0]);
+  const std::vector<RunKey> ks = {{1, 0, 0, 0}, {1, 0, 0, 1}};
+  const std::vector<std::uint32_t> both = {0, 1};
+  std::vector<RunMeasures> out(2);
+  std::vector<SegmentMeasures> segs(2 * iso.course->segments().size());
+  std::vector<GateMeasures> gates(2);
+  const ScalarKernel scalar;
+  const BatchedKernel batched;
+  for (const Kernel* k :
+       {static_cast<const Kernel*>(&scalar), static_cast<const Kernel*>(&batched)}) {
+    SCOPED_TRACE(k->name());
+    const RunBatch b{carson, iso, so, ds, ks, plants, both};
+    try {
+      k->run(b, out, {segs, gates});
+      ADD_FAILURE() << "not refused";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("one segment count per batch"), std::string::npos)
+          << e.what();
+    }
+    gates.assign(2, GateMeasures{});
+    EXPECT_NO_THROW(k->run(b, out, {{}, gates}));
+    EXPECT_FALSE(std::isnan(gates[0].cones_hit));  // ISO 3888-1's cones
+    EXPECT_EQ(gates[1].cones_hit, 0.0);            // the curve has no cone lanes: none hit
+    EXPECT_NO_THROW(k->run(b, out));
   }
 }

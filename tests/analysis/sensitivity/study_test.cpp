@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdint>
 #include <span>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -174,9 +175,13 @@ namespace {
 class OnePlantPerBatch final : public drivepop::engine::Kernel {
  public:
   const char* name() const override { return "one-plant-per-batch"; }
-  void run(const drivepop::engine::RunBatch& b,
-           std::span<drivepop::engine::RunMeasures> out) const override {
-    if (b.plants.empty()) return kernel_.run(b, out);
+  using drivepop::engine::Kernel::run;
+  // The study asks for no course output (segments and gates): refused here with plants.
+  void run(const drivepop::engine::RunBatch& b, std::span<drivepop::engine::RunMeasures> out,
+           const drivepop::engine::CourseOutput& course) const override {
+    if (b.plants.empty()) return kernel_.run(b, out, course);
+    if (!course.segments.empty() || !course.gates.empty())
+      throw std::invalid_argument("OnePlantPerBatch: no CourseOutput with plants");
     for (std::uint32_t p = 0; p < b.plants.size(); ++p) {
       std::vector<drivepop::engine::Driver> ds;
       std::vector<drivepop::engine::RunKey> ks;
