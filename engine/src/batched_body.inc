@@ -95,6 +95,11 @@ inline bool any(M m) {
 }
 #endif
 
+// The steps of the loop below, force-inlined so that the loop compiles as one body (the state
+// stays in registers, the structure's indices are constants); GCC's own inlining stops short
+// of it once a unit holds both forms of the step (Coefficients).
+#define DRIVEPOP_STEP inline __attribute__((always_inline))
+
 // One measure's sum over the window, per lane. Double state: the sum itself. Float state: a
 // float partial sum, flushed into a double total every block (flush) and at the end.
 struct Sum {
@@ -139,7 +144,7 @@ struct Reversals {
     lo = s;
     hi = s;
   }
-  void add(F s, F gap, F neg_gap) {
+  DRIVEPOP_STEP void add(F s, F gap, F neg_gap) {
     const F zero = F{};
     const M z = dir == zero;
     lo = (s < lo) ? s : lo;
@@ -170,7 +175,7 @@ struct TurnReversals {
     ref_up = s;
     ref_down = s;
   }
-  void add(F s, F gap) {
+  DRIVEPOP_STEP void add(F s, F gap) {
     const F zero = F{};
     const F d = s - prev;
     const M stat =
@@ -194,7 +199,7 @@ struct Section {
     s1 = x - b0 * x;
     s2 = b2 * x - a2 * x;
   }
-  F step(F x, F b0, F b1, F b2, F a1, F a2) {
+  DRIVEPOP_STEP F step(F x, F b0, F b1, F b2, F a1, F a2) {
     const F y = b0 * x + s1;
     s1 = b1 * x - a1 * y + s2;
     s2 = b2 * x - a2 * y;
@@ -308,54 +313,90 @@ constexpr Structure make_pattern() {
 template <int NV, bool kCarson, int G = 1>
 constexpr Structure kPattern = make_pattern<NV, kCarson, G>();
 
-// The plan's values placed in a structure's compressed rows (start/col arrays of n rows); false
-// if one of the plan's non-zeros has no place in it.
-inline bool place(int n, const int* p_start, const int* p_col, const double* p_val,
-                  const int* start, const int* col, Real* val) {
-  for (int j = 0; j < start[n]; ++j) val[j] = 0;
+// A coefficient of the step: one Real for every lane (a batch on one loop: the step broadcasts
+// it from memory) or one vector, lane l its own loop's number (lanes on different loops).
+template <bool kPerLane>
+struct CoefficientType {
+  using T = F;
+};
+template <>
+struct CoefficientType<false> {
+  using T = Real;
+};
+inline F coef(F v) {
+  return v;
+}
+inline F coef(Real v) {
+  return splat(v);
+}
+// The lanes' values of one entry (kMaxLanes doubles): every lane's, or lane 0's (all lanes the
+// same), in the state's precision.
+inline void set_coef(F& v, const double* lanes) {
+  v = load(lanes);
+}
+inline void set_coef(Real& v, const double* lanes) {
+  v = static_cast<Real>(lanes[0]);
+}
+
+// The lanes' values (the plan's layout) placed in a structure's compressed rows (start/col
+// arrays of n rows); false if one of the plan's entries has no place in it.
+template <class V>
+inline bool place(int n, const int* p_start, const int* p_col, const double (*p_val)[kMaxLanes],
+                  const int* start, const int* col, V* val) {
+  for (int j = 0; j < start[n]; ++j) val[j] = V{};
   for (int i = 0; i < n; ++i)
     for (int k = p_start[i]; k < p_start[i + 1]; ++k) {
       int j = start[i];
       while (j < start[i + 1] && col[j] != p_col[k]) ++j;
       if (j == start[i + 1]) return false;
-      val[j] = static_cast<Real>(p_val[k]);
+      set_coef(val[j], p_val[k]);
     }
   return true;
 }
 
-// The same for one sparse row (an output row): false if a non-zero has no place.
-inline bool place_row(int p_n, const int* p_i, const double* p_v, int n, const int* idx,
-                      Real* val) {
-  for (int j = 0; j < n; ++j) val[j] = 0;
+// The same for one sparse row (an output row): false if an entry has no place.
+template <class V>
+inline bool place_row(int p_n, const int* p_i, const double (*p_v)[kMaxLanes], int n,
+                      const int* idx, V* val) {
+  for (int j = 0; j < n; ++j) val[j] = V{};
   for (int k = 0; k < p_n; ++k) {
     int j = 0;
     while (j < n && idx[j] != p_i[k]) ++j;
     if (j == n) return false;
-    val[j] = static_cast<Real>(p_v[k]);
+    set_coef(val[j], p_v[k]);
   }
   return true;
 }
 
-// The plan's coefficients in the state's precision (a copy: rounded once, read every step), in
+// The lanes' coefficients in the state's precision (a copy: rounded once, read every step), in
 // the order of the structure the step loop uses; fits is false if the plan does not fit it.
+// kPerLane: one vector per entry, lane l holding its own loop's number (lanes on different
+// loops share the step); else one number for all lanes (Lanes::per_lane false: they are equal),
+// broadcast in the step.
+template <bool kPerLane>
 struct Coefficients {
-  Real a_val[kMaxN * kMaxN], f_val[kMaxN * kNormals], bd0[kMaxN], bd1[kMaxN], bd2[kMaxN],
-      lat_v[kMaxN], yaw_v[kMaxN], vel_v[kMaxN];
+  using V = typename CoefficientType<kPerLane>::T;
+  V a_val[kMaxN * kMaxN], f_val[kMaxN * kNormals], bd0[kMaxN], bd1[kMaxN], bd2[kMaxN], lat_v[kMaxN],
+      yaw_v[kMaxN], vel_v[kMaxN];
+  V beta_dh, s_gust;  // delta_H = beta_dh x[i_delta_h]; the noise gust's root mean square
   bool fits = true;
-  Coefficients(const Plan& p, const Structure& s) {
+  Coefficients(const Plan& p, const Lanes& in, const Structure& s) {
+    set_coef(beta_dh, in.beta_dh);
+    set_coef(s_gust, in.s_gust);
     fits = p.n == s.n && p.i_y_m == s.i_y_m && p.i_delta_l == s.i_delta_l &&
            p.i_delta_h == s.i_delta_h && p.i_low_pass == s.i_low_pass &&
-           place(p.n, p.a_start, p.a_col, p.a_val, s.a_start, s.a_col, a_val) &&
-           place(p.n, p.f_start, p.f_col, p.f_val, s.f_start, s.f_col, f_val) &&
-           place_row(p.lat_n, p.lat_i, p.lat_v, s.lat_n, s.lat_i, lat_v) &&
-           place_row(p.yaw_n, p.yaw_i, p.yaw_v, s.yaw_n, s.yaw_i, yaw_v) &&
-           place_row(p.vel_n, p.vel_i, p.vel_v, s.vel_n, s.vel_i, vel_v);
+           place(p.n, p.a_start, p.a_col, in.a_val, s.a_start, s.a_col, a_val) &&
+           place(p.n, p.f_start, p.f_col, in.f_val, s.f_start, s.f_col, f_val) &&
+           place_row(p.lat_n, p.lat_i, in.lat_v, s.lat_n, s.lat_i, lat_v) &&
+           place_row(p.yaw_n, p.yaw_i, in.yaw_v, s.yaw_n, s.yaw_i, yaw_v) &&
+           place_row(p.vel_n, p.vel_i, in.vel_v, s.vel_n, s.vel_i, vel_v);
     for (int i = 0; i < p.n; ++i) {
-      bd0[i] = static_cast<Real>(p.bd0[i]);
-      bd1[i] = static_cast<Real>(p.bd1[i]);
-      bd2[i] = static_cast<Real>(p.bd2[i]);
-      fits = fits && (s.bd0[i] || p.bd0[i] == 0.0) && (s.bd1[i] || p.bd1[i] == 0.0) &&
-             (s.bd2[i] || p.bd2[i] == 0.0);
+      set_coef(bd0[i], in.bd0[i]);
+      set_coef(bd1[i], in.bd1[i]);
+      set_coef(bd2[i], in.bd2[i]);
+      for (int l = 0; l < kLanes; ++l)
+        fits = fits && (s.bd0[i] || in.bd0[i][l] == 0.0) && (s.bd1[i] || in.bd1[i][l] == 0.0) &&
+               (s.bd2[i] || in.bd2[i][l] == 0.0);
     }
   }
 };
@@ -405,13 +446,13 @@ constexpr const Structure& pick(const Structure& plan_structure) {
 // state precision's bits (exponent and top three mantissa bits), and the lane departures
 // (|y| > half; a departure starts where the previous sample was not over).
 template <class S, class C>
-inline void record_lane(const S& s, const C& c, const F* x, F y, F ay, F half,
-                        std::int64_t (*tlc)[kTlcBins], M& was_over, Sum& departures,
-                        Sum& over_edge) {
+DRIVEPOP_STEP void record_lane(const S& s, const C& c, const F* x, F y, F ay, F half,
+                               std::int64_t (*tlc)[kTlcBins], M& was_over, Sum& departures,
+                               Sum& over_edge) {
   const F zero = F{};
   F v = zero;
 #pragma GCC unroll 12
-  for (int j = 0; j < s.vel_n; ++j) v = v + splat(c.vel_v[j]) * x[s.vel_i[j]];
+  for (int j = 0; j < s.vel_n; ++j) v = v + coef(c.vel_v[j]) * x[s.vel_i[j]];
   const F dist = (v > zero) ? half - y : half + y;
   F t = dist / vabs(v);
   t = (ay >= half) ? zero : t;
@@ -449,18 +490,14 @@ inline void record_lane(const S& s, const C& c, const F* x, F y, F ay, F half,
   was_over = over;
 }
 
-// The steps of the loop below, force-inlined so that the loop compiles as one body (the state
-// stays in registers, the structure's indices are constants).
-#define DRIVEPOP_STEP inline __attribute__((always_inline))
-
 // The output rows: y = c_lat x and psi = c_yaw x.
 template <class S, class C>
 DRIVEPOP_STEP void outputs(const S& s, const C& c, const F* x, F& y, F& psi) {
   y = F{}, psi = F{};
 #pragma GCC unroll 12
-  for (int j = 0; j < s.lat_n; ++j) y = y + splat(c.lat_v[j]) * x[s.lat_i[j]];
+  for (int j = 0; j < s.lat_n; ++j) y = y + coef(c.lat_v[j]) * x[s.lat_i[j]];
 #pragma GCC unroll 12
-  for (int j = 0; j < s.yaw_n; ++j) psi = psi + splat(c.yaw_v[j]) * x[s.yaw_i[j]];
+  for (int j = 0; j < s.yaw_n; ++j) psi = psi + coef(c.yaw_v[j]) * x[s.yaw_i[j]];
 }
 
 // Divergence: non-finite y or psi, or |y| beyond the bound (x - x == 0 iff x is finite;
@@ -622,8 +659,8 @@ struct Noise {
   Generator gen;
   F* normals;              // kBlock * kNormals
   int next_step = kBlock;  // index into normals, in steps
-  Noise(const Plan& p, const Lanes& in, F* normals_)
-      : scale{load(in.s_dh), load(in.s_dh), load(in.s_ym), splat_d(p.s_gust), splat_d(p.s_gust)},
+  Noise(const Lanes& in, F s_gust, F* normals_)
+      : scale{load(in.s_dh), load(in.s_dh), load(in.s_ym), s_gust, s_gust},
         gen(in),
         normals(normals_) {}
   DRIVEPOP_STEP bool empty() const { return next_step == kBlock; }
@@ -646,12 +683,12 @@ DRIVEPOP_STEP void advance(const S& s, const C& c, F* x, F u, bool det, F nd, bo
   for (int i = 0; i < s.n; ++i) {
     F acc = F{};
 #pragma GCC unroll 12
-    for (int j = s.a_start[i]; j < s.a_start[i + 1]; ++j) acc += splat(c.a_val[j]) * x[s.a_col[j]];
-    if (s.bd0[i]) acc += splat(c.bd0[i]) * u;
-    if (det && s.bd1[i]) acc += splat(c.bd1[i]) * nd;
-    if (path && s.bd2[i]) acc += splat(c.bd2[i]) * kp;
+    for (int j = s.a_start[i]; j < s.a_start[i + 1]; ++j) acc += coef(c.a_val[j]) * x[s.a_col[j]];
+    if (s.bd0[i]) acc += coef(c.bd0[i]) * u;
+    if (det && s.bd1[i]) acc += coef(c.bd1[i]) * nd;
+    if (path && s.bd2[i]) acc += coef(c.bd2[i]) * kp;
 #pragma GCC unroll 5
-    for (int j = s.f_start[i]; j < s.f_start[i + 1]; ++j) acc += splat(c.f_val[j]) * w[s.f_col[j]];
+    for (int j = s.f_start[i]; j < s.f_start[i + 1]; ++j) acc += coef(c.f_val[j]) * w[s.f_col[j]];
     xn[i] = acc;
   }
 #pragma GCC unroll 12
@@ -700,9 +737,8 @@ struct CourseTrack {
 
 // The step loop. NV > 0: the structure kPattern<NV, kCarson, G> (c placed in it), known at
 // compile time; NV = 0: the plan's own (ps).
-template <int NV, bool kCarson, int kDet, int kPath, int G = 1>
-void run_impl(const Plan& p, const Structure& ps, const Coefficients& c, const Lanes& in,
-              Sums& out) {
+template <int NV, bool kCarson, int kDet, int kPath, int G, class C>
+void run_impl(const Plan& p, const Structure& ps, const C& c, const Lanes& in, Sums& out) {
   const Structure& s = pick<NV, kCarson, G>(ps);
   const bool det = kDet == 2 ? p.n_det != nullptr : kDet == 1;
   const bool path = kPath == 2 ? p.path != nullptr : kPath == 1;
@@ -710,13 +746,13 @@ void run_impl(const Plan& p, const Structure& ps, const Coefficients& c, const L
   for (int i = 0; i < kMaxN; ++i) x[i] = i < s.n ? load(in.x0[i]) : F{};
   const Gates gates(in);
   F normals[kBlock * kNormals];
-  Noise noise(p, in, normals);
+  Noise noise(in, coef(c.s_gust), normals);
   double diverged_at[kLanes];
   Divergence div(p, diverged_at);
   Prefilter pre(p);
   std::int64_t tlc[kLanes][kTlcBins] = {};
   Window win(p, tlc);
-  const F beta_dh = splat_d(p.beta_dh);
+  const F beta_dh = coef(c.beta_dh);
   const bool course = p.n_bounds > 0 || p.n_gates > 0;
   CourseTrack track;
   for (int g = 0; g < 2 * p.n_gates; ++g) {
@@ -751,35 +787,53 @@ void run_impl(const Plan& p, const Structure& ps, const Coefficients& c, const L
   win.store(out, div);
 }
 
-template <int NV, bool kCarson, int kDet, int kPath, int G = 1>
+template <bool kPerLane, int NV, bool kCarson, int kDet, int kPath, int G = 1>
 bool try_pattern(const Plan& p, const Lanes& in, Sums& out) {
   if (p.n != NV + 5 + G || (kDet != 2 && (p.n_det != nullptr) != (kDet == 1)) ||
       (kPath != 2 && (p.path != nullptr) != (kPath == 1)))
     return false;
-  const Coefficients c(p, kPattern<NV, kCarson, G>);
+  const Coefficients<kPerLane> c(p, in, kPattern<NV, kCarson, G>);
   if (!c.fits) return false;
   run_impl<NV, kCarson, kDet, kPath, G>(p, kPattern<NV, kCarson, G>, c, in, out);
   return true;
 }
-
-}  // namespace
 
 // Four-state vehicles run the unrolled step, the thesis vehicle's (carson) structure first, then
 // any four-state vehicle's (bicycle), each with and without a deterministic gust, and on a
 // straight road or a curved course (without a deterministic gust); the double integrator (two
 // states) its own; the four-state ones again with a second-order noise gust (G = 2), straight or
 // curved; anything else (a deterministic gust on a course among them) the plan's compressed rows.
-void DRIVEPOP_RUN_LANES(const Plan& p, const Lanes& in, Sums& out) {
-  if (try_pattern<4, true, 0, 0>(p, in, out) || try_pattern<4, true, 1, 0>(p, in, out) ||
-      try_pattern<4, true, 0, 1>(p, in, out) || try_pattern<4, false, 0, 0>(p, in, out) ||
-      try_pattern<4, false, 1, 0>(p, in, out) || try_pattern<4, false, 0, 1>(p, in, out) ||
-      try_pattern<2, false, 2, 2>(p, in, out) || try_pattern<4, true, 0, 0, 2>(p, in, out) ||
-      try_pattern<4, true, 0, 1, 2>(p, in, out) || try_pattern<4, false, 0, 0, 2>(p, in, out) ||
-      try_pattern<4, false, 0, 1, 2>(p, in, out))
+template <bool kPerLane>
+void run_any(const Plan& p, const Lanes& in, Sums& out) {
+  if (try_pattern<kPerLane, 4, true, 0, 0>(p, in, out) ||
+      try_pattern<kPerLane, 4, true, 1, 0>(p, in, out) ||
+      try_pattern<kPerLane, 4, true, 0, 1>(p, in, out) ||
+      try_pattern<kPerLane, 4, false, 0, 0>(p, in, out) ||
+      try_pattern<kPerLane, 4, false, 1, 0>(p, in, out) ||
+      try_pattern<kPerLane, 4, false, 0, 1>(p, in, out) ||
+      try_pattern<kPerLane, 2, false, 2, 2>(p, in, out) ||
+      try_pattern<kPerLane, 4, true, 0, 0, 2>(p, in, out) ||
+      try_pattern<kPerLane, 4, true, 0, 1, 2>(p, in, out) ||
+      try_pattern<kPerLane, 4, false, 0, 0, 2>(p, in, out) ||
+      try_pattern<kPerLane, 4, false, 0, 1, 2>(p, in, out))
     return;
   const Structure s = structure_of(p);
-  const Coefficients c(p, s);
-  run_impl<0, false, 2, 2>(p, s, c, in, out);
+  const Coefficients<kPerLane> c(p, in, s);
+  run_impl<0, false, 2, 2, 1>(p, s, c, in, out);
+}
+
+}  // namespace
+
+// Lanes on one loop broadcast its numbers from memory, as the step did before lanes could be on
+// different loops; lanes on different loops (Lanes::per_lane) read one vector per number (the
+// same bits: each lane computes with its own numbers either way). The vector form everywhere
+// measured 4 % slower for float state on AVX-512 (a full-width load per operand against the
+// broadcast of one number), hence two forms of the step.
+void DRIVEPOP_RUN_LANES(const Plan& p, const Lanes& in, Sums& out) {
+  if (in.per_lane)
+    run_any<true>(p, in, out);
+  else
+    run_any<false>(p, in, out);
 }
 
 #undef DRIVEPOP_STEP

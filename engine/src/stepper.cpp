@@ -398,13 +398,52 @@ void ScalarKernel::run(const ClosedLoop& loop, std::span<const RunKey> keys,
                         });
 }
 
+void validate_batch(const RunBatch& batch, std::size_t out_size, const char* who) {
+  if (batch.keys.size() != out_size || batch.drivers.size() != out_size)
+    throw std::invalid_argument(std::string(who) + ": drivers, keys and out differ in size");
+  if (batch.plants.empty()) return;
+  if (batch.plant_of.size() != out_size)
+    throw std::invalid_argument(std::string(who) + ": plant_of and out differ in size");
+  for (std::uint32_t p : batch.plant_of)
+    if (p >= batch.plants.size())
+      throw std::invalid_argument(std::string(who) + ": plant_of " + std::to_string(p) +
+                                  " is not an index into " + std::to_string(batch.plants.size()) +
+                                  " plants");
+  const Vehicle& first = *batch.plants[0].vehicle;
+  for (const Plant& p : batch.plants)
+    if (p.vehicle->name() != first.name() || p.vehicle->states() != first.states())
+      throw std::invalid_argument(std::string(who) + ": the plants' vehicles violate: one model (" +
+                                  first.name() + ", " + std::to_string(first.states()) +
+                                  " states) per batch; got " + p.vehicle->name() + ", " +
+                                  std::to_string(p.vehicle->states()) + " states");
+}
+
+// The segment count of the batch's course (every plant's course, if plants is given); throws
+// std::invalid_argument if the plants' courses differ in it (a CourseOutput has one count).
+std::size_t course_segment_count(const RunBatch& batch) {
+  const auto count = [](const Environment& e) {
+    return e.course ? e.course->segments().size() : std::size_t{0};
+  };
+  if (batch.plants.empty()) return count(batch.environment);
+  const std::size_t n = count(*batch.plants[0].environment);
+  for (const Plant& p : batch.plants)
+    if (count(*p.environment) != n)
+      throw std::invalid_argument(
+          "Kernel::run: the plants' courses violate: one segment count per batch with a "
+          "CourseOutput; got " +
+          std::to_string(n) + " and " + std::to_string(count(*p.environment)) + " segments");
+  return n;
+}
+
 void check_course_output(const RunBatch& batch, std::size_t runs, const CourseOutput& course) {
-  const std::size_t n = batch.environment.course ? batch.environment.course->segments().size() : 0;
-  if (!course.segments.empty() && course.segments.size() != runs * n)
-    throw std::invalid_argument("Kernel::run: CourseOutput::segments holds " +
-                                std::to_string(course.segments.size()) + " entries, not runs (" +
-                                std::to_string(runs) + ") times segments (" + std::to_string(n) +
-                                ")");
+  if (!course.segments.empty()) {
+    const std::size_t n = course_segment_count(batch);
+    if (course.segments.size() != runs * n)
+      throw std::invalid_argument("Kernel::run: CourseOutput::segments holds " +
+                                  std::to_string(course.segments.size()) + " entries, not runs (" +
+                                  std::to_string(runs) + ") times segments (" + std::to_string(n) +
+                                  ")");
+  }
   if (!course.gates.empty() && course.gates.size() != runs)
     throw std::invalid_argument("Kernel::run: CourseOutput::gates holds " +
                                 std::to_string(course.gates.size()) + " entries, not one per run");
@@ -412,11 +451,9 @@ void check_course_output(const RunBatch& batch, std::size_t runs, const CourseOu
 
 void ScalarKernel::run(const RunBatch& batch, std::span<RunMeasures> out,
                        const CourseOutput& course) const {
-  if (batch.keys.size() != out.size() || batch.drivers.size() != out.size())
-    throw std::invalid_argument("ScalarKernel::run: drivers, keys and out differ in size");
+  validate_batch(batch, out.size(), "ScalarKernel::run");
   check_course_output(batch, out.size(), course);
-  const std::size_t n_seg =
-      batch.environment.course ? batch.environment.course->segments().size() : 0;
+  const std::size_t n_seg = course.segments.empty() ? 0 : course_segment_count(batch);
   if (batch.options.precision != Precision::kDouble)
     throw std::invalid_argument(
         "SimulationOptions::precision = float violates: the scalar reference kernel runs "
@@ -427,10 +464,12 @@ void ScalarKernel::run(const RunBatch& batch, std::span<RunMeasures> out,
         std::optional<ClosedLoop> loop;
         for (std::size_t i = rg.begin(); i != rg.end(); ++i) {
           // Consecutive replicates of one driver share its loop.
-          if (!loop || i == rg.begin() || !same_bits(batch.drivers[i], batch.drivers[i - 1]))
-            loop.emplace(batch.vehicle, batch.drivers[i], batch.environment, batch.options);
+          if (!loop || i == rg.begin() || !same_bits(batch.drivers[i], batch.drivers[i - 1]) ||
+              (!batch.plants.empty() && batch.plant_of[i] != batch.plant_of[i - 1]))
+            loop.emplace(batch.vehicle_of(i), batch.drivers[i], batch.environment_of(i),
+                         batch.options);
           RunOptions ro;
-          if (!course.segments.empty() && n_seg > 0) ro.segments = &course.segments[i * n_seg];
+          if (n_seg > 0) ro.segments = &course.segments[i * n_seg];
           if (!course.gates.empty()) ro.gates = &course.gates[i];
           out[i] = simulate_run(*loop, batch.keys[i], ro);
         }

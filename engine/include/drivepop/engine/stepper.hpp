@@ -69,16 +69,44 @@ std::vector<double> anticipation_per_step(const ClosedLoop& loop);
 // vehicle models have no feed-through to dy/dt; throws std::logic_error if the loop had one).
 Eigen::RowVectorXd lateral_velocity_row(const ClosedLoop& loop);
 
+// A vehicle and environment some runs of a batch share (RunBatch::plants).
+struct Plant {
+  const Vehicle* vehicle;
+  const Environment* environment;
+};
+
 // A batch of runs on one vehicle, environment and options: run i is drivers[i] under keys[i]
 // (a driver with R replicates appears R times). This is the unit the sweep hands a kernel and
 // the seam of the batched kernel: drivers that share tau share the loop's Ad and Bd exactly.
+//
+// Runs on vehicles that differ in their numbers (a sensitivity study's vehicle and gust inputs):
+// run i on plants[plant_of[i]] instead (vehicle and environment then unread). Every plant's
+// vehicle must be of one model (Vehicle::name) with one state dimension; kernels throw
+// std::invalid_argument otherwise. The batched kernel advances runs on different plants in the
+// same SIMD lanes (each lane its own coefficients) wherever their loops have the same layout and
+// per-step inputs (deterministic gust, path curvature, feed-forward), and a run's measures are
+// the same bits whatever plants it shares a batch with.
 struct RunBatch {
   const Vehicle& vehicle;
   const Environment& environment;
   const SimulationOptions& options;
   std::span<const Driver> drivers;
   std::span<const RunKey> keys;
+  std::span<const Plant> plants = {};            // empty: every run on vehicle, environment
+  std::span<const std::uint32_t> plant_of = {};  // one per run when plants is not empty
+
+  const Vehicle& vehicle_of(std::size_t run) const {
+    return plants.empty() ? vehicle : *plants[plant_of[run]].vehicle;
+  }
+  const Environment& environment_of(std::size_t run) const {
+    return plants.empty() ? environment : *plants[plant_of[run]].environment;
+  }
 };
+
+// Throws std::invalid_argument unless drivers, keys, out (and plant_of, if plants is given) have
+// one entry per run, every plant_of is an index into plants and the plants' vehicles share one
+// model and state dimension. `who` names the kernel in the message.
+void validate_batch(const RunBatch& batch, std::size_t out_size, const char* who);
 
 // Runs batches. Implementations must be deterministic per (vehicle, driver, environment,
 // options, key): the measures of a run never depend on the rest of the batch, its order, its
@@ -97,8 +125,14 @@ class Kernel {
                    const CourseOutput& course) const = 0;
 };
 
-// The checks every kernel makes of a CourseOutput against its batch (throws).
+// The checks every kernel makes of a CourseOutput against its batch (throws). With plants, run
+// i's segments and gates are those of its own environment's course; a CourseOutput with
+// segments asks every plant's course for the same segment count (std::invalid_argument
+// otherwise; without segments asked for, plants' courses may differ freely).
 void check_course_output(const RunBatch& batch, std::size_t runs, const CourseOutput& course);
+// The segment count of the batch's course (of every plant's course, if plants is given; 0 on a
+// straight road); throws std::invalid_argument if the plants' courses differ in it.
+std::size_t course_segment_count(const RunBatch& batch);
 
 // The reference kernel: simulate_run for each run, in parallel over runs with oneTBB. Double
 // state only: run(batch) throws std::invalid_argument if batch.options.precision is kFloat.
@@ -127,11 +161,12 @@ inline constexpr const char* kSimdPathVariable = "DRIVEPOP_SIMD_PATH";
 // naming the variable, its value and the rule if it names no path or one this build or CPU lacks.
 KernelPath kernel_path_from_environment();
 
-// The batched kernel: runs sharing tau share the loop's Ad and Bd, so they advance together in
-// SIMD lanes (structure of arrays, sparse Ad, branch-free gates and measures, per-source noise
-// factors, xoshiro256+ normals vectorised across lanes), in parallel over lane groups with
-// oneTBB. Same streams as ScalarKernel: every run agrees with it to rounding (the order of sums
-// differs); bits are the same whatever the path, the batch, its order or the thread count.
+// The batched kernel: runs whose loops share a layout advance together in SIMD lanes (structure
+// of arrays, sparse Ad, branch-free gates and measures, per-source noise factors, xoshiro256+
+// normals vectorised across lanes), each lane with its own loop's numbers where the lanes'
+// loops differ (another tau or another plant), in parallel over lane groups with oneTBB. Same
+// streams as ScalarKernel: every run agrees with it to rounding (the order of sums differs); bits
+// are the same whatever the path, the batch, its order or the thread count.
 //
 // With options.precision = kFloat the state, Ad, Bd and noise factors are float in twice the
 // lanes (16 AVX-512, 8 AVX2, 4 SSE2), the normals are float Box-Muller on the same stream words
