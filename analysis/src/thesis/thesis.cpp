@@ -152,17 +152,16 @@ std::vector<engine::Driver> phase1_drivers(const ThesisData& data,
   return d;
 }
 
-McMeans monte_carlo(const engine::Vehicle& vehicle, const engine::Driver& driver,
-                    const engine::Environment& env, const McOptions& opt, std::uint64_t variant,
-                    std::uint64_t subject) {
+namespace {
+
+void check_replicates(const McOptions& opt) {
   if (opt.replicates < 2)
     throw std::invalid_argument("monte_carlo: replicates = " + std::to_string(opt.replicates) +
                                 " violates replicates >= 2");
-  std::vector<engine::RunKey> keys(opt.replicates);
-  for (std::size_t r = 0; r < keys.size(); ++r) keys[r] = {opt.seed, variant, subject, r};
-  const std::vector<engine::Driver> drivers(keys.size(), driver);
-  std::vector<engine::RunMeasures> out(keys.size());
-  engine::default_kernel().run({vehicle, env, opt.sim, drivers, keys}, out);
+}
+
+// The means and standard errors of one driver's replicates (diverged runs counted, left out).
+McMeans means_of(std::span<const engine::RunMeasures> out) {
   McMeans m;
   m.runs = out.size();
   std::array<double, 5> sum{}, sum2{};
@@ -201,6 +200,37 @@ McMeans monte_carlo(const engine::Vehicle& vehicle, const engine::Driver& driver
   m.se_lat = se[3];
   m.se_yaw = se[4];
   return m;
+}
+
+}  // namespace
+
+std::vector<McMeans> monte_carlo(const engine::Vehicle& vehicle, const engine::Environment& env,
+                                 const McOptions& opt, std::span<const McRequest> requests) {
+  check_replicates(opt);
+  const std::size_t nr = opt.replicates;
+  std::vector<engine::RunKey> keys;
+  std::vector<engine::Driver> drivers;
+  keys.reserve(requests.size() * nr);
+  drivers.reserve(requests.size() * nr);
+  for (const McRequest& q : requests)
+    for (std::size_t r = 0; r < nr; ++r) {
+      keys.push_back({opt.seed, q.variant, q.subject, r});
+      drivers.push_back(q.driver);
+    }
+  std::vector<engine::RunMeasures> out(keys.size());
+  if (!keys.empty()) engine::default_kernel().run({vehicle, env, opt.sim, drivers, keys}, out);
+  std::vector<McMeans> means;
+  means.reserve(requests.size());
+  for (std::size_t i = 0; i < requests.size(); ++i)
+    means.push_back(means_of(std::span<const engine::RunMeasures>(out).subspan(i * nr, nr)));
+  return means;
+}
+
+McMeans monte_carlo(const engine::Vehicle& vehicle, const engine::Driver& driver,
+                    const engine::Environment& env, const McOptions& opt, std::uint64_t variant,
+                    std::uint64_t subject) {
+  const McRequest q{driver, variant, subject};
+  return monte_carlo(vehicle, env, opt, std::span<const McRequest>(&q, 1)).front();
 }
 
 Comparison compare_rms(const std::vector<double>& model_ms, const std::vector<double>& subject_ms) {
@@ -300,12 +330,19 @@ Reproduction reproduce(ReproduceOptions opt) {
   const engine::Vehicle vehicle = thesis_vehicle(p);
   const engine::Environment env = thesis_environment(p);
   const std::vector<engine::Driver> drivers = phase1_drivers(r.data, r.data.table2);
+  // Phase 1's models (variant 1) and Table 4's (variant 4), every run in one batch.
+  std::vector<McRequest> requests;
   for (std::size_t i = 0; i < drivers.size(); ++i) {
     const engine::ClosedLoop loop(vehicle, drivers[i], env, opt.phase1_mc.sim);
     r.phase1.push_back(loop.stationary_continuous());
     r.phase1_discrete.push_back(loop.stationary_discrete());
-    r.phase1_mc.push_back(monte_carlo(vehicle, drivers[i], env, opt.phase1_mc, 1, i));
-    r.table4_models.push_back(monte_carlo(vehicle, r.data.table4[i], env, opt.phase1_mc, 4, i));
+    requests.push_back({drivers[i], 1, i});
+    requests.push_back({r.data.table4[i], 4, i});
+  }
+  const std::vector<McMeans> mc = monte_carlo(vehicle, env, opt.phase1_mc, requests);
+  for (std::size_t i = 0; i < drivers.size(); ++i) {
+    r.phase1_mc.push_back(mc[2 * i]);
+    r.table4_models.push_back(mc[2 * i + 1]);
   }
   const auto t2 = clock::now();
 

@@ -15,6 +15,7 @@
 #include "drivepop/engine/gain_compensation.hpp"
 #include "drivepop/engine/quasilinear.hpp"
 #include "drivepop/support/format.hpp"
+#include "thesis_batch.hpp"
 
 namespace drivepop::analysis::thesis {
 
@@ -144,6 +145,11 @@ struct SubjectContext {
   const MeanSquareRow& subject;
   double psi_per_y;  // R_psi / R_y of the ratio rules
   std::size_t index;
+  const detail::McFunction& mc;  // the Monte Carlo (alone or in lockstep with the others)
+
+  McMeans monte_carlo(const engine::Driver& d, const McOptions& o, std::uint64_t variant) const {
+    return mc(o, {d, variant, index});
+  }
 };
 
 double low_pass_se(const McMeans& m, LowPassReading r) {
@@ -164,7 +170,7 @@ struct Eval2 {
 Eval2 evaluate2(const SubjectContext& c, Phase2Subject& s, const Eigen::Vector2d& x,
                 double ms_y_m) {
   const engine::Driver d = threshold_driver(c.phase1, s, c.subject.ms_high, x(0), x(1), ms_y_m);
-  Eval2 e{x, {}, {}, monte_carlo(c.vehicle, d, c.env, c.opt.search, kVariantSearch, c.index)};
+  Eval2 e{x, {}, {}, c.monte_carlo(d, c.opt.search, kVariantSearch)};
   const double low = low_pass_measure(e.m, c.opt.reading);
   s.scan.push_back({x(0), low});
   const double inf = std::numeric_limits<double>::infinity();
@@ -303,7 +309,7 @@ void search_thresholds(const SubjectContext& c, Phase2Subject& s, double ms_y_m)
     auto evaluate = [&](double r_y) {
       const engine::Driver d =
           threshold_driver(c.phase1, s, c.subject.ms_high, r_y, c.psi_per_y * r_y, ms_y_m);
-      const McMeans m = monte_carlo(c.vehicle, d, c.env, c.opt.search, kVariantSearch, c.index);
+      const McMeans m = c.monte_carlo(d, c.opt.search, kVariantSearch);
       const double ms_low = low_pass_measure(m, c.opt.reading);
       s.scan.push_back({r_y, ms_low});
       const double f = m.diverged == 0 ? std::log(ms_low / s.target_ms_delta_l)
@@ -343,7 +349,7 @@ void fixed_point(const SubjectContext& c, Phase2Subject& s) {
   for (std::size_t it = 0; it < c.opt.drift_iterations; ++it) {
     search_thresholds(c, s, ms_y_m);
     set_driver(c, s, ms_y_m);
-    s.final = monte_carlo(c.vehicle, s.driver, c.env, c.opt.final, kVariantFinal, c.index);
+    s.final = c.monte_carlo(s.driver, c.opt.final, kVariantFinal);
     if (it == 0) s.ms_lat_without_drift = s.final.ms_lat;
     s.drift_converged = lat_within_noise(s.final, c.subject.ms_lat);
     if (s.drift_converged || s.final.diverged > 0) break;
@@ -356,23 +362,21 @@ void fixed_point(const SubjectContext& c, Phase2Subject& s) {
 
 // Eq. 30: MS(y_m) = MS_subject(y) - MS_model(y), from the final replicates without drift; then
 // the final Monte Carlo run of s.driver with that drift.
-void add_drift(const engine::Vehicle& vehicle, const engine::Environment& env,
-               const Phase2Options& opt, double subject_ms_lat, std::size_t i, Phase2Subject& s) {
-  const McMeans no_drift = monte_carlo(vehicle, s.driver, env, opt.final, kVariantFinal, i);
+void add_drift(const SubjectContext& c, Phase2Subject& s) {
+  const McMeans no_drift = c.monte_carlo(s.driver, c.opt.final, kVariantFinal);
   s.ms_lat_without_drift = no_drift.ms_lat;
-  const double ms_y_m = subject_ms_lat - no_drift.ms_lat;
+  const double ms_y_m = c.subject.ms_lat - no_drift.ms_lat;
   s.y_m_clipped = !(ms_y_m > 0);
   s.driver.ms_y_m = s.y_m_clipped ? 0.0 : ms_y_m;
-  s.final =
-      s.y_m_clipped ? no_drift : monte_carlo(vehicle, s.driver, env, opt.final, kVariantFinal, i);
-  s.drift_converged = lat_within_noise(s.final, subject_ms_lat);
+  s.final = s.y_m_clipped ? no_drift : c.monte_carlo(s.driver, c.opt.final, kVariantFinal);
+  s.drift_converged = lat_within_noise(s.final, c.subject.ms_lat);
 }
 
 // Subject i from its Phase-1 driver p: sigma_y and sigma_psi of the Phase-1 loop, the threshold
 // search and the drift.
 Phase2Subject fit_subject(const ThesisData& data, const engine::Driver& p, std::size_t i,
                           const engine::Vehicle& vehicle, const engine::Environment& env,
-                          const Phase2Options& opt) {
+                          const Phase2Options& opt, const detail::McFunction& mc) {
   Phase2Subject s;
   const engine::StationaryMoments m1 =
       engine::ClosedLoop(vehicle, p, env, opt.search.sim).stationary_continuous();
@@ -384,14 +388,14 @@ Phase2Subject fit_subject(const ThesisData& data, const engine::Driver& p, std::
   double psi_per_y = 1.0;
   if (opt.rule == ThresholdRule::thesis_ratio && data.table4[i].y0 > 0)
     psi_per_y = (data.table4[i].psi0 / s.sigma_psi) / (data.table4[i].y0 / s.sigma_y);
-  const SubjectContext c{vehicle, env, opt, p, data.table1[i], psi_per_y, i};
+  const SubjectContext c{vehicle, env, opt, p, data.table1[i], psi_per_y, i, mc};
   if (opt.drift == DriftMode::fixed_point) {
     fixed_point(c, s);
     return s;
   }
   search_thresholds(c, s, 0.0);
   set_driver(c, s, 0.0);
-  add_drift(vehicle, env, opt, data.table1[i].ms_lat, i, s);
+  add_drift(c, s);
   return s;
 }
 
@@ -431,8 +435,20 @@ std::vector<Phase2Subject> fit_phase2(const ThesisData& data, const std::vector<
   const engine::Environment env = thesis_environment(params);
   const std::vector<engine::Driver> phase1 = phase1_drivers(data, gains);
   std::vector<Phase2Subject> out(phase1.size());
+  if (!opt.lockstep) {
+    const detail::McFunction alone = [&](const McOptions& o, const McRequest& q) {
+      return monte_carlo(vehicle, q.driver, env, o, q.variant, q.subject);
+    };
+    for (std::size_t i = 0; i < phase1.size(); ++i)
+      out[i] = fit_subject(data, phase1[i], i, vehicle, env, opt, alone);
+    return out;
+  }
+  std::vector<std::function<void(const detail::McFunction&)>> subjects;
   for (std::size_t i = 0; i < phase1.size(); ++i)
-    out[i] = fit_subject(data, phase1[i], i, vehicle, env, opt);
+    subjects.emplace_back([&, i](const detail::McFunction& mc) {
+      out[i] = fit_subject(data, phase1[i], i, vehicle, env, opt, mc);
+    });
+  detail::run_in_lockstep(vehicle, env, subjects);
   return out;
 }
 

@@ -21,6 +21,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -195,6 +196,19 @@ McMeans monte_carlo(const engine::Vehicle& vehicle, const engine::Driver& driver
                     const engine::Environment& env, const McOptions& opt, std::uint64_t variant,
                     std::uint64_t subject);
 
+// One Monte Carlo of a batch: a driver's opt.replicates replicates under
+// RunKey{opt.seed, variant, subject, r}.
+struct McRequest {
+  engine::Driver driver{};
+  std::uint64_t variant = 0, subject = 0;
+};
+// Several of them on one vehicle and environment, every run in one RunBatch (full SIMD lanes:
+// the kernel's lane groups take runs of different drivers): out[i] has the bits
+// monte_carlo(vehicle, requests[i].driver, env, opt, requests[i].variant, requests[i].subject)
+// gives (a run's bits never depend on its batch). Throws as monte_carlo does.
+std::vector<McMeans> monte_carlo(const engine::Vehicle& vehicle, const engine::Environment& env,
+                                 const McOptions& opt, std::span<const McRequest> requests);
+
 // What the "low-pass" column of Tables 1, 3 and 5 is read as for a model: MS of the
 // lagged correction delta_L (the literal reading of the Phase-2 text; the default, and what the
 // Table-3-only calibration uses), or MS of eq. 28's 1/(1+s)-filtered total steering, the way the
@@ -246,6 +260,11 @@ struct Phase2Options {
   double scan_step = 0.2;
   double scan_max = 2.0;
   std::size_t bisection_steps = 7;
+  // The subjects' searches in lockstep: each runs on its own thread up to its next Monte Carlo,
+  // and the candidates of all subjects go into one batch (McBatcher, thesis_batch.hpp; at most
+  // the oneTBB thread limit of them computing between batches). false: each subject in turn,
+  // one batch per candidate. The results are the same bits either way (tested).
+  bool lockstep = true;
 };
 
 struct Phase2Subject {
