@@ -263,7 +263,9 @@ struct Phase2Options {
   // The subjects' searches in lockstep: each runs on its own thread up to its next Monte Carlo,
   // and the candidates of all subjects go into one batch (McBatcher, thesis_batch.hpp; at most
   // the oneTBB thread limit of them computing between batches). false: each subject in turn,
-  // one batch per candidate. The results are the same bits either way (tested).
+  // one batch per candidate. The results are the same bits either way (tested). The caller's
+  // thread waits for the subjects' threads: call fit_phase2 from a plain thread, not from inside
+  // a oneTBB task.
   bool lockstep = true;
 };
 
