@@ -133,7 +133,7 @@ TEST(ThesisLockstep, Phase2SameSeedSameBitsAsOneBatchPerCandidate) {
 
 // A refusal inside the searches (here the Monte Carlo's replicates) ends every subject's thread
 // and reaches the caller as the former form throws it.
-TEST(ThesisLockstep, Phase2RefusalInsideTheSearchesReachesTheCaller) {
+TEST(ThesisLockstep, Phase2RefusalInASubjectsThreadReachesTheCaller) {
   const th::ThesisData& d = drivepop::test::thesis_data();
   const th::CalibrationParams p = drivepop::test::engine_defaults();
   th::Phase2Options opt = short_options(th::ThresholdRule::equal_ratio, th::DriftMode::fixed_point);
