@@ -8,10 +8,6 @@
 
 #include <CLI/CLI.hpp>
 
-#if defined(__GLIBC__)
-#include <malloc.h>
-#endif
-
 #include "commands.hpp"
 #include "common.hpp"
 #include "drivepop/analysis/io/results.hpp"
@@ -27,25 +23,10 @@ std::string running(const CLI::App& root) {
   return "drivepop";
 }
 
-// glibc gives the top of the heap back to the system whenever more than 128 KiB of it is free
-// (M_TRIM_THRESHOLD's default), so a loop that allocates and frees a block of about that size
-// (the calibration's Lyapunov solves, a 121 x 121 Kronecker system per driver and evaluation)
-// pays a brk, page faults and a TLB flush every time: more than half of `drivepop reproduce`'s
-// time. Freed memory is kept for reuse up to 64 MiB; blocks of 32 MiB or more still come from
-// and go back to mmap (glibc's own upper bound of its adaptive threshold). Peak memory is
-// unchanged: only what was already allocated is kept.
-void keep_freed_memory() {
-#if defined(__GLIBC__)
-  mallopt(M_MMAP_THRESHOLD, 32 << 20);
-  mallopt(M_TRIM_THRESHOLD, 64 << 20);
-#endif
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
   using namespace drivepop::app;
-  keep_freed_memory();
   CLI::App root{
       "drivepop - Monte Carlo engine for populations of drivers (Carson 1975 strategy model).\n"
       "Units: time s, lateral position ft, yaw deg, steering deg (wheel), speed ft/s.\n"

@@ -24,9 +24,7 @@ endfunction()
 # drivepop_test_executable(TARGET LABEL PREFIX SOURCES LIBS...): a GoogleTest executable whose
 # tests are discovered with the name prefix PREFIX and labelled LABEL.
 function(drivepop_test_executable target label prefix sources)
-  add_executable(${target} ${sources} ${CMAKE_CURRENT_SOURCE_DIR}/keep_freed_memory.cpp)
-  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/keep_freed_memory.cpp
-                              TARGET_DIRECTORY ${target} PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
+  add_executable(${target} ${sources})
   drivepop_unity_tests(${target})
   # Release: the test executables' own units at -O1 (after the -O3 of CMAKE_CXX_FLAGS_RELEASE,
   # so it wins); the libraries and programs they test stay at -O3. A batch's time goes to
