@@ -80,21 +80,44 @@ double max_real_eigenvalue(const Eigen::MatrixXd& A) {
 }
 
 namespace {
-// vec(P) column-major; Kronecker products formed explicitly (n <= ~12 here, so n^2 <= 144).
-Eigen::MatrixXd kron(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y) {
-  Eigen::MatrixXd K(X.rows() * Y.rows(), X.cols() * Y.cols());
-  for (Eigen::Index i = 0; i < X.rows(); ++i)
-    for (Eigen::Index j = 0; j < X.cols(); ++j)
-      K.block(i * Y.rows(), j * Y.cols(), Y.rows(), Y.cols()) = X(i, j) * Y;
-  return K;
+// vec(P) column-major: P solves K vec(P) = vec(Q) with K the n^2 x n^2 Kronecker system
+// (n <= ~12 here, so n^2 <= 144). Each thread keeps one system and its LU and reuses their
+// storage: a Lyapunov solve runs once per loop and evaluation in the calibration, and a fresh
+// pair of ~120-160 KiB blocks per call made glibc hand the heap's top back to the system and
+// fault it in again every time (most of the calibration's run time). K is filled entry by entry
+// with the operations the explicit Kronecker products did (x_ij y_kl products, then their sum
+// and sign), so the solution's bits are those of the former temporaries.
+struct KroneckerSystem {
+  Eigen::MatrixXd K;
+  Eigen::PartialPivLU<Eigen::MatrixXd> lu;
+};
+
+KroneckerSystem& thread_system(Eigen::Index n) {
+  thread_local KroneckerSystem s;
+  s.K.resize(n * n, n * n);
+  return s;
 }
 
-Eigen::MatrixXd solve_vec(const Eigen::MatrixXd& K, const Eigen::MatrixXd& Q) {
+// K(i n + k, j n + l) from (X_ij, Y_kl), for every i, j, k, l in [0, n).
+template <class Entry>
+void fill_system(Eigen::MatrixXd& K, Eigen::Index n, Entry entry) {
+  for (Eigen::Index j = 0; j < n; ++j)
+    for (Eigen::Index l = 0; l < n; ++l)
+      for (Eigen::Index i = 0; i < n; ++i)
+        for (Eigen::Index k = 0; k < n; ++k) K(i * n + k, j * n + l) = entry(i, j, k, l);
+}
+
+Eigen::MatrixXd solve_vec(KroneckerSystem& s, const Eigen::MatrixXd& Q) {
   const Eigen::Index n = Q.rows();
   const Eigen::VectorXd q = Eigen::Map<const Eigen::VectorXd>(Q.data(), n * n);
-  const Eigen::VectorXd p = K.partialPivLu().solve(q);
+  s.lu.compute(s.K);
+  const Eigen::VectorXd p = s.lu.solve(q);
   Eigen::MatrixXd P = Eigen::Map<const Eigen::MatrixXd>(p.data(), n, n);
   return 0.5 * (P + P.transpose());
+}
+
+double identity(Eigen::Index a, Eigen::Index b) {
+  return a == b ? 1.0 : 0.0;
 }
 }  // namespace
 
@@ -106,8 +129,12 @@ Eigen::MatrixXd lyapunov_continuous(const Eigen::MatrixXd& A, const Eigen::Matri
     throw std::domain_error(os.str());
   }
   const Eigen::Index n = A.rows();
-  const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(n, n);
-  return solve_vec(-(kron(I, A) + kron(A, I)), Q);
+  KroneckerSystem& s = thread_system(n);
+  // K = -(I (x) A + A (x) I)
+  fill_system(s.K, n, [&](Eigen::Index i, Eigen::Index j, Eigen::Index k, Eigen::Index l) {
+    return -(identity(i, j) * A(k, l) + A(i, j) * identity(k, l));
+  });
+  return solve_vec(s, Q);
 }
 
 Eigen::MatrixXd lyapunov_discrete(const Eigen::MatrixXd& F, const Eigen::MatrixXd& Q) {
@@ -119,7 +146,12 @@ Eigen::MatrixXd lyapunov_discrete(const Eigen::MatrixXd& F, const Eigen::MatrixX
     throw std::domain_error(os.str());
   }
   const Eigen::Index n = F.rows();
-  return solve_vec(Eigen::MatrixXd::Identity(n * n, n * n) - kron(F, F), Q);
+  KroneckerSystem& s = thread_system(n);
+  // K = I - F (x) F
+  fill_system(s.K, n, [&](Eigen::Index i, Eigen::Index j, Eigen::Index k, Eigen::Index l) {
+    return identity(i * n + k, j * n + l) - F(i, j) * F(k, l);
+  });
+  return solve_vec(s, Q);
 }
 
 Eigen::MatrixXd psd_factor(const Eigen::MatrixXd& Q, double rel_tol) {
