@@ -441,14 +441,95 @@ constexpr const Structure& pick(const Structure& plan_structure) {
     return plan_structure;
 }
 
+// The TLC histograms of the kLanes lanes (tlc[l][bin], zeroed before the run), one count per
+// sample. The counts are exact integers whatever the representation in between; drain() makes
+// tlc hold them (before they are read). AVX-512: each lane's current bin and the length of its
+// run of samples in that bin stay in vector registers; a lane whose bin changes appends (its
+// lane and old bin, the run's length) to a log, the changed lanes compressed together
+// (vpcompressd/q), and drain() adds the log and the open runs into tlc, every block of kBlock
+// steps and whenever the histograms are read. A lane's bin changes in about a fifth of the
+// samples of `drivepop bench`, so this replaces kLanes scalar increments a sample by a few
+// vector operations and about a fifth as many additions. Other paths: one increment per lane.
+struct TlcHistogram {
+  std::int64_t (*tlc)[kTlcBins];
+#if DRIVEPOP_LANES == 8
+#if DRIVEPOP_FLOAT_STATE
+  using E = std::int32_t;  // an element of M
+#else
+  using E = std::int64_t;
+#endif
+  static constexpr int kLog = (kBlock + 1) * kLanes;  // entries between drains, at most
+  M cur = M{}, len = M{};                             // bin and run length; len 0: no run yet
+  M lane_key = lane_keys();                           // lane l's key: l << 7 (bins < 128)
+  int logged = 0;
+  E key[kLog + kLanes], count[kLog + kLanes];  // a full vector is stored at key + logged
+  static_assert(kTlcBins <= 128);
+  static M lane_keys() {
+    M m;
+    for (int l = 0; l < kLanes; ++l) m[l] = static_cast<E>(l) << 7;
+    return m;
+  }
+  explicit TlcHistogram(std::int64_t (*tlc_)[kTlcBins]) : tlc(tlc_) {}
+  DRIVEPOP_STEP void add(M b) {
+    const __m512i bi = (__m512i)b, ci = (__m512i)cur, li = (__m512i)len;
+#if DRIVEPOP_FLOAT_STATE
+    const __mmask16 ch = _mm512_cmpneq_epi32_mask(bi, ci);
+    _mm512_storeu_si512(key + logged,
+                        _mm512_maskz_compress_epi32(ch, _mm512_add_epi32((__m512i)lane_key, ci)));
+    _mm512_storeu_si512(count + logged, _mm512_maskz_compress_epi32(ch, li));
+    const __m512i one = _mm512_set1_epi32(1);
+    len = (M)_mm512_mask_blend_epi32(ch, _mm512_add_epi32(li, one), one);
+    cur = (M)_mm512_mask_blend_epi32(ch, ci, bi);
+#else
+    const __mmask8 ch = _mm512_cmpneq_epi64_mask(bi, ci);
+    _mm512_storeu_si512(key + logged,
+                        _mm512_maskz_compress_epi64(ch, _mm512_add_epi64((__m512i)lane_key, ci)));
+    _mm512_storeu_si512(count + logged, _mm512_maskz_compress_epi64(ch, li));
+    const __m512i one = _mm512_set1_epi64(1);
+    len = (M)_mm512_mask_blend_epi64(ch, _mm512_add_epi64(li, one), one);
+    cur = (M)_mm512_mask_blend_epi64(ch, ci, bi);
+#endif
+    logged += __builtin_popcount(static_cast<unsigned>(ch));
+  }
+  void drain() {
+    for (int i = 0; i < logged; ++i) tlc[key[i] >> 7][key[i] & 127] += count[i];
+    logged = 0;
+    for (int l = 0; l < kLanes; ++l) tlc[l][cur[l]] += len[l];
+    len = M{};
+  }
+#else
+  explicit TlcHistogram(std::int64_t (*tlc_)[kTlcBins]) : tlc(tlc_) {}
+  DRIVEPOP_STEP void add(M b) {
+#if DRIVEPOP_FLOAT_STATE && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+    // Two lanes' 32-bit bins per 64-bit word (lane 2i low, 2i + 1 high): half the moves out of
+    // the vector registers (measured 1-2 % faster than one lane at a time).
+    std::uint64_t two[kLanes / 2];
+    std::memcpy(two, &b, sizeof two);
+    for (int l = 0; l < kLanes; l += 2) {
+      ++tlc[l][static_cast<std::uint32_t>(two[l / 2])];
+      ++tlc[l + 1][two[l / 2] >> 32];
+    }
+#else
+#if DRIVEPOP_FLOAT_STATE
+    std::int32_t bins[kLanes];
+#else
+    std::int64_t bins[kLanes];
+#endif
+    std::memcpy(bins, &b, sizeof bins);
+    for (int l = 0; l < kLanes; ++l) ++tlc[l][bins[l]];
+#endif
+  }
+  void drain() {}
+#endif
+};
+
 // TLC (engine::time_to_line_crossing: 0 on or over an edge, distance over speed to the edge
 // the vehicle moves toward, +infinity at zero speed) binned by engine::tlc_bin's rule on the
 // state precision's bits (exponent and top three mantissa bits), and the lane departures
 // (|y| > half; a departure starts where the previous sample was not over).
 template <class S, class C>
 DRIVEPOP_STEP void record_lane(const S& s, const C& c, const F* x, F y, F ay, F half,
-                               std::int64_t (*tlc)[kTlcBins], M& was_over, Sum& departures,
-                               Sum& over_edge) {
+                               TlcHistogram& tlc, M& was_over, Sum& departures, Sum& over_edge) {
   const F zero = F{};
   F v = zero;
 #pragma GCC unroll 12
@@ -457,7 +538,7 @@ DRIVEPOP_STEP void record_lane(const S& s, const C& c, const F* x, F y, F ay, F 
   F t = dist / vabs(v);
   t = (ay >= half) ? zero : t;
   // The bin b = clamp(key + 1, 0, kTlcBins - 1) (key < 0: underflow bin 0; key >= kTlcBins - 2:
-  // overflow bin) clamped in the vector, stored once, then one scalar increment per lane.
+  // overflow bin) clamped in the vector.
 #if DRIVEPOP_FLOAT_STATE
   M b = (M)((UM)t >> 20) - ((127 + kTlcLow) * 8 - 1);
 #else
@@ -466,24 +547,7 @@ DRIVEPOP_STEP void record_lane(const S& s, const C& c, const F* x, F y, F ay, F 
   const M none = M{}, top = M{} + (kTlcBins - 1);
   b = (b < none) ? none : b;
   b = (b > top) ? top : b;
-#if DRIVEPOP_FLOAT_STATE && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
-  // Two lanes' 32-bit bins per 64-bit word (lane 2i low, 2i + 1 high): half the moves out of
-  // the vector registers (measured 1-2 % faster than one lane at a time).
-  std::uint64_t two[kLanes / 2];
-  std::memcpy(two, &b, sizeof two);
-  for (int l = 0; l < kLanes; l += 2) {
-    ++tlc[l][static_cast<std::uint32_t>(two[l / 2])];
-    ++tlc[l + 1][two[l / 2] >> 32];
-  }
-#else
-#if DRIVEPOP_FLOAT_STATE
-  std::int32_t bins[kLanes];
-#else
-  std::int64_t bins[kLanes];
-#endif
-  std::memcpy(bins, &b, sizeof bins);
-  for (int l = 0; l < kLanes; ++l) ++tlc[l][bins[l]];
-#endif
+  tlc.add(b);
   const M over = ay > half;
   departures.part = (over & ~was_over) ? departures.part + splat(1) : departures.part;
   over_edge.part = over ? over_edge.part + splat(1) : over_edge.part;
@@ -572,7 +636,7 @@ struct Window {
   TurnReversals turns{F{}, F{}, F{}, F{}, {}};
   Sum departures{}, over_edge{};
   M was_over = M{};
-  std::int64_t (*tlc)[kTlcBins];  // kLanes histograms, zeroed
+  TlcHistogram tlc;  // kLanes histograms
   std::int64_t samples = 0;
   Window(const Plan& p, std::int64_t (*tlc_)[kTlcBins])
       : margin(splat_d(p.margin)),
@@ -608,7 +672,8 @@ struct Window {
   }
 
   // The snapshot of boundary j (Sums::snap): before the boundary step's sample.
-  void snapshot(int j, Sums& out) const {
+  void snapshot(int j, Sums& out) {
+    tlc.drain();
     double* at = out.snap + j * kSnapFields * kMaxLanes;
     y.peek(at);
     y2.peek(at + kMaxLanes);
@@ -617,7 +682,7 @@ struct Window {
     turns.count.peek(at + 4 * kMaxLanes);
     for (int l = 0; l < kLanes; ++l)
       for (int b = 0; b < kTlcBins; ++b)
-        out.snap_tlc[(j * kMaxLanes + l) * kTlcBins + b] = tlc[l][b];
+        out.snap_tlc[(j * kMaxLanes + l) * kTlcBins + b] = tlc.tlc[l][b];
     out.snap_samples[j] = samples;
   }
 
@@ -626,6 +691,7 @@ struct Window {
     steer.flush(), lp.flush(), hp.flush(), dl.flush(), dh.flush();
     y2.flush(), psi.flush(), y.flush(), out_of_lane.flush(), rev.count.flush();
     turns.count.flush(), departures.flush(), over_edge.flush();
+    tlc.drain();
   }
 
   void store(Sums& out, const Divergence& div) {
@@ -642,8 +708,9 @@ struct Window {
     turns.count.store(out.reversals);
     departures.store(out.departures);
     over_edge.store(out.over_edge);
+    tlc.drain();
     for (int l = 0; l < kLanes; ++l)
-      for (int b = 0; b < kTlcBins; ++b) out.tlc[l][b] = tlc[l][b];
+      for (int b = 0; b < kTlcBins; ++b) out.tlc[l][b] = tlc.tlc[l][b];
     for (int l = 0; l < kLanes; ++l) {
       out.max_abs_y[l] = static_cast<double>(max_abs_y[l]);
       out.diverged_at[l] = div.at[l];
@@ -700,7 +767,7 @@ DRIVEPOP_STEP void advance(const S& s, const C& c, F* x, F u, bool det, F nd, bo
 struct CourseTrack {
   int next = 0;
   F seg_max = F{};
-  DRIVEPOP_STEP void before(const Plan& p, std::int64_t k, const Window& w, Sums& out) {
+  DRIVEPOP_STEP void before(const Plan& p, std::int64_t k, Window& w, Sums& out) {
     while (next < p.n_bounds && p.seg_bound[next] == k) {
       if (next > 0)
         for (int l = 0; l < kLanes; ++l)
@@ -725,7 +792,7 @@ struct CourseTrack {
     }
   }
   // After the loop: the boundaries at the run's end; the hits in doubles per lane.
-  void finish(const Plan& p, const Window& w, Sums& out) {
+  void finish(const Plan& p, Window& w, Sums& out) {
     before(p, p.total, w, out);
     for (int g = 0; g < 2 * p.n_gates; ++g) {
       F h;
