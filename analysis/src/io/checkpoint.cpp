@@ -102,6 +102,10 @@ std::string identity_difference(const CheckpointIdentity& f, const CheckpointIde
     }
     return "configuration text";
   }
+  if (n.float_stream != 0 && f.float_stream != n.float_stream)
+    return "float-state normals: the file's runs drew version " + std::to_string(f.float_stream) +
+           ", this drivepop draws version " + std::to_string(n.float_stream) +
+           " (its runs would not match the file's)";
   if (f.drivers_hash != n.drivers_hash)
     return "drivers: the file's population differs (hash " + hex(f.drivers_hash) + " vs " +
            hex(n.drivers_hash) + ")";
@@ -126,6 +130,7 @@ Checkpoint Checkpoint::create(h5::File& file, const CheckpointIdentity& id, std:
   g.set_attribute("drivers_fnv1a64", id.drivers_hash);
   g.set_attribute("blocks", id.blocks);
   g.set_attribute("block_drivers", id.block_drivers);
+  g.set_attribute("float_stream", id.float_stream);
   const auto blocks = static_cast<hsize_t>(id.blocks);
   h5::Dataset done =
       g.create_fixed_dataset<std::uint8_t>("block_done", {blocks}, {}, std::uint8_t{0});
@@ -160,6 +165,7 @@ Checkpoint Checkpoint::open(const h5::File& file) {
   id.drivers_hash = g.attribute<std::uint64_t>("drivers_fnv1a64");
   id.blocks = g.attribute<std::uint64_t>("blocks");
   id.block_drivers = g.attribute<std::uint64_t>("block_drivers");
+  id.float_stream = g.has_attribute("float_stream") ? g.attribute<std::int64_t>("float_stream") : 1;
   id.config_text = root.string_attribute("config");
   h5::Dataset done = g.open_dataset("block_done"), counts = g.open_dataset("block_counts");
   const auto dims = counts.dims();

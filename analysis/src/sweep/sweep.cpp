@@ -22,6 +22,7 @@
 #include "drivepop/analysis/sweep/writer.hpp"
 #include "drivepop/engine/closed_loop.hpp"
 #include "drivepop/engine/parallel.hpp"
+#include "drivepop/engine/rng.hpp"
 #include "drivepop/engine/stability.hpp"
 #include "drivepop/support/format.hpp"
 
@@ -188,6 +189,8 @@ Prepared prepare(const Config& cfg, const std::vector<engine::Driver>& drivers,
   p.id = {cfg.seed,        std::string(software_version()),
           to_toml(cfg),    drivers_hash(drivers),
           p.plan.blocks(), p.plan.block_drivers};
+  if (cfg.simulation.precision == engine::Precision::kFloat)
+    p.id.float_stream = engine::kFloatStreamVersion;
   StartMode mode = opt.resume ? StartMode::resume : StartMode::fresh;
   std::string error;
   bool damaged = false;

@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include <hdf5.h>
 #include <tbb/global_control.h>
 #include <unistd.h>
 
@@ -26,6 +27,7 @@
 #include "drivepop/analysis/sweep/simulate.hpp"
 #include "drivepop/analysis/sweep/writer.hpp"
 #include "drivepop/engine/measure_catalogue.hpp"
+#include "drivepop/engine/rng.hpp"
 
 namespace fs = std::filesystem;
 using namespace drivepop;
@@ -317,6 +319,58 @@ TEST_F(Sweep, ResumeOfAnotherSweepIsRefusedNamingTheDifference) {
   o.cancelled = nullptr;
   EXPECT_TRUE(analysis::run_sweep(*cfg_, *drivers_, p, o).complete);
   fs::remove(p);
+}
+
+// The float-state normals' version is in the checkpoint: a float-state study's .part written
+// with another version (here rewritten to 99, or without the attribute: written before it
+// existed, version 1) is refused in one line naming it; a double-state study ignores it.
+TEST_F(Sweep, ResumeRefusesAnotherFloatStream) {
+  const std::string p = sweep_temp_path("stream.h5");
+  const auto set_stream = [&](std::int64_t v) {  // v < 0: remove the attribute
+    const hid_t f = H5Fopen(analysis::part_path(p).c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    ASSERT_GE(f, 0);
+    ASSERT_GE(H5Adelete_by_name(f, "checkpoint", "float_stream", H5P_DEFAULT), 0);
+    if (v >= 0) {
+      const hid_t space = H5Screate(H5S_SCALAR);
+      const hid_t a = H5Acreate_by_name(f, "checkpoint", "float_stream", H5T_STD_I64LE, space,
+                                        H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+      ASSERT_GE(H5Awrite(a, H5T_NATIVE_INT64, &v), 0);
+      H5Aclose(a);
+      H5Sclose(space);
+    }
+    H5Fclose(f);
+  };
+  for (engine::Precision prec : {engine::Precision::kFloat, engine::Precision::kDouble})
+    for (std::int64_t v : {std::int64_t{99}, std::int64_t{-1}}) {
+      analysis::Config c = *cfg_;
+      c.simulation.precision = prec;
+      analysis::SweepOptions o;
+      o.block_drivers = 4;
+      o.force = true;
+      o.cancelled = [] { return true; };
+      ASSERT_FALSE(analysis::run_sweep(c, *drivers_, p, o).complete);
+      set_stream(v);
+      o.force = false;
+      o.resume = true;
+      o.cancelled = nullptr;
+      const std::int64_t file = v < 0 ? 1 : v;
+      const bool refuse = prec == engine::Precision::kFloat && file != engine::kFloatStreamVersion;
+      try {
+        EXPECT_TRUE(analysis::run_sweep(c, *drivers_, p, o).complete);
+        EXPECT_FALSE(refuse) << "resumed float stream " << file;
+      } catch (const analysis::SweepFileError& e) {
+        const std::string m = e.what();
+        EXPECT_TRUE(refuse) << m;
+        EXPECT_NE(
+            m.find("float-state normals: the file's runs drew version " + std::to_string(file) +
+                   ", this drivepop draws version " + std::to_string(engine::kFloatStreamVersion)),
+            std::string::npos)
+            << m;
+        EXPECT_EQ(m.find('\n'), std::string::npos) << m;
+      }
+      fs::remove(p);
+      fs::remove(analysis::part_path(p));
+    }
 }
 
 TEST_F(Sweep, ADamagedPartFileIsReportedInOneLine) {

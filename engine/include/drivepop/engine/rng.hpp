@@ -50,6 +50,12 @@ inline RandomEngine make_engine(const RunKey& k, Stream s) {
   return RandomEngine(stream_seed(k, s));
 }
 
+// The version of the float-state kernel's normals (BatchedKernel with Precision::kFloat: which
+// stream words make which normal), recorded in a sweep's checkpoint so that a resume never
+// joins runs of two versions. 1: normal pair i from the high 32 bits of words 2i and 2i + 1
+// (the words of the double pair i).
+inline constexpr std::int64_t kFloatStreamVersion = 1;
+
 // Standard normals of the closed-loop streams (kInitialState, kProcess): xoshiro256+ seeded by
 // SplitMix64 from stream_seed(key, stream), Box-Muller with drivepop's own polynomial log and
 // sin/cos. Normal 2j and 2j+1 come from words 2j and 2j+1 of the generator. The batched kernel

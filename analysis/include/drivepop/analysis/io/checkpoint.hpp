@@ -27,6 +27,9 @@ struct CheckpointIdentity {
   std::uint64_t drivers_hash = 0;  // fnv1a64 of the drivers' parameter bits
   std::uint64_t blocks = 0;
   std::uint64_t block_drivers = 0;
+  // The float-state normals' version (engine::kFloatStreamVersion) when the study runs float
+  // state, 0 for double; a file written before it was recorded reads 1.
+  std::int64_t float_stream = 0;
 };
 
 // 64-bit FNV-1a of bytes; of the drivers: every engine::driver_field in column order.
