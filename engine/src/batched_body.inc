@@ -401,8 +401,9 @@ struct Coefficients {
   }
 };
 
-// Each lane's process stream: xoshiro256+ on 64-bit lanes. Double state: one generator vector;
-// float state: two (a and b), lane l in vector hi32_vector(l), element hi32_element(l).
+// Each lane's process stream: xoshiro256+ on 64-bit lanes. Double state: one generator vector,
+// a normal pair from two words (as NormalStream). Float state: two (a and b), lane l in vector
+// hi32_vector(l), element hi32_element(l), a normal pair from one word (float_normal_pair).
 struct Generator {
 #if DRIVEPOP_FLOAT_STATE
   Xoshiro256Plus<VU> a, b;
@@ -413,11 +414,11 @@ struct Generator {
     a = {s[0][0], s[0][1], s[0][2], s[0][3]};
     b = {s[1][0], s[1][1], s[1][2], s[1][3]};
   }
-  // Normals 2i and 2i + 1 of every lane's stream from its next two words.
+  // Normals 2i and 2i + 1 of every lane's stream from its word i: u1 from the word's high 32
+  // bits, u2 from its low 32 (float_normal_pair).
   void pair(F& z0, F& z1) {
-    const VU32 u = hi32(a.next(), b.next());
-    const VU32 v = hi32(a.next(), b.next());
-    normal_pair_f<F>(u, v, z0, z1);
+    const VU wa = a.next(), wb = b.next();
+    normal_pair_f<F>(hi32(wa, wb), lo32(wa, wb), z0, z1);
   }
 #else
   Xoshiro256Plus<VU> g;

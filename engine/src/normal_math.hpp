@@ -137,35 +137,43 @@ struct RealTraits<VF> {
 #endif
 };
 
-// The high 32 bits of the 64-bit words of two generator vectors, as one vector of 2 *
-// DRIVEPOP_LANES uint32: lane l comes from vector (l >> 1) & 1 (a or b), element
+// The high (hi32) or low (lo32) 32 bits of the 64-bit words of two generator vectors, as one
+// vector of 2 * DRIVEPOP_LANES uint32: lane l comes from vector (l >> 1) & 1 (a or b), element
 // 2 (l >> 2) + (l & 1) (the order _mm512_shuffle_ps / _mm256_shuffle_ps / _mm_shuffle_ps with
-// (3, 1, 3, 1) give: they shuffle within each 128-bit block).
+// (3, 1, 3, 1), and with (2, 0, 2, 0), give: they shuffle within each 128-bit block).
 inline int hi32_vector(int l) {
   return (l >> 1) & 1;
 }
 inline int hi32_element(int l) {
   return 2 * (l >> 2) + (l & 1);
 }
-inline VU32 hi32(VU a, VU b) {
+template <int kImm, int kShift>
+inline VU32 half32(VU a, VU b) {
 #if DRIVEPOP_LANES == 8
-  return (VU32)_mm512_shuffle_ps((__m512)a, (__m512)b, 0xDD);
+  return (VU32)_mm512_shuffle_ps((__m512)a, (__m512)b, kImm);
 #elif DRIVEPOP_LANES == 4
-  return (VU32)_mm256_shuffle_ps((__m256)a, (__m256)b, 0xDD);
+  return (VU32)_mm256_shuffle_ps((__m256)a, (__m256)b, kImm);
 #elif DRIVEPOP_LANES == 2 && defined(__SSE2__)
-  return (VU32)_mm_shuffle_ps((__m128)a, (__m128)b, 0xDD);
+  return (VU32)_mm_shuffle_ps((__m128)a, (__m128)b, kImm);
 #else
   VU32 r;
   for (int l = 0; l < 2 * DRIVEPOP_LANES; ++l)
-    r[l] = static_cast<std::uint32_t>((hi32_vector(l) ? b : a)[hi32_element(l)] >> 32);
+    r[l] = static_cast<std::uint32_t>((hi32_vector(l) ? b : a)[hi32_element(l)] >> kShift);
   return r;
 #endif
+}
+inline VU32 hi32(VU a, VU b) {
+  return half32<0xDD, 32>(a, b);
+}
+inline VU32 lo32(VU a, VU b) {
+  return half32<0x88, 0>(a, b);
 }
 #endif
 
 template <>
 struct RealTraits<float> {
   using U = std::uint32_t;
+  using I = std::int32_t;
   static U bits(float x) {
     U u;
     std::memcpy(&u, &x, sizeof u);
@@ -294,12 +302,12 @@ inline void normal_pair(typename RealTraits<F>::U a, typename RealTraits<F>::U b
   z1 = r * s;
 }
 
-// The float-state kernel's normals: the same Box-Muller on the top 23 bits of the same two
-// 64-bit words (their high 32 bits, `a` and `b`), in float: log by a polynomial of degree 10 in
-// m - 1 (below) and sin/cos Taylor to degree 9/10 on [-pi/4, pi/4] (< 2e-9), so a float normal is
-// the double normal of the same words to float rounding (a few 1e-7 relative), except that
-// u1 keeps 23 bits: the largest |z| is sqrt(-2 ln 2^-23) = 5.64 (8.49 in double), a tail
-// probability of 1.7e-8 per normal.
+// The float-state kernel's normals: Box-Muller on 23-bit uniforms, both from one 64-bit word
+// (normal_pair_f, below), in float: log by a polynomial of degree 10 in m - 1 (below) and sin/cos
+// Taylor to degree 9/10 on [-pi/4, pi/4] (< 2e-9), so a float normal is the double Box-Muller of
+// the same two uniforms to float rounding (a few 1e-7 relative). u1 keeps 23 bits: the largest
+// |z| is sqrt(-2 ln 2^-23) = 5.64 (8.49 in double), a tail probability of 1.7e-8 per normal.
+// A float stream is not its double twin's: pair i reads word i, the double pair words 2i, 2i + 1.
 template <class F>
 inline F poly_log_f(F x) {
   using T = RealTraits<F>;
@@ -360,7 +368,11 @@ inline void poly_sincos_quarters_f(F t, F& c, F& s) {
   s = T::from(T::bits(s0) ^ ((qb << 30) & sign));
 }
 
-// Two standard normals from the high 32 bits of two 64-bit generator words.
+// Two standard normals from two 32-bit words: u1 from the top 23 bits of a, u2 from those of b.
+// The float-state kernel's stream takes both from one 64-bit xoshiro256+ word w (a = w >> 32,
+// b = w's low 32 bits: float_normal_pair), so u1 reads bits 41-63 of w and u2 bits 9-31;
+// the lowest 9 bits, among them xoshiro256+'s three weak ones (low linear complexity: Blackman
+// and Vigna 2018), reach no uniform.
 template <class F>
 inline void normal_pair_f(typename RealTraits<F>::U a, typename RealTraits<F>::U b, F& z0, F& z1) {
   using T = RealTraits<F>;
@@ -373,6 +385,12 @@ inline void normal_pair_f(typename RealTraits<F>::U a, typename RealTraits<F>::U
   poly_sincos_quarters_f(t, c, s);
   z0 = r * c;
   z1 = r * s;
+}
+
+// Normals 2i and 2i + 1 of a float-state lane's stream from the stream's word i (the scalar
+// form of the kernel's Generator::pair, for the tests).
+inline void float_normal_pair(std::uint64_t w, float& z0, float& z1) {
+  normal_pair_f<float>(static_cast<std::uint32_t>(w >> 32), static_cast<std::uint32_t>(w), z0, z1);
 }
 
 }  // namespace

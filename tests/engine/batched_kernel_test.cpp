@@ -494,18 +494,27 @@ Case table4_population() {
 }  // namespace
 
 // Over 1000 runs every measure's population mean with float state agrees with double state
-// far inside its Monte Carlo standard error. Why SE/5: both precisions draw the same normals
-// (float Box-Muller on the same stream words), so the two populations are paired and their
-// difference is precision alone, not sampling; a shift of a fifth of the standard error is
-// what a study of this size could begin to see, so float passing at SE/5 cannot be told from
-// double by it. A wrong float normal, a noise factor or gate off by 0.3 % (SE/5 of ms_lat here)
-// or sums that lose precision would fail. The test prints |difference| / SE per measure
+// within the Monte Carlo error of the difference. The two populations are independent samples
+// (float state draws its own normals: a pair from one stream word, double state from two), so
+// the difference's standard error is sqrt(SE_d^2 + SE_f^2) and the bound 4 of them: for the 18
+// measures, two-sided normal tails of 6e-5 each. What this can see is a shift of a few SE: a
+// wrong float normal (a variance off by 1 %, a tail cut), a gate or a noise factor off by a few
+// tenths of a percent of ms_lat, sums that lose precision. The effect of float state alone on
+// one run (Ad rounded to float: a few 1e-5 of a mean square) is far below it; float rounding of
+// the normals is tested in rng_test.cpp. The test prints |difference| / SE per measure
 // (docs/performance.md quotes them).
-TEST(BatchedKernelFloat, PopulationMeansAgreeWithDoubleFarInsideTheirStandardError) {
+TEST(BatchedKernelFloat, PopulationMeansAgreeWithDoubleWithinTheirStandardError) {
   const Case dc = table4_population();
   const Case fc = with_precision(dc, Precision::kFloat);
   const Runs r = make_runs(dc.drivers, 100);
   const double n = static_cast<double>(r.keys.size());
+  const auto mean_and_se = [n](const std::vector<RunMeasures>& v, double RunMeasures::*field) {
+    double sum = 0, ss = 0;
+    for (const RunMeasures& m : v) sum += m.*field;
+    const double mean = sum / n;
+    for (const RunMeasures& m : v) ss += (m.*field - mean) * (m.*field - mean);
+    return std::pair{mean, std::sqrt(ss / (n - 1) / n)};
+  };
   for (KernelPath path : paths()) {
     const BatchedKernel k(path);
     SCOPED_TRACE(k.name());
@@ -517,72 +526,49 @@ TEST(BatchedKernelFloat, PopulationMeansAgreeWithDoubleFarInsideTheirStandardErr
       ASSERT_EQ(d[i].samples, f[i].samples);
     }
     for (const Measure& m : kMeasures) {
-      double sd = 0, sf = 0, sdd = 0;
-      for (std::size_t i = 0; i < d.size(); ++i) sd += d[i].*m.field, sf += f[i].*m.field;
-      const double mean_d = sd / n, mean_f = sf / n;
-      for (std::size_t i = 0; i < d.size(); ++i)
-        sdd += (d[i].*m.field - mean_d) * (d[i].*m.field - mean_d);
-      const double se = std::sqrt(sdd / (n - 1) / n);
+      const auto [mean_d, se_d] = mean_and_se(d, m.field);
+      const auto [mean_f, se_f] = mean_and_se(f, m.field);
+      const double se = std::hypot(se_d, se_f);
       ASSERT_GT(se, 0.0) << m.name;  // a measure that never varies would make the bound empty
       const double diff = std::abs(mean_f - mean_d);
       std::printf("  %-16s %-15s mean %.6g  |float - double| = %.3g (%.2g relative) = %.3g SE\n",
                   k.name(), m.name, mean_d, diff, diff / std::abs(mean_d), diff / se);
-      EXPECT_LT(diff, se / 5.0) << m.name << ": double " << mean_d << ", float " << mean_f
+      EXPECT_LT(diff, 4.0 * se) << m.name << ": double " << mean_d << ", float " << mean_f
                                 << ", SE " << se;
     }
   }
 }
 
-// Without gates (subject 10: y0 = psi0 = 0) the loop is linear, so a float run follows its
-// double run: the mean squares of every run agree to 1e-4 relative. This says the float
-// normals are the double stream's normals (another stream would differ by tens of percent)
-// and bounds what float state does to one run: Ad rounded to float moves the slowest poles
-// (the drift's exp(-0.1 dt) = 0.999) by about 6e-8 / (1 - 0.999) = 6e-5 of their distance from
-// 1, so the mean squares move by a few 1e-5 (measured: 3.8e-5 worst over these 40 runs).
-TEST(BatchedKernelFloat, LinearRunsFollowTheirDoubleRunsRunForRun) {
-  Case dc = table4_population();
-  dc.drivers = {dc.drivers[9]};
-  const Case fc = with_precision(dc, Precision::kFloat);
-  const Runs r = make_runs(dc.drivers, 40);
-  for (KernelPath path : paths()) {
-    const BatchedKernel k(path);
-    SCOPED_TRACE(k.name());
-    const auto d = run(k, dc, r);
-    const auto f = run(k, fc, r);
-    double worst = 0;
-    for (std::size_t i = 0; i < d.size(); ++i)
-      for (const Measure& m : kMeasures) {
-        if (m.field == &RunMeasures::mean_lat || m.field == &RunMeasures::lane_exceed_frac ||
-            m.field == &RunMeasures::srr || m.field == &RunMeasures::srr_unfiltered ||
-            m.field == &RunMeasures::tlc_p50 || m.field == &RunMeasures::tlc_p05 ||
-            m.field == &RunMeasures::tlc_below_1s_frac ||
-            m.field == &RunMeasures::lane_departures ||
-            m.field == &RunMeasures::lane_departure_mean_s)
-          continue;  // signed (near 0), counts and histogram bins: in the population test
-        const double rel = std::abs(f[i].*m.field - d[i].*m.field) / std::abs(d[i].*m.field);
-        worst = std::max(worst, rel);
-        EXPECT_LT(rel, 1e-4) << m.name << " run " << i;
-      }
-    std::printf("  %s: worst run-for-run relative difference of a mean square %.2g\n", k.name(),
-                worst);
-  }
-}
-
-// Divergence is flagged at the same step as in double state (the scalar kernel's time), and a
-// stable run sharing a lane group with diverging ones keeps its bits.
-TEST(BatchedKernelFloat, DivergenceIsFlaggedAtTheSameStepAsDouble) {
+// Every run of an unstable loop is flagged, at a step's time (k dt, as the scalar kernel
+// computes it), its measures NaN; the float runs draw their own normals, so their times are
+// another sample of the double runs' (the scalar kernel's): the means agree within 4 standard
+// errors of their difference. A stable run sharing a lane group with diverging ones keeps its
+// bits.
+TEST(BatchedKernelFloat, DivergenceIsFlaggedAtAStepLikeDouble) {
   const Case c = cases()[4];
   const Case fc = with_precision(c, Precision::kFloat);
-  const Runs r = make_runs(c.drivers, 6);  // 12 runs: a full 8-lane group and a partial one
+  const Runs r = make_runs(c.drivers, 12);  // 24 runs: a full 16-lane group and a partial one
   const auto ref = run(ScalarKernel(), c, r);
+  const auto mean_var = [](const std::vector<RunMeasures>& v) {
+    double s = 0, ss = 0;
+    for (const RunMeasures& m : v) s += m.diverged_at_s;
+    const double n = static_cast<double>(v.size()), mean = s / n;
+    for (const RunMeasures& m : v) ss += (m.diverged_at_s - mean) * (m.diverged_at_s - mean);
+    return std::pair{mean, ss / (n - 1) / n};
+  };
+  const auto [mean_ref, var_ref] = mean_var(ref);
   for (KernelPath path : paths()) {
     const auto got = run(BatchedKernel(path), fc, r);
     for (std::size_t i = 0; i < ref.size(); ++i) {
       ASSERT_TRUE(ref[i].diverged);
       EXPECT_TRUE(got[i].diverged) << i;
-      EXPECT_EQ(got[i].diverged_at_s, ref[i].diverged_at_s) << i;
+      const double k = std::round(got[i].diverged_at_s / c.so.dt_s);
+      EXPECT_EQ(got[i].diverged_at_s, k * c.so.dt_s) << i;
       EXPECT_TRUE(std::isnan(got[i].ms_lat));
     }
+    const auto [mean_got, var_got] = mean_var(got);
+    EXPECT_LT(std::abs(mean_got - mean_ref), 4.0 * std::sqrt(var_ref + var_got))
+        << "double " << mean_ref << " s, float " << mean_got << " s";
   }
   const Case mixed = with_precision(cases()[0], Precision::kFloat);
   Runs m = make_runs(mixed.drivers, 2);

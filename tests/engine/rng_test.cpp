@@ -182,3 +182,111 @@ TEST(NormalStream, IndependentAcrossKeysAndStreams) {
       EXPECT_LT(std::abs(correlation(others[o], a, lag)), bound) << "other " << o << " lag " << lag;
     }
 }
+
+// ---- The float-state kernel's stream: normals 2i and 2i + 1 from word i (float_normal_pair).
+
+namespace {
+
+std::vector<double> draw_float(const RunKey& k, std::size_t n) {
+  NormalStream g(k, Stream::kProcess);
+  std::vector<double> z(n);
+  for (std::size_t i = 0; i + 1 < n; i += 2) {
+    float z0, z1;
+    float_normal_pair(g.next_word(), z0, z1);
+    z[i] = z0;
+    z[i + 1] = z1;
+  }
+  return z;
+}
+
+}  // namespace
+
+// The uniforms read bits 41-63 (u1) and 9-31 (u2) of the word: xoshiro256+'s weak lowest bits
+// (and the 9 below u2's) reach neither, and every other bit moves the pair.
+TEST(FloatNormalStream, UniformsReadTheDocumentedBitsOfTheWord) {
+  NormalStream g({7, 0, 0, 0}, Stream::kProcess);
+  for (int i = 0; i < 1000; ++i) {
+    const std::uint64_t w = g.next_word();
+    float a0, a1, b0, b1;
+    float_normal_pair(w, a0, a1);
+    float_normal_pair(w ^ 0x1FFULL ^ (0x1FFULL << 32), b0, b1);
+    EXPECT_EQ(a0, b0);
+    EXPECT_EQ(a1, b1);
+    for (int bit : {9, 31, 41, 63}) {
+      float_normal_pair(w ^ (1ULL << bit), b0, b1);
+      EXPECT_TRUE(a0 != b0 || a1 != b1) << "bit " << bit;
+    }
+  }
+}
+
+// Moments, tails and Kolmogorov-Smirnov of 2^20 float normals, with the double stream's bounds
+// (NormalStream.MomentsAndTails): 5 standard errors, and sqrt(n) D < 1.95 (p = 0.001). The KS
+// distance also bounds what 23-bit uniforms do to the distribution: the grid of u2 (2^-23) and
+// of u1 are far below D's 1.9e-3.
+TEST(FloatNormalStream, MomentsTailsAndKolmogorovSmirnov) {
+  const auto z = draw_float({1, 0, 0, 0}, kN);
+  const double n = static_cast<double>(kN);
+  double m1 = 0, m2 = 0, m3 = 0, m4 = 0;
+  for (double v : z) m1 += v, m2 += v * v, m3 += v * v * v, m4 += v * v * v * v;
+  m1 /= n, m2 /= n, m3 /= n, m4 /= n;
+  EXPECT_LT(std::abs(m1), 5.0 / std::sqrt(n));
+  EXPECT_LT(std::abs(m2 - 1.0), 5.0 * std::sqrt(2.0 / n));
+  EXPECT_LT(std::abs(m3), 5.0 * std::sqrt(6.0 / n));
+  EXPECT_LT(std::abs(m4 - 3.0), 5.0 * std::sqrt(24.0 / n));
+  for (double x : {1.0, 2.0, 3.0, 4.0, 4.5}) {
+    const double p = normal_tail(x);
+    const double f = static_cast<double>(std::count_if(z.begin(), z.end(),
+                                                       [&](double v) { return std::abs(v) > x; })) /
+                     n;
+    EXPECT_LT(std::abs(f - p), 5.0 * std::sqrt(p * (1 - p) / n) + 1.0 / n) << "x = " << x;
+  }
+  std::vector<double> s(z.begin(), z.end());
+  std::sort(s.begin(), s.end());
+  double d = 0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const double cdf = 0.5 * std::erfc(-s[i] / std::numbers::sqrt2);
+    d = std::max({d, std::abs(cdf - static_cast<double>(i) / n),
+                  std::abs(cdf - static_cast<double>(i + 1) / n)});
+  }
+  EXPECT_LT(std::sqrt(n) * d, 1.95);
+}
+
+// The two normals of a pair share one word (u1 and u2 from its two halves): their correlation,
+// and that of their squares (the shared radius makes z0^2 and z1^2 dependent only through u1,
+// which Box-Muller makes independent of the angle), within 5/sqrt(n/2) over 2^19 pairs; and
+// successive normals (lags 1-12: the next pair, the kernel's five normals a step) within
+// 5/sqrt(n), of z and of z^2.
+TEST(FloatNormalStream, NoCorrelationWithinOrBetweenPairs) {
+  const auto z = draw_float({2, 0, 0, 0}, kN);
+  std::vector<double> z0(kN / 2), z1(kN / 2), q0(kN / 2), q1(kN / 2), z2(kN);
+  for (std::size_t i = 0; i < kN / 2; ++i) {
+    z0[i] = z[2 * i], z1[i] = z[2 * i + 1];
+    q0[i] = z0[i] * z0[i], q1[i] = z1[i] * z1[i];
+  }
+  for (std::size_t i = 0; i < kN; ++i) z2[i] = z[i] * z[i];
+  const double pair_bound = 5.0 / std::sqrt(static_cast<double>(kN / 2));
+  EXPECT_LT(std::abs(correlation(z0, z1, 0)), pair_bound);
+  EXPECT_LT(std::abs(correlation(q0, q1, 0)), pair_bound);
+  const double bound = 5.0 / std::sqrt(static_cast<double>(kN));
+  for (std::size_t lag = 1; lag <= 12; ++lag) {
+    EXPECT_LT(std::abs(correlation(z, z, lag)), bound) << "lag " << lag;
+    EXPECT_LT(std::abs(correlation(z2, z2, lag)), bound) << "lag " << lag << " of z^2";
+  }
+}
+
+// Neighbouring keys' float streams are uncorrelated, and a float stream is not its double twin
+// (pair i reads word i, the double pair words 2i and 2i + 1).
+TEST(FloatNormalStream, IndependentAcrossKeysAndOfTheDoubleStream) {
+  const RunKey base{5, 2, 7, 3};
+  const std::size_t n = kN / 4;
+  const auto a = draw_float(base, n);
+  const std::vector<std::vector<double>> others = {
+      draw_float({5, 2, 8, 3}, n), draw_float({5, 3, 7, 3}, n), draw_float({6, 2, 7, 3}, n),
+      draw(base, Stream::kProcess, n)};
+  const double bound = 5.0 / std::sqrt(static_cast<double>(n));
+  for (std::size_t o = 0; o < others.size(); ++o)
+    for (std::size_t lag = 0; lag <= 3; ++lag) {
+      EXPECT_LT(std::abs(correlation(a, others[o], lag)), bound) << "other " << o << " lag " << lag;
+      EXPECT_LT(std::abs(correlation(others[o], a, lag)), bound) << "other " << o << " lag " << lag;
+    }
+}

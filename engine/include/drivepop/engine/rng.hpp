@@ -52,9 +52,10 @@ inline RandomEngine make_engine(const RunKey& k, Stream s) {
 
 // The version of the float-state kernel's normals (BatchedKernel with Precision::kFloat: which
 // stream words make which normal), recorded in a sweep's checkpoint so that a resume never
-// joins runs of two versions. 1: normal pair i from the high 32 bits of words 2i and 2i + 1
-// (the words of the double pair i).
-inline constexpr std::int64_t kFloatStreamVersion = 1;
+// joins runs of two versions. 1 (before): normal pair i from the high 32 bits of words 2i and
+// 2i + 1 (the words of the double pair i). 2: normal pair i from word i alone, u1 from its bits
+// 41-63 and u2 from bits 9-31 (normal_math.hpp, float_normal_pair).
+inline constexpr std::int64_t kFloatStreamVersion = 2;
 
 // Standard normals of the closed-loop streams (kInitialState, kProcess): xoshiro256+ seeded by
 // SplitMix64 from stream_seed(key, stream), Box-Muller with drivepop's own polynomial log and

@@ -169,10 +169,11 @@ KernelPath kernel_path_from_environment();
 // are the same whatever the path, the batch, its order or the thread count.
 //
 // With options.precision = kFloat the state, Ad, Bd and noise factors are float in twice the
-// lanes (16 AVX-512, 8 AVX2, 4 SSE2), the normals are float Box-Muller on the same stream words
-// (the streams stay a pure function of the key) and the measures' sums are double: a run agrees
-// with its double run to float rounding amplified by the loop (population means far inside their
-// Monte Carlo error; docs/performance.md), and the same bits contract holds on every path.
+// lanes (16 AVX-512, 8 AVX2, 4 SSE2), the normals are float Box-Muller with both uniforms from
+// one word of the same stream (normal pair i from word i; the streams stay a pure function of
+// the key, but a float run does not draw its double run's normals) and the measures' sums are
+// double: population means agree with double state's within their Monte Carlo error
+// (docs/performance.md), and the same bits contract holds on every path.
 class BatchedKernel final : public Kernel {
  public:
   // Throws std::invalid_argument if a path this build or CPU lacks is asked for.
