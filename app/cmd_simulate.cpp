@@ -81,7 +81,7 @@ void refuse_inactive_sections(const analysis::Config& cfg) {
                                 ": sweep.combine does nothing in `drivepop simulate` (it runs one "
                                 "vehicle; use `drivepop sweep`)");
   if (cfg.sweep_axes.empty()) return;
-  throw std::invalid_argument(analysis::origin_of(cfg, cfg.sweep_axes.front().parameter) +
+  throw std::invalid_argument(analysis::origin_of(cfg, cfg.sweep_axes.front().key()) +
                               ": sweep.axis does nothing in `drivepop simulate` (it runs one "
                               "vehicle; use `drivepop sweep`)");
 }

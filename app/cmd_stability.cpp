@@ -184,7 +184,7 @@ void run_stability(const StabilityCliOptions& o, const analysis::study::Study& s
 // /drivers, /variants and /stability, written atomically.
 void write_stability(const std::string& out, const analysis::study::Study& s,
                      const StabilityRun& run, const std::string& command) {
-  analysis::ResultsWriter w(out, analysis::study::results_header(s.config, command),
+  analysis::ResultsWriter w(out, analysis::study::results_header(s.config, s.variants, command),
                             analysis::ResultsWriter::Mode::atomic);
   w.write_drivers(s.drivers);
   w.write_variants(analysis::study::variants_table(s.config, s.variants));

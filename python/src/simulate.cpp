@@ -66,7 +66,7 @@ py::tuple simulate(CoreStudy& study, const std::vector<std::vector<double>>& col
                    int threads, const std::string& out_path, const std::string& command) {
   const analysis::Config& cfg = study.config();
   if (!cfg.sweep_axes.empty())
-    throw std::invalid_argument(analysis::origin_of(cfg, cfg.sweep_axes.front().parameter) +
+    throw std::invalid_argument(analysis::origin_of(cfg, cfg.sweep_axes.front().key()) +
                                 ": sweep.axis does nothing in simulate (it runs one vehicle; "
                                 "use Study.sweep)");
   const std::vector<engine::Driver> drivers = drivers_from(columns);

@@ -95,7 +95,15 @@ py::tuple variants(CoreStudy& s) {
   for (const auto& v : st.variants) labels.push_back(v.label);
   py::list axes;
   for (std::size_t a = 0; a < st.config.sweep_axes.size(); ++a) {
-    const std::string key(st.config.sweep_axes[a].parameter.key());
+    const analysis::SweepAxis& axis = st.config.sweep_axes[a];
+    const std::string key(axis.key());
+    if (axis.course_kind) {  // a list of courses: each variant's kind by name, no units
+      std::vector<std::string> names;
+      for (const auto& v : st.variants)
+        names.emplace_back(analysis::to_string(*v.deltas.at(a).kind));
+      axes.append(py::make_tuple(key, std::string(), names));
+      continue;
+    }
     std::vector<double> values;
     for (const auto& v : st.variants) values.push_back(v.deltas.at(a).value);
     axes.append(py::make_tuple(

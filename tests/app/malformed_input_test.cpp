@@ -589,6 +589,75 @@ std::vector<Case> option_cases() {
        kBadInput,
        {"c.toml:5: sweep.axis 'course.radius_ft' violates: does nothing with course.kind = "
         "\"iso3888_1\""}},
+      // a list of courses: each name read as course.kind reads it, each variant's course
+      // checked on its own, a course key accepted when some course of the list uses it
+      {"sweep_axis_course_kind_unknown",
+       {{"c.toml",
+         "[population]\nn = 3\n[[sweep.axis]]\nparameter = \"course.kind\"\n"
+         "values = [\"straight\", \"oval\"]\n"}},
+       "sweep -q {d}/c.toml --out {d}/out.h5",
+       kBadInput,
+       {"c.toml:5: course.kind = \"oval\" violates one of \"straight\" \"constant_radius\""}},
+      {"sweep_axis_course_kind_number",
+       {{"c.toml",
+         "[population]\nn = 3\n[[sweep.axis]]\nparameter = \"course.kind\"\nvalues = [1.0]\n"}},
+       "sweep -q {d}/c.toml --out {d}/out.h5",
+       kBadInput,
+       {"c.toml:5: course.kind = 1.0 violates type string"}},
+      {"sweep_axis_course_kind_range",
+       {{"c.toml",
+         "[population]\nn = 3\n[[sweep.axis]]\nparameter = \"course.kind\"\n"
+         "start = 1\nstop = 2\ncount = 2\n"}},
+       "sweep -q {d}/c.toml --out {d}/out.h5",
+       kBadInput,
+       {"c.toml:3: sweep.axis 'course.kind' violates: a list of courses gives 'values' (names), "
+        "not start/stop/count"}},
+      {"sweep_axis_course_kind_repeated",
+       {{"c.toml",
+         "[population]\nn = 3\n[[sweep.axis]]\nparameter = \"course.kind\"\n"
+         "values = [\"iso3888_1\", \"straight\", \"iso3888_1\"]\n"}},
+       "sweep -q {d}/c.toml --out {d}/out.h5",
+       kBadInput,
+       {"c.toml:3: sweep.axis 'course.kind' violates: value \"iso3888_1\" is repeated"}},
+      {"sweep_axis_string_key_not_sweepable",
+       {{"c.toml",
+         "[population]\nn = 3\n[[sweep.axis]]\nparameter = \"course.road_id\"\n"
+         "values = [\"1\"]\n"}},
+       "sweep -q {d}/c.toml --out {d}/out.h5",
+       kBadInput,
+       {"c.toml:4: sweep.axis.parameter = \"course.road_id\" violates: a numeric configuration "
+        "key or course.kind"}},
+      {"sweep_axis_course_kind_variant_radius_zero",
+       {{"c.toml",
+         "[population]\nn = 3\n[course]\nradius_ft = 0.0\n[[sweep.axis]]\n"
+         "parameter = \"course.kind\"\nvalues = [\"straight\", \"constant_radius\"]\n"}},
+       "sweep -q {d}/c.toml --out {d}/out.h5",
+       kBadInput,
+       {"sweep variant 1 (course.kind = \"constant_radius\")",
+        "c.toml:4: course.radius_ft = 0 violates radius_ft != 0 and finite"}},
+      {"sweep_axis_course_kind_key_no_course_uses",
+       {{"c.toml",
+         "[population]\nn = 3\n[course]\niso_offset_ft = 10.0\n[[sweep.axis]]\n"
+         "parameter = \"course.kind\"\nvalues = [\"straight\", \"constant_radius\"]\n"}},
+       "sweep -q {d}/c.toml --out {d}/out.h5",
+       kBadInput,
+       {"c.toml:4: course.iso_offset_ft = 10 violates: does nothing with any course of the "
+        "sweep.axis 'course.kind' (\"straight\", \"constant_radius\")"}},
+      {"sweep_axis_course_kind_segments_without_tables",
+       {{"c.toml",
+         "[population]\nn = 3\n[[sweep.axis]]\nparameter = \"course.kind\"\n"
+         "values = [\"straight\", \"segments\"]\n"}},
+       "sweep -q {d}/c.toml --out {d}/out.h5",
+       kBadInput,
+       {"sweep variant 1 (course.kind = \"segments\")",
+        "course.kind = \"segments\" violates: needs [[course.segment]] tables"}},
+      {"sweep_axis_course_kind_opendrive_without_file",
+       {{"c.toml",
+         "[population]\nn = 3\n[[sweep.axis]]\nparameter = \"course.kind\"\n"
+         "values = [\"straight\", \"opendrive\"]\n"}},
+       "sweep -q {d}/c.toml --out {d}/out.h5",
+       kBadInput,
+       {"c.toml:3: course.kind = \"opendrive\" violates: needs course.opendrive_file"}},
       {"sweep_variant_course_outgrows_the_window",
        {{"c.toml",
          "[population]\nn = 3\n[simulation]\nduration_s = 30\n[course]\n"

@@ -297,7 +297,8 @@ TEST_F(SweepCli, SweepFileStabilityIsTheStabilityCommandsBitForBit) {
 
 TEST_F(SweepCli, BadSweepConfigurationsAreRefusedByKeyName) {
   expect_refused("[[sweep.axis]]\nparameter = \"vehicle.speed_fps\"\nvalues = [1.0]\n",
-                 "sweep.axis.parameter = \"vehicle.speed_fps\" violates: not a numeric");
+                 "sweep.axis.parameter = \"vehicle.speed_fps\" violates: a numeric configuration "
+                 "key or course.kind");
   expect_refused("[[sweep.axis]]\nparameter = \"vehicle.mass_kg\"\nvalues = [900.0]\n",
                  "sweep.axis 'vehicle.mass_kg' violates: not a parameter of vehicle.model");
   expect_refused("[[sweep.axis]]\nparameter = \"vehicle.gain_scale\"\nvalues = []\n",

@@ -186,3 +186,27 @@ def test_a_course_sweep_has_the_segment_dimension_named_by_the_segments(tmp_path
     passed = (ds.all_gates_passed == 1).mean(("driver", "replicate"))
     np.testing.assert_array_equal(passed.values, ds.summary_all_gates_passed_frac.values)
     assert ds.sdlp.dims == ("variant", "driver", "replicate")
+
+
+def test_a_list_of_courses_is_a_string_coordinate_and_each_variant_has_its_course(tmp_path):
+    path = tmp_path / "kinds.toml"
+    path.write_text("seed = 2\n[simulation]\nwarmup_s = 2.0\nduration_s = 10.0\n"
+                    "[course]\nlead_in_ft = 50.0\nradius_ft = 900.0\narc_length_ft = 400.0\n"
+                    "[population]\nn = 5\n[[sweep.axis]]\nparameter = \"course.kind\"\n"
+                    "values = [\"straight\", \"constant_radius\", \"iso3888_1\"]\n")
+    study = drivepop.Study.from_toml(path)
+    assert list(study.variants()["course.kind"]) == ["straight", "constant_radius", "iso3888_1"]
+    out = tmp_path / "kinds.h5"
+    study.to_hdf5(out, threads=1)
+    ds = drivepop.open_results(out)
+    assert ds["course.kind"].dims == ("variant",)
+    assert list(ds["course.kind"].values) == ["straight", "constant_radius", "iso3888_1"]
+    # Different segments: no segment axis, and the file says why; the whole-run measures stay.
+    assert "segment" not in ds.dims
+    assert ds.sdlp.dims == ("variant", "driver", "replicate")
+    import h5py
+    with h5py.File(out, "r") as f:
+        assert f["runs"].attrs["per_segment"].startswith("absent: variants 0 and 1")
+        assert "variant_0" not in f["course"]
+        assert list(f["course/variant_1/segment_name"].asstr()[...]) == ["lead_in", "arc"]
+        assert len(f["course/variant_2/cone_lane"]) == 4

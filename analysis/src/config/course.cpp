@@ -3,6 +3,7 @@
 // vehicle's speed and the measurement window.
 #include "drivepop/analysis/config/course.hpp"
 
+#include <algorithm>
 #include <cctype>
 #include <filesystem>
 #include <optional>
@@ -108,6 +109,21 @@ CourseKind parse_course_kind(std::string_view s) {
   throw std::invalid_argument("unknown course kind '" + std::string(s) + "'");
 }
 
+std::string SweepAxis::text(std::size_t i) const {
+  return course_kind ? std::string(to_string(kinds.at(i))) : support::digits(values.at(i), 6);
+}
+
+std::vector<CourseKind> study_course_kinds(const Config& c) {
+  for (const SweepAxis& a : c.sweep_axes)
+    if (a.course_kind) return a.kinds;
+  return {c.course.kind};
+}
+
+bool study_has_course_kind(const Config& c, CourseKind k) {
+  const std::vector<CourseKind> kinds = study_course_kinds(c);
+  return std::find(kinds.begin(), kinds.end(), k) != kinds.end();
+}
+
 std::vector<std::string> course_keys(CourseKind k) {
   switch (k) {
     case CourseKind::kConstantRadius:
@@ -128,7 +144,7 @@ std::vector<std::string> course_keys(CourseKind k) {
 
 void load_course_files(Config& c, const std::string& base_dir) {
   CourseConfig& k = c.course;
-  if (k.kind != CourseKind::kOpenDrive || k.opendrive_road) return;
+  if (!study_has_course_kind(c, CourseKind::kOpenDrive) || k.opendrive_road) return;
   if (k.opendrive_file.empty())
     throw KeyViolation("course.kind",
                        "course.kind = \"opendrive\" violates: needs course.opendrive_file");
@@ -173,7 +189,8 @@ void validate_course(const Config& c, const engine::Course* course) {
   if (k.kind == CourseKind::kSegments && k.segments.empty())
     throw KeyViolation("course.kind",
                        "course.kind = \"segments\" violates: needs [[course.segment]] tables");
-  if (k.kind != CourseKind::kSegments && !k.segments.empty())
+  // Segments that no variant drives do nothing (a list of courses may drive them in another).
+  if (!study_has_course_kind(c, CourseKind::kSegments) && !k.segments.empty())
     throw KeyViolation("course.segment[1]",
                        "course.segment violates: does nothing with "
                        "course.kind = \"" +

@@ -123,9 +123,26 @@ class Parser {
     c.origin[key] = r_.origin(n);
   }
 
+  // An axis's values: numbers, or for course.kind its kinds, each read as the key reads it (a
+  // name of no kind refused as "course.kind = ... violates one of ...", at its line).
+  void axis_values(SweepAxis& a, const toml::node& v, const std::string& key) {
+    auto arr = v.as_array();
+    if (!arr || arr->empty()) r_.violates(v, key, "non-empty array");
+    for (const auto& e : *arr) {
+      if (!a.course_kind) {
+        a.values.push_back(r_.number(e, key));
+        continue;
+      }
+      Config scratch;
+      find_setting(kCourseKindKey)->read(r_, e, std::string(kCourseKindKey), scratch);
+      a.kinds.push_back(scratch.course.kind);
+    }
+  }
+
   SweepAxis axis(const toml::table& t) {
     SweepAxis a;
-    bool have_values = false, have_range = false;
+    const toml::node* values = nullptr;
+    bool have_range = false;
     double start = 0, stop = 0;
     std::int64_t count = 0;
     for (const auto& [k, v] : t) {
@@ -133,13 +150,13 @@ class Parser {
       if (k == "parameter") {
         const std::string name = r_.string(v, key);
         const std::optional<Param> p = find_param(name);
-        if (!p) r_.fail(v, key + " = \"" + name + "\" violates: not a numeric configuration key");
-        a.parameter = *p;
+        a.course_kind = name == kCourseKindKey;  // a list of courses
+        if (!p && !a.course_kind)
+          r_.fail(v,
+                  key + " = \"" + name + "\" violates: a numeric configuration key or course.kind");
+        if (p) a.parameter = *p;
       } else if (k == "values") {
-        auto arr = v.as_array();
-        if (!arr || arr->empty()) r_.violates(v, key, "non-empty array");
-        for (const auto& e : *arr) a.values.push_back(r_.number(e, key));
-        have_values = true;
+        values = &v;
       } else if (k == "start" || k == "stop") {
         (k == "start" ? start : stop) = r_.number(v, key), have_range = true;
       } else if (k == "count") {
@@ -148,11 +165,17 @@ class Parser {
         r_.unknown_key(v, key, {"parameter", "values", "start", "stop", "count"});
       }
     }
-    if (!a.parameter) r_.fail(t, "sweep.axis violates: each axis needs 'parameter'");
-    const std::string name(a.parameter.key());
+    if (values) axis_values(a, *values, "sweep.axis.values");
+    if (!a.parameter && !a.course_kind)
+      r_.fail(t, "sweep.axis violates: each axis needs 'parameter'");
+    const std::string name(a.key());
     axis_origins.emplace_back(name, r_.origin(t));
-    if (have_values == have_range)
+    if ((values != nullptr) == have_range)
       r_.fail(t, "sweep.axis '" + name + "' violates: give either 'values' or start/stop/count");
+    if (have_range && a.course_kind)
+      r_.fail(t,
+              "sweep.axis 'course.kind' violates: a list of courses gives 'values' (names), "
+              "not start/stop/count");
     if (have_range) {
       if (count < 1) r_.fail(t, "sweep.axis.count violates count >= 1");
       // Bounded before the values are made: a huge count must be refused, not allocated (a
@@ -253,7 +276,7 @@ Config load_config(const std::string& path) {
   ss << in.rdbuf();
   Config c = parse_config(ss.str(), path);
   try {
-    if (c.course.kind == CourseKind::kOpenDrive) {
+    if (study_has_course_kind(c, CourseKind::kOpenDrive)) {
       load_course_files(c, std::filesystem::path(path).parent_path().string());
       validate(c);  // the road against the window
     }

@@ -36,12 +36,11 @@ void validate_values(const Config& c) {
                        "population.file = \"\" violates: required when source = \"file\"");
   if (c.sweep_combine == SweepCombine::kZip)
     for (const auto& a : c.sweep_axes)
-      if (a.values.size() != c.sweep_axes.front().values.size())
-        throw KeyViolation(a.parameter.key(),
-                           "sweep.axis '" + std::string(a.parameter.key()) +
-                               "' violates: zipped axes need equal lengths (" +
-                               std::to_string(a.values.size()) + " values, the first axis has " +
-                               std::to_string(c.sweep_axes.front().values.size()) + ")");
+      if (a.size() != c.sweep_axes.front().size())
+        throw KeyViolation(a.key(), "sweep.axis '" + std::string(a.key()) +
+                                        "' violates: zipped axes need equal lengths (" +
+                                        std::to_string(a.size()) + " values, the first axis has " +
+                                        std::to_string(c.sweep_axes.front().size()) + ")");
 }
 
 // Each [[sensitivity.input]] acts in this configuration and both ends of its range are valid
@@ -76,7 +75,7 @@ void validate_active(const Config& c) {
     if (key_is_active(c, key) || key.rfind("population.", 0) == 0) continue;
     if (key.rfind("course.segment[", 0) == 0) continue;  // validate_course's
     const bool swept = std::any_of(c.sweep_axes.begin(), c.sweep_axes.end(),
-                                   [&](const SweepAxis& a) { return a.parameter.key() == key; });
+                                   [&](const SweepAxis& a) { return a.key() == key; });
     if (swept) continue;  // the sweep's own check (validate_sweep) names the axis
     const std::string value = find_setting(key) ? find_setting(key)->write(c)
                                                 : support::shortest(resolve_param(key).get(c));
@@ -87,7 +86,7 @@ void validate_active(const Config& c) {
   const std::string_view ms = gust_ms_key(g.entry);
   const bool ms_given = c.origin.count(ms) ||
                         std::any_of(c.sweep_axes.begin(), c.sweep_axes.end(),
-                                    [&](const SweepAxis& a) { return a.parameter.key() == ms; }) ||
+                                    [&](const SweepAxis& a) { return a.key() == ms; }) ||
                         std::any_of(c.sensitivity.inputs.begin(), c.sensitivity.inputs.end(),
                                     [&](const auto& in) { return in.parameter.key() == ms; });
   if (g.kind == engine::GustKind::kNoise && g.entry != engine::GustEntry::kSteering && !ms_given)
@@ -155,8 +154,15 @@ std::string inactive_rule(const Config& c, std::string_view key) {
     for (const auto& k : vehicle_keys(c.vehicle.model)) rule += " " + k;
     return rule + ")";
   }
-  if (key.rfind("course.", 0) == 0 || key.rfind("anticipation.", 0) == 0)
-    return "does nothing with course.kind = \"" + std::string(to_string(c.course.kind)) + "\"";
+  if (key.rfind("course.", 0) == 0 || key.rfind("anticipation.", 0) == 0) {
+    const std::vector<CourseKind> kinds = study_course_kinds(c);
+    if (kinds.size() == 1 && kinds.front() == c.course.kind)
+      return "does nothing with course.kind = \"" + std::string(to_string(c.course.kind)) + "\"";
+    std::string list;
+    for (const CourseKind k : kinds)
+      list += (list.empty() ? "\"" : ", \"") + std::string(to_string(k)) + "\"";
+    return "does nothing with any course of the sweep.axis 'course.kind' (" + list + ")";
+  }
   const engine::GustSpec& g = c.environment.gust;
   if (g.kind == engine::GustKind::kNoise && key.rfind("gust.ms_", 0) == 0)
     return std::string("does nothing with gust.entry = \"") + engine::to_string(g.entry) +
@@ -167,14 +173,21 @@ std::string inactive_rule(const Config& c, std::string_view key) {
 }
 
 bool key_is_active(const Config& c, std::string_view key) {
-  if (key == "vehicle.speed_ft_per_s" && c.course.kind != CourseKind::kStraight) return true;
+  // A course key acts when it acts on some variant's course: with a list of courses (a
+  // course.kind axis), on any of them; each variant's own values are checked on its course.
+  const std::vector<CourseKind> kinds = study_course_kinds(c);
+  const bool curved = std::any_of(kinds.begin(), kinds.end(),
+                                  [](CourseKind k) { return k != CourseKind::kStraight; });
+  if (key == "vehicle.speed_ft_per_s" && curved) return true;
   if (key.rfind("course.", 0) == 0 && key != "course.kind") {
-    const auto keys = course_keys(c.course.kind);
-    return std::find(keys.begin(), keys.end(), key) != keys.end();
+    return std::any_of(kinds.begin(), kinds.end(), [&](CourseKind k) {
+      const auto keys = course_keys(k);
+      return std::find(keys.begin(), keys.end(), key) != keys.end();
+    });
   }
   // The feed-forward steers by the road's curvature: nothing to anticipate on the straight road
   // (which therefore writes no [anticipation], as files did before it).
-  if (key.rfind("anticipation.", 0) == 0) return c.course.kind != CourseKind::kStraight;
+  if (key.rfind("anticipation.", 0) == 0) return curved;
   if (key.rfind("vehicle.", 0) == 0 && key != "vehicle.model") {
     const auto keys = vehicle_keys(c.vehicle.model);
     return std::find(keys.begin(), keys.end(), key) != keys.end();

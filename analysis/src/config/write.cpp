@@ -56,8 +56,16 @@ std::string to_toml(const Config& c) {
     w.table(name);
     for (const auto& [k, v] : kv) w.value(k, v);
   }
-  for (const auto& a : c.sweep_axes)
-    w.array_table("sweep.axis").string("parameter", a.parameter.key()).numbers("values", a.values);
+  for (const auto& a : c.sweep_axes) {
+    w.array_table("sweep.axis").string("parameter", a.key());
+    if (!a.course_kind) {
+      w.numbers("values", a.values);
+      continue;
+    }
+    std::vector<std::string> names;
+    for (const CourseKind k : a.kinds) names.emplace_back(to_string(k));
+    w.strings("values", names);
+  }
   for (const auto& s : c.course.segments)
     w.array_table("course.segment")
         .string("name", s.name)

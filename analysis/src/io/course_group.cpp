@@ -1,7 +1,9 @@
 // /course: the path sampled along s, its segments and its cone lanes as labelled arrays.
 #include "drivepop/analysis/io/course_group.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -86,8 +88,8 @@ double course_sample_step_ft(const engine::Course& course) {
   return course.length_ft() > 10000.0 ? course.length_ft() / 10000.0 : 1.0;
 }
 
-void write_course(h5::Group root, const engine::Course& course) {
-  h5::Group g = root.create_group("course");
+namespace {
+void write_course_group(h5::Group g, const engine::Course& course) {
   g.set_attribute("description",
                   "the course: the path the driver aims at from the start of the measurement "
                   "window, its segments and cone lanes (docs/science/model.md)");
@@ -95,6 +97,49 @@ void write_course(h5::Group root, const engine::Course& course) {
   write_path(g, course);
   write_segments(g, course);
   write_cone_lanes(g, course);
+}
+
+std::vector<std::string> segment_names(const engine::Course& c) {
+  std::vector<std::string> out;
+  for (const engine::CourseSegment& s : c.segments()) out.push_back(s.name);
+  return out;
+}
+}  // namespace
+
+void write_course(h5::Group root, const engine::Course& course) {
+  write_course_group(root.create_group("course"), course);
+}
+
+void write_variant_courses(h5::Group root,
+                           std::span<const std::shared_ptr<const engine::Course>> courses) {
+  h5::Group g = root.create_group("course");
+  g.set_attribute("description",
+                  "the variants drive different courses: variant_<v> is variant v's course (as "
+                  "/course of a sweep on one course); none for a variant on the straight road");
+  g.set_attribute("variants", static_cast<std::int64_t>(courses.size()));
+  for (std::size_t v = 0; v < courses.size(); ++v)
+    if (courses[v]) write_course_group(g.create_group("variant_" + std::to_string(v)), *courses[v]);
+}
+
+SharedSegments shared_segments(std::span<const std::shared_ptr<const engine::Course>> courses) {
+  SharedSegments out;
+  if (courses.empty()) return out;
+  out.cone_lanes = std::all_of(courses.begin(), courses.end(),
+                               [](const auto& c) { return c && !c->cone_lanes().empty(); });
+  const auto names = [](const std::shared_ptr<const engine::Course>& c) {
+    return c ? segment_names(*c) : std::vector<std::string>{};
+  };
+  const std::vector<std::string> first = names(courses.front());
+  for (std::size_t v = 1; v < courses.size(); ++v)
+    if (names(courses[v]) != first) {
+      out.why_not =
+          "absent: variants 0 and " + std::to_string(v) +
+          " drive courses with different segments (names or number; the straight road has "
+          "none), so the runs have no common segment axis; the whole-run measures are written";
+      return out;
+    }
+  if (!first.empty()) out.course = courses.front().get();
+  return out;
 }
 
 }  // namespace drivepop::analysis

@@ -7,6 +7,7 @@
 #include <variant>
 
 #include "drivepop/analysis/io/labelled_array.hpp"
+#include "drivepop/support/format.hpp"
 
 namespace drivepop::analysis::labels {
 
@@ -159,12 +160,21 @@ std::vector<std::int64_t> grid_shape(const h5::Group& variants,
   const std::string combine =
       variants.has_attribute("combine") ? variants.string_attribute("combine") : "";
   if (axes.empty() || combine != "factorial") return {};
-  std::vector<std::vector<double>> values, distinct;
+  // Each axis's values as text: a number's 17 digits (-0 as 0: equal doubles, equal text) or a
+  // name (a list of courses), so that a string axis is compared as a numeric one.
+  std::vector<std::vector<std::string>> values, distinct;
   std::vector<std::int64_t> shape;
   for (const std::string& a : axes) {
-    values.push_back(variants.read<double>(a).data);
-    std::vector<double> d;
-    for (double x : values.back())
+    const h5::Dataset ds = variants.open_dataset(a);
+    if (ds.is_string()) {
+      values.push_back(ds.read_strings());
+    } else {
+      values.emplace_back();
+      for (double x : ds.read<double>().data)
+        values.back().push_back(support::digits(x == 0.0 ? 0.0 : x, 17));
+    }
+    std::vector<std::string> d;
+    for (const std::string& x : values.back())
       if (std::find(d.begin(), d.end(), x) == d.end()) d.push_back(x);
     shape.push_back(static_cast<std::int64_t>(d.size()));
     distinct.push_back(std::move(d));

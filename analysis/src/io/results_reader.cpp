@@ -76,6 +76,14 @@ Variants ResultsReader::variants() const {
     if (name == "label" || group.is_group(name)) continue;
     const h5::Dataset ds = group.open_dataset(name);
     if (ds.is_scale()) continue;  // version 2: the `variant` dimension scale
+    if (ds.is_string()) {         // a list of courses: each variant's course.kind by name
+      std::vector<std::string> names = ds.read_strings();
+      if (!out.labels.empty() && names.size() != out.labels.size())
+        throw FormatError("'" + path_ + "': /variants/" + name +
+                          " must have shape (V = " + std::to_string(out.labels.size()) + ")");
+      out.parameters.push_back({name, {}, "", std::move(names)});
+      continue;
+    }
     h5::Array<double> a = ds.read<double>();
     if (a.dims.size() != 1 || (!out.labels.empty() && a.data.size() != out.labels.size()))
       throw FormatError("'" + path_ + "': /variants/" + name +

@@ -52,7 +52,10 @@ ResultsWriter::ResultsWriter(const std::string& path, const ResultsHeader& heade
     write_root_attributes(*file_, kResultsFormat, kResultsFormatVersion, header);
     labels::write_base_parameters(file_->root(), header.parameters);
     if (header.course) write_course(file_->root(), *header.course);
+    if (!header.variant_courses.empty())
+      write_variant_courses(file_->root(), header.variant_courses);
     course_ = header.course;
+    variant_courses_ = header.variant_courses;
     file_->flush();
   } catch (...) {
     file_.reset();
@@ -151,14 +154,20 @@ void ResultsWriter::write_variants(const Variants& variants) {
     if (p.name.empty() || p.name == "label" || p.name.find('/') != std::string::npos)
       throw std::invalid_argument("ResultsWriter::write_variants: parameter name '" + p.name +
                                   "' must be non-empty, not 'label' and without '/'");
-    if (p.values.size() != v)
+    const std::size_t n = p.names.empty() ? p.values.size() : p.names.size();
+    if (n != v || (!p.names.empty() && !p.values.empty()))
       throw std::invalid_argument("ResultsWriter::write_variants: parameter '" + p.name + "' has " +
-                                  std::to_string(p.values.size()) + " values for " +
-                                  std::to_string(v) + " labels");
+                                  std::to_string(n) + " values for " + std::to_string(v) +
+                                  " labels (numbers or names, not both)");
   }
   h5::Group group = file().root().create_group("variants");
-  for (const auto& p : variants.parameters)
-    write_array(group, p.name, p.values, {}, {p.units, "value of " + p.name + " in each variant"});
+  for (const auto& p : variants.parameters) {
+    const std::string d = "value of " + p.name + " in each variant";
+    if (p.names.empty())
+      write_array(group, p.name, p.values, {}, {p.units, d});
+    else
+      write_array(group, p.name, p.names, {{}, d + " (by name)"});
+  }
   write_array(group, "label", variants.labels, {{}, "human-readable label of each variant"});
   n_variants_ = v;
 }
@@ -218,10 +227,18 @@ void ResultsWriter::create_course_runs(h5::Group& group, const std::vector<hsize
     if (!f.filter.empty()) run_sets_.back().set_attribute("filter", f.filter);
     if (!f.gap.empty()) run_sets_.back().set_attribute("gap", f.gap);
   };
-  if (course_ && !course_->segments().empty()) {
-    n_segments_ = course_->segments().size();
+  const engine::Course* segmented = course_.get();
+  bool coned = course_ && !course_->cone_lanes().empty();
+  if (!variant_courses_.empty()) {
+    const SharedSegments shared = shared_segments(variant_courses_);
+    segmented = shared.course;
+    coned = shared.cone_lanes;
+    if (!shared.why_not.empty()) group.set_attribute("per_segment", shared.why_not);
+  }
+  if (segmented && !segmented->segments().empty()) {
+    n_segments_ = segmented->segments().size();
     std::vector<std::string> names;
-    for (const engine::CourseSegment& seg : course_->segments()) names.push_back(seg.name);
+    for (const engine::CourseSegment& seg : segmented->segments()) names.push_back(seg.name);
     write_array(group, "segment", names,
                 {"", "dimension scale segment: the names of /course's segments, in order"})
         .make_scale("segment");
@@ -230,7 +247,7 @@ void ResultsWriter::create_course_runs(h5::Group& group, const std::vector<hsize
     if (!chunk.empty()) chunk.back() = n_segments_;
     for (const auto& f : engine::kSegmentMeasureFields) create(f, d, chunk);
   }
-  if (course_ && !course_->cone_lanes().empty()) {
+  if (coned) {
     gates_ = true;
     if (!chunk.empty()) chunk.pop_back();
     for (const auto& f : engine::kGateMeasureFields) create(f, dims, chunk);

@@ -409,8 +409,8 @@ void validate_study(const Config& cfg) {
     fail("population.adaptation", "population.adaptation = \"" + cfg.population.adaptation +
                                       "\" violates: a sensitivity study needs \"fixed\"");
   if (!cfg.sweep_axes.empty())
-    fail(cfg.sweep_axes.front().parameter,
-         "sweep.axis '" + std::string(cfg.sweep_axes.front().parameter.key()) +
+    fail(cfg.sweep_axes.front().key(),
+         "sweep.axis '" + std::string(cfg.sweep_axes.front().key()) +
              "' violates: a sensitivity study has no sweep axes (give the key a range in "
              "[[sensitivity.input]])");
   const std::size_t d = cfg.sensitivity.drivers.size() + cfg.sensitivity.inputs.size();

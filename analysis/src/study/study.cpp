@@ -9,6 +9,7 @@
 #include <set>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
 #include <Eigen/Dense>
 
@@ -36,23 +37,27 @@ std::string_view gust_kind_of(Param p) {
 }
 
 std::string axis_where(const SweepAxis& a) {
-  return "sweep.axis '" + std::string(a.parameter.key()) + "' violates: ";
+  return "sweep.axis '" + std::string(a.key()) + "' violates: ";
 }
 
 // A factorial axis lists each value once: a repeated value would make variants that are not a
 // grid.
 void check_axis_distinct(const SweepAxis& a, const std::string& where) {
-  for (std::size_t i = 1; i < a.values.size(); ++i) {
-    const auto end = a.values.begin() + static_cast<std::ptrdiff_t>(i);
-    if (std::find(a.values.begin(), end, a.values[i]) != end)
-      throw KeyViolation(a.parameter.key(), where + "value " + num(a.values[i]) +
-                                                " is repeated (a factorial axis lists each "
-                                                "value once; start = stop needs count = 1)");
-  }
+  const auto repeated = [](const auto& v, std::size_t i) {
+    const auto end = v.begin() + static_cast<std::ptrdiff_t>(i);
+    return std::find(v.begin(), end, v[i]) != end;
+  };
+  for (std::size_t i = 1; i < a.size(); ++i)
+    if (a.course_kind ? repeated(a.kinds, i) : repeated(a.values, i))
+      throw KeyViolation(a.key(), where + "value " +
+                                      (a.course_kind ? "\"" + a.text(i) + "\"" : a.text(i)) +
+                                      " is repeated (a factorial axis lists each "
+                                      "value once; start = stop needs count = 1)");
 }
 
 // Where an axis acts: a vehicle key of the configured model, a gust key of its kind.
 void check_axis_acts(const Config& base, const SweepAxis& a, const std::string& where) {
+  if (a.course_kind) return;  // a list of courses acts in any configuration
   const std::vector<std::string> vkeys = vehicle_keys(base.vehicle.model);
   if (a.parameter.section() == "vehicle" && !key_is_active(base, a.parameter.key())) {
     std::string keys;
@@ -72,32 +77,36 @@ void check_axis_acts(const Config& base, const SweepAxis& a, const std::string& 
     throw KeyViolation(a.parameter.key(), where + inactive_rule(base, a.parameter));
 }
 
-// Variant i's axis values: the i-th of every axis (zip) or its digits, last axis fastest.
-std::vector<double> variant_values(const Config& base, std::size_t i) {
+// Variant i's index into each axis's values: i (zip) or its digits, last axis fastest.
+std::vector<std::size_t> variant_indices(const Config& base, std::size_t i) {
   const auto& axes = base.sweep_axes;
-  std::vector<double> values(axes.size());
+  std::vector<std::size_t> at(axes.size());
   std::size_t rest = i;
   for (std::size_t k = axes.size(); k-- > 0;) {
-    const auto& vals = axes[k].values;
     if (base.sweep_combine == SweepCombine::kZip) {
-      values[k] = vals[i];
+      at[k] = i;
     } else {
-      values[k] = vals[rest % vals.size()];
-      rest /= vals.size();
+      at[k] = rest % axes[k].size();
+      rest /= axes[k].size();
     }
   }
-  return values;
+  return at;
 }
 
 Variant make_variant(const Config& base, std::size_t i) {
   const auto& axes = base.sweep_axes;
-  const std::vector<double> values = variant_values(base, i);
+  const std::vector<std::size_t> at = variant_indices(base, i);
   std::vector<Delta> deltas;
   std::string label, desc;
   for (std::size_t k = 0; k < axes.size(); ++k) {
-    deltas.push_back({axes[k].parameter, values[k]});
-    label += (k ? " " : "") + std::string(axes[k].parameter.key()) + "=" + num(values[k]);
-    desc += (k ? ", " : "") + std::string(axes[k].parameter.key()) + " = " + num(values[k]);
+    const SweepAxis& a = axes[k];
+    if (a.course_kind)
+      deltas.push_back({Param{}, 0.0, a.kinds[at[k]]});
+    else
+      deltas.push_back({a.parameter, a.values[at[k]]});
+    const std::string key(a.key()), text = a.text(at[k]);
+    label += (k ? " " : "") + key + "=" + text;
+    desc += (k ? ", " : "") + key + " = " + (a.course_kind ? "\"" + text + "\"" : text);
   }
   if (axes.empty()) label = "base";
   const Config config = apply_deltas(base, deltas);
@@ -114,9 +123,16 @@ Variant make_variant(const Config& base, std::size_t i) {
 
 }  // namespace
 
+void Delta::set(Config& c) const {
+  if (kind)
+    c.course.kind = *kind;
+  else
+    param.set(c, value);
+}
+
 Config apply_deltas(const Config& base, const std::vector<Delta>& deltas) {
   Config c = base;
-  for (const Delta& d : deltas) d.param.set(c, d.value);
+  for (const Delta& d : deltas) d.set(c);
   return c;
 }
 
@@ -130,15 +146,15 @@ namespace {
 void check_sweep(const Config& base) {
   (void)parse_adaptation(base.population.adaptation);
   std::set<std::size_t> seen;
+  bool kind_seen = false;
   for (const auto& a : base.sweep_axes) {
-    if (!a.parameter)
+    if (!a.parameter && !a.course_kind)
       throw std::invalid_argument("sweep.axis violates: each axis needs 'parameter'");
     const std::string where = axis_where(a);
-    const auto fail = [&](const std::string& rule) {
-      throw KeyViolation(a.parameter.key(), where + rule);
-    };
-    if (!seen.insert(a.parameter.index()).second) fail("the key is swept by two axes");
-    if (a.values.empty()) fail("no values");
+    const auto fail = [&](const std::string& rule) { throw KeyViolation(a.key(), where + rule); };
+    if (a.course_kind ? std::exchange(kind_seen, true) : !seen.insert(a.parameter.index()).second)
+      fail("the key is swept by two axes");
+    if (a.size() == 0) fail("no values");
     for (double v : a.values)
       if (!std::isfinite(v)) fail("value " + num(v) + " is not finite");
     check_axis_acts(base, a, where);
@@ -157,17 +173,17 @@ void validate_sweep(const Config& base) {
 std::size_t variant_count(const Config& base) {
   const auto& axes = base.sweep_axes;
   if (axes.empty()) return 1;
-  if (base.sweep_combine == SweepCombine::kZip) return axes.front().values.size();
+  if (base.sweep_combine == SweepCombine::kZip) return axes.front().size();
   std::size_t count = 1;
   std::string product;
   for (const auto& a : axes) {
-    const std::size_t n = a.values.size();
+    const std::size_t n = a.size();
     product += (product.empty() ? "" : " x ") + std::to_string(n);
     if (n != 0 && count > std::numeric_limits<std::size_t>::max() / n)
-      throw KeyViolation(a.parameter.key(),
-                         "sweep.axis '" + std::string(a.parameter.key()) +
-                             "' violates the size pre-flight: the factorial of the axes (" +
-                             product + " ...) has more than 2^64 variants");
+      throw KeyViolation(
+          a.key(), "sweep.axis '" + std::string(a.key()) +
+                       "' violates the size pre-flight: the factorial of the axes (" + product +
+                       " ...) has more than 2^64 variants");
     count *= n;
   }
   return count;
@@ -191,8 +207,14 @@ std::vector<Variant> expand_variants(const Config& base) {
 Variants variants_table(const Config& base, const std::vector<Variant>& variants) {
   Variants t;
   for (std::size_t k = 0; k < base.sweep_axes.size(); ++k) {
-    const Param param = base.sweep_axes[k].parameter;
-    VariantParameter p{std::string(param.key()), {}, std::string(param.units())};
+    const SweepAxis& a = base.sweep_axes[k];
+    if (a.course_kind) {  // a string scale: each variant's kind by name
+      VariantParameter p{std::string(a.key()), {}, ""};
+      for (const auto& v : variants) p.names.emplace_back(to_string(*v.deltas[k].kind));
+      t.parameters.push_back(std::move(p));
+      continue;
+    }
+    VariantParameter p{std::string(a.key()), {}, std::string(a.parameter.units())};
     for (const auto& v : variants) p.values.push_back(v.deltas[k].value);
     t.parameters.push_back(std::move(p));
   }
@@ -202,7 +224,8 @@ Variants variants_table(const Config& base, const std::vector<Variant>& variants
 
 std::vector<ParameterRow> base_parameters(const Config& cfg) {
   std::vector<Param> swept;
-  for (const auto& a : cfg.sweep_axes) swept.push_back(a.parameter);
+  for (const auto& a : cfg.sweep_axes)
+    if (!a.course_kind) swept.push_back(a.parameter);
   std::vector<ParameterRow> rows;
   for (const Param p : params()) {
     if (std::find(swept.begin(), swept.end(), p) != swept.end()) continue;
@@ -222,8 +245,8 @@ namespace {
 // Whether every variant of cfg drives the same course: no axis sets a key it is built from.
 bool course_is_shared(const Config& cfg) {
   return std::none_of(cfg.sweep_axes.begin(), cfg.sweep_axes.end(), [&](const SweepAxis& a) {
-    return a.parameter.section() == "course" || (cfg.course.kind == CourseKind::kIso3888_1 &&
-                                                 a.parameter.key() == "lane.vehicle_width_ft");
+    return a.key().starts_with("course.") || (study_has_course_kind(cfg, CourseKind::kIso3888_1) &&
+                                              a.key() == "lane.vehicle_width_ft");
   });
 }
 }  // namespace
@@ -231,6 +254,14 @@ bool course_is_shared(const Config& cfg) {
 ResultsHeader results_header(const Config& cfg, std::string command) {
   ResultsHeader h{cfg.seed, to_toml(cfg), std::move(command), base_parameters(cfg)};
   if (course_is_shared(cfg)) h.course = make_course(cfg);
+  return h;
+}
+
+ResultsHeader results_header(const Config& cfg, const std::vector<Variant>& variants,
+                             std::string command) {
+  ResultsHeader h = results_header(cfg, std::move(command));
+  if (course_is_shared(cfg)) return h;
+  for (const Variant& v : variants) h.variant_courses.push_back(v.environment.course);
   return h;
 }
 

@@ -35,10 +35,6 @@ double flush_interval_s() {
   return g_checkpoint_interval_s.load();
 }
 
-std::string num(double v) {
-  return support::digits(v, 6);
-}
-
 void validate_drivers(const std::vector<engine::Driver>& drivers) {
   if (drivers.empty()) throw std::invalid_argument("sweep: no drivers");
   for (std::size_t i = 0; i < drivers.size(); ++i) {
@@ -213,8 +209,8 @@ Prepared prepare(const Config& cfg, const std::vector<engine::Driver>& drivers,
         if (opt.started) opt.started();
       } else {
         if (opt.started) opt.started();
-        SweepWriter::create(path, study::results_header(cfg, opt.command), cfg, rep.variant_list,
-                            ctx, p.plan, p.id);
+        SweepWriter::create(path, study::results_header(cfg, rep.variant_list, opt.command), cfg,
+                            rep.variant_list, ctx, p.plan, p.id);
         p.done.assign(p.plan.blocks(), 0);
       }
       block_drivers = p.plan.block_drivers;
@@ -346,21 +342,21 @@ std::string format_stability_map(const SweepReport& rep) {
       !rep.summaries.empty()) {
     const auto& a = rep.sweep_axes[0];
     const auto& b = rep.sweep_axes[1];
-    os << "\nStable fraction (%) of the drivers; rows " << a.parameter.key() << ", columns "
-       << b.parameter.key() << "\n";
+    os << "\nStable fraction (%) of the drivers; rows " << a.key() << ", columns " << b.key()
+       << "\n";
     std::snprintf(buf, sizeof buf, "%12s", "");
     os << buf;
-    for (double x : b.values) {
-      std::snprintf(buf, sizeof buf, " %9s", num(x).c_str());
+    for (std::size_t j = 0; j < b.size(); ++j) {
+      std::snprintf(buf, sizeof buf, " %9s", b.text(j).c_str());
       os << buf;
     }
     os << "\n";
-    for (std::size_t i = 0; i < a.values.size(); ++i) {
-      std::snprintf(buf, sizeof buf, "%12s", num(a.values[i]).c_str());
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      std::snprintf(buf, sizeof buf, "%12s", a.text(i).c_str());
       os << buf;
-      for (std::size_t j = 0; j < b.values.size(); ++j) {
+      for (std::size_t j = 0; j < b.size(); ++j) {
         std::snprintf(buf, sizeof buf, " %9.1f",
-                      100 * rep.summaries[i * b.values.size() + j].stable_fraction);
+                      100 * rep.summaries[i * b.size() + j].stable_fraction);
         os << buf;
       }
       os << "\n";

@@ -46,8 +46,7 @@ void write_variants_attributes(h5::Group& root, const Config& cfg, study::Adapta
   vg.set_attribute("adaptation", to_string(rule));
   vg.set_attribute("combine", to_string(cfg.sweep_combine));
   std::string axes;
-  for (const auto& a : cfg.sweep_axes)
-    axes += (axes.empty() ? "" : ",") + std::string(a.parameter.key());
+  for (const auto& a : cfg.sweep_axes) axes += (axes.empty() ? "" : ",") + std::string(a.key());
   vg.set_attribute("axes", axes);
   vg.set_attribute("description",
                    "one dataset per sweep axis (the configuration key), value per variant; "

@@ -178,8 +178,8 @@ TEST(Config, RefusesByKeyName) {
   EXPECT_EQ(msg("[simulation]\nreplicates = 1.5\n"),
             "x.toml:2: simulation.replicates = 1.5 violates type integer");
   EXPECT_EQ(msg("[[sweep.axis]]\nparameter = \"vehicle.colour\"\nvalues = [1]\n"),
-            "x.toml:2: sweep.axis.parameter = \"vehicle.colour\" violates: not a numeric "
-            "configuration key");
+            "x.toml:2: sweep.axis.parameter = \"vehicle.colour\" violates: a numeric "
+            "configuration key or course.kind");
   EXPECT_EQ(msg("[simulation]\ntau = 0.5\n"),
             "x.toml:2: simulation.tau: unknown key (allowed here: dt_s, warmup_s, duration_s, "
             "divergence_bound_ft, replicates, allow_coarse_dt, precision)");

@@ -40,7 +40,23 @@ struct PopulationConfig {
 struct SweepAxis {
   Param parameter;             // a numeric key, e.g. vehicle.speed_ft_per_s
   std::vector<double> values;  // listed, or expanded from {start, stop, count}
+  // A list of courses instead: the axis of course.kind (`parameter` none), its values read as
+  // kinds where they enter (the TOML reader refuses any other name) and typed afterwards.
+  bool course_kind = false;
+  std::vector<CourseKind> kinds = {};
+
+  // The axis's key ("course.kind" for a list of courses), for messages and files.
+  std::string_view key() const { return course_kind ? kCourseKindKey : parameter.key(); }
+  // How many values it has (values or kinds).
+  std::size_t size() const { return course_kind ? kinds.size() : values.size(); }
+  // Value i as text: a number's 6 significant digits, a kind's name.
+  std::string text(std::size_t i) const;
 };
+
+// The course kinds a study's variants drive: a course.kind axis's, else the configuration's.
+std::vector<CourseKind> study_course_kinds(const Config& c);
+// Whether some variant of c drives a course of kind k.
+bool study_has_course_kind(const Config& c, CourseKind k);
 
 // A study's simulation options: the engine's, but float state by default (simulation.precision;
 // docs/guide/configuration.md says why).

@@ -25,6 +25,8 @@ enum class CourseKind {
   kOpenDrive
 };
 std::string_view to_string(CourseKind k);
+// The key of the kind, the one string key a sweep axis sets (a list of courses).
+inline constexpr std::string_view kCourseKindKey = "course.kind";
 CourseKind parse_course_kind(std::string_view s);  // one of the names above
 
 // Lengths in ft along the path, curvatures in 1/ft, radius_ft signed (> 0 bends to the left,

@@ -79,6 +79,10 @@ struct ResultsHeader {
   std::vector<ParameterRow> parameters = {};
   // Written by ResultsWriter only: /course (io/course_group.hpp), when given.
   std::shared_ptr<const engine::Course> course = nullptr;
+  // Written by ResultsWriter only, when the variants drive different courses (course null): one
+  // per variant (null: the straight road), /course/variant_<v>; the per-segment /runs datasets
+  // when every variant's course has the same segment names, else /runs@per_segment says why not.
+  std::vector<std::shared_ptr<const engine::Course>> variant_courses = {};
 };
 
 // The current time, ISO 8601 UTC ("2024-05-01T12:34:56Z"), as written to `created_utc`.
@@ -117,6 +121,9 @@ struct VariantParameter {
   std::string name;  // e.g. "vehicle.speed_ft_per_s" (no '/', not "label")
   std::vector<double> values;
   std::string units;  // e.g. "ft/s"; "" for none
+  // A string parameter instead (course.kind: each variant's course by name; `values` empty):
+  // written as a string dataset (V), units "".
+  std::vector<std::string> names = {};
 };
 
 struct Variants {
@@ -276,8 +283,9 @@ class ResultsWriter {
   std::size_t n_replicates_ = 1;
   bool runs_created_ = false;
   std::shared_ptr<const engine::Course> course_;  // the header's (null: none, or per variant)
-  std::size_t n_segments_ = 0;                    // G of the /runs/segment_* datasets (0: none)
-  bool gates_ = false;                            // /runs/cones_hit, all_gates_passed exist
+  std::vector<std::shared_ptr<const engine::Course>> variant_courses_;  // the header's
+  std::size_t n_segments_ = 0;  // G of the /runs/segment_* datasets (0: none)
+  bool gates_ = false;          // /runs/cones_hit, all_gates_passed exist
 };
 
 // A drivers-only file: /drivers plus the root attributes (format "drivepop.drivers", version

@@ -13,6 +13,7 @@
 
 #include <cstddef>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -26,10 +27,15 @@
 
 namespace drivepop::analysis::study {
 
-// One changed parameter of a variant: an axis's key and the variant's value of it.
+// One changed parameter of a variant: an axis's key and the variant's value of it (a numeric
+// key's value, or for the axis of course.kind, `param` none, the variant's kind).
 struct Delta {
   Param param;
   double value;
+  std::optional<CourseKind> kind = std::nullopt;
+
+  std::string_view key() const { return kind ? kCourseKindKey : param.key(); }
+  void set(Config& c) const;  // the value into c
   friend bool operator==(const Delta&, const Delta&) = default;
 };
 
@@ -80,6 +86,10 @@ std::vector<ParameterRow> base_parameters(const Config& cfg);
 // base_parameters(cfg) and the course (make_course: none for the straight road, nor when a sweep
 // axis sets a key the course is built from, each variant then driving its own).
 ResultsHeader results_header(const Config& cfg, std::string command);
+// The same with each variant's course (ResultsHeader::variant_courses) when the variants do not
+// share one: what a sweep's file holds.
+ResultsHeader results_header(const Config& cfg, const std::vector<Variant>& variants,
+                             std::string command);
 
 // The drivers of a study: population.source = "fit" fits the population model to the ten
 // subjects of Table 4 (no bootstrap) and samples population.n drivers with population.method
