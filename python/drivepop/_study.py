@@ -134,12 +134,16 @@ class Study:
         return Study._make(core, given, self._label)
 
     def with_axis(self, key, values):
-        """A new study with a sweep axis over the numeric key (replacing an axis of that key)."""
-        kind, _ = _key_kind(key)
-        if kind != "numeric":
-            raise ValueError(f"with_axis({key!r}): sweep.axis '{key}' violates: a numeric key "
-                             "(drivepop.numeric_keys())")
-        vals = [_numeric_value(key, v) for v in _toml._plain(values, key)]
+        """A new study with a sweep axis over the numeric key, or over course.kind with course
+        names (a list of courses), replacing an axis of that key."""
+        if key == "course.kind":  # names, each read as the configuration reads course.kind
+            vals = list(_toml._plain(values, key))
+        else:
+            kind, _ = _key_kind(key)
+            if kind != "numeric":
+                raise ValueError(f"with_axis({key!r}): sweep.axis '{key}' violates: a numeric "
+                                 "key (drivepop.numeric_keys()) or course.kind")
+            vals = [_numeric_value(key, v) for v in _toml._plain(values, key)]
         given = copy.deepcopy(self._given)
         axes = given.setdefault("sweep", {}).setdefault("axis", [])
         axes[:] = [a for a in axes if a.get("parameter") != key]

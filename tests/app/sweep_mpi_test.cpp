@@ -161,6 +161,35 @@ TEST_F(SweepMpi, RanksWriteTheSameBitsOnACourse) {
   EXPECT_EQ(c.status, 0) << c.out;
 }
 
+// A course per variant: over a radius (the courses share their segment names: the per-segment
+// datasets, each rank's blocks of each variant's course) and over a list of courses (no segment
+// axis: the whole-run measures), two ranks write the serial sweep's bits.
+TEST_F(SweepMpi, RanksWriteTheSameBitsOnACourseAxis) {
+  const std::string common =
+      "seed = 5\n[simulation]\nwarmup_s = 2.0\nduration_s = 12.0\n"
+      "[population]\nn = 24\n[course]\nlead_in_ft = 50.0\n"
+      "arc_length_ft = 400.0\n";
+  std::ofstream(path("radius.toml"))
+      << common << "kind = \"constant_radius\"\n[[sweep.axis]]\nparameter = \"course.radius_ft\"\n"
+      << "values = [-700.0, 900.0, 3000.0]\n";
+  std::ofstream(path("kinds.toml"))
+      << common << "radius_ft = 900.0\n[[sweep.axis]]\nparameter = \"course.kind\"\n"
+      << "values = [\"straight\", \"constant_radius\", \"iso3888_1\"]\n";
+  for (const std::string name : {"radius", "kinds"}) {
+    const std::string run_args = "sweep -q " + path(name + ".toml") + " --block-drivers 5 --out ";
+    Result r = run(run_args + path(name + "_serial.h5"));
+    ASSERT_EQ(r.status, 0) << r.out;
+    r = run_mpi(2, run_args + path(name + "_np2.h5") + " --threads 1");
+    ASSERT_EQ(r.status, 0) << r.out;
+    const drivepop::analysis::ResultsReader rd(path(name + "_np2.h5"));
+    EXPECT_EQ(rd.file().root().open_group("runs").exists("segment_sdlp"), name == "radius");
+    EXPECT_TRUE(rd.file().root().open_group("course").is_group("variant_1")) << name;
+    expect_same_bits(path(name + "_np2.h5"), path(name + "_serial.h5"));
+    const Result c = run("check " + path(name + "_np2.h5"));
+    EXPECT_EQ(c.status, 0) << c.out;
+  }
+}
+
 TEST_F(SweepMpi, KilledDistributedSweepResumesToTheSameBits) {
   // 4000 s runs (3.8e8 steps): seconds even for the batched kernel on both cores, several times
   // longer than the kill point (at 1000 s the sweep finished first on a quiet machine).

@@ -122,3 +122,12 @@ def test_population_file_resolves_next_to_the_study(tmp_path):
     assert s.drivers["k_y"].tolist() == [0.9]
     cwd = os.getcwd()
     assert cwd != str(tmp_path)
+
+
+def test_with_axis_over_a_list_of_courses():
+    s = drivepop.Study({"population.n": 3}).with_axis("course.kind", ["straight", "iso3888_1"])
+    v = s.variants
+    assert list(v["course.kind"]) == ["straight", "iso3888_1"]
+    assert list(v["label"]) == ["course.kind=straight", "course.kind=iso3888_1"]
+    with pytest.raises(ValueError, match=r'course.kind = "oval" violates one of'):
+        drivepop.Study().with_axis("course.kind", ["straight", "oval"])

@@ -195,7 +195,7 @@ def test_a_list_of_courses_is_a_string_coordinate_and_each_variant_has_its_cours
                     "[population]\nn = 5\n[[sweep.axis]]\nparameter = \"course.kind\"\n"
                     "values = [\"straight\", \"constant_radius\", \"iso3888_1\"]\n")
     study = drivepop.Study.from_toml(path)
-    assert list(study.variants()["course.kind"]) == ["straight", "constant_radius", "iso3888_1"]
+    assert list(study.variants["course.kind"]) == ["straight", "constant_radius", "iso3888_1"]
     out = tmp_path / "kinds.h5"
     study.to_hdf5(out, threads=1)
     ds = drivepop.open_results(out)
