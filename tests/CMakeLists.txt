@@ -181,8 +181,16 @@ add_test(NAME examples.double_lane_change
           ${PROJECT_SOURCE_DIR}/examples/plot_double_lane_change.py
           ${CMAKE_CURRENT_SOURCE_DIR}/examples/check_figure.py
           ${CMAKE_CURRENT_SOURCE_DIR}/examples/check_gates.py)
+# Courses compared at small size (24 drivers): the sweep over a list of courses, then its file
+# against the configuration (tests/examples/check_course_list.py: each variant's course, its
+# length and end point computed from the [course] keys, the names, no per-segment datasets).
+add_test(NAME examples.compare_courses
+  COMMAND sh -c "mkdir -p \"$1\" && \"$2\" sweep \"$3\" --quiet --n 24 --force --out \"$1/c.h5\" && \"$4\" \"$5\" \"$1/c.h5\""
+          sh ${CMAKE_CURRENT_BINARY_DIR}/examples/compare_courses $<TARGET_FILE:drivepop>
+          ${PROJECT_SOURCE_DIR}/examples/compare_courses.toml ${DRIVEPOP_PYTHON3}
+          ${CMAKE_CURRENT_SOURCE_DIR}/examples/check_course_list.py)
 set_tests_properties(examples.curve_negotiation examples.course_bands_iso3888
-  examples.course_bands_clothoid examples.double_lane_change
+  examples.course_bands_clothoid examples.double_lane_change examples.compare_courses
   PROPERTIES LABELS examples TIMEOUT 120 COST 3)
 
 # Results files as labelled arrays (xarray + h5netcdf), the plot script on edge-case files, and

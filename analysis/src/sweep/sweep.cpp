@@ -344,7 +344,10 @@ std::string format_stability_map(const SweepReport& rep) {
     const auto& b = rep.sweep_axes[1];
     os << "\nStable fraction (%) of the drivers; rows " << a.key() << ", columns " << b.key()
        << "\n";
-    std::snprintf(buf, sizeof buf, "%12s", "");
+    int rows = 12;  // the row labels' width: a number's, or the longest course name
+    for (std::size_t i = 0; i < a.size(); ++i)
+      rows = std::max(rows, static_cast<int>(a.text(i).size()));
+    std::snprintf(buf, sizeof buf, "%*s", rows, "");
     os << buf;
     for (std::size_t j = 0; j < b.size(); ++j) {
       std::snprintf(buf, sizeof buf, " %9s", b.text(j).c_str());
@@ -352,7 +355,7 @@ std::string format_stability_map(const SweepReport& rep) {
     }
     os << "\n";
     for (std::size_t i = 0; i < a.size(); ++i) {
-      std::snprintf(buf, sizeof buf, "%12s", a.text(i).c_str());
+      std::snprintf(buf, sizeof buf, "%*s", rows, a.text(i).c_str());
       os << buf;
       for (std::size_t j = 0; j < b.size(); ++j) {
         std::snprintf(buf, sizeof buf, " %9.1f",
