@@ -1,7 +1,7 @@
 """examples/compare_courses.toml's file: a list of courses as a sweep axis (docs/guide/sweeps.md,
 "A list of courses"). Each variant's course is in /course/variant_<v> (none for the straight
 road) with the length and end point the configuration gives it, computed here from the [course]
-keys and the ISO 3888-1 sections; /variants/course.kind names the courses, factorial with the speed; the
+keys and the ISO 3888-1 sections, stored once for the variants that share it; /variants/course.kind names the courses, factorial with the speed; the
 courses' segments differ, so there are no per-segment datasets and /runs says why."""
 import sys
 
@@ -53,6 +53,10 @@ def main(path):
             if end is not None:
                 assert np.allclose((g["x"][-1], g["y"][-1]), end, rtol=0, atol=1e-6), (
                     kind, g["x"][-1], g["y"][-1], end)
+        # The two speeds drive the same course: one group under both names (a hard link).
+        for v in (2, 4, 6):
+            assert f["course"][f"variant_{v}"] == f["course"][f"variant_{v + 1}"], v
+        assert f["course/variant_2"] != f["course/variant_4"]
         assert "segment_sdlp" not in f["runs"] and "cones_hit" not in f["runs"]
         assert f["runs"].attrs["per_segment"].startswith("absent: variants 0 and 2"), \
             f["runs"].attrs["per_segment"]

@@ -110,15 +110,44 @@ void write_course(h5::Group root, const engine::Course& course) {
   write_course_group(root.create_group("course"), course);
 }
 
+namespace {
+// Whether two courses are the same path: the same segments and cone lanes, member by member.
+bool same_course(const engine::Course& a, const engine::Course& b) {
+  const auto sa = a.segments(), sb = b.segments();
+  const auto la = a.cone_lanes(), lb = b.cone_lanes();
+  return std::equal(sa.begin(), sa.end(), sb.begin(), sb.end(),
+                    [](const engine::CourseSegment& x, const engine::CourseSegment& y) {
+                      return x.name == y.name && x.length_ft == y.length_ft &&
+                             x.curvature_start_per_ft == y.curvature_start_per_ft &&
+                             x.curvature_end_per_ft == y.curvature_end_per_ft;
+                    }) &&
+         std::equal(la.begin(), la.end(), lb.begin(), lb.end(),
+                    [](const engine::ConeLane& x, const engine::ConeLane& y) {
+                      return x.name == y.name && x.s_start_ft == y.s_start_ft &&
+                             x.s_end_ft == y.s_end_ft && x.right_edge_ft == y.right_edge_ft &&
+                             x.left_edge_ft == y.left_edge_ft;
+                    });
+}
+}  // namespace
+
 void write_variant_courses(h5::Group root,
                            std::span<const std::shared_ptr<const engine::Course>> courses) {
   h5::Group g = root.create_group("course");
   g.set_attribute("description",
                   "the variants drive different courses: variant_<v> is variant v's course (as "
-                  "/course of a sweep on one course); none for a variant on the straight road");
+                  "/course of a sweep on one course); none for a variant on the straight road; "
+                  "variants on the same course share its group (hard links)");
   g.set_attribute("variants", static_cast<std::int64_t>(courses.size()));
-  for (std::size_t v = 0; v < courses.size(); ++v)
-    if (courses[v]) write_course_group(g.create_group("variant_" + std::to_string(v)), *courses[v]);
+  for (std::size_t v = 0; v < courses.size(); ++v) {
+    if (!courses[v]) continue;
+    const std::string name = "variant_" + std::to_string(v);
+    std::size_t first = 0;  // the first variant on the same course
+    while (first < v && !(courses[first] && same_course(*courses[first], *courses[v]))) ++first;
+    if (first < v)
+      g.link("variant_" + std::to_string(first), name);
+    else
+      write_course_group(g.create_group(name), *courses[v]);
+  }
 }
 
 SharedSegments shared_segments(std::span<const std::shared_ptr<const engine::Course>> courses) {

@@ -26,6 +26,13 @@ Group Group::open_group(std::string_view name) const {
   return Group(std::move(g), file_name(), path);
 }
 
+void Group::link(std::string_view existing, std::string_view name) {
+  const std::string from(existing), n(name), what = file_name() + ":" + child_path(name);
+  PropListHandle lcpl = link_plist(what);
+  call("H5Lcreate_hard", what, H5Lcreate_hard, id(), from.c_str(), id(), n.c_str(), lcpl.get(),
+       H5P_DEFAULT);
+}
+
 Group Group::require_group(std::string_view name) {
   return exists(name) ? open_group(name) : create_group(name);
 }

@@ -364,6 +364,9 @@ class Group final : public Object {
   // object creates the missing intermediate groups.
   Group create_group(std::string_view name);
   Group open_group(std::string_view name) const;
+  // A second name `name` for this group's member `existing` (a hard link: one object, stored
+  // once, reachable by both names).
+  void link(std::string_view existing, std::string_view name);
   Group require_group(std::string_view name);  // open, or create when missing
   Dataset open_dataset(std::string_view name) const;
   bool exists(std::string_view name) const;  // each component of a nested name must exist
