@@ -20,7 +20,7 @@ namespace engine = drivepop::engine;
 
 namespace {
 
-std::uint64_t bits(double x) {
+std::uint64_t lockstep_bits(double x) {
   return std::bit_cast<std::uint64_t>(x);
 }
 
@@ -31,7 +31,7 @@ void expect_same(const th::McMeans& a, const th::McMeans& b, const std::string& 
                                          &th::McMeans::ms_yaw,      &th::McMeans::se_steer,
                                          &th::McMeans::se_steer_lp, &th::McMeans::se_delta_l,
                                          &th::McMeans::se_lat,      &th::McMeans::se_yaw};
-  for (const auto f : fields) EXPECT_EQ(bits(a.*f), bits(b.*f));
+  for (const auto f : fields) EXPECT_EQ(lockstep_bits(a.*f), lockstep_bits(b.*f));
   EXPECT_EQ(a.runs, b.runs);
   EXPECT_EQ(a.diverged, b.diverged);
 }
@@ -39,16 +39,17 @@ void expect_same(const th::McMeans& a, const th::McMeans& b, const std::string& 
 void expect_same(const th::Phase2Subject& a, const th::Phase2Subject& b, const std::string& what) {
   SCOPED_TRACE(what);
   for (std::size_t k = 0; k < engine::kDriverColumns.size(); ++k)
-    EXPECT_EQ(bits(engine::driver_field(a.driver, k)), bits(engine::driver_field(b.driver, k)));
+    EXPECT_EQ(lockstep_bits(engine::driver_field(a.driver, k)),
+              lockstep_bits(engine::driver_field(b.driver, k)));
   for (const double th::Phase2Subject::*f :
        {&th::Phase2Subject::r_y, &th::Phase2Subject::r_psi, &th::Phase2Subject::h_y,
         &th::Phase2Subject::h_psi, &th::Phase2Subject::search_ms_delta_l,
         &th::Phase2Subject::min_ms_delta_l, &th::Phase2Subject::ms_lat_without_drift})
-    EXPECT_EQ(bits(a.*f), bits(b.*f));
+    EXPECT_EQ(lockstep_bits(a.*f), lockstep_bits(b.*f));
   ASSERT_EQ(a.scan.size(), b.scan.size());
   for (std::size_t k = 0; k < a.scan.size(); ++k) {
-    EXPECT_EQ(bits(a.scan[k][0]), bits(b.scan[k][0]));
-    EXPECT_EQ(bits(a.scan[k][1]), bits(b.scan[k][1]));
+    EXPECT_EQ(lockstep_bits(a.scan[k][0]), lockstep_bits(b.scan[k][0]));
+    EXPECT_EQ(lockstep_bits(a.scan[k][1]), lockstep_bits(b.scan[k][1]));
   }
   EXPECT_EQ(a.matched, b.matched);
   EXPECT_EQ(a.drift_iterations, b.drift_iterations);
