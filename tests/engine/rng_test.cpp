@@ -115,11 +115,13 @@ TEST(NormalStream, IsAPureFunctionOfKeyAndStream) {
   EXPECT_NE(draw(k, Stream::kProcess, 10), draw({3, 1, 4, 2}, Stream::kProcess, 10));
 }
 
-// Moments of 2^20 normals within 5 standard errors of N(0, 1)'s: mean (se 1/sqrt(n)),
-// variance (se sqrt(2/n)), skewness (sqrt(6/n)), excess kurtosis (sqrt(24/n)).
-TEST(NormalStream, MomentsAndTails) {
-  const auto z = draw({1, 0, 0, 0}, Stream::kProcess, kN);
-  const double n = static_cast<double>(kN);
+namespace {
+
+// Expects z to look like N(0, 1): its first four moments within 5 standard errors (mean
+// 1/sqrt(n), variance sqrt(2/n), skewness sqrt(6/n), excess kurtosis sqrt(24/n)), its tail
+// frequencies and its Kolmogorov-Smirnov distance (below).
+void expect_standard_normal(const std::vector<double>& z) {
+  const double n = static_cast<double>(z.size());
   double m1 = 0, m2 = 0, m3 = 0, m4 = 0;
   for (double v : z) {
     m1 += v;
@@ -150,6 +152,15 @@ TEST(NormalStream, MomentsAndTails) {
                   std::abs(cdf - static_cast<double>(i + 1) / n)});
   }
   EXPECT_LT(std::sqrt(n) * d, 1.95);
+}
+
+}  // namespace
+
+// Moments of 2^20 normals within 5 standard errors of N(0, 1)'s: mean (se 1/sqrt(n)),
+// variance (se sqrt(2/n)), skewness (sqrt(6/n)), excess kurtosis (sqrt(24/n)).
+TEST(NormalStream, MomentsAndTails) {
+  const auto z = draw({1, 0, 0, 0}, Stream::kProcess, kN);
+  expect_standard_normal(z);
 }
 
 // Serial correlation at lags 1..12 (a Box-Muller pair is lag 1; the kernel's five normals per
@@ -225,30 +236,7 @@ TEST(FloatNormalStream, UniformsReadTheDocumentedBitsOfTheWord) {
 // of u1 are far below D's 1.9e-3.
 TEST(FloatNormalStream, MomentsTailsAndKolmogorovSmirnov) {
   const auto z = draw_float({1, 0, 0, 0}, kN);
-  const double n = static_cast<double>(kN);
-  double m1 = 0, m2 = 0, m3 = 0, m4 = 0;
-  for (double v : z) m1 += v, m2 += v * v, m3 += v * v * v, m4 += v * v * v * v;
-  m1 /= n, m2 /= n, m3 /= n, m4 /= n;
-  EXPECT_LT(std::abs(m1), 5.0 / std::sqrt(n));
-  EXPECT_LT(std::abs(m2 - 1.0), 5.0 * std::sqrt(2.0 / n));
-  EXPECT_LT(std::abs(m3), 5.0 * std::sqrt(6.0 / n));
-  EXPECT_LT(std::abs(m4 - 3.0), 5.0 * std::sqrt(24.0 / n));
-  for (double x : {1.0, 2.0, 3.0, 4.0, 4.5}) {
-    const double p = normal_tail(x);
-    const double f = static_cast<double>(std::count_if(z.begin(), z.end(),
-                                                       [&](double v) { return std::abs(v) > x; })) /
-                     n;
-    EXPECT_LT(std::abs(f - p), 5.0 * std::sqrt(p * (1 - p) / n) + 1.0 / n) << "x = " << x;
-  }
-  std::vector<double> s(z.begin(), z.end());
-  std::sort(s.begin(), s.end());
-  double d = 0;
-  for (std::size_t i = 0; i < s.size(); ++i) {
-    const double cdf = 0.5 * std::erfc(-s[i] / std::numbers::sqrt2);
-    d = std::max({d, std::abs(cdf - static_cast<double>(i) / n),
-                  std::abs(cdf - static_cast<double>(i + 1) / n)});
-  }
-  EXPECT_LT(std::sqrt(n) * d, 1.95);
+  expect_standard_normal(z);
 }
 
 // The two normals of a pair share one word (u1 and u2 from its two halves): their correlation,
