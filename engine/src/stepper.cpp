@@ -12,8 +12,41 @@
 #include "drivepop/engine/field_measures.hpp"
 #include "drivepop/engine/parallel.hpp"
 #include "drivepop/engine/segment_measures.hpp"
+#include "normal_math.hpp"
 
 namespace drivepop::engine {
+
+namespace {
+
+// The process noise's normals as the batched kernel draws them at the loop's precision: double
+// state, NormalStream's (two words a pair); float state, float stream 2's (one word a pair,
+// float_normal_pair), widened to double. So a run recorded here (a history) follows the batched
+// kernel's run of the same key in either precision, to that precision's rounding.
+class ProcessNormals {
+ public:
+  ProcessNormals(const RunKey& key, Precision p)
+      : g_(key, Stream::kProcess), float_stream_(p == Precision::kFloat) {}
+  double operator()() {
+    if (!float_stream_) return g_();
+    if (has_spare_) {
+      has_spare_ = false;
+      return spare_;
+    }
+    float z0 = 0, z1 = 0;
+    float_normal_pair(g_.next_word(), z0, z1);
+    spare_ = z1;
+    has_spare_ = true;
+    return z0;
+  }
+
+ private:
+  NormalStream g_;
+  bool float_stream_;
+  double spare_ = 0.0;
+  bool has_spare_ = false;
+};
+
+}  // namespace
 
 void HistoryBuffer::reserve(std::size_t n) {
   for (auto* v : {&t, &y, &psi, &delta, &delta_l, &delta_h, &y_m, &gust}) v->reserve(n);
@@ -321,7 +354,7 @@ RunMeasures run_impl(const ClosedLoop& loop, const RunKey& key, const RunOptions
   const std::vector<double> ff = anticipation_per_step(loop);  // empty: none
 
   Vec x = initial_state<Vec>(loop, key, ro);
-  NormalStream gauss(key, Stream::kProcess);
+  ProcessNormals gauss(key, so.precision);
   VecR xi = VecR::Zero(r);
   Vec xn(n);
 

@@ -586,6 +586,36 @@ TEST(BatchedKernelFloat, DivergenceIsFlaggedAtAStepLikeDouble) {
   }
 }
 
+// Without gates (subject 10: y0 = psi0 = 0) the loop is linear, so a float run follows the
+// reference stepper's run of its loop and key in double arithmetic (simulate_run draws a float
+// loop's normals from float stream 2, as the float kernel does: what a history records): the
+// mean squares of every run agree to 1e-4 relative. Another stream would differ by tens of
+// percent; float state itself moves the slowest poles (the drift's exp(-0.1 dt) = 0.999, Ad
+// rounded to float) by about 6e-8 / (1 - 0.999) = 6e-5 of their distance from 1, so the mean
+// squares by a few 1e-5.
+TEST(BatchedKernelFloat, LinearRunsFollowTheReferenceRunOnTheFloatStream) {
+  Case fc = with_precision(table4_population(), Precision::kFloat);
+  fc.drivers = {fc.drivers[9]};
+  const Runs r = make_runs(fc.drivers, 40);
+  const ClosedLoop loop(fc.vehicle, fc.drivers[0], fc.env, fc.so);
+  std::vector<RunMeasures> ref;
+  for (const RunKey& key : r.keys) ref.push_back(simulate_run(loop, key));
+  for (KernelPath path : paths()) {
+    const BatchedKernel k(path);
+    SCOPED_TRACE(k.name());
+    const auto f = run(k, fc, r);
+    double worst = 0;
+    for (std::size_t i = 0; i < f.size(); ++i)
+      for (auto field : {&RunMeasures::ms_lat, &RunMeasures::ms_yaw, &RunMeasures::ms_steer,
+                         &RunMeasures::sdlp}) {
+        const double rel = std::abs(f[i].*field - ref[i].*field) / std::abs(ref[i].*field);
+        worst = std::max(worst, rel);
+        EXPECT_LT(rel, 1e-4) << "run " << i;
+      }
+    std::printf("  %s: worst run-for-run relative difference %.2g\n", k.name(), worst);
+  }
+}
+
 TEST(BatchedKernelFloat, ScalarKernelRefusesFloatState) {
   const Case c = with_precision(cases()[0], Precision::kFloat);
   const Runs r = make_runs(c.drivers, 1);

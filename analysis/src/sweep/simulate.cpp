@@ -25,8 +25,9 @@ SimulationOutput simulate_drivers(const Config& cfg, const std::vector<engine::D
     out.linear[i] = engine::linear_stability(vehicle, drivers[i]);
   });
   // The runs through the sweep's kernel (so a sweep cell equals this simulation bit for bit);
-  // histories, when asked for, from the scalar reference kernel on the same streams (it agrees
-  // with the batched kernel to rounding, docs/performance.md).
+  // histories, when asked for, from the scalar reference stepper on the same streams, drawn as
+  // the kernel draws them at the study's precision (it agrees with the batched kernel's run to
+  // that precision's rounding, docs/performance.md).
   std::vector<engine::Driver> run_drivers(out.runs.size());
   std::vector<engine::RunKey> keys(out.runs.size());
   for (std::size_t j = 0; j < out.runs.size(); ++j) {

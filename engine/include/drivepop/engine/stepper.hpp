@@ -50,7 +50,10 @@ struct RunOptions {
   GateMeasures* gates = nullptr;
 };
 
-// Simulates one run: warm-up then the measurement window, gates evaluated at every sample.
+// Simulates one run: warm-up then the measurement window, gates evaluated at every sample, in
+// double arithmetic; the process noise drawn as the batched kernel draws it at the loop's
+// precision (a float loop: float stream 2's normals, widened), so the run follows the batched
+// kernel's run of the same key to that precision's rounding.
 RunMeasures simulate_run(const ClosedLoop& loop, const RunKey& key, const RunOptions& opt = {});
 
 // Steps per run for the loop's options (warm-up + window).
