@@ -24,6 +24,8 @@
 #include "drivepop/engine/course.hpp"
 #include "drivepop/engine/measure_catalogue.hpp"
 
+#include "../../app/same_bits.hpp"
+
 namespace fs = std::filesystem;
 using namespace drivepop;
 using analysis::CourseKind;
@@ -74,25 +76,6 @@ analysis::Config radius_study() {
   c.course.kind = CourseKind::kConstantRadius;
   c.sweep_axes = {{analysis::resolve_param("course.radius_ft"), {-600.0, 900.0, 2500.0}}};
   return c;
-}
-
-std::vector<std::uint64_t> bits(const std::vector<double>& x) {
-  std::vector<std::uint64_t> out;
-  for (double v : x) out.push_back(std::bit_cast<std::uint64_t>(v));
-  return out;
-}
-
-// Every dataset of /runs (numbers) and /summary, whole, as bits.
-std::vector<std::vector<std::uint64_t>> all_numbers(const std::string& path) {
-  const analysis::h5::File f = analysis::h5::File::open(path);
-  std::vector<std::vector<std::uint64_t>> out;
-  for (const char* group : {"runs", "summary"}) {
-    const analysis::h5::Group g = f.root().open_group(group);
-    for (const std::string& name : g.children())
-      if (!g.is_group(name) && !g.open_dataset(name).is_string())
-        out.push_back(bits(g.read<double>(name).data));
-  }
-  return out;
 }
 
 }  // namespace
@@ -226,7 +209,8 @@ TEST(CourseAxis, ResumedSweepsWriteTheSameBits) {
     o.cancelled = nullptr;
     o.resume = true;
     ASSERT_TRUE(analysis::run_sweep(cfg, drivers, p, o).complete);
-    EXPECT_TRUE(all_numbers(p) == all_numbers(ref)) << cfg.sweep_axes[0].key();
+    SCOPED_TRACE(cfg.sweep_axes[0].key());
+    drivepop::test::expect_same_bits(p, ref, {"runs", "summary"});
   }
   fs::remove_all(fs::temp_directory_path() /
                  ("drivepop_course_axis_test_" + std::to_string(::getpid())));
